@@ -1,0 +1,18 @@
+"""harmonic: closed-form harmonic response and RMS power distribution of hand-arm models.
+
+The public API is re-exported here; each concept lives in its own module
+(``model``, ``catalog``, ``assemble``, ``solve``, ``power``, ``window``,
+``sweep``, ``compare``).
+"""
+
+from ._version import __version__
+from .catalog import PAPER, REFERENCE, load, names
+from .compare import compare, resonances
+from .errors import HarmonicError, ModelError
+from .model import Element, Model, Point
+from .sweep import PAPER_FREQUENCIES, sweep
+
+__all__ = [
+    "__version__", "PAPER", "REFERENCE", "PAPER_FREQUENCIES", "load", "names", "sweep", "compare", "resonances",
+    "HarmonicError", "ModelError", "Element", "Model", "Point",
+]

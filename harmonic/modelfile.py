@@ -1,0 +1,121 @@
+"""Reading model files (TOML) into :class:`~harmonic.model.Model`.
+
+The built-in catalog and a user's model files go through this same loader.
+
+Schema::
+
+    name = "Dong et al. (2007), variant I"      # required
+    source = "where the numbers come from"      # optional
+    drive = "z4"                                # required: the point the force acts on
+
+    [points.z1]                                 # one table per point, in order 1..n
+    label = "Upper arm-shoulder"                # required
+    mass = 5.854                                # required, kg, > 0
+    segment = "shoulder-arm"                    # optional: shoulder-arm,
+                                                #   elbow-forearm-wrist, hand-tool
+    source = "Table 2, m1"                      # optional
+
+    [[elements]]                                # spring and damper in parallel
+    between = ["ground", "z1"]                  # required: two point ids or "ground"
+    k = 13740                                   # required, N/m, >= 0
+    c = 107.07                                  # required, N s/m, >= 0
+    name = "ground-z1"                          # optional id, default "a-b"
+    source = "Table 2, k1, c1"                  # optional
+
+Unknown keys are errors, so a typo never passes silently.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+try:  # Python >= 3.11
+    import tomllib
+except ModuleNotFoundError:  # pragma: no cover
+    import tomli as tomllib
+
+from .errors import ModelError
+from .model import Element, Model, Point
+
+__all__ = ["read_model", "parse_model"]
+
+_TOP = {"name", "source", "drive", "points", "elements", "description"}
+_POINT = {"label", "mass", "segment", "source"}
+_ELEMENT = {"between", "k", "c", "name", "source"}
+
+
+def _unknown(keys, allowed, where):
+    extra = sorted(set(keys) - allowed)
+    if extra:
+        raise ModelError(f"{where}: unknown key {extra[0]!r} (allowed: {', '.join(sorted(allowed))})")
+
+
+def _require(table, key, where):
+    if key not in table:
+        raise ModelError(f"{where}.{key} is missing" if where else f"{key} is missing")
+    return table[key]
+
+
+def parse_model(data: dict, *, tool_mass: float = 6.0, id: str = "", path: str | None = None) -> Model:
+    """Build a model from the parsed TOML tables (see the module docstring for the schema)."""
+    _unknown(data, _TOP, "model file")
+    name = _require(data, "name", "")
+    if not isinstance(name, str):
+        raise ModelError(f"name must be a string, got {name!r}")
+    drive = _require(data, "drive", "")
+    if not isinstance(drive, str):
+        raise ModelError(f"drive must be a point id string, got {drive!r}")
+    points_table = _require(data, "points", "")
+    if not isinstance(points_table, dict) or not points_table:
+        raise ModelError("points must be one or more tables [points.<id>]")
+    points = []
+    for pid, p in points_table.items():
+        where = f"points.{pid}"
+        if not isinstance(p, dict):
+            raise ModelError(f"{where} must be a table with label and mass, got {p!r}")
+        _unknown(p, _POINT, where)
+        label = _require(p, "label", where)
+        if not isinstance(label, str):
+            raise ModelError(f"{where}.label must be a string, got {label!r}")
+        points.append(Point(pid, label, _require(p, "mass", where), p.get("segment")))
+    elements_list = data.get("elements", [])
+    if not isinstance(elements_list, list):
+        raise ModelError("elements must be an array of tables [[elements]]")
+    elements = []
+    for i, e in enumerate(elements_list):
+        where = f"elements[{i}]"
+        if not isinstance(e, dict):
+            raise ModelError(f"{where} must be a table, got {e!r}")
+        _unknown(e, _ELEMENT, where)
+        between = _require(e, "between", where)
+        if not (isinstance(between, list) and len(between) == 2 and all(isinstance(b, str) for b in between)):
+            raise ModelError(f"{where}.between must be two point ids, got {between!r}")
+        elements.append(Element(tuple(between), _require(e, "k", where), _require(e, "c", where),
+                                e.get("name", "")))
+    return Model(name=name, drive=drive, points=tuple(points), elements=tuple(elements),
+                 tool_mass=tool_mass, source=str(data.get("source", "")), id=id, path=path)
+
+
+def read_model(path: str | os.PathLike, *, tool_mass: float = 6.0, id: str | None = None) -> Model:
+    """Read and validate a model file.
+
+    Errors (a missing file, a TOML syntax error with its line, a bad value) are
+    raised as :class:`~harmonic.errors.ModelError` with a one-line message that
+    starts with the file name.
+    """
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise ModelError(f"model file {str(path)!r} not found") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ModelError(f"model file {str(path)!r} cannot be read: {exc}") from None
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ModelError(f"{path.name}: TOML syntax error: {str(exc).splitlines()[0]}") from None
+    try:
+        return parse_model(data, tool_mass=tool_mass, id=id if id is not None else path.stem, path=str(path))
+    except ModelError as exc:
+        raise ModelError(f"{path.name}: {exc}") from None
