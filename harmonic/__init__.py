@@ -1,9 +1,9 @@
 """harmonic: closed-form harmonic response and RMS power distribution of hand-arm models.
 
-The public API is re-exported here, lazily (PEP 562), so that ``import harmonic``
-and ``harmonic --help`` stay fast; each concept lives in its own module
+The public API is re-exported here; each concept lives in its own module
 (``model``, ``catalog``, ``assemble``, ``solve``, ``power``, ``window``,
-``sweep``, ``compare``).
+``sweep``, ``compare``). matplotlib, scipy.integrate and dask are imported only
+by the functions that use them.
 
 Examples
 --------
@@ -12,31 +12,15 @@ Examples
 3
 """
 
-from importlib import import_module
-
 from ._version import __version__
+from .catalog import PAPER, REFERENCE, load, names
+from .errors import HarmonicError, ModelError
+from .model import Element, Model, Point
+from .sweep import PAPER_FREQUENCIES, sweep
+from .compare import compare, resonances  # noqa: E402  (after sweep: compare uses it)
 
-#: public name -> module that defines it
-_EXPORTS = {
-    "PAPER": "catalog", "REFERENCE": "catalog", "load": "catalog", "names": "catalog",
-    "compare": "compare", "resonances": "compare",
-    "HarmonicError": "errors", "ModelError": "errors",
-    "Element": "model", "Model": "model", "Point": "model",
-    "PAPER_FREQUENCIES": "sweep", "sweep": "sweep",
-}
-
-__all__ = ["__version__", *_EXPORTS]
-
-
-def __getattr__(name):
-    try:
-        module = _EXPORTS[name]
-    except KeyError:
-        raise AttributeError(f"module 'harmonic' has no attribute {name!r}") from None
-    value = getattr(import_module(f".{module}", __name__), name)
-    globals()[name] = value
-    return value
-
-
-def __dir__():
-    return sorted(set(globals()) | set(__all__))
+__all__ = [
+    "__version__", "PAPER", "REFERENCE", "PAPER_FREQUENCIES",
+    "load", "names", "sweep", "compare", "resonances",
+    "HarmonicError", "ModelError", "Element", "Model", "Point",
+]
