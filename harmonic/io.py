@@ -1,0 +1,232 @@
+"""Sweep results on disk: NetCDF (lossless) and tidy CSV (for spreadsheets), written atomically.
+
+Formats, chosen by the suffix of the path:
+
+- ``.nc``: NetCDF-4 through xarray's ``h5netcdf`` engine. Everything in the
+  Dataset is kept: variables, coordinates and all attributes. NetCDF has no
+  complex type, so each complex variable (``displacement``) is stored with an
+  extra trailing dimension ``complex = ["real", "imag"]`` and the variable
+  attribute ``complex_encoding = "real_imag"``; :func:`read` (alias
+  :func:`open_sweep`) turns it back into the complex variable. Any NetCDF reader
+  opens the file as it is (``xarray.open_dataset(path)`` included).
+- ``.csv``: tidy long form, one row per (variant, frequency, point, kind) with the
+  columns ``variant, frequency_Hz, point, point_name, kind, rms_power_W, share_percent,
+  measure``: ``kind`` is ``inertia``, ``loss`` or ``elasticity``, ``rms_power_W`` the
+  RMS power [W] of that kind at the point, ``share_percent`` the point's share of the
+  total power [%] (eq. 4.9, the same on the three rows of a point) and ``measure``
+  the global ``measure`` attribute (``steady`` or ``window 300 s``). Points a variant
+  does not have are left out. The complex displacement is not written to CSV.
+
+Writes are atomic: the data go to a temporary file in the target directory,
+which replaces the target only when complete (:func:`os.replace`); on any error
+no file is left behind.
+"""
+
+from __future__ import annotations
+
+import csv
+import os
+import tempfile
+from pathlib import Path
+
+import numpy as np
+import xarray as xr
+
+from .errors import HarmonicError
+
+__all__ = ["write", "read", "open_sweep", "encode", "decode", "SUFFIXES", "COMPLEX_DIM"]
+
+#: Suffixes :func:`write` understands.
+SUFFIXES = (".nc", ".csv")
+
+#: Name of the extra dimension holding the real and imaginary parts in NetCDF.
+COMPLEX_DIM = "complex"
+
+_CSV_COLUMNS = ("variant", "frequency_Hz", "point", "point_name", "kind", "rms_power_W", "share_percent",
+                "measure")
+_KINDS = ("inertia", "loss", "elasticity")
+
+
+def _suffix(path: Path) -> str:
+    suffix = path.suffix.lower()
+    if suffix not in SUFFIXES:
+        raise HarmonicError(f"out: unknown file suffix {path.suffix or '(none)'!r} in {str(path)!r} "
+                            f"(use {' or '.join(SUFFIXES)})")
+    return suffix
+
+
+def encode(ds: xr.Dataset) -> xr.Dataset:
+    """The Dataset as NetCDF can store it: complex variables split on a ``complex`` dimension.
+
+    A complex variable ``x`` (dims ``d``) becomes a float variable with dims
+    ``(*d, "complex")``, ``x[..., 0]`` the real and ``x[..., 1]`` the imaginary part,
+    and the attribute ``complex_encoding = "real_imag"``. Unicode string arrays
+    stay as they are (NetCDF-4 variable-length strings).
+
+    Examples
+    --------
+    >>> import numpy as np, xarray as xr
+    >>> ds = xr.Dataset({"z": ("f", np.array([1 + 2j]), {"units": "m"})})
+    >>> enc = encode(ds)
+    >>> enc.z.dims, enc.z.values.tolist(), enc.z.attrs["complex_encoding"]
+    (('f', 'complex'), [[1.0, 2.0]], 'real_imag')
+    """
+    out = ds.copy()
+    for name, var in ds.variables.items():
+        if np.iscomplexobj(var.values):
+            if name in ds.coords:
+                raise HarmonicError(f"cannot store complex coordinate {name!r} in NetCDF")
+            parts = np.stack([var.values.real, var.values.imag], axis=-1)
+            out[name] = xr.Variable((*var.dims, COMPLEX_DIM), parts,
+                                    {**var.attrs, "complex_encoding": "real_imag"})
+    if COMPLEX_DIM in out.dims:
+        out = out.assign_coords({COMPLEX_DIM: (COMPLEX_DIM, ["real", "imag"],
+                                               {"long_name": "Part of a complex value"})})
+    return out
+
+
+def decode(ds: xr.Dataset) -> xr.Dataset:
+    """Inverse of :func:`encode`: rebuild complex variables, drop the ``complex`` dimension.
+
+    String arrays read back as Python objects are turned into numpy unicode arrays,
+    so ``decode(read_back)`` is identical to the Dataset that was written.
+
+    Examples
+    --------
+    >>> import numpy as np, xarray as xr
+    >>> ds = xr.Dataset({"z": ("f", np.array([1 + 2j, -3j]), {"units": "m"})})
+    >>> xr.testing.assert_identical(decode(encode(ds)), ds)
+    """
+    out = ds.copy()
+    for name, var in ds.variables.items():
+        if var.attrs.get("complex_encoding") == "real_imag":
+            values = var.values[..., 0] + 1j * var.values[..., 1]
+            attrs = {k: v for k, v in var.attrs.items() if k != "complex_encoding"}
+            out[name] = xr.Variable(var.dims[:-1], values, attrs)
+    if COMPLEX_DIM in out.variables:
+        out = out.drop_vars(COMPLEX_DIM)
+    for name, var in out.variables.items():
+        if var.dtype == object and all(isinstance(v, str) for v in var.values.ravel()):
+            strings = np.asarray(var.values.tolist(), dtype=str).reshape(var.shape)
+            if name in out.indexes:
+                out = out.assign_coords({name: (var.dims, strings, var.attrs)})
+            else:
+                out[name] = xr.Variable(var.dims, strings, var.attrs)
+    return out
+
+
+def _rows(ds: xr.Dataset):
+    """Tidy CSV rows of a sweep Dataset (see the module docstring)."""
+    measure = ds.attrs.get("measure", "")
+    if measure == "window" and "window" in ds.attrs:
+        measure = f"window {float(ds.attrs['window']):g} s"
+    names = ds["point_name"].values if "point_name" in ds.coords else None
+    power = {k: ds[k].transpose("variant", "frequency", "point").values for k in _KINDS}
+    share = ds["share"].transpose("variant", "frequency", "point").values
+    for i, variant in enumerate(ds.variant.values):
+        for j, f in enumerate(ds.frequency.values):
+            for p, point in enumerate(ds.point.values):
+                if np.isnan(power["inertia"][i, j, p]):
+                    continue
+                name = str(names[i, p]) if names is not None else ""
+                for k in _KINDS:
+                    yield (str(variant), repr(float(f)), int(point), name, k,
+                           repr(float(power[k][i, j, p])), repr(float(share[i, j, p])), measure)
+
+
+def _write_csv(ds: xr.Dataset, handle) -> None:
+    missing = [v for v in (*_KINDS, "share") if v not in ds]
+    if missing:
+        raise HarmonicError(f"CSV needs a sweep Dataset; variable {missing[0]!r} is missing")
+    writer = csv.writer(handle, lineterminator="\n")
+    writer.writerow(_CSV_COLUMNS)
+    writer.writerows(_rows(ds))
+
+
+def write(ds: xr.Dataset, path: str | os.PathLike) -> Path:
+    """Write a sweep Dataset to ``path`` (``.nc`` or ``.csv``), atomically.
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        A result of :func:`harmonic.sweep` (dims variant, frequency, point).
+    path : str or path-like
+        Target file; the suffix chooses the format (see the module docstring).
+
+    Returns
+    -------
+    pathlib.Path
+        The path written.
+
+    Raises
+    ------
+    HarmonicError
+        Unknown suffix, or the directory cannot be written (the message names the path).
+        No file is created or changed in either case.
+
+    Examples
+    --------
+    >>> import tempfile, os, harmonic
+    >>> d = tempfile.mkdtemp()
+    >>> ds = harmonic.sweep("iso10068-z", [16.0, 90.0])
+    >>> p = write(ds, os.path.join(d, "sweep.nc"))
+    >>> xr.testing.assert_identical(read(p), ds)
+    >>> print(open(write(ds, os.path.join(d, "sweep.csv"))).readline().strip())
+    variant,frequency_Hz,point,point_name,kind,rms_power_W,share_percent,measure
+    """
+    path = Path(path)
+    suffix = _suffix(path)
+    directory = path.parent if str(path.parent) else Path(".")
+    if path.is_dir():
+        raise HarmonicError(f"out: {str(path)!r} is a directory, give a file name ending in {suffix}")
+    try:
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=directory)
+    except OSError as e:
+        raise HarmonicError(f"out: cannot write to {str(path)!r}: {e.strerror or e}") from None
+    try:
+        if suffix == ".csv":
+            with os.fdopen(fd, "w", newline="", encoding="utf-8") as handle:
+                _write_csv(ds, handle)
+        else:
+            os.close(fd)
+            encode(ds).to_netcdf(tmp, engine="h5netcdf")
+        os.replace(tmp, path)
+    except BaseException as e:
+        try:
+            os.unlink(tmp)
+        except OSError:
+            pass
+        if isinstance(e, OSError):
+            raise HarmonicError(f"out: cannot write {str(path)!r}: {e.strerror or e}") from None
+        raise
+    return path
+
+
+def read(path: str | os.PathLike) -> xr.Dataset:
+    """Read a sweep written by :func:`write` (``.nc``), complex values decoded, into memory.
+
+    Raises :class:`HarmonicError` naming the path if it is missing or not a
+    NetCDF sweep file.
+
+    Examples
+    --------
+    >>> read("no-such-file.nc")
+    Traceback (most recent call last):
+    ...
+    harmonic.errors.HarmonicError: file 'no-such-file.nc' not found
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise HarmonicError(f"file {str(path)!r} not found")
+    if path.suffix.lower() != ".nc":
+        raise HarmonicError(f"file {str(path)!r}: can only read NetCDF sweep files (.nc)")
+    try:
+        with xr.open_dataset(path, engine="h5netcdf") as ds:
+            ds = ds.load()
+    except (OSError, ValueError) as e:
+        raise HarmonicError(f"file {str(path)!r} is not a readable NetCDF file ({type(e).__name__})") from None
+    return decode(ds)
+
+
+#: Alias of :func:`read`.
+open_sweep = read

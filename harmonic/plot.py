@@ -1,0 +1,336 @@
+"""Figures of sweeps and comparisons (matplotlib, imported only when a function is called).
+
+Every function takes the data and an optional ``ax`` (a new figure is made when
+it is None) and returns the :class:`matplotlib.axes.Axes` it drew on, with the
+axes labelled in units. When no display is available the ``Agg`` backend is used.
+
+- :func:`plot_spectrum`: RMS power of one kind vs frequency (log-log), per variant
+  (summed over the points, the paper's eq. 4.2-4.7) or per point of one variant.
+- :func:`plot_total`: the total RMS power vs frequency, per variant.
+- :func:`plot_shares`: the share of each point (eq. 4.9) vs frequency, stacked.
+- :func:`plot_increase`: ``IP - 100 %`` (eq. 4.1, the paper's Fig. 3) per kind.
+- :func:`plot_ig`: ``IG - 100 %`` (eq. 4.8, Fig. 4) per variant.
+- :func:`plot_segment_shares`: the segment shares at one frequency (Fig. 5).
+- :func:`mark_iso_range`: shade the frequencies outside the ISO 10068 validity range 10-500 Hz.
+
+Dense sweeps (more than :data:`DENSE` frequencies) get the ISO range marked
+automatically.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+
+import numpy as np
+import xarray as xr
+
+from .errors import HarmonicError
+
+__all__ = ["plot_spectrum", "plot_total", "plot_shares", "plot_increase", "plot_ig", "plot_segment_shares",
+           "mark_iso_range", "pyplot", "ISO_RANGE", "DENSE"]
+
+#: Frequency range [Hz] in which ISO 10068 defines the hand-arm impedance.
+ISO_RANGE = (10.0, 500.0)
+
+#: Sweeps with more frequencies than this are drawn as curves with the ISO range marked.
+DENSE = 12
+
+_KIND_LABEL = {"inertia": "inertia", "loss": "loss", "elasticity": "elasticity", "total": "total"}
+
+
+def pyplot():
+    """``matplotlib.pyplot``, with the non-interactive Agg backend when there is no display."""
+    import matplotlib
+
+    if ("matplotlib.pyplot" not in sys.modules and not os.environ.get("MPLBACKEND")
+            and not os.environ.get("DISPLAY") and sys.platform.startswith("linux")):
+        matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def _axes(ax):
+    if ax is None:
+        return pyplot().subplots(figsize=(7, 4.5))[1]
+    return ax
+
+
+def _measure(ds: xr.Dataset) -> str:
+    if ds.attrs.get("measure") == "window" and "window" in ds.attrs:
+        return f"RMS over {float(ds.attrs['window']):g} s from rest"
+    if ds.attrs.get("measure") == "steady":
+        return "steady state"
+    return ""
+
+
+def _check_variant(ds: xr.Dataset, variant: str) -> None:
+    if variant not in ds.variant.values:
+        raise HarmonicError(f"variant {variant!r} is not in the data ({', '.join(map(str, ds.variant.values))})")
+
+
+def mark_iso_range(ax, *, label: bool = True):
+    """Shade the frequencies outside ISO 10068's validity range (10-500 Hz) on a frequency axis.
+
+    Examples
+    --------
+    >>> ax = pyplot().subplots()[1]
+    >>> _ = ax.set_xscale("log"); _ = ax.set_xlim(1, 1000)
+    >>> mark_iso_range(ax) is ax
+    True
+    """
+    lo, hi = ISO_RANGE
+    xmin, xmax = ax.get_xlim()
+    kw = dict(color="0.85", alpha=0.5, zorder=0, lw=0)
+    if xmin < lo:
+        ax.axvspan(xmin, lo, label="outside ISO 10068 range (10-500 Hz)" if label else None, **kw)
+    if xmax > hi:
+        ax.axvspan(hi, xmax, **kw)
+    ax.set_xlim(xmin, xmax)
+    return ax
+
+
+def _frequency_axis(ax, ds: xr.Dataset) -> None:
+    ax.set_xlabel("Excitation frequency f [Hz]")
+    f = ds.frequency.values
+    if f.size > DENSE:
+        ax.set_xscale("log")
+        ax.set_xlim(f.min(), f.max())
+        mark_iso_range(ax)
+    ax.grid(True, which="both", alpha=0.3)
+
+
+def _line(ax, ds: xr.Dataset, y, **kw) -> None:
+    if ds.frequency.size > DENSE:
+        ax.plot(ds.frequency.values, y, **kw)
+    else:
+        ax.plot(ds.frequency.values, y, marker="o", **kw)
+
+
+def plot_spectrum(ds: xr.Dataset, kind: str, *, variant: str | None = None, ax=None):
+    """RMS power of one kind vs frequency, log-log.
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        A sweep (dims variant, frequency, point).
+    kind : {"inertia", "loss", "elasticity", "total"}
+        The kind of power; ``"total"`` is the three kinds together.
+    variant : str, optional, keyword-only
+        None: one curve per variant, the power summed over its points (eq. 4.2-4.7).
+        A variant: one curve per point of that variant.
+    ax : matplotlib Axes, optional, keyword-only
+
+    Returns
+    -------
+    matplotlib.axes.Axes
+
+    Examples
+    --------
+    >>> import harmonic, numpy as np
+    >>> ds = harmonic.sweep("all", np.geomspace(1, 1000, 50))
+    >>> ax = plot_spectrum(ds, "elasticity")
+    >>> ax.get_xlabel(), ax.get_ylabel(), len(ax.get_lines())
+    ('Excitation frequency f [Hz]', 'RMS power of elasticity [W]', 5)
+    >>> len(plot_spectrum(ds, "loss", variant="dong2007-v1").get_lines())
+    4
+    """
+    if kind not in _KIND_LABEL:
+        raise HarmonicError(f"kind must be one of {', '.join(_KIND_LABEL)}, got {kind!r}")
+    ax = _axes(ax)
+    per_point = ds.inertia + ds.loss + ds.elasticity if kind == "total" else ds[kind]
+    if variant is None:
+        for v in ds.variant.values:
+            _line(ax, ds, per_point.sel(variant=v).sum("point", skipna=True).values, label=str(v))
+        ax.set_title(f"RMS power of {kind}, sum over the points ({_measure(ds)})")
+    else:
+        _check_variant(ds, variant)
+        one = ds.sel(variant=variant)
+        for p in one.point.values:
+            y = per_point.sel(variant=variant, point=p).values
+            if np.all(np.isnan(y)):
+                continue
+            _line(ax, ds, y, label=f"z{p}: {one.point_name.sel(point=p).item()}")
+        ax.set_title(f"{variant}: RMS power of {kind} per point ({_measure(ds)})")
+    ax.set_yscale("log")
+    ax.set_ylabel(f"RMS power of {_KIND_LABEL[kind]} [W]")
+    _frequency_axis(ax, ds)
+    ax.legend(fontsize="small")
+    return ax
+
+
+def plot_total(ds: xr.Dataset, *, ax=None, linestyle: str = "-", label_suffix: str = ""):
+    """Total RMS power (inertia + loss + elasticity, all points) vs frequency, one curve per variant.
+
+    Examples
+    --------
+    >>> import harmonic, numpy as np
+    >>> ax = plot_total(harmonic.sweep("all", np.geomspace(1, 1000, 50)))
+    >>> ax.get_ylabel(), ax.get_yscale()
+    ('Total RMS power [W]', 'log')
+    """
+    ax = _axes(ax)
+    for i, v in enumerate(ds.variant.values):
+        _line(ax, ds, ds.total.sel(variant=v).values, label=f"{v}{label_suffix}", linestyle=linestyle,
+              color=f"C{i}")
+    ax.set_yscale("log")
+    ax.set_ylabel("Total RMS power [W]")
+    ax.set_title(f"Total RMS power in the hand-arm-tool system ({_measure(ds)})")
+    _frequency_axis(ax, ds)
+    ax.legend(fontsize="small")
+    return ax
+
+
+def plot_shares(ds: xr.Dataset, variant: str, *, ax=None):
+    """Share of each point in the total power (eq. 4.9) vs frequency, stacked to 100 %.
+
+    Examples
+    --------
+    >>> import harmonic, numpy as np
+    >>> ax = plot_shares(harmonic.sweep("all", np.geomspace(1, 1000, 50)), "iso10068-z")
+    >>> ax.get_ylabel(), [float(y) for y in ax.get_ylim()]
+    ('Share of the total power [%]', [0.0, 100.0])
+    """
+    _check_variant(ds, variant)
+    ax = _axes(ax)
+    one = ds.sel(variant=variant)
+    rows, labels = [], []
+    for p in one.point.values:
+        y = one.share.sel(point=p).values
+        if np.all(np.isnan(y)):
+            continue
+        rows.append(np.nan_to_num(y))
+        labels.append(f"z{p}: {one.point_name.sel(point=p).item()}")
+    ax.stackplot(ds.frequency.values, np.array(rows), labels=labels, alpha=0.85)
+    ax.set_ylim(0.0, 100.0)
+    ax.set_ylabel("Share of the total power [%]")
+    ax.set_title(f"{variant}: share of each point, eq. 4.9 ({_measure(ds)})")
+    _frequency_axis(ax, ds)
+    ax.legend(fontsize="small", loc="center left")
+    return ax
+
+
+def _bars(ax, groups, series: dict, *, xlabel: str, ylabel: str, marks: dict | None = None,
+          mark_label: str = "paper"):
+    """Grouped bars: ``series[name]`` has one value per group; ``marks[name]`` the same, drawn as markers."""
+    x = np.arange(len(groups))
+    width = 0.8 / max(len(series), 1)
+    marked = False
+    for i, (name, values) in enumerate(series.items()):
+        pos = x - 0.4 + width * (i + 0.5)
+        ax.bar(pos, values, width, label=name, color=f"C{i}")
+        if marks and name in marks:
+            m = np.asarray(marks[name], dtype=float)
+            ax.plot(pos, m, linestyle="none", marker="D", markersize=6, markerfacecolor="white",
+                    markeredgecolor="black", label=mark_label if not marked else None)
+            marked = True
+    ax.set_xticks(x, [str(g) for g in groups])
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    ax.grid(True, axis="y", alpha=0.3)
+    ax.legend(fontsize="small")
+    return ax
+
+
+def _freq_labels(c: xr.Dataset):
+    return [f"{f:g} Hz" for f in c.frequency.values]
+
+
+def plot_increase(c: xr.Dataset, variant: str, *, ax=None):
+    """``IP - 100 %`` per kind of power vs frequency for one variant (eq. 4.1, the paper's Fig. 3).
+
+    Parameters
+    ----------
+    c : xarray.Dataset
+        A result of :func:`harmonic.compare`.
+    variant : str
+        The compared variant.
+
+    Examples
+    --------
+    >>> import harmonic
+    >>> c = harmonic.compare(harmonic.sweep("all", [16, 30, 60, 90], window=300.0))
+    >>> ax = plot_increase(c, "dong2007-v2")
+    >>> ax.get_ylabel()
+    'Increase over iso10068-z, IP - 100 [%]'
+    """
+    _check_variant(c, variant)
+    ax = _axes(ax)
+    ref = c.attrs.get("reference", "reference")
+    series = {str(k): (c.ip.sel(kind=k, variant=variant).values - 100.0) for k in c.kind.values}
+    _bars(ax, _freq_labels(c), series, xlabel="Excitation frequency", ylabel=f"Increase over {ref}, IP - 100 [%]")
+    ax.axhline(0.0, color="black", lw=0.8)
+    ax.set_title(f"{variant}: power per kind relative to {ref} ({_measure(c)})")
+    return ax
+
+
+def plot_ig(c: xr.Dataset, *, ax=None, paper: dict | None = None):
+    """``IG - 100 %`` of the total power per variant and frequency (eq. 4.8, the paper's Fig. 4).
+
+    Parameters
+    ----------
+    c : xarray.Dataset
+        A result of :func:`harmonic.compare`.
+    paper : dict, optional, keyword-only
+        ``{variant: [value per frequency]}`` printed by the paper (Table 5, ``|IG - 100|``),
+        drawn as markers over the bars.
+
+    Examples
+    --------
+    >>> import harmonic
+    >>> c = harmonic.compare(harmonic.sweep("all", [16, 30, 60, 90], window=300.0))
+    >>> ax = plot_ig(c, paper={"dong2007-v2": [2, 47, 14, 2]})
+    >>> ax.get_ylabel(), len(ax.patches)
+    ('Total power increase over iso10068-z, IG - 100 [%]', 16)
+    """
+    ax = _axes(ax)
+    ref = c.attrs.get("reference", "reference")
+    variants = [str(v) for v in c.variant.values if str(v) != ref]
+    groups = _freq_labels(c)
+    series = {v: c.ig.sel(variant=v).values - 100.0 for v in variants}
+    _bars(ax, groups, series, xlabel="Excitation frequency",
+          ylabel=f"Total power increase over {ref}, IG - 100 [%]", marks=paper,
+          mark_label="paper, Table 5 (|IG - 100|)")
+    ax.axhline(0.0, color="black", lw=0.8)
+    ax.set_title(f"Total power relative to {ref} ({_measure(c)})")
+    return ax
+
+
+def plot_segment_shares(c: xr.Dataset, frequency: float, *, ax=None, paper: dict | None = None):
+    """Share of the total power on each body segment at one frequency, per variant (eq. 4.9, Fig. 5).
+
+    Dong's z3 and z4 are summed into the hand-tool segment (the paper's theoretical point).
+
+    Parameters
+    ----------
+    c : xarray.Dataset
+        A result of :func:`harmonic.compare`.
+    frequency : float
+        One of ``c.frequency`` [Hz].
+    paper : dict, optional, keyword-only
+        ``{segment: {variant: value}}`` printed by the paper, drawn as markers.
+
+    Examples
+    --------
+    >>> import harmonic
+    >>> c = harmonic.compare(harmonic.sweep("all", [16, 30, 60, 90], window=300.0))
+    >>> ax = plot_segment_shares(c, 16.0, paper={"shoulder-arm": {"iso10068-z": 40}})
+    >>> ax.get_ylabel(), len(ax.patches)
+    ('Share of the total power [%]', 15)
+    """
+    if float(frequency) not in c.frequency.values:
+        raise HarmonicError(f"frequency {frequency!r} Hz is not in the comparison "
+                            f"({', '.join(f'{f:g}' for f in c.frequency.values)})")
+    ax = _axes(ax)
+    at = c.segment_share.sel(frequency=float(frequency))
+    variants = [str(v) for v in c.variant.values]
+    series = {str(s): at.sel(segment=s).values for s in c.segment.values}
+    marks = None
+    if paper:
+        marks = {s: [paper.get(s, {}).get(v, np.nan) for v in variants] for s in series}
+    _bars(ax, variants, series, xlabel="Model variant", ylabel="Share of the total power [%]", marks=marks,
+          mark_label="paper (text of section 4)")
+    ax.set_ylim(0, 105)
+    ax.set_title(f"Share of the total power per body segment at {float(frequency):g} Hz ({_measure(c)})")
+    return ax
