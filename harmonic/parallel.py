@@ -1,0 +1,188 @@
+"""Chunked execution of the broadcasting kernels: ``xarray.apply_ufunc`` with or without dask.
+
+A design study is one call of a pure kernel over arrays with leading batch axes
+(parameter values, samples, frequencies). :func:`apply_kernel` runs such a
+kernel through :func:`xarray.apply_ufunc`:
+
+- on numpy-backed inputs, in memory, as a single vectorised call;
+- on dask-backed inputs (or when ``chunks`` is given), chunk by chunk with
+  ``dask="parallelized"``: every output block is the same kernel applied to the
+  matching input blocks, so the study runs unchanged on a local threaded
+  scheduler or on a ``dask.distributed`` cluster (the kernel and its keyword
+  arguments are pickled to the workers).
+
+dask is an optional extra (``pip install "harmonic[dask]"``); it is imported only
+inside the functions that need it, and a missing dask gives a one-line
+:class:`~harmonic.errors.HarmonicError`.
+"""
+
+from __future__ import annotations
+
+import contextlib
+from collections.abc import Callable, Iterator, Mapping, Sequence
+
+import xarray as xr
+
+from .errors import HarmonicError
+
+__all__ = ["is_dask", "require_dask", "normalize_chunks", "apply_kernel", "dask_client"]
+
+
+def is_dask(*objects) -> bool:
+    """True if any of the DataArrays / Datasets / arrays is dask-backed.
+
+    Examples
+    --------
+    >>> import numpy as np, xarray as xr
+    >>> is_dask(xr.DataArray(np.ones(3)), np.ones(2))
+    False
+    """
+    for obj in objects:
+        data = getattr(obj, "data", obj)
+        if hasattr(data, "__dask_graph__") and data.__dask_graph__() is not None:
+            return True
+        if isinstance(obj, xr.Dataset) and any(is_dask(v) for v in obj.data_vars.values()):
+            return True
+    return False
+
+
+def require_dask(what: str = "chunks"):
+    """Import and return :mod:`dask`, or raise a one-line HarmonicError naming ``what``."""
+    try:
+        import dask
+        import dask.array  # noqa: F401
+    except ImportError:
+        raise HarmonicError(f"{what}: dask is not installed; install the extra: pip install \"harmonic[dask]\"") \
+            from None
+    return dask
+
+
+def normalize_chunks(chunks, dims: Sequence[str]) -> dict[str, int | str]:
+    """Chunk sizes per dim from an int (every dim), ``"auto"``, or a mapping {dim: size}.
+
+    Dims not named in a mapping stay in one chunk. Raises HarmonicError for a
+    size that is not a positive integer, ``-1`` or ``"auto"``, or for an unknown dim.
+
+    Examples
+    --------
+    >>> normalize_chunks(100, ["sample", "frequency"])
+    {'sample': 100, 'frequency': 100}
+    >>> normalize_chunks({"sample": 50}, ["sample", "frequency"])
+    {'sample': 50}
+    """
+    if isinstance(chunks, Mapping):
+        out = dict(chunks)
+        for dim in out:
+            if dim not in dims:
+                raise HarmonicError(f"chunks: unknown dim {dim!r} (the study has {', '.join(dims)})")
+    else:
+        out = {d: chunks for d in dims}
+    for dim, size in out.items():
+        ok = size == "auto" or (isinstance(size, int) and not isinstance(size, bool) and (size > 0 or size == -1))
+        if not ok:
+            raise HarmonicError(f"chunks: size for {dim!r} must be a positive int, -1 or 'auto', got {size!r}")
+    return out
+
+
+def apply_kernel(func: Callable, args: Sequence[xr.DataArray], *, core_sizes: Mapping[str, int],
+                 dtype=float, kwargs: Mapping | None = None, chunks=None) -> xr.DataArray:
+    """Apply a broadcasting kernel to DataArrays, in memory or chunk by chunk with dask.
+
+    Parameters
+    ----------
+    func : callable
+        ``func(*arrays, **kwargs) -> ndarray``: takes numpy arrays that broadcast
+        against each other over the loop dims (the union of the dims of ``args``,
+        in order of first appearance) and returns one array of shape
+        ``(*loop_shape, *core_sizes.values())``. Must be picklable (a module-level
+        function) to run on a distributed cluster.
+    args : sequence of xarray.DataArray
+        The inputs; they carry no core dims.
+    core_sizes : mapping of str to int, keyword-only
+        Names and sizes of the new trailing output dims (e.g. ``{"point": 4}``).
+    dtype : numpy dtype, keyword-only
+        Output dtype (needed by dask to build the graph).
+    kwargs : mapping, keyword-only
+        Constant keyword arguments for ``func``.
+    chunks : None, int, "auto" or mapping, keyword-only
+        Chunk the inputs first (see :func:`normalize_chunks`); needs dask. With
+        None the inputs are used as they are: dask-backed inputs run chunk by chunk.
+
+    Returns
+    -------
+    xarray.DataArray
+        dims ``(*loop_dims, *core_sizes)``; dask-backed (lazy) when the inputs are.
+
+    Examples
+    --------
+    >>> import numpy as np, xarray as xr
+    >>> def outer(a, b):
+    ...     return np.stack([a * b, a + b], axis=-1)
+    >>> a = xr.DataArray([1.0, 2.0], dims="a")
+    >>> b = xr.DataArray([10.0, 20.0, 30.0], dims="b")
+    >>> out = apply_kernel(outer, [a, b], core_sizes={"q": 2})
+    >>> out.dims, out.values[1, 2].tolist()
+    (('a', 'b', 'q'), [60.0, 32.0])
+    """
+    args = list(args)
+    if chunks is not None:
+        require_dask("chunks")
+        dims = list(dict.fromkeys(d for a in args for d in a.dims))
+        sizes = normalize_chunks(chunks, dims)
+        args = [a.chunk({d: sizes[d] for d in a.dims if d in sizes}) if a.ndim else a for a in args]
+    lazy = is_dask(*args)
+    if lazy:
+        require_dask("dask-backed input")
+    return xr.apply_ufunc(
+        func, *args,
+        kwargs=dict(kwargs or {}),
+        input_core_dims=[[] for _ in args],
+        output_core_dims=[list(core_sizes)],
+        dask="parallelized" if lazy else "forbidden",
+        output_dtypes=[dtype],
+        dask_gufunc_kwargs={"output_sizes": dict(core_sizes)},
+    )
+
+
+@contextlib.contextmanager
+def dask_client(*, workers: int | None = None, scheduler: str | None = None,
+                threads_per_worker: int = 1) -> Iterator:
+    """A ``dask.distributed`` client for the duration of a ``with`` block.
+
+    Parameters
+    ----------
+    workers : int, keyword-only
+        Start a ``LocalCluster`` with this many worker processes.
+    scheduler : str, keyword-only
+        Or connect to a running scheduler at this address (``tcp://host:8786``).
+    threads_per_worker : int, keyword-only
+        Threads per local worker (default 1: the kernels are numpy-bound).
+
+    Yields
+    ------
+    distributed.Client or None
+        None when neither ``workers`` nor ``scheduler`` is given (nothing is started).
+    """
+    if workers is None and scheduler is None:
+        yield None
+        return
+    if workers is not None and scheduler is not None:
+        raise HarmonicError("workers: give --workers or --scheduler, not both")
+    try:
+        from distributed import Client, LocalCluster
+    except ImportError:
+        raise HarmonicError("workers: dask.distributed is not installed; install the extra: "
+                            "pip install \"harmonic[dask]\"") from None
+    if scheduler is not None:
+        try:
+            client = Client(scheduler, timeout="10s")
+        except (OSError, TimeoutError) as exc:
+            raise HarmonicError(f"scheduler: cannot connect to {scheduler!r}: {exc}".splitlines()[0]) from None
+        with client:
+            yield client
+        return
+    if not (isinstance(workers, int) and workers > 0):
+        raise HarmonicError(f"workers must be a positive integer, got {workers!r}")
+    with LocalCluster(n_workers=workers, threads_per_worker=threads_per_worker, processes=True,
+                      dashboard_address=None) as cluster, Client(cluster) as client:
+        yield client

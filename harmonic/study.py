@@ -1,0 +1,364 @@
+"""Design studies: any model parameter as an axis of the result, in one vectorised call.
+
+:func:`study` is :func:`harmonic.sweep` with parameter axes. Parameters are named
+as in :meth:`harmonic.Model.parameters`:
+
+- ``"<point>.mass"`` : body mass of a point [kg] (``"z3.mass"``),
+- ``"<element>.k"``, ``"<element>.c"`` : stiffness [N/m] and damping [N s/m] of an
+  element; the element id is ``"a-b"`` from its two ends (``"z2-z4.k"``,
+  ``"ground-z1.c"``) unless the model file names it,
+- ``"tool_mass"`` : the tool mass lumped on the drive point [kg],
+- ``"force"`` : the amplitude F0 of the sine force [N].
+
+How the values become dims (``vary={name: value}``):
+
+- a scalar replaces the parameter and adds no dim;
+- a 1-D array gets its own dim named after the parameter, with the values as
+  its coordinate;
+- an :class:`xarray.DataArray` keeps its dims: several DataArrays that share a
+  dim vary *together* (zipped, e.g. ``dims="case"``), different dims make an
+  outer grid. A DataArray with a ``variant`` dim gives per-variant values.
+
+The result has the variables of :func:`harmonic.sweep` (``inertia``, ``loss``,
+``elasticity``, ``total``, ``share``, ``displacement``, same names, long names
+and units) with dims ``(variant, *parameter_dims, frequency, point)``; each
+varied parameter is a coordinate named after it (``ds["z3.mass"]``).
+
+A variant that does not have a varied parameter (``"z4.mass"`` on the 3-point
+ISO model) gets NaN for all its values (its row would otherwise silently ignore
+the parameter); the names are listed in the global attribute
+``missing_parameters`` as ``"variant:parameter"``. A name that no variant knows is
+an error.
+
+Derivation: the per-variant kernel builds the batched parameter vectors
+``masses (..., n)``, ``k (..., e)``, ``c (..., e)``, ``tool_mass (...)``,
+``F0 (...)`` and applies :func:`harmonic.assemble.assemble` (eq. 3.1, 3.2),
+:func:`harmonic.solve.displacement` and :func:`harmonic.power.steady_powers`
+(eq. 4.2-4.7) or :func:`harmonic.window.window_powers` to the whole batch at once;
+:func:`harmonic.parallel.apply_kernel` runs it in memory or chunk by chunk on dask.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable, Mapping, Sequence
+
+import numpy as np
+import xarray as xr
+
+from .assemble import assemble, diagonals
+from .errors import HarmonicError
+from .model import Model
+from .parallel import apply_kernel, is_dask
+from .power import KINDS, steady_powers
+from .solve import displacement
+from .sweep import PAPER_FREQUENCIES, check_frequency, resolve_variants, sweep
+from .window import window_powers
+
+__all__ = ["study", "parameter_names", "check_parameter_values", "run_study", "RESERVED_DIMS"]
+
+#: Dims of the result that a parameter axis may not use.
+RESERVED_DIMS = ("frequency", "point", "quantity")
+
+#: Kernel output layout along the ``quantity`` core dim.
+_QUANTITIES = (*KINDS, "displacement_real", "displacement_imag")
+
+
+def parameter_names(model: Model) -> tuple[str, ...]:
+    """All parameter names of a model for :func:`study`: :meth:`Model.parameters` and ``"force"``.
+
+    Examples
+    --------
+    >>> from harmonic import load
+    >>> parameter_names(load("iso10068-z"))[:4]
+    ('z1.mass', 'z2.mass', 'z3.mass', 'ground-z1.k')
+    """
+    return (*model.parameters(), "force")
+
+
+def _rule(name: str) -> tuple[str, bool]:
+    """(description, strictly positive?) of the admissible values of a parameter."""
+    if name.endswith(".mass") or name == "force":
+        return "> 0", True
+    return ">= 0", False
+
+
+def check_parameter_values(name: str, values, *, field: str = "vary") -> None:
+    """Raise a one-line HarmonicError if ``values`` are not admissible for parameter ``name``.
+
+    Masses and the force must be > 0 and finite; k, c and the tool mass >= 0 and finite.
+
+    Examples
+    --------
+    >>> check_parameter_values("z1.mass", [1.0, -2.0])
+    Traceback (most recent call last):
+    ...
+    harmonic.errors.HarmonicError: vary['z1.mass'] must be > 0 and finite, got -2.0
+    """
+    arr = np.asarray(values)
+    if arr.dtype == object or not (np.issubdtype(arr.dtype, np.integer) or np.issubdtype(arr.dtype, np.floating)):
+        raise HarmonicError(f"{field}[{name!r}] must be real numbers, got dtype {arr.dtype}")
+    arr = arr.astype(float)
+    rule, positive = _rule(name)
+    ok = np.isfinite(arr) & ((arr > 0) if positive else (arr >= 0))
+    if not ok.all():
+        raise HarmonicError(f"{field}[{name!r}] must be {rule} and finite, got {float(arr[~ok].flat[0])!r}")
+
+
+def _axis(name: str, value) -> xr.DataArray:
+    """The values of one varied parameter as a DataArray (see the module docstring)."""
+    if isinstance(value, xr.DataArray):
+        da = value
+        if da.size == 0:
+            raise HarmonicError(f"vary[{name!r}] is empty")
+    else:
+        try:
+            arr = np.asarray(value, dtype=float)
+        except (TypeError, ValueError):
+            raise HarmonicError(f"vary[{name!r}] must be a number, an array or a DataArray, got {value!r}") from None
+        if arr.ndim == 0:
+            da = xr.DataArray(arr)
+        elif arr.ndim == 1 and arr.size:
+            da = xr.DataArray(arr, dims=name, coords={name: arr})
+        else:
+            raise HarmonicError(f"vary[{name!r}] must be 1-D (or a DataArray with named dims), got shape {arr.shape}")
+    for dim in da.dims:
+        if dim in RESERVED_DIMS:
+            raise HarmonicError(f"vary[{name!r}] uses the reserved dim {dim!r}; rename it")
+    check_parameter_values(name, da.compute().values if is_dask(da) else da.values)
+    return da.astype(float)
+
+
+def _kernel(*args, model: Model, names: tuple[str, ...], force: float, window: float | None):
+    """Powers and displacement of one model over a batch: (..., n, 5), see ``_QUANTITIES``.
+
+    ``args`` are the varied parameter values (in the order of ``names``), then the
+    frequency [Hz]; all broadcast against each other (leading batch axes).
+    """
+    *values, frequency = args
+    base = {**model.parameters(), "force": force}
+    given = dict(zip(names, (np.asarray(v, dtype=float) for v in values)))
+    pshape = np.broadcast_shapes(*(v.shape for v in given.values())) if given else ()
+
+    def column(keys):
+        return np.stack([np.broadcast_to(given.get(key, base[key]), pshape) for key in keys], axis=-1)
+
+    masses = column([f"{p.id}.mass" for p in model.points])
+    k = column([f"{e.name}.k" for e in model.elements])
+    c = column([f"{e.name}.c" for e in model.elements])
+    tool = np.broadcast_to(given.get("tool_mass", base["tool_mass"]), pshape)
+    f0 = np.broadcast_to(given.get("force", base["force"]), pshape)
+    m, C, K = assemble(masses, k, c, model.incidence(), drive=model.drive_index, tool_mass=tool)
+    onehot = np.zeros(model.n)
+    onehot[model.drive_index] = 1.0
+    fvec = f0[..., None] * onehot
+    omega = 2.0 * np.pi * np.asarray(frequency, dtype=float)
+    Z = displacement(m, C, K, omega, fvec)
+    if window is None:
+        Cd, Kd = diagonals(C, K)
+        p = steady_powers(Z, omega, m, Cd, Kd)
+    else:
+        p = window_powers(m, C, K, omega, fvec, window)
+    shape = Z.shape
+    return np.stack([*(np.broadcast_to(p[kind], shape) for kind in KINDS), Z.real, Z.imag], axis=-1)
+
+
+def run_study(models: Sequence[Model], values: Sequence[Mapping[str, xr.DataArray]], frequency: np.ndarray, *,
+              force: float, tool_mass: float, window: float | None, chunks=None,
+              missing: Mapping[str, xr.DataArray] | None = None, progress=None) -> xr.Dataset:
+    """The study Dataset for models with per-model parameter values (the engine of :func:`study`).
+
+    Parameters
+    ----------
+    models : sequence of Model
+        The variants (their tool mass already set).
+    values : sequence of mapping of str to DataArray
+        For each model, the varied parameters it has (names of :func:`parameter_names`).
+    frequency : ndarray, shape (F,)
+        Checked frequencies [Hz].
+    force, tool_mass, window : keyword-only
+        The base force [N], tool mass [kg] (for the attrs) and measure (None or T [s]).
+    chunks : keyword-only
+        See :func:`harmonic.parallel.apply_kernel`.
+    missing : mapping of str to DataArray, keyword-only
+        ``"variant:parameter"`` -> that parameter's values: the variant lacks it and
+        gets NaN along the parameter's dims.
+    progress : callable, keyword-only
+        Called with no argument after each variant is set up (a progress bar hook).
+
+    Returns
+    -------
+    xarray.Dataset
+        dims ``(variant, *parameter_dims, frequency, point)``; see the module docstring.
+    """
+    missing = dict(missing or {})
+    meta = sweep(list(models), frequency[:1], force=force, tool_mass=tool_mass, window=window)
+    nmax = meta.sizes["point"]
+    freq = xr.DataArray(frequency, dims="frequency")
+    outs = []
+    for model, vals in zip(models, values):
+        vid = model.id or model.name
+        names = tuple(vals)
+        out = apply_kernel(_kernel, [*vals.values(), freq], core_sizes={"point": model.n, "quantity": 5},
+                           kwargs={"model": model, "names": names, "force": force, "window": window},
+                           chunks=chunks)
+        out = out.drop_vars([c for c in out.coords if c not in out.dims], errors="ignore")
+        out = out.assign_coords(point=np.arange(1, model.n + 1)).reindex(point=np.arange(1, nmax + 1))
+        for key, da in missing.items():
+            if key.split(":", 1)[0] == vid:
+                out = out.where(xr.zeros_like(da.drop_vars(list(da.coords)), dtype=bool))
+        outs.append(out)
+        if progress is not None:
+            progress()
+    outs = list(xr.broadcast(*outs))
+    pdims = list(dict.fromkeys(d for o in outs for d in o.dims if d not in ("frequency", "point", "quantity")))
+    q = xr.concat(outs, dim="variant", coords="minimal", compat="override", join="exact")
+    q = q.transpose("variant", *pdims, "frequency", "point", "quantity")
+    q = q.assign_coords(quantity=list(_QUANTITIES))
+    per = {kind: q.sel(quantity=kind, drop=True) for kind in KINDS}
+    per_point = per["inertia"] + per["loss"] + per["elasticity"]
+    total = per_point.sum("point", min_count=1)
+    data = {kind: per[kind].assign_attrs(meta[kind].attrs) for kind in KINDS}
+    data["total"] = total.assign_attrs(meta["total"].attrs)
+    data["share"] = (100.0 * per_point / total).assign_attrs(meta["share"].attrs)
+    data["displacement"] = (q.sel(quantity="displacement_real", drop=True)
+                            + 1j * q.sel(quantity="displacement_imag", drop=True)).assign_attrs(
+        meta["displacement"].attrs)
+    ds = xr.Dataset(data)
+    ds = ds.assign_coords({name: meta[name] for name in ("variant", "point", "point_name", "point_id", "segment",
+                                                         "model_name", "drive_point")})
+    ds = ds.assign_coords(frequency=("frequency", frequency, meta.frequency.attrs))
+    ds.attrs = dict(meta.attrs)
+    ds.attrs["missing_parameters"] = ", ".join(missing)
+    return ds
+
+
+def _resolve(variants, tool_mass: float) -> list[Model]:
+    return resolve_variants(variants, tool_mass=tool_mass)
+
+
+def _scalar(value, name: str) -> float:
+    try:
+        x = float(value)
+    except (TypeError, ValueError):
+        raise HarmonicError(f"{name} must be a number, got {value!r}") from None
+    check_parameter_values(name, x, field="study")
+    return x
+
+
+def study(variants="all", frequency: Iterable[float] | float = PAPER_FREQUENCIES, *,
+          vary: Mapping[str, object] | None = None, window: float | None = None, force: float = 200.0,
+          tool_mass: float = 6.0, chunks=None) -> xr.Dataset:
+    """RMS powers over frequency, variants and any number of parameter axes, in one call.
+
+    Parameters
+    ----------
+    variants : "all", str, path, Model or list of them
+        As in :func:`harmonic.sweep` (``"all"``: the paper's five systems).
+    frequency : float or sequence of float
+        Excitation frequencies [Hz], each > 0.
+    vary : mapping of str to scalar, 1-D array or xarray.DataArray, keyword-only
+        Parameter values by name (``"z3.mass"``, ``"z2-z4.k"``, ``"ground-z1.c"``,
+        ``"tool_mass"``, ``"force"``); see the module docstring for how values
+        become dims. Masses and the force must be > 0, k, c and the tool mass >= 0,
+        all finite.
+    window : float or None, keyword-only
+        None: steady state; T [s]: RMS over [0, T] from rest (the paper: 300 s).
+    force : float, keyword-only
+        F0 [N] where ``"force"`` is not varied.
+    tool_mass : float, keyword-only
+        Tool mass [kg] where ``"tool_mass"`` is not varied.
+    chunks : None, int, "auto" or mapping {dim: size}, keyword-only
+        Run chunk by chunk on dask (also automatic when a value is dask-backed);
+        the result is then lazy: call ``.compute()`` (on a ``distributed.Client``
+        to use a cluster). Needs the ``dask`` extra.
+
+    Returns
+    -------
+    xarray.Dataset
+        Variables of :func:`harmonic.sweep` with dims
+        ``(variant, *parameter_dims, frequency, point)`` (``total``: no ``point``);
+        coordinates: those of the sweep and one per varied parameter; attrs of the
+        sweep plus ``varied_parameters`` and ``missing_parameters``.
+
+    Raises
+    ------
+    HarmonicError
+        Unknown parameter name, inadmissible value, reserved dim name (one line).
+
+    Examples
+    --------
+    Total power at 16 Hz for three tool masses, steady state:
+
+    >>> ds = study("iso10068-z", [16.0], vary={"tool_mass": [2.0, 6.0, 12.0]})
+    >>> ds.total.dims
+    ('variant', 'tool_mass', 'frequency')
+    >>> ds.total.sel(variant="iso10068-z", frequency=16.0).values.round(1)
+    array([441.2, 112.9,  38.7])
+
+    Two stiffnesses varied together along one dim (zip) against a grid of forces:
+
+    >>> import xarray as xr
+    >>> case = {"z2-z4.k": xr.DataArray([3e4, 4e4], dims="case"),
+    ...         "z3-z4.k": xr.DataArray([5e4, 6e4], dims="case"), "force": [100.0, 200.0]}
+    >>> study("dong2007-v2", [30.0], vary=case).total.shape
+    (1, 2, 2, 1)
+    """
+    f = check_frequency(frequency)
+    force = _scalar(force, "force")
+    tool_mass = _scalar(tool_mass, "tool_mass")
+    if window is not None:
+        try:
+            window = float(window)
+        except (TypeError, ValueError):
+            raise HarmonicError(f"window must be a number of seconds, got {window!r}") from None
+        if not (math.isfinite(window) and window > 0):
+            raise HarmonicError(f"window must be > 0 and finite, got {window!r}")
+    models = _resolve(variants, tool_mass)
+    vary = dict(vary or {})
+    if not isinstance(vary, dict) or not all(isinstance(k, str) for k in vary):
+        raise HarmonicError(f"vary must map parameter names to values, got {vary!r}")
+    known = {name for model in models for name in parameter_names(model)}
+    for name in vary:
+        if name not in known:
+            raise HarmonicError(f"vary: unknown parameter {name!r}; known: "
+                                f"{', '.join(sorted(known))}")
+    axes = {name: _axis(name, value) for name, value in vary.items()}
+    per_model, missing = [], {}
+    for model in models:
+        vid = model.id or model.name
+        own = set(parameter_names(model))
+        vals = {}
+        for name, da in axes.items():
+            if "variant" in da.dims:
+                if "variant" not in da.coords or vid not in da["variant"].values:
+                    raise HarmonicError(f"vary[{name!r}] has a variant dim without the variant {vid!r}")
+                da = da.sel(variant=vid, drop=True)
+            if name in own:
+                vals[name] = da
+            else:
+                missing[f"{vid}:{name}"] = da
+        per_model.append(vals)
+    ds = run_study(models, per_model, f, force=force, tool_mass=tool_mass, window=window, chunks=chunks,
+                   missing=missing)
+    coords = {}
+    for name, da in axes.items():
+        if "variant" in da.dims:
+            da = da.sel(variant=ds.variant.values)
+        coords[name] = da.variable.copy(deep=False)
+        coords[name].attrs = {"long_name": f"Parameter {name}", "units": _units(name)}
+        coords.update({c: da.coords[c] for c in da.coords if c != name and c not in ds.coords})
+    ds = ds.assign_coords(coords)
+    ds.attrs["varied_parameters"] = ", ".join(axes)
+    return ds
+
+
+def _units(name: str) -> str:
+    """SI unit of a parameter by its name."""
+    if name.endswith(".mass") or name == "tool_mass":
+        return "kg"
+    if name.endswith(".k"):
+        return "N/m"
+    if name.endswith(".c"):
+        return "N s/m"
+    return "N"
