@@ -34,7 +34,7 @@ import xarray as xr
 
 from .errors import HarmonicError
 
-__all__ = ["write", "read", "open_sweep", "encode", "decode", "SUFFIXES", "COMPLEX_DIM"]
+__all__ = ["write", "read", "open_sweep", "encode", "decode", "check_target", "SUFFIXES", "COMPLEX_DIM"]
 
 #: Suffixes :func:`write` understands.
 SUFFIXES = (".nc", ".csv")
@@ -53,6 +53,30 @@ def _suffix(path: Path) -> str:
         raise HarmonicError(f"out: unknown file suffix {path.suffix or '(none)'!r} in {str(path)!r} "
                             f"(use {' or '.join(SUFFIXES)})")
     return suffix
+
+
+def check_target(path: str | os.PathLike) -> Path:
+    """Check before any work that ``path`` can be written: a known suffix, an existing directory.
+
+    Raises :class:`HarmonicError` naming the path; returns it as a Path.
+
+    Examples
+    --------
+    >>> check_target("results/out.xlsx")
+    Traceback (most recent call last):
+    ...
+    harmonic.errors.HarmonicError: out: unknown file suffix '.xlsx' in 'results/out.xlsx' (use .nc or .csv)
+    """
+    path = Path(path)
+    _suffix(path)
+    directory = path.parent if str(path.parent) else Path(".")
+    if path.is_dir():
+        raise HarmonicError(f"out: {str(path)!r} is a directory, give a file name ending in {path.suffix}")
+    if not directory.is_dir():
+        raise HarmonicError(f"out: cannot write {str(path)!r}: directory {str(directory)!r} does not exist")
+    if not os.access(directory, os.W_OK):
+        raise HarmonicError(f"out: cannot write {str(path)!r}: directory {str(directory)!r} is not writable")
+    return path
 
 
 def encode(ds: xr.Dataset) -> xr.Dataset:

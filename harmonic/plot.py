@@ -11,6 +11,7 @@ axes labelled in units. When no display is available the ``Agg`` backend is used
 - :func:`plot_increase`: ``IP - 100 %`` (eq. 4.1, the paper's Fig. 3) per kind.
 - :func:`plot_ig`: ``IG - 100 %`` (eq. 4.8, Fig. 4) per variant.
 - :func:`plot_segment_shares`: the segment shares at one frequency (Fig. 5).
+- :func:`figures_of_sweep`: all the figures of a sweep as PNG files (``harmonic plot``).
 - :func:`mark_iso_range`: shade the frequencies outside the ISO 10068 validity range 10-500 Hz.
 
 Dense sweeps (more than :data:`DENSE` frequencies) get the ISO range marked
@@ -28,7 +29,7 @@ import xarray as xr
 from .errors import HarmonicError
 
 __all__ = ["plot_spectrum", "plot_total", "plot_shares", "plot_increase", "plot_ig", "plot_segment_shares",
-           "mark_iso_range", "pyplot", "ISO_RANGE", "DENSE"]
+           "mark_iso_range", "figures_of_sweep", "pyplot", "ISO_RANGE", "DENSE"]
 
 #: Frequency range [Hz] in which ISO 10068 defines the hand-arm impedance.
 ISO_RANGE = (10.0, 500.0)
@@ -334,3 +335,55 @@ def plot_segment_shares(c: xr.Dataset, frequency: float, *, ax=None, paper: dict
     ax.set_ylim(0, 105)
     ax.set_title(f"Share of the total power per body segment at {float(frequency):g} Hz ({_measure(c)})")
     return ax
+
+
+def _grid(ds: xr.Dataset, draw, path, *, title: str):
+    """One subplot per variant, ``draw(ds, variant, ax)`` on each; saved to ``path``."""
+    plt = pyplot()
+    variants = [str(v) for v in ds.variant.values]
+    cols = 1 if len(variants) == 1 else 2
+    rows = -(-len(variants) // cols)
+    fig, axes = plt.subplots(rows, cols, figsize=(7 * cols, 4.2 * rows), squeeze=False)
+    for ax, v in zip(axes.ravel(), variants):
+        draw(ds, v, ax)
+    for ax in axes.ravel()[len(variants):]:
+        ax.set_visible(False)
+    fig.suptitle(title)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def figures_of_sweep(ds: xr.Dataset, out) -> list:
+    """Write the figures of a sweep to the directory ``out``; return their paths.
+
+    ``total.png`` (total power per variant), ``inertia.png``, ``loss.png``,
+    ``elasticity.png`` (the power of that kind at each point, one panel per
+    variant) and ``shares.png`` (the share of each point vs frequency, one panel
+    per variant).
+
+    Examples
+    --------
+    >>> import harmonic, numpy as np, tempfile
+    >>> paths = figures_of_sweep(harmonic.sweep("iso10068-z", np.geomspace(1, 1000, 30)), tempfile.mkdtemp())
+    >>> [p.name for p in paths]
+    ['total.png', 'inertia.png', 'loss.png', 'elasticity.png', 'shares.png']
+    """
+    from pathlib import Path
+
+    plt = pyplot()
+    out = Path(out)
+    paths = []
+    fig, ax = plt.subplots(figsize=(8, 5))
+    plot_total(ds, ax=ax)
+    fig.tight_layout()
+    fig.savefig(out / "total.png", dpi=110)
+    plt.close(fig)
+    paths.append(out / "total.png")
+    for kind in ("inertia", "loss", "elasticity"):
+        paths.append(_grid(ds, lambda d, v, a, kind=kind: plot_spectrum(d, kind, variant=v, ax=a),
+                           out / f"{kind}.png", title=f"RMS power of {kind} at each point ({_measure(ds)})"))
+    paths.append(_grid(ds, lambda d, v, a: plot_shares(d, v, ax=a), out / "shares.png",
+                       title=f"Share of each point in the total power, eq. 4.9 ({_measure(ds)})"))
+    return paths
