@@ -39,7 +39,7 @@ import xarray as xr
 from .catalog import REFERENCE
 from .errors import HarmonicError
 from .model import SEGMENTS, Model
-from .study import _resolve, _scalar, check_parameter_values, run_study
+from .study import _resolve, _scalar, check_parameter_values, order_parameters, run_study
 from .sweep import PAPER_FREQUENCIES, check_frequency
 
 __all__ = ["DISTRIBUTIONS", "body_parameters", "draw_factors", "montecarlo", "montecarlo_summary"]
@@ -248,7 +248,7 @@ def montecarlo(variants="all", frequency: Iterable[float] | float = PAPER_FREQUE
         factors.append(dict(zip(names, x.T)))
         order.extend(names)
     ds = run_study(models, per_model, f, force=force, tool_mass=tool_mass, window=window, chunks=chunks)
-    pnames = list(dict.fromkeys(order))
+    pnames = order_parameters(order)
     fac = np.full((len(models), samples, len(pnames)), np.nan)
     for v, d in enumerate(factors):
         for name, x in d.items():

@@ -51,6 +51,7 @@ from .errors import HarmonicError
 from .model import Model
 from .power import KINDS, steady_powers
 from .solve import displacement, dynamic_stiffness
+from .study import order_parameters
 from .sweep import PAPER_FREQUENCIES, check_frequency, model_arrays, resolve_variants
 
 __all__ = ["sensitivity", "model_sensitivity"]
@@ -138,14 +139,6 @@ def model_sensitivity(model: Model, frequency, *, force: float = 200.0):
     return names, np.array([params[k] for k in names]), power, dpower
 
 
-def _order(names: Iterable[str]) -> list[str]:
-    """Masses, then stiffnesses, then dampings, then the tool mass (first appearance within each)."""
-    names = list(dict.fromkeys(names))
-    rank = [lambda s: s.endswith(".mass"), lambda s: s.endswith(".k"), lambda s: s.endswith(".c"),
-            lambda s: s == "tool_mass"]
-    return [s for test in rank for s in names if test(s)]
-
-
 def sensitivity(variants="all", frequency: Iterable[float] | float = PAPER_FREQUENCIES, *,
                 force: float = 200.0, tool_mass: float = 6.0, window: float | None = None) -> xr.Dataset:
     """Normalised sensitivities ``d ln P / d ln p`` of the steady RMS powers to every parameter.
@@ -191,7 +184,7 @@ def sensitivity(variants="all", frequency: Iterable[float] | float = PAPER_FREQU
     models = resolve_variants(variants, tool_mass=tool_mass)
     nmax = max(mod.n for mod in models)
     results = [model_sensitivity(mod, f, force=force) for mod in models]
-    names = _order(name for r in results for name in r[0])
+    names = order_parameters(name for r in results for name in r[0])
     V, Np, F = len(models), len(names), f.size
     out = {k: np.full((V, Np, F, nmax), np.nan) for k in (*KINDS, "point_total")}
     total = np.full((V, Np, F), np.nan)

@@ -55,7 +55,7 @@ from .solve import displacement
 from .sweep import PAPER_FREQUENCIES, check_frequency, resolve_variants, sweep
 from .window import window_powers
 
-__all__ = ["study", "parameter_names", "check_parameter_values", "run_study", "RESERVED_DIMS"]
+__all__ = ["study", "parameter_names", "order_parameters", "check_parameter_values", "run_study", "RESERVED_DIMS"]
 
 #: Dims of the result that a parameter axis may not use.
 RESERVED_DIMS = ("frequency", "point", "quantity")
@@ -74,6 +74,22 @@ def parameter_names(model: Model) -> tuple[str, ...]:
     ('z1.mass', 'z2.mass', 'z3.mass', 'ground-z1.k')
     """
     return (*model.parameters(), "force")
+
+
+def order_parameters(names: Iterable[str]) -> list[str]:
+    """Names in a canonical order: masses, stiffnesses, dampings, ``tool_mass``, ``force``.
+
+    Within each group the first appearance is kept; duplicates are dropped.
+
+    Examples
+    --------
+    >>> order_parameters(["z1-z2.c", "tool_mass", "z1-z2.k", "z2.mass", "z1.mass", "z2.mass"])
+    ['z2.mass', 'z1.mass', 'z1-z2.k', 'z1-z2.c', 'tool_mass']
+    """
+    names = list(dict.fromkeys(names))
+    groups = (lambda s: s.endswith(".mass"), lambda s: s.endswith(".k"), lambda s: s.endswith(".c"),
+              lambda s: s == "tool_mass", lambda s: s == "force")
+    return [s for test in groups for s in names if test(s)]
 
 
 def _rule(name: str) -> tuple[str, bool]:
