@@ -7,14 +7,17 @@ response is ``z(t) = Im(Z e^{iwt})`` with
 
 where ``f`` is the real force-amplitude vector (F0 on the drive point, 0 elsewhere).
 The dynamic stiffness matrix is complex symmetric; it is solved for every batch
-element at once, in chunks of bounded memory.
+element at once, in chunks of bounded memory, by the elementwise elimination of
+:mod:`harmonic.fastsolve` (reference: batched ``np.linalg.solve``).
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["dynamic_stiffness", "displacement"]
+from .fastsolve import as_batch, solve_symmetric
+
+__all__ = ["dynamic_stiffness", "displacement", "reference_displacement"]
 
 #: Batch elements handled per chunk (bounded memory for dense sweeps).
 CHUNK = 1 << 15
@@ -46,6 +49,12 @@ def dynamic_stiffness(m, C, K, omega):
 def displacement(m, C, K, omega, force):
     """Complex displacement amplitudes ``Z`` with ``z(t) = Im(Z e^{iwt})``.
 
+    Solves ``(K - w^2 M + i w C) Z = f`` (eq. 3.1, 3.2) for every batch element.
+    Symmetric ``C`` and ``K`` (always, for assembled models) go through the
+    elementwise symmetric elimination of :mod:`harmonic.fastsolve` (chunked,
+    guarded by partial pivoting where a multiplier grows); anything else through
+    :func:`reference_displacement`.
+
     Parameters
     ----------
     m : array_like, shape (..., n)
@@ -60,6 +69,7 @@ def displacement(m, C, K, omega, force):
     Returns
     -------
     Z : ndarray, shape (..., n), complex [m]
+        The leading axes are the broadcast of those of the inputs.
 
     Examples
     --------
@@ -69,13 +79,30 @@ def displacement(m, C, K, omega, force):
     >>> np.allclose(Z[0, 0], 10.0 / (50.0 - 16.0 * 2.0 + 12.0j))
     True
     """
-    m = np.asarray(m, dtype=float)
-    C = np.asarray(C, dtype=float)
-    K = np.asarray(K, dtype=float)
-    omega = np.asarray(omega, dtype=float)
-    force = np.asarray(force, dtype=float)
+    m, C, K, omega, force = (np.asarray(x, dtype=float) for x in (m, C, K, omega, force))
+    if _symmetric(C) and _symmetric(K):
+        return solve_symmetric(m, C, K, omega, force)
+    return reference_displacement(m, C, K, omega, force)
+
+
+def _symmetric(A: np.ndarray) -> bool:
+    return A.ndim >= 2 and A.shape[-1] == A.shape[-2] and np.array_equal(A, np.swapaxes(A, -1, -2))
+
+
+def reference_displacement(m, C, K, omega, force):
+    """The same solution by batched ``np.linalg.solve`` (LAPACK LU with partial pivoting), chunked.
+
+    The reference for :func:`displacement` (tests, benchmark) and its path for
+    non-symmetric input. Shapes as in :func:`displacement`.
+
+    Examples
+    --------
+    >>> Z = reference_displacement([2.0], [[[3.0]]], [[[50.0]]], np.array([4.0]), [10.0])
+    >>> np.allclose(Z[0, 0], 10.0 / (50.0 - 16.0 * 2.0 + 12.0j))
+    True
+    """
+    m, C, K, omega, force, shape = as_batch(m, C, K, omega, force)
     n = m.shape[-1]
-    shape = np.broadcast_shapes(m.shape[:-1], C.shape[:-2], K.shape[:-2], omega.shape, force.shape[:-1])
     m, omega, force = (np.broadcast_to(m, shape + (n,)), np.broadcast_to(omega, shape),
                        np.broadcast_to(force, shape + (n,)))
     C, K = np.broadcast_to(C, shape + (n, n)), np.broadcast_to(K, shape + (n, n))

@@ -18,11 +18,11 @@ import numpy as np
 import xarray as xr
 
 from ._version import __version__
-from .assemble import assemble, diagonals
+from .assemble import assemble
 from .catalog import PAPER, load
 from .errors import HarmonicError
 from .model import Model
-from .power import KINDS, steady_powers
+from .power import KINDS, steady_response
 from .solve import displacement
 from .window import window_powers
 
@@ -96,15 +96,13 @@ def model_arrays(model: Model):
 def _powers(model: Model, f: np.ndarray, force: float, window: float | None):
     """Displacement (F, n) and the three RMS powers (F, n) of one model."""
     m, C, K = model_arrays(model)
-    Cd, Kd = diagonals(C, K)
     fvec = np.zeros(model.n)
     fvec[model.drive_index] = force
     omega = 2.0 * np.pi * f
-    Z = displacement(m, C, K, omega, fvec)
     if window is None:
-        p = steady_powers(Z, omega, m, Cd, Kd)
-    else:
-        p = window_powers(m, C, K, omega, fvec, window)
+        return steady_response(m, C, K, omega, fvec)   # solve and powers in one chunked pass
+    Z = displacement(m, C, K, omega, fvec)
+    p = window_powers(m, C, K, omega, fvec, window)
     return Z, p
 
 
