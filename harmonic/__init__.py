@@ -18,9 +18,13 @@ from .errors import HarmonicError, ModelError
 from .model import Element, Model, Point
 from .sweep import PAPER_FREQUENCIES, sweep
 from .compare import compare, resonances  # noqa: E402  (after sweep: compare uses it)
+from .study import study
+from .montecarlo import montecarlo, montecarlo_summary
+from .sensitivity import sensitivity
 
 __all__ = [
     "__version__", "PAPER", "REFERENCE", "PAPER_FREQUENCIES",
     "load", "names", "sweep", "compare", "resonances",
     "HarmonicError", "ModelError", "Element", "Model", "Point",
+    "study", "montecarlo", "montecarlo_summary", "sensitivity",
 ]

@@ -1,0 +1,55 @@
+"""The same study chunk by chunk on dask, and on a real dask.distributed LocalCluster (processes)."""
+
+import numpy as np
+import pytest
+import xarray as xr
+
+from harmonic import HarmonicError
+from harmonic.montecarlo import montecarlo
+from harmonic.study import study
+
+pytest.importorskip("dask.array")
+
+F = np.geomspace(5.0, 500.0, 12)
+VARY = {"tool_mass": np.linspace(1.0, 12.0, 6), "z2.mass": xr.DataArray([0.6, 0.85, 1.1], dims="case")}
+
+
+def _assert_same(lazy, eager):
+    assert any(hasattr(lazy[v].data, "dask") for v in lazy.data_vars)
+    xr.testing.assert_identical(lazy.compute(), eager)
+
+
+def test_chunks_threaded_scheduler_equals_in_memory():
+    eager = study("all", F, vary=VARY)
+    _assert_same(study("all", F, vary=VARY, chunks={"tool_mass": 2, "frequency": 5}), eager)
+    _assert_same(study("all", F, vary=VARY, chunks=4), eager)
+
+
+def test_dask_backed_input_runs_lazily():
+    import dask.array as da
+
+    tm = xr.DataArray(da.from_array(np.linspace(1.0, 12.0, 6), chunks=2), dims="tool_mass")
+    lazy = study("dong2007-v2", F, vary={"tool_mass": tm})
+    eager = study("dong2007-v2", F, vary={"tool_mass": xr.DataArray(np.linspace(1.0, 12.0, 6), dims="tool_mass")})
+    _assert_same(lazy, eager)
+
+
+def test_bad_chunks():
+    with pytest.raises(HarmonicError, match="chunks: unknown dim 'samples'"):
+        study("iso10068-z", F, chunks={"samples": 2})
+    with pytest.raises(HarmonicError, match="chunks: size for 'frequency' must be a positive int"):
+        study("iso10068-z", F, chunks={"frequency": 0})
+
+
+def test_local_cluster_processes_equals_in_memory():
+    distributed = pytest.importorskip("distributed")
+    eager_grid = study("all", F, vary=VARY, window=300.0)
+    eager_mc = montecarlo("all", [16.0, 30.0, 60.0, 90.0], samples=64, seed=5)
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                  dashboard_address=None) as cluster, distributed.Client(cluster) as client:
+        grid = study("all", F, vary=VARY, window=300.0, chunks={"tool_mass": 2, "frequency": 6})
+        mc = montecarlo("all", [16.0, 30.0, 60.0, 90.0], samples=64, seed=5, chunks={"sample": 16})
+        grid_c, mc_c = client.compute([grid, mc], sync=True)
+        assert len(client.scheduler_info()["workers"]) == 2
+    xr.testing.assert_identical(grid_c, eager_grid)
+    xr.testing.assert_identical(mc_c, eager_mc)
