@@ -156,7 +156,7 @@ def montecarlo(variants="all", frequency: Iterable[float] | float = PAPER_FREQUE
                spread: float | Mapping[str, float] = 0.15, seed: int | None = None,
                distribution: str = "lognormal", correlation=None, parameters: Sequence[str] | None = None,
                window: float | None = None, force: float = 200.0, tool_mass: float = 6.0,
-               chunks=None) -> xr.Dataset:
+               chunks=None, progress=None) -> xr.Dataset:
     """RMS powers over a random sample of body parameters, in one vectorised call.
 
     Parameters
@@ -182,7 +182,7 @@ def montecarlo(variants="all", frequency: Iterable[float] | float = PAPER_FREQUE
         Names to draw (see :mod:`harmonic.study`); default all body masses, k and c
         of each variant (:func:`body_parameters`). A name a variant lacks is skipped
         for that variant; a name no variant has is an error.
-    window, force, tool_mass, chunks : keyword-only
+    window, force, tool_mass, chunks, progress : keyword-only
         As in :func:`harmonic.study.study`.
 
     Returns
@@ -247,7 +247,8 @@ def montecarlo(variants="all", frequency: Iterable[float] | float = PAPER_FREQUE
         per_model.append(vals)
         factors.append(dict(zip(names, x.T)))
         order.extend(names)
-    ds = run_study(models, per_model, f, force=force, tool_mass=tool_mass, window=window, chunks=chunks)
+    ds = run_study(models, per_model, f, force=force, tool_mass=tool_mass, window=window, chunks=chunks,
+                   progress=progress)
     pnames = order_parameters(order)
     fac = np.full((len(models), samples, len(pnames)), np.nan)
     for v, d in enumerate(factors):

@@ -264,7 +264,7 @@ def _scalar(value, name: str) -> float:
 
 def study(variants="all", frequency: Iterable[float] | float = PAPER_FREQUENCIES, *,
           vary: Mapping[str, object] | None = None, window: float | None = None, force: float = 200.0,
-          tool_mass: float = 6.0, chunks=None) -> xr.Dataset:
+          tool_mass: float = 6.0, chunks=None, progress=None) -> xr.Dataset:
     """RMS powers over frequency, variants and any number of parameter axes, in one call.
 
     Parameters
@@ -288,6 +288,8 @@ def study(variants="all", frequency: Iterable[float] | float = PAPER_FREQUENCIES
         Run chunk by chunk on dask (also automatic when a value is dask-backed);
         the result is then lazy: call ``.compute()`` (on a ``distributed.Client``
         to use a cluster). Needs the ``dask`` extra.
+    progress : callable, keyword-only
+        Called with no argument after each variant (a progress-bar hook).
 
     Returns
     -------
@@ -356,7 +358,7 @@ def study(variants="all", frequency: Iterable[float] | float = PAPER_FREQUENCIES
                 missing[f"{vid}:{name}"] = da
         per_model.append(vals)
     ds = run_study(models, per_model, f, force=force, tool_mass=tool_mass, window=window, chunks=chunks,
-                   missing=missing)
+                   missing=missing, progress=progress)
     coords = {}
     for name, da in axes.items():
         if "variant" in da.dims:

@@ -53,3 +53,17 @@ def test_local_cluster_processes_equals_in_memory():
         assert len(client.scheduler_info()["workers"]) == 2
     xr.testing.assert_identical(grid_c, eager_grid)
     xr.testing.assert_identical(mc_c, eager_mc)
+
+
+def test_cli_on_local_cluster_equals_in_memory(tmp_path):
+    pytest.importorskip("distributed")
+    from harmonic import io
+    from harmonic.studycli import main
+
+    out = tmp_path / "mc.nc"
+    assert main(["--variants", "iso10068-z,dong2007-v2", "--monte-carlo", "30", "--seed", "4", "--workers", "2",
+                 "--chunk", "8", "--out", str(out), "--quiet"]) == 0
+    ref = montecarlo("iso10068-z,dong2007-v2", [16.0, 30.0, 60.0, 90.0], samples=30, seed=4)
+    back = io.read(out)
+    for var in ("inertia", "loss", "elasticity", "total", "share", "displacement", "factor"):
+        np.testing.assert_array_equal(back[var].values, ref[var].values)

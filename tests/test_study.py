@@ -1,6 +1,7 @@
 """Parameter axes: harmonic.study equals a plain loop of harmonic.sweep over Model.with_parameters."""
 
 import itertools
+import re
 
 import numpy as np
 import pytest
@@ -139,3 +140,68 @@ def test_other_input_errors(kwargs, message):
     args = {"variants": "iso10068-z", "frequency": [16.0], **kwargs}
     with pytest.raises(HarmonicError, match=message.replace("[", r"\[").replace("]", r"\]")):
         study(args.pop("variants"), args.pop("frequency"), **args)
+
+
+# ----------------------------------------------------------------------------- the CLI
+
+def test_cli_grid_writes_netcdf_equal_to_study(tmp_path, capsys):
+    from harmonic import io
+    from harmonic.studycli import main
+
+    out = tmp_path / "grid.nc"
+    assert main(["--variants", "iso10068-z,dong2007-v2", "--fmin", "10", "--fmax", "100", "--points", "5",
+                 "--log", "--vary", "tool_mass=1:12:4", "--vary", "z2-z3.c=20,30", "--out", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert "dims: variant=2, tool_mass=4, z2-z3.c=2, frequency=5, point=4" in text
+    back = io.read(out)
+    ref = study("iso10068-z,dong2007-v2", np.geomspace(10, 100, 5),
+                vary={"tool_mass": np.linspace(1, 12, 4), "z2-z3.c": [20.0, 30.0]})
+    for var in VARS:
+        np.testing.assert_array_equal(back[var].values, ref[var].values)
+    assert xr.open_dataset(out).displacement.dims[-1] == "complex"
+
+
+def test_cli_montecarlo_equals_api(tmp_path, capsys):
+    from harmonic import io
+    from harmonic.montecarlo import montecarlo
+    from harmonic.studycli import main
+
+    out = tmp_path / "mc.nc"
+    assert main(["--monte-carlo", "40", "--cv", "0.1", "--seed", "9", "--out", str(out), "--quiet"]) == 0
+    assert capsys.readouterr().out == ""
+    ref = montecarlo("all", harmonic.PAPER_FREQUENCIES, samples=40, spread=0.1, seed=9)
+    np.testing.assert_array_equal(io.read(out).total.values, ref.total.values)
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["--vary", "tool_mass=1:2"], "give NAME=START:STOP:COUNT"),
+    (["--vary", "tool_mass=1:2:0"], "COUNT must be >= 1"),
+    (["--vary", "z9.k=1,2"], "unknown parameter 'z9.k'"),
+    (["--vary", "tool_mass=1,2", "--monte-carlo", "5"], "cannot be combined"),
+    (["--frequencies", "16", "--fmin", "5"], "not both"),
+    (["--fmin", "100", "--fmax", "10"], "need 0 < fmin <= fmax"),
+    (["--out", "study.csv"], "unknown file suffix '.csv'"),
+    (["--out", "/no/such/dir/x.nc"], "does not exist"),
+    (["--monte-carlo", "0"], "samples must be a positive integer"),
+    (["--workers", "1", "--scheduler", "tcp://x:1"], "not both"),
+])
+def test_cli_errors(argv, message):
+    from harmonic.studycli import main
+
+    with pytest.raises(HarmonicError, match=re.escape(message)):
+        main(argv + ["--quiet"])
+
+
+def test_cli_help_and_standalone_exit_code():
+    import subprocess
+    import sys
+
+    from harmonic.studycli import build_parser
+
+    text = build_parser().format_help()
+    assert text.startswith("usage: harmonic study") and "--vary tool_mass=1:12:12" in text
+    r = subprocess.run([sys.executable, "-m", "harmonic.studycli", "--vary", "bad", "--quiet"],
+                       capture_output=True, text=True)
+    assert r.returncode == 2
+    assert r.stderr.strip().splitlines() == ["harmonic study: error: --vary 'bad': give NAME=START:STOP:COUNT "
+                                             "or NAME=V1,V2,..."]

@@ -1,0 +1,292 @@
+"""``harmonic study``: parameter grids and Monte Carlo studies from the command line.
+
+:func:`main` parses the arguments, runs :func:`harmonic.study.study` (``--vary``)
+or :func:`harmonic.montecarlo.montecarlo` (``--monte-carlo``), in memory or on
+dask (``--workers`` starts a ``LocalCluster``, ``--scheduler`` joins a running
+one), shows a tqdm progress bar, prints a short summary and writes the Dataset:
+
+- ``.nc``: NetCDF-4 (h5netcdf) through :func:`harmonic.io.write`: the complex
+  ``displacement`` is stored with a trailing ``complex = [real, imag]`` dim
+  (attribute ``complex_encoding = "real_imag"``); :func:`harmonic.io.read` turns
+  it back into the complex variable;
+- ``.zarr``: a Zarr store with the same encoding, when ``zarr`` is installed.
+
+User errors raise :class:`harmonic.HarmonicError` (the top-level ``harmonic`` CLI
+maps it to exit status 2); ``python -m harmonic.studycli`` does the same itself.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from .errors import HarmonicError
+
+__all__ = ["main", "parse_vary", "build_parser"]
+
+_EXAMPLES = """\
+examples:
+  harmonic study --variants all --frequencies 16 30 60 90 --vary tool_mass=1:12:12 --window 300 --out tool.nc
+  harmonic study --variants dong2007-v2 --fmin 5 --fmax 500 --points 200 --log \\
+      --vary z2-z4.k=2e4:6e4:9 --vary tool_mass=2,6,10 --out grid.nc
+  harmonic study --variants all --monte-carlo 2000 --cv 0.15 --seed 2015 --window 300 --out mc.nc
+  harmonic study --variants dong2007-v2 --points 1000 --fmax 1000 --monte-carlo 100000 --workers 2 --out big.nc
+
+parameters are named as in the model files: <point>.mass (z3.mass), <element>.k and
+<element>.c with element ids a-b (z2-z4.k, ground-z1.c), tool_mass, force.
+NAME=START:STOP:COUNT is a linear range (COUNT values, both ends included);
+NAME=V1,V2,... a list. Several --vary make an outer grid.
+"""
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argparse parser of ``harmonic study`` (prog ``"harmonic study"``)."""
+    p = argparse.ArgumentParser(
+        prog="harmonic study", formatter_class=argparse.RawDescriptionHelpFormatter,
+        description="Design studies: RMS power over parameter grids or Monte Carlo samples of body parameters.",
+        epilog=_EXAMPLES)
+    p.add_argument("--variants", default="all",
+                   help="'all' (the paper's five systems), or comma-separated catalog names / model files")
+    g = p.add_argument_group("frequencies (default: the paper's 16 30 60 90 Hz)")
+    g.add_argument("--frequencies", type=float, nargs="+", metavar="HZ", help="explicit frequencies [Hz]")
+    g.add_argument("--fmin", type=float, help="lowest frequency [Hz] (default 1)")
+    g.add_argument("--fmax", type=float, help="highest frequency [Hz] (default 1000)")
+    g.add_argument("--points", type=int, help="number of frequencies from fmin to fmax (default 100)")
+    g.add_argument("--log", action="store_true", help="logarithmic frequency spacing")
+    s = p.add_argument_group("study")
+    s.add_argument("--vary", action="append", default=[], metavar="NAME=START:STOP:COUNT",
+                   help="parameter axis (repeatable; NAME=V1,V2,... for a list)")
+    s.add_argument("--monte-carlo", type=int, metavar="N", help="Monte Carlo over body parameters with N samples")
+    s.add_argument("--cv", type=float, default=0.15, help="coefficient of variation of the draws (default 0.15)")
+    s.add_argument("--seed", type=int, help="seed of the draws (default: fresh, recorded in the file)")
+    s.add_argument("--distribution", default="lognormal", help="lognormal (default), normal or uniform")
+    s.add_argument("--window", type=float, metavar="T", help="RMS over [0, T] s from rest (default: steady state)")
+    s.add_argument("--force", type=float, default=200.0, help="force amplitude F0 [N] (default 200)")
+    s.add_argument("--tool-mass", type=float, default=6.0, help="tool mass [kg] (default 6)")
+    d = p.add_argument_group("dask (optional extra: pip install \"harmonic[dask]\")")
+    d.add_argument("--workers", type=int, metavar="N", help="run on a local dask cluster of N worker processes")
+    d.add_argument("--scheduler", metavar="ADDRESS", help="run on a running dask scheduler (tcp://host:8786)")
+    d.add_argument("--chunk", type=int, metavar="N",
+                   help="samples / values of the first parameter axis per dask chunk (default: about 4 per worker)")
+    p.add_argument("--out", metavar="PATH", help="write the Dataset (.nc, or .zarr if zarr is installed)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar and no summary")
+    return p
+
+
+def parse_vary(text: str) -> tuple[str, np.ndarray]:
+    """``NAME=START:STOP:COUNT`` (linear range) or ``NAME=V1,V2,...`` -> (name, values).
+
+    Examples
+    --------
+    >>> parse_vary("tool_mass=1:12:12")[1].tolist()[:3]
+    [1.0, 2.0, 3.0]
+    >>> parse_vary("z2-z4.k=2e4,3e4")
+    ('z2-z4.k', array([20000., 30000.]))
+    >>> parse_vary("tool_mass=1:2")
+    Traceback (most recent call last):
+    ...
+    harmonic.errors.HarmonicError: --vary 'tool_mass=1:2': give NAME=START:STOP:COUNT or NAME=V1,V2,...
+    """
+    name, eq, spec = text.partition("=")
+    bad = HarmonicError(f"--vary {text!r}: give NAME=START:STOP:COUNT or NAME=V1,V2,...")
+    if not eq or not name.strip() or not spec.strip():
+        raise bad
+    try:
+        if ":" in spec:
+            parts = spec.split(":")
+            if len(parts) != 3:
+                raise ValueError(spec)
+            start, stop, count = float(parts[0]), float(parts[1]), int(parts[2])
+        else:
+            values = np.array([float(v) for v in spec.split(",")])
+    except ValueError:
+        raise bad from None
+    if ":" in spec:
+        if count < 1:
+            raise HarmonicError(f"--vary {text!r}: COUNT must be >= 1, got {count}")
+        values = np.linspace(start, stop, count)
+    return name.strip(), values
+
+
+def _frequencies(args) -> np.ndarray | tuple:
+    from .sweep import PAPER_FREQUENCIES
+
+    ranged = any(v is not None for v in (args.fmin, args.fmax, args.points)) or args.log
+    if args.frequencies is not None:
+        if ranged:
+            raise HarmonicError("frequencies: give --frequencies or --fmin/--fmax/--points/--log, not both")
+        return np.array(args.frequencies)
+    if not ranged:
+        return PAPER_FREQUENCIES
+    fmin = 1.0 if args.fmin is None else args.fmin
+    fmax = 1000.0 if args.fmax is None else args.fmax
+    points = 100 if args.points is None else args.points
+    if points < 1:
+        raise HarmonicError(f"--points must be >= 1, got {points}")
+    if not (fmin > 0 and fmax >= fmin):
+        raise HarmonicError(f"frequencies: need 0 < fmin <= fmax, got fmin={fmin!r}, fmax={fmax!r}")
+    return np.geomspace(fmin, fmax, points) if args.log else np.linspace(fmin, fmax, points)
+
+
+def _check_out(out: str | None) -> Path | None:
+    if out is None:
+        return None
+    path = Path(out)
+    suffix = path.suffix.lower()
+    if suffix == ".zarr":
+        try:
+            import zarr  # noqa: F401
+        except ImportError:
+            raise HarmonicError(f"out: {out!r}: writing .zarr needs the zarr package (pip install zarr); "
+                                "use .nc") from None
+        if not (path.parent if str(path.parent) else Path(".")).is_dir():
+            raise HarmonicError(f"out: cannot write {out!r}: directory {str(path.parent)!r} does not exist")
+        return path
+    if suffix != ".nc":
+        raise HarmonicError(f"out: unknown file suffix {path.suffix or '(none)'!r} in {out!r} (use .nc or .zarr)")
+    from .io import check_target
+
+    return check_target(path)
+
+
+def _write(ds, path: Path) -> None:
+    from . import io
+
+    if path.suffix.lower() == ".zarr":
+        io.encode(ds).to_zarr(path, mode="w")
+    else:
+        io.write(ds, path)
+
+
+def _compute(ds, client, quiet: bool):
+    """Compute a lazy Dataset, with a progress bar over its output chunks."""
+    from tqdm.auto import tqdm
+
+    if client is not None:
+        from distributed import as_completed, futures_of
+
+        persisted = client.persist(ds)
+        futures = futures_of(persisted)
+        for _ in tqdm(as_completed(futures), total=len(futures), desc="chunks", unit="chunk", disable=quiet):
+            pass
+        return persisted.compute()
+    from dask.callbacks import Callback
+
+    class _Bar(Callback):
+        def _start_state(self, dsk, state):
+            self.bar = tqdm(total=sum(len(state[k]) for k in ("ready", "waiting", "running")),
+                            desc="tasks", unit="task", disable=quiet)
+
+        def _posttask(self, key, result, dsk, state, worker_id):
+            self.bar.update(1)
+
+        def _finish(self, dsk, state, errored):
+            self.bar.close()
+
+    with _Bar():
+        return ds.compute(scheduler="threads")
+
+
+def _summary(ds, mc: bool) -> str:
+    """A few lines for the terminal: dims, and the Table 5 verdict for a Monte Carlo with the reference."""
+    lines = ["dims: " + ", ".join(f"{d}={n}" for d, n in ds.sizes.items())]
+    if mc:
+        from .catalog import REFERENCE
+        from .montecarlo import montecarlo_summary
+
+        if REFERENCE in ds.variant.values and ds.sizes["variant"] > 2:
+            s = montecarlo_summary(ds)
+            lines.append("how often each variant is the closest to ISO 10068 (smallest |IG - 100|) [%]:")
+            closest = s.closest.dropna("variant", how="all")
+            freq = " ".join(f"{f:>8g}" for f in closest.frequency.values)
+            lines.append(f"  {'variant':<14}{freq}  all f at once")
+            for v in closest.variant.values:
+                row = " ".join(f"{x:8.1f}" for x in closest.sel(variant=v).values)
+                lines.append(f"  {v:<14}{row}  {float(s.closest_all.sel(variant=v)):8.1f}")
+    else:
+        t = ds.total.median([d for d in ds.total.dims if d not in ("variant", "frequency")])
+        lines.append("median total RMS power over the study [W]:")
+        for v in t.variant.values:
+            lines.append(f"  {v:<14}" + " ".join(f"{x:10.4g}" for x in t.sel(variant=v).values))
+    return "\n".join(lines)
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run ``harmonic study`` with ``argv`` (default ``sys.argv[1:]``); return the exit status.
+
+    Raises :class:`harmonic.HarmonicError` for bad input (one line naming it).
+
+    Examples
+    --------
+    >>> main(["--variants", "iso10068-z", "--frequencies", "16", "--vary", "tool_mass=2,6", "--quiet"])
+    0
+    """
+    args = build_parser().parse_args(argv)
+    f = _frequencies(args)
+    out = _check_out(args.out)
+    if args.monte_carlo is not None and args.vary:
+        raise HarmonicError("--vary and --monte-carlo cannot be combined")
+    if args.chunk is not None and args.chunk < 1:
+        raise HarmonicError(f"--chunk must be >= 1, got {args.chunk}")
+    vary = dict(parse_vary(v) for v in args.vary)
+    use_dask = args.workers is not None or args.scheduler is not None or args.chunk is not None
+    from tqdm.auto import tqdm
+
+    from .parallel import dask_client, require_dask
+    from .sweep import resolve_variants
+
+    if use_dask:
+        require_dask("--workers/--scheduler/--chunk")
+    with dask_client(workers=args.workers, scheduler=args.scheduler) as client:
+        chunks = None
+        if use_dask:
+            nworkers = len(client.scheduler_info()["workers"]) if client is not None else 2
+            if args.monte_carlo is not None:
+                axis, size = "sample", args.monte_carlo
+            elif vary:
+                axis, size = next(iter(vary)), len(next(iter(vary.values())))
+            else:
+                axis, size = "frequency", len(np.atleast_1d(f))
+            chunks = {axis: args.chunk or max(1, -(-size // (4 * max(nworkers, 1))))}
+        nvariants = len(resolve_variants(args.variants, tool_mass=args.tool_mass))
+        with tqdm(total=nvariants, desc="variants", unit="variant", disable=args.quiet or use_dask) as bar:
+            ds = _run(args, f, vary, chunks, bar.update)
+        if use_dask:
+            ds = _compute(ds, client, args.quiet)
+    if not args.quiet:
+        print(_summary(ds, args.monte_carlo is not None))
+    if out is not None:
+        _write(ds, out)
+        if not args.quiet:
+            print(f"wrote {out}")
+    return 0
+
+
+def _run(args, f, vary, chunks, progress):
+    """The study or Monte Carlo Dataset of the parsed arguments (lazy when ``chunks``)."""
+    if args.monte_carlo is not None:
+        from .montecarlo import montecarlo
+
+        return montecarlo(args.variants, f, samples=args.monte_carlo, spread=args.cv, seed=args.seed,
+                          distribution=args.distribution, window=args.window, force=args.force,
+                          tool_mass=args.tool_mass, chunks=chunks, progress=progress)
+    from .study import study
+
+    return study(args.variants, f, vary=vary, window=args.window, force=args.force,
+                 tool_mass=args.tool_mass, chunks=chunks, progress=progress)
+
+
+def _standalone(argv: list[str] | None = None) -> int:
+    """``python -m harmonic.studycli``: one-line message on stderr and exit status 2 for user errors."""
+    try:
+        return main(argv)
+    except HarmonicError as exc:
+        print(f"harmonic study: error: {exc}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(_standalone())
