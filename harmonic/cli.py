@@ -59,10 +59,9 @@ def _number(name: str, *, allow_zero: bool = False):
         try:
             x = float(text)
         except ValueError:
-            raise argparse.ArgumentTypeError(f"{name} must be a number, got {text!r}") from None
+            raise argparse.ArgumentTypeError(f"must be a number, got {text!r}") from None
         if not math.isfinite(x) or x < 0 or (x == 0 and not allow_zero):
-            raise argparse.ArgumentTypeError(f"{name} must be {'>= 0' if allow_zero else '> 0'} and finite, "
-                                             f"got {text!r}")
+            raise argparse.ArgumentTypeError(f"must be {'>= 0' if allow_zero else '> 0'} and finite, got {text!r}")
         return x
 
     convert.__name__ = name
@@ -73,9 +72,9 @@ def _count(text: str) -> int:
     try:
         n = int(text)
     except ValueError:
-        raise argparse.ArgumentTypeError(f"--points must be a whole number, got {text!r}") from None
+        raise argparse.ArgumentTypeError(f"must be a whole number, got {text!r}") from None
     if n < 2:
-        raise argparse.ArgumentTypeError(f"--points must be >= 2, got {text!r}")
+        raise argparse.ArgumentTypeError(f"must be >= 2, got {text!r}")
     return n
 
 

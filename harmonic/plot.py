@@ -71,8 +71,11 @@ def _check_variant(ds: xr.Dataset, variant: str) -> None:
         raise HarmonicError(f"variant {variant!r} is not in the data ({', '.join(map(str, ds.variant.values))})")
 
 
-def mark_iso_range(ax, *, label: bool = True):
-    """Shade the frequencies outside ISO 10068's validity range (10-500 Hz) on a frequency axis.
+def mark_iso_range(ax, *, label: bool = True, style: str = "band"):
+    """Mark the frequencies outside ISO 10068's validity range (10-500 Hz) on a frequency axis.
+
+    ``style="band"`` shades them (behind the curves); ``style="lines"`` draws dashed
+    lines at 10 and 500 Hz on top (for filled plots). The legend entry is added once.
 
     Examples
     --------
@@ -83,23 +86,33 @@ def mark_iso_range(ax, *, label: bool = True):
     """
     lo, hi = ISO_RANGE
     xmin, xmax = ax.get_xlim()
-    kw = dict(color="0.85", alpha=0.5, zorder=0, lw=0)
-    if xmin < lo:
-        ax.axvspan(xmin, lo, label="outside ISO 10068 range (10-500 Hz)" if label else None, **kw)
-    if xmax > hi:
-        ax.axvspan(hi, xmax, **kw)
+    text = "outside ISO 10068 range (10-500 Hz)" if style == "band" else "ISO 10068 range 10-500 Hz"
+    labelled = any(a.get_label() == text for a in (*ax.patches, *ax.lines))
+    first = text if label and not labelled else None
+    if style == "lines":
+        for x in ISO_RANGE:
+            if xmin < x < xmax:
+                ax.axvline(x, color="black", ls="--", lw=1.0, zorder=5, label=first)
+                first = None
+    else:
+        kw = dict(color="0.85", alpha=0.5, zorder=0, lw=0)
+        if xmin < lo:
+            ax.axvspan(xmin, lo, label=first, **kw)
+        if xmax > hi:
+            ax.axvspan(hi, xmax, **kw)
     ax.set_xlim(xmin, xmax)
     return ax
 
 
-def _frequency_axis(ax, ds: xr.Dataset) -> None:
+def _frequency_axis(ax, ds: xr.Dataset, *, style: str = "band") -> None:
     ax.set_xlabel("Excitation frequency f [Hz]")
     f = ds.frequency.values
     if f.size > DENSE:
         ax.set_xscale("log")
         ax.set_xlim(f.min(), f.max())
-        mark_iso_range(ax)
-    ax.grid(True, which="both", alpha=0.3)
+        mark_iso_range(ax, style=style)
+    ax.grid(True, which="major", alpha=0.4)
+    ax.grid(True, which="minor", alpha=0.1)
 
 
 def _line(ax, ds: xr.Dataset, y, **kw) -> None:
@@ -207,8 +220,8 @@ def plot_shares(ds: xr.Dataset, variant: str, *, ax=None):
     ax.set_ylim(0.0, 100.0)
     ax.set_ylabel("Share of the total power [%]")
     ax.set_title(f"{variant}: share of each point, eq. 4.9 ({_measure(ds)})")
-    _frequency_axis(ax, ds)
-    ax.legend(fontsize="small", loc="center left")
+    _frequency_axis(ax, ds, style="lines")
+    ax.legend(fontsize="small", loc="upper left", bbox_to_anchor=(1.01, 1.0))
     return ax
 
 
@@ -332,7 +345,9 @@ def plot_segment_shares(c: xr.Dataset, frequency: float, *, ax=None, paper: dict
         marks = {s: [paper.get(s, {}).get(v, np.nan) for v in variants] for s in series}
     _bars(ax, variants, series, xlabel="Model variant", ylabel="Share of the total power [%]", marks=marks,
           mark_label="paper (text of section 4)")
-    ax.set_ylim(0, 105)
+    ax.set_ylim(0, 125)
+    ax.set_yticks(range(0, 101, 20))
+    ax.legend(fontsize="small", loc="upper center", ncol=2)
     ax.set_title(f"Share of the total power per body segment at {float(frequency):g} Hz ({_measure(c)})")
     return ax
 
@@ -343,7 +358,7 @@ def _grid(ds: xr.Dataset, draw, path, *, title: str):
     variants = [str(v) for v in ds.variant.values]
     cols = 1 if len(variants) == 1 else 2
     rows = -(-len(variants) // cols)
-    fig, axes = plt.subplots(rows, cols, figsize=(7 * cols, 4.2 * rows), squeeze=False)
+    fig, axes = plt.subplots(rows, cols, figsize=(8 * cols, 4.2 * rows), squeeze=False)
     for ax, v in zip(axes.ravel(), variants):
         draw(ds, v, ax)
     for ax in axes.ravel()[len(variants):]:
