@@ -79,6 +79,14 @@ def check_target(path: str | os.PathLike) -> Path:
     return path
 
 
+def _require_h5py() -> None:
+    """NetCDF-4 through h5netcdf needs h5py; say so in one line if it is missing."""
+    try:
+        import h5py  # noqa: F401
+    except ImportError:
+        raise HarmonicError("NetCDF files need the h5py package (pip install h5py), or write .csv") from None
+
+
 def encode(ds: xr.Dataset) -> xr.Dataset:
     """The Dataset as NetCDF can store it: complex variables split on a ``complex`` dimension.
 
@@ -213,6 +221,7 @@ def write(ds: xr.Dataset, path: str | os.PathLike) -> Path:
                 _write_csv(ds, handle)
         else:
             os.close(fd)
+            _require_h5py()
             encode(ds).to_netcdf(tmp, engine="h5netcdf")
         os.replace(tmp, path)
     except BaseException as e:
@@ -244,6 +253,7 @@ def read(path: str | os.PathLike) -> xr.Dataset:
         raise HarmonicError(f"file {str(path)!r} not found")
     if path.suffix.lower() != ".nc":
         raise HarmonicError(f"file {str(path)!r}: can only read NetCDF sweep files (.nc)")
+    _require_h5py()
     try:
         with xr.open_dataset(path, engine="h5netcdf") as ds:
             ds = ds.load()

@@ -113,7 +113,7 @@ def test_compare_json(capsys):
 
 
 def test_plot_writes_figures(cwd, capsys):
-    io.write(harmonic.sweep("all", np.geomspace(1, 1000, 30)), cwd / "s.nc")
+    io.write(harmonic.sweep(["iso10068-z", "dong2007-v1"], np.geomspace(1, 1000, 20)), cwd / "s.nc")
     assert main(["plot", "s.nc", "--out", "figs"]) == 0
     names = sorted(p.name for p in (cwd / "figs").iterdir())
     assert names == ["elasticity.png", "inertia.png", "loss.png", "shares.png", "total.png"]

@@ -122,3 +122,10 @@ def test_read_errors_name_the_file(tmp_path):
     (tmp_path / "junk.nc").write_text("this is not NetCDF")
     with pytest.raises(HarmonicError, match="not a readable NetCDF"):
         io.read(tmp_path / "junk.nc")
+
+
+def test_missing_h5py_is_one_line_error(ds, tmp_path, monkeypatch):
+    monkeypatch.setitem(__import__("sys").modules, "h5py", None)
+    with pytest.raises(HarmonicError, match="need the h5py package"):
+        io.write(ds, tmp_path / "s.nc")
+    assert os.listdir(tmp_path) == []

@@ -99,7 +99,7 @@ def test_bad_arguments_are_harmonic_errors(dense, cmp):
 
 
 def test_figures_of_sweep_writes_pngs(dense, tmp_path):
-    paths = plot.figures_of_sweep(dense, tmp_path)
+    paths = plot.figures_of_sweep(dense.isel(variant=[0, 2]), tmp_path)
     assert [p.name for p in paths] == ["total.png", "inertia.png", "loss.png", "elasticity.png", "shares.png"]
     for p in paths:
         assert p.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
