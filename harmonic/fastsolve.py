@@ -30,9 +30,10 @@ Guard (pivoting)
 ----------------
 Without interchanges the elimination is what partial pivoting does whenever
 ``|l_ik| <= 1``; it stays accurate while the multipliers are bounded. Each batch
-element whose largest multiplier exceeds :data:`GROWTH` (or with a zero or
-non-finite pivot, e.g. an undamped system at a resonance) is flagged and solved
-again by ``np.linalg.solve`` (LU with partial pivoting). With damping on every
+element with a multiplier whose real or imaginary part exceeds :data:`GROWTH`,
+or with a zero, overflowing or non-finite pivot (e.g. an undamped system exactly
+at a resonance), is flagged and solved again by ``np.linalg.solve`` (LU with
+partial pivoting). One reduction per chunk decides the common, unflagged case. With damping on every
 path to the ground (``C`` positive definite), ``-iD`` has a positive definite
 Hermitian part ``wC``: no pivot can vanish (Schur complements keep it), and the
 flag is raised rarely, if ever, for physical models.
@@ -44,15 +45,22 @@ import os
 from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 
 from .errors import HarmonicError
 
-__all__ = ["GROWTH", "CHUNK", "EliminationPlan", "make_plan", "solve_symmetric", "default_threads", "as_batch"]
+__all__ = ["GROWTH", "CHUNK", "SMALL_BATCH", "EliminationPlan", "make_plan", "solve_symmetric", "as_batch",
+           "default_threads"]
 
-#: Largest multiplier ``|l_ik|`` accepted without falling back to partial pivoting.
+#: Largest real or imaginary part of a multiplier ``l_ik`` accepted without falling back to
+#: partial pivoting (so ``|l_ik| <= sqrt(2) * GROWTH``).
 GROWTH = 16.0
+
+#: Below this many batch elements the elimination's fixed cost (~100 us of numpy calls)
+#: exceeds LAPACK's; :func:`harmonic.solve.displacement` then uses ``np.linalg.solve``.
+SMALL_BATCH = 512
 
 #: Batch elements per chunk: about 20 work arrays of ``CHUNK`` complex values stay in L2.
 CHUNK = 4096
@@ -143,6 +151,13 @@ def make_plan(pattern, rhs_pattern) -> EliminationPlan:
     return EliminationPlan(tuple(order), tuple(steps), frozenset(stored), frozenset(rhs))
 
 
+@lru_cache(maxsize=256)
+def _cached_plan(n: int, pattern: bytes, rhs: bytes) -> EliminationPlan:
+    """:func:`make_plan` memoised on the packed patterns."""
+    unpack = lambda b, k: np.unpackbits(np.frombuffer(b, dtype=np.uint8))[:k].astype(bool)  # noqa: E731
+    return make_plan(unpack(pattern, n * n).reshape(n, n), unpack(rhs, n))
+
+
 def _entry_source(x, batch: tuple[int, ...]):
     """A per-entry batch array: a Python float if constant over the batch, else a flat (size,) view or array."""
     x = np.asarray(x, dtype=float)
@@ -218,7 +233,8 @@ def solve_symmetric(m, C, K, omega, force, *, plan: EliminationPlan | None = Non
     n = m.shape[-1]
     size = int(np.prod(batch, dtype=np.int64))
     if plan is None:
-        plan = make_plan(_nonzero(K, 2) | _nonzero(C, 2), _nonzero(force, 1))
+        nz, fz = _nonzero(K, 2) | _nonzero(C, 2), _nonzero(force, 1)
+        plan = _cached_plan(n, np.packbits(nz | nz.T).tobytes(), np.packbits(fz).tobytes())
     src = _Sources(
         k={key: _entry_source(K[..., key[0], key[1]], batch) for key in plan.stored},
         c={key: _entry_source(C[..., key[0], key[1]], batch) for key in plan.stored},
@@ -232,10 +248,10 @@ def solve_symmetric(m, C, K, omega, force, *, plan: EliminationPlan | None = Non
     nthreads = min(default_threads() if threads is None else max(int(threads), 1), len(starts) // 2 or 1)
 
     def work(part):
-        ws = _Workspace(plan, min(chunk, size))
+        ws = _Workspace(plan, src, min(chunk, size))
         for lo in part:
             hi = min(lo + chunk, size)
-            flag = _eliminate(plan, src, lo, hi, ws, out[lo:hi], growth * growth)
+            flag = _eliminate(plan, src, lo, hi, ws, out[lo:hi], growth)
             if flag.any():
                 idx = lo + np.flatnonzero(flag)
                 out[idx] = _fallback(m, C, K, omega, force, batch, idx)
@@ -307,89 +323,146 @@ class _Sources:
     f: dict
     w: object
 
+    @property
+    def constant(self) -> bool:
+        """True when only the frequency varies over the batch (one model)."""
+        return all(isinstance(x, float) for x in (*self.k.values(), *self.c.values(), *self.m))
+
 
 class _Workspace:
-    """Preallocated work arrays for one thread: no allocation inside the chunk loop."""
+    """Preallocated work blocks for one thread (rows of ``b`` batch elements): no allocation per chunk."""
 
-    def __init__(self, plan: EliminationPlan, b: int):
-        nmult = sum(len(t) for _, t in plan.steps)
-        self.c = np.empty((len(plan.stored) + nmult + 2 * len(plan.order) + 1, b), dtype=complex)
-        self.r = np.empty((4, b))
+    def __init__(self, plan: EliminationPlan, src: _Sources, b: int):
+        n = len(plan.order)
+        self.n = n
+        self.off = sorted(key for key in plan.stored if key[0] != key[1])
+        self.row = {(i, i): i for i in range(n)} | {key: n + r for r, key in enumerate(self.off)}
+        self.nmult = sum(len(t) for _, t in plan.steps)
+        self.E = np.empty((len(self.row), b), dtype=complex)      # entries of the reduced matrices
+        self.L = np.empty((max(self.nmult, 1), b), dtype=complex)  # multipliers l_ak
+        self.R = np.empty((n, b), dtype=complex)                  # 1 / d_k
+        self.Y = np.empty((n, b), dtype=complex)                  # y = L^{-1} f where it fills in
+        self.P = np.empty((n, b))                                  # |d_k|^2
+        self.Q = np.empty((n, b))                                  # 1 / |d_k|^2
+        self.A = np.empty((max(self.nmult, 1), 2 * b))             # |Re l|, |Im l|
+        self.w2, self.tmp, self.worst = np.empty((3, b))
+        self.mx = np.empty(2 * b)
+        self.cz = np.empty(b, dtype=complex)
+        if src.constant:                                           # (rows, 1) columns for block assembly
+            col = lambda v: np.array(v, dtype=float).reshape(-1, 1)  # noqa: E731
+            self.kd, self.md = col([src.k[i, i] for i in range(n)]), col(src.m)
+            self.cd = col([src.c[i, i] for i in range(n)])
+            self.ko, self.co = col([src.k[key] for key in self.off]), col([src.c[key] for key in self.off])
 
 
-def _eliminate(plan: EliminationPlan, src: _Sources, lo: int, hi: int, ws: _Workspace, z_out, g2: float):
-    """One chunk: assemble the entries, factorise ``L diag(d) L^T``, substitute into ``z_out`` (b, n).
-
-    Returns the (b,) bool flags of the elements to re-solve with pivoting.
-    """
-    b = hi - lo
-    slots = iter(ws.c[:, :b])
-    w2, tmp, tmp2, worst = ws.r[:, :b]
-    w = _take(src.w, lo, hi)
-    np.multiply(w, w, out=w2)
-    E = {}
-    for key in plan.stored:                           # D_ij = K_ij - w^2 m_i d_ij + i w C_ij
-        e = next(slots)
+def _assemble(src: _Sources, ws: _Workspace, lo: int, hi: int, w, w2):
+    """Rows of ``ws.E``: ``D_ij = K_ij - w^2 m_i delta_ij + i w C_ij`` for the chunk (eq. 3.1, 3.2)."""
+    b, n = hi - lo, ws.n
+    if src.constant:                                               # five block operations
+        Ed, Eo, T = ws.E[:n, :b], ws.E[n:, :b], ws.P[:, :b]
+        np.multiply(ws.md, w2, out=T)
+        np.subtract(ws.kd, T, out=Ed.real)
+        np.multiply(ws.cd, w, out=Ed.imag)
+        Eo.real[...] = ws.ko
+        np.multiply(ws.co, w, out=Eo.imag)
+        return
+    tmp = ws.tmp[:b]
+    for key, r in ws.row.items():                                  # batched parameters: entry by entry
+        e = ws.E[r, :b]
         kij, cij = _take(src.k[key], lo, hi), _take(src.c[key], lo, hi)
         if key[0] == key[1]:
             np.multiply(w2, _take(src.m[key[0]], lo, hi), out=tmp)
             np.subtract(kij, tmp, out=e.real)
         else:
             e.real[...] = kij
-        if isinstance(cij, float) and cij == 0.0:
-            e.imag[...] = 0.0
-        else:
-            np.multiply(w, cij, out=e.imag)
-        E[key] = e
+        np.multiply(w, cij, out=e.imag)
+
+
+def _eliminate(plan: EliminationPlan, src: _Sources, lo: int, hi: int, ws: _Workspace, z_out, growth: float):
+    """One chunk: assemble the entries, factorise ``L diag(d) L^T``, substitute into ``z_out`` (b, n).
+
+    Returns the (b,) bool flags of the elements to re-solve with pivoting: a
+    multiplier with a real or imaginary part above ``growth``, or a zero,
+    overflowing or non-finite pivot.
+    """
+    b = hi - lo
+    w = np.broadcast_to(_take(src.w, lo, hi), (b,))
+    w2, tmp, worst, cz = ws.w2[:b], ws.tmp[:b], ws.worst[:b], ws.cz[:b]
+    np.multiply(w, w, out=w2)
+    _assemble(src, ws, lo, hi, w, w2)
+    E = {key: ws.E[r, :b] for key, r in ws.row.items()}
     y = {i: _take(src.f[i], lo, hi) for i in plan.rhs}
-    L, R = {}, {}
-    worst[...] = 0.0
-    cz = next(slots)
+    M, R = {}, {}
+    nl = ny = 0
     for k, later in plan.steps:
-        d = E[k, k]
-        np.multiply(d.real, d.real, out=tmp)
-        np.multiply(d.imag, d.imag, out=tmp2)
-        np.add(tmp, tmp2, out=tmp)                    # |d|^2
-        np.divide(1.0, tmp, out=tmp)
-        r = next(slots)                               # 1/d = conj(d) / |d|^2
-        np.multiply(d.real, tmp, out=r.real)
-        np.multiply(d.imag, tmp, out=r.imag)
-        np.negative(r.imag, out=r.imag)
+        d, p, q = E[k, k], ws.P[k, :b], ws.Q[k, :b]
+        np.multiply(d.real, d.real, out=p)
+        np.multiply(d.imag, d.imag, out=tmp)
+        np.add(p, tmp, out=p)                         # |d|^2
+        np.divide(1.0, p, out=q)
+        r = ws.R[k, :b]                               # -1/d = -conj(d) / |d|^2
+        np.multiply(d.real, q, out=r.real)
+        np.negative(r.real, out=r.real)
+        np.multiply(d.imag, q, out=r.imag)
         R[k] = r
-        if not later:                                 # a zero or non-finite pivot without multipliers
-            np.maximum(worst, tmp, out=tmp2)
-            np.copyto(worst, np.inf, where=~np.isfinite(tmp2))
-        for a in later:                               # l_ak = D_ka / d_k, and the guard max |l_ak|^2
-            lk = next(slots)
-            np.multiply(E[_key(E, k, a)], r, out=lk)
-            L[a, k] = lk
-            np.multiply(lk.real, lk.real, out=tmp)
-            np.multiply(lk.imag, lk.imag, out=tmp2)
-            np.add(tmp, tmp2, out=tmp)
-            np.maximum(worst, tmp, out=worst)         # NaN propagates and is flagged below
-        for ia, a in enumerate(later):                # D_ab -= l_ak D_kb on the upper triangle
+        for a in later:                               # negated multipliers m_ak = -l_ak = -D_ka / d_k
+            mk = ws.L[nl, :b]
+            nl += 1
+            np.multiply(E[_key(E, k, a)], r, out=mk)
+            M[a, k] = mk
+        for ia, a in enumerate(later):                # D_ab += m_ak D_kb on the upper triangle
             for bb in later[ia:]:
                 ab = E[_key(E, a, bb)]
-                np.multiply(L[a, k], E[_key(E, k, bb)], out=cz)
-                np.subtract(ab, cz, out=ab)
+                np.multiply(M[a, k], E[_key(E, k, bb)], out=cz)
+                np.add(ab, cz, out=ab)
             if k in y and not (isinstance(y[k], float) and y[k] == 0.0):
-                ya = next(slots)                      # forward substitution y_a -= l_ak y_k
-                np.multiply(L[a, k], y[k], out=ya)
-                np.subtract(y[a], ya, out=ya)
+                ya = ws.Y[ny, :b]                     # forward substitution y_a += m_ak y_k
+                ny += 1
+                np.multiply(M[a, k], y[k], out=ya)
+                np.add(y[a], ya, out=ya)
                 y[a] = ya
     Zc = {}
-    for k, later in reversed(plan.steps):             # Z_k = y_k / d_k - sum_a l_ak Z_a
+    for k, later in reversed(plan.steps):             # Z_k = y_k / d_k + sum_a m_ak Z_a
         z = z_out[:, k]
         yk = y.get(k, 0.0)
-        if isinstance(yk, float) and yk == 0.0:
-            z[...] = 0.0
+        terms = [(M[a, k], Zc[a]) for a in later]
+        if not (isinstance(yk, float) and yk == 0.0):
+            np.multiply(R[k], np.negative(yk) if isinstance(yk, float) else -yk, out=z)
+        elif terms:
+            np.multiply(*terms.pop(0), out=z)
         else:
-            np.multiply(R[k], yk, out=z)
-        for a in later:
-            np.multiply(L[a, k], Zc[a], out=cz)
-            np.subtract(z, cz, out=z)
+            z[...] = 0.0
+        for mk, za in terms:
+            np.multiply(mk, za, out=cz)
+            np.add(z, cz, out=z)
         Zc[k] = z
-    return ~(worst <= g2)
+    return _guard(ws, b, nl, growth)
+
+
+def _guard(ws: _Workspace, b: int, nl: int, growth: float):
+    """Flags (b,) of the chunk's elements to re-solve with pivoting.
+
+    A multiplier with a real or imaginary part above ``growth``, or a zero,
+    overflowing or non-finite pivot (``|d|^2 * (1/|d|^2)`` is then NaN, and NaN
+    propagates through the reductions). One reduction over the chunk decides
+    the common case; per-element flags are computed only when it fails.
+    """
+    PQ = ws.P[:, :b]
+    np.multiply(PQ, ws.Q[:, :b], out=PQ)
+    Lf = ws.L[:nl, :b].view(float)
+    ok = bool(np.max(PQ) <= 2.0) and (nl == 0 or bool(max(np.max(Lf), -np.min(Lf)) <= growth))
+    if ok:
+        return np.zeros(b, dtype=bool)
+    worst = ws.worst[:b]
+    np.max(PQ, axis=0, out=worst)
+    flag = ~(worst <= 2.0)
+    if nl:
+        A, mx = ws.A[:nl, :2 * b], ws.mx[:2 * b]
+        np.abs(Lf, out=A)
+        np.max(A, axis=0, out=mx)
+        np.maximum(mx[0::2], mx[1::2], out=worst)
+        flag |= ~(worst <= growth)
+    return flag
 
 
 def _key(E, i, j):

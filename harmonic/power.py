@@ -26,7 +26,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .fastsolve import solve_symmetric
+from .fastsolve import SMALL_BATCH, solve_symmetric
 
 __all__ = ["KINDS", "product_mean", "product_rms", "steady_powers", "steady_response"]
 
@@ -120,7 +120,8 @@ def steady_response(m, C, K, omega, force, *, out: dict | None = None):
     ``steady_powers(Z, omega, m, diag C, diag K)``, but the powers of each chunk
     are computed while its ``Z`` is still in cache (formulas of
     :func:`steady_powers`), into caller-provided arrays if given: no full-size
-    temporaries.
+    temporaries. Optionally also the total over the points and the shares
+    (eq. 4.9), as :func:`harmonic.sweep` defines them.
 
     Parameters
     ----------
@@ -134,56 +135,86 @@ def steady_response(m, C, K, omega, force, *, out: dict | None = None):
     force : array_like, shape (n,)
         Force amplitudes [N].
     out : dict, optional, keyword-only
-        Arrays to fill: ``"displacement"`` (F, n) complex and any of
-        :data:`KINDS` (F, n) float; views into larger arrays are fine.
+        Arrays to fill: ``"displacement"`` (F, n) complex, any of :data:`KINDS`
+        (F, n), and optionally ``"total"`` (F,), the sum of the three powers over
+        the points [W], and ``"share"`` (F, n), ``100 * (P_I + P_L + P_E) / total``
+        [%]; views into larger arrays are fine. Missing ones are allocated
+        (``total`` and ``share`` only when asked for).
 
     Returns
     -------
     Z : ndarray, shape (F, n), complex
         Displacement amplitudes [m].
     powers : dict of str to ndarray, shape (F, n)
-        RMS power of inertia, loss and elasticity [W].
+        RMS power of inertia, loss and elasticity [W] (and ``total``, ``share``
+        when given in ``out``).
 
     Examples
     --------
     >>> from harmonic.solve import displacement
     >>> m, C, K = np.array([2.0]), np.array([[4.0]]), np.array([[800.0]])
     >>> w = np.array([10.0, 20.0, 30.0])
-    >>> Z, p = steady_response(m, C, K, w, [1.0])
+    >>> Z, p = steady_response(m, C, K, w, [1.0], out={"total": None, "share": None})
     >>> q = steady_powers(displacement(m, C, K, w, [1.0]), w, m, [4.0], [800.0])
     >>> all(np.allclose(p[k], q[k], rtol=1e-14, atol=0) for k in KINDS)
     True
+    >>> p["share"][:, 0]
+    array([100., 100., 100.])
     """
     m, C, K, omega, force = (np.asarray(x, dtype=float) for x in (m, C, K, omega, force))
     F, n = omega.size, m.shape[-1]
-    if m.shape != (n,) or C.shape != (n, n) or K.shape != (n, n) or force.shape != (n,) or omega.ndim != 1 \
-            or not (np.array_equal(C, C.T) and np.array_equal(K, K.T)):
+    out = dict(out or {})
+    single = m.shape == (n,) and C.shape == K.shape == (n, n) and force.shape == (n,) and omega.ndim == 1
+    if not (single and omega.size >= SMALL_BATCH and np.array_equal(C, C.T) and np.array_equal(K, K.T)):
         from .solve import displacement
 
         Z = displacement(m, C, K, omega, force)
-        return Z, steady_powers(Z, omega, m, np.diagonal(C, axis1=-2, axis2=-1), np.diagonal(K, axis1=-2, axis2=-1))
-    out = dict(out or {})
+        p = steady_powers(Z, omega, m, np.diagonal(C, axis1=-2, axis2=-1), np.diagonal(K, axis1=-2, axis2=-1))
+        _sums(p, out)
+        return Z, p
     Z = out.get("displacement")
-    if Z is None:
-        Z = np.empty((F, n), dtype=complex)
-    p = {k: out[k] if out.get(k) is not None else np.empty((F, n)) for k in KINDS}
-    coef = {"elasticity": np.diagonal(K).copy(), "loss": _SQRT3 * np.diagonal(C), "inertia": m}
+    Z = np.empty((F, n), dtype=complex) if Z is None else Z
+    p = {k: np.empty((F, n)) if out.get(k) is None else out[k] for k in KINDS}
+    if "total" in out or "share" in out:
+        p["total"] = np.empty(F) if out.get("total") is None else out["total"]
+        p["share"] = np.empty((F, n)) if out.get("share") is None else out["share"]
+    coef = [(k, c.reshape(n, 1)) for k, c in
+            (("elasticity", np.diagonal(K)), ("loss", _SQRT3 * np.diagonal(C)), ("inertia", m))]
     ws = {}
 
-    def powers(lo, hi, w, Zb):
+    def powers(lo, hi, w, Zb):                       # rows = points: long inner loops over the chunk
         b = hi - lo
         if b not in ws:
-            ws[b] = np.empty((b, n)), np.empty((b, n)), np.empty((b, 1))
+            ws[b] = np.empty((n, b)), np.empty((n, b)), np.empty(b)
         a, t, u = ws[b]
-        np.square(Zb.real, out=a)
-        a += np.square(Zb.imag, out=t)                        # |Z|^2
-        np.multiply(np.reshape(w, (-1, 1)), _RSQRT8, out=u)    # w / sqrt(8)
-        for kind in ("elasticity", "loss", "inertia"):        # times w, w^2, w^3
-            a *= u if kind == "elasticity" else np.reshape(w, (-1, 1))
-            np.multiply(a, coef[kind], out=p[kind][lo:hi])
+        Zt = Zb.T
+        np.square(Zt.real, out=a)
+        a += np.square(Zt.imag, out=t)                # |Z|^2
+        np.multiply(w, _RSQRT8, out=u)
+        for kind, c in coef:                          # times w/sqrt(8), w^2/sqrt(8), w^3/sqrt(8)
+            a *= u if kind == "elasticity" else w
+            np.multiply(a, c, out=p[kind][lo:hi].T)
+        if "total" in p:
+            _sums({k: p[k][lo:hi] for k in (*KINDS, "total", "share")}, {}, work=t)
 
     solve_symmetric(m, C, K, omega, force, out=Z, on_chunk=powers)
     return Z, p
+
+
+def _sums(p: dict, out: dict, *, work=None) -> None:
+    """Fill ``p["total"]`` (F,) and ``p["share"]`` (F, n) from the three powers (eq. 4.9), in place.
+
+    ``out`` says which are wanted (for a ``p`` without them); ``work`` is an (n, F) buffer.
+    """
+    if "total" not in p:
+        if "total" not in out and "share" not in out:
+            return
+        p["total"] = np.empty(p["inertia"].shape[:-1]) if out.get("total") is None else out["total"]
+        p["share"] = np.empty(p["inertia"].shape) if out.get("share") is None else out["share"]
+    per_point = np.add(p["inertia"], p["loss"], out=None if work is None else work.T)
+    per_point += p["elasticity"]
+    np.sum(per_point, axis=-1, out=p["total"])
+    np.multiply(per_point, 100.0 / p["total"][..., None], out=p["share"])
 
 
 _RSQRT8 = 1.0 / np.sqrt(8.0)

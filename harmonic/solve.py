@@ -13,13 +13,15 @@ element at once, in chunks of bounded memory, by the elementwise elimination of
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
-from .fastsolve import as_batch, solve_symmetric
+from .fastsolve import SMALL_BATCH, as_batch, solve_symmetric
 
 __all__ = ["dynamic_stiffness", "displacement", "reference_displacement"]
 
-#: Batch elements handled per chunk (bounded memory for dense sweeps).
+#: Batch elements handled per chunk by :func:`reference_displacement` (bounded memory).
 CHUNK = 1 << 15
 
 
@@ -52,8 +54,9 @@ def displacement(m, C, K, omega, force):
     Solves ``(K - w^2 M + i w C) Z = f`` (eq. 3.1, 3.2) for every batch element.
     Symmetric ``C`` and ``K`` (always, for assembled models) go through the
     elementwise symmetric elimination of :mod:`harmonic.fastsolve` (chunked,
-    guarded by partial pivoting where a multiplier grows); anything else through
-    :func:`reference_displacement`.
+    guarded by partial pivoting where a multiplier grows); small batches
+    (fewer than :data:`SMALL_BATCH` elements) and non-symmetric input through
+    :func:`reference_displacement`. Both agree to about 1e-13 relative.
 
     Parameters
     ----------
@@ -79,8 +82,8 @@ def displacement(m, C, K, omega, force):
     >>> np.allclose(Z[0, 0], 10.0 / (50.0 - 16.0 * 2.0 + 12.0j))
     True
     """
-    m, C, K, omega, force = (np.asarray(x, dtype=float) for x in (m, C, K, omega, force))
-    if _symmetric(C) and _symmetric(K):
+    m, C, K, omega, force, batch = as_batch(m, C, K, omega, force)
+    if math.prod(batch) >= SMALL_BATCH and _symmetric(C) and _symmetric(K):
         return solve_symmetric(m, C, K, omega, force)
     return reference_displacement(m, C, K, omega, force)
 
