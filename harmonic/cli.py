@@ -32,7 +32,7 @@ import sys
 
 from .errors import HarmonicError
 
-__all__ = ["main", "build_parser", "DELEGATES"]
+__all__ = ["main", "build_parser", "compare_text", "DELEGATES"]
 
 #: Commands handed over unchanged to another module's ``main(argv)``: (module, one-line help).
 DELEGATES = {
@@ -95,7 +95,14 @@ def _add_model_options(p, *, variants_default: str = "all") -> None:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    """The argument parser of ``harmonic`` (all commands)."""
+    """The argument parser of ``harmonic`` (all commands; the delegated ones are listed for --help only).
+
+    Examples
+    --------
+    >>> args = build_parser().parse_args(["sweep", "--frequencies", "16", "90", "--window", "300"])
+    >>> args.command, args.frequencies, args.window, args.out
+    ('sweep', [16.0, 90.0], 300.0, 'sweep.nc')
+    """
     parser = _Parser(
         prog="harmonic",
         description="Closed-form harmonic response and RMS power distribution (inertia, loss, elasticity) "
@@ -301,7 +308,15 @@ def _table(title: str, header: list[str], rows: list[list[str]]) -> str:
 
 
 def compare_text(c) -> str:
-    """The comparison Dataset ``c`` as readable plain-text tables."""
+    """The comparison Dataset ``c`` (from :func:`harmonic.compare`) as readable plain-text tables.
+
+    Examples
+    --------
+    >>> import harmonic
+    >>> text = compare_text(harmonic.compare(harmonic.sweep("all", [16.0], window=300.0)))
+    >>> print(text.split("(Table 5)")[1].splitlines()[3])
+    dong2007-v2    2.1
+    """
     ref = c.attrs["reference"]
     freqs = [f"{f:g} Hz" for f in c.frequency.values]
     variants = [str(v) for v in c.variant.values if str(v) != ref]

@@ -335,7 +335,12 @@ def _transient(window: float) -> str:
 def render(tab: dict[str, str], figures: dict[str, str], *, gaps: dict, dense_points: int,
            peaks: str, iso90: dict, inertia_lo: float, iso_gap: float, iso_gap_f: float,
            transient: str) -> str:
-    """The markdown of the report from its tables, figure paths (relative to the report) and a few numbers."""
+    """The markdown of the report from its tables, figure paths (relative to the report) and a few numbers.
+
+    ``figures`` maps ``fig3``, ``fig4``, ``fig5``, ``dense_total``, ``dense_kinds``,
+    ``dense_shares`` to paths; the keyword numbers are those quoted in the text
+    (see ``_facts``). Used by :func:`reproduce`.
+    """
     fig = lambda key, alt: f"![{alt}]({figures[key]})"  # noqa: E731
     return f"""# Reproduction of Dobry & Hermann (2015) with `harmonic`
 
@@ -471,6 +476,11 @@ def reproduce(out: str | os.PathLike = "reports", *, window: float = WINDOW, den
     -------
     pathlib.Path
         The markdown file written.
+
+    Examples
+    --------
+    >>> reproduce("reports")  # doctest: +SKIP
+    PosixPath('reports/paper-reproduction.md')
     """
     say = progress or (lambda text: None)
     out = Path(out)
