@@ -251,7 +251,8 @@ def solve_symmetric(m, C, K, omega, force, *, plan: EliminationPlan | None = Non
         ws = _Workspace(plan, src, min(chunk, size))
         for lo in part:
             hi = min(lo + chunk, size)
-            flag = _eliminate(plan, src, lo, hi, ws, out[lo:hi], growth)
+            with np.errstate(divide="ignore", invalid="ignore", over="ignore"):   # the guard catches these
+                flag = _eliminate(plan, src, lo, hi, ws, out[lo:hi], growth)
             if flag.any():
                 idx = lo + np.flatnonzero(flag)
                 out[idx] = _fallback(m, C, K, omega, force, batch, idx)
