@@ -186,3 +186,75 @@ def dask_client(*, workers: int | None = None, scheduler: str | None = None,
     with LocalCluster(n_workers=workers, threads_per_worker=threads_per_worker, processes=True,
                       dashboard_address=None) as cluster, Client(cluster) as client:
         yield client
+
+
+def benchmark(samples: int = 100_000, frequencies: int = 1000, *, workers: int = 2, chunk: int = 1000,
+              in_memory_samples: int = 10_000, variant: str = "dong2007-v2", seed: int = 1) -> dict[str, float]:
+    """Throughput of a Monte Carlo study, in points (sample x frequency) per second.
+
+    Runs :func:`harmonic.montecarlo.montecarlo` of ``variant`` (all body masses, k
+    and c log-normal, cv 0.15; steady state; ``frequencies`` log-spaced from 1 to
+    1000 Hz) and reduces the total power to its mean and standard deviation over
+    the samples (a small result, as a real study of 10^8 points would):
+
+    - ``kernel``: the study kernel on one in-memory block of ``chunk`` samples (one process);
+    - ``in_memory``: one numpy call (no dask) over ``in_memory_samples`` samples;
+    - ``in_process``: the full ``samples`` chunk by chunk (``chunk`` samples each) on dask's
+      synchronous scheduler, in this process;
+    - ``cluster``: the same graph on a ``LocalCluster`` of ``workers`` processes (1 thread each),
+      cluster start-up excluded.
+
+    Returns the points/s of each (keys above) and the wall times (``*_s``). Not a test.
+    """
+    import time
+
+    import numpy as np
+
+    from .montecarlo import montecarlo
+
+    f = np.geomspace(1.0, 1000.0, frequencies)
+    out: dict[str, float] = {}
+
+    def reduce(ds):
+        return ds.total.mean("sample"), ds.total.std("sample")
+
+    from .study import _kernel  # noqa: PLC0415  (the kernel itself, for the single-process figure)
+    from .catalog import load
+    from .montecarlo import body_parameters, draw_factors
+
+    model = load(variant)
+    names = body_parameters(model)
+    x = draw_factors(chunk, np.full(len(names), 0.15), rng=np.random.default_rng(seed))
+    base = model.parameters()
+    vals = [base[n] * x[:, i, None] for i, n in enumerate(names)]
+    _kernel(*[v[:10] for v in vals], f, model=model, names=tuple(names), force=200.0, window=None)
+    t = time.perf_counter()
+    _kernel(*vals, f, model=model, names=tuple(names), force=200.0, window=None)
+    out["kernel_s"] = time.perf_counter() - t
+    out["kernel"] = chunk * frequencies / out["kernel_s"]
+
+    t = time.perf_counter()
+    mean, std = reduce(montecarlo(variant, f, samples=in_memory_samples, seed=seed))
+    out["in_memory_s"] = time.perf_counter() - t
+    out["in_memory"] = in_memory_samples * frequencies / out["in_memory_s"]
+
+    import dask
+
+    lazy = reduce(montecarlo(variant, f, samples=samples, seed=seed, chunks={"sample": chunk}))
+    t = time.perf_counter()
+    ref = dask.compute(*lazy, scheduler="synchronous")
+    out["in_process_s"] = time.perf_counter() - t
+    out["in_process"] = samples * frequencies / out["in_process_s"]
+
+    from distributed import Client, LocalCluster
+
+    with LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None) as cluster, \
+            Client(cluster) as client:
+        client.submit(sum, [1]).result()
+        t = time.perf_counter()
+        got = dask.compute(*lazy)
+        out["cluster_s"] = time.perf_counter() - t
+    out["cluster"] = samples * frequencies / out["cluster_s"]
+    out["cluster_equals_in_process"] = float(all(bool((a == b).all()) for a, b in zip(got, ref)))
+    return out
+

@@ -51,8 +51,13 @@ def test_local_cluster_processes_equals_in_memory():
         mc = montecarlo("all", [16.0, 30.0, 60.0, 90.0], samples=64, seed=5, chunks={"sample": 16})
         grid_c, mc_c = client.compute([grid, mc], sync=True)
         assert len(client.scheduler_info()["workers"]) == 2
-    xr.testing.assert_identical(grid_c, eager_grid)
-    xr.testing.assert_identical(mc_c, eager_mc)
+    # Workers run BLAS single-threaded (dask sets OMP_NUM_THREADS=1): the window kernel's matmul may round
+    # differently in the last bits, so values are compared to 1e-12; structure and metadata exactly.
+    for got, ref in ((grid_c, eager_grid), (mc_c, eager_mc)):
+        xr.testing.assert_allclose(got, ref, rtol=1e-12, atol=0)
+        assert got.attrs == ref.attrs and list(got.coords) == list(ref.coords)
+        for name in got.variables:
+            assert got[name].attrs == ref[name].attrs
 
 
 def test_cli_on_local_cluster_equals_in_memory(tmp_path):

@@ -205,3 +205,17 @@ def test_cli_help_and_standalone_exit_code():
     assert r.returncode == 2
     assert r.stderr.strip().splitlines() == ["harmonic study: error: --vary 'bad': give NAME=START:STOP:COUNT "
                                              "or NAME=V1,V2,..."]
+
+
+def test_report_generator_writes_markdown_and_figures(tmp_path):
+    from harmonic.studyreport import build_report
+
+    path = build_report(tmp_path, samples=20, seed=1)
+    text = path.read_text()
+    for needle in ("## 1. Power vs tool mass", "## 2. Table 5 under person-to-person spread",
+                   "## 3. Most influential parameters", "Variant II stays the closest to ISO in",
+                   "| V2 | 2 / 2.1 / **"):
+        assert needle in text
+    for name in ("toolmass", "montecarlo", "sensitivity"):
+        png = tmp_path / f"design-study-{name}.png"
+        assert png.stat().st_size > 10_000 and f"({png.name})" in text
