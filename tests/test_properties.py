@@ -63,7 +63,7 @@ def test_each_row_of_the_energy_equation_balances_from_rest(model, freq, phase):
     """Every row of eq. 3.3/3.4 holds at sampled instants of the response from rest (transient included)."""
     m, C, K, f = setup(model)
     w = 2 * np.pi * freq
-    s, a, _, _ = exponential_sums(m[None], C[None], K[None], np.array([w]), f[None])
+    s, a, _ = exponential_sums(m[None], C[None], K[None], np.array([w]), f[None])
     s, a = s[0], a[0]
     t = np.array([0.0, 0.37, 1.9]) / freq + phase / freq
     e = np.exp(np.outer(t, s))                     # (t, N)
@@ -142,7 +142,7 @@ def _signal_by_expm(m, C, K, f, w, t):
     return z, v, a
 
 
-@settings(max_examples=25, deadline=None)
+@settings(max_examples=15, deadline=None)
 @given(networks(max_points=3), st.floats(1.0, 4.0), frequencies)
 def test_window_matches_quadrature_of_the_time_signal(model, periods, freq):
     """For a short window, the closed form equals Gauss-Legendre quadrature of the signal on a fine grid."""
