@@ -1,0 +1,125 @@
+"""Command line of the time-domain validation: ``harmonic validate`` or ``python -m validation``.
+
+Runs :func:`validation.crosscheck`, prints the tables, writes
+``<out>/validation.md`` with its figure and returns the exit status: 0 when every
+tight-setting difference is within tolerance, 1 when one is not, 2 on a user
+mistake (one line on stderr).
+
+Examples
+--------
+>>> main(["--duration", "-1"])
+2
+"""
+
+from __future__ import annotations
+
+import argparse
+import shlex
+import sys
+
+from harmonic import HarmonicError
+from harmonic.cli import _number   # the same argparse number type as the other commands
+
+__all__ = ["main", "build_parser"]
+
+_EPILOG = """\
+examples:
+  harmonic validate                      the paper's 20 cases, 300 s, tight and paper settings;
+                                         writes reports/validation.md and reports/validation-transient.png
+  harmonic validate --settings tight     only the converged solver (the < 5 min benchmark)
+  harmonic validate --quick              4 cases over 20 s (about 15 s), prints the tables only
+  harmonic validate --quick --out /tmp/v writes the quick report to /tmp/v
+  harmonic validate --variants iso10068-z,my-model.toml --frequencies 16 40 --duration 60
+  python -m validation --quick           the same without the harmonic command
+
+exit status: 0 all tight differences within tolerance (window 1e-5, steady 1e-6),
+             1 some difference exceeds it, 2 bad input.
+"""
+
+
+class _Parser(argparse.ArgumentParser):
+    """Argument errors become a HarmonicError (one line, exit status 2 in :func:`main`)."""
+
+    def error(self, message):  # noqa: D102 (argparse API)
+        raise HarmonicError(f"{message} (see '{self.prog} --help')")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser (``prog="harmonic validate"``)."""
+    p = _Parser(prog="harmonic validate", formatter_class=argparse.RawDescriptionHelpFormatter,
+                description="Time-domain cross-check of harmonic's closed forms: integrate the equations of "
+                            "motion from rest with scipy (as the paper did in Simulink), take the RMS powers from "
+                            "the time series and compare them with harmonic.sweep (window T and steady state).",
+                epilog=_EPILOG)
+    p.add_argument("--quick", action="store_true",
+                   help="4 cases (iso10068-z, dong2007-v1 at 16 and 90 Hz) over 20 s; no report unless --out")
+    p.add_argument("--settings", default="tight,paper", metavar="LIST",
+                   help="solver settings to run, comma-separated: tight (DOP853, rtol 1e-10, checked against "
+                        "the tolerances), paper (LSODA, rtol 1e-3, steps 1e-4..1e-3 s) (default: tight,paper)")
+    p.add_argument("--variants", default=None, metavar="LIST",
+                   help="catalog names or .toml model files, comma-separated, or 'all' (default: all)")
+    p.add_argument("--frequencies", type=_number("--frequencies"), nargs="+", default=None, metavar="HZ",
+                   help="excitation frequencies in Hz (default: 16 30 60 90)")
+    p.add_argument("--duration", type=_number("--duration"), default=None, metavar="T",
+                   help="simulated time from rest in s, the RMS window (default: 300)")
+    p.add_argument("--force", type=_number("--force"), default=200.0, metavar="N",
+                   help="force amplitude on the drive point in N (default: 200)")
+    p.add_argument("--tool-mass", type=_number("--tool-mass", allow_zero=True), default=6.0, metavar="KG",
+                   help="tool mass on the drive point in kg (default: 6)")
+    p.add_argument("--out", default=None, metavar="DIR",
+                   help="write DIR/validation.md and DIR/validation-transient.png "
+                        "(default: reports, or nothing with --quick)")
+    p.add_argument("--no-report", action="store_true", help="print the tables only, write nothing")
+    p.add_argument("--no-figure", action="store_true", help="write the report without the figure (faster)")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
+    return p
+
+
+def _run(argv: list[str]) -> int:
+    args = build_parser().parse_args(argv)
+    from .crosscheck import crosscheck
+    from .report import summary, tables, write_report
+
+    settings = [s.strip() for s in args.settings.split(",") if s.strip()]
+    out = None if args.no_report else (args.out or (None if args.quick else "reports"))
+    figure = out is not None and not args.no_figure
+    check = crosscheck(args.variants, args.frequencies, args.duration, settings=settings, quick=args.quick,
+                       force=args.force, tool_mass=args.tool_mass, series=figure, progress=not args.no_progress)
+    tab = tables(check)
+    for name in check.numeric:
+        print(f"## {name}: numeric vs closed form, max |relative difference| over points\n")
+        print(tab[f"differences-{name}"] + "\n")
+        if name != "tight":
+            print(f"## {name}: solver error vs start-up transient [%]\n")
+            print(tab[f"solver-{name}"] + "\n")
+    if "table5" in tab:
+        print("## Table 5, |IG - 100 %| from each source\n")
+        print(tab["table5"] + "\n")
+    print("## Timing\n")
+    print(tab["timing"] + "\n")
+    if out is not None:
+        command = "harmonic validate" + ("" if not argv else " " + shlex.join(argv))
+        try:
+            paths = write_report(check, out, figure=figure, command=command)
+        except OSError as e:
+            raise HarmonicError(f"--out: cannot write to {out!r}: {e.strerror or e}") from None
+        print("wrote " + ", ".join(str(p) for p in paths))
+    for line in summary(check):
+        print(line)
+    for line in check.failures():
+        print(f"FAIL {line}")
+    print(f"{'PASS' if check.passed else 'FAIL'} ({check.elapsed:.1f} s)")
+    return 0 if check.passed else 1
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run ``harmonic validate`` on ``argv`` (default ``sys.argv[1:]``); return the exit status (0, 1 or 2)."""
+    argv = list(sys.argv[1:] if argv is None else argv)
+    try:
+        return _run(argv)
+    except HarmonicError as e:
+        print(f"harmonic validate: error: {str(e).splitlines()[0] if str(e) else type(e).__name__}",
+              file=sys.stderr)
+        return 2
+    except SystemExit as e:         # --help
+        return int(e.code or 0)
