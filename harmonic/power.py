@@ -28,7 +28,7 @@ import numpy as np
 
 from .fastsolve import SMALL_BATCH, solve_symmetric
 
-__all__ = ["KINDS", "product_mean", "product_rms", "steady_powers", "steady_response"]
+__all__ = ["KINDS", "product_mean", "product_rms", "steady_powers", "steady_response", "total_and_share"]
 
 #: The three kinds of power, in the paper's order.
 KINDS = ("inertia", "loss", "elasticity")
@@ -170,7 +170,15 @@ def steady_response(m, C, K, omega, force, *, out: dict | None = None):
 
         Z = displacement(m, C, K, omega, force)
         p = steady_powers(Z, omega, m, np.diagonal(C, axis1=-2, axis2=-1), np.diagonal(K, axis1=-2, axis2=-1))
-        _sums(p, out)
+        if out.get("displacement") is not None:
+            out["displacement"][...] = Z
+            Z = out["displacement"]
+        for k in KINDS:
+            if out.get(k) is not None:
+                out[k][...] = p[k]
+                p[k] = out[k]
+        if "total" in out or "share" in out:
+            total_and_share(p, out)
         return Z, p
     Z = out.get("displacement")
     Z = np.empty((F, n), dtype=complex) if Z is None else Z
@@ -195,26 +203,51 @@ def steady_response(m, C, K, omega, force, *, out: dict | None = None):
             a *= u if kind == "elasticity" else w
             np.multiply(a, c, out=p[kind][lo:hi].T)
         if "total" in p:
-            _sums({k: p[k][lo:hi] for k in (*KINDS, "total", "share")}, {}, work=t)
+            total_and_share({k: p[k][lo:hi] for k in (*KINDS, "total", "share")}, work=t)
 
     solve_symmetric(m, C, K, omega, force, out=Z, on_chunk=powers)
     return Z, p
 
 
-def _sums(p: dict, out: dict, *, work=None) -> None:
-    """Fill ``p["total"]`` (F,) and ``p["share"]`` (F, n) from the three powers (eq. 4.9), in place.
+def total_and_share(p: dict, out: dict | None = None, *, work=None) -> dict:
+    """Add the total over the points and the shares (eq. 4.9) to a dict of powers, in place.
 
-    ``out`` says which are wanted (for a ``p`` without them); ``work`` is an (n, F) buffer.
+    ``total = sum_j (P_I,j + P_L,j + P_E,j)`` (..., ) [W] and
+    ``share_j = 100 (P_I,j + P_L,j + P_E,j) / total`` (..., n) [%], the
+    definitions of :func:`harmonic.sweep`.
+
+    Parameters
+    ----------
+    p : dict of str to ndarray, shape (..., n)
+        ``"inertia"``, ``"loss"``, ``"elasticity"`` [W]; ``"total"`` (...) and
+        ``"share"`` (..., n) are filled in place when present, else added.
+    out : dict, optional
+        Arrays for ``"total"`` and ``"share"`` (used when ``p`` has none).
+    work : ndarray, shape (n, ...), optional, keyword-only
+        Scratch for the per-point sums (its transpose is used).
+
+    Returns
+    -------
+    dict
+        ``p`` itself.
+
+    Examples
+    --------
+    >>> p = total_and_share({"inertia": np.array([1.0, 2.0]), "loss": np.array([0.5, 0.5]),
+    ...                      "elasticity": np.array([0.5, 0.5])})
+    >>> float(p["total"]), p["share"].tolist()
+    (5.0, [40.0, 60.0])
     """
+    out = out or {}
     if "total" not in p:
-        if "total" not in out and "share" not in out:
-            return
         p["total"] = np.empty(p["inertia"].shape[:-1]) if out.get("total") is None else out["total"]
+    if "share" not in p:
         p["share"] = np.empty(p["inertia"].shape) if out.get("share") is None else out["share"]
     per_point = np.add(p["inertia"], p["loss"], out=None if work is None else work.T)
     per_point += p["elasticity"]
     np.sum(per_point, axis=-1, out=p["total"])
     np.multiply(per_point, 100.0 / p["total"][..., None], out=p["share"])
+    return p
 
 
 _RSQRT8 = 1.0 / np.sqrt(8.0)

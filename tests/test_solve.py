@@ -185,11 +185,13 @@ def test_steady_powers_equal_the_product_formula():
     assert q["loss"].shape == (50, 4)
 
 
-def test_steady_response_fills_views_and_matches_the_two_step_path():
+@pytest.mark.parametrize("nfreq", [4, 3000])
+def test_steady_response_fills_views_and_matches_the_two_step_path(nfreq):
+    """Fused chunked path (3000) and the small-batch path (4) fill the same views with the same numbers."""
     model = catalog.load("dong2007-v3")
     m, C, K = model_arrays(model)
     f = drive_force(model)
-    w = 2 * np.pi * np.geomspace(1.0, 1e3, 3000)
+    w = 2 * np.pi * np.geomspace(1.0, 1e3, nfreq)
     n = model.n
     arrays = {k: np.full((2, w.size, n + 1), -1.0) for k in (*KINDS, "share")}
     total = np.full((2, w.size), -1.0)
@@ -205,7 +207,7 @@ def test_steady_response_fills_views_and_matches_the_two_step_path():
     np.testing.assert_allclose(total[1], per_point.sum(-1), rtol=1e-14)
     np.testing.assert_allclose(arrays["share"][1, :, :n], 100 * per_point / per_point.sum(-1)[:, None], rtol=1e-14)
     assert all((v[0] == -1).all() and (v[1, :, n] == -1).all() for v in arrays.values()) and (total[0] == -1).all()
-    assert p["total"] is total[1] or np.shares_memory(p["total"], total)
+    assert np.shares_memory(p["total"], total) and np.shares_memory(Z, disp)
 
 
 def test_plan_orders_the_drive_last_without_fill_on_trees():
