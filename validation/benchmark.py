@@ -1,0 +1,661 @@
+"""Performance benchmark: harmonic's kernels against numpy, python-control, scipy and time stepping.
+
+``python -m validation.benchmark`` (or ``harmonic bench``) times, in one run and
+as the median of several repeats:
+
+1. ``harmonic.sweep`` steady state, the five paper systems x 10^5 frequencies,
+   everything in the Dataset;
+2. the baseline on the same work: batched ``np.linalg.solve`` for the
+   displacements alone (the stack ``D = K - w^2 M + i w C`` built and solved);
+3. python-control's ``frequency_response`` and scipy.signal's transfer-function
+   route (``ss2tf`` + ``freqs``) on the same systems;
+4. the window measure (``harmonic.window.window_powers``) for the paper's 20
+   cases (5 systems x 16/30/60/90 Hz, T = 300 s), and the time-domain module
+   (``validation.simulate``) on one of them;
+5. ``harmonic sweep --variants all`` end to end and ``import harmonic``, each in
+   a fresh interpreter;
+
+and measures the accuracy (maximum relative deviation from the batched
+``np.linalg.solve`` reference, 0.1 Hz to 10 kHz, every catalog model) and the
+peak memory of 10^6 frequencies x 5 variants (in child processes). It prints the
+tables with the ratios to the baseline and the speed in points/s and writes them
+to ``reports/performance.md``. Everything from the heading
+:data:`DESIGN_HEADING` on in an existing report is kept as it is (another
+benchmark fills it in).
+
+Examples
+--------
+>>> main(["--help"])  # doctest: +ELLIPSIS
+usage: harmonic bench ...
+0
+"""
+
+from __future__ import annotations
+
+import argparse
+import cProfile
+import datetime as _dt
+import json
+import os
+import platform
+import pstats
+import resource
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+import warnings
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+__all__ = ["main", "Timing", "measure", "write_report", "DESIGN_HEADING", "PLACEHOLDER"]
+
+ROOT = Path(__file__).resolve().parents[1]
+
+#: The report's last section, owned by the design-studies benchmark: kept verbatim on rewrite.
+DESIGN_HEADING = "## Design studies (dask)"
+
+#: Written under :data:`DESIGN_HEADING` when the report has no such section yet.
+PLACEHOLDER = "_Not measured yet: this section is filled in by the design-studies (dask) benchmark._\n"
+
+PAPER_FREQUENCIES = (16.0, 30.0, 60.0, 90.0)
+WINDOW = 300.0
+F0 = 200.0
+
+
+@dataclass
+class Timing:
+    """Wall-clock and CPU times [s] of the repeats of one benchmark item."""
+
+    label: str
+    work: str
+    points: int
+    wall: list = field(default_factory=list)
+    cpu: list = field(default_factory=list)
+    note: str = ""
+
+    @property
+    def median(self) -> float:
+        """Median wall time [s] (NaN if not run)."""
+        return statistics.median(self.wall) if self.wall else float("nan")
+
+    @property
+    def cpu_median(self) -> float:
+        """Median CPU time of this process [s] (NaN if not run)."""
+        return statistics.median(self.cpu) if self.cpu else float("nan")
+
+    @property
+    def rate(self) -> float:
+        """Points per second at the median wall time."""
+        return self.points / self.median if self.wall else float("nan")
+
+
+def measure(label: str, work: str, points: int, fn, repeats: int, *, warmup: bool = True, note: str = "") -> Timing:
+    """Time ``fn()`` ``repeats`` times (after one warm-up call unless ``warmup`` is False).
+
+    Examples
+    --------
+    >>> t = measure("noop", "nothing", 1, lambda: None, 3)
+    >>> len(t.wall), t.median >= 0
+    (3, True)
+    """
+    if warmup:
+        fn()
+    t = Timing(label, work, points, note=note)
+    for _ in range(max(int(repeats), 1)):
+        c0, w0 = time.process_time(), time.perf_counter()
+        fn()
+        t.wall.append(time.perf_counter() - w0)
+        t.cpu.append(time.process_time() - c0)
+    return t
+
+
+# ----------------------------------------------------------------------------- systems
+
+
+def _systems(names=None):
+    """``(name, m, C, K, f)`` of the paper's five systems (or ``names``), the tool mass on the drive point."""
+    from harmonic.catalog import PAPER, load
+    from harmonic.sweep import model_arrays
+
+    out = []
+    for name in names or PAPER:
+        model = load(name)
+        m, C, K = model_arrays(model)
+        f = np.zeros(model.n)
+        f[model.drive_index] = F0
+        out.append((name, m, C, K, f))
+    return out
+
+
+def _state_space(m, C, K, f):
+    """``A, B, Cout, D`` of ``M z'' + C z' + K z = f u``: outputs the displacements, so ``H(iw) = Z``."""
+    n = m.size
+    A = np.block([[np.zeros((n, n)), np.eye(n)], [-K / m[:, None], -C / m[:, None]]])
+    B = np.concatenate([np.zeros(n), f / m])[:, None]
+    return A, B, np.hstack([np.eye(n), np.zeros((n, n))]), np.zeros((n, 1))
+
+
+def _baseline(systems, w):
+    """Batched np.linalg.solve of the displacements alone: list of (F, n)."""
+    out = []
+    for _, m, C, K, f in systems:
+        W = w[:, None, None]
+        out.append(np.linalg.solve(K - W**2 * np.diag(m) + 1j * W * C, f.astype(complex)))
+    return out
+
+
+def _control(systems, w):
+    import control
+
+    out = []
+    for _, m, C, K, f in systems:
+        resp = control.frequency_response(control.ss(*_state_space(m, C, K, f)), w)
+        out.append(np.asarray(resp.fresp)[:, 0, :].T)
+    return out
+
+
+def _scipy_tf(systems, w):
+    """scipy.signal's transfer-function route: ``ss2tf`` then ``freqs`` per output."""
+    from scipy import signal
+
+    out = []
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")          # BadCoefficients: the very loss this item shows
+        for _, m, C, K, f in systems:
+            num, den = signal.ss2tf(*_state_space(m, C, K, f))
+            out.append(np.stack([signal.freqs(num[j], den, worN=w)[1] for j in range(m.size)], axis=1))
+    return out
+
+
+def _kernel(systems, w, threads: int | None = None):
+    from harmonic.solve import displacement
+
+    if threads is None:
+        return [displacement(m, C, K, w, f) for _, m, C, K, f in systems]
+    from harmonic.fastsolve import solve_symmetric
+
+    return [solve_symmetric(m, C, K, w, f, threads=threads) for _, m, C, K, f in systems]
+
+
+def _refined(m, C, K, w, f, Z):
+    """One step of iterative refinement with the residual in extended precision (np.longdouble)."""
+    from harmonic.solve import dynamic_stiffness
+
+    L = np.longdouble
+    wl = w.astype(L)[:, None, None]
+    D = K.astype(L) - wl**2 * np.diag(m).astype(L) + 1j * wl * C.astype(L)
+    r = f.astype(L) - np.einsum("fij,fj->fi", D, Z.astype(np.clongdouble))
+    return Z + np.linalg.solve(dynamic_stiffness(m, C, K, w), r.astype(complex)[..., None])[..., 0]
+
+
+# ----------------------------------------------------------------------------- items
+
+
+def _profile(fn, top: int = 10) -> list[tuple[str, int, float]]:
+    """(function, calls, own time [ms]) of the ``top`` entries of one profiled call of ``fn``."""
+    prof = cProfile.Profile()
+    prof.enable()
+    fn()
+    prof.disable()
+    stats = pstats.Stats(prof).stats
+    rows = []
+    for (file, line, name), (_, calls, tottime, _, _) in stats.items():
+        where = f"{Path(file).name}:{line}({name})" if line else name
+        rows.append((where, calls, 1e3 * tottime))
+    return sorted(rows, key=lambda r: -r[2])[:top]
+
+
+def _window_args():
+    return [(m, C, K, 2 * np.pi * np.array(PAPER_FREQUENCIES), f) for _, m, C, K, f in _systems()]
+
+
+def _window_cases(args):
+    from harmonic.window import window_powers
+
+    return [window_powers(*a, WINDOW) for a in args]
+
+
+def _time_domain() -> Timing:
+    """``validation.simulate`` on one paper case (or scipy's DOP853 by hand if it is missing)."""
+    case, freq = "dong2007-v1", 90.0
+    work = f"{case} at {freq:g} Hz, {WINDOW:g} s from rest"
+    try:
+        from validation.simulate import simulate
+    except ImportError as exc:                       # pragma: no cover - depends on the other module
+        return _solve_ivp_by_hand(case, freq, work, f"validation.simulate unavailable ({exc}); ")
+    t = measure("time domain: `validation.simulate` (settings='paper')", work, 1,
+                lambda: simulate(case, freq, WINDOW, settings="paper"), 1, warmup=False)
+    t.note = "the paper's protocol (LSODA, rtol 1e-3); one run, no repeats"
+    return t
+
+
+def _solve_ivp_by_hand(case, freq, work, why):        # pragma: no cover - fallback only
+    from scipy.integrate import solve_ivp
+
+    (_, m, C, K, f), = _systems([case])
+    A, B, _, _ = _state_space(m, C, K, f)
+    w = 2 * np.pi * freq
+    t = measure("time domain: scipy solve_ivp DOP853 (by hand)", work, 1,
+                lambda: solve_ivp(lambda t, x: A @ x + B[:, 0] * np.sin(w * t), (0.0, WINDOW), np.zeros(A.shape[0]),
+                                  method="DOP853", rtol=1e-10, atol=1e-12), 1, warmup=False)
+    t.note = why + "state only, no power quadratures; one run"
+    return t
+
+
+def _subprocess_env():
+    env = dict(os.environ)
+    env["PYTHONPATH"] = os.pathsep.join([str(ROOT), *filter(None, [env.get("PYTHONPATH")])])
+    return env
+
+
+def _run(args, **kw):
+    return subprocess.run(args, cwd=ROOT, env=_subprocess_env(), capture_output=True, text=True, timeout=900, **kw)
+
+
+def _cli(repeats: int) -> Timing:
+    work = "5 systems x 1000 frequencies, NetCDF written"
+    if not (ROOT / "harmonic" / "cli.py").exists():
+        return Timing("`harmonic sweep --variants all` (subprocess)", work, 5000, note="skipped: harmonic/cli.py missing")
+    with tempfile.TemporaryDirectory() as tmp:
+        out = Path(tmp) / "sweep.nc"
+        cmd = [sys.executable, "-m", "harmonic.cli", "sweep", "--variants", "all", "--out", str(out)]
+        done = _run(cmd)
+        if done.returncode != 0:
+            return Timing("`harmonic sweep --variants all` (subprocess)", work, 5000,
+                          note=f"skipped: exit {done.returncode}: {done.stderr.strip().splitlines()[-1:]}")
+        return measure("`harmonic sweep --variants all` (subprocess)", work, 5000, lambda: _run(cmd, check=True),
+                       repeats, warmup=False, note="process start, imports, sweep and NetCDF write")
+
+
+_HEAVY = ("matplotlib", "scipy.integrate", "dask", "distributed")
+
+
+def _import(repeats: int) -> tuple[Timing, Timing, list[str]]:
+    probe = ("import json, sys, harmonic; print(json.dumps(sorted(m for m in sys.modules "
+             f"if any(m == h or m.startswith(h + '.') for h in {_HEAVY!r}))))")
+    heavy = json.loads(_run([sys.executable, "-c", probe], check=True).stdout.strip().splitlines()[-1])
+    bare = measure("`python -c pass` (interpreter start)", "fresh interpreter", 1,
+                   lambda: _run([sys.executable, "-c", "pass"], check=True), repeats, warmup=False)
+    imp = measure("`import harmonic` (subprocess)", "fresh interpreter", 1,
+                  lambda: _run([sys.executable, "-c", "import harmonic"], check=True), repeats, warmup=False)
+    return imp, bare, heavy
+
+
+def _memory_child(what: str, npoints: int) -> None:
+    """Run in a child process: peak memory of ``what`` ("kernel" or "sweep") for 5 systems x ``npoints``; JSON out."""
+    import tracemalloc
+
+    import harmonic
+    from harmonic.power import steady_response
+
+    freq = np.linspace(0.1, 1000.0, npoints)
+    systems = _systems()
+    base = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
+    tracemalloc.start()
+    if what == "kernel":
+        kept = [steady_response(m, C, K, 2 * np.pi * freq, f) for _, m, C, K, f in systems]
+    else:
+        kept = harmonic.sweep("all", freq)
+    current, peak = tracemalloc.get_traced_memory()
+    tracemalloc.stop()
+    print(json.dumps({"what": what, "points": npoints, "traced_peak": peak, "traced_kept": current,
+                      "maxrss": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024, "rss_before": base,
+                      "kept_type": type(kept).__name__}))
+
+
+def _memory(npoints: int) -> list[dict]:
+    rows = []
+    for what in ("kernel", "sweep"):
+        code = f"from validation.benchmark import _memory_child; _memory_child({what!r}, {npoints})"
+        done = _run([sys.executable, "-c", code])
+        if done.returncode == 0:
+            rows.append(json.loads(done.stdout.strip().splitlines()[-1]))
+        else:
+            rows.append({"what": what, "points": npoints, "error": done.stderr.strip().splitlines()[-1:]})
+    return rows
+
+
+def _accuracy(npoints: int) -> list[dict]:
+    """Max relative deviations from the np.linalg.solve reference, 0.1 Hz-10 kHz, every catalog model."""
+    from harmonic.catalog import names
+
+    freq = np.geomspace(0.1, 1e4, npoints)
+    w = 2 * np.pi * freq
+    rows = []
+    for sysm in _systems(names()):
+        name, m, C, K, f = sysm
+        ref = _baseline([sysm], w)[0]
+        fine = _refined(m, C, K, w, f, ref)
+
+        def dev(Z, R=ref, mask=slice(None)):
+            return float(np.max(np.abs(Z[mask] - R[mask]) / np.abs(R[mask])))
+
+        fast = _kernel([sysm], w)[0]
+        ctl = _control([sysm], w)[0]
+        tf = _scipy_tf([sysm], w)[0]
+        rows.append({"model": name, "harmonic": dev(fast), "harmonic_refined": dev(fast, fine),
+                     "lapack_refined": dev(ref, fine), "control": dev(ctl),
+                     "scipy_100": dev(tf, mask=freq <= 100), "scipy_1k": dev(tf, mask=freq <= 1e3), "scipy_10k": dev(tf)})
+    return rows
+
+
+# ----------------------------------------------------------------------------- machine
+
+
+def first_touch(nbytes: int = 64 * 2**20, repeats: int = 5) -> tuple[float, float]:
+    """Write bandwidth [GB/s] into fresh (page-faulting) memory and into memory already mapped (medians).
+
+    Every array a sweep returns is fresh memory: on this kind of machine (a VM,
+    transparent hugepages on ``madvise``) faulting the pages in costs more than
+    computing the values, so this bounds what any Dataset-producing code can reach.
+    """
+    fresh, warm = [], []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        a = np.empty(nbytes // 8)
+        a.fill(1.0)
+        t1 = time.perf_counter()
+        a.fill(2.0)
+        t2 = time.perf_counter()
+        fresh.append(nbytes / (t1 - t0) / 1e9)
+        warm.append(nbytes / (t2 - t1) / 1e9)
+        del a
+    return statistics.median(fresh), statistics.median(warm)
+
+
+def machine() -> dict:
+    """CPU, cores, memory, load, versions, BLAS and the environment variables that steer it."""
+    info = {"python": platform.python_version(), "platform": platform.platform()}
+    try:
+        text = Path("/proc/cpuinfo").read_text()
+        info["cpu"] = next((ln.split(":", 1)[1].strip() for ln in text.splitlines() if ln.startswith("model name")), "?")
+        flags = next((ln.split(":", 1)[1].split() for ln in text.splitlines() if ln.startswith("flags")), [])
+        info["simd"] = " ".join(x for x in ("avx2", "fma", "avx512f") if x in flags)
+    except OSError:
+        info["cpu"] = platform.processor() or "?"
+    info["cores"] = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
+    try:
+        kb = next(int(ln.split()[1]) for ln in Path("/proc/meminfo").read_text().splitlines()
+                  if ln.startswith("MemTotal"))
+        info["memory"] = f"{kb / 2**20:.1f} GiB"
+    except (OSError, StopIteration):
+        pass
+    try:
+        info["transparent_hugepage"] = Path("/sys/kernel/mm/transparent_hugepage/enabled").read_text().strip()
+    except OSError:
+        pass
+    import scipy
+    import xarray
+
+    import harmonic
+
+    info["versions"] = {"harmonic": harmonic.__version__, "numpy": np.__version__, "scipy": scipy.__version__,
+                        "xarray": xarray.__version__}
+    try:
+        import control
+
+        info["versions"]["control (python-control)"] = control.__version__
+    except ImportError:
+        pass
+    try:
+        from threadpoolctl import threadpool_info
+
+        info["blas"] = "; ".join(f"{d.get('internal_api')} {d.get('version')} ({d.get('num_threads')} threads, "
+                                 f"{d.get('architecture')})" for d in threadpool_info())
+    except ImportError:
+        try:
+            cfg = np.show_config(mode="dicts")["Build Dependencies"]["blas"]
+            info["blas"] = f"{cfg.get('name')} {cfg.get('version')} (numpy build config; threadpoolctl not installed)"
+        except Exception:                             # pragma: no cover - depends on the numpy build
+            info["blas"] = "?"
+    keys = ("OPENBLAS_CORETYPE", "OPENBLAS_L2_SIZE", "OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS",
+            "HARMONIC_NUM_THREADS")
+    info["env"] = {k: os.environ[k] for k in keys if k in os.environ}
+    info["first_touch"] = first_touch()
+    return info
+
+
+# ----------------------------------------------------------------------------- report
+
+
+def _ms(s: float) -> str:
+    return "-" if s != s else f"{1e3 * s:,.1f}"
+
+
+def _rate(r: float) -> str:
+    return "-" if r != r else f"{r:,.3g}"
+
+
+def render(res: dict) -> str:
+    """The report's Markdown (everything before :data:`DESIGN_HEADING`)."""
+    mach, base = res["machine"], res["baseline"].median
+    lines = [
+        "# Performance",
+        "",
+        f"Written by `python -m validation.benchmark` ({'quick' if res['quick'] else 'full'} run, "
+        f"{res['date']}); each time is the median of {res['repeats']} repeats after a warm-up, in one run "
+        "(python-control: fewer repeats, see the table). Wall-clock times; the CPU column is this process's CPU time, "
+        "which is less sensitive to other load on the machine. Re-run: `python -m validation.benchmark` "
+        "(`--quick` for a smoke run).",
+        "",
+        "## Machine",
+        "",
+        "| | |",
+        "|---|---|",
+        f"| CPU | {mach.get('cpu')} ({mach.get('cores')} usable cores; {mach.get('simd', '')}) |",
+        f"| memory | {mach.get('memory', '?')}; transparent hugepages: {mach.get('transparent_hugepage', '?')} |",
+        f"| write bandwidth (64 MB) | {mach['first_touch'][0]:.1f} GB/s into fresh memory (page faults), "
+        f"{mach['first_touch'][1]:.1f} GB/s into mapped memory |",
+        f"| load average (1 min) | {res['load'][0]:.2f} at start, {res['load'][1]:.2f} at end |",
+        f"| Python | {mach['python']} ({mach['platform']}) |",
+        "| versions | " + ", ".join(f"{k} {v}" for k, v in mach["versions"].items()) + " |",
+        f"| BLAS | {mach.get('blas')} |",
+        "| environment | " + (", ".join(f"`{k}={v}`" for k, v in mach["env"].items()) or "none of the BLAS/threads "
+                             "variables set") + " |",
+        "",
+        "## Speed",
+        "",
+        f"Ratio = baseline time / item time (> 1: faster than the baseline). Baseline: item 2. "
+        f"{res['nfreq']:,} frequencies per system, linearly spaced 0.1 Hz-1 kHz.",
+        "",
+        "| # | item | work | median wall [ms] | median CPU [ms] | points/s | ratio to baseline (wall) | "
+        "ratio (CPU) | note |",
+        "|---|---|---|---:|---:|---:|---:|---:|---|",
+    ]
+    base_cpu = res["baseline"].cpu_median
+    for key, t in res["timings"]:
+        same = t.wall and key[0] in "123"
+        ratio = f"{base / t.median:.2f}x" if same else "-"
+        rcpu = f"{base_cpu / t.cpu_median:.2f}x" if same and t.cpu_median > 0 and key != "2b" else "-"
+        lines.append(f"| {key} | {t.label} | {t.work} | {_ms(t.median)} | {_ms(t.cpu_median)} | "
+                     f"{_rate(t.rate) if t.points > 1 else '-'} | {ratio} | {rcpu} | {t.note} |")
+    sweep, window = res["sweep"], res["window"]
+    ratio = base / sweep.median
+    lines += [
+        "",
+        "### Targets",
+        "",
+        f"- `harmonic.sweep` steady (everything in the Dataset) vs the displacements alone by `np.linalg.solve`: "
+        f"**{ratio:.2f}x** wall, {base_cpu / sweep.cpu_median:.2f}x CPU (target >= 8x: "
+        f"{'met' if ratio >= 8 else 'not met'}); the displacement kernel alone: "
+        f"**{base / res['kernel'].median:.2f}x** wall, {base_cpu / res['kernel'].cpu_median:.2f}x CPU.",
+        f"- Window measure, 20 paper cases: **{_ms(window.median)} ms** (target < 20 ms: "
+        f"{'met' if window.median < 0.02 else 'not met'}).",
+        f"- `import harmonic` in a fresh interpreter loads: {', '.join(res['heavy']) or 'none'} of "
+        f"{', '.join(_HEAVY)} (also asserted by `tests/test_import.py`).",
+        "",
+        "### Where `harmonic.sweep` spends its time (one profiled call)",
+        "",
+        "| function | calls | own time [ms] |",
+        "|---|---:|---:|",
+        *(f"| `{name}` | {calls} | {ms:.1f} |" for name, calls, ms in res["sweep_profile"]),
+        "",
+        "### Where the window measure spends its time (one profiled run of the 20 cases)",
+        "",
+        "| function | calls | own time [ms] |",
+        "|---|---:|---:|",
+        *(f"| `{name}` | {calls} | {ms:.1f} |" for name, calls, ms in res["window_profile"]),
+        "",
+        "## Accuracy",
+        "",
+        f"Maximum relative deviation `|Z - Z_ref| / |Z_ref|` over the points and {res['nacc']:,} log-spaced "
+        "frequencies from 0.1 Hz to 10 kHz; `Z_ref` is the batched `np.linalg.solve` reference. "
+        "'refined' is the reference after one step of iterative refinement with the residual in extended precision "
+        "(`np.longdouble`), to show which of the two double-precision solvers is closer to the exact answer.",
+        "",
+        "| model | harmonic vs ref | harmonic vs refined | np.linalg.solve vs refined | python-control vs ref | "
+        "scipy TF vs ref (<= 100 Hz) | (<= 1 kHz) | (<= 10 kHz) |",
+        "|---|---:|---:|---:|---:|---:|---:|---:|",
+        *(f"| {r['model']} | {r['harmonic']:.1e} | {r['harmonic_refined']:.1e} | {r['lapack_refined']:.1e} | "
+          f"{r['control']:.1e} | {r['scipy_100']:.1e} | {r['scipy_1k']:.1e} | {r['scipy_10k']:.1e} |"
+          for r in res["accuracy"]),
+        "",
+        "## Memory",
+        "",
+        f"Peak memory for 5 variants x {res['nmem']:,} frequencies, each in a fresh child process: `traced` is "
+        "tracemalloc's peak of the Python/numpy allocations, `kept` what the result holds at the end, "
+        "`max RSS` the process high-water mark (including the interpreter and imports, `RSS before` the mark "
+        "after the imports).",
+        "",
+        "| what | traced peak [MB] | kept [MB] | peak - kept (working memory) [MB] | max RSS [MB] | RSS before [MB] |",
+        "|---|---:|---:|---:|---:|---:|",
+    ]
+    labels = {"kernel": "`steady_response` per system (displacement + 3 powers), results kept",
+              "sweep": "`harmonic.sweep('all', ...)` Dataset"}
+    for row in res["memory"]:
+        if "error" in row:
+            lines.append(f"| {labels[row['what']]} | failed: {row['error']} | | | | |")
+            continue
+        mb = {k: row[k] / 1e6 for k in ("traced_peak", "traced_kept", "maxrss", "rss_before")}
+        lines.append(f"| {labels[row['what']]} | {mb['traced_peak']:,.0f} | {mb['traced_kept']:,.0f} | "
+                     f"{mb['traced_peak'] - mb['traced_kept']:,.0f} | {mb['maxrss']:,.0f} | {mb['rss_before']:,.0f} |")
+    lines.append("")
+    return "\n".join(lines) + "\n"
+
+
+def write_report(text: str, path: str | os.PathLike) -> Path:
+    """Write ``text`` to ``path``, keeping the section from :data:`DESIGN_HEADING` on if the file has one.
+
+    Without such a section, the heading and :data:`PLACEHOLDER` are appended, so
+    the design-studies benchmark can replace (or append to) everything after the
+    heading.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> p = Path(tempfile.mkdtemp()) / "performance.md"
+    >>> _ = p.write_text("# old\\n\\n" + DESIGN_HEADING + "\\n\\nkept table\\n")
+    >>> _ = write_report("# Performance\\n\\nnew\\n", p)
+    >>> p.read_text().endswith(DESIGN_HEADING + "\\n\\nkept table\\n"), "old" in p.read_text()
+    (True, False)
+    """
+    path = Path(path)
+    tail = f"{DESIGN_HEADING}\n\n{PLACEHOLDER}"
+    if path.exists():
+        old = path.read_text()
+        at = 0 if old.startswith(DESIGN_HEADING) else old.find("\n" + DESIGN_HEADING) + 1
+        if at > 0 or old.startswith(DESIGN_HEADING):
+            tail = old[at:]
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(text.rstrip("\n") + "\n\n" + tail)
+    return path
+
+
+# ----------------------------------------------------------------------------- main
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(
+        prog="harmonic bench",
+        description="Time harmonic's steady sweep, the np.linalg.solve baseline, python-control, scipy.signal, the "
+                    "window measure, the time-domain module, the CLI and the import; measure accuracy and memory; "
+                    "write reports/performance.md.",
+        epilog="examples:\n  harmonic bench\n  harmonic bench --quick --out /tmp/perf.md\n"
+               "  python -m validation.benchmark --repeats 9",
+        formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--repeats", type=int, default=7, help="repeats per item; the median is reported (default: 7)")
+    p.add_argument("--out", default=str(ROOT / "reports" / "performance.md"),
+                   help="report file (default: reports/performance.md); its design-studies section is kept")
+    p.add_argument("--quick", action="store_true",
+                   help="smoke run: 10^4 frequencies, at most 3 repeats, 10^5 frequencies for memory")
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run the benchmark, print the tables and write the report; returns the exit status."""
+    try:
+        args = _parser().parse_args(argv)
+    except SystemExit as exc:                        # --help, or a usage error (exit 2)
+        return int(exc.code or 0)
+    if args.repeats < 1:
+        print("harmonic bench: error: --repeats must be >= 1, got " + str(args.repeats), file=sys.stderr)
+        return 2
+    import harmonic
+
+    quick = args.quick
+    repeats = min(args.repeats, 3) if quick else args.repeats
+    nfreq, nmem, nacc = (10**4, 10**5, 2001) if quick else (10**5, 10**6, 20001)
+    load0 = os.getloadavg()[0]
+    freq = np.linspace(0.1, 1000.0, nfreq)
+    w = 2 * np.pi * freq
+    systems = _systems()
+    pts = len(systems) * nfreq
+    work = f"5 systems x {nfreq:,} frequencies"
+    log = print
+    log(f"harmonic bench: {work}, {repeats} repeats", flush=True)
+    timings = []
+
+    def add(key, t):
+        timings.append((key, t))
+        log(f"  {key:>3} {t.label}: {_ms(t.median)} ms", flush=True)
+        return t
+
+    sweep = add("1", measure("`harmonic.sweep` steady, everything in the Dataset", work, pts,
+                             lambda: harmonic.sweep("all", freq), repeats))
+    baseline = add("2", measure("baseline: batched `np.linalg.solve`, displacements alone", work, pts,
+                                lambda: _baseline(systems, w), repeats, note="D stack built and solved"))
+    kernel = add("2a", measure("`harmonic.solve.displacement` (fast kernel), displacements alone", work, pts,
+                               lambda: _kernel(systems, w), repeats))
+    add("2b", measure("the fast kernel with 2 threads (`HARMONIC_NUM_THREADS=2`)", work, pts,
+                      lambda: _kernel(systems, w, threads=2), repeats, note="opt-in; default is 1 thread"))
+    import control
+    import scipy
+
+    add("3a", measure(f"python-control {control.__version__} `frequency_response`", work, pts,
+                      lambda: _control(systems, w), min(repeats, 3), warmup=False,
+                      note=f"{min(repeats, 3)} repeats, no warm-up (a Python loop over frequencies)"))
+    add("3b", measure(f"scipy {scipy.__version__} `signal.ss2tf` + `signal.freqs` (TF route)", work, pts,
+                      lambda: _scipy_tf(systems, w), repeats, note="loses accuracy towards 1 kHz, see Accuracy"))
+    wargs = _window_args()
+    window = add("4a", measure("`harmonic.window.window_powers`, the paper's 20 cases (T = 300 s)",
+                               "5 systems x 16/30/60/90 Hz", 20, lambda: _window_cases(wargs), max(repeats, 9)))
+    add("4b", measure("`harmonic.sweep(..., window=300)`, the 20 cases, whole Dataset", "5 systems x 4 frequencies",
+                      20, lambda: harmonic.sweep("all", PAPER_FREQUENCIES, window=WINDOW), max(repeats, 9)))
+    add("4c", _time_domain())
+    add("5a", _cli(min(repeats, 5)))
+    imp, bare, heavy = _import(min(repeats, 5))
+    add("5b", imp)
+    add("5c", bare)
+    log("  profiling, memory and accuracy ...", flush=True)
+    res = {
+        "date": _dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%d %H:%M UTC"), "quick": quick,
+        "repeats": repeats, "nfreq": nfreq, "nmem": nmem, "nacc": nacc, "timings": timings, "sweep": sweep,
+        "baseline": baseline, "kernel": kernel, "window": window, "heavy": heavy,
+        "sweep_profile": _profile(lambda: harmonic.sweep("all", freq)),
+        "window_profile": _profile(lambda: _window_cases(wargs)),
+        "memory": _memory(nmem), "accuracy": _accuracy(nacc), "machine": machine(),
+    }
+    res["load"] = (load0, os.getloadavg()[0])
+    text = render(res)
+    print(text)
+    path = write_report(text, args.out)
+    print(f"harmonic bench: wrote {path}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
