@@ -40,7 +40,9 @@ def test_mean_input_power_equals_damper_dissipation(model, freq):
     p_in = 0.5 * np.real(F0 * np.conj(V[model.drive_index]))
     dV = model.incidence() @ V
     p_loss = np.sum(0.5 * model.dampings * np.abs(dV) ** 2)
-    assert p_in == pytest.approx(p_loss, rel=1e-8, abs=1e-300)
+    # Re(F conj V) is what is left after the reactive part cancels; its rounding scales with |F||V|/2.
+    reactive = 0.5 * F0 * np.abs(V[model.drive_index])
+    assert p_in == pytest.approx(p_loss, rel=1e-8, abs=1e-13 * reactive)
 
 
 def _instant_residuals(m, C, K, f, z, v, a, force_t):
