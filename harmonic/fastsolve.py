@@ -342,7 +342,7 @@ class _Workspace:
         self.E = np.empty((len(self.row), b), dtype=complex)      # entries of the reduced matrices
         self.L = np.empty((max(self.nmult, 1), b), dtype=complex)  # multipliers l_ak
         self.R = np.empty((n, b), dtype=complex)                  # 1 / d_k
-        self.Y = np.empty((n, b), dtype=complex)                  # y = L^{-1} f where it fills in
+        self.Y = np.empty((max(self.nmult, 1), b), dtype=complex)  # y = L^{-1} f, one row per update
         self.P = np.empty((n, b))                                  # |d_k|^2
         self.Q = np.empty((n, b))                                  # 1 / |d_k|^2
         self.A = np.empty((max(self.nmult, 1), 2 * b))             # |Re l|, |Im l|

@@ -202,14 +202,19 @@ def steady_response(m, C, K, omega, force, *, out: dict | None = None):
         for kind, c in coef:                          # times w/sqrt(8), w^2/sqrt(8), w^3/sqrt(8)
             a *= u if kind == "elasticity" else w
             np.multiply(a, c, out=p[kind][lo:hi].T)
-        if "total" in p:
-            total_and_share({k: p[k][lo:hi] for k in (*KINDS, "total", "share")}, work=t)
+        if "total" in p:                              # eq. 4.9, as total_and_share, rows = points
+            np.add(p["inertia"][lo:hi].T, p["loss"][lo:hi].T, out=t)
+            t += p["elasticity"][lo:hi].T
+            tot = p["total"][lo:hi]
+            np.sum(t, axis=0, out=tot)
+            np.divide(100.0, tot, out=u)
+            np.multiply(t, u, out=p["share"][lo:hi].T)
 
     solve_symmetric(m, C, K, omega, force, out=Z, on_chunk=powers)
     return Z, p
 
 
-def total_and_share(p: dict, out: dict | None = None, *, work=None) -> dict:
+def total_and_share(p: dict, out: dict | None = None) -> dict:
     """Add the total over the points and the shares (eq. 4.9) to a dict of powers, in place.
 
     ``total = sum_j (P_I,j + P_L,j + P_E,j)`` (..., ) [W] and
@@ -223,8 +228,6 @@ def total_and_share(p: dict, out: dict | None = None, *, work=None) -> dict:
         ``"share"`` (..., n) are filled in place when present, else added.
     out : dict, optional
         Arrays for ``"total"`` and ``"share"`` (used when ``p`` has none).
-    work : ndarray, shape (n, ...), optional, keyword-only
-        Scratch for the per-point sums (its transpose is used).
 
     Returns
     -------
@@ -243,7 +246,7 @@ def total_and_share(p: dict, out: dict | None = None, *, work=None) -> dict:
         p["total"] = np.empty(p["inertia"].shape[:-1]) if out.get("total") is None else out["total"]
     if "share" not in p:
         p["share"] = np.empty(p["inertia"].shape) if out.get("share") is None else out["share"]
-    per_point = np.add(p["inertia"], p["loss"], out=None if work is None else work.T)
+    per_point = np.add(p["inertia"], p["loss"])
     per_point += p["elasticity"]
     np.sum(per_point, axis=-1, out=p["total"])
     np.multiply(per_point, 100.0 / p["total"][..., None], out=p["share"])
