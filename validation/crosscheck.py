@@ -31,7 +31,8 @@ from harmonic.sweep import PAPER_FREQUENCIES, resolve_variants
 
 from .simulate import Settings, resolve_settings, simulate
 
-__all__ = ["CrossCheck", "crosscheck", "relative_difference", "TOLERANCES", "QUICK", "FULL", "ALL_KINDS"]
+__all__ = ["CrossCheck", "crosscheck", "relative_difference", "TOLERANCES", "QUICK", "FULL", "ALL_KINDS",
+           "NEGLIGIBLE"]
 
 #: Largest relative differences allowed with the tight settings: numeric window vs closed window, late vs steady.
 TOLERANCES = {"window": 1e-5, "steady": 1e-6}
@@ -46,25 +47,40 @@ QUICK = {"variants": ("iso10068-z", "dong2007-v1"), "frequency": (16.0, 90.0), "
 ALL_KINDS = (*KINDS, "total")
 
 
-def relative_difference(a, b):
-    """``(a - b) / |b|`` elementwise; 0 where both are 0, inf where only b is 0; NaN stays NaN.
+#: Powers below this fraction of their case's total are round-off for both methods (compared as 0).
+NEGLIGIBLE = 1e-12
+
+
+def relative_difference(a, b, *, floor=0.0):
+    """``(a - b) / max(|b|, floor)`` elementwise; 0 where ``|a - b| <= floor`` or a == b; NaN stays NaN.
+
+    ``floor`` (broadcast) is the size below which a power counts as zero, so that a
+    point the force cannot reach (closed form ~1e-33 W, numeric exactly 0) does not
+    count as a 100 % difference. Where only b is 0 (and no floor) the result is inf.
 
     Examples
     --------
     >>> relative_difference(np.array([1.1, 0.0, 1.0]), np.array([1.0, 0.0, 0.0])).round(12)
     array([0.1, 0. , inf])
+    >>> relative_difference([0.0, 2e-3], [1e-33, 1e-3], floor=1e-12).tolist()
+    [0.0, 1.0]
     """
     a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    floor = np.asarray(floor, dtype=float)
     with np.errstate(divide="ignore", invalid="ignore"):
-        out = (a - b) / np.abs(b)
-    out = np.where((a == b), 0.0, out)
+        out = (a - b) / np.maximum(np.abs(b), floor)
+    out = np.where((a == b) | (np.abs(a - b) <= floor), 0.0, out)
     return np.where(np.isnan(a) | np.isnan(b), np.nan, out)
 
 
 def _per_kind(num: xr.Dataset, ref: xr.Dataset, suffix: str = "") -> xr.DataArray:
-    """Signed relative differences (kind, variant, frequency, point), kind over the three kinds."""
+    """Signed relative differences (kind, variant, frequency, point), kind over the three kinds.
+
+    Powers below :data:`NEGLIGIBLE` times the reference case total count as 0.
+    """
     kind = xr.DataArray(list(KINDS), dims="kind")
-    return xr.concat([xr.DataArray(relative_difference(num[k + suffix].values, ref[k].values),
+    floor = NEGLIGIBLE * ref.total.values[..., None]
+    return xr.concat([xr.DataArray(relative_difference(num[k + suffix].values, ref[k].values, floor=floor),
                                    dims=num[k].dims, coords=num[k].coords) for k in KINDS], dim=kind)
 
 

@@ -124,7 +124,8 @@ def tables(check: CrossCheck) -> dict[str, str]:
     out = {"settings": table_settings(check), "timing": table_timing(check)}
     for name in check.numeric:
         out[f"differences-{name}"] = table_differences(check, name)
-        out[f"solver-{name}"] = table_solver_vs_transient(check, name)
+        if name != "tight":
+            out[f"solver-{name}"] = table_solver_vs_transient(check, name)
     t5 = table_table5(check)
     if t5 is not None:
         out["table5"] = t5

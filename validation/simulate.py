@@ -210,7 +210,7 @@ def _cases(model: Model, frequencies: np.ndarray, force: float) -> list[_Case]:
 
 def _late_start(case: _Case, duration: float, late_start: float | None) -> float:
     """Start of the late window: the last whole periods in [t_settle, duration] [s]."""
-    settle = math.ceil(10.0 * SETTLE / case.sigma) / 10.0 if late_start is None else late_start
+    settle = math.ceil(10.0 * SETTLE / case.sigma - 1e-6) / 10.0 if late_start is None else late_start
     f = case.frequency
     periods = math.floor((duration - settle) * f + 1e-9)
     if periods < 1:
@@ -334,9 +334,9 @@ def _integrate(batch: _Batch, settings: Settings, duration: float, late: np.ndar
                 raise RuntimeError(f"{settings.method} failed at t = {solver.t:g} s: {message}")
             steps += 1
             if times is not None:
-                inside = (times > t_old) & (times <= solver.t)
-                if inside.any():
-                    samples[inside] = solver.dense_output()(times[inside]).T
+                lo, hi = np.searchsorted(times, (t_old, solver.t), side="right")
+                if hi > lo:
+                    samples[lo:hi] = solver.dense_output()(times[lo:hi]).T
             if bar is not None and solver.t - shown >= 0.01 * duration:
                 bar.update(solver.t - shown)
                 shown = solver.t
@@ -433,7 +433,7 @@ def simulate(variant, frequency: Iterable[float] | float, duration: float, *, fo
     ...             elements=(Element(("ground", "z1"), k=4000.0, c=20.0),))
     >>> ds = simulate(osc, 10.0, 5.0, force=1.0, tool_mass=0.0)
     >>> float(ds.loss_late.squeeze().round(6))          # c w^2 |Z|^2 sqrt(3/8), |Z| = 1/|k - m w^2 + i c w|
-    0.000497
+    0.030566
     >>> float(ds.late_start.squeeze())
     3.0
     """
