@@ -154,7 +154,8 @@ def _control(systems, w):
     out = []
     for _, m, C, K, f in systems:
         resp = control.frequency_response(control.ss(*_state_space(m, C, K, f)), w)
-        out.append(np.asarray(resp.fresp)[:, 0, :].T)
+        data = resp.frdata if hasattr(resp, "frdata") else resp.fresp     # fresp: before 0.10.2
+        out.append(np.asarray(data)[:, 0, :].T)
     return out
 
 
