@@ -45,7 +45,7 @@ import os
 from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
-from functools import lru_cache
+from functools import cached_property, lru_cache
 
 import numpy as np
 
@@ -324,7 +324,7 @@ class _Sources:
     f: dict
     w: object
 
-    @property
+    @cached_property
     def constant(self) -> bool:
         """True when only the frequency varies over the batch (one model)."""
         return all(isinstance(x, float) for x in (*self.k.values(), *self.c.values(), *self.m))
