@@ -24,6 +24,8 @@ quadrature (mean 0) and the loss product has mean ``C_jj |V|^2 / 2``.
 
 from __future__ import annotations
 
+import threading
+
 import numpy as np
 
 from .fastsolve import SMALL_BATCH, solve_symmetric
@@ -191,10 +193,10 @@ def steady_response(m, C, K, omega, force, *, out: dict | None = None):
     ws = {}
 
     def powers(lo, hi, w, Zb):                       # rows = points: long inner loops over the chunk
-        b = hi - lo
-        if b not in ws:
-            ws[b] = np.empty((n, b)), np.empty((n, b)), np.empty(b)
-        a, t, u = ws[b]
+        b, key = hi - lo, (threading.get_ident(), hi - lo)   # scratch per thread (threads= of the kernel)
+        if key not in ws:
+            ws[key] = np.empty((n, b)), np.empty((n, b)), np.empty(b)
+        a, t, u = ws[key]
         Zt = Zb.T
         np.square(Zt.real, out=a)
         a += np.square(Zt.imag, out=t)                # |Z|^2

@@ -231,3 +231,16 @@ def test_thread_count_from_the_environment(monkeypatch):
         default_threads()
     monkeypatch.delenv("HARMONIC_NUM_THREADS")
     assert default_threads() == 1
+
+
+def test_steady_response_with_threads_is_identical(monkeypatch):
+    """The chunk hook keeps per-thread scratch: two threads give the same bits as one."""
+    model = catalog.load("dong2007-v1")
+    m, C, K = model_arrays(model)
+    w = 2 * np.pi * np.linspace(0.1, 1000.0, 20 * 4096 + 5)
+    f = drive_force(model)
+    monkeypatch.setenv("HARMONIC_NUM_THREADS", "1")
+    Z1, p1 = steady_response(m, C, K, w, f, out={"total": None})
+    monkeypatch.setenv("HARMONIC_NUM_THREADS", "2")
+    Z2, p2 = steady_response(m, C, K, w, f, out={"total": None})
+    assert np.array_equal(Z1, Z2) and all(np.array_equal(p1[k], p2[k]) for k in p1)
