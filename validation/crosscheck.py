@@ -52,24 +52,24 @@ NEGLIGIBLE = 1e-12
 
 
 def relative_difference(a, b, *, floor=0.0):
-    """``(a - b) / max(|b|, floor)`` elementwise; 0 where ``|a - b| <= floor`` or a == b; NaN stays NaN.
+    """``(a - b) / max(|b|, floor)`` elementwise; 0 where a == b, inf where only b is 0; NaN stays NaN.
 
     ``floor`` (broadcast) is the size below which a power counts as zero, so that a
     point the force cannot reach (closed form ~1e-33 W, numeric exactly 0) does not
-    count as a 100 % difference. Where only b is 0 (and no floor) the result is inf.
+    count as a 100 % difference.
 
     Examples
     --------
     >>> relative_difference(np.array([1.1, 0.0, 1.0]), np.array([1.0, 0.0, 0.0])).round(12)
     array([0.1, 0. , inf])
-    >>> relative_difference([0.0, 2e-3], [1e-33, 1e-3], floor=1e-12).tolist()
-    [0.0, 1.0]
+    >>> relative_difference([0.0, 2e-3], [1e-33, 1e-3], floor=1e-12).round(12).tolist()
+    [-0.0, 1.0]
     """
     a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
     floor = np.asarray(floor, dtype=float)
     with np.errstate(divide="ignore", invalid="ignore"):
         out = (a - b) / np.maximum(np.abs(b), floor)
-    out = np.where((a == b) | (np.abs(a - b) <= floor), 0.0, out)
+    out = np.where(a == b, 0.0, out)
     return np.where(np.isnan(a) | np.isnan(b), np.nan, out)
 
 

@@ -200,6 +200,22 @@ def figure_transient(check: CrossCheck, path: str | os.PathLike, *, case: tuple[
 
 
 # ----------------------------------------------------------------------------- the report
+def _table5_reading(check: CrossCheck) -> list[str]:
+    """What the Table 5 columns say: solver error vs start-up transient, in percentage points."""
+    t5 = check.differences.table5
+    exact = t5.sel(source="window (closed)")
+    transient = float(abs(exact - t5.sel(source="steady (closed)")).max())
+    lines = []
+    for name in check.numeric:
+        moved = abs(t5.sel(source=f"window ({name})") - exact)
+        v, f = np.unravel_index(int(moved.values.argmax()), moved.shape)
+        lines.append(f"- {name} settings move |IG - 100 %| by at most {float(moved.max()):.2g} percentage points "
+                     f"({t5.variant.values[v]} at {t5.frequency.values[f]:g} Hz);")
+    lines.append(f"- the start-up transient (window {check.duration:g} s from rest vs steady state) moves it by "
+                 f"up to {transient:.3g} percentage points.")
+    return ["Reading Table 5 (below):", "", *lines]
+
+
 def _render(check: CrossCheck, tab: dict[str, str], figure: str | None, command: str) -> str:
     names = list(check.numeric)
     first = check.numeric[names[0]]
@@ -242,8 +258,8 @@ def _render(check: CrossCheck, tab: dict[str, str], figure: str | None, command:
         tab["settings"],
         "",
         "Tight: the 8th-order Dormand-Prince pair at rtol = atol = 1e-10 on a state scaled so that each point's "
-        "steady amplitude is 1 (atol is relative to it); ten times looser or tighter moves the RMS powers by "
-        "less than 1e-8, far below the tolerances. Paper: an Adams method with the paper's tolerance 1e-3 and its "
+        "steady amplitude is 1 (atol is relative to it); ten times looser or tighter (rtol 1e-9 or 1e-11) moves "
+        "the RMS powers by less than 5e-9 (measured on the 20 cases over 20 s), far below the tolerances. Paper: an Adams method with the paper's tolerance 1e-3 and its "
         "step limits, each case in its own ODE as in the paper.",
     ]
     for name in names:
@@ -263,6 +279,7 @@ def _render(check: CrossCheck, tab: dict[str, str], figure: str | None, command:
                 "there).", "",
                 tab[f"solver-{name}"]]
     if "table5" in tab:
+        out += ["", *_table5_reading(check)]
         out += ["", "## Table 5 (|IG - 100 %|, eq. 4.8) from each source", "",
                 "IG from the closed-form window (what the paper's protocol gives exactly), from each simulation, "
                 "and from the steady state. The difference between the first and the simulation columns is the "

@@ -38,12 +38,13 @@ the operator ``D`` is block-diagonal (sparse).
 
 Quadrature error: the q equations have no feedback, so their error is the sum of
 the local errors of the steps (each within ``atol + rtol |q|``) plus the effect of
-the state error, itself held to the tolerance. With ``settings="tight"``
-(DOP853, rtol = atol = 1e-10 on the scaled state) the RMS powers of the paper's
-20 cases over 300 s agree with the closed form to 6e-10 relative (at most), and
-moving rtol by a factor 10 either way changes them by less than 1e-8; with
-``settings="paper"`` (LSODA, rtol 1e-3) the error is up to ~1e-2 (see
-``reports/validation.md``).
+the state error, itself held to the tolerance. Measured (``reports/validation.md``):
+with ``settings="tight"`` (DOP853, rtol = atol = 1e-10 on the scaled state) the RMS
+powers of the paper's 20 cases over 300 s agree with the closed form to 3.8e-10
+relative at worst (window and steady state), and moving rtol by a factor 10
+either way changes them by less than 5e-9; with ``settings="paper"`` (LSODA,
+rtol 1e-3, steps 1e-4..1e-3 s) a point's RMS power is off by up to 4e-2 (a far
+point's elasticity at 90 Hz), a case total by up to 1e-2.
 
 Late window
 -----------
@@ -139,8 +140,8 @@ class Settings:
             raise HarmonicError(f"settings.min_step must be >= 0 and below max_step, got {self.min_step!r}")
 
 
-#: Converged: 8th-order Dormand-Prince with rtol = atol = 1e-10 on the scaled state (error ~1e-10, 3e-9 at worst
-#: over 300 s; tighter runs into round-off in the ~5e5 steps), all cases in one batch.
+#: Converged: 8th-order Dormand-Prince with rtol = atol = 1e-10 on the scaled state (RMS error <= 4e-10 over 300 s;
+#: rtol 1e-9 or 1e-11 moves the results by < 5e-9), all cases in one batch.
 TIGHT = Settings("tight", "DOP853", rtol=1e-10, atol=1e-10, batch=True,
                  description="DOP853 (8th-order Dormand-Prince), rtol = atol = 1e-10 on the amplitude-scaled "
                              "state, all cases in one batched ODE state")
@@ -346,8 +347,9 @@ def _integrate(batch: _Batch, settings: Settings, duration: float, late: np.ndar
         q = y[2 * N:].reshape(3, N)
         q_before[:, here] = q[:, here]
         q[:, here] = 0.0
-    if bar is not None:
-        bar.update(duration - shown)
+    if bar is not None:                                  # land exactly on the batch's end (no float drift)
+        bar.n = round(bar.n + duration - shown, 6)
+        bar.refresh()
     if times is not None:
         after = times[:, None] > late_points[None, :]                       # (S, N)
         samples[:, 2 * N:] += np.where(after[:, None, :], q_before[None], 0.0).reshape(times.size, 3 * N)
