@@ -484,6 +484,9 @@ def render(res: dict) -> str:
         f"**{ratio:.2f}x** wall, {base_cpu / sweep.cpu_median:.2f}x CPU (target >= 8x: "
         f"{'met' if ratio >= 8 else 'not met'}); the displacement kernel alone: "
         f"**{base / res['kernel'].median:.2f}x** wall, {base_cpu / res['kernel'].cpu_median:.2f}x CPU.",
+        f"- Bound: the Dataset holds {res['dataset_mb']:,.0f} MB of fresh arrays; writing them into new memory at the "
+        f"measured {mach['first_touch'][0]:.1f} GB/s takes {res['dataset_mb'] / mach['first_touch'][0]:,.0f} ms by "
+        f"itself, against an 8x budget of {_ms(base / 8)} ms for everything.",
         f"- Window measure, 20 paper cases: **{_ms(window.median)} ms** (target < 20 ms: "
         f"{'met' if window.median < 0.02 else 'not met'}).",
         f"- `import harmonic` in a fresh interpreter loads: {', '.join(res['heavy']) or 'none'} of "
@@ -647,6 +650,7 @@ def main(argv: list[str] | None = None) -> int:
         "repeats": repeats, "nfreq": nfreq, "nmem": nmem, "nacc": nacc, "timings": timings, "sweep": sweep,
         "baseline": baseline, "kernel": kernel, "window": window, "heavy": heavy,
         "sweep_profile": _profile(lambda: harmonic.sweep("all", freq)),
+        "dataset_mb": harmonic.sweep("all", freq).nbytes / 1e6,
         "window_profile": _profile(lambda: _window_cases(wargs)),
         "memory": _memory(nmem), "accuracy": _accuracy(nacc), "machine": machine(),
     }
