@@ -92,9 +92,9 @@ def _max_abs(per_point: xr.DataArray, num_total, ref_total) -> xr.DataArray:
     return xr.concat([worst, tot.expand_dims(kind=["total"])], dim="kind").assign_coords(kind=list(ALL_KINDS))
 
 
-def _share_of_total(num: xr.Dataset, ref: xr.Dataset) -> xr.DataArray:
+def _share_of_total(num: xr.Dataset, ref: xr.Dataset, suffix: str = "") -> xr.DataArray:
     """Max over points and kinds of ``|num - ref|`` relative to the reference's case total (variant, frequency)."""
-    dev = xr.concat([abs(num[k] - ref[k]).max("point", skipna=True) for k in KINDS], dim="kind").max("kind")
+    dev = xr.concat([abs(num[k + suffix] - ref[k]).max("point", skipna=True) for k in KINDS], dim="kind").max("kind")
     return xr.DataArray((dev / ref.total).values, dims=("variant", "frequency"),
                         coords={"variant": ref.variant.values, "frequency": ref.frequency.values})
 
@@ -114,8 +114,8 @@ class CrossCheck:
         relative differences numeric / closed - 1; ``window_max``, ``steady_max``
         (settings, kind, variant, frequency): their max |.| over the points, kind
         including ``total``; ``transient``, ``transient_max``: the same for closed
-        window vs closed steady (no settings dim); ``window_share`` (settings,
-        variant, frequency) and ``transient_share`` (variant, frequency): the largest
+        window vs closed steady (no settings dim); ``window_share``, ``steady_share``
+        (settings, variant, frequency) and ``transient_share`` (variant, frequency): the largest
         absolute difference of a point's power relative to the case total; ``table5`` (source, variant,
         frequency): ``|IG - 100|`` [%] (eq. 4.8) when the reference is among the
         variants.
@@ -243,6 +243,7 @@ def crosscheck(variants=None, frequency: Iterable[float] | float | None = None, 
     sty_max = xr.concat([_max_abs(sty.sel(settings=s), numeric[s].total_late.values, steady.total.values)
                          for s in names], dim=sdim)
     share = xr.concat([_share_of_total(numeric[s], window) for s in names], dim=sdim)
+    share_late = xr.concat([_share_of_total(numeric[s], steady, "_late") for s in names], dim=sdim)
     tra = _per_kind(window, steady)
     tra_max = _max_abs(tra, window.total.values, steady.total.values)
     unit = {"units": "1"}
@@ -253,6 +254,8 @@ def crosscheck(variants=None, frequency: Iterable[float] | float | None = None, 
         "steady_max": sty_max.assign_attrs(long_name="Max over points of |numeric late / steady - 1|", **unit),
         "window_share": share.assign_attrs(long_name="Max over points and kinds of |numeric - window| / window "
                                                      "total", **unit),
+        "steady_share": share_late.assign_attrs(long_name="Max over points and kinds of |numeric late - steady| "
+                                                          "/ steady total", **unit),
         "transient_share": _share_of_total(window, steady).assign_attrs(
             long_name="Max over points and kinds of |window - steady| / steady total (closed)", **unit),
         "transient": tra.assign_attrs(long_name="Start-up transient: closed window / closed steady - 1", **unit),

@@ -142,7 +142,9 @@ def summary(check: CrossCheck) -> list[str]:
             verdict = "" if tol is None else (f" (tolerance {tol:g}: {'pass' if worst <= tol else 'FAIL'})")
             what = (f"numeric vs closed window [0, {check.duration:g}] s" if comparison == "window"
                     else "numeric late window vs closed steady state")
-            lines.append(f"{name}: max |relative difference|, {what}: {worst:.2e}{verdict}")
+            share = float(check.differences[f"{comparison}_share"].sel(settings=name).max())
+            lines.append(f"{name}: max |relative difference|, {what}: {worst:.2e}{verdict}; "
+                         f"largest change of a point's power relative to its case total: {share:.2e}")
     return lines
 
 
@@ -152,7 +154,8 @@ def figure_transient(check: CrossCheck, path: str | os.PathLike, *, case: tuple[
     """Elastic power of one point vs time from rest, with the steady level marked.
 
     Left: the instantaneous power ``K_jj z_j z'_j`` over the first seconds and the
-    steady-state envelope ``+-sqrt(2) RMS`` (closed form). Right: the running RMS
+    steady-state envelope ``+-sqrt(2) RMS`` (closed form); middle: the same over the
+    last periods of the run, where it has settled on that envelope. Right: the running RMS
     over ``[0, t]`` (numeric) tending to the steady RMS, and the closed-form
     window value at T. Needs a simulation with ``series``.
     """
@@ -171,16 +174,20 @@ def figure_transient(check: CrossCheck, path: str | os.PathLike, *, case: tuple[
     level = float(check.steady.elasticity.sel(**sel))
     win = float(check.window.elasticity.sel(**sel))
     name = str(ds.point_name.sel(variant=v, point=p).values)
-    fig, (a, b) = plt.subplots(1, 2, figsize=(11, 4.2))
+    fig, (a, c, b) = plt.subplots(1, 3, figsize=(14, 4.2), gridspec_kw={"width_ratios": [3, 1.4, 3]})
     early = t <= min(3.0, t[-1])
-    a.plot(t[early], inst[early], lw=0.6, color="C0", label="numeric (from rest)")
-    for sign in (1, -1):
-        a.axhline(sign * np.sqrt(2) * level, color="C3", ls="--", lw=1,
-                  label="steady amplitude (closed form)" if sign > 0 else None)
-    a.set_xlabel("time t [s]")
+    late = t >= t[-1] - min(10.0 / f, 0.5 * t[-1])
+    for ax, part, title in ((a, early, f"{v}, {f:g} Hz, point {p} ({name}): start from rest"),
+                            (c, late, "end of the run")):
+        ax.plot(t[part], inst[part], lw=0.6, color="C0", label="numeric (from rest)")
+        for sign in (1, -1):
+            ax.axhline(sign * np.sqrt(2) * level, color="C3", ls="--", lw=1,
+                       label="steady amplitude (closed form)" if sign > 0 else None)
+        ax.set_xlabel("time t [s]")
+        ax.set_title(title, fontsize=9)
     a.set_ylabel("elastic power $K_{jj} z_j \\dot z_j$ [W]")
-    a.set_title(f"{v}, {f:g} Hz, point {p} ({name})", fontsize=10)
     a.legend(fontsize=8, loc="upper right")
+    c.set_ylim(-2.0 * level, 2.0 * level)
     pos = t > 0
     b.loglog(t[pos], running[pos], color="C0", label="running RMS over [0, t] (numeric)")
     b.axhline(level, color="C3", ls="--", label=f"steady RMS (closed form) {level:.3g} W")
@@ -259,8 +266,9 @@ def _render(check: CrossCheck, tab: dict[str, str], figure: str | None, command:
         "",
         "Tight: the 8th-order Dormand-Prince pair at rtol = atol = 1e-10 on a state scaled so that each point's "
         "steady amplitude is 1 (atol is relative to it); ten times looser or tighter (rtol 1e-9 or 1e-11) moves "
-        "the RMS powers by less than 5e-9 (measured on the 20 cases over 20 s), far below the tolerances. Paper: an Adams method with the paper's tolerance 1e-3 and its "
-        "step limits, each case in its own ODE as in the paper.",
+        "the RMS powers by less than 5e-9 (measured on the 20 cases over 20 s), far below the tolerances. "
+        "Paper: an Adams method with the paper's tolerance 1e-3 and its step limits, each case in its own ODE "
+        "as in the paper.",
     ]
     for name in names:
         out += ["", f"## Numeric ({name}) vs closed form, per case and kind", "",
@@ -293,7 +301,8 @@ def _render(check: CrossCheck, tab: dict[str, str], figure: str | None, command:
         v, f, p = check.figure_case()
         out += ["", "## Start-up transient", "", f"![start-up transient]({figure})", "",
                 f"{v} at {f:g} Hz, point {p}: the case and point where starting from rest raises the elastic RMS "
-                "power most. Left: instantaneous elastic power from rest and the steady-state amplitude. Right: "
+                "power most. Left: instantaneous elastic power from rest and the steady-state amplitude; middle: the "
+                "last periods of the run, settled on the steady amplitude. Right: "
                 f"the RMS over [0, t]; the free transient's energy is finite, so its share falls as 1/t but "
                 f"is still large at T = {check.duration:g} s."]
     return "\n".join(out) + "\n"

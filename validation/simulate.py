@@ -358,7 +358,8 @@ def _integrate(batch: _Batch, settings: Settings, duration: float, late: np.ndar
 
 
 def default_times(duration: float, fmax: float) -> np.ndarray:
-    """Sample times for ``series=True`` [s]: 32 per period of ``fmax`` over the first 3 s, plus 1000 over the run.
+    """Sample times for ``series=True`` [s]: 32 per period of ``fmax`` over the first 3 s and the last 0.5 s,
+    plus 1000 over the whole run.
 
     Examples
     --------
@@ -366,9 +367,11 @@ def default_times(duration: float, fmax: float) -> np.ndarray:
     >>> float(t[0]), float(t[-1]), bool(np.all(np.diff(t) > 0))
     (0.0, 10.0, True)
     """
-    fine = min(duration, 3.0)
-    nfine = int(min(20000, math.ceil(32 * fmax * fine))) + 1
-    return np.unique(np.concatenate([np.linspace(0.0, fine, nfine), np.linspace(0.0, duration, 1001)]))
+    head, tail = min(duration, 3.0), min(duration, 0.5)
+    nhead = int(min(20000, math.ceil(32 * fmax * head))) + 1
+    ntail = int(min(5000, math.ceil(32 * fmax * tail))) + 1
+    return np.unique(np.concatenate([np.linspace(0.0, head, nhead), np.linspace(duration - tail, duration, ntail),
+                                     np.linspace(0.0, duration, 1001)]))
 
 
 # ----------------------------------------------------------------------------- the public function
@@ -463,7 +466,8 @@ def simulate(variant, frequency: Iterable[float] | float, duration: float, *, fo
     from tqdm.auto import tqdm
 
     bar = tqdm(total=duration * len(groups), unit="s", desc=f"simulate ({settings.name})", file=sys.stderr,
-               disable=not progress, mininterval=0.5, bar_format="{l_bar}{bar}| {n:.0f}/{total:.0f} s simulated [{elapsed}<{remaining}]")
+               disable=not progress, mininterval=0.5,
+               bar_format="{l_bar}{bar}| {n:.0f}/{total:.0f} s simulated [{elapsed}<{remaining}]")
     V, F, nmax = len(models), f.size, max(m.n for m in models)
     dims = ("variant", "frequency", "point")
     rms = {k: np.full((V, F, nmax), np.nan) for k in KINDS}
