@@ -272,6 +272,11 @@ def as_batch(m, C, K, omega, force):
 
     Returns ``(m, C, K, omega, force, batch)`` with shapes (..., n), (..., n, n),
     (..., n, n), (...), (..., n) as given and ``batch`` the broadcast of the leading axes.
+
+    Examples
+    --------
+    >>> as_batch(np.ones((3, 1, 2)), np.eye(2), np.eye(2), np.ones(5), [1.0, 0.0])[-1]
+    (3, 5)
     """
     m, C, K, omega, force = (np.asarray(x, dtype=float) for x in (m, C, K, omega, force))
     batch = np.broadcast_shapes(m.shape[:-1], C.shape[:-2], K.shape[:-2], omega.shape, force.shape[:-1])

@@ -51,7 +51,7 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["main", "Timing", "measure", "write_report", "DESIGN_HEADING", "PLACEHOLDER"]
+__all__ = ["main", "Timing", "measure", "write_report", "machine", "first_touch", "DESIGN_HEADING", "PLACEHOLDER"]
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -353,6 +353,12 @@ def first_touch(nbytes: int = 64 * 2**20, repeats: int = 5) -> tuple[float, floa
     Every array a sweep returns is fresh memory: on this kind of machine (a VM,
     transparent hugepages on ``madvise``) faulting the pages in costs more than
     computing the values, so this bounds what any Dataset-producing code can reach.
+
+    Examples
+    --------
+    >>> fresh, mapped = first_touch(2**20, 1)
+    >>> fresh > 0 and mapped > 0
+    True
     """
     fresh, warm = [], []
     for _ in range(repeats):
@@ -369,7 +375,14 @@ def first_touch(nbytes: int = 64 * 2**20, repeats: int = 5) -> tuple[float, floa
 
 
 def machine() -> dict:
-    """CPU, cores, memory, load, versions, BLAS and the environment variables that steer it."""
+    """CPU, cores, memory, load, versions, BLAS and the environment variables that steer it.
+
+    Examples
+    --------
+    >>> info = machine()
+    >>> sorted(k for k in ("cpu", "cores", "versions", "blas", "env") if k in info)
+    ['blas', 'cores', 'cpu', 'env', 'versions']
+    """
     info = {"python": platform.python_version(), "platform": platform.platform()}
     try:
         text = Path("/proc/cpuinfo").read_text()
@@ -432,7 +445,7 @@ def _rate(r: float) -> str:
 
 
 def render(res: dict) -> str:
-    """The report's Markdown (everything before :data:`DESIGN_HEADING`)."""
+    """The report's Markdown (everything before :data:`DESIGN_HEADING`) from :func:`main`'s results dict."""
     mach, base = res["machine"], res["baseline"].median
     lines = [
         "# Performance",
