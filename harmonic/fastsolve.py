@@ -51,7 +51,7 @@ import numpy as np
 
 from .errors import HarmonicError
 
-__all__ = ["GROWTH", "CHUNK", "SMALL_BATCH", "EliminationPlan", "make_plan", "solve_symmetric", "as_batch",
+__all__ = ["GROWTH", "CHUNK", "CACHE", "SMALL_BATCH", "chunk_size", "EliminationPlan", "make_plan", "solve_symmetric", "as_batch",
            "default_threads"]
 
 #: Largest real or imaginary part of a multiplier ``l_ik`` accepted without falling back to
@@ -62,8 +62,12 @@ GROWTH = 16.0
 #: exceeds LAPACK's; :func:`harmonic.solve.displacement` then uses ``np.linalg.solve``.
 SMALL_BATCH = 512
 
-#: Batch elements per chunk: about 20 work arrays of ``CHUNK`` complex values stay in L2.
-CHUNK = 4096
+#: Largest batch chunk; the default chunk keeps the work arrays of one chunk within
+#: :data:`CACHE` bytes (8192 for the paper's 4-point models, at least 1024).
+CHUNK = 8192
+
+#: Bytes of work arrays per chunk the default chunk size aims at (about an L2 cache).
+CACHE = 2 * 2**20
 
 
 @dataclass(frozen=True)
@@ -177,7 +181,7 @@ def _take(src, lo: int, hi: int):
 
 
 def solve_symmetric(m, C, K, omega, force, *, plan: EliminationPlan | None = None, out=None,
-                    chunk: int = CHUNK, growth: float = GROWTH, threads: int | None = None,
+                    chunk: int | None = None, growth: float = GROWTH, threads: int | None = None,
                     on_chunk: Callable | None = None):
     """Solve ``(K - w^2 diag(m) + i w C) Z = f`` by symmetric elimination, batch-wise.
 
@@ -197,8 +201,8 @@ def solve_symmetric(m, C, K, omega, force, *, plan: EliminationPlan | None = Non
         Output for the flattened batch (``size`` = product of the batch shape);
         may be a strided view (e.g. a slice of a larger array).
     chunk : int, keyword-only
-        Batch elements per step (bounded memory: about ``(20 + 2n) * chunk * 16`` bytes of
-        work arrays per thread).
+        Batch elements per step (default: :func:`chunk_size` of the plan; memory is
+        bounded by the work arrays of one chunk per thread).
     growth : float, keyword-only
         Largest multiplier accepted before a batch element is re-solved with
         ``np.linalg.solve`` (see the module docstring).
@@ -244,6 +248,7 @@ def solve_symmetric(m, C, K, omega, force, *, plan: EliminationPlan | None = Non
     )
     if out is None:
         out = np.empty((size, n), dtype=complex)
+    chunk = chunk_size(plan) if chunk is None else max(int(chunk), 1)
     starts = list(range(0, size, chunk))
     nthreads = min(default_threads() if threads is None else max(int(threads), 1), len(starts) // 2 or 1)
 
@@ -265,6 +270,21 @@ def solve_symmetric(m, C, K, omega, force, *, plan: EliminationPlan | None = Non
         with ThreadPoolExecutor(nthreads) as pool:
             list(pool.map(work, [starts[t::nthreads] for t in range(nthreads)]))
     return out.reshape(batch + (n,))
+
+
+def chunk_size(plan: EliminationPlan) -> int:
+    """Default chunk: the work arrays of one chunk in about :data:`CACHE` bytes, 1024..:data:`CHUNK`.
+
+    Examples
+    --------
+    >>> chain = np.eye(4, dtype=bool) | np.eye(4, k=1, dtype=bool) | np.eye(4, k=-1, dtype=bool)
+    >>> chunk_size(make_plan(chain, [False, False, False, True]))
+    7168
+    >>> chunk_size(make_plan(np.ones((10, 10), dtype=bool), [True] + [False] * 9))
+    1024
+    """
+    rows = len(plan.stored) + 2 * sum(len(t) for _, t in plan.steps) + len(plan.order) + 1   # complex rows
+    return int(min(CHUNK, max(1024, CACHE // (16 * rows) // 512 * 512)))
 
 
 def as_batch(m, C, K, omega, force):
