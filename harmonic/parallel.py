@@ -100,8 +100,9 @@ def apply_kernel(func: Callable, args: Sequence[xr.DataArray], *, core_sizes: Ma
         The inputs; they carry no core dims.
     core_sizes : mapping of str to int, keyword-only
         Names and sizes of the new trailing output dims (e.g. ``{"point": 4}``).
-    dtype : numpy dtype, keyword-only
-        Output dtype (needed by dask to build the graph).
+    dtype : numpy dtype or list of them, keyword-only
+        Output dtype (needed by dask to build the graph); a list for a kernel that
+        returns a tuple of arrays (one per output, each with the ``core_sizes`` dims).
     kwargs : mapping, keyword-only
         Constant keyword arguments for ``func``.
     chunks : None, int, "auto" or mapping, keyword-only
@@ -110,7 +111,7 @@ def apply_kernel(func: Callable, args: Sequence[xr.DataArray], *, core_sizes: Ma
 
     Returns
     -------
-    xarray.DataArray
+    xarray.DataArray or tuple of them
         dims ``(*loop_dims, *core_sizes)``; dask-backed (lazy) when the inputs are.
 
     Examples
@@ -133,13 +134,14 @@ def apply_kernel(func: Callable, args: Sequence[xr.DataArray], *, core_sizes: Ma
     lazy = is_dask(*args)
     if lazy:
         require_dask("dask-backed input")
+    dtypes = list(dtype) if isinstance(dtype, (list, tuple)) else [dtype]
     return xr.apply_ufunc(
         func, *args,
         kwargs=dict(kwargs or {}),
         input_core_dims=[[] for _ in args],
-        output_core_dims=[list(core_sizes)],
+        output_core_dims=[list(core_sizes) for _ in dtypes],
         dask="parallelized" if lazy else "forbidden",
-        output_dtypes=[dtype],
+        output_dtypes=dtypes,
         dask_gufunc_kwargs={"output_sizes": dict(core_sizes)},
     )
 
@@ -204,7 +206,10 @@ def benchmark(samples: int = 100_000, frequencies: int = 1000, *, workers: int =
     - ``cluster``: the same graph on a ``LocalCluster`` of ``workers`` processes (1 thread each),
       cluster start-up excluded.
 
-    Returns the points/s of each (keys above) and the wall times (``*_s``). Not a test.
+    Returns the points/s of each (keys above), the wall times (``*_s``), the largest
+    relative difference between the cluster and in-process results and the 1-minute
+    load average before and after (other work on the machine distorts the figures).
+    Not a test.
     """
     import time
 
@@ -212,8 +217,10 @@ def benchmark(samples: int = 100_000, frequencies: int = 1000, *, workers: int =
 
     from .montecarlo import montecarlo
 
+    import os
+
     f = np.geomspace(1.0, 1000.0, frequencies)
-    out: dict[str, float] = {}
+    out: dict[str, float] = {"load_before": os.getloadavg()[0]}
 
     def reduce(ds):
         return ds.total.mean("sample"), ds.total.std("sample")
@@ -227,9 +234,10 @@ def benchmark(samples: int = 100_000, frequencies: int = 1000, *, workers: int =
     x = draw_factors(chunk, np.full(len(names), 0.15), rng=np.random.default_rng(seed))
     base = model.parameters()
     vals = [base[n] * x[:, i, None] for i, n in enumerate(names)]
-    _kernel(*[v[:10] for v in vals], f, model=model, names=tuple(names), force=200.0, window=None)
+    opts = {"model": model, "names": tuple(names), "force": 200.0, "window": None, "points": model.n}
+    _kernel(*[v[:10] for v in vals], f, **opts)
     t = time.perf_counter()
-    _kernel(*vals, f, model=model, names=tuple(names), force=200.0, window=None)
+    _kernel(*vals, f, **opts)
     out["kernel_s"] = time.perf_counter() - t
     out["kernel"] = chunk * frequencies / out["kernel_s"]
 
@@ -255,6 +263,7 @@ def benchmark(samples: int = 100_000, frequencies: int = 1000, *, workers: int =
         got = dask.compute(*lazy)
         out["cluster_s"] = time.perf_counter() - t
     out["cluster"] = samples * frequencies / out["cluster_s"]
-    out["cluster_equals_in_process"] = float(all(bool((a == b).all()) for a, b in zip(got, ref)))
+    out["cluster_max_rel_diff"] = float(max(np.max(np.abs(a - b) / np.abs(b)) for a, b in zip(got, ref)))
+    out["load_after"] = os.getloadavg()[0]
     return out
 

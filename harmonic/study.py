@@ -58,10 +58,10 @@ from .window import window_powers
 __all__ = ["study", "parameter_names", "order_parameters", "check_parameter_values", "run_study", "RESERVED_DIMS"]
 
 #: Dims of the result that a parameter axis may not use.
-RESERVED_DIMS = ("frequency", "point", "quantity")
+RESERVED_DIMS = ("frequency", "point")
 
-#: Kernel output layout along the ``quantity`` core dim.
-_QUANTITIES = (*KINDS, "displacement_real", "displacement_imag")
+#: Kernel outputs, each (..., n): the three RMS powers [W] and the complex displacement [m].
+_OUTPUTS = (*KINDS, "displacement")
 
 
 def parameter_names(model: Model) -> tuple[str, ...]:
@@ -145,15 +145,52 @@ def _axis(name: str, value) -> xr.DataArray:
     return da.astype(float)
 
 
-def _kernel(*args, model: Model, names: tuple[str, ...], force: float, window: float | None):
-    """Powers and displacement of one model over a batch: (..., n, 5), see ``_QUANTITIES``.
+#: Points (batch elements) per block inside the kernel: bounds the temporaries of
+#: the steady power formulas so that large in-memory studies stay memory-friendly.
+BLOCK = 1 << 16
+
+
+def _kernel(*args, model: Model, names: tuple[str, ...], force: float, window: float | None, points: int,
+            absent: int = 0):
+    """Powers and displacement of one model over a batch: a tuple of 4 arrays (..., points), see ``_OUTPUTS``.
+
+    ``points >= model.n``: the points the model does not have are NaN (variants of
+    different sizes share the ``point`` dim). ``args`` end with ``absent`` arrays
+    of parameters the model lacks, then the frequency: with ``absent > 0`` the
+    result is NaN over the whole broadcast shape (see the module docstring).
 
     ``args`` are the varied parameter values (in the order of ``names``), then the
-    frequency [Hz]; all broadcast against each other (leading batch axes).
+    frequency [Hz]; all broadcast against each other (leading batch axes). Large
+    batches are processed in blocks of about :data:`BLOCK` points along the first
+    batch axis (a loop over blocks, not over samples; the result is the same).
     """
-    *values, frequency = args
+    arrays = [np.asarray(a, dtype=float) for a in args]
+    shape = np.broadcast_shapes(*(a.shape for a in arrays))
+    if absent:
+        return tuple(np.full(shape + (points,), np.nan, dtype=complex if name == "displacement" else float)
+                     for name in _OUTPUTS)
+    row = int(np.prod(shape[1:], dtype=np.int64)) if shape else 1
+    n = model.n
+    outs = tuple(np.full(shape + (points,), np.nan, dtype=complex if name == "displacement" else float)
+                 for name in _OUTPUTS)
+    single = not shape or shape[0] * row <= BLOCK or shape[0] == 1
+    rows = shape[0] if single else max(1, BLOCK // max(row, 1))
+    lead = len(shape)
+    for lo in range(0, shape[0] if shape else 1, rows):
+        part = arrays if single else [a[lo:lo + rows] if a.ndim == lead and a.shape[0] != 1 else a for a in arrays]
+        for out, res in zip(outs, _block(part, model=model, names=names, force=force, window=window)):
+            if shape:
+                out[lo:lo + rows, ..., :n] = res
+            else:
+                out[..., :n] = res
+    return outs
+
+
+def _block(arrays, *, model: Model, names: tuple[str, ...], force: float, window: float | None):
+    """One block of :func:`_kernel`: assemble (eq. 3.1, 3.2), solve, powers (eq. 4.2-4.7)."""
+    *values, frequency = arrays
     base = {**model.parameters(), "force": force}
-    given = dict(zip(names, (np.asarray(v, dtype=float) for v in values)))
+    given = dict(zip(names, values))
     pshape = np.broadcast_shapes(*(v.shape for v in given.values())) if given else ()
 
     def column(keys):
@@ -168,15 +205,14 @@ def _kernel(*args, model: Model, names: tuple[str, ...], force: float, window: f
     onehot = np.zeros(model.n)
     onehot[model.drive_index] = 1.0
     fvec = f0[..., None] * onehot
-    omega = 2.0 * np.pi * np.asarray(frequency, dtype=float)
+    omega = 2.0 * np.pi * frequency
     Z = displacement(m, C, K, omega, fvec)
     if window is None:
         Cd, Kd = diagonals(C, K)
         p = steady_powers(Z, omega, m, Cd, Kd)
     else:
         p = window_powers(m, C, K, omega, fvec, window)
-    shape = Z.shape
-    return np.stack([*(np.broadcast_to(p[kind], shape) for kind in KINDS), Z.real, Z.imag], axis=-1)
+    return (*(np.broadcast_to(p[kind], Z.shape) for kind in KINDS), Z)
 
 
 def run_study(models: Sequence[Model], values: Sequence[Mapping[str, xr.DataArray]], frequency: np.ndarray, *,
@@ -215,31 +251,29 @@ def run_study(models: Sequence[Model], values: Sequence[Mapping[str, xr.DataArra
     for model, vals in zip(models, values):
         vid = model.id or model.name
         names = tuple(vals)
-        out = apply_kernel(_kernel, [*vals.values(), freq], core_sizes={"point": model.n, "quantity": 5},
-                           kwargs={"model": model, "names": names, "force": force, "window": window},
+        absent = [da.drop_vars(list(da.coords)) for key, da in missing.items() if key.split(":", 1)[0] == vid]
+        res = apply_kernel(_kernel, [*vals.values(), *absent, freq], core_sizes={"point": nmax},
+                           dtype=[complex if name == "displacement" else float for name in _OUTPUTS],
+                           kwargs={"model": model, "names": names, "force": force, "window": window,
+                                   "points": nmax, "absent": len(absent)},
                            chunks=chunks)
-        out = out.drop_vars([c for c in out.coords if c not in out.dims], errors="ignore")
-        out = out.assign_coords(point=np.arange(1, model.n + 1)).reindex(point=np.arange(1, nmax + 1))
-        for key, da in missing.items():
-            if key.split(":", 1)[0] == vid:
-                out = out.where(xr.zeros_like(da.drop_vars(list(da.coords)), dtype=bool))
-        outs.append(out)
+        res = xr.Dataset(dict(zip(_OUTPUTS, res)))
+        outs.append(res.drop_vars([c for c in res.coords if c not in res.dims], errors="ignore"))
         if progress is not None:
             progress()
+    pdims = list(dict.fromkeys(d for o in outs for d in o["inertia"].dims if d not in ("frequency", "point")))
     outs = list(xr.broadcast(*outs))
-    pdims = list(dict.fromkeys(d for o in outs for d in o.dims if d not in ("frequency", "point", "quantity")))
-    q = xr.concat(outs, dim="variant", coords="minimal", compat="override", join="exact")
-    q = q.transpose("variant", *pdims, "frequency", "point", "quantity")
-    q = q.assign_coords(quantity=list(_QUANTITIES))
-    per = {kind: q.sel(quantity=kind, drop=True) for kind in KINDS}
-    per_point = per["inertia"] + per["loss"] + per["elasticity"]
+    if len(outs) == 1:
+        q = outs[0].expand_dims("variant")
+    else:
+        q = xr.concat(outs, dim="variant", coords="minimal", compat="override", join="exact")
+    q = q.transpose("variant", *pdims, "frequency", "point")
+    per_point = q["inertia"] + q["loss"] + q["elasticity"]
     total = per_point.sum("point", min_count=1)
-    data = {kind: per[kind].assign_attrs(meta[kind].attrs) for kind in KINDS}
+    data = {name: q[name].assign_attrs(meta[name].attrs) for name in _OUTPUTS}
     data["total"] = total.assign_attrs(meta["total"].attrs)
     data["share"] = (100.0 * per_point / total).assign_attrs(meta["share"].attrs)
-    data["displacement"] = (q.sel(quantity="displacement_real", drop=True)
-                            + 1j * q.sel(quantity="displacement_imag", drop=True)).assign_attrs(
-        meta["displacement"].attrs)
+    data = {name: data[name] for name in ("inertia", "loss", "elasticity", "total", "share", "displacement")}
     ds = xr.Dataset(data)
     ds = ds.assign_coords({name: meta[name] for name in ("variant", "point", "point_name", "point_id", "segment",
                                                          "model_name", "drive_point")})
