@@ -51,7 +51,7 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["main", "Timing", "measure", "write_report", "machine", "first_touch", "DESIGN_HEADING", "PLACEHOLDER"]
+__all__ = ["main", "Timing", "measure", "interleaved", "write_report", "machine", "first_touch", "DESIGN_HEADING", "PLACEHOLDER"]
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -111,6 +111,26 @@ def measure(label: str, work: str, points: int, fn, repeats: int, *, warmup: boo
         t.wall.append(time.perf_counter() - w0)
         t.cpu.append(time.process_time() - c0)
     return t
+
+
+def interleaved(timings: list[Timing], fns: list, repeats: int) -> list[Timing]:
+    """Time several items round-robin (one warm-up each), so that every item sees the same machine state.
+
+    Examples
+    --------
+    >>> a, b = interleaved([Timing("a", "", 1), Timing("b", "", 1)], [lambda: None, lambda: None], 2)
+    >>> len(a.wall), len(b.wall)
+    (2, 2)
+    """
+    for fn in fns:
+        fn()
+    for _ in range(max(int(repeats), 1)):
+        for t, fn in zip(timings, fns):
+            c0, w0 = time.process_time(), time.perf_counter()
+            fn()
+            t.wall.append(time.perf_counter() - w0)
+            t.cpu.append(time.process_time() - c0)
+    return timings
 
 
 # ----------------------------------------------------------------------------- systems
@@ -451,7 +471,8 @@ def render(res: dict) -> str:
         "# Performance",
         "",
         f"Written by `python -m validation.benchmark` ({'quick' if res['quick'] else 'full'} run, "
-        f"{res['date']}); each time is the median of {res['repeats']} repeats after a warm-up, in one run "
+        f"{res['date']}); each time is the median of {res['repeats']} repeats after a warm-up, in one run; items 1, 2, "
+        "2a, 2b and 3b are timed round-robin so that they see the same machine state "
         "(python-control: fewer repeats, see the table). Wall-clock times; the CPU column is this process's CPU time, "
         "which is less sensitive to other load on the machine. Re-run: `python -m validation.benchmark` "
         "(`--quick` for a smoke run).",
@@ -476,16 +497,17 @@ def render(res: dict) -> str:
         f"Ratio = baseline time / item time (> 1: faster than the baseline). Baseline: item 2. "
         f"{res['nfreq']:,} frequencies per system, linearly spaced 0.1 Hz-1 kHz.",
         "",
-        "| # | item | work | median wall [ms] | median CPU [ms] | points/s | ratio to baseline (wall) | "
-        "ratio (CPU) | note |",
-        "|---|---|---|---:|---:|---:|---:|---:|---|",
+        "| # | item | work | median wall [ms] | min wall [ms] | median CPU [ms] | points/s | "
+        "ratio to baseline (wall) | ratio (CPU) | note |",
+        "|---|---|---|---:|---:|---:|---:|---:|---:|---|",
     ]
     base_cpu = res["baseline"].cpu_median
     for key, t in res["timings"]:
         same = t.wall and key[0] in "123"
         ratio = f"{base / t.median:.2f}x" if same else "-"
         rcpu = f"{base_cpu / t.cpu_median:.2f}x" if same and t.cpu_median > 0 and key != "2b" else "-"
-        lines.append(f"| {key} | {t.label} | {t.work} | {_ms(t.median)} | {_ms(t.cpu_median)} | "
+        lines.append(f"| {key} | {t.label} | {t.work} | {_ms(t.median)} | {_ms(min(t.wall, default=float('nan')))} | "
+                     f"{_ms(t.cpu_median)} | "
                      f"{_rate(t.rate) if t.points > 1 else '-'} | {ratio} | {rcpu} | {t.note} |")
     sweep, window = res["sweep"], res["window"]
     ratio = base / sweep.median
@@ -631,22 +653,25 @@ def main(argv: list[str] | None = None) -> int:
         log(f"  {key:>3} {t.label}: {_ms(t.median)} ms", flush=True)
         return t
 
-    sweep = add("1", measure("`harmonic.sweep` steady, everything in the Dataset", work, pts,
-                             lambda: harmonic.sweep("all", freq), repeats))
-    baseline = add("2", measure("baseline: batched `np.linalg.solve`, displacements alone", work, pts,
-                                lambda: _baseline(systems, w), repeats, note="D stack built and solved"))
-    kernel = add("2a", measure("`harmonic.solve.displacement` (fast kernel), displacements alone", work, pts,
-                               lambda: _kernel(systems, w), repeats))
-    add("2b", measure("the fast kernel with 2 threads (`HARMONIC_NUM_THREADS=2`)", work, pts,
-                      lambda: _kernel(systems, w, threads=2), repeats, note="opt-in; default is 1 thread"))
-    import control
     import scipy
+
+    items = interleaved([
+        Timing("`harmonic.sweep` steady, everything in the Dataset", work, pts),
+        Timing("baseline: batched `np.linalg.solve`, displacements alone", work, pts, note="D stack built and solved"),
+        Timing("`harmonic.solve.displacement` (fast kernel), displacements alone", work, pts),
+        Timing("the fast kernel with 2 threads (`HARMONIC_NUM_THREADS=2`)", work, pts,
+               note="opt-in; default is 1 thread"),
+        Timing(f"scipy {scipy.__version__} `signal.ss2tf` + `signal.freqs` (TF route)", work, pts,
+               note="loses accuracy towards 1 kHz, see Accuracy"),
+    ], [lambda: harmonic.sweep("all", freq), lambda: _baseline(systems, w), lambda: _kernel(systems, w),
+        lambda: _kernel(systems, w, threads=2), lambda: _scipy_tf(systems, w)], repeats)
+    sweep, baseline, kernel, *_ = [add(k, t) for k, t in zip(("1", "2", "2a", "2b", "3b"), items)]
+    import control
 
     add("3a", measure(f"python-control {control.__version__} `frequency_response`", work, pts,
                       lambda: _control(systems, w), min(repeats, 3), warmup=False,
                       note=f"{min(repeats, 3)} repeats, no warm-up (a Python loop over frequencies)"))
-    add("3b", measure(f"scipy {scipy.__version__} `signal.ss2tf` + `signal.freqs` (TF route)", work, pts,
-                      lambda: _scipy_tf(systems, w), repeats, note="loses accuracy towards 1 kHz, see Accuracy"))
+    timings.sort(key=lambda kt: kt[0])
     wargs = _window_args()
     window = add("4a", measure("`harmonic.window.window_powers`, the paper's 20 cases (T = 300 s)",
                                "5 systems x 16/30/60/90 Hz", 20, lambda: _window_cases(wargs), max(repeats, 9)))
