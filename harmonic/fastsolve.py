@@ -36,7 +36,16 @@ at a resonance), is flagged and solved again by ``np.linalg.solve`` (LU with
 partial pivoting). One reduction per chunk decides the common, unflagged case. With damping on every
 path to the ground (``C`` positive definite), ``-iD`` has a positive definite
 Hermitian part ``wC``: no pivot can vanish (Schur complements keep it), and the
-flag is raised rarely, if ever, for physical models.
+flag is raised rarely, if ever, for physical models (never for the catalog
+models from 0.1 Hz to 10 kHz; for their undamped versions about 1 % of the
+frequencies, those near the resonances).
+
+Chunks and threads
+------------------
+The batch is processed in chunks of :func:`chunk_size` elements (the work
+arrays of one chunk in about 2 MB), so memory beyond the output is bounded
+(about 10 MB for 10^6 frequencies x 5 variants). Chunks may be spread over
+threads (``threads=`` or ``HARMONIC_NUM_THREADS``); one thread is the default.
 """
 
 from __future__ import annotations
