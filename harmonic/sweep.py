@@ -22,7 +22,7 @@ from .assemble import assemble
 from .catalog import PAPER, load
 from .errors import HarmonicError
 from .model import Model
-from .power import KINDS, steady_response
+from .power import KINDS, steady_response, total_and_share
 from .solve import displacement
 from .window import window_powers
 
@@ -93,17 +93,20 @@ def model_arrays(model: Model):
                     drive=model.drive_index, tool_mass=model.tool_mass)
 
 
-def _powers(model: Model, f: np.ndarray, force: float, window: float | None):
-    """Displacement (F, n) and the three RMS powers (F, n) of one model."""
+def _powers(model: Model, f: np.ndarray, force: float, window: float | None, out: dict) -> None:
+    """Fill ``out``: displacement, the three RMS powers, share (views (F, n)) and total (F,) of one model."""
     m, C, K = model_arrays(model)
     fvec = np.zeros(model.n)
     fvec[model.drive_index] = force
     omega = 2.0 * np.pi * f
     if window is None:
-        return steady_response(m, C, K, omega, fvec)   # solve and powers in one chunked pass
-    Z = displacement(m, C, K, omega, fvec)
+        steady_response(m, C, K, omega, fvec, out=out)   # solve, powers, total, share in one chunked pass
+        return
+    out["displacement"][...] = displacement(m, C, K, omega, fvec)
     p = window_powers(m, C, K, omega, fvec, window)
-    return Z, p
+    for k in KINDS:
+        out[k][...] = p[k]
+    total_and_share(out)
 
 
 def sweep(variants="all", frequency: Iterable[float] | float = PAPER_FREQUENCIES, *, force: float = 200.0,
@@ -148,19 +151,19 @@ def sweep(variants="all", frequency: Iterable[float] | float = PAPER_FREQUENCIES
     models = resolve_variants(variants, tool_mass=tool_mass)
     nmax = max(m.n for m in models)
     V, F = len(models), f.size
-    data = {k: np.full((V, F, nmax), np.nan) for k in KINDS}
-    disp = np.full((V, F, nmax), np.nan + 0j * np.nan, dtype=complex)
+    data = {k: np.empty((V, F, nmax)) for k in (*KINDS, "share")}   # filled in place: no temporaries
+    disp = np.empty((V, F, nmax), dtype=complex)
+    total = np.empty((V, F))
     names = np.full((V, nmax), "", dtype=object)
     for i, model in enumerate(models):
-        Z, p = _powers(model, f, force, window)
         n = model.n
-        disp[i, :, :n] = Z
-        for k in KINDS:
-            data[k][i, :, :n] = p[k]
+        _powers(model, f, force, window,
+                {k: v[i, :, :n] for k, v in data.items()} | {"displacement": disp[i, :, :n], "total": total[i]})
+        for v in data.values():
+            v[i, :, n:] = np.nan
+        disp[i, :, n:] = complex(np.nan, np.nan)
         names[i, :n] = model.labels
-    per_point = sum(data[k] for k in KINDS)
-    total = np.nansum(per_point, axis=-1)
-    share = 100.0 * per_point / total[..., None]
+    share = data.pop("share")
     dims = ("variant", "frequency", "point")
     ds = xr.Dataset(
         {k: (dims, data[k], {"long_name": _LONG[k], "units": "W"}) for k in KINDS}
