@@ -434,11 +434,10 @@ def _eliminate(plan: EliminationPlan, src: _Sources, lo: int, hi: int, ws: _Work
         np.multiply(d.real, d.real, out=p)
         np.multiply(d.imag, d.imag, out=tmp)
         np.add(p, tmp, out=p)                         # |d|^2
-        np.divide(1.0, p, out=q)
+        np.divide(-1.0, p, out=q)                     # -1/|d|^2
         r = ws.R[k, :b]                               # -1/d = -conj(d) / |d|^2
         np.multiply(d.real, q, out=r.real)
-        np.negative(r.real, out=r.real)
-        np.multiply(d.imag, q, out=r.imag)
+        np.divide(d.imag, p, out=r.imag)
         R[k] = r
         for a in later:                               # negated multipliers m_ak = -l_ak = -D_ka / d_k
             mk = ws.L[nl, :b]
@@ -478,19 +477,19 @@ def _guard(ws: _Workspace, b: int, nl: int, growth: float):
     """Flags (b,) of the chunk's elements to re-solve with pivoting.
 
     A multiplier with a real or imaginary part above ``growth``, or a zero,
-    overflowing or non-finite pivot (``|d|^2 * (1/|d|^2)`` is then NaN, and NaN
-    propagates through the reductions). One reduction over the chunk decides
-    the common case; per-element flags are computed only when it fails.
+    overflowing or non-finite pivot: ``-1/|d|^2`` is then ``-inf``, ``-0`` or NaN
+    rather than finite and negative (NaN fails every comparison). Two reductions
+    over the chunk decide the common case; per-element flags are computed only
+    when they fail.
     """
-    PQ = ws.P[:, :b]
-    np.multiply(PQ, ws.Q[:, :b], out=PQ)
+    Q = ws.Q[:, :b]
     Lf = ws.L[:nl, :b].view(float)
-    ok = bool(np.max(PQ) <= 2.0) and (nl == 0 or bool(max(np.max(Lf), -np.min(Lf)) <= growth))
+    ok = bool(np.max(Q) < 0.0) and bool(np.min(Q) > -np.inf)
+    ok = ok and (nl == 0 or bool(max(np.max(Lf), -np.min(Lf)) <= growth))
     if ok:
         return np.zeros(b, dtype=bool)
     worst = ws.worst[:b]
-    np.max(PQ, axis=0, out=worst)
-    flag = ~(worst <= 2.0)
+    flag = ~np.all((Q < 0.0) & (Q > -np.inf), axis=0)
     if nl:
         A, mx = ws.A[:nl, :2 * b], ws.mx[:2 * b]
         np.abs(Lf, out=A)
