@@ -25,7 +25,15 @@ import xarray as xr
 
 from .errors import HarmonicError
 
-__all__ = ["is_dask", "require_dask", "normalize_chunks", "apply_kernel", "dask_client"]
+__all__ = ["is_dask", "require_dask", "normalize_chunks", "apply_kernel", "dask_client", "local_cluster",
+           "WORKER_ENVIRON", "benchmark"]
+
+#: Environment of local worker processes, set before they start. glibc serves
+#: allocations above ``MALLOC_MMAP_THRESHOLD_`` by fresh ``mmap`` pages, so with the
+#: default every chunk's large temporaries (tens of MB) are page-faulted in anew;
+#: from the heap they are reused. Measured on the 2-core machine: about 2x the
+#: cluster throughput of a 10^5 x 10^3 Monte Carlo (see reports/performance.md).
+WORKER_ENVIRON = {"MALLOC_MMAP_THRESHOLD_": 1 << 30}
 
 
 def is_dask(*objects) -> bool:
@@ -185,9 +193,22 @@ def dask_client(*, workers: int | None = None, scheduler: str | None = None,
         return
     if not (isinstance(workers, int) and workers > 0):
         raise HarmonicError(f"workers must be a positive integer, got {workers!r}")
-    with LocalCluster(n_workers=workers, threads_per_worker=threads_per_worker, processes=True,
-                      dashboard_address=None) as cluster, Client(cluster) as client:
+    with local_cluster(workers, threads_per_worker=threads_per_worker) as cluster, Client(cluster) as client:
         yield client
+
+
+def local_cluster(workers: int, *, threads_per_worker: int = 1):
+    """A ``distributed.LocalCluster`` of worker processes with :data:`WORKER_ENVIRON` (no dashboard).
+
+    Use it as a context manager; needs the ``dask`` extra.
+    """
+    import dask
+    from distributed import LocalCluster
+
+    env = {f"distributed.nanny.pre-spawn-environ.{k}": v for k, v in WORKER_ENVIRON.items()}
+    with dask.config.set(env):
+        return LocalCluster(n_workers=workers, threads_per_worker=threads_per_worker, processes=True,
+                            dashboard_address=None)
 
 
 def benchmark(samples: int = 100_000, frequencies: int = 1000, *, workers: int = 2, chunk: int = 1000,
@@ -203,8 +224,8 @@ def benchmark(samples: int = 100_000, frequencies: int = 1000, *, workers: int =
     - ``in_memory``: one numpy call (no dask) over ``in_memory_samples`` samples;
     - ``in_process``: the full ``samples`` chunk by chunk (``chunk`` samples each) on dask's
       synchronous scheduler, in this process;
-    - ``cluster``: the same graph on a ``LocalCluster`` of ``workers`` processes (1 thread each),
-      cluster start-up excluded.
+    - ``cluster``: the same graph on :func:`local_cluster` (``workers`` processes, 1 thread
+      each, :data:`WORKER_ENVIRON`), cluster start-up excluded.
 
     Returns the points/s of each (keys above), the wall times (``*_s``), the largest
     relative difference between the cluster and in-process results and the 1-minute
@@ -254,10 +275,9 @@ def benchmark(samples: int = 100_000, frequencies: int = 1000, *, workers: int =
     out["in_process_s"] = time.perf_counter() - t
     out["in_process"] = samples * frequencies / out["in_process_s"]
 
-    from distributed import Client, LocalCluster
+    from distributed import Client
 
-    with LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None) as cluster, \
-            Client(cluster) as client:
+    with local_cluster(workers) as cluster, Client(cluster) as client:
         client.submit(sum, [1]).result()
         t = time.perf_counter()
         got = dask.compute(*lazy)
