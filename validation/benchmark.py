@@ -216,17 +216,19 @@ def _refined(m, C, K, w, f, Z):
 # ----------------------------------------------------------------------------- items
 
 
-def _profile(fn, top: int = 10) -> list[tuple[str, int, float]]:
-    """(function, calls, own time [ms]) of the ``top`` entries of one profiled call of ``fn``."""
-    prof = cProfile.Profile()
-    prof.enable()
+def _profile(fn, top: int = 10, runs: int = 3) -> list[tuple[str, int, float]]:
+    """(function, calls, own time [ms]) per call of ``fn``: the ``top`` entries, profiled over ``runs`` calls."""
     fn()
+    prof = cProfile.Profile(time.process_time)
+    prof.enable()
+    for _ in range(runs):
+        fn()
     prof.disable()
     stats = pstats.Stats(prof).stats
     rows = []
     for (file, line, name), (_, calls, tottime, _, _) in stats.items():
         where = f"{Path(file).name}:{line}({name})" if line else name
-        rows.append((where, calls, 1e3 * tottime))
+        rows.append((where, calls // runs, 1e3 * tottime / runs))
     return sorted(rows, key=lambda r: -r[2])[:top]
 
 
@@ -527,13 +529,13 @@ def render(res: dict) -> str:
         f"- `import harmonic` in a fresh interpreter loads: {', '.join(res['heavy']) or 'none'} of "
         f"{', '.join(_HEAVY)} (also asserted by `tests/test_import.py`).",
         "",
-        "### Where `harmonic.sweep` spends its time (one profiled call)",
+        "### Where `harmonic.sweep` spends its time (CPU profile, per call, mean of 3)",
         "",
         "| function | calls | own time [ms] |",
         "|---|---:|---:|",
         *(f"| `{name}` | {calls} | {ms:.1f} |" for name, calls, ms in res["sweep_profile"]),
         "",
-        "### Where the window measure spends its time (one profiled run of the 20 cases)",
+        "### Where the window measure spends its time (CPU profile of the 20 cases, mean of 3 runs)",
         "",
         "| function | calls | own time [ms] |",
         "|---|---:|---:|",
