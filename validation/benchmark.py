@@ -219,7 +219,7 @@ def _refined(m, C, K, w, f, Z):
 def _profile(fn, top: int = 10, runs: int = 3) -> list[tuple[str, int, float]]:
     """(function, calls, own time [ms]) per call of ``fn``: the ``top`` entries, profiled over ``runs`` calls."""
     fn()
-    prof = cProfile.Profile(time.process_time)
+    prof = cProfile.Profile()
     prof.enable()
     for _ in range(runs):
         fn()
@@ -529,13 +529,13 @@ def render(res: dict) -> str:
         f"- `import harmonic` in a fresh interpreter loads: {', '.join(res['heavy']) or 'none'} of "
         f"{', '.join(_HEAVY)} (also asserted by `tests/test_import.py`).",
         "",
-        "### Where `harmonic.sweep` spends its time (CPU profile, per call, mean of 3)",
+        "### Where `harmonic.sweep` spends its time (profile right after item 1, per call, mean of 3)",
         "",
         "| function | calls | own time [ms] |",
         "|---|---:|---:|",
         *(f"| `{name}` | {calls} | {ms:.1f} |" for name, calls, ms in res["sweep_profile"]),
         "",
-        "### Where the window measure spends its time (CPU profile of the 20 cases, mean of 3 runs)",
+        "### Where the window measure spends its time (profile of the 20 cases, mean of 3 runs)",
         "",
         "| function | calls | own time [ms] |",
         "|---|---:|---:|",
@@ -668,6 +668,7 @@ def main(argv: list[str] | None = None) -> int:
     ], [lambda: harmonic.sweep("all", freq), lambda: _baseline(systems, w), lambda: _kernel(systems, w),
         lambda: _kernel(systems, w, threads=2), lambda: _scipy_tf(systems, w)], repeats)
     sweep, baseline, kernel, *_ = [add(k, t) for k, t in zip(("1", "2", "2a", "2b", "3b"), items)]
+    sweep_profile = _profile(lambda: harmonic.sweep("all", freq))
     import control
 
     add("3a", measure(f"python-control {control.__version__} `frequency_response`", work, pts,
@@ -689,7 +690,7 @@ def main(argv: list[str] | None = None) -> int:
         "date": _dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%d %H:%M UTC"), "quick": quick,
         "repeats": repeats, "nfreq": nfreq, "nmem": nmem, "nacc": nacc, "timings": timings, "sweep": sweep,
         "baseline": baseline, "kernel": kernel, "window": window, "heavy": heavy,
-        "sweep_profile": _profile(lambda: harmonic.sweep("all", freq)),
+        "sweep_profile": sweep_profile,
         "dataset_mb": harmonic.sweep("all", freq).nbytes / 1e6,
         "window_profile": _profile(lambda: _window_cases(wargs)),
         "memory": _memory(nmem), "accuracy": _accuracy(nacc), "machine": machine(),
