@@ -13,6 +13,7 @@ They are read by the same loader as a user's model file
 
 from __future__ import annotations
 
+import functools
 import os
 from importlib import resources
 from pathlib import Path
@@ -30,9 +31,16 @@ PAPER = ("iso10068-z", "dong2007-v1", "dong2007-v2", "dong2007-v3", "dong2007-v4
 REFERENCE = "iso10068-z"
 
 
+@functools.lru_cache(maxsize=1)
 def _files() -> dict[str, Path]:
     root = resources.files("harmonic.models")
     return {Path(f.name).stem: Path(str(f)) for f in root.iterdir() if f.name.endswith(".toml")}
+
+
+@functools.lru_cache(maxsize=64)
+def _builtin(name: str, tool_mass: float) -> Model:
+    """A catalog model, parsed once per tool mass (models are immutable, so sharing is safe)."""
+    return read_model(_files()[name], tool_mass=tool_mass, id=name)
 
 
 def names() -> list[str]:
@@ -74,7 +82,9 @@ def load(name_or_path: str | os.PathLike | Model, *, tool_mass: float = 6.0) -> 
     files = _files()
     key = str(name_or_path)
     if key in files:
-        return read_model(files[key], tool_mass=tool_mass, id=key)
+        if isinstance(tool_mass, (int, float)) and not isinstance(tool_mass, bool):
+            return _builtin(key, float(tool_mass))
+        return read_model(files[key], tool_mass=tool_mass, id=key)   # reports the bad tool_mass
     if key.endswith(".toml") or os.sep in key or "/" in key or Path(key).exists():
         return read_model(key, tool_mass=tool_mass)
     raise HarmonicError(f"unknown variant {key!r}: not a catalog model ({', '.join(sorted(files))}) "
