@@ -220,7 +220,8 @@ def benchmark(samples: int = 100_000, frequencies: int = 1000, *, workers: int =
     1000 Hz) and reduces the total power to its mean and standard deviation over
     the samples (a small result, as a real study of 10^8 points would):
 
-    - ``kernel``: the study kernel on one in-memory block of ``chunk`` samples (one process);
+    - ``kernel``: the study kernel on one in-memory block of ``chunk`` samples (one process,
+      best of 3 calls);
     - ``in_memory``: one numpy call (no dask) over ``in_memory_samples`` samples;
     - ``in_process``: the full ``samples`` chunk by chunk (``chunk`` samples each) on dask's
       synchronous scheduler, in this process;
@@ -256,10 +257,12 @@ def benchmark(samples: int = 100_000, frequencies: int = 1000, *, workers: int =
     base = model.parameters()
     vals = [base[n] * x[:, i, None] for i, n in enumerate(names)]
     opts = {"model": model, "names": tuple(names), "force": 200.0, "window": None, "points": model.n}
-    _kernel(*[v[:10] for v in vals], f, **opts)
-    t = time.perf_counter()
-    _kernel(*vals, f, **opts)
-    out["kernel_s"] = time.perf_counter() - t
+    times = []
+    for _ in range(3):
+        t = time.perf_counter()
+        _kernel(*vals, f, **opts)
+        times.append(time.perf_counter() - t)
+    out["kernel_s"] = min(times)
     out["kernel"] = chunk * frequencies / out["kernel_s"]
 
     t = time.perf_counter()
