@@ -25,6 +25,12 @@ def test_chunks_threaded_scheduler_equals_in_memory():
     _assert_same(study("all", F, vary=VARY, chunks=4), eager)
 
 
+def test_missing_parameter_nan_chunked():
+    eager = study("all", F, vary={"z4.mass": [0.03, 0.05]})
+    _assert_same(study("all", F, vary={"z4.mass": [0.03, 0.05]}, chunks={"z4.mass": 1, "frequency": 4}), eager)
+    assert np.isnan(eager.total.sel(variant="iso10068-z")).all()
+
+
 def test_dask_backed_input_runs_lazily():
     import dask.array as da
 
