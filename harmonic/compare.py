@@ -50,7 +50,8 @@ def compare(ds: xr.Dataset, *, reference: str = REFERENCE) -> xr.Dataset:
     xarray.Dataset
         ``ip`` (kind, variant, frequency) [%], ``ig`` (variant, frequency) [%],
         ``relative_error`` (variant, frequency) [%], ``segment_share``
-        (variant, frequency, segment) [%].
+        (variant, frequency, segment) [%]. Extra dims of a study (parameters,
+        samples) are carried through.
 
     Examples
     --------
@@ -81,12 +82,14 @@ def compare(ds: xr.Dataset, *, reference: str = REFERENCE) -> xr.Dataset:
                                         "units": "%"}),
             "relative_error": (ig.dims, np.abs(ig.values - 100.0),
                                {"long_name": "Relative error |IG - 100 %| (Table 5)", "units": "%"}),
-            "segment_share": (seg.transpose("variant", "frequency", "segment").dims,
-                              seg.transpose("variant", "frequency", "segment").values,
+            "segment_share": (seg.transpose("variant", ..., "frequency", "segment").dims,
+                              seg.transpose("variant", ..., "frequency", "segment").values,
                               {"long_name": "Share of the total power on the body segment (eq. 4.9)",
                                "units": "%"}),
         },
-        coords={"kind": kind, "variant": ds.variant, "frequency": ds.frequency, "segment": segment},
+        coords={**{k: v for k, v in ds.coords.items() if k not in ("point", "point_name", "point_id", "segment")
+                   and "point" not in v.dims},
+                "kind": kind, "segment": segment},
         attrs={**ds.attrs, "reference": str(reference)},
     )
     return out
