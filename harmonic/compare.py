@@ -29,6 +29,10 @@ __all__ = ["compare", "resonances"]
 def _reference(ds: xr.Dataset, reference: str) -> xr.Dataset:
     if reference in ds.variant.values:
         return ds.sel(variant=reference)
+    extra = [d for d in ds.total.dims if d not in ("variant", "frequency")]
+    if extra:
+        raise HarmonicError(f"compare: reference {reference!r} is not in this study (dims {', '.join(extra)}); "
+                            "include it in the variants so that it sees the same parameter values")
     ref = sweep(reference, ds.frequency.values, force=ds.attrs["force_amplitude"],
                 tool_mass=ds.attrs["tool_mass"], window=ds.attrs.get("window"))
     return ref.sel(variant=ref.variant.values[0])
@@ -43,7 +47,8 @@ def compare(ds: xr.Dataset, *, reference: str = REFERENCE) -> xr.Dataset:
         A result of :func:`harmonic.sweep`.
     reference : str, keyword-only
         The reference variant (default ``iso10068-z``, the paper's). If it is not
-        in ``ds`` it is swept with the same force, tool mass and measure.
+        in a plain sweep ``ds`` it is swept with the same force, tool mass and
+        measure; a study (extra dims) must include it.
 
     Returns
     -------

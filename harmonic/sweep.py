@@ -72,11 +72,13 @@ def check_frequency(frequency) -> np.ndarray:
         raise HarmonicError(f"frequency must be a non-empty 1-D list of values in Hz, got shape {f.shape}")
     bad = ~(np.isfinite(f) & (f > 0))
     if bad.any():
-        raise HarmonicError(f"frequency must be finite and > 0 Hz, got {f[bad][0]!r}")
+        raise HarmonicError(f"frequency must be finite and > 0 Hz, got {float(f[bad][0])!r}")
     return f
 
 
 def _check_scalar(value, name: str, *, allow_zero: bool) -> float:
+    if isinstance(value, (bool, np.bool_)):
+        raise HarmonicError(f"{name} must be a number, got {value!r}")
     try:
         x = float(value)
     except (TypeError, ValueError):
@@ -157,12 +159,21 @@ def sweep(variants="all", frequency: Iterable[float] | float = PAPER_FREQUENCIES
     names = np.full((V, nmax), "", dtype=object)
     for i, model in enumerate(models):
         n = model.n
-        _powers(model, f, force, window,
-                {k: v[i, :, :n] for k, v in data.items()} | {"displacement": disp[i, :, :n], "total": total[i]})
+        try:
+            with np.errstate(over="ignore", invalid="ignore", divide="ignore"):   # checked just below
+                _powers(model, f, force, window,
+                        {k: v[i, :, :n] for k, v in data.items()} | {"displacement": disp[i, :, :n], "total": total[i]})
+        except np.linalg.LinAlgError:
+            raise HarmonicError(f"{model.id or model.name!r}: the dynamic stiffness is singular at one of the "
+                                "frequencies (an undamped resonance): the response is not finite") from None
         for v in data.values():
             v[i, :, n:] = np.nan
         disp[i, :, n:] = complex(np.nan, np.nan)
         names[i, :n] = model.labels
+        broken = ~np.isfinite(total[i])
+        if broken.any():
+            raise HarmonicError(f"frequency {float(f[broken][0])!r} Hz: the response of {model.id or model.name!r} "
+                                "is not finite (an undamped resonance, or a frequency too high for double precision)")
     share = data.pop("share")
     dims = ("variant", "frequency", "point")
     ds = xr.Dataset(

@@ -32,3 +32,9 @@ def test_study_dims_are_carried_through():
     plain = harmonic.compare(harmonic.sweep("all", [16.0, 30.0], tool_mass=2.0))
     np.testing.assert_allclose(c.relative_error.sel(tool_mass=2.0).values, plain.relative_error.values, rtol=1e-12)
     np.testing.assert_allclose(c.segment_share.sel(tool_mass=2.0).values, plain.segment_share.values, rtol=1e-12)
+
+
+def test_a_study_must_include_its_reference():
+    ds = harmonic.study("dong2007-v2", [16.0], vary={"tool_mass": [2.0, 6.0]})
+    with pytest.raises(harmonic.HarmonicError, match="reference 'iso10068-z' is not in this study"):
+        harmonic.compare(ds)

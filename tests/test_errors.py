@@ -2,6 +2,8 @@
 
 import math
 
+import numpy as np
+
 import pytest
 
 import harmonic
@@ -152,3 +154,30 @@ def test_models_are_immutable():
     model = harmonic.load("iso10068-z")
     with pytest.raises(AttributeError):
         model.tool_mass = 3.0
+
+
+def test_frequency_error_shows_a_plain_number():
+    with pytest.raises(HarmonicError) as exc:
+        harmonic.sweep("iso10068-z", np.array([0.0]))
+    one_line_error(exc, "got 0.0")
+    assert "np.float64" not in str(exc.value)
+
+
+def test_boolean_window_is_refused():
+    with pytest.raises(HarmonicError) as exc:
+        harmonic.sweep("iso10068-z", [16.0], window=True)
+    one_line_error(exc, "window", "True")
+
+
+def test_overflowing_frequency_is_an_error_not_nan():
+    with pytest.raises(HarmonicError) as exc:
+        harmonic.sweep("iso10068-z", [16.0, 1e155])
+    one_line_error(exc, "1e+155", "not finite")
+
+
+def test_undamped_resonance_is_an_error():
+    model = Model(name="undamped", drive="z1", points=(Point("z1", "mass", 1.0),),
+                  elements=(Element(("ground", "z1"), k=(2 * math.pi) ** 2, c=0.0),), tool_mass=0.0)
+    with pytest.raises(HarmonicError) as exc:
+        harmonic.sweep([model], [1.0], tool_mass=0.0)
+    one_line_error(exc, "undamped", "not finite")
