@@ -271,22 +271,26 @@ def quadrature_window(m, C, K, omega, force, T, *, return_mean: bool = False, no
     powers = np.stack(powers)                                               # (B, 2n, 2n)
     jump = step @ powers[-1]                                               # e^{A h B}
     x0 = -np.concatenate([Z.imag, omega * Z.real])
-    starts = []
-    x = x0
-    for lo in range(0, panels, powers.shape[0]):
-        count = min(powers.shape[0], panels - lo)
-        starts.append(powers[:count] @ x)
-        x = jump @ x
-    xs = np.concatenate(starts)                                             # (panels, 2n)
-    xt = np.einsum("kab,pb->pka", E_tau, xs).reshape(-1, 2 * n)            # (panels*nodes, 2n)
-    t = (np.arange(panels)[:, None] * h + tau[None, :]).ravel()
-    weights = np.tile(w_gl * h / 2.0, panels)
-    e = np.exp(1j * omega * t)[:, None]
-    z = (Z * e).imag + xt[:, :n]
-    v = (1j * omega * Z * e).imag + xt[:, n:]
-    acc = (force * np.sin(omega * t)[:, None] - v @ C.T - z @ K.T) / m
     diag = {"m": m, "C": np.diag(C), "K": np.diag(K)}
-    signals = (z, v, acc)
+    sums = {kind: np.zeros(n) for kind in _ORDERS}          # int p^2 over [0, t1]
+    means = {kind: np.zeros(n) for kind in _ORDERS}         # int p over [0, t1]
+    x = x0
+    for lo in range(0, panels, powers.shape[0]):            # blocks of panels: bounded memory
+        count = min(powers.shape[0], panels - lo)
+        xs = powers[:count] @ x                                             # panel starts (count, 2n)
+        x = jump @ x
+        xt = np.einsum("kab,pb->pka", E_tau, xs).reshape(-1, 2 * n)        # (count*nodes, 2n)
+        t = ((lo + np.arange(count))[:, None] * h + tau[None, :]).ravel()
+        weights = np.tile(w_gl * h / 2.0, count)
+        e = np.exp(1j * omega * t)[:, None]
+        z = (Z * e).imag + xt[:, :n]
+        v = (1j * omega * Z * e).imag + xt[:, n:]
+        acc = (force * np.sin(omega * t)[:, None] - v @ C.T - z @ K.T) / m
+        signals = (z, v, acc)
+        for kind, (d, p, q) in _ORDERS.items():
+            prod = diag[d] * signals[p] * signals[q]
+            sums[kind] += weights @ prod**2
+            means[kind] += weights @ prod
     # steady tail [t1, T]: the products of the periodic parts, as sums over e^{sigma t}
     span = float(T) - t1
     s_ss = np.array([1j * omega, -1j * omega])
@@ -298,12 +302,11 @@ def quadrature_window(m, C, K, omega, force, T, *, return_mean: bool = False, no
     tail1 = np.exp(sig * t1) * span * phi(sig * span)
     out = {}
     for kind, (d, p, q) in _ORDERS.items():
-        prod = diag[d] * signals[p] * signals[q]
         u = diag[d][:, None] * a_ss * s_ss**p
         vv = a_ss * s_ss**q
         cp = 0.5 * weight * (u[:, I] * vv[:, J] + u[:, J] * vv[:, I])       # (n, P)
-        sq = weights @ prod**2 + np.einsum("jp,pq,jq->j", cp, tail2, cp).real
+        sq = sums[kind] + np.einsum("jp,pq,jq->j", cp, tail2, cp).real
         out[kind] = np.sqrt(np.maximum(sq, 0.0) / T)
         if return_mean:
-            out[f"{kind}_mean"] = (weights @ prod + (cp @ tail1).real) / T
+            out[f"{kind}_mean"] = (means[kind] + (cp @ tail1).real) / T
     return out
