@@ -307,6 +307,16 @@ def _table(title: str, header: list[str], rows: list[list[str]]) -> str:
     return "\n".join([title, line(header), *(line(r) for r in rows)])
 
 
+def _compared(c) -> list[str]:
+    """The variants of a comparison other than its reference; a one-line HarmonicError if there are none."""
+    ref = c.attrs["reference"]
+    variants = [str(v) for v in c.variant.values if str(v) != ref]
+    if not variants:
+        raise HarmonicError(f"compare: nothing to compare: give at least one variant other than the reference "
+                            f"{ref!r}")
+    return variants
+
+
 def compare_text(c) -> str:
     """The comparison Dataset ``c`` (from :func:`harmonic.compare`) as readable plain-text tables.
 
@@ -316,10 +326,12 @@ def compare_text(c) -> str:
     >>> text = compare_text(harmonic.compare(harmonic.sweep("all", [16.0], window=300.0)))
     >>> print(text.split("(Table 5)")[1].splitlines()[3])
     dong2007-v2    2.1
+
+    Raises :class:`HarmonicError` when ``c`` has no variant besides the reference.
     """
     ref = c.attrs["reference"]
     freqs = [f"{f:g} Hz" for f in c.frequency.values]
-    variants = [str(v) for v in c.variant.values if str(v) != ref]
+    variants = _compared(c)
     fmt = lambda x: ("-" if math.isnan(float(x)) else  # noqa: E731
                      f"{float(x):.2f}" if abs(float(x)) < 1 else f"{float(x):.1f}")
     parts = [f"Comparison with {ref} ({_measure(c)}, F0 = {c.attrs['force_amplitude']:g} N, "
@@ -340,6 +352,7 @@ def compare_text(c) -> str:
 
 def _cmd_compare(args) -> int:
     c = _compare(args)
+    _compared(c)
     if args.json:
         print(json.dumps(_compare_json(c), indent=2))
     else:
@@ -351,18 +364,25 @@ def _cmd_plot(args) -> int:
     from pathlib import Path
 
     from . import io
-    from .plot import figures_of_sweep
+    from .plot import check_sweep, figures_of_sweep
 
     ds = io.read(args.file)
-    for v in ("inertia", "loss", "elasticity", "total", "share"):
-        if v not in ds:
-            raise HarmonicError(f"file {args.file!r} is not a harmonic sweep (variable {v!r} missing)")
+    check_sweep(ds, name=f"file {args.file!r}")
     out = Path(args.out) if args.out else Path(args.file).with_name(Path(args.file).stem + "-figures")
+    created = not out.exists()
     try:
         out.mkdir(parents=True, exist_ok=True)
     except OSError as e:
         raise HarmonicError(f"--out: cannot create directory {str(out)!r}: {e.strerror or e}") from None
-    paths = figures_of_sweep(ds, out)
+    try:
+        paths = figures_of_sweep(ds, out)
+    except BaseException:
+        if created:
+            try:
+                out.rmdir()          # figures_of_sweep removed its partial files; drop the empty directory
+            except OSError:
+                pass
+        raise
     print(f"wrote {len(paths)} figures to {out}/:")
     for p in paths:
         print(f"  {p.name}")

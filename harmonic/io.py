@@ -45,6 +45,7 @@ COMPLEX_DIM = "complex"
 _CSV_COLUMNS = ("variant", "frequency_Hz", "point", "point_name", "kind", "rms_power_W", "share_percent",
                 "measure")
 _KINDS = ("inertia", "loss", "elasticity")
+_SWEEP_DIMS = ("variant", "frequency", "point")
 
 
 def _suffix(path: Path) -> str:
@@ -166,10 +167,18 @@ def _rows(ds: xr.Dataset):
                            repr(float(power[k][i, j, p])), repr(float(share[i, j, p])), measure)
 
 
-def _write_csv(ds: xr.Dataset, handle) -> None:
+def _check_csv(ds: xr.Dataset) -> None:
+    """Raise a one-line HarmonicError unless ``ds`` is a sweep that the tidy CSV can hold."""
     missing = [v for v in (*_KINDS, "share") if v not in ds]
     if missing:
         raise HarmonicError(f"CSV needs a sweep Dataset; variable {missing[0]!r} is missing")
+    extra = [str(d) for d in ds.dims if d not in _SWEEP_DIMS and d != COMPLEX_DIM]
+    if extra:
+        raise HarmonicError(f"CSV is written for sweeps only (dims {', '.join(_SWEEP_DIMS)}); this Dataset has "
+                            f"extra dims ({', '.join(extra)}): write .nc")
+
+
+def _write_csv(ds: xr.Dataset, handle) -> None:
     writer = csv.writer(handle, lineterminator="\n")
     writer.writerow(_CSV_COLUMNS)
     writer.writerows(_rows(ds))
@@ -193,8 +202,10 @@ def write(ds: xr.Dataset, path: str | os.PathLike) -> Path:
     Raises
     ------
     HarmonicError
-        Unknown suffix, or the directory cannot be written (the message names the path).
-        No file is created or changed in either case.
+        ``ds`` is not a Dataset; unknown suffix; the directory cannot be written (the
+        message names the path); ``.csv`` for a Dataset with dims beyond (variant,
+        frequency, point), e.g. a study (write ``.nc``). No file is created or changed
+        in any of these cases.
 
     Examples
     --------
@@ -206,8 +217,12 @@ def write(ds: xr.Dataset, path: str | os.PathLike) -> Path:
     >>> print(open(write(ds, os.path.join(d, "sweep.csv"))).readline().strip())
     variant,frequency_Hz,point,point_name,kind,rms_power_W,share_percent,measure
     """
+    if not isinstance(ds, xr.Dataset):
+        raise HarmonicError(f"write takes an xarray.Dataset, got {type(ds).__name__}")
     path = Path(path)
     suffix = _suffix(path)
+    if suffix == ".csv":
+        _check_csv(ds)
     directory = path.parent if str(path.parent) else Path(".")
     if path.is_dir():
         raise HarmonicError(f"out: {str(path)!r} is a directory, give a file name ending in {suffix}")

@@ -12,6 +12,7 @@ axes labelled in units. When no display is available the ``Agg`` backend is used
 - :func:`plot_ig`: ``IG - 100 %`` (eq. 4.8, Fig. 4) per variant.
 - :func:`plot_segment_shares`: the segment shares at one frequency (Fig. 5).
 - :func:`figures_of_sweep`: all the figures of a sweep as PNG files (``harmonic plot``).
+- :func:`check_sweep`: raise a one-line HarmonicError unless a Dataset can be drawn that way.
 - :func:`mark_iso_range`: shade the frequencies outside the ISO 10068 validity range 10-500 Hz.
 
 Dense sweeps (more than :data:`DENSE` frequencies) get the ISO range marked
@@ -29,7 +30,7 @@ import xarray as xr
 from .errors import HarmonicError
 
 __all__ = ["plot_spectrum", "plot_total", "plot_shares", "plot_increase", "plot_ig", "plot_segment_shares",
-           "mark_iso_range", "figures_of_sweep", "pyplot", "ISO_RANGE", "DENSE"]
+           "mark_iso_range", "figures_of_sweep", "check_sweep", "pyplot", "ISO_RANGE", "DENSE"]
 
 #: Frequency range [Hz] in which ISO 10068 defines the hand-arm impedance.
 ISO_RANGE = (10.0, 500.0)
@@ -359,15 +360,55 @@ def _grid(ds: xr.Dataset, draw, path, *, title: str):
     cols = 1 if len(variants) == 1 else 2
     rows = -(-len(variants) // cols)
     fig, axes = plt.subplots(rows, cols, figsize=(8 * cols, 4.2 * rows), squeeze=False)
-    for ax, v in zip(axes.ravel(), variants):
-        draw(ds, v, ax)
-    for ax in axes.ravel()[len(variants):]:
-        ax.set_visible(False)
-    fig.suptitle(title)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    try:
+        for ax, v in zip(axes.ravel(), variants):
+            draw(ds, v, ax)
+        for ax in axes.ravel()[len(variants):]:
+            ax.set_visible(False)
+        fig.suptitle(title)
+        fig.tight_layout()
+        fig.savefig(path, dpi=110)
+    finally:
+        plt.close(fig)
     return path
+
+
+#: Dims of a sweep (:func:`harmonic.sweep`), the only ones :func:`figures_of_sweep` draws.
+_SWEEP_DIMS = ("variant", "frequency", "point")
+
+
+def check_sweep(ds: xr.Dataset, *, name: str = "the Dataset") -> None:
+    """Raise a one-line :class:`HarmonicError` unless ``ds`` is a sweep :func:`figures_of_sweep` can draw.
+
+    A sweep has the variables inertia, loss, elasticity, total and share, the dims
+    (variant, frequency, point) and nothing else (a study's parameter or sample
+    dims must be selected away first), and some total power > 0 (log axes).
+    ``name`` starts the message (e.g. ``"file 'x.nc'"``).
+
+    Examples
+    --------
+    >>> import harmonic
+    >>> check_sweep(harmonic.study("iso10068-z", [16.0], vary={"tool_mass": [2.0, 6.0]}))
+    Traceback (most recent call last):
+    ...
+    harmonic.errors.HarmonicError: the Dataset has extra dims (tool_mass): plot a sweep file, or select one value first
+    """
+    if not isinstance(ds, xr.Dataset):
+        raise HarmonicError(f"{name} is not a harmonic sweep (an xarray.Dataset), got {type(ds).__name__}")
+    for v in ("inertia", "loss", "elasticity", "total", "share"):
+        if v not in ds:
+            raise HarmonicError(f"{name} is not a harmonic sweep (variable {v!r} missing)")
+    extra = [str(d) for d in ds.dims if d not in _SWEEP_DIMS]
+    if extra:
+        raise HarmonicError(f"{name} has extra dims ({', '.join(extra)}): plot a sweep file, or select one value "
+                            "first")
+    missing = [d for d in _SWEEP_DIMS if d not in ds.dims]
+    if missing:
+        raise HarmonicError(f"{name} is not a harmonic sweep (dim {missing[0]!r} missing)")
+    total = np.asarray(ds.total.values, dtype=float)
+    if not (np.isfinite(total) & (total > 0)).any():
+        raise HarmonicError(f"{name}: the total power is zero or NaN everywhere, nothing to draw on log axes "
+                            f"(measure: {_measure(ds)})")
 
 
 def figures_of_sweep(ds: xr.Dataset, out) -> list:
@@ -378,6 +419,9 @@ def figures_of_sweep(ds: xr.Dataset, out) -> list:
     variant) and ``shares.png`` (the share of each point vs frequency, one panel
     per variant).
 
+    The Dataset is checked first with :func:`check_sweep` (nothing is written if it
+    fails); if drawing fails midway, the figures already written are removed.
+
     Examples
     --------
     >>> import harmonic, numpy as np, tempfile
@@ -387,18 +431,28 @@ def figures_of_sweep(ds: xr.Dataset, out) -> list:
     """
     from pathlib import Path
 
+    check_sweep(ds)
     plt = pyplot()
     out = Path(out)
     paths = []
-    fig, ax = plt.subplots(figsize=(8, 5))
-    plot_total(ds, ax=ax)
-    fig.tight_layout()
-    fig.savefig(out / "total.png", dpi=110)
-    plt.close(fig)
-    paths.append(out / "total.png")
-    for kind in ("inertia", "loss", "elasticity"):
-        paths.append(_grid(ds, lambda d, v, a, kind=kind: plot_spectrum(d, kind, variant=v, ax=a),
-                           out / f"{kind}.png", title=f"RMS power of {kind} at each point ({_measure(ds)})"))
-    paths.append(_grid(ds, lambda d, v, a: plot_shares(d, v, ax=a), out / "shares.png",
-                       title=f"Share of each point in the total power, eq. 4.9 ({_measure(ds)})"))
+    try:
+        fig, ax = plt.subplots(figsize=(8, 5))
+        paths.append(out / "total.png")
+        try:
+            plot_total(ds, ax=ax)
+            fig.tight_layout()
+            fig.savefig(out / "total.png", dpi=110)
+        finally:
+            plt.close(fig)
+        for kind in ("inertia", "loss", "elasticity"):
+            paths.append(out / f"{kind}.png")
+            _grid(ds, lambda d, v, a, kind=kind: plot_spectrum(d, kind, variant=v, ax=a),
+                  out / f"{kind}.png", title=f"RMS power of {kind} at each point ({_measure(ds)})")
+        paths.append(out / "shares.png")
+        _grid(ds, lambda d, v, a: plot_shares(d, v, ax=a), out / "shares.png",
+              title=f"Share of each point in the total power, eq. 4.9 ({_measure(ds)})")
+    except BaseException:
+        for p in paths:
+            p.unlink(missing_ok=True)
+        raise
     return paths

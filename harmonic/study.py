@@ -55,7 +55,8 @@ from .solve import displacement
 from .sweep import PAPER_FREQUENCIES, check_frequency, resolve_variants, sweep
 from .window import window_powers
 
-__all__ = ["study", "parameter_names", "order_parameters", "check_parameter_values", "run_study", "RESERVED_DIMS"]
+__all__ = ["study", "parameter_names", "order_parameters", "check_parameter_values", "check_vary", "run_study",
+           "RESERVED_DIMS"]
 
 #: Dims of the result that a parameter axis may not use.
 RESERVED_DIMS = ("frequency", "point")
@@ -336,7 +337,8 @@ def study(variants="all", frequency: Iterable[float] | float = PAPER_FREQUENCIES
     Raises
     ------
     HarmonicError
-        Unknown parameter name, inadmissible value, reserved dim name (one line).
+        Unknown parameter name, inadmissible value, reserved dim name, a stiffness
+        set to 0 that leaves a point not tied to ground (one line; see :func:`check_vary`).
 
     Examples
     --------
@@ -367,8 +369,61 @@ def study(variants="all", frequency: Iterable[float] | float = PAPER_FREQUENCIES
         if not (math.isfinite(window) and window > 0):
             raise HarmonicError(f"window must be > 0 and finite, got {window!r}")
     models = _resolve(variants, tool_mass)
+    axes, per_model, missing = check_vary(models, vary)
+    ds = run_study(models, per_model, f, force=force, tool_mass=tool_mass, window=window, chunks=chunks,
+                   missing=missing, progress=progress)
+    coords = {}
+    for name, da in axes.items():
+        if "variant" in da.dims:
+            da = da.sel(variant=ds.variant.values)
+        coords[name] = da.variable.copy(deep=False)
+        coords[name].attrs = {"long_name": f"Parameter {name}", "units": _units(name)}
+        coords.update({c: da.coords[c] for c in da.coords if c != name and c not in ds.coords})
+    ds = ds.assign_coords(coords)
+    ds.attrs["varied_parameters"] = ", ".join(axes)
+    return ds
+
+
+def check_vary(models: Sequence[Model], vary: Mapping[str, object] | None):
+    """Check the ``vary`` of :func:`study` against the models; split it per model.
+
+    Checks the names (each known to some model), the values (:func:`check_parameter_values`,
+    dims) and that every point of every model stays tied to ground through springs
+    (k > 0) for each combination of varied stiffnesses that occurs (the rule of the
+    model loader, :class:`harmonic.Model`): a stiffness may be 0 as long as the
+    other springs still ground every point.
+
+    Parameters
+    ----------
+    models : sequence of Model
+        The variants (resolved, their tool mass set).
+    vary : mapping of str to scalar, 1-D array or DataArray, or None
+        As in :func:`study`.
+
+    Returns
+    -------
+    axes : dict of str to DataArray
+        The values of each varied parameter.
+    per_model : list of dict of str to DataArray
+        For each model, the varied parameters it has (a ``variant`` dim selected away).
+    missing : dict of str to DataArray
+        ``"variant:parameter"`` -> values, for the parameters a variant lacks.
+
+    Raises
+    ------
+    HarmonicError
+        Unknown name, inadmissible value, or a value that leaves a point floating (one line).
+
+    Examples
+    --------
+    >>> from harmonic import load
+    >>> check_vary([load("dong2007-v2")], {"ground-z1.k": [0.0, 1e4]})
+    Traceback (most recent call last):
+    ...
+    harmonic.errors.HarmonicError: vary: 'ground-z1.k' = 0.0 leaves points z1, z2, z3, z4 of 'dong2007-v2' not tied to ground through springs (k > 0): the model would have a free rigid-body motion
+    """
     vary = dict(vary or {})
-    if not isinstance(vary, dict) or not all(isinstance(k, str) for k in vary):
+    if not all(isinstance(k, str) for k in vary):
         raise HarmonicError(f"vary must map parameter names to values, got {vary!r}")
     known = {name for model in models for name in parameter_names(model)}
     for name in vary:
@@ -390,19 +445,39 @@ def study(variants="all", frequency: Iterable[float] | float = PAPER_FREQUENCIES
                 vals[name] = da
             else:
                 missing[f"{vid}:{name}"] = da
+        _check_grounded(model, vals)
         per_model.append(vals)
-    ds = run_study(models, per_model, f, force=force, tool_mass=tool_mass, window=window, chunks=chunks,
-                   missing=missing, progress=progress)
-    coords = {}
-    for name, da in axes.items():
-        if "variant" in da.dims:
-            da = da.sel(variant=ds.variant.values)
-        coords[name] = da.variable.copy(deep=False)
-        coords[name].attrs = {"long_name": f"Parameter {name}", "units": _units(name)}
-        coords.update({c: da.coords[c] for c in da.coords if c != name and c not in ds.coords})
-    ds = ds.assign_coords(coords)
-    ds.attrs["varied_parameters"] = ", ".join(axes)
-    return ds
+    return axes, per_model, missing
+
+
+def _check_grounded(model: Model, vals: Mapping[str, xr.DataArray]) -> None:
+    """Raise if some combination of the varied stiffnesses ``vals`` leaves a point of ``model`` floating.
+
+    Only whether each k is 0 matters, so each distinct zero pattern that occurs is
+    checked once by rebuilding the model (:meth:`Model.with_parameters`), whose
+    constructor applies the loader's grounding rule.
+    """
+    from .errors import ModelError
+
+    zeros = {name: (da.compute() if is_dask(da) else da) == 0 for name, da in vals.items() if name.endswith(".k")}
+    zeros = {name: z for name, z in zeros.items() if bool(z.any())}
+    if not zeros:
+        return          # every varied k > 0: at least the springs of the (grounded) model itself
+    names = list(zeros)
+    stacked = np.stack([z.values.ravel() for z in xr.broadcast(*zeros.values())], axis=-1)
+    for pattern in np.unique(stacked, axis=0):
+        if not pattern.any():
+            continue
+        # zero where the pattern says so, a positive stand-in elsewhere (only k > 0 vs k == 0 matters)
+        trial = {name: 0.0 if zero else 1.0 for name, zero in zip(names, pattern)}
+        try:
+            model.with_parameters(**trial)
+        except ModelError as e:
+            what = " with ".join(f"{name!r} = 0.0" for name, zero in zip(names, pattern) if zero)
+            loose = str(e).split(" are not tied", 1)[0].removeprefix("points ")
+            raise HarmonicError(f"vary: {what} leaves points {loose} of {model.id or model.name!r} not tied to "
+                                "ground through springs (k > 0): the model would have a free rigid-body "
+                                "motion") from None
 
 
 def _units(name: str) -> str:

@@ -12,7 +12,11 @@ one), shows a tqdm progress bar, prints a short summary and writes the Dataset:
 - ``.zarr``: a Zarr store with the same encoding, when ``zarr`` is installed.
 
 User errors raise :class:`harmonic.HarmonicError` (the top-level ``harmonic`` CLI
-maps it to exit status 2); ``python -m harmonic.studycli`` does the same itself.
+maps it to one line ``harmonic: error: ...`` on stderr and exit status 2);
+``python -m harmonic.studycli`` does the same itself. Argument errors are one line
+too (no usage block), and every input (options, ``--vary`` names and values, the
+grounding of the varied models, ``--out``) is checked before the progress bar
+starts, so an error is the only line on stderr.
 """
 
 from __future__ import annotations
@@ -42,9 +46,24 @@ NAME=V1,V2,... a list. Several --vary make an outer grid.
 """
 
 
+class _Parser(argparse.ArgumentParser):
+    """Argument errors become a one-line HarmonicError (no usage block; exit status 2 in the CLI)."""
+
+    def error(self, message):  # noqa: D102 (argparse API)
+        raise HarmonicError(f"{message} (see '{self.prog} --help')")
+
+
 def build_parser() -> argparse.ArgumentParser:
-    """The argparse parser of ``harmonic study`` (prog ``"harmonic study"``)."""
-    p = argparse.ArgumentParser(
+    """The argparse parser of ``harmonic study`` (prog ``"harmonic study"``).
+
+    Examples
+    --------
+    >>> build_parser().parse_args(["--bogus"])
+    Traceback (most recent call last):
+    ...
+    harmonic.errors.HarmonicError: unrecognized arguments: --bogus (see 'harmonic study --help')
+    """
+    p = _Parser(
         prog="harmonic study", formatter_class=argparse.RawDescriptionHelpFormatter,
         description="Design studies: RMS power over parameter grids or Monte Carlo samples of body parameters.",
         epilog=_EXAMPLES)
@@ -225,18 +244,9 @@ def main(argv: list[str] | None = None) -> int:
     0
     """
     args = build_parser().parse_args(argv)
-    f = _frequencies(args)
-    out = _check_out(args.out)
-    if args.monte_carlo is not None and args.vary:
-        raise HarmonicError("--vary and --monte-carlo cannot be combined")
-    if args.chunk is not None and args.chunk < 1:
-        raise HarmonicError(f"--chunk must be >= 1, got {args.chunk}")
-    vary = dict(parse_vary(v) for v in args.vary)
+    f, out, vary, nvariants = _check(args)
     use_dask = args.workers is not None or args.scheduler is not None or args.chunk is not None
-    from tqdm.auto import tqdm
-
     from .parallel import dask_client, require_dask
-    from .sweep import resolve_variants
 
     if use_dask:
         require_dask("--workers/--scheduler/--chunk")
@@ -251,8 +261,7 @@ def main(argv: list[str] | None = None) -> int:
             else:
                 axis, size = "frequency", len(np.atleast_1d(f))
             chunks = {axis: args.chunk or max(1, -(-size // (4 * max(nworkers, 1))))}
-        nvariants = len(resolve_variants(args.variants, tool_mass=args.tool_mass))
-        with tqdm(total=nvariants, desc="variants", unit="variant", disable=args.quiet or use_dask) as bar:
+        with _LazyBar(total=nvariants, desc="variants", unit="variant", disable=args.quiet or use_dask) as bar:
             ds = _run(args, f, vary, chunks, bar.update)
         if use_dask:
             ds = _compute(ds, client, args.quiet)
@@ -263,6 +272,70 @@ def main(argv: list[str] | None = None) -> int:
         if not args.quiet:
             print(f"wrote {out}")
     return 0
+
+
+def _check(args):
+    """Check every input of the parsed arguments before any work: (frequencies, out path, vary, variant count).
+
+    Raises a one-line HarmonicError naming the option and the value.
+    """
+    from .montecarlo import DISTRIBUTIONS
+    from .study import check_vary
+    from .sweep import _check_scalar, check_frequency, resolve_variants
+
+    f = check_frequency(_frequencies(args))
+    out = _check_out(args.out)
+    if args.monte_carlo is not None and args.vary:
+        raise HarmonicError("--vary and --monte-carlo cannot be combined")
+    if args.chunk is not None and args.chunk < 1:
+        raise HarmonicError(f"--chunk must be >= 1, got {args.chunk}")
+    if args.workers is not None and args.workers < 1:
+        raise HarmonicError(f"--workers must be >= 1, got {args.workers}")
+    _check_scalar(args.force, "force", allow_zero=False)
+    tool_mass = _check_scalar(args.tool_mass, "tool_mass", allow_zero=True)
+    if args.window is not None:
+        _check_scalar(args.window, "window", allow_zero=False)
+    if args.monte_carlo is not None:
+        if args.monte_carlo < 1:
+            raise HarmonicError(f"--monte-carlo: samples must be a positive integer, got {args.monte_carlo}")
+        _check_scalar(args.cv, "--cv", allow_zero=True)
+        if args.distribution not in DISTRIBUTIONS:
+            raise HarmonicError(f"--distribution must be one of {', '.join(DISTRIBUTIONS)}, "
+                                f"got {args.distribution!r}")
+        if args.seed is not None and args.seed < 0:
+            raise HarmonicError(f"--seed must be >= 0, got {args.seed}")
+    vary = {}
+    for text in args.vary:
+        name, values = parse_vary(text)
+        if name in vary:
+            raise HarmonicError(f"--vary: parameter {name!r} given twice ({text!r}); give all its values in one "
+                                "--vary")
+        vary[name] = values
+    models = resolve_variants(args.variants, tool_mass=tool_mass)
+    check_vary(models, vary)
+    return f, out, vary, len(models)
+
+
+class _LazyBar:
+    """A tqdm bar that appears at the first update (an error before it prints nothing on stderr)."""
+
+    def __init__(self, **kwargs):
+        self.kwargs, self.bar = kwargs, None
+
+    def update(self, n: int = 1) -> None:
+        if self.bar is None:
+            from tqdm.auto import tqdm
+
+            self.bar = tqdm(**self.kwargs)
+        self.bar.update(n)
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        if self.bar is not None:
+            self.bar.close()
+        return False
 
 
 def _run(args, f, vary, chunks, progress):
@@ -284,7 +357,7 @@ def _standalone(argv: list[str] | None = None) -> int:
     try:
         return main(argv)
     except HarmonicError as exc:
-        print(f"harmonic study: error: {exc}", file=sys.stderr)
+        print(f"harmonic: error: {str(exc).splitlines()[0] if str(exc) else type(exc).__name__}", file=sys.stderr)
         return 2
 
 

@@ -203,7 +203,7 @@ def test_cli_help_and_standalone_exit_code():
     r = subprocess.run([sys.executable, "-m", "harmonic.studycli", "--vary", "bad", "--quiet"],
                        capture_output=True, text=True)
     assert r.returncode == 2
-    assert r.stderr.strip().splitlines() == ["harmonic study: error: --vary 'bad': give NAME=START:STOP:COUNT "
+    assert r.stderr.strip().splitlines() == ["harmonic: error: --vary 'bad': give NAME=START:STOP:COUNT "
                                              "or NAME=V1,V2,..."]
 
 
