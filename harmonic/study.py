@@ -420,7 +420,7 @@ def check_vary(models: Sequence[Model], vary: Mapping[str, object] | None):
     >>> check_vary([load("dong2007-v2")], {"ground-z1.k": [0.0, 1e4]})
     Traceback (most recent call last):
     ...
-    harmonic.errors.HarmonicError: vary: 'ground-z1.k' = 0.0 leaves points z1, z2, z3, z4 of 'dong2007-v2' not tied to ground through springs (k > 0): the model would have a free rigid-body motion
+    harmonic.errors.HarmonicError: vary: 'ground-z1.k' = 0.0 leaves points z1, z2, z3, z4 of 'dong2007-v2' not tied ...
     """
     vary = dict(vary or {})
     if not all(isinstance(k, str) for k in vary):

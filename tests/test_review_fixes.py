@@ -17,9 +17,9 @@ from harmonic.cli import main
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def _one_error_line(capsys, *needles):
-    """The captured stderr is exactly one ``harmonic: error:`` line containing every needle."""
-    err = capsys.readouterr().err.strip().splitlines()
+def _one_error_line(stderr: str, *needles):
+    """``stderr`` is exactly one ``harmonic: error:`` line containing every needle; return it."""
+    err = stderr.strip().splitlines()
     assert len(err) == 1 and err[0].startswith("harmonic: error: "), err
     for needle in needles:
         assert needle in err[0], err
@@ -35,8 +35,8 @@ def _one_error_line(capsys, *needles):
 ])
 def test_compare_only_the_reference_is_a_one_line_error(argv, ref, extra, capsys):
     assert main(["compare", *argv, "--frequencies", "16", *extra]) == 2
-    _one_error_line(capsys, f"compare: nothing to compare: give at least one variant other than the reference "
-                            f"{ref!r}")
+    _one_error_line(capsys.readouterr().err,
+                    f"compare: nothing to compare: give at least one variant other than the reference {ref!r}")
 
 
 def test_compare_text_raises_without_a_variant_besides_the_reference():
@@ -64,7 +64,8 @@ def study_file(tmp_path_factory):
 
 def test_plot_of_a_study_file_names_the_extra_dims_and_creates_nothing(study_file, capsys):
     assert main(["plot", str(study_file)]) == 2
-    _one_error_line(capsys, "has extra dims (tool_mass): plot a sweep file, or select one value first")
+    _one_error_line(capsys.readouterr().err,
+                    "has extra dims (tool_mass): plot a sweep file, or select one value first")
     assert not study_file.with_name("st-figures").exists()
     out = study_file.parent / "figs"
     assert main(["plot", str(study_file), "--out", str(out)]) == 2
@@ -84,7 +85,7 @@ def test_plot_of_a_sweep_with_zero_total_is_a_one_line_error(tmp_path, capsys):
     assert not (ds.total.values > 0).any()          # the degenerate case of the review
     path = io.write(ds, tmp_path / "tiny.nc")
     assert main(["plot", str(path)]) == 2
-    _one_error_line(capsys, "the total power is zero or NaN everywhere")
+    _one_error_line(capsys.readouterr().err, "the total power is zero or NaN everywhere")
     assert not (tmp_path / "tiny-figures").exists()
 
 
@@ -120,7 +121,7 @@ def test_a_failing_figure_leaves_no_partial_figures(tmp_path, monkeypatch):
 ])
 def test_study_errors_are_one_line_without_a_progress_bar(argv, message, capsys):
     assert main(["study", *argv]) == 2
-    line = _one_error_line(capsys, message)
+    line = _one_error_line(capsys.readouterr().err, message)
     assert "iso10068-z.toml" not in line and "%|" not in line
 
 
@@ -190,3 +191,98 @@ def test_check_vary_skips_variants_without_the_parameter():
     axes, per_model, missing = check_vary(resolve_variants("iso10068-z,dong2007-v2"), {"z2-z4.k": [0.0]})
     assert list(axes) == ["z2-z4.k"] and list(missing) == ["iso10068-z:z2-z4.k"]
     assert per_model[0] == {} and list(per_model[1]) == ["z2-z4.k"]
+
+
+# ----------------------------------------------------------------------------- 4. harmonic bench / validate --out
+
+def _stub_benchmark(monkeypatch):
+    """Replace every timed or heavy step of validation.benchmark.main by a stub (the tests time nothing)."""
+    from validation import benchmark as b
+
+    def timing(label="stub", work="", points=1, *a, **k):
+        return b.Timing(label, work, points, wall=[1e-3], cpu=[1e-3])
+
+    monkeypatch.setattr(b, "interleaved", lambda timings, fns, repeats: [timing(t.label) for t in timings])
+    monkeypatch.setattr(b, "measure", lambda label, work, points, fn, repeats, **k: timing(label, work, points))
+    for name in ("_time_domain", "_cli"):
+        monkeypatch.setattr(b, name, lambda *a, **k: timing())
+    monkeypatch.setattr(b, "_import", lambda repeats: (timing(), timing(), []))
+    monkeypatch.setattr(b, "_profile", lambda *a, **k: [])
+    monkeypatch.setattr(b, "_memory", lambda n: [])
+    monkeypatch.setattr(b, "_accuracy", lambda n: [])
+    monkeypatch.setattr(b, "machine", lambda: {})
+    monkeypatch.setattr(b, "render", lambda res: "# Performance (stub)\n")
+    return b
+
+
+def test_bench_quick_without_out_writes_nothing(monkeypatch, capsys):
+    b = _stub_benchmark(monkeypatch)
+
+    def refuse(*a, **k):
+        raise AssertionError("write_report called by a --quick run without --out")
+
+    monkeypatch.setattr(b, "write_report", refuse)
+    before = b.DEFAULT_OUT.read_bytes() if b.DEFAULT_OUT.exists() else None
+    assert b.main(["--quick"]) == 0
+    out = capsys.readouterr().out
+    last = out.rstrip().splitlines()[-1]
+    assert last == "harmonic bench: quick run, no report written (give --out FILE to write one)"
+    assert (b.DEFAULT_OUT.read_bytes() if b.DEFAULT_OUT.exists() else None) == before
+    assert "writes nothing" in b._parser().format_help()
+
+
+def test_bench_quick_with_out_writes_there(monkeypatch, tmp_path, capsys):
+    b = _stub_benchmark(monkeypatch)
+    target = tmp_path / "perf.md"
+    assert b.main(["--quick", "--out", str(target)]) == 0
+    assert target.read_text().startswith("# Performance (stub)\n") and b.DESIGN_HEADING in target.read_text()
+    assert capsys.readouterr().out.rstrip().endswith(f"harmonic bench: wrote {target}")
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["--out", "/dev/null/perf.md"], "--out: cannot write '/dev/null/perf.md': '/dev/null' is not a writable"),
+    (["--out", "/"], "--out: '/' is a directory, give a file name"),
+    (["--bogus"], "unrecognized arguments: --bogus (see 'harmonic bench --help')"),
+    (["--repeats", "x"], "argument --repeats: invalid int value: 'x'"),
+    (["--repeats", "0"], "--repeats must be >= 1, got 0"),
+])
+def test_bench_errors_are_one_line_before_any_timing(argv, message, monkeypatch, capsys):
+    from validation import benchmark as b
+
+    def refuse(*a, **k):
+        raise AssertionError("the timing started")
+
+    monkeypatch.setattr(b, "_systems", refuse)
+    assert main(["bench", *argv]) == 2
+    captured = capsys.readouterr()
+    assert captured.out == ""
+    _one_error_line(captured.err, message)
+
+
+def test_bench_write_report_is_atomic(monkeypatch, tmp_path):
+    from validation import benchmark as b
+
+    report = tmp_path / "performance.md"
+    b.write_report("# Performance\n\nold\n", report)
+    before = report.read_text()
+
+    def fail(src, dst):
+        raise OSError(28, "No space left on device")
+
+    monkeypatch.setattr(b.os, "replace", fail)
+    with pytest.raises(OSError):
+        b.write_report("# Performance\n\nnew\n", report)
+    assert report.read_text() == before and sorted(p.name for p in tmp_path.iterdir()) == ["performance.md"]
+
+
+def test_validate_checks_out_before_the_simulations(monkeypatch, capsys):
+    from validation import crosscheck
+
+    def refuse(*a, **k):
+        raise AssertionError("the simulations started")
+
+    monkeypatch.setattr(crosscheck, "crosscheck", refuse)
+    assert main(["validate", "--quick", "--out", "/dev/null/v"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == ["harmonic validate: error: --out: cannot write '/dev/null/v': '/dev/null' is not a writable "
+                   "directory"]

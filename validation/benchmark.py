@@ -19,7 +19,9 @@ and measures the accuracy (maximum relative deviation from the batched
 ``np.linalg.solve`` reference, 0.1 Hz to 10 kHz, every catalog model) and the
 peak memory of 10^6 frequencies x 5 variants (in child processes). It prints the
 tables with the ratios to the baseline and the speed in points/s and writes them
-to ``reports/performance.md``. Everything from the heading
+to ``reports/performance.md`` (atomically; ``--out`` is checked before the timing
+runs). ``--quick`` (a smoke run) writes nothing unless ``--out`` is given, so it
+never overwrites the committed report. Everything from the heading
 :data:`DESIGN_HEADING` on in an existing report is kept as it is (another
 benchmark fills it in).
 
@@ -51,7 +53,8 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["main", "Timing", "measure", "interleaved", "write_report", "machine", "first_touch", "DESIGN_HEADING", "PLACEHOLDER"]
+__all__ = ["main", "Timing", "measure", "interleaved", "write_report", "machine", "first_touch", "DESIGN_HEADING",
+           "PLACEHOLDER", "DEFAULT_OUT"]
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -579,7 +582,10 @@ def render(res: dict) -> str:
 
 
 def write_report(text: str, path: str | os.PathLike) -> Path:
-    """Write ``text`` to ``path``, keeping the section from :data:`DESIGN_HEADING` on if the file has one.
+    """Write ``text`` to ``path`` atomically, keeping the section from :data:`DESIGN_HEADING` on if the file has one.
+
+    The text goes to a temporary file in the same directory, which replaces
+    ``path`` only when complete (:func:`os.replace`); on an error nothing changes.
 
     Without such a section, the heading and :data:`PLACEHOLDER` are appended, so
     the design-studies benchmark can replace (or append to) everything after the
@@ -602,39 +608,92 @@ def write_report(text: str, path: str | os.PathLike) -> Path:
         if at > 0 or old.startswith(DESIGN_HEADING):
             tail = old[at:]
     path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(text.rstrip("\n") + "\n\n" + tail)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as handle:
+            handle.write(text.rstrip("\n") + "\n\n" + tail)
+        os.replace(tmp, path)        # atomic: the old report stays whole until the new one is complete
+    except BaseException:
+        try:
+            os.unlink(tmp)
+        except OSError:
+            pass
+        raise
     return path
 
 
 # ----------------------------------------------------------------------------- main
 
 
+class _Parser(argparse.ArgumentParser):
+    """ArgumentParser whose errors are one line on stderr, ``harmonic: error: ...``, exit status 2."""
+
+    def error(self, message):  # noqa: D102 (argparse API)
+        print(f"harmonic: error: {message} (see '{self.prog} --help')", file=sys.stderr)
+        raise SystemExit(2)
+
+
+#: The committed report, written by a full run without ``--out``.
+DEFAULT_OUT = ROOT / "reports" / "performance.md"
+
+
 def _parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(
+    p = _Parser(
         prog="harmonic bench",
         description="Time harmonic's steady sweep, the np.linalg.solve baseline, python-control, scipy.signal, the "
                     "window measure, the time-domain module, the CLI and the import; measure accuracy and memory; "
-                    "write reports/performance.md.",
-        epilog="examples:\n  harmonic bench\n  harmonic bench --quick --out /tmp/perf.md\n"
+                    "write reports/performance.md (a --quick run writes nothing unless --out is given).",
+        epilog="examples:\n  harmonic bench\n  harmonic bench --quick                   # prints the tables, "
+               "writes nothing\n  harmonic bench --quick --out /tmp/perf.md\n"
                "  python -m validation.benchmark --repeats 9",
         formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--repeats", type=int, default=7, help="repeats per item; the median is reported (default: 7)")
-    p.add_argument("--out", default=str(ROOT / "reports" / "performance.md"),
-                   help="report file (default: reports/performance.md); its design-studies section is kept")
+    p.add_argument("--out", default=None, metavar="FILE",
+                   help="report file; its design-studies section is kept (default: reports/performance.md, "
+                        "or nothing with --quick)")
     p.add_argument("--quick", action="store_true",
-                   help="smoke run: 10^4 frequencies, at most 3 repeats, 10^5 frequencies for memory")
+                   help="smoke run: 10^4 frequencies, at most 3 repeats, 10^5 frequencies for memory; prints the "
+                        "tables and writes no report unless --out is given")
     return p
 
 
+def _target(args) -> str | Path | None:
+    """The report file of the parsed arguments: ``--out``, else None for ``--quick``, else :data:`DEFAULT_OUT`.
+
+    Examples
+    --------
+    >>> _target(_parser().parse_args(["--quick"])) is None, _target(_parser().parse_args([])) == DEFAULT_OUT
+    (True, True)
+    """
+    if args.out is not None:
+        return args.out
+    return None if args.quick else DEFAULT_OUT
+
+
 def main(argv: list[str] | None = None) -> int:
-    """Run the benchmark, print the tables and write the report; returns the exit status."""
+    """Run the benchmark, print the tables and write the report; returns the exit status.
+
+    Exit status 2 with one line ``harmonic: error: ...`` on stderr for bad arguments
+    or an unwritable ``--out`` (checked before the timing runs).
+    """
+    from harmonic import HarmonicError
+
+    from .cli import check_writable
+
     try:
         args = _parser().parse_args(argv)
     except SystemExit as exc:                        # --help, or a usage error (exit 2)
         return int(exc.code or 0)
     if args.repeats < 1:
-        print("harmonic bench: error: --repeats must be >= 1, got " + str(args.repeats), file=sys.stderr)
+        print("harmonic: error: --repeats must be >= 1, got " + str(args.repeats), file=sys.stderr)
         return 2
+    out = _target(args)
+    if out is not None:
+        try:
+            out = check_writable(out, directory=False)
+        except HarmonicError as e:
+            print(f"harmonic: error: {e}", file=sys.stderr)
+            return 2
     import harmonic
 
     quick = args.quick
@@ -698,7 +757,10 @@ def main(argv: list[str] | None = None) -> int:
     res["load"] = (load0, os.getloadavg()[0])
     text = render(res)
     print(text)
-    path = write_report(text, args.out)
+    if out is None:
+        print("harmonic bench: quick run, no report written (give --out FILE to write one)")
+        return 0
+    path = write_report(text, out)
     print(f"harmonic bench: wrote {path}")
     return 0
 

@@ -14,13 +14,15 @@ Examples
 from __future__ import annotations
 
 import argparse
+import os
 import shlex
 import sys
+from pathlib import Path
 
 from harmonic import HarmonicError
 from harmonic.cli import _number   # the same argparse number type as the other commands
 
-__all__ = ["main", "build_parser"]
+__all__ = ["main", "build_parser", "check_writable"]
 
 _EPILOG = """\
 examples:
@@ -42,6 +44,38 @@ class _Parser(argparse.ArgumentParser):
 
     def error(self, message):  # noqa: D102 (argparse API)
         raise HarmonicError(f"{message} (see '{self.prog} --help')")
+
+
+def check_writable(path: str | os.PathLike, *, directory: bool, option: str = "--out") -> Path:
+    """Check before any work that ``path`` can be written; return it as a Path.
+
+    ``directory``: ``path`` is a directory to write into (it may not exist yet),
+    else a file. The path, or its nearest existing ancestor, must be a writable
+    directory (an existing file must be writable). Raises a one-line
+    :class:`HarmonicError` naming ``option`` and the path.
+
+    Examples
+    --------
+    >>> check_writable("/dev/null/reports", directory=True)
+    Traceback (most recent call last):
+    ...
+    harmonic.errors.HarmonicError: --out: cannot write '/dev/null/reports': '/dev/null' is not a writable directory
+    """
+    path = Path(path)
+    if not directory:
+        if path.is_dir():
+            raise HarmonicError(f"{option}: {str(path)!r} is a directory, give a file name")
+        if path.exists() and not os.access(path, os.W_OK):
+            raise HarmonicError(f"{option}: cannot write {str(path)!r}: the file is not writable")
+    elif path.exists() and not path.is_dir():
+        raise HarmonicError(f"{option}: {str(path)!r} is a file, give a directory")
+    base = path if directory else path.parent
+    base = base.absolute()
+    while not base.exists() and base != base.parent:
+        base = base.parent
+    if not (base.is_dir() and os.access(base, os.W_OK | os.X_OK)):
+        raise HarmonicError(f"{option}: cannot write {str(path)!r}: {str(base)!r} is not a writable directory")
+    return path
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -82,6 +116,8 @@ def _run(argv: list[str]) -> int:
 
     settings = [s.strip() for s in args.settings.split(",") if s.strip()]
     out = None if args.no_report else (args.out or (None if args.quick else "reports"))
+    if out is not None:
+        check_writable(out, directory=True)        # before the simulations, not after minutes of work
     figure = out is not None and not args.no_figure
     check = crosscheck(args.variants, args.frequencies, args.duration, settings=settings, quick=args.quick,
                        force=args.force, tool_mass=args.tool_mass, series=figure, progress=not args.no_progress)
