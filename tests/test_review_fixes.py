@@ -216,6 +216,7 @@ def _stub_benchmark(monkeypatch):
 
 
 def test_bench_quick_without_out_writes_nothing(monkeypatch, capsys):
+    pytest.importorskip("control")          # the benchmark's python-control item (extra "bench")
     b = _stub_benchmark(monkeypatch)
 
     def refuse(*a, **k):
@@ -232,6 +233,7 @@ def test_bench_quick_without_out_writes_nothing(monkeypatch, capsys):
 
 
 def test_bench_quick_with_out_writes_there(monkeypatch, tmp_path, capsys):
+    pytest.importorskip("control")          # the benchmark's python-control item (extra "bench")
     b = _stub_benchmark(monkeypatch)
     target = tmp_path / "perf.md"
     assert b.main(["--quick", "--out", str(target)]) == 0
