@@ -439,11 +439,13 @@ inertia except its lower end ({inertia_lo:.2f} % here, 0.03 % in the paper).
 - *Elasticity increase of the Dong variants.* Our ranges do not match the paper's 66–519 %, 34–373 % and
   1–222 %: the lower ends agree roughly, but the window gives upper ends about half the paper's and the
   steady state far higher ones. The elasticity terms are the ones the transient dominates, so they are the
-  most sensitive to how it was integrated. A likely cause, which we have not verified, is the solver
-  tolerance: with a variable-step solver (MATLAB's ode113 in the paper) at its default tolerances, a decaying
-  free vibration and the RMS of products of large, nearly cancelling terms are where an integration error
-  shows first. We compute the window exactly, so we cannot say which
-  printed value carries which error; we report both measures and tune nothing to the paper.
+  most sensitive to how it was integrated. Solver tolerance does not explain it: the time-domain
+  cross-check (`reports/validation.md`) integrates all 20 cases with the paper's settings (an Adams-type
+  solver, rtol 1e-3, steps 1e-4 to 1e-3 s) and moves a single point's power by at most 3.8 % and a case's
+  total by at most 0.33 %, far from the factor of about two between the paper's upper ends and ours. Since
+  the same runs give Table 5 within 0.6 points, the sums of all three kinds agree with the paper while its
+  stated elasticity ranges do not; we cannot tell from the paper how those ranges were read off (Fig. 3 is
+  only a picture), so we report both measures and tune nothing to the paper.
 - *ISO 10068 at 90 Hz.* The paper gives 91 % / over 5 % / under 4 % for hand-tool / forearm-elbow /
   arm-shoulder. The window gives {iso90["window"]["hand-tool"]:.1f} / {iso90["window"]["elbow-forearm-wrist"]:.1f} /
   {iso90["window"]["shoulder-arm"]:.1f} %, the steady state {iso90["steady"]["hand-tool"]:.1f} /
@@ -452,8 +454,8 @@ inertia except its lower end ({inertia_lo:.2f} % here, 0.03 % in the paper).
 - *Total power at 90 Hz.* The paper's text says "4 % to 21 %", close to but not the same as its own
   Table 5 (2 % to 20 % at 90 Hz); ours follows Table 5.
 
-The time-domain cross-check (`harmonic validate`) integrates the same equations numerically and checks
-these closed forms independently.
+The time-domain cross-check (`harmonic validate`, `reports/validation.md`) integrates the same equations
+numerically and agrees with these closed forms to 4e-10 in every case.
 """
 
 
