@@ -207,12 +207,13 @@ def _block(arrays, *, model: Model, names: tuple[str, ...], force: float, window
     onehot[model.drive_index] = 1.0
     fvec = f0[..., None] * onehot
     omega = 2.0 * np.pi * frequency
-    Z = displacement(m, C, K, omega, fvec)
     if window is None:
+        Z = displacement(m, C, K, omega, fvec)
         Cd, Kd = diagonals(C, K)
         p = steady_powers(Z, omega, m, Cd, Kd)
     else:
-        p = window_powers(m, C, K, omega, fvec, window)
+        p = window_powers(m, C, K, omega, fvec, window)       # solves Z on the way
+        Z = p["displacement"]
     return (*(np.broadcast_to(p[kind], Z.shape) for kind in KINDS), Z)
 
 

@@ -23,7 +23,6 @@ from .catalog import PAPER, load
 from .errors import HarmonicError
 from .model import Model
 from .power import KINDS, steady_response, total_and_share
-from .solve import displacement
 from .window import window_powers
 
 __all__ = ["sweep", "resolve_variants", "check_frequency", "PAPER_FREQUENCIES", "model_arrays"]
@@ -104,8 +103,8 @@ def _powers(model: Model, f: np.ndarray, force: float, window: float | None, out
     if window is None:
         steady_response(m, C, K, omega, fvec, out=out)   # solve, powers, total, share in one chunked pass
         return
-    out["displacement"][...] = displacement(m, C, K, omega, fvec)
-    p = window_powers(m, C, K, omega, fvec, window)
+    p = window_powers(m, C, K, omega, fvec, window)       # solves Z on the way
+    out["displacement"][...] = p["displacement"]
     for k in KINDS:
         out[k][...] = p[k]
     total_and_share(out)

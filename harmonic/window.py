@@ -139,8 +139,10 @@ def window_powers(m, C, K, omega, force, T, *, return_mean: bool = False):
     -------
     dict of str to ndarray, shape (..., n)
         ``"inertia"``, ``"loss"``, ``"elasticity"`` RMS [W]; with ``return_mean``
-        also ``"inertia_mean"`` etc. [W]; and ``"recomputed"`` (...,), True where
-        the accuracy guard sent the element to :func:`quadrature_window`.
+        also ``"inertia_mean"`` etc. [W]; ``"displacement"`` (..., n), the
+        steady-state amplitudes Z [m] solved on the way; and ``"recomputed"``
+        (...,), True where the accuracy guard sent the element to
+        :func:`quadrature_window`.
 
     Examples
     --------
@@ -173,10 +175,11 @@ def window_powers(m, C, K, omega, force, T, *, return_mean: bool = False):
     pair_weight = np.where(I == J, 1.0, 2.0)   # c_kl e^{..} + c_lk e^{..} for k < l (symmetrised)
     keys = list(KINDS) + ([f"{k}_mean" for k in KINDS] if return_mean else [])
     out = {k: np.empty((size, n)) for k in keys}
+    out["displacement"] = np.empty((size, n), dtype=complex)
     redo = np.zeros(size, dtype=bool)
     for lo in range(0, size, CHUNK):
         sl = slice(lo, lo + CHUNK)
-        s, a, _ = exponential_sums(m[sl], C[sl], K[sl], omega[sl], force[sl])
+        s, a, out["displacement"][sl] = exponential_sums(m[sl], C[sl], K[sl], omega[sl], force[sl])
         sig = s[:, I] + s[:, J]                                     # (b, P)
         Tb = T[sl][:, None, None]
         Phi = phi((sig[:, :, None] + sig[:, None, :]) * Tb)         # (b, P, P)
