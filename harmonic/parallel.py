@@ -33,7 +33,9 @@ __all__ = ["is_dask", "require_dask", "normalize_chunks", "apply_kernel", "dask_
 #: default every chunk's large temporaries (tens of MB) are page-faulted in anew;
 #: from the heap they are reused. Measured on the 2-core machine: about 2x the
 #: cluster throughput of a 10^5 x 10^3 Monte Carlo (see reports/performance.md).
-WORKER_ENVIRON = {"MALLOC_MMAP_THRESHOLD_": 1 << 30}
+#: ``HARMONIC_NUM_THREADS=1``: the workers are the parallelism; the compiled steady
+#: kernel (all cores by default) must not start threads of its own in each of them.
+WORKER_ENVIRON = {"MALLOC_MMAP_THRESHOLD_": 1 << 30, "HARMONIC_NUM_THREADS": 1}
 
 
 def is_dask(*objects) -> bool:

@@ -28,9 +28,11 @@ import threading
 
 import numpy as np
 
-from .fastsolve import SMALL_BATCH, solve_symmetric
+from .compiled import prepare, run, use_compiled
+from .fastsolve import GROWTH, SMALL_BATCH, _cached_plan, _fallback, solve_symmetric
 
-__all__ = ["KINDS", "product_mean", "product_rms", "steady_powers", "steady_response", "total_and_share"]
+__all__ = ["KINDS", "product_mean", "product_rms", "steady_powers", "steady_response", "steady_response_many",
+           "total_and_share"]
 
 #: The three kinds of power, in the paper's order.
 KINDS = ("inertia", "loss", "elasticity")
@@ -188,6 +190,10 @@ def steady_response(m, C, K, omega, force, *, out: dict | None = None):
     if "total" in out or "share" in out:
         p["total"] = np.empty(F) if out.get("total") is None else out["total"]
         p["share"] = np.empty((F, n)) if out.get("share") is None else out["share"]
+    drive = np.flatnonzero(force)
+    if drive.size == 1 and use_compiled(F):          # the fused compiled loop (harmonic.compiled)
+        _compiled(m, C, K, omega, force, int(drive[0]), Z, p)
+        return Z, p
     coef = [(k, c.reshape(n, 1)) for k, c in
             (("elasticity", np.diagonal(K)), ("loss", _SQRT3 * np.diagonal(C)), ("inertia", m))]
     ws = {}
@@ -214,6 +220,89 @@ def steady_response(m, C, K, omega, force, *, out: dict | None = None):
 
     solve_symmetric(m, C, K, omega, force, out=Z, on_chunk=powers)
     return Z, p
+
+
+def _compiled_job(m, C, K, omega, force, drive: int, Z, p: dict):
+    """The :class:`harmonic.compiled.Job` of one model and the function that completes it after the run.
+
+    The completion re-solves the flagged frequencies with pivoting (e.g. an
+    undamped system at a resonance; ``np.linalg.LinAlgError`` if singular).
+    """
+    F, n = omega.size, m.size
+    nz = (K != 0) | (C != 0)
+    plan = _cached_plan(n, np.packbits(nz | nz.T).tobytes(), np.packbits(force != 0).tobytes())
+    full = dict(p)
+    full.setdefault("total", np.empty(F))
+    full.setdefault("share", np.empty((F, n)))
+    job = prepare(plan, m, C, K, omega, float(force[drive]), drive, full | {"displacement": Z}, growth=GROWTH)
+
+    def finish():
+        if job.flag.any():
+            idx = np.flatnonzero(job.flag)
+            Zf = _fallback(m, C, K, omega, force, (F,), idx)
+            q = total_and_share(steady_powers(Zf, omega[idx], m, np.diagonal(C), np.diagonal(K)))
+            Z[idx] = Zf
+            for k in (*KINDS, "total", "share"):
+                full[k][idx] = q[k]
+        return Z, p
+
+    return job, finish
+
+
+def _compiled(m, C, K, omega, force, drive: int, Z, p: dict) -> None:
+    """:func:`steady_response` by :mod:`harmonic.compiled`; flagged frequencies re-solved with pivoting."""
+    job, finish = _compiled_job(m, C, K, omega, force, drive, Z, p)
+    run([job])
+    finish()
+
+
+def steady_response_many(problems) -> list:
+    """:func:`steady_response` of several models, in one threaded pass where the compiled kernel applies.
+
+    Parameters
+    ----------
+    problems : list of (m, C, K, omega, force, out)
+        Arguments of :func:`steady_response` for each model; ``out`` must hold
+        every array (``"displacement"``, the :data:`KINDS`, ``"total"``, ``"share"``).
+
+    Returns
+    -------
+    list of callable
+        One per problem: calling it completes that problem and returns
+        ``(Z, powers)`` as :func:`steady_response` does (the frequencies the
+        compiled kernel flagged are re-solved then; an undamped resonance raises
+        ``np.linalg.LinAlgError`` there, so the caller knows which model).
+        Where the compiled kernel does not apply, the call runs
+        :func:`steady_response` itself.
+
+    Examples
+    --------
+    >>> m, C, K = np.array([2.0]), np.array([[4.0]]), np.array([[800.0]])
+    >>> w = np.array([10.0, 20.0])
+    >>> out = {k: np.empty((2, 1)) for k in (*KINDS, "share")} | {"total": np.empty(2),
+    ...                                                          "displacement": np.empty((2, 1), dtype=complex)}
+    >>> done = steady_response_many([(m, C, K, w, np.array([1.0]), out)])
+    >>> Z, p = done[0]()
+    >>> p["share"][:, 0]
+    array([100., 100.])
+    """
+    jobs, finishers = [], []
+    for m, C, K, omega, force, out in problems:
+        m, C, K, omega, force = (np.asarray(x, dtype=float) for x in (m, C, K, omega, force))
+        drive = np.flatnonzero(force)
+        fits = (m.ndim == 1 and C.shape == K.shape == (m.size, m.size) and omega.ndim == 1
+                and omega.size >= SMALL_BATCH and drive.size == 1 and use_compiled(omega.size)
+                and np.array_equal(C, C.T) and np.array_equal(K, K.T))
+        if not fits:
+            finishers.append(lambda a=(m, C, K, omega, force), o=out: steady_response(*a, out=o))
+            continue
+        p = {k: out[k] for k in (*KINDS, "total", "share")}
+        job, finish = _compiled_job(m, C, K, omega, force, int(drive[0]), out["displacement"], p)
+        jobs.append(job)
+        finishers.append(finish)
+    if jobs:
+        run(jobs)
+    return finishers
 
 
 def total_and_share(p: dict, out: dict | None = None) -> dict:

@@ -22,7 +22,7 @@ from .assemble import assemble
 from .catalog import PAPER, load
 from .errors import HarmonicError
 from .model import Model
-from .power import KINDS, steady_response, total_and_share
+from .power import KINDS, steady_response, steady_response_many, total_and_share
 from .window import window_powers
 
 __all__ = ["sweep", "resolve_variants", "check_frequency", "PAPER_FREQUENCIES", "model_arrays"]
@@ -110,6 +110,43 @@ def _powers(model: Model, f: np.ndarray, force: float, window: float | None, out
     total_and_share(out)
 
 
+def _problem(model: Model, i: int, omega, force: float, data: dict, disp, total):
+    """``(m, C, K, omega, force, out)`` of variant ``i`` for :func:`harmonic.power.steady_response_many`."""
+    m, C, K = model_arrays(model)
+    fvec = np.zeros(model.n)
+    fvec[model.drive_index] = force
+    n = model.n
+    out = {k: v[i, :, :n] for k, v in data.items()} | {"displacement": disp[i, :, :n], "total": total[i]}
+    return m, C, K, omega, fvec, out
+
+
+def _fill(model: Model, i: int, f, force: float, window, data: dict, disp, total, names, done=None) -> None:
+    """Variant ``i`` of the sweep's arrays (views (F, n)), padded with NaN past the model's points.
+
+    ``done``: the steady state's completion from :func:`harmonic.power.steady_response_many`
+    (the kernel has run already); else computed here.
+    """
+    n = model.n
+    try:
+        with np.errstate(over="ignore", invalid="ignore", divide="ignore"):   # checked just below
+            if done is not None:
+                done()
+            else:
+                _powers(model, f, force, window,
+                        {k: v[i, :, :n] for k, v in data.items()} | {"displacement": disp[i, :, :n], "total": total[i]})
+    except np.linalg.LinAlgError:
+        raise HarmonicError(f"{model.id or model.name!r}: the dynamic stiffness is singular at one of the "
+                            "frequencies (an undamped resonance): the response is not finite") from None
+    for v in data.values():
+        v[i, :, n:] = np.nan
+    disp[i, :, n:] = complex(np.nan, np.nan)
+    names[i, :n] = model.labels
+    broken = ~np.isfinite(total[i])
+    if broken.any():
+        raise HarmonicError(f"frequency {float(f[broken][0])!r} Hz: the response of {model.id or model.name!r} "
+                            "is not finite (an undamped resonance, or a frequency too high for double precision)")
+
+
 def sweep(variants="all", frequency: Iterable[float] | float = PAPER_FREQUENCIES, *, force: float = 200.0,
           tool_mass: float = 6.0, window: float | None = None) -> xr.Dataset:
     """RMS power of inertia, loss and elasticity at every point, over frequency and variants.
@@ -152,27 +189,22 @@ def sweep(variants="all", frequency: Iterable[float] | float = PAPER_FREQUENCIES
     models = resolve_variants(variants, tool_mass=tool_mass)
     nmax = max(m.n for m in models)
     V, F = len(models), f.size
-    data = {k: np.empty((V, F, nmax)) for k in (*KINDS, "share")}   # filled in place: no temporaries
-    disp = np.empty((V, F, nmax), dtype=complex)
+    # filled in place, no temporaries; point-major memory (each point's values contiguous over
+    # frequency), presented as (variant, frequency, point): the compiled kernel writes unit-stride rows
+    rows = [np.empty((V, nmax, F)) for _ in (*KINDS, "share")] + [np.empty((V, nmax, F), dtype=complex)]
+    data = {k: r.transpose(0, 2, 1) for k, r in zip((*KINDS, "share"), rows)}
+    disp = rows[-1].transpose(0, 2, 1)
     total = np.empty((V, F))
     names = np.full((V, nmax), "", dtype=object)
+    done = [None] * V
+    if window is None:           # every variant's steady state in one (threaded) pass of the kernel
+        with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+            omega = 2.0 * np.pi * f
+            done = steady_response_many([_problem(model, i, omega, force, data, disp, total)
+                                         for i, model in enumerate(models)])
+            del omega
     for i, model in enumerate(models):
-        n = model.n
-        try:
-            with np.errstate(over="ignore", invalid="ignore", divide="ignore"):   # checked just below
-                _powers(model, f, force, window,
-                        {k: v[i, :, :n] for k, v in data.items()} | {"displacement": disp[i, :, :n], "total": total[i]})
-        except np.linalg.LinAlgError:
-            raise HarmonicError(f"{model.id or model.name!r}: the dynamic stiffness is singular at one of the "
-                                "frequencies (an undamped resonance): the response is not finite") from None
-        for v in data.values():
-            v[i, :, n:] = np.nan
-        disp[i, :, n:] = complex(np.nan, np.nan)
-        names[i, :n] = model.labels
-        broken = ~np.isfinite(total[i])
-        if broken.any():
-            raise HarmonicError(f"frequency {float(f[broken][0])!r} Hz: the response of {model.id or model.name!r} "
-                                "is not finite (an undamped resonance, or a frequency too high for double precision)")
+        _fill(model, i, f, force, window, data, disp, total, names, done[i])
     share = data.pop("share")
     dims = ("variant", "frequency", "point")
     ds = xr.Dataset(

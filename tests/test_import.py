@@ -1,4 +1,4 @@
-"""``import harmonic`` stays light: no matplotlib, scipy.integrate or dask (checked in a fresh interpreter)."""
+"""``import harmonic`` stays light: no matplotlib, scipy.integrate, dask or numba (checked in a fresh interpreter)."""
 
 from __future__ import annotations
 
@@ -10,7 +10,7 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
-HEAVY = ("matplotlib", "scipy.integrate", "dask", "distributed")
+HEAVY = ("matplotlib", "scipy.integrate", "dask", "distributed", "numba")
 
 
 def loaded_after(statement: str) -> list[str]:

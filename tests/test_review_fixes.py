@@ -202,11 +202,12 @@ def _stub_benchmark(monkeypatch):
     def timing(label="stub", work="", points=1, *a, **k):
         return b.Timing(label, work, points, wall=[1e-3], cpu=[1e-3])
 
-    monkeypatch.setattr(b, "interleaved", lambda timings, fns, repeats: [timing(t.label) for t in timings])
+    monkeypatch.setattr(b, "interleaved", lambda timings, fns, repeats, **k: [timing(t.label) for t in timings])
     monkeypatch.setattr(b, "measure", lambda label, work, points, fn, repeats, **k: timing(label, work, points))
     for name in ("_time_domain", "_cli"):
         monkeypatch.setattr(b, name, lambda *a, **k: timing())
     monkeypatch.setattr(b, "_import", lambda repeats: (timing(), timing(), []))
+    monkeypatch.setattr(b, "_fresh_process", lambda *a, **k: (timing(), timing()))
     monkeypatch.setattr(b, "_profile", lambda *a, **k: [])
     monkeypatch.setattr(b, "_memory", lambda n: [])
     monkeypatch.setattr(b, "_accuracy", lambda n: [])

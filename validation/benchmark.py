@@ -4,7 +4,9 @@
 as the median of several repeats:
 
 1. ``harmonic.sweep`` steady state, the five paper systems x 10^5 frequencies,
-   everything in the Dataset;
+   everything in the Dataset (default engine: the compiled kernel of
+   :mod:`harmonic.compiled`; also with ``HARMONIC_ENGINE=numpy``, in a fresh
+   process, and with an empty numba cache);
 2. the baseline on the same work: batched ``np.linalg.solve`` for the
    displacements alone (the stack ``D = K - w^2 M + i w C`` built and solved);
 3. python-control's ``frequency_response`` and scipy.signal's transfer-function
@@ -35,7 +37,9 @@ usage: harmonic bench ...
 from __future__ import annotations
 
 import argparse
+import contextlib
 import cProfile
+import ctypes
 import datetime as _dt
 import json
 import os
@@ -79,6 +83,7 @@ class Timing:
     wall: list = field(default_factory=list)
     cpu: list = field(default_factory=list)
     note: str = ""
+    ref: "Timing | None" = None     # the baseline of this row's ratio (default: item 2)
 
     @property
     def median(self) -> float:
@@ -116,8 +121,27 @@ def measure(label: str, work: str, points: int, fn, repeats: int, *, warmup: boo
     return t
 
 
-def interleaved(timings: list[Timing], fns: list, repeats: int) -> list[Timing]:
+def release_memory() -> None:
+    """Give the freed heap memory back to the OS (glibc ``malloc_trim``; elsewhere a no-op).
+
+    Before a call, this makes every array the call allocates fresh memory that
+    page-faults on first write (the "cold" rows of the report), instead of
+    memory that an earlier call freed and the allocator kept.
+
+    Examples
+    --------
+    >>> release_memory()
+    """
+    try:
+        ctypes.CDLL(None).malloc_trim(0)
+    except (OSError, AttributeError):
+        pass
+
+
+def interleaved(timings: list[Timing], fns: list, repeats: int, *, cold: bool = False) -> list[Timing]:
     """Time several items round-robin (one warm-up each), so that every item sees the same machine state.
+
+    ``cold``: :func:`release_memory` before every timed call.
 
     Examples
     --------
@@ -129,6 +153,8 @@ def interleaved(timings: list[Timing], fns: list, repeats: int) -> list[Timing]:
         fn()
     for _ in range(max(int(repeats), 1)):
         for t, fn in zip(timings, fns):
+            if cold:
+                release_memory()
             c0, w0 = time.process_time(), time.perf_counter()
             fn()
             t.wall.append(time.perf_counter() - w0)
@@ -193,6 +219,66 @@ def _scipy_tf(systems, w):
             num, den = signal.ss2tf(*_state_space(m, C, K, f))
             out.append(np.stack([signal.freqs(num[j], den, worN=w)[1] for j in range(m.size)], axis=1))
     return out
+
+
+def _solve_only(stacks, systems):
+    """``np.linalg.solve`` alone on pre-built ``D`` stacks (the build is not timed)."""
+    return [np.linalg.solve(D, f.astype(complex)) for D, (_, _, _, _, f) in zip(stacks, systems)]
+
+
+@contextlib.contextmanager
+def _engine(name: str):
+    """``HARMONIC_ENGINE=name`` inside the block."""
+    old = os.environ.get("HARMONIC_ENGINE")
+    os.environ["HARMONIC_ENGINE"] = name
+    try:
+        yield
+    finally:
+        if old is None:
+            del os.environ["HARMONIC_ENGINE"]
+        else:
+            os.environ["HARMONIC_ENGINE"] = old
+
+
+def _numpy_sweep(freq):
+    import harmonic
+
+    with _engine("numpy"):
+        return harmonic.sweep("all", freq)
+
+
+def _two_thread_sweep(freq):
+    import harmonic
+
+    old = os.environ.get("HARMONIC_NUM_THREADS")
+    os.environ["HARMONIC_NUM_THREADS"] = "2"
+    try:
+        return harmonic.sweep("all", freq)
+    finally:
+        if old is None:
+            del os.environ["HARMONIC_NUM_THREADS"]
+        else:
+            os.environ["HARMONIC_NUM_THREADS"] = old
+
+
+def _fresh_process(nfreq: int, repeats: int, engine: str) -> tuple[Timing, Timing]:
+    """``harmonic.sweep`` of 5 x ``nfreq`` in a fresh interpreter: with the numba cache, and with an empty one."""
+    code = f"import numpy as np, harmonic; harmonic.sweep('all', np.linspace(0.1, 1000.0, {nfreq}))"
+    work = f"5 systems x {nfreq:,} frequencies"
+    _run([sys.executable, "-c", code], check=True)                 # fills the on-disk cache if it is empty
+    cached = measure("`harmonic.sweep` in a fresh process (subprocess)", work, 1,
+                     lambda: _run([sys.executable, "-c", code], check=True), repeats, warmup=False,
+                     note=f"interpreter, imports, the sweep ({engine}; numba's import and the cached kernel's load "
+                          "included if it is the compiled kernel)")
+
+    def compile_once():
+        with tempfile.TemporaryDirectory() as tmp:
+            subprocess.run([sys.executable, "-c", code], cwd=ROOT, env=_subprocess_env() | {"NUMBA_CACHE_DIR": tmp},
+                           capture_output=True, text=True, timeout=900, check=True)
+
+    compiled = measure("the same with an empty numba cache (subprocess)", work, 1, compile_once,
+                       min(repeats, 3), warmup=False, note="the first run after an install: the kernel is compiled")
+    return cached, compiled
 
 
 def _kernel(systems, w, threads: int | None = None):
@@ -297,7 +383,7 @@ def _cli(repeats: int) -> Timing:
                        repeats, warmup=False, note="process start, imports, sweep and NetCDF write")
 
 
-_HEAVY = ("matplotlib", "scipy.integrate", "dask", "distributed")
+_HEAVY = ("matplotlib", "scipy.integrate", "dask", "distributed", "numba")
 
 
 def _import(repeats: int) -> tuple[Timing, Timing, list[str]]:
@@ -361,9 +447,14 @@ def _accuracy(npoints: int) -> list[dict]:
             return float(np.max(np.abs(Z[mask] - R[mask]) / np.abs(R[mask])))
 
         fast = _kernel([sysm], w)[0]
+        from harmonic.power import steady_response
+
+        with _engine("numba"):
+            comp = steady_response(m, C, K, w, f)[0]
         ctl = _control([sysm], w)[0]
         tf = _scipy_tf([sysm], w)[0]
-        rows.append({"model": name, "harmonic": dev(fast), "harmonic_refined": dev(fast, fine),
+        rows.append({"model": name, "compiled": dev(comp), "compiled_refined": dev(comp, fine),
+                     "harmonic": dev(fast), "harmonic_refined": dev(fast, fine),
                      "lapack_refined": dev(ref, fine), "control": dev(ctl),
                      "scipy_100": dev(tf, mask=freq <= 100), "scipy_1k": dev(tf, mask=freq <= 1e3), "scipy_10k": dev(tf)})
     return rows
@@ -435,6 +526,12 @@ def machine() -> dict:
     info["versions"] = {"harmonic": harmonic.__version__, "numpy": np.__version__, "scipy": scipy.__version__,
                         "xarray": xarray.__version__}
     try:
+        import numba
+
+        info["versions"]["numba"] = numba.__version__
+    except ImportError:
+        pass
+    try:
         import control
 
         info["versions"]["control (python-control)"] = control.__version__
@@ -476,11 +573,14 @@ def render(res: dict) -> str:
         "# Performance",
         "",
         f"Written by `python -m validation.benchmark` ({'quick' if res['quick'] else 'full'} run, "
-        f"{res['date']}); each time is the median of {res['repeats']} repeats after a warm-up, in one run; items 1, 2, "
-        "2a, 2b and 3b are timed round-robin so that they see the same machine state "
-        "(python-control: fewer repeats, see the table). Wall-clock times; the CPU column is this process's CPU time, "
-        "which is less sensitive to other load on the machine. Re-run: `python -m validation.benchmark` "
-        "(`--quick` for a smoke run).",
+        f"{res['date']}); each time is the median of {res['repeats']} repeats after a warm-up, in one run; items 1, "
+        "1a, 1b, 2, 2a, 2b, 2c and 3b are timed round-robin so that they see the same machine state "
+        "(python-control: fewer repeats, see the table). Items 1-cold, 1a-cold and 2-cold repeat 1, 1a and 2 "
+        "round-robin with "
+        "the freed heap memory given back to the OS (`malloc_trim`) before every call, so that every array they "
+        "allocate page-faults on first write; their ratio is to 2-cold. Wall-clock times; the CPU column is this "
+        "process's CPU time (summed over its threads), which is less sensitive to other load on the machine. Re-run: "
+        "`python -m validation.benchmark` (`--quick` for a smoke run).",
         "",
         "## Machine",
         "",
@@ -508,14 +608,17 @@ def render(res: dict) -> str:
     ]
     base_cpu = res["baseline"].cpu_median
     for key, t in res["timings"]:
-        same = t.wall and key[0] in "123"
-        ratio = f"{base / t.median:.2f}x" if same else "-"
-        rcpu = f"{base_cpu / t.cpu_median:.2f}x" if same and t.cpu_median > 0 and key != "2b" else "-"
+        same = t.wall and key[0] in "123" and "process" not in t.label and "numba cache" not in t.label
+        ref = t.ref or res["baseline"]
+        ratio = f"{ref.median / t.median:.2f}x" if same else "-"
+        rcpu = f"{ref.cpu_median / t.cpu_median:.2f}x" if same and t.cpu_median > 0 and key != "2b" else "-"
         lines.append(f"| {key} | {t.label} | {t.work} | {_ms(t.median)} | {_ms(min(t.wall, default=float('nan')))} | "
                      f"{_ms(t.cpu_median)} | "
                      f"{_rate(t.rate) if t.points > 1 else '-'} | {ratio} | {rcpu} | {t.note} |")
     sweep, window = res["sweep"], res["window"]
     ratio = base / sweep.median
+    cold = res["cold"]
+    cold_ratio = cold[1].median / cold[0].median
     lines += [
         "",
         "### Targets",
@@ -523,10 +626,16 @@ def render(res: dict) -> str:
         f"- `harmonic.sweep` steady (everything in the Dataset) vs the displacements alone by `np.linalg.solve`: "
         f"**{ratio:.2f}x** wall, {base_cpu / sweep.cpu_median:.2f}x CPU (target >= 8x: "
         f"{'met' if ratio >= 8 else 'not met'}); the displacement kernel alone: "
-        f"**{base / res['kernel'].median:.2f}x** wall, {base_cpu / res['kernel'].cpu_median:.2f}x CPU.",
-        f"- Bound: the Dataset holds {res['dataset_mb']:,.0f} MB of fresh arrays; writing them into new memory at the "
-        f"measured {mach['first_touch'][0]:.1f} GB/s takes {res['dataset_mb'] / mach['first_touch'][0]:,.0f} ms by "
-        f"itself, against an 8x budget of {_ms(base / 8)} ms for everything.",
+        f"**{base / res['kernel'].median:.2f}x** wall, {base_cpu / res['kernel'].cpu_median:.2f}x CPU (numpy kernel, "
+        f"item 2a); against `np.linalg.solve` alone on pre-built stacks (item 2c): "
+        f"**{res['solve_only'].median / sweep.median:.2f}x**.",
+        f"- Two threads (item 1a, opt-in): **{base / res['one_thread'].median:.2f}x**. Cold memory (every array fresh, "
+        f"items 1-cold / 2-cold): **{cold_ratio:.2f}x** ({_ms(cold[0].median)} ms vs {_ms(cold[1].median)} ms); "
+        f"two threads, cold: **{cold[1].median / cold[2].median:.2f}x**.",
+        f"- Bound: the Dataset holds {res['dataset_mb']:,.0f} MB; writing that into new memory at the measured "
+        f"{mach['first_touch'][0]:.1f} GB/s takes {res['dataset_mb'] / mach['first_touch'][0]:,.0f} ms by itself, "
+        f"into mapped memory at {mach['first_touch'][1]:.1f} GB/s {res['dataset_mb'] / mach['first_touch'][1]:,.0f} ms, "
+        f"against an 8x budget of {_ms(base / 8)} ms for everything.",
         f"- Window measure, 20 paper cases: **{_ms(window.median)} ms** (target < 20 ms: "
         f"{'met' if window.median < 0.02 else 'not met'}).",
         f"- `import harmonic` in a fresh interpreter loads: {', '.join(res['heavy']) or 'none'} of "
@@ -551,10 +660,11 @@ def render(res: dict) -> str:
         "'refined' is the reference after one step of iterative refinement with the residual in extended precision "
         "(`np.longdouble`), to show which of the two double-precision solvers is closer to the exact answer.",
         "",
-        "| model | harmonic vs ref | harmonic vs refined | np.linalg.solve vs refined | python-control vs ref | "
-        "scipy TF vs ref (<= 100 Hz) | (<= 1 kHz) | (<= 10 kHz) |",
-        "|---|---:|---:|---:|---:|---:|---:|---:|",
-        *(f"| {r['model']} | {r['harmonic']:.1e} | {r['harmonic_refined']:.1e} | {r['lapack_refined']:.1e} | "
+        "| model | compiled kernel vs ref | compiled vs refined | numpy kernel vs ref | numpy kernel vs refined | "
+        "np.linalg.solve vs refined | python-control vs ref | scipy TF vs ref (<= 100 Hz) | (<= 1 kHz) | (<= 10 kHz) |",
+        "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
+        *(f"| {r['model']} | {r['compiled']:.1e} | {r['compiled_refined']:.1e} | "
+          f"{r['harmonic']:.1e} | {r['harmonic_refined']:.1e} | {r['lapack_refined']:.1e} | "
           f"{r['control']:.1e} | {r['scipy_100']:.1e} | {r['scipy_1k']:.1e} | {r['scipy_10k']:.1e} |"
           for r in res["accuracy"]),
         "",
@@ -716,17 +826,46 @@ def main(argv: list[str] | None = None) -> int:
 
     import scipy
 
+    from harmonic import compiled
+    from harmonic.solve import dynamic_stiffness
+
+    nt = compiled.threads() if compiled.use_compiled(nfreq) else 1
+    engine = (f"compiled kernel (numba), {nt} thread{'s' if nt > 1 else ''}" if compiled.use_compiled(nfreq)
+              else "numpy kernel")
+    stacks = [dynamic_stiffness(m, C, K, w) for _, m, C, K, f in systems]
     items = interleaved([
-        Timing("`harmonic.sweep` steady, everything in the Dataset", work, pts),
+        Timing("`harmonic.sweep` steady, everything in the Dataset", work, pts, note=f"default engine: {engine}"),
+        Timing("`harmonic.sweep` steady with `HARMONIC_NUM_THREADS=2`", work, pts, note="opt-in; two threads"),
+        Timing("`harmonic.sweep` steady with `HARMONIC_ENGINE=numpy`", work, pts, note="the numpy kernel"),
         Timing("baseline: batched `np.linalg.solve`, displacements alone", work, pts, note="D stack built and solved"),
-        Timing("`harmonic.solve.displacement` (fast kernel), displacements alone", work, pts),
-        Timing("the fast kernel with 2 threads (`HARMONIC_NUM_THREADS=2`)", work, pts,
+        Timing("`harmonic.solve.displacement` (numpy kernel), displacements alone", work, pts),
+        Timing("the numpy kernel with 2 threads (`HARMONIC_NUM_THREADS=2`)", work, pts,
                note="opt-in; default is 1 thread"),
+        Timing("`np.linalg.solve` alone on pre-built D stacks", work, pts, note="the stack build not timed"),
         Timing(f"scipy {scipy.__version__} `signal.ss2tf` + `signal.freqs` (TF route)", work, pts,
                note="loses accuracy towards 1 kHz, see Accuracy"),
-    ], [lambda: harmonic.sweep("all", freq), lambda: _baseline(systems, w), lambda: _kernel(systems, w),
-        lambda: _kernel(systems, w, threads=2), lambda: _scipy_tf(systems, w)], repeats)
-    sweep, baseline, kernel, *_ = [add(k, t) for k, t in zip(("1", "2", "2a", "2b", "3b"), items)]
+    ], [lambda: harmonic.sweep("all", freq), lambda: _two_thread_sweep(freq), lambda: _numpy_sweep(freq),
+        lambda: _baseline(systems, w),
+        lambda: _kernel(systems, w), lambda: _kernel(systems, w, threads=2), lambda: _solve_only(stacks, systems),
+        lambda: _scipy_tf(systems, w)], repeats)
+    sweep, _, _, baseline, kernel, _, solve_only, _ = [
+        add(k, t) for k, t in zip(("1", "1a", "1b", "2", "2a", "2b", "2c", "3b"), items)]
+    del stacks
+    cold = interleaved([
+        Timing("item 1, cold memory", work, pts, note="`malloc_trim` before each call"),
+        Timing("item 1a (two threads), cold memory", work, pts, note="`malloc_trim` before each call"),
+        Timing("item 2, cold memory", work, pts, note="`malloc_trim` before each call"),
+    ], [lambda: harmonic.sweep("all", freq), lambda: _two_thread_sweep(freq), lambda: _baseline(systems, w)],
+        repeats, cold=True)
+    for t in cold:
+        t.ref = cold[-1]
+    cold = [cold[0], cold[2], cold[1]]               # (item 1, item 2, item 1a) for the targets
+    add("1-cold", cold[0])
+    add("1a-cold", cold[2])
+    add("2-cold", cold[1])
+    fresh, empty_cache = _fresh_process(nfreq, min(repeats, 5), engine)
+    add("1c", fresh)
+    add("1d", empty_cache)
     sweep_profile = _profile(lambda: harmonic.sweep("all", freq))
     import control
 
@@ -748,7 +887,8 @@ def main(argv: list[str] | None = None) -> int:
     res = {
         "date": _dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%d %H:%M UTC"), "quick": quick,
         "repeats": repeats, "nfreq": nfreq, "nmem": nmem, "nacc": nacc, "timings": timings, "sweep": sweep,
-        "baseline": baseline, "kernel": kernel, "window": window, "heavy": heavy,
+        "baseline": baseline, "kernel": kernel, "window": window, "heavy": heavy, "cold": cold,
+        "solve_only": solve_only, "one_thread": dict(timings)["1a"],
         "sweep_profile": sweep_profile,
         "dataset_mb": harmonic.sweep("all", freq).nbytes / 1e6,
         "window_profile": _profile(lambda: _window_cases(wargs)),
