@@ -227,38 +227,31 @@ def _solve_only(stacks, systems):
 
 
 @contextlib.contextmanager
-def _engine(name: str):
-    """``HARMONIC_ENGINE=name`` inside the block."""
-    old = os.environ.get("HARMONIC_ENGINE")
-    os.environ["HARMONIC_ENGINE"] = name
+def _env(name: str, value: str):
+    """Environment variable ``name=value`` inside the block (restored after)."""
+    old = os.environ.get(name)
+    os.environ[name] = value
     try:
         yield
     finally:
         if old is None:
-            del os.environ["HARMONIC_ENGINE"]
+            del os.environ[name]
         else:
-            os.environ["HARMONIC_ENGINE"] = old
+            os.environ[name] = old
 
 
 def _numpy_sweep(freq):
     import harmonic
 
-    with _engine("numpy"):
+    with _env("HARMONIC_ENGINE", "numpy"):
         return harmonic.sweep("all", freq)
 
 
 def _two_thread_sweep(freq):
     import harmonic
 
-    old = os.environ.get("HARMONIC_NUM_THREADS")
-    os.environ["HARMONIC_NUM_THREADS"] = "2"
-    try:
+    with _env("HARMONIC_NUM_THREADS", "2"):
         return harmonic.sweep("all", freq)
-    finally:
-        if old is None:
-            del os.environ["HARMONIC_NUM_THREADS"]
-        else:
-            os.environ["HARMONIC_NUM_THREADS"] = old
 
 
 def _fresh_process(nfreq: int, repeats: int, engine: str) -> tuple[Timing, Timing]:
@@ -449,7 +442,7 @@ def _accuracy(npoints: int) -> list[dict]:
         fast = _kernel([sysm], w)[0]
         from harmonic.power import steady_response
 
-        with _engine("numba"):
+        with _env("HARMONIC_ENGINE", "numba"):
             comp = steady_response(m, C, K, w, f)[0]
         ctl = _control([sysm], w)[0]
         tf = _scipy_tf([sysm], w)[0]
