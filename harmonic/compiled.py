@@ -23,10 +23,10 @@ zero, overflowing or not finite, or whose multiplier has a real or imaginary
 part above ``growth``, is flagged, and :func:`steady_response` solves it again
 with ``np.linalg.solve`` (partial pivoting).
 
-The kernel releases the GIL; with ``HARMONIC_NUM_THREADS=2`` (see
-:func:`threads`) a sweep is split into contiguous frequency ranges over
-threads; every frequency is computed the same way whatever the split, so the
-results are identical bit for bit.
+The kernel releases the GIL; a sweep is split into contiguous frequency ranges
+over :func:`threads` threads (the usable cores, or ``HARMONIC_NUM_THREADS``);
+every frequency is computed the same way whatever the split, so the results
+are identical bit for bit.
 
 numba is imported on the first call only (``import harmonic`` stays light);
 the compiled code is cached on disk (``cache=True``), so later processes load
@@ -44,9 +44,9 @@ from functools import lru_cache
 import numpy as np
 
 from .errors import HarmonicError
-from .fastsolve import EliminationPlan
+from .fastsolve import EliminationPlan, default_threads, usable_cores
 
-__all__ = ["BLOCK", "MIN_FREQUENCIES", "available", "use_compiled", "threads", "plan_arrays", "Job", "prepare",
+__all__ = ["BLOCK", "MIN_FREQUENCIES", "MAX_THREADS", "available", "use_compiled", "threads", "plan_arrays", "Job", "prepare",
            "run", "steady_response_compiled"]
 
 #: Frequencies per block of the compiled loop (the work rows of one block stay in L2).
@@ -56,6 +56,10 @@ BLOCK = 512
 #: importing numba and loading the cached kernel costs ~0.4 s, the numpy kernel
 #: ~80 ns per frequency and variant).
 MIN_FREQUENCIES = 50_000
+
+#: Default upper bound of :func:`threads` (measured on 2 cores only; more threads
+#: than that mostly wait for memory).
+MAX_THREADS = 4
 
 _RSQRT8 = 1.0 / np.sqrt(8.0)
 
@@ -308,23 +312,27 @@ def _kernel():
 
 
 def threads() -> int:
-    """Threads of the compiled kernel: ``HARMONIC_NUM_THREADS`` (``0``: all usable cores), default 1.
+    """Threads of the compiled kernel: ``HARMONIC_NUM_THREADS`` if set (``0``: all usable cores), else the
+    usable cores up to :data:`MAX_THREADS`.
 
     The kernel releases the GIL and each thread fills its own contiguous
     stretch of frequencies, so the results do not depend on the thread count
-    (bit for bit). One thread is the default: on the 2-core machine two threads
-    usually take 25-35 % off a 10^5 x 5 sweep, but now and then, when both fault
-    fresh result pages in at once, they are several times slower (see
-    reports/performance.md); one thread is steady.
+    (bit for bit). :func:`harmonic.sweep` faults the result pages in before the
+    threads start (:mod:`harmonic.pages`): threads that fault fresh pages in
+    while another core computes are sometimes stalled for tens of ms on a
+    virtual machine, threads writing mapped pages are not (see
+    reports/performance.md). Dask workers run with ``HARMONIC_NUM_THREADS=1``
+    (:data:`harmonic.parallel.WORKER_ENVIRON`): there the workers are the
+    parallelism.
 
     Examples
     --------
     >>> threads() >= 1
     True
     """
-    from .fastsolve import default_threads
-
-    return default_threads()
+    if os.environ.get("HARMONIC_NUM_THREADS", "").strip():
+        return default_threads()
+    return min(usable_cores(), MAX_THREADS)
 
 
 @lru_cache(maxsize=4)

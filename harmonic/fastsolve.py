@@ -61,7 +61,7 @@ import numpy as np
 from .errors import HarmonicError
 
 __all__ = ["GROWTH", "CHUNK", "CACHE", "SMALL_BATCH", "chunk_size", "EliminationPlan", "make_plan", "solve_symmetric", "as_batch",
-           "default_threads"]
+           "default_threads", "usable_cores"]
 
 #: Largest real or imaginary part of a multiplier ``l_ik`` accepted without falling back to
 #: partial pivoting (so ``|l_ik| <= sqrt(2) * GROWTH``).
@@ -335,6 +335,17 @@ def default_threads() -> int:
             return value
     else:
         return 1
+    return usable_cores()
+
+
+def usable_cores() -> int:
+    """Cores this process may run on (its CPU affinity), at least 1.
+
+    Examples
+    --------
+    >>> usable_cores() >= 1
+    True
+    """
     try:
         cores = len(os.sched_getaffinity(0))
     except (AttributeError, OSError):

@@ -22,6 +22,8 @@ from .assemble import assemble
 from .catalog import PAPER, load
 from .errors import HarmonicError
 from .model import Model
+from .compiled import use_compiled
+from .pages import prefault
 from .power import KINDS, steady_response, steady_response_many, total_and_share
 from .window import window_powers
 
@@ -198,6 +200,8 @@ def sweep(variants="all", frequency: Iterable[float] | float = PAPER_FREQUENCIES
     names = np.full((V, nmax), "", dtype=object)
     done = [None] * V
     if window is None:           # every variant's steady state in one (threaded) pass of the kernel
+        if use_compiled(F):      # fault the result pages in first, while no thread computes (see harmonic.pages)
+            prefault([*rows, total])          # one thread: faulting while another core computes can stall
         with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
             omega = 2.0 * np.pi * f
             done = steady_response_many([_problem(model, i, omega, force, data, disp, total)

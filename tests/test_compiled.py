@@ -225,9 +225,12 @@ def test_thread_count_of_the_compiled_kernel(monkeypatch):
     monkeypatch.delenv("HARMONIC_NUM_THREADS", raising=False)
     import os
 
-    assert compiled.threads() == 1                               # default: one thread
+    cores = len(os.sched_getaffinity(0))
+    assert compiled.threads() == min(cores, compiled.MAX_THREADS)    # default: the usable cores, capped
     monkeypatch.setenv("HARMONIC_NUM_THREADS", "0")
-    assert compiled.threads() == len(os.sched_getaffinity(0))
+    assert compiled.threads() == cores
+    monkeypatch.setenv("HARMONIC_NUM_THREADS", "1")
+    assert compiled.threads() == 1
     monkeypatch.setenv("HARMONIC_NUM_THREADS", "-2")
     with pytest.raises(HarmonicError, match="HARMONIC_NUM_THREADS"):
         compiled.threads()
