@@ -247,11 +247,24 @@ def _numpy_sweep(freq):
         return harmonic.sweep("all", freq)
 
 
-def _two_thread_sweep(freq):
+def _one_thread_sweep(freq):
     import harmonic
 
-    with _env("HARMONIC_NUM_THREADS", "2"):
+    with _env("HARMONIC_NUM_THREADS", "1"):
         return harmonic.sweep("all", freq)
+
+
+def _unfaulted_sweep(freq):
+    """``harmonic.sweep`` with :func:`harmonic.pages.prefault` switched off (the kernel faults its pages in)."""
+    import importlib
+
+    module = importlib.import_module("harmonic.sweep")
+    saved = module.prefault
+    module.prefault = lambda arrays, **kw: 0
+    try:
+        return module.sweep("all", freq)
+    finally:
+        module.prefault = saved
 
 
 def _fresh_process(nfreq: int, repeats: int, engine: str) -> tuple[Timing, Timing]:
@@ -456,21 +469,25 @@ def _accuracy(npoints: int) -> list[dict]:
 # ----------------------------------------------------------------------------- machine
 
 
-def first_touch(nbytes: int = 64 * 2**20, repeats: int = 5) -> tuple[float, float]:
-    """Write bandwidth [GB/s] into fresh (page-faulting) memory and into memory already mapped (medians).
+def first_touch(nbytes: int = 64 * 2**20, repeats: int = 5) -> tuple[float, float, float]:
+    """Write bandwidth [GB/s] into fresh (page-faulting) memory, into memory already mapped, and the rate of
+    :func:`harmonic.pages.prefault` (mapping and zeroing fresh pages, no writes; NaN where unsupported); medians.
 
     Every array a sweep returns is fresh memory: on this kind of machine (a VM,
-    transparent hugepages on ``madvise``) faulting the pages in costs more than
-    computing the values, so this bounds what any Dataset-producing code can reach.
+    transparent hugepages on ``madvise``) faulting the pages in costs about as much
+    as computing the values, so this bounds what any Dataset-producing code can reach.
 
     Examples
     --------
-    >>> fresh, mapped = first_touch(2**20, 1)
+    >>> fresh, mapped, prefault = first_touch(2**20, 1)
     >>> fresh > 0 and mapped > 0
     True
     """
-    fresh, warm = [], []
+    from harmonic.pages import prefault, supported
+
+    fresh, warm, zeroed = [], [], []
     for _ in range(repeats):
+        release_memory()
         t0 = time.perf_counter()
         a = np.empty(nbytes // 8)
         a.fill(1.0)
@@ -480,7 +497,13 @@ def first_touch(nbytes: int = 64 * 2**20, repeats: int = 5) -> tuple[float, floa
         fresh.append(nbytes / (t1 - t0) / 1e9)
         warm.append(nbytes / (t2 - t1) / 1e9)
         del a
-    return statistics.median(fresh), statistics.median(warm)
+        release_memory()
+        a = np.empty(nbytes // 8)
+        t0 = time.perf_counter()
+        done = prefault([a], min_bytes=0)
+        zeroed.append(done / (time.perf_counter() - t0) / 1e9 if supported() else float("nan"))
+        del a
+    return statistics.median(fresh), statistics.median(warm), statistics.median(zeroed)
 
 
 def machine() -> dict:
@@ -567,8 +590,9 @@ def render(res: dict) -> str:
         "",
         f"Written by `python -m validation.benchmark` ({'quick' if res['quick'] else 'full'} run, "
         f"{res['date']}); each time is the median of {res['repeats']} repeats after a warm-up, in one run; items 1, "
-        "1a, 1b, 2, 2a, 2b, 2c and 3b are timed round-robin so that they see the same machine state "
-        "(python-control: fewer repeats, see the table). Items 1-cold, 1a-cold and 2-cold repeat 1, 1a and 2 "
+        "1a, 1e, 1b, 2, 2a, 2b, 2c and 3b are timed round-robin so that they see the same machine state "
+        "(python-control: fewer repeats, see the table). Items 1-cold, 1a-cold, 1e-cold and 2-cold repeat 1, 1a, 1e "
+        "and 2 "
         "round-robin with "
         "the freed heap memory given back to the OS (`malloc_trim`) before every call, so that every array they "
         "allocate page-faults on first write; their ratio is to 2-cold. Wall-clock times; the CPU column is this "
@@ -582,7 +606,8 @@ def render(res: dict) -> str:
         f"| CPU | {mach.get('cpu')} ({mach.get('cores')} usable cores; {mach.get('simd', '')}) |",
         f"| memory | {mach.get('memory', '?')}; transparent hugepages: {mach.get('transparent_hugepage', '?')} |",
         f"| write bandwidth (64 MB) | {mach['first_touch'][0]:.1f} GB/s into fresh memory (page faults), "
-        f"{mach['first_touch'][1]:.1f} GB/s into mapped memory |",
+        f"{mach['first_touch'][1]:.1f} GB/s into mapped memory; `harmonic.pages.prefault` maps fresh pages at "
+        f"{mach['first_touch'][2]:.1f} GB/s |",
         f"| load average (1 min) | {res['load'][0]:.2f} at start, {res['load'][1]:.2f} at end |",
         f"| Python | {mach['python']} ({mach['platform']}) |",
         "| versions | " + ", ".join(f"{k} {v}" for k, v in mach["versions"].items()) + " |",
@@ -622,13 +647,18 @@ def render(res: dict) -> str:
         f"**{base / res['kernel'].median:.2f}x** wall, {base_cpu / res['kernel'].cpu_median:.2f}x CPU (numpy kernel, "
         f"item 2a); against `np.linalg.solve` alone on pre-built stacks (item 2c): "
         f"**{res['solve_only'].median / sweep.median:.2f}x**.",
-        f"- Two threads (item 1a, opt-in): **{base / res['one_thread'].median:.2f}x**. Cold memory (every array fresh, "
-        f"items 1-cold / 2-cold): **{cold_ratio:.2f}x** ({_ms(cold[0].median)} ms vs {_ms(cold[1].median)} ms); "
-        f"two threads, cold: **{cold[1].median / cold[2].median:.2f}x**.",
+        f"- One thread (item 1a): **{base / res['one_thread'].median:.2f}x**; without the prefault (item 1e): "
+        f"**{base / res['unfaulted'].median:.2f}x**. Cold memory (every array fresh, items 1-cold / 2-cold): "
+        f"**{cold_ratio:.2f}x** ({_ms(cold[0].median)} ms vs {_ms(cold[1].median)} ms, slowest of "
+        f"{len(cold[0].wall)} calls {_ms(max(cold[0].wall))} ms); one thread, cold: "
+        f"**{cold[1].median / cold[2].median:.2f}x**; no prefault, cold: **{cold[1].median / cold[3].median:.2f}x** "
+        f"(slowest call {_ms(max(cold[3].wall))} ms).",
         f"- Bound: the Dataset holds {res['dataset_mb']:,.0f} MB; writing that into new memory at the measured "
         f"{mach['first_touch'][0]:.1f} GB/s takes {res['dataset_mb'] / mach['first_touch'][0]:,.0f} ms by itself, "
-        f"into mapped memory at {mach['first_touch'][1]:.1f} GB/s {res['dataset_mb'] / mach['first_touch'][1]:,.0f} ms, "
-        f"against an 8x budget of {_ms(base / 8)} ms for everything.",
+        f"into mapped memory at {mach['first_touch'][1]:.1f} GB/s {res['dataset_mb'] / mach['first_touch'][1]:,.0f} ms; "
+        f"mapping it first (the prefault, one thread) at {mach['first_touch'][2]:.1f} GB/s "
+        f"{res['dataset_mb'] / mach['first_touch'][2]:,.0f} ms; against an 8x budget of {_ms(base / 8)} ms for "
+        "everything.",
         f"- Window measure, 20 paper cases: **{_ms(window.median)} ms** (target < 20 ms: "
         f"{'met' if window.median < 0.02 else 'not met'}).",
         f"- `import harmonic` in a fresh interpreter loads: {', '.join(res['heavy']) or 'none'} of "
@@ -828,7 +858,9 @@ def main(argv: list[str] | None = None) -> int:
     stacks = [dynamic_stiffness(m, C, K, w) for _, m, C, K, f in systems]
     items = interleaved([
         Timing("`harmonic.sweep` steady, everything in the Dataset", work, pts, note=f"default engine: {engine}"),
-        Timing("`harmonic.sweep` steady with `HARMONIC_NUM_THREADS=2`", work, pts, note="opt-in; two threads"),
+        Timing("`harmonic.sweep` steady with `HARMONIC_NUM_THREADS=1`", work, pts, note="one thread"),
+        Timing("`harmonic.sweep` steady without the prefault", work, pts,
+               note="default threads; fresh pages faulted in by the kernel threads"),
         Timing("`harmonic.sweep` steady with `HARMONIC_ENGINE=numpy`", work, pts, note="the numpy kernel"),
         Timing("baseline: batched `np.linalg.solve`, displacements alone", work, pts, note="D stack built and solved"),
         Timing("`harmonic.solve.displacement` (numpy kernel), displacements alone", work, pts),
@@ -837,24 +869,27 @@ def main(argv: list[str] | None = None) -> int:
         Timing("`np.linalg.solve` alone on pre-built D stacks", work, pts, note="the stack build not timed"),
         Timing(f"scipy {scipy.__version__} `signal.ss2tf` + `signal.freqs` (TF route)", work, pts,
                note="loses accuracy towards 1 kHz, see Accuracy"),
-    ], [lambda: harmonic.sweep("all", freq), lambda: _two_thread_sweep(freq), lambda: _numpy_sweep(freq),
+    ], [lambda: harmonic.sweep("all", freq), lambda: _one_thread_sweep(freq), lambda: _unfaulted_sweep(freq),
+        lambda: _numpy_sweep(freq),
         lambda: _baseline(systems, w),
         lambda: _kernel(systems, w), lambda: _kernel(systems, w, threads=2), lambda: _solve_only(stacks, systems),
         lambda: _scipy_tf(systems, w)], repeats)
-    sweep, _, _, baseline, kernel, _, solve_only, _ = [
-        add(k, t) for k, t in zip(("1", "1a", "1b", "2", "2a", "2b", "2c", "3b"), items)]
+    sweep, _, _, _, baseline, kernel, _, solve_only, _ = [
+        add(k, t) for k, t in zip(("1", "1a", "1e", "1b", "2", "2a", "2b", "2c", "3b"), items)]
     del stacks
     cold = interleaved([
         Timing("item 1, cold memory", work, pts, note="`malloc_trim` before each call"),
-        Timing("item 1a (two threads), cold memory", work, pts, note="`malloc_trim` before each call"),
+        Timing("item 1a (one thread), cold memory", work, pts, note="`malloc_trim` before each call"),
+        Timing("item 1e (no prefault), cold memory", work, pts, note="`malloc_trim` before each call"),
         Timing("item 2, cold memory", work, pts, note="`malloc_trim` before each call"),
-    ], [lambda: harmonic.sweep("all", freq), lambda: _two_thread_sweep(freq), lambda: _baseline(systems, w)],
-        repeats, cold=True)
+    ], [lambda: harmonic.sweep("all", freq), lambda: _one_thread_sweep(freq), lambda: _unfaulted_sweep(freq),
+        lambda: _baseline(systems, w)], repeats, cold=True)
     for t in cold:
         t.ref = cold[-1]
-    cold = [cold[0], cold[2], cold[1]]               # (item 1, item 2, item 1a) for the targets
+    cold = [cold[0], cold[3], cold[1], cold[2]]      # (item 1, item 2, item 1a, item 1e) for the targets
     add("1-cold", cold[0])
     add("1a-cold", cold[2])
+    add("1e-cold", cold[3])
     add("2-cold", cold[1])
     fresh, empty_cache = _fresh_process(nfreq, min(repeats, 5), engine)
     add("1c", fresh)
@@ -881,7 +916,7 @@ def main(argv: list[str] | None = None) -> int:
         "date": _dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%d %H:%M UTC"), "quick": quick,
         "repeats": repeats, "nfreq": nfreq, "nmem": nmem, "nacc": nacc, "timings": timings, "sweep": sweep,
         "baseline": baseline, "kernel": kernel, "window": window, "heavy": heavy, "cold": cold,
-        "solve_only": solve_only, "one_thread": dict(timings)["1a"],
+        "solve_only": solve_only, "one_thread": dict(timings)["1a"], "unfaulted": dict(timings)["1e"],
         "sweep_profile": sweep_profile,
         "dataset_mb": harmonic.sweep("all", freq).nbytes / 1e6,
         "window_profile": _profile(lambda: _window_cases(wargs)),
