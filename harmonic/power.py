@@ -232,8 +232,10 @@ def _compiled_job(m, C, K, omega, force, drive: int, Z, p: dict):
     nz = (K != 0) | (C != 0)
     plan = _cached_plan(n, np.packbits(nz | nz.T).tobytes(), np.packbits(force != 0).tobytes())
     full = dict(p)
-    full.setdefault("total", np.empty(F))
-    full.setdefault("share", np.empty((F, n)))
+    if full.get("total") is None:          # not setdefault: that would allocate them even when given
+        full["total"] = np.empty(F)
+    if full.get("share") is None:
+        full["share"] = np.empty((F, n))
     job = prepare(plan, m, C, K, omega, float(force[drive]), drive, full | {"displacement": Z}, growth=GROWTH)
 
     def finish():

@@ -408,10 +408,15 @@ def _memory_child(what: str, npoints: int) -> None:
     import tracemalloc
 
     import harmonic
+    from harmonic import compiled
     from harmonic.power import steady_response
 
     freq = np.linspace(0.1, 1000.0, npoints)
     systems = _systems()
+    if compiled.use_compiled(npoints):         # imports (numba, the cached kernel, xarray's lazy modules) are
+        with _env("HARMONIC_ENGINE", "numba"):  # not the sweep's memory: done before tracing ("RSS before")
+            harmonic.sweep("all", freq[:1000])
+            steady_response(*systems[0][1:4], 2 * np.pi * freq[:1000], systems[0][4])
     base = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
     tracemalloc.start()
     if what == "kernel":
