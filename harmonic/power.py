@@ -168,8 +168,7 @@ def steady_response(m, C, K, omega, force, *, out: dict | None = None):
     m, C, K, omega, force = (np.asarray(x, dtype=float) for x in (m, C, K, omega, force))
     F, n = omega.size, m.shape[-1]
     out = dict(out or {})
-    single = m.shape == (n,) and C.shape == K.shape == (n, n) and force.shape == (n,) and omega.ndim == 1
-    if not (single and omega.size >= SMALL_BATCH and np.array_equal(C, C.T) and np.array_equal(K, K.T)):
+    if not _one_model(m, C, K, omega, force):
         from .solve import displacement
 
         Z = displacement(m, C, K, omega, force)
@@ -190,9 +189,9 @@ def steady_response(m, C, K, omega, force, *, out: dict | None = None):
     if "total" in out or "share" in out:
         p["total"] = np.empty(F) if out.get("total") is None else out["total"]
         p["share"] = np.empty((F, n)) if out.get("share") is None else out["share"]
-    drive = np.flatnonzero(force)
-    if drive.size == 1 and use_compiled(F):          # the fused compiled loop (harmonic.compiled)
-        _compiled(m, C, K, omega, force, int(drive[0]), Z, p)
+    drive = _compiled_drive(force, F)
+    if drive is not None:                            # the fused compiled loop (harmonic.compiled)
+        _compiled(m, C, K, omega, force, drive, Z, p)
         return Z, p
     coef = [(k, c.reshape(n, 1)) for k, c in
             (("elasticity", np.diagonal(K)), ("loss", _SQRT3 * np.diagonal(C)), ("inertia", m))]
@@ -220,6 +219,19 @@ def steady_response(m, C, K, omega, force, *, out: dict | None = None):
 
     solve_symmetric(m, C, K, omega, force, out=Z, on_chunk=powers)
     return Z, p
+
+
+def _one_model(m, C, K, omega, force) -> bool:
+    """One symmetric model (no parameter batch axes) over at least SMALL_BATCH frequencies: the kernels' case."""
+    n = m.shape[-1]
+    return (m.shape == (n,) and C.shape == K.shape == (n, n) and force.shape == (n,) and omega.ndim == 1
+            and omega.size >= SMALL_BATCH and np.array_equal(C, C.T) and np.array_equal(K, K.T))
+
+
+def _compiled_drive(force, frequencies: int) -> int | None:
+    """The drive point's index if the compiled kernel applies (one forced point, enough frequencies), else None."""
+    drive = np.flatnonzero(force)
+    return int(drive[0]) if drive.size == 1 and use_compiled(frequencies) else None
 
 
 def _compiled_job(m, C, K, omega, force, drive: int, Z, p: dict):
@@ -291,15 +303,12 @@ def steady_response_many(problems) -> list:
     jobs, finishers = [], []
     for m, C, K, omega, force, out in problems:
         m, C, K, omega, force = (np.asarray(x, dtype=float) for x in (m, C, K, omega, force))
-        drive = np.flatnonzero(force)
-        fits = (m.ndim == 1 and C.shape == K.shape == (m.size, m.size) and omega.ndim == 1
-                and omega.size >= SMALL_BATCH and drive.size == 1 and use_compiled(omega.size)
-                and np.array_equal(C, C.T) and np.array_equal(K, K.T))
-        if not fits:
+        drive = _compiled_drive(force, omega.size) if _one_model(m, C, K, omega, force) else None
+        if drive is None:
             finishers.append(lambda a=(m, C, K, omega, force), o=out: steady_response(*a, out=o))
             continue
         p = {k: out[k] for k in (*KINDS, "total", "share")}
-        job, finish = _compiled_job(m, C, K, omega, force, int(drive[0]), out["displacement"], p)
+        job, finish = _compiled_job(m, C, K, omega, force, drive, out["displacement"], p)
         jobs.append(job)
         finishers.append(finish)
     if jobs:
