@@ -143,7 +143,10 @@ def _fill(model: Model, i: int, f, force: float, window, data: dict, disp, total
         v[i, :, n:] = np.nan
     disp[i, :, n:] = complex(np.nan, np.nan)
     names[i, :n] = model.labels
-    broken = ~np.isfinite(total[i])
+    with np.errstate(over="ignore", invalid="ignore"):
+        if math.isfinite(float(np.sum(total[i]))):     # all finite (one pass, no temporaries)
+            return
+    broken = ~np.isfinite(total[i])                    # or only the sum overflows
     if broken.any():
         raise HarmonicError(f"frequency {float(f[broken][0])!r} Hz: the response of {model.id or model.name!r} "
                             "is not finite (an undamped resonance, or a frequency too high for double precision)")
