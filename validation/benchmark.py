@@ -403,6 +403,28 @@ def _import(repeats: int) -> tuple[Timing, Timing, list[str]]:
     return imp, bare, heavy
 
 
+def _peak_rss() -> int:
+    """This process's resident-set high-water mark [bytes]: ``VmHWM`` (Linux), else ``ru_maxrss``.
+
+    ``ru_maxrss`` of a child started by ``subprocess`` keeps its parent's mark (Linux carries
+    it over fork and exec); ``VmHWM`` belongs to the child's own address space.
+
+    Examples
+    --------
+    >>> _peak_rss() > 0
+    True
+    """
+    try:
+        with open("/proc/self/status") as status:
+            for line in status:
+                if line.startswith("VmHWM:"):
+                    return int(line.split()[1]) * 1024
+    except OSError:
+        pass
+    scale = 1 if sys.platform == "darwin" else 1024          # bytes on macOS, kB elsewhere
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * scale
+
+
 def _memory_child(what: str, npoints: int) -> None:
     """Run in a child process: peak memory of ``what`` ("kernel" or "sweep") for 5 systems x ``npoints``; JSON out."""
     import tracemalloc
@@ -417,7 +439,7 @@ def _memory_child(what: str, npoints: int) -> None:
         with _env("HARMONIC_ENGINE", "numba"):  # not the sweep's memory: done before tracing ("RSS before")
             harmonic.sweep("all", freq[:1000])
             steady_response(*systems[0][1:4], 2 * np.pi * freq[:1000], systems[0][4])
-    base = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
+    base = _peak_rss()
     tracemalloc.start()
     if what == "kernel":
         kept = [steady_response(m, C, K, 2 * np.pi * freq, f) for _, m, C, K, f in systems]
@@ -426,7 +448,7 @@ def _memory_child(what: str, npoints: int) -> None:
     current, peak = tracemalloc.get_traced_memory()
     tracemalloc.stop()
     print(json.dumps({"what": what, "points": npoints, "traced_peak": peak, "traced_kept": current,
-                      "maxrss": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024, "rss_before": base,
+                      "maxrss": _peak_rss(), "rss_before": base,
                       "kept_type": type(kept).__name__}))
 
 
