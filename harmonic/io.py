@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import csv
 import os
+import stat
 import tempfile
 from pathlib import Path
 
@@ -34,7 +35,7 @@ import xarray as xr
 
 from .errors import HarmonicError
 
-__all__ = ["write", "read", "open_sweep", "encode", "decode", "check_target", "SUFFIXES", "COMPLEX_DIM"]
+__all__ = ["write", "read", "open_sweep", "encode", "decode", "check_target", "publish", "SUFFIXES", "COMPLEX_DIM"]
 
 #: Suffixes :func:`write` understands.
 SUFFIXES = (".nc", ".csv")
@@ -238,7 +239,7 @@ def write(ds: xr.Dataset, path: str | os.PathLike) -> Path:
             os.close(fd)
             _require_h5py()
             encode(ds).to_netcdf(tmp, engine="h5netcdf")
-        os.replace(tmp, path)
+        publish(tmp, path)
     except BaseException as e:
         try:
             os.unlink(tmp)
@@ -247,6 +248,35 @@ def write(ds: xr.Dataset, path: str | os.PathLike) -> Path:
         if isinstance(e, OSError):
             raise HarmonicError(f"out: cannot write {str(path)!r}: {e.strerror or e}") from None
         raise
+    return path
+
+
+def publish(tmp: str | os.PathLike, path: str | os.PathLike) -> Path:
+    """Move the finished temporary file ``tmp`` onto ``path`` (atomic), with the mode a new file would get.
+
+    ``tempfile.mkstemp`` creates its file readable by the owner only (0600);
+    the result should have the permissions of any file the user creates
+    (``0666`` less the umask), or keep those of the file it replaces.
+
+    Examples
+    --------
+    >>> import tempfile, os, stat
+    >>> d = tempfile.mkdtemp()
+    >>> fd, tmp = tempfile.mkstemp(dir=d); os.close(fd)
+    >>> old = os.umask(0o022)
+    >>> oct(stat.S_IMODE(os.stat(publish(tmp, os.path.join(d, "out.nc"))).st_mode))
+    '0o644'
+    >>> _ = os.umask(old)
+    """
+    path = Path(path)
+    try:
+        mode = stat.S_IMODE(os.stat(path).st_mode)
+    except OSError:
+        mask = os.umask(0)
+        os.umask(mask)
+        mode = 0o666 & ~mask
+    os.chmod(tmp, mode)
+    os.replace(tmp, path)
     return path
 
 

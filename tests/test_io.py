@@ -129,3 +129,20 @@ def test_missing_h5py_is_one_line_error(ds, tmp_path, monkeypatch):
     with pytest.raises(HarmonicError, match="need the h5py package"):
         io.write(ds, tmp_path / "s.nc")
     assert os.listdir(tmp_path) == []
+
+
+def test_written_files_get_the_usual_permissions(tmp_path):
+    """Atomic writes go through mkstemp (0600); the result must be 0666 less the umask, or keep its old mode."""
+    import stat
+
+    old = os.umask(0o022)
+    try:
+        ds = harmonic.sweep("iso10068-z", [16.0])
+        for name in ("sweep.nc", "sweep.csv"):
+            path = io.write(ds, tmp_path / name)
+            assert stat.S_IMODE(os.stat(path).st_mode) == 0o644
+        os.chmod(tmp_path / "sweep.nc", 0o600)            # an existing file keeps its mode
+        io.write(ds, tmp_path / "sweep.nc")
+        assert stat.S_IMODE(os.stat(tmp_path / "sweep.nc").st_mode) == 0o600
+    finally:
+        os.umask(old)

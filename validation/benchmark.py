@@ -609,6 +609,11 @@ def _rate(r: float) -> str:
     return "-" if r != r else f"{r:,.3g}"
 
 
+def _by(res: dict, key: str) -> float:
+    """Median wall time [s] of item ``key`` of the results (NaN if it was not timed)."""
+    return next((t.median for k, t in res["timings"] if k == key), float("nan"))
+
+
 def render(res: dict) -> str:
     """The report's Markdown (everything before :data:`DESIGN_HEADING`) from :func:`main`'s results dict."""
     mach, base = res["machine"], res["baseline"].median
@@ -674,6 +679,9 @@ def render(res: dict) -> str:
         f"**{base / res['kernel'].median:.2f}x** wall, {base_cpu / res['kernel'].cpu_median:.2f}x CPU (numpy kernel, "
         f"item 2a); against `np.linalg.solve` alone on pre-built stacks (item 2c): "
         f"**{res['solve_only'].median / sweep.median:.2f}x**.",
+        f"- Against the other libraries on the same work: **{_by(res, '3a') / sweep.median:,.0f}x** faster than "
+        f"python-control (item 3a), **{_by(res, '3b') / sweep.median:.1f}x** faster than scipy's transfer-function "
+        "route (item 3b, which also loses accuracy towards 1 kHz, see Accuracy).",
         f"- One thread (item 1a): **{base / res['one_thread'].median:.2f}x**; without the prefault (item 1e): "
         f"**{base / res['unfaulted'].median:.2f}x**. Cold memory (every array fresh, items 1-cold / 2-cold): "
         f"**{cold_ratio:.2f}x** ({_ms(cold[0].median)} ms vs {_ms(cold[1].median)} ms, slowest of "
@@ -772,7 +780,9 @@ def write_report(text: str, path: str | os.PathLike) -> Path:
     try:
         with os.fdopen(fd, "w", encoding="utf-8") as handle:
             handle.write(text.rstrip("\n") + "\n\n" + tail)
-        os.replace(tmp, path)        # atomic: the old report stays whole until the new one is complete
+        from harmonic.io import publish
+
+        publish(tmp, path)           # atomic: the old report stays whole until the new one is complete
     except BaseException:
         try:
             os.unlink(tmp)
