@@ -251,6 +251,20 @@ def write(ds: xr.Dataset, path: str | os.PathLike) -> Path:
     return path
 
 
+def _umask() -> int:
+    """The process's umask: from ``/proc/self/status`` (Linux), else set and restored (not thread-safe)."""
+    try:
+        with open("/proc/self/status") as status:
+            for line in status:
+                if line.startswith("Umask:"):
+                    return int(line.split()[1], 8)
+    except (OSError, ValueError):
+        pass
+    mask = os.umask(0o077)
+    os.umask(mask)
+    return mask
+
+
 def publish(tmp: str | os.PathLike, path: str | os.PathLike) -> Path:
     """Move the finished temporary file ``tmp`` onto ``path`` (atomic), with the mode a new file would get.
 
@@ -272,9 +286,7 @@ def publish(tmp: str | os.PathLike, path: str | os.PathLike) -> Path:
     try:
         mode = stat.S_IMODE(os.stat(path).st_mode)
     except OSError:
-        mask = os.umask(0)
-        os.umask(mask)
-        mode = 0o666 & ~mask
+        mode = 0o666 & ~_umask()
     os.chmod(tmp, mode)
     os.replace(tmp, path)
     return path

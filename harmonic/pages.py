@@ -3,12 +3,12 @@
 A dense sweep's Dataset is mostly new memory: 101 MB for 5 models x 10^5
 frequencies. The operating system hands it out page by page, zeroing each page
 at the first write. Inside the compiled kernel those first writes cost about as
-much as the arithmetic (about 12 ms for 101 MB here), and when two threads fault
-pages in while the other core computes, a virtual machine can stall one of them
-for a scheduler period (tens to hundreds of ms; see reports/performance.md).
+much as the arithmetic (about 12 ms for 101 MB here), and a thread that faults
+pages in while another core computes can be stalled by a virtual machine for
+100 ms and more (see reports/performance.md).
 
 :func:`prefault` asks the kernel to map and zero the pages of the given arrays
-up front, in one system call per piece (``madvise(MADV_POPULATE_WRITE)``,
+up front, in one system call per array (``madvise(MADV_POPULATE_WRITE)``,
 Linux 5.14 and later), before any thread computes. The content of the arrays
 is not changed (pages already mapped are left alone; fresh pages read as
 zero, which ``np.empty`` allows). Only whole pages inside each array are
@@ -20,7 +20,6 @@ same either way.
 from __future__ import annotations
 
 import sys
-from concurrent.futures import ThreadPoolExecutor
 from functools import lru_cache
 
 import numpy as np
@@ -88,39 +87,18 @@ def _ranges(arrays, min_bytes: int) -> list[tuple[int, int]]:
     return out
 
 
-def _split(ranges: list[tuple[int, int]], pieces: int) -> list[list[tuple[int, int]]]:
-    """Cut the ranges, in order, into ``pieces`` runs of about equal bytes (page-aligned cuts)."""
-    total = sum(b - a for a, b in ranges)
-    share = -(-total // pieces // PAGE) * PAGE if total else 0
-    runs: list[list[tuple[int, int]]] = [[]]
-    room = share
-    for a, b in ranges:
-        while b > a:
-            if room == 0 and len(runs) < pieces:
-                runs.append([])
-                room = share
-            take = b - a if len(runs) == pieces else min(b - a, room)
-            runs[-1].append((a, a + take))
-            a += take
-            room = max(room - take, 0)
-    return runs
-
-
-@lru_cache(maxsize=4)
-def _pool(workers: int) -> ThreadPoolExecutor:
-    return ThreadPoolExecutor(workers, thread_name_prefix="harmonic-pages")
-
-
-def prefault(arrays, *, threads: int = 1, min_bytes: int = MIN_BYTES) -> int:
+def prefault(arrays, *, min_bytes: int = MIN_BYTES) -> int:
     """Map and zero the not yet mapped pages of ``arrays``, before a kernel writes them.
+
+    One thread, on purpose: a thread that faults fresh pages in while another
+    core computes can be stalled for 100 ms and more on a virtual machine; the
+    kernel threads start after this returns.
 
     Parameters
     ----------
     arrays : iterable of ndarray
         Contiguous, writeable arrays (others, and arrays under ``min_bytes``,
         are skipped). Their values are not changed.
-    threads : int, keyword-only
-        Threads to share the work (each faults its own stretch of pages).
     min_bytes : int, keyword-only
         Smallest array worth a system call [bytes].
 
@@ -136,19 +114,10 @@ def prefault(arrays, *, threads: int = 1, min_bytes: int = MIN_BYTES) -> int:
     >>> n in (0, (a.nbytes // PAGE - 1) * PAGE, a.nbytes // PAGE * PAGE)
     True
     """
-    arrays = list(arrays)
-    ranges = _ranges(arrays, min_bytes)
+    ranges = _ranges(list(arrays), min_bytes)
     if not ranges or not supported():
         return 0
     fn = _madvise()
-
-    def run(piece):
-        for a, b in piece:
-            fn(a, b - a, _MADV_POPULATE_WRITE)     # a failure only means the kernel faults those pages later
-
-    runs = [r for r in _split(ranges, max(int(threads), 1)) if r]
-    futures = [_pool(len(runs) - 1).submit(run, r) for r in runs[1:]] if len(runs) > 1 else []
-    run(runs[0])
-    for f in futures:
-        f.result()
+    for a, b in ranges:
+        fn(a, b - a, _MADV_POPULATE_WRITE)         # a failure only means the kernel faults those pages later
     return sum(b - a for a, b in ranges)

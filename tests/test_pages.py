@@ -5,8 +5,6 @@ import resource
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
-from hypothesis import strategies as st
 
 from harmonic import pages
 
@@ -19,7 +17,7 @@ def test_prefault_leaves_the_values_alone():
     b = np.empty((4, 2**20))                           # fresh
     b[1] = 7.0
     before = b[1].copy()
-    pages.prefault([a, b], threads=2)
+    pages.prefault([a, b])
     assert np.array_equal(a, np.arange(3 * 2**20, dtype=float))
     assert np.array_equal(b[1], before)
 
@@ -47,35 +45,6 @@ def test_only_whole_pages_inside_big_contiguous_arrays():
     read_only.flags.writeable = False
     assert pages._ranges([read_only], 0) == []
     assert pages.prefault([np.empty(16)]) == 0
-
-
-def _joined(ranges):
-    out = []
-    for a, b in ranges:
-        if out and out[-1][1] == a:
-            out[-1] = (out[-1][0], b)
-        else:
-            out.append((a, b))
-    return out
-
-
-@settings(max_examples=200, deadline=None)
-@given(st.lists(st.tuples(st.integers(0, 50), st.integers(1, 40)), min_size=1, max_size=6),
-       st.integers(1, 5))
-def test_split_covers_the_ranges_in_order_and_in_balanced_pieces(spec, pieces):
-    ranges, at = [], 0
-    for gap, length in spec:                           # disjoint, increasing, page-aligned ranges
-        at += gap * PAGE
-        ranges.append((at, at + length * PAGE))
-        at += length * PAGE
-    runs = pages._split(ranges, pieces)
-    assert 1 <= len(runs) <= pieces
-    flat = [r for run in runs for r in run]
-    assert all(a < b and a % PAGE == 0 and b % PAGE == 0 for a, b in flat)
-    assert _joined(flat) == _joined(ranges)            # the same bytes, in the same order
-    total = sum(b - a for a, b in ranges)
-    share = -(-total // pieces // PAGE) * PAGE
-    assert all(sum(b - a for a, b in run) <= share for run in runs[:-1])
 
 
 def test_sweep_is_the_same_with_and_without_prefault(monkeypatch):
