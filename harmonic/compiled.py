@@ -319,8 +319,8 @@ def threads() -> int:
     stretch of frequencies, so the results do not depend on the thread count
     (bit for bit). :func:`harmonic.sweep` faults the result pages in before the
     threads start (:mod:`harmonic.pages`): threads that fault fresh pages in
-    while another core computes are sometimes stalled for tens of ms on a
-    virtual machine, threads writing mapped pages are not (see
+    while another core computes are sometimes stalled for 100 ms and more on a
+    virtual machine, threads writing mapped pages rarely are (see
     reports/performance.md). Dask workers run with ``HARMONIC_NUM_THREADS=1``
     (:data:`harmonic.parallel.WORKER_ENVIRON`): there the workers are the
     parallelism.
