@@ -20,7 +20,7 @@ from .assemble import diagonals
 from .catalog import REFERENCE
 from .errors import HarmonicError
 from .model import SEGMENTS
-from .power import KINDS
+from .engine.products import KINDS
 from .sweep import model_arrays, resolve_variants, sweep
 
 __all__ = ["compare", "resonances"]

@@ -20,7 +20,7 @@ with, for the signed incidence row ``b_e`` of element e (``K = sum_e k_e b_e b_e
 - damping of element e:   ``dD/dc_e = i w b_e b_e^T``.
 
 All right-hand sides ``(dD/dp) Z`` are stacked and solved in one batched solve.
-In steady state the RMS powers of :mod:`harmonic.power` reduce to (``|V| = w|Z|``,
+In steady state the RMS powers of :mod:`harmonic.engine.products` reduce to (``|V| = w|Z|``,
 ``|A| = w^2 |Z|``; inertia and elasticity products are in quadrature, the loss
 product has mean ``C_jj w^2 |Z|^2 / 2``; DESIGN section 2)
 
@@ -49,8 +49,8 @@ import xarray as xr
 from .assemble import diagonals
 from .errors import HarmonicError
 from .model import Model
-from .power import KINDS, steady_powers
-from .solve import displacement, dynamic_stiffness
+from .engine.products import KINDS, steady_powers
+from .engine.steady import displacement, dynamic_stiffness
 from .study import order_parameters
 from .sweep import PAPER_FREQUENCIES, check_frequency, model_arrays, resolve_variants
 

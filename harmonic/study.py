@@ -33,8 +33,8 @@ an error.
 Derivation: the per-variant kernel builds the batched parameter vectors
 ``masses (..., n)``, ``k (..., e)``, ``c (..., e)``, ``tool_mass (...)``,
 ``F0 (...)`` and applies :func:`harmonic.assemble.assemble` (eq. 3.1, 3.2),
-:func:`harmonic.solve.displacement` and :func:`harmonic.power.steady_powers`
-(eq. 4.2-4.7) or :func:`harmonic.window.window_powers` to the whole batch at once;
+:func:`harmonic.engine.steady.displacement` and :func:`harmonic.engine.products.steady_powers`
+(eq. 4.2-4.7) or :func:`harmonic.engine.window.window_powers` to the whole batch at once;
 :func:`harmonic.parallel.apply_kernel` runs it in memory or chunk by chunk on dask.
 """
 
@@ -50,10 +50,10 @@ from .assemble import assemble, diagonals
 from .errors import HarmonicError
 from .model import Model
 from .parallel import apply_kernel, is_dask
-from .power import KINDS, steady_powers
-from .solve import displacement
+from .engine.products import KINDS, steady_powers
+from .engine.steady import displacement
 from .sweep import PAPER_FREQUENCIES, check_frequency, resolve_variants, sweep
-from .window import window_powers
+from .engine.window import window_powers
 
 __all__ = ["study", "parameter_names", "order_parameters", "check_parameter_values", "check_vary", "run_study",
            "RESERVED_DIMS"]

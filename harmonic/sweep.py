@@ -22,10 +22,11 @@ from .assemble import assemble
 from .catalog import PAPER, load
 from .errors import HarmonicError
 from .model import Model
-from .compiled import use_compiled
+from .engine.compiled import use_compiled
 from .pages import prefault
-from .power import KINDS, steady_response, steady_response_many, total_and_share
-from .window import window_powers
+from .engine.products import KINDS, total_and_share
+from .engine.steady import steady_response, steady_response_many
+from .engine.window import window_powers
 
 __all__ = ["sweep", "resolve_variants", "check_frequency", "PAPER_FREQUENCIES", "model_arrays"]
 
@@ -113,7 +114,7 @@ def _powers(model: Model, f: np.ndarray, force: float, window: float | None, out
 
 
 def _problem(model: Model, i: int, omega, force: float, data: dict, disp, total):
-    """``(m, C, K, omega, force, out)`` of variant ``i`` for :func:`harmonic.power.steady_response_many`."""
+    """``(m, C, K, omega, force, out)`` of variant ``i`` for :func:`harmonic.engine.steady.steady_response_many`."""
     m, C, K = model_arrays(model)
     fvec = np.zeros(model.n)
     fvec[model.drive_index] = force
@@ -125,7 +126,7 @@ def _problem(model: Model, i: int, omega, force: float, data: dict, disp, total)
 def _fill(model: Model, i: int, f, force: float, window, data: dict, disp, total, names, done=None) -> None:
     """Variant ``i`` of the sweep's arrays (views (F, n)), padded with NaN past the model's points.
 
-    ``done``: the steady state's completion from :func:`harmonic.power.steady_response_many`
+    ``done``: the steady state's completion from :func:`harmonic.engine.steady.steady_response_many`
     (the kernel has run already); else computed here.
     """
     n = model.n

@@ -1,10 +1,10 @@
-"""The compiled steady kernel (harmonic.compiled) against np.linalg.solve and the numpy kernel.
+"""The compiled steady kernel (harmonic.engine.compiled) against np.linalg.solve and the numpy kernel.
 
 Same criteria as tests/test_solve.py: 1e-12 relative, component by component, on
 the catalog models from 0.1 Hz to 10 kHz; on random models the forward deviation
 from LAPACK within ``max(1e-12, 16 eps cond(D))`` and the backward error within
 ``64 eps``. The powers, totals and shares must equal the closed forms of
-:func:`harmonic.power.steady_powers` applied to the reference displacement.
+:func:`harmonic.engine.products.steady_powers` applied to the reference displacement.
 """
 
 from __future__ import annotations
@@ -17,10 +17,12 @@ from strategies import networks
 from test_solve import EPS, WIDE, backward_error, drive_force, normwise
 
 import harmonic
-from harmonic import HarmonicError, catalog, compiled
-from harmonic.fastsolve import SMALL_BATCH
-from harmonic.power import KINDS, steady_powers, steady_response, total_and_share
-from harmonic.solve import dynamic_stiffness, reference_displacement
+from harmonic import HarmonicError, catalog
+from harmonic.engine import compiled
+from harmonic.engine.elimination import SMALL_BATCH
+from harmonic.engine.products import KINDS, steady_powers, total_and_share
+from harmonic.engine.steady import steady_response
+from harmonic.engine.steady import dynamic_stiffness, reference_displacement
 from harmonic.sweep import model_arrays
 
 pytestmark = pytest.mark.skipif(not compiled.available(), reason="numba is not importable")
@@ -68,7 +70,7 @@ def test_random_damped_models_agree_with_lapack(model, block):
     w = WIDE[::3]
     out = {k: np.empty((w.size, model.n)) for k in (*KINDS, "share")} | {
         "total": np.empty(w.size), "displacement": np.empty((w.size, model.n), dtype=complex)}
-    from harmonic.fastsolve import make_plan
+    from harmonic.engine.elimination import make_plan
 
     plan = make_plan((K != 0) | (C != 0), f != 0)
     flag = compiled.steady_response_compiled(plan, m, C, K, w, 200.0, model.drive_index, out, growth=16.0,
@@ -134,7 +136,7 @@ def test_growth_guard_flags_a_large_multiplier(engine):
     Z, _ = compiled_response(m, C, K, w, f)
     R = reference_displacement(m, C, K, w, f)
     assert np.all(normwise(Z, R) <= 1e-12)
-    from harmonic.fastsolve import make_plan
+    from harmonic.engine.elimination import make_plan
 
     out = {k: np.empty((w.size, 2)) for k in (*KINDS, "share")} | {
         "total": np.empty(w.size), "displacement": np.empty((w.size, 2), dtype=complex)}
@@ -146,7 +148,7 @@ def test_growth_guard_flags_a_large_multiplier(engine):
 
 def test_non_finite_pivot_is_flagged():
     """An overflowing frequency: pivots are infinite or NaN, every frequency is flagged."""
-    from harmonic.fastsolve import make_plan
+    from harmonic.engine.elimination import make_plan
 
     model = catalog.load("dong2007-v2")
     m, C, K = model_arrays(model)
@@ -199,7 +201,7 @@ def test_engine_selection(engine):
 @pytest.mark.parametrize("nthreads", [2, 3])
 def test_threads_give_identical_bits(nthreads):
     """Contiguous frequency ranges on several threads: the same bits as one thread (F not a block multiple)."""
-    from harmonic.fastsolve import make_plan
+    from harmonic.engine.elimination import make_plan
 
     model = catalog.load("dong2007-v4")
     m, C, K = model_arrays(model)

@@ -27,7 +27,7 @@ def test_import_harmonic_loads_no_heavy_modules():
 
 
 def test_the_kernels_load_no_heavy_modules():
-    assert loaded_after("import harmonic.solve, harmonic.power, harmonic.fastsolve, harmonic.window") == []
+    assert loaded_after("import harmonic.engine.steady, harmonic.engine.products, harmonic.engine.elimination, harmonic.engine.window") == []
 
 
 @pytest.mark.skipif(not (ROOT / "harmonic" / "cli.py").exists(), reason="harmonic/cli.py not written yet")

@@ -13,10 +13,10 @@ from hypothesis import strategies as st
 from strategies import frequencies, networks
 
 from harmonic.assemble import diagonals
-from harmonic.power import KINDS, steady_powers
-from harmonic.solve import displacement
+from harmonic.engine.products import KINDS, steady_powers
+from harmonic.engine.steady import displacement
 from harmonic.sweep import model_arrays
-from harmonic.window import exponential_sums, window_powers
+from harmonic.engine.window import exponential_sums, window_powers
 
 F0 = 200.0
 PROPERTY = settings(max_examples=60, deadline=None)

@@ -22,8 +22,8 @@ def _fd(model, name, value, f):
     up, dn = runs
     for var in ("inertia", "loss", "elasticity", "total"):
         out[var] = (np.log(up[var].values) - np.log(dn[var].values)) / (2 * H)
-    pt_up = sum(up[k] for k in harmonic.power.KINDS).values
-    pt_dn = sum(dn[k] for k in harmonic.power.KINDS).values
+    pt_up = sum(up[k] for k in harmonic.engine.products.KINDS).values
+    pt_dn = sum(dn[k] for k in harmonic.engine.products.KINDS).values
     out["point_total"] = (np.log(pt_up) - np.log(pt_dn)) / (2 * H)
     return out
 

@@ -1,4 +1,4 @@
-"""The fast steady kernel (harmonic.fastsolve) against batched np.linalg.solve.
+"""The fast steady kernel (harmonic.engine.elimination) against batched np.linalg.solve.
 
 Criteria: on the catalog models, 1e-12 relative, component by component, from
 0.1 Hz to 10 kHz. On random models the two backward-stable solvers can only agree
@@ -18,9 +18,10 @@ from hypothesis import strategies as st
 from strategies import log_uniform, networks
 
 from harmonic import HarmonicError, catalog
-from harmonic.fastsolve import SMALL_BATCH, default_threads, make_plan, solve_symmetric
-from harmonic.power import KINDS, product_rms, steady_powers, steady_response
-from harmonic.solve import displacement, dynamic_stiffness, reference_displacement
+from harmonic.engine.elimination import SMALL_BATCH, default_threads, make_plan, solve_symmetric
+from harmonic.engine.products import KINDS, product_rms, steady_powers
+from harmonic.engine.steady import steady_response
+from harmonic.engine.steady import displacement, dynamic_stiffness, reference_displacement
 from harmonic.sweep import model_arrays
 
 EPS = np.finfo(float).eps

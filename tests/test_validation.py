@@ -189,8 +189,8 @@ def test_simulation_never_calls_the_closed_forms(monkeypatch):
     def forbidden(*args, **kwargs):
         raise AssertionError("validation.simulate called a closed form")
 
-    for module, name in [("harmonic.solve", "displacement"), ("harmonic.window", "window_powers"),
-                         ("harmonic.window", "exponential_sums"), ("harmonic.power", "steady_powers"),
+    for module, name in [("harmonic.engine.steady", "displacement"), ("harmonic.engine.window", "window_powers"),
+                         ("harmonic.engine.window", "exponential_sums"), ("harmonic.engine.products", "steady_powers"),
                          ("harmonic.sweep", "_powers"), ("harmonic", "sweep")]:
         mod = importlib.import_module(module) if module != "harmonic" else harmonic
         monkeypatch.setattr(mod, name, forbidden)

@@ -6,10 +6,10 @@ import pytest
 
 import harmonic
 from harmonic.assemble import diagonals
-from harmonic.power import KINDS, steady_powers
-from harmonic.solve import displacement
+from harmonic.engine.products import KINDS, steady_powers
+from harmonic.engine.steady import displacement
 from harmonic.sweep import model_arrays
-from harmonic.window import quadrature_window, window_powers
+from harmonic.engine.window import quadrature_window, window_powers
 
 
 def mp_window(m, k, c, F0, f, T):

@@ -5,13 +5,13 @@ as the median of several repeats:
 
 1. ``harmonic.sweep`` steady state, the five paper systems x 10^5 frequencies,
    everything in the Dataset (default engine: the compiled kernel of
-   :mod:`harmonic.compiled`; also with ``HARMONIC_ENGINE=numpy``, in a fresh
+   :mod:`harmonic.engine.compiled`; also with ``HARMONIC_ENGINE=numpy``, in a fresh
    process, and with an empty numba cache);
 2. the baseline on the same work: batched ``np.linalg.solve`` for the
    displacements alone (the stack ``D = K - w^2 M + i w C`` built and solved);
 3. python-control's ``frequency_response`` and scipy.signal's transfer-function
    route (``ss2tf`` + ``freqs``) on the same systems;
-4. the window measure (``harmonic.window.window_powers``) for the paper's 20
+4. the window measure (``harmonic.engine.window.window_powers``) for the paper's 20
    cases (5 systems x 16/30/60/90 Hz, T = 300 s), and the time-domain module
    (``validation.simulate``) on one of them;
 5. ``harmonic sweep --variants all`` end to end and ``import harmonic``, each in
@@ -288,18 +288,18 @@ def _fresh_process(nfreq: int, repeats: int, engine: str) -> tuple[Timing, Timin
 
 
 def _kernel(systems, w, threads: int | None = None):
-    from harmonic.solve import displacement
+    from harmonic.engine.steady import displacement
 
     if threads is None:
         return [displacement(m, C, K, w, f) for _, m, C, K, f in systems]
-    from harmonic.fastsolve import solve_symmetric
+    from harmonic.engine.elimination import solve_symmetric
 
     return [solve_symmetric(m, C, K, w, f, threads=threads) for _, m, C, K, f in systems]
 
 
 def _refined(m, C, K, w, f, Z):
     """One step of iterative refinement with the residual in extended precision (np.longdouble)."""
-    from harmonic.solve import dynamic_stiffness
+    from harmonic.engine.steady import dynamic_stiffness
 
     L = np.longdouble
     wl = w.astype(L)[:, None, None]
@@ -332,7 +332,7 @@ def _window_args():
 
 
 def _window_cases(args):
-    from harmonic.window import window_powers
+    from harmonic.engine.window import window_powers
 
     return [window_powers(*a, WINDOW) for a in args]
 
@@ -430,8 +430,8 @@ def _memory_child(what: str, npoints: int) -> None:
     import tracemalloc
 
     import harmonic
-    from harmonic import compiled
-    from harmonic.power import steady_response
+    from harmonic.engine import compiled
+    from harmonic.engine.steady import steady_response
 
     freq = np.linspace(0.1, 1000.0, npoints)
     systems = _systems()
@@ -480,7 +480,7 @@ def _accuracy(npoints: int) -> list[dict]:
             return float(np.max(np.abs(Z[mask] - R[mask]) / np.abs(R[mask])))
 
         fast = _kernel([sysm], w)[0]
-        from harmonic.power import steady_response
+        from harmonic.engine.steady import steady_response
 
         with _env("HARMONIC_ENGINE", "numba"):
             comp = steady_response(m, C, K, w, f)[0]
@@ -886,8 +886,8 @@ def main(argv: list[str] | None = None) -> int:
 
     import scipy
 
-    from harmonic import compiled
-    from harmonic.solve import dynamic_stiffness
+    from harmonic.engine import compiled
+    from harmonic.engine.steady import dynamic_stiffness
 
     nt = compiled.threads() if compiled.use_compiled(nfreq) else 1
     engine = (f"compiled kernel (numba), {nt} thread{'s' if nt > 1 else ''}" if compiled.use_compiled(nfreq)
@@ -900,7 +900,7 @@ def main(argv: list[str] | None = None) -> int:
                note="default threads; fresh pages faulted in by the kernel threads"),
         Timing("`harmonic.sweep` steady with `HARMONIC_ENGINE=numpy`", work, pts, note="the numpy kernel"),
         Timing("baseline: batched `np.linalg.solve`, displacements alone", work, pts, note="D stack built and solved"),
-        Timing("`harmonic.solve.displacement` (numpy kernel), displacements alone", work, pts),
+        Timing("`harmonic.engine.steady.displacement` (numpy kernel), displacements alone", work, pts),
         Timing("the numpy kernel with 2 threads (`HARMONIC_NUM_THREADS=2`)", work, pts,
                note="opt-in; default is 1 thread"),
         Timing("`np.linalg.solve` alone on pre-built D stacks", work, pts, note="the stack build not timed"),
@@ -939,7 +939,7 @@ def main(argv: list[str] | None = None) -> int:
                       note=f"{min(repeats, 3)} repeats, no warm-up (a Python loop over frequencies)"))
     timings.sort(key=lambda kt: kt[0])
     wargs = _window_args()
-    window = add("4a", measure("`harmonic.window.window_powers`, the paper's 20 cases (T = 300 s)",
+    window = add("4a", measure("`harmonic.engine.window.window_powers`, the paper's 20 cases (T = 300 s)",
                                "5 systems x 16/30/60/90 Hz", 20, lambda: _window_cases(wargs), max(repeats, 9)))
     add("4b", measure("`harmonic.sweep(..., window=300)`, the 20 cases, whole Dataset", "5 systems x 4 frequencies",
                       20, lambda: harmonic.sweep("all", PAPER_FREQUENCIES, window=WINDOW), max(repeats, 9)))

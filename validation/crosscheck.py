@@ -26,7 +26,7 @@ import xarray as xr
 
 import harmonic
 from harmonic import REFERENCE, HarmonicError
-from harmonic.power import KINDS
+from harmonic.engine.products import KINDS
 from harmonic.sweep import PAPER_FREQUENCIES, resolve_variants
 
 from .simulate import Settings, resolve_settings, simulate

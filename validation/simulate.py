@@ -3,7 +3,7 @@
 This is the paper's own method (section 4: MATLAB/Simulink, ode113, 300 s from
 rest), redone with scipy and independent of :mod:`harmonic`'s closed forms. The
 model's matrices come from :meth:`harmonic.Model.matrices`; nothing of
-``harmonic.solve``, ``harmonic.power``, ``harmonic.window`` or ``harmonic.sweep``'s
+``harmonic.engine.steady``, ``harmonic.engine.products``, ``harmonic.engine.window`` or ``harmonic.sweep``'s
 results enters the answer.
 
 Equations
@@ -72,7 +72,7 @@ import numpy as np
 import xarray as xr
 
 from harmonic import HarmonicError, Model, __version__
-from harmonic.power import KINDS
+from harmonic.engine.products import KINDS
 from harmonic.sweep import _check_scalar, check_frequency, resolve_variants
 
 __all__ = ["Settings", "TIGHT", "PAPER", "SETTINGS", "SETTLE", "resolve_settings", "simulate", "default_times"]

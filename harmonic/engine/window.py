@@ -46,8 +46,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .power import KINDS
-from .solve import displacement
+from .products import KINDS
+from .steady import displacement
 
 __all__ = ["phi", "exponential_sums", "window_powers", "quadrature_window", "TOLERANCE"]
 
@@ -148,7 +148,7 @@ def window_powers(m, C, K, omega, force, T, *, return_mean: bool = False):
     --------
     A long window tends to the steady state (here within 1 %):
 
-    >>> from harmonic.power import steady_powers
+    >>> from harmonic.engine.products import steady_powers
     >>> m, C, K, w, f = np.array([2.0]), np.array([[4.0]]), np.array([[800.0]]), 30.0, np.array([1.0])
     >>> p = window_powers(m, C, K, w, f, 1e4)
     >>> Z = displacement(m, C, K, w, f)
@@ -258,7 +258,7 @@ def quadrature_window(m, C, K, omega, force, T, *, return_mean: bool = False, no
     rate = 4.0 * max(omega, float(np.max(np.abs(lam))))
     panels = max(1, int(np.ceil(t1 * rate / 4.0)))
     if panels > max_panels:
-        from .errors import HarmonicError
+        from ..errors import HarmonicError
 
         raise HarmonicError(f"window: T = {T!r} s needs {panels} quadrature panels for this nearly "
                             "defective system; use a shorter window or the steady state")

@@ -1,120 +1,127 @@
-"""RMS power of inertia, loss and elasticity at each point, in steady state.
+"""Steady-state harmonic response: the complex displacement amplitudes.
 
-The power terms of row j of the energy equation (eq. 3.3, 3.4) that the paper
-reports (eq. 4.2-4.7) use the diagonal coefficients of that row only:
+For the sine force ``F(t) = F0 sin(wt)`` on the drive point, the periodic
+response is ``z(t) = Im(Z e^{iwt})`` with
 
-- inertia     ``P_I,j = M_jj z''_j z'_j``
-- loss        ``P_L,j = C_jj z'_j^2``
-- elasticity  ``P_E,j = K_jj z_j z'_j``
+    (K - w^2 M + i w C) Z = f                                   (eq. 3.1, 3.2)
 
-where ``C_jj``, ``K_jj`` are the sums over the elements attached to point j and
-``M_jj`` includes the tool mass on the drive point.
-
-For two harmonics of the same frequency, ``x = Re(X e^{iwt})`` and
-``y = Re(Y e^{iwt})``, the product is ``xy = Re(X conj(Y))/2 + Re(X Y e^{2iwt})/2``,
-so over any whole number of periods
-
-    mean(xy)   = Re(X conj(Y)) / 2
-    mean(xy^2) = mean(xy)^2 + |X|^2 |Y|^2 / 8                    (DESIGN section 2)
-
-(the same holds for ``Im(. e^{iwt})``, the convention of the displacement). With
-``V = iwZ`` and ``A = -w^2 Z`` the inertia and elasticity products are in
-quadrature (mean 0) and the loss product has mean ``C_jj |V|^2 / 2``.
+where ``f`` is the real force-amplitude vector (F0 on the drive point, 0 elsewhere).
+The dynamic stiffness matrix is complex symmetric; it is solved for every batch
+element at once, in chunks of bounded memory, by the elementwise elimination of
+:mod:`harmonic.engine.elimination` (reference: batched ``np.linalg.solve``).
 """
 
 from __future__ import annotations
 
+import math
 import threading
 
 import numpy as np
 
 from .compiled import prepare, run, use_compiled
-from .fastsolve import GROWTH, SMALL_BATCH, _cached_plan, _fallback, solve_symmetric
+from .elimination import GROWTH, SMALL_BATCH, _cached_plan, _fallback, as_batch, solve_symmetric
+from .products import _RSQRT8, _SQRT3, KINDS, steady_powers, total_and_share
 
-__all__ = ["KINDS", "product_mean", "product_rms", "steady_powers", "steady_response", "steady_response_many",
-           "total_and_share"]
+__all__ = ["dynamic_stiffness", "displacement", "reference_displacement", "steady_response",
+           "steady_response_many"]
 
-#: The three kinds of power, in the paper's order.
-KINDS = ("inertia", "loss", "elasticity")
-
-
-def product_mean(X, Y):
-    """Mean of ``x y`` over whole periods for same-frequency harmonics (..., ) -> (...)."""
-    return 0.5 * np.real(X * np.conj(Y))
+#: Batch elements handled per chunk by :func:`reference_displacement` (bounded memory).
+CHUNK = 1 << 15
 
 
-def product_rms(X, Y):
-    """RMS of ``x y`` over whole periods for same-frequency harmonics (...) -> (...).
-
-    Examples
-    --------
-    ``sin(t) * sin(t)`` has mean 1/2 and mean square 3/8:
-
-    >>> float(product_rms(1.0, 1.0) ** 2)
-    0.375
-    """
-    mean = product_mean(X, Y)
-    return np.sqrt(mean**2 + np.abs(X) ** 2 * np.abs(Y) ** 2 / 8.0)
-
-
-def steady_powers(Z, omega, m, Cd, Kd):
-    """Steady-state RMS powers of inertia, loss and elasticity at every point.
-
-    With ``V = iwZ`` and ``A = -w^2 Z`` the closed form of :func:`product_rms`
-    reduces to functions of ``|Z|^2`` alone (the inertia and elasticity products
-    are in quadrature, mean 0; the loss product has mean ``w^2 |Z|^2 / 2``):
-
-        P_I = m_j  w^3 |Z_j|^2 / sqrt(8)
-        P_L = C_jj w^2 |Z_j|^2 sqrt(3/8)     (sqrt(1/4 + 1/8))
-        P_E = K_jj w   |Z_j|^2 / sqrt(8)
-
-    so no complex temporaries are formed.
+def dynamic_stiffness(m, C, K, omega):
+    """``D = K - w^2 diag(m) + i w C``.
 
     Parameters
     ----------
-    Z : array_like, shape (..., n), complex
-        Displacement amplitudes [m] (:func:`harmonic.solve.displacement`).
+    m : array_like, shape (..., n)
+        Diagonal of the mass matrix [kg].
+    C, K : array_like, shape (..., n, n)
+        Damping [N s/m] and stiffness [N/m] matrices.
     omega : array_like, shape (...)
         Angular frequency [rad/s].
-    m, Cd, Kd : array_like, shape (..., n)
-        Diagonals of M [kg], C [N s/m] and K [N/m].
 
     Returns
     -------
-    dict of str to ndarray, shape (..., n)
-        ``"inertia"``, ``"loss"``, ``"elasticity"``: RMS power [W] (eq. 4.2-4.7 in
-        steady state).
+    D : ndarray, shape (..., n, n), complex [N/m]
+    """
+    m = np.asarray(m, dtype=float)
+    w = np.asarray(omega, dtype=float)[..., None, None]
+    n = m.shape[-1]
+    eye = np.eye(n)
+    return np.asarray(K) - w**2 * (m[..., :, None] * eye) + 1j * w * np.asarray(C)
+
+
+def displacement(m, C, K, omega, force):
+    """Complex displacement amplitudes ``Z`` with ``z(t) = Im(Z e^{iwt})``.
+
+    Solves ``(K - w^2 M + i w C) Z = f`` (eq. 3.1, 3.2) for every batch element.
+    Symmetric ``C`` and ``K`` (always, for assembled models) go through the
+    elementwise symmetric elimination of :mod:`harmonic.engine.elimination` (chunked,
+    guarded by partial pivoting where a multiplier grows); small batches
+    (fewer than :data:`SMALL_BATCH` elements) and non-symmetric input through
+    :func:`reference_displacement`. Both agree to about 1e-13 relative.
+
+    Parameters
+    ----------
+    m : array_like, shape (..., n)
+        Diagonal of the mass matrix [kg].
+    C, K : array_like, shape (..., n, n)
+        Damping [N s/m] and stiffness [N/m] matrices.
+    omega : array_like, shape (...)
+        Angular frequency [rad/s], > 0.
+    force : array_like, shape (..., n)
+        Force amplitude on each point [N] (F0 on the drive point).
+
+    Returns
+    -------
+    Z : ndarray, shape (..., n), complex [m]
+        The leading axes are the broadcast of those of the inputs.
 
     Examples
     --------
-    >>> p = steady_powers(np.array([1e-3 + 0j]), 10.0, [2.0], [4.0], [100.0])
-    >>> [round(float(p[k][0]), 9) for k in KINDS]
-    [0.000707107, 0.000244949, 0.000353553]
+    One mass on a spring and damper, ``Z = F0 / (k - w^2 m + i w c)``:
 
-    The same as the general product formula:
-
-    >>> Z, w = np.array([3e-4 - 2e-4j]), 7.0
-    >>> V, A = 1j * w * Z, -w**2 * Z
-    >>> bool(np.allclose(steady_powers(Z, w, [2.0], [4.0], [100.0])["inertia"], 2.0 * product_rms(A, V)))
+    >>> Z = displacement([2.0], [[[3.0]]], [[[50.0]]], np.array([4.0]), [10.0])
+    >>> np.allclose(Z[0, 0], 10.0 / (50.0 - 16.0 * 2.0 + 12.0j))
     True
     """
-    Z = np.asarray(Z)
-    w = np.asarray(omega, dtype=float)[..., None]
-    m, Cd, Kd = (np.asarray(x, dtype=float) for x in (m, Cd, Kd))
-    shape = np.broadcast_shapes(Z.shape, w.shape, m.shape, Cd.shape, Kd.shape)
-    a = np.square(Z.real, dtype=float)
-    if np.iscomplexobj(Z):
-        a += np.square(Z.imag)                       # |Z|^2
-    if a.shape != shape:
-        a = np.broadcast_to(a, shape).copy()
-    a *= w * _RSQRT8                                 # w |Z|^2 / sqrt(8)
-    elasticity = np.multiply(Kd, a)
-    a *= w                                           # w^2 |Z|^2 / sqrt(8)
-    loss = np.multiply(Cd, a)
-    loss *= _SQRT3
-    a *= w                                           # w^3 |Z|^2 / sqrt(8)
-    a *= m
-    return {"inertia": a, "loss": loss, "elasticity": elasticity}
+    m, C, K, omega, force, batch = as_batch(m, C, K, omega, force)
+    if math.prod(batch) >= SMALL_BATCH and _symmetric(C) and _symmetric(K):
+        return solve_symmetric(m, C, K, omega, force)
+    return reference_displacement(m, C, K, omega, force)
+
+
+def _symmetric(A: np.ndarray) -> bool:
+    return A.ndim >= 2 and A.shape[-1] == A.shape[-2] and np.array_equal(A, np.swapaxes(A, -1, -2))
+
+
+def reference_displacement(m, C, K, omega, force):
+    """The same solution by batched ``np.linalg.solve`` (LAPACK LU with partial pivoting), chunked.
+
+    The reference for :func:`displacement` (tests, benchmark) and its path for
+    non-symmetric input. Shapes as in :func:`displacement`.
+
+    Examples
+    --------
+    >>> Z = reference_displacement([2.0], [[[3.0]]], [[[50.0]]], np.array([4.0]), [10.0])
+    >>> np.allclose(Z[0, 0], 10.0 / (50.0 - 16.0 * 2.0 + 12.0j))
+    True
+    """
+    m, C, K, omega, force, shape = as_batch(m, C, K, omega, force)
+    n = m.shape[-1]
+    m, omega, force = (np.broadcast_to(m, shape + (n,)), np.broadcast_to(omega, shape),
+                       np.broadcast_to(force, shape + (n,)))
+    C, K = np.broadcast_to(C, shape + (n, n)), np.broadcast_to(K, shape + (n, n))
+    size = int(np.prod(shape, dtype=np.int64))
+    m, omega, force = m.reshape(size, n), omega.reshape(size), force.reshape(size, n)
+    C, K = C.reshape(size, n, n), K.reshape(size, n, n)
+    out = np.empty((size, n), dtype=complex)
+    for lo in range(0, size, CHUNK):
+        s = slice(lo, lo + CHUNK)
+        D = dynamic_stiffness(m[s], C[s], K[s], omega[s])
+        out[s] = np.linalg.solve(D, force[s][..., None].astype(complex))[..., 0]
+    return out.reshape(shape + (n,))
 
 
 def steady_response(m, C, K, omega, force, *, out: dict | None = None):
@@ -131,7 +138,7 @@ def steady_response(m, C, K, omega, force, *, out: dict | None = None):
     ----------
     m : array_like, shape (n,)
         Diagonal of the mass matrix [kg] (one model; batched parameters go
-        through :func:`harmonic.solve.displacement` and :func:`steady_powers`).
+        through :func:`harmonic.engine.steady.displacement` and :func:`steady_powers`).
     C, K : array_like, shape (n, n)
         Symmetric damping [N s/m] and stiffness [N/m] matrices.
     omega : array_like, shape (F,)
@@ -155,7 +162,6 @@ def steady_response(m, C, K, omega, force, *, out: dict | None = None):
 
     Examples
     --------
-    >>> from harmonic.solve import displacement
     >>> m, C, K = np.array([2.0]), np.array([[4.0]]), np.array([[800.0]])
     >>> w = np.array([10.0, 20.0, 30.0])
     >>> Z, p = steady_response(m, C, K, w, [1.0], out={"total": None, "share": None})
@@ -169,8 +175,6 @@ def steady_response(m, C, K, omega, force, *, out: dict | None = None):
     F, n = omega.size, m.shape[-1]
     out = dict(out or {})
     if not _one_model(m, C, K, omega, force):
-        from .solve import displacement
-
         Z = displacement(m, C, K, omega, force)
         p = steady_powers(Z, omega, m, np.diagonal(C, axis1=-2, axis2=-1), np.diagonal(K, axis1=-2, axis2=-1))
         if out.get("displacement") is not None:
@@ -190,7 +194,7 @@ def steady_response(m, C, K, omega, force, *, out: dict | None = None):
         p["total"] = np.empty(F) if out.get("total") is None else out["total"]
         p["share"] = np.empty((F, n)) if out.get("share") is None else out["share"]
     drive = _compiled_drive(force, F)
-    if drive is not None:                            # the fused compiled loop (harmonic.compiled)
+    if drive is not None:                            # the fused compiled loop (harmonic.engine.compiled)
         _compiled(m, C, K, omega, force, drive, Z, p)
         return Z, p
     coef = [(k, c.reshape(n, 1)) for k, c in
@@ -235,7 +239,7 @@ def _compiled_drive(force, frequencies: int) -> int | None:
 
 
 def _compiled_job(m, C, K, omega, force, drive: int, Z, p: dict):
-    """The :class:`harmonic.compiled.Job` of one model and the function that completes it after the run.
+    """The :class:`harmonic.engine.compiled.Job` of one model and the function that completes it after the run.
 
     The completion re-solves the flagged frequencies with pivoting (e.g. an
     undamped system at a resonance; ``np.linalg.LinAlgError`` if singular).
@@ -264,7 +268,7 @@ def _compiled_job(m, C, K, omega, force, drive: int, Z, p: dict):
 
 
 def _compiled(m, C, K, omega, force, drive: int, Z, p: dict) -> None:
-    """:func:`steady_response` by :mod:`harmonic.compiled`; flagged frequencies re-solved with pivoting."""
+    """:func:`steady_response` by :mod:`harmonic.engine.compiled`; flagged frequencies re-solved with pivoting."""
     job, finish = _compiled_job(m, C, K, omega, force, drive, Z, p)
     run([job])
     finish()
@@ -314,46 +318,3 @@ def steady_response_many(problems) -> list:
     if jobs:
         run(jobs)
     return finishers
-
-
-def total_and_share(p: dict, out: dict | None = None) -> dict:
-    """Add the total over the points and the shares (eq. 4.9) to a dict of powers, in place.
-
-    ``total = sum_j (P_I,j + P_L,j + P_E,j)`` (..., ) [W] and
-    ``share_j = 100 (P_I,j + P_L,j + P_E,j) / total`` (..., n) [%], the
-    definitions of :func:`harmonic.sweep`.
-
-    Parameters
-    ----------
-    p : dict of str to ndarray, shape (..., n)
-        ``"inertia"``, ``"loss"``, ``"elasticity"`` [W]; ``"total"`` (...) and
-        ``"share"`` (..., n) are filled in place when present, else added.
-    out : dict, optional
-        Arrays for ``"total"`` and ``"share"`` (used when ``p`` has none).
-
-    Returns
-    -------
-    dict
-        ``p`` itself.
-
-    Examples
-    --------
-    >>> p = total_and_share({"inertia": np.array([1.0, 2.0]), "loss": np.array([0.5, 0.5]),
-    ...                      "elasticity": np.array([0.5, 0.5])})
-    >>> float(p["total"]), p["share"].tolist()
-    (5.0, [40.0, 60.0])
-    """
-    out = out or {}
-    if "total" not in p:
-        p["total"] = np.empty(p["inertia"].shape[:-1]) if out.get("total") is None else out["total"]
-    if "share" not in p:
-        p["share"] = np.empty(p["inertia"].shape) if out.get("share") is None else out["share"]
-    per_point = np.add(p["inertia"], p["loss"])
-    per_point += p["elasticity"]
-    np.sum(per_point, axis=-1, out=p["total"])
-    np.multiply(per_point, 100.0 / p["total"][..., None], out=p["share"])
-    return p
-
-
-_RSQRT8 = 1.0 / np.sqrt(8.0)
-_SQRT3 = np.sqrt(3.0)

@@ -1,8 +1,8 @@
 """Compiled steady-state kernel: solve, powers, total and share in one pass (numba).
 
-The same arithmetic as :func:`harmonic.fastsolve.solve_symmetric` followed by
-the closed forms of :func:`harmonic.power.steady_powers` and
-:func:`harmonic.power.total_and_share`, fused into one compiled loop so that
+The same arithmetic as :func:`harmonic.engine.elimination.solve_symmetric` followed by
+the closed forms of :func:`harmonic.engine.products.steady_powers` and
+:func:`harmonic.engine.products.total_and_share`, fused into one compiled loop so that
 nothing but the results ever leaves the cache:
 
 1. assemble ``D = K - w^2 diag(m) + i w C`` (eq. 3.1, 3.2) for a block of
@@ -12,13 +12,13 @@ nothing but the results ever leaves the cache:
 2. factorise ``D = L diag(d) L^T`` without interchanges in the plan's order
    (pivot reciprocal ``-1/d = -conj(d) / |d|^2``, negated multipliers
    ``m_ak = -D_ka / d_k``, Schur updates ``D_ab += m_ak D_kb``), the drive point
-   last so that ``y = f`` (see :mod:`harmonic.fastsolve` for the derivation);
+   last so that ``y = f`` (see :mod:`harmonic.engine.elimination` for the derivation);
 3. back substitution ``Z_k = y_k / d_k + sum_a m_ak Z_a``;
 4. ``P_E = K_jj w |Z_j|^2 / sqrt 8``, ``P_L = sqrt 3 C_jj w^2 |Z_j|^2 / sqrt 8``,
    ``P_I = m_j w^3 |Z_j|^2 / sqrt 8`` (eq. 4.2-4.7 in steady state, derived in
-   :mod:`harmonic.power`), the total over the points and the shares (eq. 4.9).
+   :mod:`harmonic.engine.products`), the total over the points and the shares (eq. 4.9).
 
-The guard is the one of :mod:`harmonic.fastsolve`: a frequency whose pivot is
+The guard is the one of :mod:`harmonic.engine.elimination`: a frequency whose pivot is
 zero, overflowing or not finite, or whose multiplier has a real or imaginary
 part above ``growth``, is flagged, and :func:`steady_response` solves it again
 with ``np.linalg.solve`` (partial pivoting).
@@ -43,8 +43,8 @@ from functools import lru_cache
 
 import numpy as np
 
-from .errors import HarmonicError
-from .fastsolve import EliminationPlan, default_threads, usable_cores
+from ..errors import HarmonicError
+from .elimination import EliminationPlan, default_threads, usable_cores
 
 __all__ = ["BLOCK", "MIN_FREQUENCIES", "MAX_THREADS", "available", "use_compiled", "threads", "plan_arrays", "Job", "prepare",
            "run", "steady_response_compiled"]
@@ -138,7 +138,7 @@ def plan_arrays(plan: EliminationPlan, m, C, K):
 
     Examples
     --------
-    >>> from harmonic.fastsolve import make_plan
+    >>> from harmonic.engine.elimination import make_plan
     >>> chain = np.eye(3, dtype=bool) | np.eye(3, k=1, dtype=bool) | np.eye(3, k=-1, dtype=bool)
     >>> K = np.array([[2.0, -1, 0], [-1, 2, -1], [0, -1, 1]])
     >>> arrays = plan_arrays(make_plan(chain, [False, False, True]), np.ones(3), 0.1 * K, K)
@@ -375,7 +375,7 @@ def steady_response_compiled(plan: EliminationPlan, m, C, K, omega, force: float
 
     Examples
     --------
-    See :func:`harmonic.power.steady_response`, which calls this and
+    See :func:`harmonic.engine.steady.steady_response`, which calls this and
     handles the flagged frequencies.
     """
     job = prepare(plan, m, C, K, omega, force, drive, out, growth=growth, block=block)

@@ -58,7 +58,7 @@ from functools import cached_property, lru_cache
 
 import numpy as np
 
-from .errors import HarmonicError
+from ..errors import HarmonicError
 
 __all__ = ["GROWTH", "CHUNK", "CACHE", "SMALL_BATCH", "chunk_size", "EliminationPlan", "make_plan", "solve_symmetric", "as_batch",
            "default_threads", "usable_cores"]
@@ -68,7 +68,7 @@ __all__ = ["GROWTH", "CHUNK", "CACHE", "SMALL_BATCH", "chunk_size", "Elimination
 GROWTH = 16.0
 
 #: Below this many batch elements the elimination's fixed cost (~100 us of numpy calls)
-#: exceeds LAPACK's; :func:`harmonic.solve.displacement` then uses ``np.linalg.solve``.
+#: exceeds LAPACK's; :func:`harmonic.engine.steady.displacement` then uses ``np.linalg.solve``.
 SMALL_BATCH = 512
 
 #: Largest batch chunk; the default chunk keeps the work arrays of one chunk within
@@ -223,13 +223,13 @@ def solve_symmetric(m, C, K, omega, force, *, plan: EliminationPlan | None = Non
         Called as ``on_chunk(lo, hi, w, Z)`` after each chunk, with the flat
         batch range, ``w`` (b,) [rad/s] (or a float) and the solved block
         ``Z = out[lo:hi]`` (b, n), while it is still in cache (used to compute the
-        powers in the same pass, :func:`harmonic.power.steady_response`).
+        powers in the same pass, :func:`harmonic.engine.steady.steady_response`).
 
     Returns
     -------
     Z : ndarray, shape (..., n), complex
         Displacement amplitudes [m]. Symmetry is assumed, not checked (see
-        :func:`harmonic.solve.displacement`, which checks it).
+        :func:`harmonic.engine.steady.displacement`, which checks it).
 
     Examples
     --------
