@@ -62,16 +62,23 @@ def _tool_mass_section(fig_path: Path):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, axes = plt.subplots(2, 4, figsize=(15, 7), sharex=True)
+    from matplotlib.colors import to_rgb
+    from matplotlib.lines import Line2D
+
+    fig, axes = plt.subplots(2, 4, figsize=(15, 7.4), sharex=True)
     colors = dict(zip(PAPER, plt.rcParams["axes.prop_cycle"].by_key()["color"]))
+    # the two measures differ in colour as well as in line style: the steady state is drawn in a light tint
+    # of the variant's colour (dashed), the 300 s window in the full colour (solid)
+    tint = {v: tuple(0.45 * x + 0.55 for x in to_rgb(c)) for v, c in colors.items()}
+    styles = {"window": ("-", colors, 1.6), "steady": ("--", tint, 1.4)}
     for j, f in enumerate(PAPER_FREQUENCIES):
-        for measure, style in (("window", "-"), ("steady", "--")):
+        for measure in ("steady", "window"):           # the window (the paper's measure) drawn on top
+            ls, palette, lw = styles[measure]
             ds = res[measure]
             dp = drive_power(ds)
             for v in PAPER:
-                label = f"{_SHORT[v]} {measure}" if j == 0 else None
-                axes[0, j].plot(tm, ds.total.sel(variant=v, frequency=f), style, color=colors[v], label=label)
-                axes[1, j].plot(tm, dp.sel(variant=v, frequency=f), style, color=colors[v])
+                axes[0, j].plot(tm, ds.total.sel(variant=v, frequency=f), ls, color=palette[v], lw=lw)
+                axes[1, j].plot(tm, dp.sel(variant=v, frequency=f), ls, color=palette[v], lw=lw)
         axes[0, j].set_title(f"{f:g} Hz")
         axes[1, j].set_xlabel("tool mass $m_N$ [kg]")
         for a in axes[:, j]:
@@ -79,9 +86,12 @@ def _tool_mass_section(fig_path: Path):
             a.grid(True, which="both", alpha=0.3)
     axes[0, 0].set_ylabel("total RMS power [W]")
     axes[1, 0].set_ylabel("drive-point (hand-tool) RMS power [W]")
-    fig.legend(loc="lower center", ncol=5, fontsize=8)
-    fig.suptitle("Power vs tool mass, F0 = 200 N (solid: 300 s window from rest; dashed: steady state)")
-    fig.tight_layout(rect=(0, 0.08, 1, 0.96))
+    handles = [Line2D([], [], color=colors[v], lw=1.6, label=_SHORT[v]) for v in PAPER]
+    handles += [Line2D([], [], color="0.2", ls="-", lw=1.6, label="300 s window from rest (full colour)"),
+                Line2D([], [], color="0.65", ls="--", lw=1.4, label="steady state (light tint)")]
+    fig.legend(handles=handles, loc="lower center", ncol=len(handles), fontsize=8, frameon=False)
+    fig.suptitle("Power vs tool mass, F0 = 200 N, the paper's five systems")
+    fig.tight_layout(rect=(0, 0.05, 1, 0.96))
     fig.savefig(fig_path, dpi=110)
     plt.close(fig)
 
@@ -177,10 +187,16 @@ def _montecarlo_section(fig_path: Path, samples: int, seed: int):
         axes[j].set_xlabel("Dong et al. (2007) variant")
         axes[j].grid(True, alpha=0.3)
     axes[0].set_ylabel("relative error |IG - 100| [%]")
-    axes[0].legend(fontsize=8)
+    from matplotlib.lines import Line2D
+
+    handles = [Line2D([], [], color="C1", lw=1.5, label="median over the samples"),
+               Line2D([], [], color="k", lw=1.0, label="box: quartiles, whiskers: 5-95 %"),
+               Line2D([], [], color="r", marker="x", ls="none", label="paper Table 5"),
+               Line2D([], [], color="k", marker=".", ls="none", label="nominal parameters (exact)")]
+    fig.legend(handles=handles, loc="lower center", ncol=4, fontsize=8, frameon=False)
     fig.suptitle(f"Table 5 under person-to-person spread (cv 0.15, log-normal, {samples} samples per model, "
-                 "300 s window; boxes: quartiles, whiskers: 5-95 %)")
-    fig.tight_layout(rect=(0, 0, 1, 0.93))
+                 "300 s window)")
+    fig.tight_layout(rect=(0, 0.07, 1, 0.93))
     fig.savefig(fig_path, dpi=110)
     plt.close(fig)
     head = ("Variant II stays the closest to ISO in "
@@ -226,19 +242,21 @@ def _sensitivity_section(fig_path: Path):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, axes = plt.subplots(1, len(PAPER), figsize=(18, 4.2), sharey=True)
+    fig, axes = plt.subplots(1, len(PAPER), figsize=(18, 5.0), sharey=True)
+    edges = ", ".join(f"{lo:g}" for lo, _ in BANDS[1:])
     for a, v in zip(axes, PAPER):
         for p in top_overall[v]:
             a.semilogx(f, S.sel(variant=v, parameter=p), label=p)
-        for lo, _ in BANDS[1:]:
-            a.axvline(lo, color="0.7", lw=0.8)
+        for i, (lo, _) in enumerate(BANDS[1:]):
+            a.axvline(lo, color="0.6", lw=0.8, ls=":", label=f"band edges ({edges} Hz)" if i == 0 else None)
         a.set_title(_SHORT[v])
         a.set_xlabel("frequency [Hz]")
         a.grid(True, which="both", alpha=0.3)
-        a.legend(fontsize=7)
+        a.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.2), ncol=2, frameon=False)
     axes[0].set_ylabel("d ln P_total / d ln p [-]")
-    fig.suptitle("Normalised sensitivity of the total RMS power (steady state), five most influential parameters")
-    fig.tight_layout(rect=(0, 0, 1, 0.92))
+    fig.suptitle("Normalised sensitivity of the total RMS power (steady state), five most influential parameters "
+                 f"per variant; dotted grey: the edges of the tables' frequency bands ({edges} Hz)")
+    fig.tight_layout(rect=(0, 0, 1, 0.93))
     fig.savefig(fig_path, dpi=110)
     plt.close(fig)
     counts = {}
