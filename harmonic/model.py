@@ -93,12 +93,17 @@ class Element:
         Damping coefficient [N s/m], >= 0.
     name : str, optional
         Identifier; defaults to ``"a-b"`` from the two ends (``"z2-z4"``).
+    segment : str, optional
+        Body segment the element's absorbed power is counted in, one of
+        :data:`SEGMENTS`; overrides the default rule of
+        :func:`harmonic.quantities.element_segments`.
     """
 
     between: tuple[str, str]
     k: float
     c: float
     name: str = ""
+    segment: str | None = None
 
     def __post_init__(self):
         ends = tuple(self.between)
@@ -111,6 +116,10 @@ class Element:
             object.__setattr__(self, "name", f"{ends[0]}-{ends[1]}")
         object.__setattr__(self, "k", _check_number(self.k, f"elements.{self.name}.k", positive=False))
         object.__setattr__(self, "c", _check_number(self.c, f"elements.{self.name}.c", positive=False))
+        if self.segment is not None and self.segment not in SEGMENTS:
+            raise ModelError(
+                f"elements.{self.name}.segment must be one of {', '.join(SEGMENTS)}, got {self.segment!r}"
+            )
 
 
 @dataclass(frozen=True)

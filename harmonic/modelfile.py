@@ -20,6 +20,9 @@ Schema::
     k = 13740                                   # required, N/m, >= 0
     c = 107.07                                  # required, N s/m, >= 0
     name = "ground-z1"                          # optional id, default "a-b"
+    segment = "shoulder-arm"                    # optional: the segment its absorbed
+                                                #   power counts in (default rule:
+                                                #   harmonic.quantities.element_segments)
     source = "Table 2, k1, c1"                  # optional
 
 Unknown keys are errors, so a typo never passes silently.
@@ -42,7 +45,7 @@ __all__ = ["read_model", "parse_model"]
 
 _TOP = {"name", "source", "drive", "points", "elements", "description"}
 _POINT = {"label", "mass", "segment", "source"}
-_ELEMENT = {"between", "k", "c", "name", "source"}
+_ELEMENT = {"between", "k", "c", "name", "segment", "source"}
 
 
 def _unknown(keys, allowed, where):
@@ -92,7 +95,7 @@ def parse_model(data: dict, *, tool_mass: float = 6.0, id: str = "", path: str |
         if not (isinstance(between, list) and len(between) == 2 and all(isinstance(b, str) for b in between)):
             raise ModelError(f"{where}.between must be two point ids, got {between!r}")
         elements.append(Element(tuple(between), _require(e, "k", where), _require(e, "c", where),
-                                e.get("name", "")))
+                                e.get("name", ""), e.get("segment")))
     return Model(name=name, drive=drive, points=tuple(points), elements=tuple(elements),
                  tool_mass=tool_mass, source=str(data.get("source", "")), id=id, path=path)
 

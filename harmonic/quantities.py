@@ -16,7 +16,20 @@ displacement response to a unit force amplitude on d, ``(K - w^2 M + i w C) H = 
   store energy, they do not dissipate it, over a period);
 - prescribed drive-point acceleration amplitude A: the force amplitude that makes
   ``|A_d| = A`` is ``F0(w) = A / |w^2 H_d|`` (linear, single input), and every power
-  scales with ``F0^2``.
+  scales with ``F0^2``;
+- the terms of row j of the energy equation (eq. 3.3, 3.4; DESIGN sections 2 and 7),
+  :func:`row_terms`: row j of ``M z'' + C z' + K z = F`` times ``z'_j``,
+
+      m_j z''_j z'_j + C_jj z'_j^2 + K_jj z_j z'_j
+        + sum_{e = j-k} (-c_e z'_k z'_j - k_e z_k z'_j) = F_j z'_j,
+
+  holds at every instant. Each term is a product ``x y`` of two same-frequency
+  harmonics ``Im(X e^{iwt})``, ``Im(Y e^{iwt})``, so
+  ``x y = Re(X conj(Y)) / 2 + Re(P e^{2iwt})`` with ``P = -X Y / 2``: its time mean,
+  its 2w amplitude ``P`` and its RMS ``sqrt(mean^2 + |P|^2 / 2)`` describe it
+  completely, and the row balances at every instant iff the means and the ``P``
+  balance;
+- body segments of the elements, :func:`element_segments`.
 
 Shapes: ``H`` is ``(..., F, n)`` (leading batch axes, frequency, point), ``omega``
 broadcasts against ``(..., F)``; element arrays are ``(..., F, e)``.
@@ -29,7 +42,14 @@ import numpy as np
 from .engine.steady import displacement
 
 __all__ = ["unit_response", "impedance", "apparent_mass", "transmissibility", "input_power",
-           "absorbed_power", "force_for_acceleration"]
+           "absorbed_power", "force_for_acceleration", "element_segments", "element_ends", "row_terms",
+           "term_rms", "ROW_TERMS", "EXCHANGES"]
+
+#: The terms of row j of the energy equation kept per point (``forcing`` is the right-hand side ``F_j z'_j``).
+ROW_TERMS = ("inertia", "loss", "elasticity", "forcing")
+
+#: The exchange terms of row j per element j-k: through its damper ``-c_e z'_k z'_j`` and its spring ``-k_e z_k z'_j``.
+EXCHANGES = ("damper", "spring")
 
 
 def unit_response(m, C, K, omega, drive: int):
@@ -158,3 +178,178 @@ def force_for_acceleration(H_drive, omega, acceleration):
     19.62
     """
     return np.asarray(acceleration, dtype=float) / np.abs(np.square(np.asarray(omega)) * np.asarray(H_drive))
+
+
+def element_ends(model) -> np.ndarray:
+    """0-based point indices of the two ends of every element, -1 for the ground: (e, 2) int.
+
+    Examples
+    --------
+    >>> from harmonic import load
+    >>> element_ends(load("iso10068-z")).tolist()
+    [[-1, 0], [0, 1], [1, 2]]
+    """
+    index = {pid: i for i, pid in enumerate(model.point_ids)}
+    return np.array([[index.get(end, -1) for end in e.between] for e in model.elements], dtype=int).reshape(-1, 2)
+
+
+def element_segments(model) -> tuple[str, ...]:
+    """Body segment of every element, in element order (``""`` where none applies).
+
+    The rule: an element's own ``segment`` (model file) wins; otherwise the element
+    belongs to the segment of its *distal* end, the end farther from the ground
+    (more elements on the shortest path through the model's elements), a tie going
+    to the end nearer the drive point, then to the second end listed. The element
+    to the ground belongs to its one point. The damper of an element stands for the
+    tissue between two lumped masses; the distal mass is the body part it holds
+    (for the catalog: the shoulder joint ground-z1 to the shoulder-arm, the link
+    z1-z2 to the elbow-forearm-wrist, the links into the hand and the fingers to the
+    hand-tool), so the catalog models get the paper's three segments
+    (shoulder-arm, elbow-forearm-wrist, hand-tool, eq. 4.9). If the chosen point has
+    no ``segment``, the element has none (``""``) and its absorbed power is left out
+    of the segment sums.
+
+    Parameters
+    ----------
+    model : harmonic.Model
+
+    Returns
+    -------
+    tuple of str, length e
+
+    Examples
+    --------
+    >>> from harmonic import load
+    >>> element_segments(load("iso10068-z"))
+    ('shoulder-arm', 'elbow-forearm-wrist', 'hand-tool')
+    >>> element_segments(load("dong2007-v1"))
+    ('shoulder-arm', 'elbow-forearm-wrist', 'hand-tool', 'hand-tool', 'hand-tool')
+    """
+    ends = element_ends(model)
+    n = model.n
+
+    def distances(start: list[int]) -> np.ndarray:       # breadth-first over the elements; -1 is the ground
+        dist = np.full(n + 1, np.inf)                     # index n stands for the ground
+        dist[start] = 0.0
+        frontier = list(start)
+        while frontier:
+            nxt = []
+            for a, b in ends:
+                a, b = (n if a < 0 else a), (n if b < 0 else b)
+                for u, v in ((a, b), (b, a)):
+                    if u in frontier and dist[v] > dist[u] + 1:
+                        dist[v] = dist[u] + 1
+                        nxt.append(v)
+            frontier = nxt
+        return dist
+
+    from_ground, from_drive = distances([n]), distances([model.drive_index])
+    out = []
+    for e, (a, b) in zip(model.elements, ends):
+        if e.segment is not None:
+            out.append(e.segment)
+            continue
+        if a < 0 or b < 0:
+            end = b if a < 0 else a
+        else:
+            key = lambda j: (from_ground[j], -from_drive[j])  # noqa: E731 (farther from ground, nearer the drive)
+            end = a if key(a) > key(b) else b
+        out.append(model.points[end].segment or "")
+    return tuple(out)
+
+
+def row_terms(Z, omega, m, C, K, ends, c, k, force):
+    """Every term of every row of the energy equation: time mean, 2w amplitude and RMS.
+
+    Row j (eq. 3.3, 3.4; see the module docstring): the diagonal terms
+    ``m_j z''_j z'_j``, ``C_jj z'_j^2``, ``K_jj z_j z'_j``, the right-hand side
+    ``F_j z'_j`` and, for every element e joining j to a point k, the exchange
+    terms ``-c_e z'_k z'_j`` (damper) and ``-k_e z_k z'_j`` (spring). With
+    ``V = i w Z`` and ``A = -w^2 Z`` a product of ``Im(X e^{iwt})`` and
+    ``Im(Y e^{iwt})`` has the mean ``Re(X conj(Y)) / 2`` and the 2w amplitude
+    ``-X Y / 2``; the means of inertia and elasticity are exactly 0 (``A conj(V)``
+    and ``Z conj(V)`` are imaginary) and are set so.
+
+    Parameters
+    ----------
+    Z : array_like, shape (..., F, n), complex
+        Displacement amplitudes [m].
+    omega : array_like, shape (F,)
+        Angular frequencies [rad/s].
+    m : array_like, shape (n,)
+        Diagonal of M [kg] (tool mass included).
+    C, K : array_like, shape (n, n)
+        Damping and stiffness matrices (their diagonals are used).
+    ends : ndarray, shape (e, 2), int
+        :func:`element_ends` (-1: the ground).
+    c, k : array_like, shape (e,)
+        Element damping [N s/m] and stiffness [N/m].
+    force : array_like, shape (..., F, n)
+        Force amplitude on every point [N] (``F0`` on the drive point, 0 elsewhere).
+
+    Returns
+    -------
+    row_mean, row_ac : ndarray, shape (..., F, n, 4)
+        Mean [W] and complex 2w amplitude [W] of the terms :data:`ROW_TERMS`.
+    exchange_mean, exchange_ac : ndarray, shape (..., F, n, e, 2)
+        The same for the exchange terms :data:`EXCHANGES`; NaN where element e
+        does not join point j to another point.
+
+    Examples
+    --------
+    Two masses, ground-z1 and z1-z2: row 1 and row 2 balance in mean and at 2w.
+
+    >>> from harmonic import Element, Model, Point
+    >>> from harmonic.sweep import model_arrays
+    >>> two = Model(name="two", drive="z2", tool_mass=0.0,
+    ...             points=(Point("z1", "a", 1.0), Point("z2", "b", 0.5)),
+    ...             elements=(Element(("ground", "z1"), 1e4, 10.0), Element(("z1", "z2"), 4e3, 5.0)))
+    >>> m, C, K = model_arrays(two)
+    >>> w = np.array([60.0])
+    >>> Z = 2.0 * unit_response(m, C, K, w, 1)
+    >>> fvec = np.array([[0.0, 2.0]])
+    >>> rm, ra, em, ea = row_terms(Z, w, m, C, K, element_ends(two), two.dampings, two.stiffnesses, fvec)
+    >>> res = rm[..., :3].sum(-1) + np.nansum(em, axis=(-2, -1)) - rm[..., 3]
+    >>> bool(np.allclose(res, 0.0, atol=1e-15))
+    True
+    >>> res = ra[..., :3].sum(-1) + np.nansum(ea, axis=(-2, -1)) - ra[..., 3]
+    >>> bool(np.allclose(res, 0.0, atol=1e-15))
+    True
+    """
+    Z = np.asarray(Z, dtype=complex)
+    w = np.asarray(omega, dtype=float)[..., None]
+    V, A = 1j * w * Z, -np.square(w) * Z
+    m = np.asarray(m, dtype=float)
+    Cd, Kd = np.diagonal(np.asarray(C, dtype=float)), np.diagonal(np.asarray(K, dtype=float))
+    F = np.asarray(force, dtype=float)
+    zero = np.zeros(Z.shape)
+    row_mean = np.stack([zero, 0.5 * Cd * (np.square(V.real) + np.square(V.imag)), zero,
+                         0.5 * np.real(F * np.conj(V))], axis=-1)
+    row_ac = np.stack([-0.5 * m * A * V, -0.5 * Cd * V * V, -0.5 * Kd * Z * V, -0.5 * F * V], axis=-1)
+    ends = np.asarray(ends, dtype=int).reshape(-1, 2)
+    ne, n = ends.shape[0], Z.shape[-1]
+    exchange_mean = np.full((*Z.shape, ne, 2), np.nan)
+    exchange_ac = np.full((*Z.shape, ne, 2), complex(np.nan, np.nan))
+    c, k = np.asarray(c, dtype=float), np.asarray(k, dtype=float)
+    for e, (a, b) in enumerate(ends):            # a loop over the few elements, not over frequencies
+        if a < 0 or b < 0:
+            continue
+        for j, other in ((a, b), (b, a)):
+            for s, (coef, X) in enumerate(((c[e], V[..., other]), (k[e], Z[..., other]))):
+                exchange_mean[..., j, e, s] = -0.5 * coef * np.real(X * np.conj(V[..., j]))
+                exchange_ac[..., j, e, s] = 0.5 * coef * X * V[..., j]
+    return row_mean, row_ac, exchange_mean, exchange_ac
+
+
+def term_rms(mean, ac):
+    """RMS over whole periods of a term with time mean ``mean`` and 2w amplitude ``ac``: ``sqrt(mean^2 + |ac|^2 / 2)``.
+
+    Examples
+    --------
+    ``sin(t)^2 = 1/2 - cos(2t)/2``: mean 1/2, amplitude -1/2, mean square 3/8.
+
+    >>> float(term_rms(0.5, -0.5) ** 2)
+    0.375
+    """
+    ac = np.asarray(ac)
+    return np.sqrt(np.square(mean) + 0.5 * (np.square(ac.real) + np.square(ac.imag)))

@@ -299,8 +299,8 @@ def _scalar(value, name: str) -> float:
 
 
 def study(variants="all", frequency: Iterable[float] | float = PAPER_FREQUENCIES, *,
-          vary: Mapping[str, object] | None = None, window: float | None = None, force: float = 200.0,
-          tool_mass: float = 6.0, chunks=None, progress=None) -> xr.Dataset:
+          vary: Mapping[str, object] | None = None, window: float | None = None, force: float | None = None,
+          tool_mass: float = 6.0, chunks=None, progress=None, acceleration: float | None = None) -> xr.Dataset:
     """RMS powers over frequency, variants and any number of parameter axes, in one call.
 
     Parameters
@@ -316,8 +316,8 @@ def study(variants="all", frequency: Iterable[float] | float = PAPER_FREQUENCIES
         all finite.
     window : float or None, keyword-only
         None: steady state; T [s]: RMS over [0, T] from rest (the paper: 300 s).
-    force : float, keyword-only
-        F0 [N] where ``"force"`` is not varied.
+    force : float or None, keyword-only
+        F0 [N] where ``"force"`` is not varied; None: 200 N unless ``acceleration``.
     tool_mass : float, keyword-only
         Tool mass [kg] where ``"tool_mass"`` is not varied.
     chunks : None, int, "auto" or mapping {dim: size}, keyword-only
@@ -326,6 +326,12 @@ def study(variants="all", frequency: Iterable[float] | float = PAPER_FREQUENCIES
         to use a cluster). Needs the ``dask`` extra.
     progress : callable, keyword-only
         Called with no argument after each variant (a progress-bar hook).
+    acceleration : float or None, keyword-only
+        Prescribed peak acceleration amplitude of the drive point [m/s^2] instead of
+        ``force`` (and of a varied ``"force"``): the force amplitude at each
+        frequency and parameter value is ``A / |w^2 H_d|``, the variable
+        ``force_amplitude`` [N]; every power scales with its square
+        (:func:`harmonic.responses.at_acceleration`).
 
     Returns
     -------
@@ -359,8 +365,15 @@ def study(variants="all", frequency: Iterable[float] | float = PAPER_FREQUENCIES
     >>> study("dong2007-v2", [30.0], vary=case).total.shape
     (1, 2, 2, 1)
     """
+    from .responses import DEFAULT_FORCE, at_acceleration, excitation
+
     f = check_frequency(frequency)
-    force = _scalar(force, "force")
+    if acceleration is not None:
+        acceleration = excitation(force, acceleration)[1]     # not with force; > 0 and finite
+        if "force" in (vary or {}):
+            raise HarmonicError("vary: 'force' cannot be varied with a prescribed acceleration")
+    force = _scalar(1.0 if acceleration is not None else DEFAULT_FORCE if force is None else force,
+                    "force")                                  # a unit force is rescaled at the end
     tool_mass = _scalar(tool_mass, "tool_mass")
     if window is not None:
         try:
@@ -382,7 +395,7 @@ def study(variants="all", frequency: Iterable[float] | float = PAPER_FREQUENCIES
         coords.update({c: da.coords[c] for c in da.coords if c != name and c not in ds.coords})
     ds = ds.assign_coords(coords)
     ds.attrs["varied_parameters"] = ", ".join(axes)
-    return ds
+    return ds if acceleration is None else at_acceleration(ds, acceleration)
 
 
 def check_vary(models: Sequence[Model], vary: Mapping[str, object] | None):

@@ -153,8 +153,8 @@ def _fill(model: Model, i: int, f, force: float, window, data: dict, disp, total
                             "is not finite (an undamped resonance, or a frequency too high for double precision)")
 
 
-def sweep(variants="all", frequency: Iterable[float] | float = PAPER_FREQUENCIES, *, force: float = 200.0,
-          tool_mass: float = 6.0, window: float | None = None) -> xr.Dataset:
+def sweep(variants="all", frequency: Iterable[float] | float = PAPER_FREQUENCIES, *, force: float | None = None,
+          tool_mass: float = 6.0, window: float | None = None, acceleration: float | None = None) -> xr.Dataset:
     """RMS power of inertia, loss and elasticity at every point, over frequency and variants.
 
     Parameters
@@ -164,13 +164,20 @@ def sweep(variants="all", frequency: Iterable[float] | float = PAPER_FREQUENCIES
         catalog names and model-file paths may be mixed.
     frequency : float or sequence of float
         Excitation frequencies [Hz], each > 0 (default: the paper's 16, 30, 60, 90 Hz).
-    force : float, keyword-only
-        Amplitude F0 of the sine force on the drive point [N] (paper: 200 N).
+    force : float or None, keyword-only
+        Amplitude F0 of the sine force on the drive point [N]; None: 200 N (the
+        paper's) unless ``acceleration`` is given.
     tool_mass : float, keyword-only
         Tool mass mN lumped on the drive point [kg] (paper: 6 kg).
     window : float or None, keyword-only
         None: steady state (RMS over one period of the periodic response).
         T [s]: RMS over [0, T] of the response from rest (the paper: 300 s).
+    acceleration : float or None, keyword-only
+        Prescribed peak acceleration amplitude of the drive point [m/s^2], instead
+        of ``force``: at each frequency the force amplitude is ``A / |w^2 H_d|``
+        (steady-state unit-force response ``H_d``; DESIGN section 7), recorded in the
+        variable ``force_amplitude`` (variant, frequency) [N]; every power scales
+        with its square (:func:`harmonic.responses.at_acceleration`).
 
     Returns
     -------
@@ -187,8 +194,12 @@ def sweep(variants="all", frequency: Iterable[float] | float = PAPER_FREQUENCIES
     >>> ds.share.sel(variant="iso10068-z", frequency=16.0).values.round(1)
     array([39.9, 34.9, 25.2,  nan])
     """
+    from .responses import at_acceleration, excitation
+
     f = check_frequency(frequency)
-    force = _check_scalar(force, "force", allow_zero=False)
+    force, acceleration = excitation(force, acceleration)
+    if acceleration is not None:          # the unit-force sweep, rescaled per frequency at the end
+        return at_acceleration(sweep(variants, f, force=1.0, tool_mass=tool_mass, window=window), acceleration)
     tool_mass = _check_scalar(tool_mass, "tool_mass", allow_zero=True)
     if window is not None:
         window = _check_scalar(window, "window", allow_zero=False)
