@@ -126,6 +126,7 @@ def at_acceleration(ds: xr.Dataset, acceleration: float) -> xr.Dataset:
     H = H.drop_vars([c for c in H.coords if c not in H.dims])
     omega = 2.0 * np.pi * ds["frequency"]
     F0 = acceleration / abs(np.square(omega) * H)   # force_for_acceleration, on (lazy) DataArrays
+    F0 = F0.transpose(*(d for d in ds["displacement"].dims if d != "point"))
     out = ds.copy()
     out["displacement"] = (ds["displacement"] * F0).assign_attrs(ds["displacement"].attrs)
     for name in ("inertia", "loss", "elasticity", "total"):
