@@ -39,6 +39,8 @@ DELEGATES = {
     "validate": ("validation.cli", "time-domain cross-check of the closed forms (delegates to validation.cli)"),
     "study": ("harmonic.studycli", "parameter and design studies (delegates to harmonic.studycli)"),
     "bench": ("validation.benchmark", "performance benchmarks (delegates to validation.benchmark)"),
+    "responses": ("harmonic.responsescli", "impedance, apparent mass, transmissibility, absorbed power (to .nc/.csv)"),
+    "impedance": ("harmonic.impedancecli", "driving-point impedance per variant, 10-500 Hz third octaves"),
 }
 
 _PAPER_F = (16.0, 30.0, 60.0, 90.0)
@@ -81,15 +83,36 @@ def _count(text: str) -> int:
 _FORMAT = argparse.RawDescriptionHelpFormatter
 
 
-def _add_model_options(p, *, variants_default: str = "all") -> None:
+def add_frequency_options(p) -> None:
+    """The frequency options of ``harmonic sweep`` (and ``harmonic responses``); read by :func:`_frequency_grid`."""
+    p.add_argument("--fmin", type=_number("--fmin"), default=None, metavar="HZ",
+                   help="lowest frequency [Hz] (default: 1)")
+    p.add_argument("--fmax", type=_number("--fmax"), default=None, metavar="HZ",
+                   help="highest frequency [Hz] (default: 1000)")
+    p.add_argument("--points", type=_count, default=None, metavar="N",
+                   help="number of frequencies from fmin to fmax (default: 1000)")
+    spacing = p.add_mutually_exclusive_group()
+    spacing.add_argument("--log", dest="log", action="store_true", default=True,
+                         help="log-spaced frequencies (the default)")
+    spacing.add_argument("--linear", dest="log", action="store_false", help="evenly spaced frequencies")
+    p.add_argument("--frequencies", type=_number("--frequencies"), nargs="+", default=None, metavar="HZ",
+                   help="explicit frequencies [Hz] instead of --fmin/--fmax/--points, e.g. 16 30 60 90")
+
+
+def _add_model_options(p, *, variants_default: str = "all", acceleration: bool = False) -> None:
     p.add_argument("--variants", default=variants_default, metavar="LIST",
                    help="'all' (the paper's study: iso10068-z, dong2007-v1..v4) or a comma list of catalog "
                         f"names and .toml model files (default: {variants_default})")
     p.add_argument("--window", type=_number("--window"), default=None, metavar="T",
                    help="RMS over [0, T] s of the response from rest (the paper: 300); "
                         "default: steady state")
-    p.add_argument("--force", type=_number("--force"), default=200.0, metavar="N",
-                   help="amplitude F0 of the sine force on the drive point [N] (default: 200, the paper's)")
+    if acceleration:                 # --force or --acceleration (harmonic.responsescli)
+        from .responsescli import add_excitation_options
+
+        add_excitation_options(p)
+    else:
+        p.add_argument("--force", type=_number("--force"), default=200.0, metavar="N",
+                       help="amplitude F0 of the sine force on the drive point [N] (default: 200, the paper's)")
     p.add_argument("--tool-mass", type=_number("--tool-mass", allow_zero=True), default=6.0, metavar="KG",
                    help="tool mass on the drive point [kg] (default: 6, the paper's)")
 
@@ -135,21 +158,11 @@ def build_parser() -> argparse.ArgumentParser:
                "  harmonic sweep --variants all\n"
                "  harmonic sweep --frequencies 16 30 60 90 --window 300 --out paper.csv\n"
                "  harmonic sweep --variants iso10068-z,my-model.toml --fmin 5 --fmax 500 --points 200\n"
-               "  harmonic sweep --fmin 10 --fmax 100 --points 91 --linear --out linear.nc",
+               "  harmonic sweep --fmin 10 --fmax 100 --points 91 --linear --out linear.nc\n"
+               "  harmonic sweep --variants iso10068-z --tool-mass 0 --acceleration 10   # prescribed handle motion",
         formatter_class=_FORMAT)
-    _add_model_options(p)
-    p.add_argument("--fmin", type=_number("--fmin"), default=None, metavar="HZ",
-                   help="lowest frequency [Hz] (default: 1)")
-    p.add_argument("--fmax", type=_number("--fmax"), default=None, metavar="HZ",
-                   help="highest frequency [Hz] (default: 1000)")
-    p.add_argument("--points", type=_count, default=None, metavar="N",
-                   help="number of frequencies from fmin to fmax (default: 1000)")
-    spacing = p.add_mutually_exclusive_group()
-    spacing.add_argument("--log", dest="log", action="store_true", default=True,
-                         help="log-spaced frequencies (the default)")
-    spacing.add_argument("--linear", dest="log", action="store_false", help="evenly spaced frequencies")
-    p.add_argument("--frequencies", type=_number("--frequencies"), nargs="+", default=None, metavar="HZ",
-                   help="explicit frequencies [Hz] instead of --fmin/--fmax/--points, e.g. 16 30 60 90")
+    _add_model_options(p, acceleration=True)
+    add_frequency_options(p)
     p.add_argument("--out", default="sweep.nc", metavar="PATH",
                    help="output file; the suffix chooses the format: .nc (NetCDF, lossless) or .csv "
                         "(tidy table) (default: sweep.nc)")
@@ -172,15 +185,18 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", action="store_true", help="print JSON instead of tables")
 
     p = sub.add_parser(
-        "plot", help="PNG figures of a saved sweep (.nc): spectra per kind, total, shares",
+        "plot", help="PNG figures of a saved sweep or responses file (.nc)",
         description="Draw PNG figures from a sweep file written by 'harmonic sweep': the RMS power of each "
                     "kind per point and variant, the total power per variant and the share of each point vs "
-                    "frequency (log axes; the ISO 10068 validity range 10-500 Hz marked).",
+                    "frequency (log axes; the ISO 10068 validity range 10-500 Hz marked); or from a file of "
+                    "'harmonic responses': impedance and apparent mass (modulus, phase), absorbed power per "
+                    "body segment.",
         epilog="examples:\n"
                "  harmonic plot sweep.nc                    # figures in sweep-figures/\n"
+               "  harmonic plot responses.nc                # impedance.png, apparent-mass.png, absorbed-segments.png\n"
                "  harmonic plot sweep.nc --out figs/",
         formatter_class=_FORMAT)
-    p.add_argument("file", metavar="FILE.nc", help="a sweep written by 'harmonic sweep'")
+    p.add_argument("file", metavar="FILE.nc", help="a file written by 'harmonic sweep' or 'harmonic responses'")
     p.add_argument("--out", default=None, metavar="DIR",
                    help="directory for the PNG files (default: <FILE>-figures next to FILE)")
 
@@ -246,10 +262,13 @@ def _cmd_sweep(args) -> int:
 
     target = io.check_target(args.out)
     f, how = _frequency_grid(args)
-    ds = sweep(args.variants, f, force=args.force, tool_mass=args.tool_mass, window=args.window)
+    ds = sweep(args.variants, f, force=args.force, tool_mass=args.tool_mass, window=args.window,
+               acceleration=args.acceleration)
     io.write(ds, target)
+    exc = f"F0 = {ds.attrs['force_amplitude']:g} N" if args.acceleration is None else \
+        f"prescribed acceleration {args.acceleration:g} m/s^2"
     print(f"swept {ds.sizes['variant']} variants x {f.size} frequencies ({how}), {_measure(ds)}, "
-          f"F0 = {args.force:g} N, tool mass {args.tool_mass:g} kg")
+          f"{exc}, tool mass {args.tool_mass:g} kg")
     width = max(8, *(len(str(v)) for v in ds.variant.values))
     freq = ds.frequency.values
     print(f"{'variant':<{width}}  {'peak total RMS power [W]':>24}  {'at [Hz]':>8}")
@@ -365,9 +384,11 @@ def _cmd_plot(args) -> int:
 
     from . import io
     from .plot import check_sweep, figures_of_sweep
+    from .responseplot import check_responses, figures_of_responses, is_responses
 
     ds = io.read(args.file)
-    check_sweep(ds, name=f"file {args.file!r}")
+    figures = figures_of_responses if is_responses(ds) else figures_of_sweep    # a 'harmonic responses' file
+    (check_responses if is_responses(ds) else check_sweep)(ds, name=f"file {args.file!r}")
     out = Path(args.out) if args.out else Path(args.file).with_name(Path(args.file).stem + "-figures")
     created = not out.exists()
     try:
@@ -375,7 +396,7 @@ def _cmd_plot(args) -> int:
     except OSError as e:
         raise HarmonicError(f"--out: cannot create directory {str(out)!r}: {e.strerror or e}") from None
     try:
-        paths = figures_of_sweep(ds, out)
+        paths = figures(ds, out)
     except BaseException:
         if created:
             try:

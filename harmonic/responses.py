@@ -52,6 +52,7 @@ module only lays them out.
 from __future__ import annotations
 
 from collections.abc import Iterable
+from pathlib import Path
 
 import numpy as np
 import xarray as xr
@@ -64,7 +65,7 @@ from .quantities import (EXCHANGES, ROW_TERMS, absorbed_power, apparent_mass, el
                          unit_response)
 from .sweep import PAPER_FREQUENCIES, _check_scalar, check_frequency, model_arrays, resolve_variants
 
-__all__ = ["responses", "balance", "excitation", "at_acceleration", "DEFAULT_FORCE"]
+__all__ = ["responses", "balance", "excitation", "at_acceleration", "write_responses", "CSV_COLUMNS", "DEFAULT_FORCE"]
 
 #: The force amplitude when neither ``force`` nor ``acceleration`` is given [N] (the paper's).
 DEFAULT_FORCE = 200.0
@@ -373,3 +374,84 @@ def balance(ds: xr.Dataset) -> xr.Dataset:
     })
     out.attrs = {k: v for k, v in ds.attrs.items() if k != "title"}
     return out
+
+
+#: Columns of the tidy CSV of :func:`write_responses`.
+CSV_COLUMNS = ("variant", "frequency_Hz", "quantity", "index", "name", "value", "units")
+
+
+def _csv_rows(ds: xr.Dataset):
+    """Tidy rows (see :func:`write_responses`); the padding (NaN) is left out."""
+    deg = lambda z: np.degrees(np.angle(z))  # noqa: E731
+    scalar = [("force_amplitude", ds.force_amplitude.values, "N"), ("input_power", ds.input_power.values, "W"),
+              ("impedance_modulus", np.abs(ds.impedance.values), "N s/m"),
+              ("impedance_phase", deg(ds.impedance.values), "deg"),
+              ("apparent_mass_modulus", np.abs(ds.apparent_mass.values), "kg"),
+              ("apparent_mass_phase", deg(ds.apparent_mass.values), "deg")]
+    per_point = [("velocity_modulus", np.abs(ds.velocity.values), "m/s"),
+                 ("acceleration_modulus", np.abs(ds.acceleration.values), "m/s^2"),
+                 ("transmissibility_modulus", np.abs(ds.transmissibility.values), "1"),
+                 ("transmissibility_phase", deg(ds.transmissibility.values), "deg")]
+    absorbed = ds.absorbed.values
+    seg = ds.absorbed_segment.values
+    for i, variant in enumerate(map(str, ds.variant.values)):
+        pids, eids = ds.point_id.values[i], ds.element_id.values[i]
+        for j, f in enumerate(ds.frequency.values):
+            where = (variant, repr(float(f)))
+            for name, values, units in scalar:
+                yield (*where, name, "", "", repr(float(values[i, j])), units)
+            for name, values, units in per_point:
+                for p, pid in enumerate(pids):
+                    if pid:
+                        yield (*where, name, p + 1, pid, repr(float(values[i, j, p])), units)
+            for e, eid in enumerate(eids):
+                if eid:
+                    yield (*where, "absorbed", e + 1, eid, repr(float(absorbed[i, j, e])), "W")
+            for s, name in enumerate(map(str, ds.segment.values)):
+                if not np.isnan(seg[i, j, s]):
+                    yield (*where, "absorbed_segment", "", name, repr(float(seg[i, j, s])), "W")
+
+
+def write_responses(ds: xr.Dataset, path) -> Path:
+    """Write a :func:`responses` Dataset to ``.nc`` (everything, :func:`harmonic.io.write`) or ``.csv``, atomically.
+
+    The CSV is tidy long form, columns :data:`CSV_COLUMNS`: one row per variant,
+    frequency and quantity, ``quantity`` one of ``force_amplitude`` [N],
+    ``input_power`` [W], ``impedance_modulus`` [N s/m], ``impedance_phase`` [deg],
+    ``apparent_mass_modulus`` [kg], ``apparent_mass_phase`` [deg] (``index`` and
+    ``name`` empty); ``velocity_modulus`` [m/s], ``acceleration_modulus``
+    [m/s^2], ``transmissibility_modulus`` [1], ``transmissibility_phase`` [deg]
+    per point (``index`` the point number, ``name`` its id); ``absorbed`` [W] per
+    element (``index``, ``name`` = ``element_id``); ``absorbed_segment`` [W] per
+    segment (``name``). The row energy terms and the complex amplitudes are in the
+    ``.nc`` only. On any error no file is left behind.
+
+    Examples
+    --------
+    >>> import os, tempfile
+    >>> path = write_responses(responses("iso10068-z", [16.0]), os.path.join(tempfile.mkdtemp(), "r.csv"))
+    >>> print(open(path).read().splitlines()[4])
+    iso10068-z,16.0,impedance_phase,,,74.24659213124474,deg
+    """
+    import csv
+    import os
+    import tempfile
+
+    from . import io
+
+    path = io.check_target(path)
+    if path.suffix.lower() == ".nc":
+        return io.write(ds, path)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent if str(path.parent) else ".")
+    try:
+        with os.fdopen(fd, "w", newline="", encoding="utf-8") as handle:
+            writer = csv.writer(handle, lineterminator="\n")
+            writer.writerow(CSV_COLUMNS)
+            writer.writerows(_csv_rows(ds))
+        return io.publish(tmp, Path(path))
+    except BaseException:
+        try:
+            os.unlink(tmp)
+        except OSError:
+            pass
+        raise

@@ -83,7 +83,10 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--seed", type=int, help="seed of the draws (default: fresh, recorded in the file)")
     s.add_argument("--distribution", default="lognormal", help="lognormal (default), normal or uniform")
     s.add_argument("--window", type=float, metavar="T", help="RMS over [0, T] s from rest (default: steady state)")
-    s.add_argument("--force", type=float, default=200.0, help="force amplitude F0 [N] (default 200)")
+    x = s.add_mutually_exclusive_group()
+    x.add_argument("--force", type=float, default=200.0, help="force amplitude F0 [N] (default 200)")
+    x.add_argument("--acceleration", type=float, metavar="A",
+                   help="prescribed peak drive-point acceleration amplitude [m/s^2] instead of --force")
     s.add_argument("--tool-mass", type=float, default=6.0, help="tool mass [kg] (default 6)")
     d = p.add_argument_group("dask (optional extra: pip install \"harmonic[dask]\")")
     d.add_argument("--workers", type=int, metavar="N", help="run on a local dask cluster of N worker processes")
@@ -292,6 +295,14 @@ def _check(args):
     if args.workers is not None and args.workers < 1:
         raise HarmonicError(f"--workers must be >= 1, got {args.workers}")
     _check_scalar(args.force, "force", allow_zero=False)
+    if args.acceleration is not None:
+        from .responses import excitation
+
+        excitation(None, args.acceleration)
+        if args.monte_carlo is not None:
+            raise HarmonicError("--acceleration is not available with --monte-carlo")
+        if any(parse_vary(text)[0] == "force" for text in args.vary):
+            raise HarmonicError("vary: 'force' cannot be varied with a prescribed acceleration")
     tool_mass = _check_scalar(args.tool_mass, "tool_mass", allow_zero=True)
     if args.window is not None:
         _check_scalar(args.window, "window", allow_zero=False)
@@ -348,7 +359,8 @@ def _run(args, f, vary, chunks, progress):
                           tool_mass=args.tool_mass, chunks=chunks, progress=progress)
     from .study import study
 
-    return study(args.variants, f, vary=vary, window=args.window, force=args.force,
+    return study(args.variants, f, vary=vary, window=args.window,
+                 force=args.force if args.acceleration is None else None, acceleration=args.acceleration,
                  tool_mass=args.tool_mass, chunks=chunks, progress=progress)
 
 

@@ -1,0 +1,127 @@
+"""``harmonic responses``: biodynamic responses and absorbed power over frequency, to a file.
+
+:func:`main` parses the arguments (the frequency options of ``harmonic sweep``,
+``--force`` or ``--acceleration``, ``--tool-mass``, ``--out``), runs
+:func:`harmonic.responses.responses`, writes ``.nc`` (everything, complex values
+encoded as :mod:`harmonic.io` does) or ``.csv`` (tidy,
+:func:`harmonic.responses.write_responses`) and prints a short summary. Errors are
+one line ``harmonic: error: ...`` on stderr with exit status 2, and nothing is
+written.
+
+Examples
+--------
+>>> main(["--acceleration", "0", "--out", "x.nc"])
+2
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from .errors import HarmonicError
+
+__all__ = ["main", "build_parser", "add_excitation_options", "run"]
+
+_EPILOG = """\
+examples:
+  harmonic responses                                   # the paper's five systems, 1-1000 Hz, writes responses.nc
+  harmonic responses --variants iso10068-z --tool-mass 0 --acceleration 10 --fmin 10 --fmax 500
+  harmonic responses --frequencies 16 30 60 90 --out paper.csv
+  harmonic plot responses.nc                           # impedance, apparent mass, absorbed power per segment
+
+quantities (see harmonic.responses): driving-point impedance F/V [N s/m] and apparent mass F/A [kg]
+(complex), velocity, acceleration and transmissibility of every point, input power and the power absorbed
+in every element's damper and body segment [W] (time means), every row's energy terms (.nc only).
+"""
+
+
+def add_excitation_options(p) -> None:
+    """``--force N`` or ``--acceleration A`` (mutually exclusive; argparse rejects both in one line)."""
+    from .cli import _number
+
+    g = p.add_mutually_exclusive_group()
+    g.add_argument("--force", type=_number("--force"), default=None, metavar="N",
+                   help="amplitude F0 of the sine force on the drive point [N] (default: 200, the paper's)")
+    g.add_argument("--acceleration", type=_number("--acceleration"), default=None, metavar="A",
+                   help="prescribed peak acceleration amplitude of the drive point [m/s^2] instead of a force: "
+                        "the force amplitude at each frequency is A / |w^2 H_drive|")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The parser of ``harmonic responses``.
+
+    Examples
+    --------
+    >>> a = build_parser().parse_args(["--acceleration", "9.81", "--frequencies", "16"])
+    >>> a.acceleration, a.force, a.frequencies, a.out
+    (9.81, None, [16.0], 'responses.nc')
+    """
+    from .cli import _FORMAT, _Parser, _number, add_frequency_options
+
+    p = _Parser(prog="harmonic responses", formatter_class=_FORMAT, epilog=_EPILOG,
+                description="Biodynamic responses of the models over frequency, steady state: driving-point "
+                            "impedance and apparent mass, transmissibility, input power and the power absorbed "
+                            "in every element and body segment, and every row of the energy equation. Without "
+                            "options: the paper's five systems, 200 N, tool mass 6 kg, 1000 log-spaced "
+                            "frequencies from 1 to 1000 Hz, written to responses.nc.")
+    p.add_argument("--variants", default="all", metavar="LIST",
+                   help="'all' (the paper's study: iso10068-z, dong2007-v1..v4) or a comma list of catalog "
+                        "names and .toml model files (default: all)")
+    add_excitation_options(p)
+    p.add_argument("--tool-mass", type=_number("--tool-mass", allow_zero=True), default=6.0, metavar="KG",
+                   help="tool mass on the drive point [kg] (default: 6, the paper's; 0: the ISO 10068 set-up)")
+    add_frequency_options(p)
+    p.add_argument("--out", default="responses.nc", metavar="PATH",
+                   help="output file: .nc (NetCDF, everything) or .csv (tidy table) (default: responses.nc)")
+    return p
+
+
+def run(args) -> int:
+    """Run a parsed ``harmonic responses`` command (see :func:`main`)."""
+    import numpy as np
+
+    from . import io
+    from .cli import _frequency_grid
+    from .responses import responses, write_responses
+
+    target = io.check_target(args.out)
+    f, how = _frequency_grid(args)
+    ds = responses(args.variants, f, force=args.force, acceleration=args.acceleration, tool_mass=args.tool_mass)
+    write_responses(ds, target)
+    exc = (f"acceleration {args.acceleration:g} m/s^2" if args.acceleration is not None
+           else f"F0 = {ds.attrs['force_amplitude']:g} N")
+    print(f"responses of {ds.sizes['variant']} variants x {f.size} frequencies ({how}), steady state, {exc}, "
+          f"tool mass {args.tool_mass:g} kg")
+    width = max(8, *(len(str(v)) for v in ds.variant.values))
+    print(f"{'variant':<{width}}  {'peak input power [W]':>20}  {'at [Hz]':>8}  "
+          "absorbed over the sweep: shoulder-arm / elbow-forearm-wrist / hand-tool [%]")
+    freq = ds.frequency.values
+    for v in ds.variant.values:
+        p = ds.input_power.sel(variant=v).values
+        i = int(np.nanargmax(p))
+        seg = ds.absorbed_segment.sel(variant=v).sum("frequency", min_count=1).values
+        share = " / ".join("-" if np.isnan(x) else f"{100 * x / np.nansum(seg):.1f}" for x in seg)
+        print(f"{str(v):<{width}}  {p[i]:>20.4g}  {freq[i]:>8.4g}  {share}")
+    print(f"wrote {target}")
+    return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run ``harmonic responses`` on ``argv``; return the exit status (2 on a user mistake, one line on stderr)."""
+    return _guard(lambda: run(build_parser().parse_args(argv)))
+
+
+def _guard(call) -> int:
+    """Run ``call()``, turning a HarmonicError into one line on stderr and exit status 2, SystemExit into its code."""
+    try:
+        return call()
+    except HarmonicError as e:
+        print(f"harmonic: error: {str(e).splitlines()[0] if str(e) else type(e).__name__}", file=sys.stderr)
+        return 2
+    except SystemExit as e:
+        return e.code if isinstance(e.code, int) else 0 if e.code is None else 2
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())
