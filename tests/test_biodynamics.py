@@ -306,3 +306,17 @@ def test_every_variable_has_long_name_and_units():
     b = balance(ds)
     for name, var in b.data_vars.items():
         assert var.attrs.get("long_name") and var.attrs.get("units"), name
+
+
+# ----------------------------------------------------------------------------- the time-domain cross-check
+def test_time_domain_flows_agree_with_the_closed_forms():
+    """validation.simulate's own input and absorbed powers (late window) and its energy balance from rest."""
+    from validation.biodynamics import QUICK, TOLERANCE, flows_crosscheck
+
+    r = flows_crosscheck(QUICK)
+    assert r.attrs["cases"] >= 5
+    assert any(str(v).startswith("random") for v in r.variant.values)
+    assert any(str(v).startswith(("iso", "dong")) for v in r.variant.values)
+    for name in ("input_power", "absorbed", "energy_balance"):
+        assert float(abs(r[name]).max()) <= TOLERANCE, name
+    assert r.absorbed.notnull().sum() >= 15                       # every element of every case compared

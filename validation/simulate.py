@@ -18,6 +18,14 @@ point j (eq. 4.2-4.7, DESIGN section 2) use the diagonal coefficients:
 
 and the paper reports ``RMS_[a,b] p = sqrt( (1/(b-a)) int_a^b p(t)^2 dt )``.
 
+With ``flows=True`` the simulation also integrates the true power flows
+(DESIGN section 7) from its own time series: the input power ``F(t) z'_d(t)`` and
+the power dissipated in each element's damper, ``c_e (z'_a - z'_b)^2`` (b the
+ground: ``z'_b = 0``), whose time means over the late window (whole periods after
+settling) are the steady values, and whose means over ``[0, T]`` satisfy the energy
+balance from rest, ``T (mean input - sum mean absorbed) = E(T)``, the kinetic plus
+elastic energy ``z'^T M z' / 2 + z^T K z / 2`` stored at ``T``.
+
 Scaled state and quadrature states
 ----------------------------------
 Each point is scaled by its own amplitude ``s_j`` (the modulus of the
@@ -35,6 +43,11 @@ solver integrates the squares at its own tolerance, as Simulink's integrator
 blocks do; ``RMS_[0,T] p = P sqrt(q(T) / T)``. Whole batches of cases (variants x
 frequencies, each an independent linear system) are carried in one state vector;
 the operator ``D`` is block-diagonal (sparse).
+
+The flows get quadrature states of their own (no squares: the means are wanted):
+``r_e' = (G u)_e^2`` with ``G = B diag(s) / max_j |B_ej| s_j`` (B the incidence
+matrix), physical ``c_e w^2 max_j(|B_ej| s_j)^2 r_e``, and ``r_in' = sin(w t) u_d``,
+physical ``F0 w s_d r_in``; mean over a window = physical / its length.
 
 Quadrature error: the q equations have no feedback, so their error is the sum of
 the local errors of the steps (each within ``atol + rtol |q|``) plus the effect of
@@ -221,8 +234,27 @@ def _late_start(case: _Case, duration: float, late_start: float | None) -> float
 
 # ----------------------------------------------------------------------------- the batched system
 @dataclass(frozen=True)
+class _Flows:
+    """The power-flow quadratures of a batch (module docstring): E elements and one input per case."""
+
+    G: object               # (E, N): normalised relative velocity of each element's ends, G u
+    Pabs: np.ndarray        # (E,) scale c_e w^2 max(|B| s)^2 [W]
+    drive: np.ndarray       # (cases,) batch index of each case's drive point
+    w: np.ndarray           # (cases,) angular frequency [rad/s]
+    Pin: np.ndarray         # (cases,) scale F0 w s_d [W]
+    elements: np.ndarray    # (cases + 1,) first element of each case
+
+    @property
+    def R(self) -> int:
+        return int(self.elements[-1]) + self.w.size
+
+
+@dataclass(frozen=True)
 class _Batch:
-    """Several cases in one ODE state ``y = [x (N), u (N), q_I (N), q_L (N), q_E (N)]``, N points in all."""
+    """Several cases in one ODE state ``y = [x (N), u (N), q_I (N), q_L (N), q_E (N), r (R)]``, N points in all.
+
+    ``r``: the power-flow quadratures (:class:`_Flows`), R = 0 without ``flows``.
+    """
 
     cases: tuple[_Case, ...]
     offsets: np.ndarray     # (cases + 1,) first point of each case
@@ -231,13 +263,14 @@ class _Batch:
     D: object               # (N, 2N), dense or scipy.sparse CSR: u' = g sin(w t) - D [x; u]
     P: np.ndarray           # (3, N) power scales m w^3 s^2, C_jj w^2 s^2, K_jj w s^2 [W]
     s: np.ndarray           # (N,) amplitude scale [m]
+    flows: _Flows | None = None
 
     @property
     def N(self) -> int:
         return int(self.offsets[-1])
 
     def rhs(self, t: float, y: np.ndarray) -> np.ndarray:
-        """``y'`` (5N,) of the scaled equations of motion and the quadrature states."""
+        """``y'`` (5N + R,) of the scaled equations of motion and the quadrature states."""
         N = self.N
         x, u = y[:N], y[N:2 * N]
         out = np.empty_like(y)
@@ -245,12 +278,16 @@ class _Batch:
         np.multiply(self.g, np.sin(self.w * t), out=du)
         du -= self.D @ y[:2 * N]
         np.multiply(self.w, u, out=out[:N])
-        p = out[2 * N:].reshape(3, N)
+        p = out[2 * N:5 * N].reshape(3, N)
         np.multiply(du, u, out=p[0])
         p[0] /= self.w
         np.multiply(u, u, out=p[1])
         np.multiply(x, u, out=p[2])
         np.square(p, out=p)
+        if self.flows is not None:
+            fl, E = self.flows, int(self.flows.elements[-1])
+            out[5 * N:5 * N + E] = np.square(fl.G @ u)
+            np.multiply(np.sin(fl.w * t), u[fl.drive], out=out[5 * N + E:])
         return out
 
     def powers(self, t: np.ndarray, y: np.ndarray) -> dict[str, np.ndarray]:
@@ -261,15 +298,52 @@ class _Batch:
         return {"inertia": self.P[0] * du * u / self.w, "loss": self.P[1] * u * u,
                 "elasticity": self.P[2] * x * u, "displacement": self.s * x}
 
+    @property
+    def R(self) -> int:
+        """Number of power-flow quadrature states."""
+        return 0 if self.flows is None else self.flows.R
+
+    def late_of_states(self, late: np.ndarray) -> np.ndarray:
+        """The late-window start of the case of every quadrature state (3N + R,), from ``late`` (cases,)."""
+        per_point = np.repeat(late, np.diff(self.offsets))
+        out = [np.tile(per_point, 3)]
+        if self.flows is not None:
+            out += [np.repeat(late, np.diff(self.flows.elements)), late]
+        return np.concatenate(out)
+
     def atol(self, settings: Settings) -> np.ndarray:
-        """Absolute tolerances (5N,): ``atol`` on the scaled state, ``atol / w`` on the quadratures."""
+        """Absolute tolerances (5N + R,): ``atol`` on the scaled state, ``atol / w`` on the quadratures."""
         N = self.N
-        out = np.full(5 * N, settings.atol)
-        out[2 * N:] = np.tile(settings.atol / self.w, 3)
+        out = np.full(5 * N + self.R, settings.atol)
+        out[2 * N:5 * N] = np.tile(settings.atol / self.w, 3)
+        if self.flows is not None:
+            fl = self.flows
+            out[5 * N:] = settings.atol / np.concatenate([np.repeat(fl.w, np.diff(fl.elements)), fl.w])
         return out
 
 
-def _batch(cases: Sequence[_Case]) -> _Batch:
+def _flows(cases: Sequence[_Case], offsets: np.ndarray, s: np.ndarray):
+    """The :class:`_Flows` of a batch: G (E, N) from each case's incidence matrix and amplitude scales."""
+    from scipy import sparse
+
+    blocks, Pabs, drive, Pin = [], [], [], []
+    for c, lo in zip(cases, offsets[:-1]):
+        B = np.abs(c.model.incidence()) * c.s                       # |B_ej| s_j  (e, n)
+        norm = B.max(axis=1)
+        blocks.append(c.model.incidence() * c.s / norm[:, None])
+        Pabs.append(c.model.dampings * (c.omega * norm) ** 2)
+        d = c.model.drive_index
+        drive.append(lo + d)
+        Pin.append(c.F[d] * c.omega * c.s[d])
+    elements = np.concatenate([[0], np.cumsum([b.shape[0] for b in blocks])])
+    G = sparse.block_diag(blocks, format="csr")
+    if G.shape[1] <= DENSE:
+        G = G.toarray()
+    return _Flows(G, np.concatenate(Pabs), np.array(drive), np.array([c.omega for c in cases]), np.array(Pin),
+                  elements)
+
+
+def _batch(cases: Sequence[_Case], flows: bool = False) -> _Batch:
     from scipy import sparse
 
     offsets = np.concatenate([[0], np.cumsum([c.m.size for c in cases])])
@@ -287,7 +361,7 @@ def _batch(cases: Sequence[_Case]) -> _Batch:
     if D.shape[0] <= DENSE:
         D = D.toarray()
     P = np.stack([m * w**3 * s**2, Cd * w**2 * s**2, Kd * w * s**2])
-    return _Batch(tuple(cases), offsets, w, F * scale, D, P, s)
+    return _Batch(tuple(cases), offsets, w, F * scale, D, P, s, _flows(cases, offsets, s) if flows else None)
 
 
 @dataclass
@@ -296,6 +370,9 @@ class _Run:
 
     q_full: np.ndarray       # (3, N) quadratures over [0, T]
     q_late: np.ndarray       # (3, N) quadratures over the late window of each point's case
+    r_full: np.ndarray       # (R,) flow quadratures over [0, T]
+    r_late: np.ndarray       # (R,) flow quadratures over the late window
+    y_end: np.ndarray        # (2N,) scaled state [x; u] at T
     steps: int
     nfev: int
     seconds: float
@@ -313,16 +390,16 @@ def _integrate(batch: _Batch, settings: Settings, duration: float, late: np.ndar
     import scipy.integrate as si
 
     solver_class = getattr(si, settings.method)
-    N = batch.N
-    y = np.zeros(5 * N)
+    N, R = batch.N, batch.R
+    y = np.zeros(5 * N + R)
     atol = batch.atol(settings)
     options = {"rtol": settings.rtol, "atol": atol, "max_step": settings.max_step}
     if settings.method == "LSODA" and settings.min_step > 0:
         options["min_step"] = settings.min_step
-    late_points = np.repeat(late, np.diff(batch.offsets))
+    late_states = batch.late_of_states(late)
     nodes = sorted({0.0, duration, *(float(t) for t in late)})
-    q_before = np.zeros((3, N))
-    samples = None if times is None else np.zeros((times.size, 5 * N))   # samples at t = 0 stay the rest state
+    q_before = np.zeros(3 * N + R)
+    samples = None if times is None else np.zeros((times.size, 5 * N + R))   # samples at t = 0 stay the rest state
     steps = nfev = 0
     shown = 0.0
     start = time.perf_counter()
@@ -343,18 +420,20 @@ def _integrate(batch: _Batch, settings: Settings, duration: float, late: np.ndar
                 shown = solver.t
         nfev += solver.nfev
         y = solver.y.copy()
-        here = np.isclose(late_points, b, rtol=0, atol=1e-12) & (b < duration)
-        q = y[2 * N:].reshape(3, N)
-        q_before[:, here] = q[:, here]
-        q[:, here] = 0.0
+        here = np.isclose(late_states, b, rtol=0, atol=1e-12) & (b < duration)
+        q = y[2 * N:]
+        q_before[here] = q[here]
+        q[here] = 0.0
     if bar is not None:                                  # land exactly on the batch's end (no float drift)
         bar.n = round(bar.n + duration - shown, 6)
         bar.refresh()
     if times is not None:
-        after = times[:, None] > late_points[None, :]                       # (S, N)
-        samples[:, 2 * N:] += np.where(after[:, None, :], q_before[None], 0.0).reshape(times.size, 3 * N)
-    q_late = y[2 * N:].reshape(3, N)
-    return _Run(q_before + q_late, q_late, steps, nfev, time.perf_counter() - start, samples)
+        after = times[:, None] > late_states[None, :]                       # (S, 3N + R)
+        samples[:, 2 * N:] += np.where(after, q_before[None], 0.0)
+    late_q = y[2 * N:]
+    full = q_before + late_q
+    return _Run(full[:3 * N].reshape(3, N), late_q[:3 * N].reshape(3, N), full[3 * N:], late_q[3 * N:],
+                y[:2 * N].copy(), steps, nfev, time.perf_counter() - start, samples)
 
 
 def default_times(duration: float, fmax: float) -> np.ndarray:
@@ -374,13 +453,35 @@ def default_times(duration: float, fmax: float) -> np.ndarray:
                                      np.linspace(0.0, duration, 1001)]))
 
 
+def _flow_means(batch: _Batch, run: _Run, duration: float, late: np.ndarray, group: Sequence[int], F: int,
+                out: dict) -> None:
+    """Fill ``out`` (the flow arrays of :func:`simulate`) from one batch's flow quadratures and end state."""
+    fl = batch.flows
+    E = int(fl.elements[-1])
+    absorbed_full, absorbed_late = run.r_full[:E] * fl.Pabs, run.r_late[:E] * fl.Pabs        # [J]
+    input_full, input_late = run.r_full[E:] * fl.Pin, run.r_late[E:] * fl.Pin
+    N = batch.N
+    z, v = batch.s * run.y_end[:N], batch.w * batch.s * run.y_end[N:]
+    for pos, i in enumerate(group):
+        vi, fi = divmod(i, F)
+        c = batch.cases[pos]
+        es = slice(fl.elements[pos], fl.elements[pos + 1])
+        ps = slice(batch.offsets[pos], batch.offsets[pos + 1])
+        window = duration - late[pos]
+        out["absorbed_mean"][vi, fi, :es.stop - es.start] = absorbed_full[es] / duration
+        out["absorbed_late"][vi, fi, :es.stop - es.start] = absorbed_late[es] / window
+        out["input_power_mean"][vi, fi] = input_full[pos] / duration
+        out["input_power_late"][vi, fi] = input_late[pos] / window
+        out["stored_energy"][vi, fi] = 0.5 * (c.m @ v[ps] ** 2 + z[ps] @ c.K @ z[ps])
+
+
 # ----------------------------------------------------------------------------- the public function
 _LONG = {"inertia": "RMS power of inertia", "loss": "RMS power of loss", "elasticity": "RMS power of elasticity"}
 
 
 def simulate(variant, frequency: Iterable[float] | float, duration: float, *, force: float = 200.0,
              tool_mass: float = 6.0, settings: str | Settings = "tight", series: bool | Iterable[float] = False,
-             late_start: float | None = None, progress: bool = False) -> xr.Dataset:
+             late_start: float | None = None, progress: bool = False, flows: bool = False) -> xr.Dataset:
     """Integrate the equations of motion from rest and take the RMS powers from the time series.
 
     Parameters
@@ -406,6 +507,9 @@ def simulate(variant, frequency: Iterable[float] | float, duration: float, *, fo
         module docstring).
     progress : bool, keyword-only
         Show a tqdm progress bar (on stderr) in simulated seconds.
+    flows : bool, keyword-only
+        Also integrate the input power and the power absorbed in every element's
+        damper (see the module docstring).
 
     Returns
     -------
@@ -423,7 +527,13 @@ def simulate(variant, frequency: Iterable[float] | float, duration: float, *, fo
           time divided by its cases;
         - with ``series``: ``displacement_t`` [m], ``inertia_t`` ... [W]
           (variant, frequency, point, time), the instantaneous values, and
-          ``inertia_rms_t`` ... [W], the running RMS over ``[0, t]``.
+          ``inertia_rms_t`` ... [W], the running RMS over ``[0, t]``;
+        - with ``flows`` (dim ``element``, 1-based, coord ``element_id``):
+          ``input_power_late``, ``input_power_mean`` (variant, frequency) [W], the
+          time mean of ``F z'_d`` over the late window and over ``[0, T]``;
+          ``absorbed_late``, ``absorbed_mean`` (variant, frequency, element) [W],
+          the same for each element's damper; ``stored_energy`` (variant, frequency)
+          [J], ``z'^T M z' / 2 + z^T K z / 2`` at ``T``.
 
         Attrs: ``force_amplitude``, ``tool_mass``, ``measure`` (``"window"``),
         ``window`` [s], ``settings`` and the solver settings, ``batches``,
@@ -441,6 +551,13 @@ def simulate(variant, frequency: Iterable[float] | float, duration: float, *, fo
     0.030566
     >>> float(ds.late_start.squeeze())
     3.0
+
+    The power flows (``flows=True``): the damper's mean power over the late window
+    is ``c w^2 |Z|^2 / 2`` and equals the mean input power:
+
+    >>> ds = simulate(osc, 10.0, 5.0, force=1.0, tool_mass=0.0, flows=True)
+    >>> round(float(ds.absorbed_late.squeeze()), 6), round(float(ds.input_power_late.squeeze()), 6)
+    (0.024957, 0.024957)
     """
     settings = resolve_settings(settings)
     f = check_frequency(frequency)
@@ -473,6 +590,9 @@ def simulate(variant, frequency: Iterable[float] | float, duration: float, *, fo
     rms = {k: np.full((V, F, nmax), np.nan) for k in KINDS}
     rms_late = {k: np.full((V, F, nmax), np.nan) for k in KINDS}
     info = {k: np.zeros((V, F)) for k in ("steps", "nfev", "wall_time")}
+    emax = max(len(m.elements) for m in models)
+    flow = {k: np.full((V, F), np.nan) for k in ("input_power_late", "input_power_mean", "stored_energy")}
+    flow |= {k: np.full((V, F, emax), np.nan) for k in ("absorbed_late", "absorbed_mean")}
     ts = None
     if times is not None:
         ts = {k: np.full((V, F, nmax, times.size), np.nan) for k in (*KINDS, "displacement")}
@@ -480,8 +600,10 @@ def simulate(variant, frequency: Iterable[float] | float, duration: float, *, fo
     total_time = 0.0
     try:
         for group in groups:
-            batch = _batch([cases[i] for i in group])
+            batch = _batch([cases[i] for i in group], flows)
             run = _integrate(batch, settings, duration, late[group], times, bar)
+            if flows:
+                _flow_means(batch, run, duration, late[group], group, F, flow)
             total_time += run.seconds
             sq_end = run.q_full * batch.P ** 2 / duration                 # mean squares over [0, T] (3, N)
             window_late = np.repeat(duration - late[group], np.diff(batch.offsets))
@@ -489,7 +611,7 @@ def simulate(variant, frequency: Iterable[float] | float, duration: float, *, fo
             if times is not None:
                 inst = batch.powers(times, run.samples)
                 with np.errstate(invalid="ignore", divide="ignore"):
-                    running = np.sqrt(run.samples[:, 2 * batch.N:].reshape(times.size, 3, batch.N)
+                    running = np.sqrt(run.samples[:, 2 * batch.N:5 * batch.N].reshape(times.size, 3, batch.N)
                                       * batch.P ** 2 / times[:, None, None])
                 running[times == 0] = 0.0
             for pos, i in enumerate(group):
@@ -542,6 +664,21 @@ def simulate(variant, frequency: Iterable[float] | float, duration: float, *, fo
         "wall_time": (pair, info["wall_time"], {"long_name": "Wall time per case (batch time / cases)",
                                                 "units": "s"}),
     }
+    if flows:
+        data |= {
+            "input_power_late": (pair, flow["input_power_late"], {
+                "long_name": "Input power F dz_drive/dt, time mean over the late window (numeric)", "units": "W"}),
+            "input_power_mean": (pair, flow["input_power_mean"], {
+                "long_name": f"Input power F dz_drive/dt, time mean {window_note} (numeric)", "units": "W"}),
+            "absorbed_late": (("variant", "frequency", "element"), flow["absorbed_late"], {
+                "long_name": "Power absorbed in the element's damper, time mean over the late window (numeric)",
+                "units": "W"}),
+            "absorbed_mean": (("variant", "frequency", "element"), flow["absorbed_mean"], {
+                "long_name": f"Power absorbed in the element's damper, time mean {window_note} (numeric)",
+                "units": "W"}),
+            "stored_energy": (pair, flow["stored_energy"], {
+                "long_name": "Kinetic plus elastic energy at the end of the run (numeric)", "units": "J"}),
+        }
     coords = {
         "variant": ("variant", [m.id or m.name for m in models], {"long_name": "Model variant"}),
         "frequency": ("frequency", f, {"long_name": "Excitation frequency", "units": "Hz"}),
@@ -556,6 +693,12 @@ def simulate(variant, frequency: Iterable[float] | float, duration: float, *, fo
         "model_name": ("variant", [m.name for m in models], {"long_name": "Model"}),
         "drive_point": ("variant", [m.drive_index + 1 for m in models], {"long_name": "Drive point (1-based)"}),
     }
+    if flows:
+        coords["element"] = ("element", np.arange(1, emax + 1), {"long_name": "Element (1-based, model-file order)"})
+        coords["element_id"] = (("variant", "element"),
+                                np.array([[*(e.name for e in m.elements), *[""] * (emax - len(m.elements))]
+                                          for m in models], dtype=str).reshape(V, emax),
+                                {"long_name": "Element name in the model file"})
     if times is not None:
         coords["time"] = ("time", times, {"long_name": "Time from rest", "units": "s"})
         tdims = (*dims, "time")
