@@ -320,3 +320,12 @@ def test_time_domain_flows_agree_with_the_closed_forms():
     for name in ("input_power", "absorbed", "energy_balance"):
         assert float(abs(r[name]).max()) <= TOLERANCE, name
     assert r.absorbed.notnull().sum() >= 15                       # every element of every case compared
+
+
+def test_committed_biodynamics_report_matches_the_code():
+    from pathlib import Path
+
+    from harmonic.biodynamicsreport import tables
+
+    text = (Path(__file__).resolve().parents[1] / "reports" / "biodynamics.md").read_text(encoding="utf-8")
+    assert tables() in text, "reports/biodynamics.md is stale: run python -m harmonic.biodynamicsreport"
