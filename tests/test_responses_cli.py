@@ -112,3 +112,11 @@ def test_plot_dispatches_a_responses_file(tmp_path, capsys):
     assert code == 0 and err == ""
     assert sorted(p.name for p in (tmp_path / "r-figures").iterdir()) == ["absorbed-segments.png",
                                                                            "apparent-mass.png", "impedance.png"]
+
+
+@pytest.mark.parametrize("command", ["responses", "impedance"])
+def test_help_has_examples_and_exits_0(capsys, command):
+    code, out, err = run(capsys, command, "--help")
+    assert code == 0 and err == "" and "examples:" in out and f"harmonic {command}" in out
+    code, out, _ = run(capsys, "--help")
+    assert command in out
