@@ -146,7 +146,7 @@ def tables() -> str:
     Examples
     --------
     >>> text = tables()
-    >>> "### Driving-point impedance" in text and "closest to ISO 10068 z" in text
+    >>> "### Driving-point impedance" in text and "closest to `iso10068-z`" in text
     True
     """
     r = compute()
