@@ -31,8 +31,8 @@ import tempfile
 from pathlib import Path
 
 import numpy as np
-import xarray as xr
 
+from ._xarray import xr     # xarray with its dask checks lazy: no dask import unless used
 from .errors import HarmonicError
 
 __all__ = ["write", "read", "open_sweep", "encode", "decode", "check_target", "publish", "SUFFIXES", "COMPLEX_DIM"]

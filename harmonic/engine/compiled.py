@@ -81,14 +81,27 @@ def _numba_importable() -> bool:
 
 
 def available() -> bool:
-    """True if the compiled kernel can be used (numba importable, not switched off).
+    """True if the compiled kernel can be used (numba installed, not switched off).
+
+    Checks that numba is installed without importing it (``importlib.util.find_spec``;
+    the import takes about 0.4 s). Once numba has been imported (the kernel's first
+    call, or :func:`use_compiled`), it is also true only if that import worked.
 
     Examples
     --------
     >>> isinstance(available(), bool)
     True
     """
-    return _engine() != "numpy" and _numba_importable()
+    if _engine() == "numpy":
+        return False
+    if _numba_importable.cache_info().currsize:     # the import was tried: its outcome
+        return _numba_importable()
+    import importlib.util
+
+    try:
+        return importlib.util.find_spec("numba") is not None
+    except (ImportError, ValueError):     # a broken or half-installed package
+        return False
 
 
 def use_compiled(frequencies: int) -> bool:
