@@ -26,7 +26,7 @@ import xarray as xr
 from .errors import HarmonicError
 
 __all__ = ["is_dask", "require_dask", "normalize_chunks", "apply_kernel", "dask_client", "local_cluster",
-           "WORKER_ENVIRON", "benchmark"]
+           "WORKER_ENVIRON"]
 
 #: Environment of local worker processes, set before they start. glibc serves
 #: allocations above ``MALLOC_MMAP_THRESHOLD_`` by fresh ``mmap`` pages, so with the
@@ -211,84 +211,3 @@ def local_cluster(workers: int, *, threads_per_worker: int = 1):
     with dask.config.set(env):
         return LocalCluster(n_workers=workers, threads_per_worker=threads_per_worker, processes=True,
                             dashboard_address=None)
-
-
-def benchmark(samples: int = 100_000, frequencies: int = 1000, *, workers: int = 2, chunk: int = 1000,
-              in_memory_samples: int = 10_000, variant: str = "dong2007-v2", seed: int = 1) -> dict[str, float]:
-    """Throughput of a Monte Carlo study, in points (sample x frequency) per second.
-
-    Runs :func:`harmonic.montecarlo.montecarlo` of ``variant`` (all body masses, k
-    and c log-normal, cv 0.15; steady state; ``frequencies`` log-spaced from 1 to
-    1000 Hz) and reduces the total power to its mean and standard deviation over
-    the samples (a small result, as a real study of 10^8 points would):
-
-    - ``kernel``: the study kernel on one in-memory block of ``chunk`` samples (one process,
-      best of 3 calls);
-    - ``in_memory``: one numpy call (no dask) over ``in_memory_samples`` samples;
-    - ``in_process``: the full ``samples`` chunk by chunk (``chunk`` samples each) on dask's
-      synchronous scheduler, in this process;
-    - ``cluster``: the same graph on :func:`local_cluster` (``workers`` processes, 1 thread
-      each, :data:`WORKER_ENVIRON`), cluster start-up excluded.
-
-    Returns the points/s of each (keys above), the wall times (``*_s``), the largest
-    relative difference between the cluster and in-process results and the 1-minute
-    load average before and after (other work on the machine distorts the figures).
-    Not a test.
-    """
-    import time
-
-    import numpy as np
-
-    from .montecarlo import montecarlo
-
-    import os
-
-    f = np.geomspace(1.0, 1000.0, frequencies)
-    out: dict[str, float] = {"load_before": os.getloadavg()[0]}
-
-    def reduce(ds):
-        return ds.total.mean("sample"), ds.total.std("sample")
-
-    from .study import _kernel  # noqa: PLC0415  (the kernel itself, for the single-process figure)
-    from .catalog import load
-    from .montecarlo import body_parameters, draw_factors
-
-    model = load(variant)
-    names = body_parameters(model)
-    x = draw_factors(chunk, np.full(len(names), 0.15), rng=np.random.default_rng(seed))
-    base = model.parameters()
-    vals = [base[n] * x[:, i, None] for i, n in enumerate(names)]
-    opts = {"model": model, "names": tuple(names), "force": 200.0, "window": None, "points": model.n}
-    times = []
-    for _ in range(3):
-        t = time.perf_counter()
-        _kernel(*vals, f, **opts)
-        times.append(time.perf_counter() - t)
-    out["kernel_s"] = min(times)
-    out["kernel"] = chunk * frequencies / out["kernel_s"]
-
-    t = time.perf_counter()
-    mean, std = reduce(montecarlo(variant, f, samples=in_memory_samples, seed=seed))
-    out["in_memory_s"] = time.perf_counter() - t
-    out["in_memory"] = in_memory_samples * frequencies / out["in_memory_s"]
-
-    import dask
-
-    lazy = reduce(montecarlo(variant, f, samples=samples, seed=seed, chunks={"sample": chunk}))
-    t = time.perf_counter()
-    ref = dask.compute(*lazy, scheduler="synchronous")
-    out["in_process_s"] = time.perf_counter() - t
-    out["in_process"] = samples * frequencies / out["in_process_s"]
-
-    from distributed import Client
-
-    with local_cluster(workers) as cluster, Client(cluster) as client:
-        client.submit(sum, [1]).result()
-        t = time.perf_counter()
-        got = dask.compute(*lazy)
-        out["cluster_s"] = time.perf_counter() - t
-    out["cluster"] = samples * frequencies / out["cluster_s"]
-    out["cluster_max_rel_diff"] = float(max(np.max(np.abs(a - b) / np.abs(b)) for a, b in zip(got, ref)))
-    out["load_after"] = os.getloadavg()[0]
-    return out
-

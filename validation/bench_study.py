@@ -1,0 +1,165 @@
+"""Benchmark section: design studies in memory, chunk by chunk and on a local cluster, per point vs the sweep.
+
+Times, in one run (medians of the repeats, round-robin within each group):
+
+- the baseline: ``harmonic.sweep`` of the study's model over many frequencies
+  (points/s of the steady sweep, one variant);
+- ``harmonic.study`` over a grid of tool masses and ``harmonic.montecarlo`` (all
+  body masses, k and c log-normal, cv 0.15) in memory, one call each, the
+  Monte Carlo reduced to its mean and standard deviation over the samples;
+- the same Monte Carlo on many samples, lazy (``chunks={"sample": chunk}``) and
+  reduced the same way, computed by dask in this process (the synchronous
+  scheduler, and the threaded one) and on a ``distributed.LocalCluster`` of
+  worker processes (:func:`harmonic.parallel.local_cluster`; its start-up is
+  timed apart).
+
+Every figure is a rate in points (sample x frequency) per second and its ratio
+to the sweep's rate in the same run. Section interface of
+:mod:`validation.benchmark`: :func:`run` and :func:`render`.
+
+Examples
+--------
+>>> result = run(quick=True, sizes=TINY, log=lambda *a, **k: None)
+>>> render(result).startswith("## Design studies"), [key for key, _ in result["timings"]][:3]
+(True, ['s0', 's1', 's2'])
+"""
+
+from __future__ import annotations
+
+import os
+import time
+
+import numpy as np
+
+from .benchmark import Timing, interleaved
+
+__all__ = ["run", "render", "SIZES", "TINY", "TITLE"]
+
+TITLE = "Design studies (in memory, chunked, cluster)"
+
+#: Work of a full and of a quick run.
+SIZES = {
+    "full": {"variant": "dong2007-v2", "frequencies": 1000, "sweep": 200_000, "grid": 5000, "in_memory": 5000,
+             "samples": 100_000, "chunk": 2500, "workers": 2, "repeats": 3},
+    "quick": {"variant": "dong2007-v2", "frequencies": 100, "sweep": 20_000, "grid": 2000, "in_memory": 2000,
+              "samples": 8000, "chunk": 2000, "workers": 2, "repeats": 2},
+}
+
+#: A few seconds' work with no cluster (for tests).
+TINY = {"variant": "dong2007-v2", "frequencies": 20, "sweep": 2000, "grid": 50, "in_memory": 50,
+        "samples": 200, "chunk": 100, "workers": 0, "repeats": 1}
+
+SPREAD = 0.15
+SEED = 1
+
+
+def _reduce(ds):
+    """The Monte Carlo's reduction: mean and standard deviation of the total power over the samples."""
+    return ds.total.mean("sample"), ds.total.std("sample")
+
+
+def run(*, quick: bool, sizes: dict | None = None, log=print) -> dict:
+    """Time the study items (see the module docstring); ``sizes`` overrides :data:`SIZES`."""
+    import harmonic
+
+    s = dict(sizes or SIZES["quick" if quick else "full"])
+    F, variant, reps = s["frequencies"], s["variant"], s["repeats"]
+    f = np.geomspace(1.0, 1000.0, F)
+    fs = np.geomspace(1.0, 1000.0, s["sweep"])
+    masses = np.linspace(1.0, 12.0, s["grid"])
+    res = {"sizes": s, "load": [os.getloadavg()[0]], "timings": [], "notes": []}
+    log(f"  studies: {variant}, {F} frequencies, Monte Carlo of {s['samples']:,} samples", flush=True)
+
+    def keep(key, t):
+        res["timings"].append((key, t))
+        log(f"  {key:>3} {t.label}: {t.median:,.3f} s", flush=True)
+        return t
+
+    def reduced(ds):
+        return [a.values for a in _reduce(ds)]
+
+    group = interleaved([
+        Timing("baseline: `harmonic.sweep`, one variant", f"{s['sweep']:,} frequencies", s["sweep"],
+               note="the steady sweep's rate, whole Dataset"),
+        Timing("`harmonic.study`, tool mass grid, in memory", f"{s['grid']:,} tool masses x {F} f", s["grid"] * F,
+               note="one call"),
+        Timing("`harmonic.montecarlo` in memory + mean and std", f"{s['in_memory']:,} samples x {F} f",
+               s["in_memory"] * F, note=f"all body parameters log-normal, cv {SPREAD}; one call"),
+    ], [lambda: harmonic.sweep(variant, fs),
+        lambda: harmonic.study(variant, f, vary={"tool_mass": masses}),
+        lambda: reduced(harmonic.montecarlo(variant, f, samples=s["in_memory"], spread=SPREAD, seed=SEED))], reps)
+    for key, t in zip(("s0", "s1", "s2"), group):
+        keep(key, t)
+    try:
+        import dask
+    except ImportError:
+        res["notes"].append("dask not installed: the chunked and cluster items were not run")
+        res["load"].append(os.getloadavg()[0])
+        return res
+    t0 = time.perf_counter()
+    lazy = _reduce(harmonic.montecarlo(variant, f, samples=s["samples"], spread=SPREAD, seed=SEED,
+                                       chunks={"sample": s["chunk"]}))
+    res["graph_s"] = time.perf_counter() - t0
+    work, points = f"{s['samples']:,} samples x {F} f", s["samples"] * F
+    nchunks = -(-s["samples"] // s["chunk"])
+    items = [Timing("chunked in process, dask synchronous scheduler", work, points,
+                    note=f"{nchunks} chunks of {s['chunk']} samples; one thread"),
+             Timing("chunked in process, dask threaded scheduler", work, points,
+                    note=f"{nchunks} chunks, {os.cpu_count()} threads")]
+    fns = [lambda: dask.compute(*lazy, scheduler="synchronous"), lambda: dask.compute(*lazy, scheduler="threads")]
+    if not s["workers"]:
+        res["notes"].append("no cluster in this run (workers = 0)")
+        for key, t in zip(("s3", "s4"), interleaved(items, fns, reps)):
+            keep(key, t)
+        res["load"].append(os.getloadavg()[0])
+        return res
+    from distributed import Client
+
+    from harmonic.parallel import local_cluster
+
+    t0 = time.perf_counter()
+    with local_cluster(s["workers"]) as cluster, Client(cluster) as client:
+        client.submit(sum, [1]).result()
+        res["cluster_start_s"] = time.perf_counter() - t0
+        items.append(Timing(f"LocalCluster, {s['workers']} worker processes", work, points,
+                            note="1 thread each, `harmonic.parallel.WORKER_ENVIRON`; start-up not included"))
+        got = []
+        fns.append(lambda: got.append(dask.compute(*lazy)))
+        for key, t in zip(("s3", "s4", "s5"), interleaved(items, fns, reps)):
+            keep(key, t)
+    ref = dask.compute(*lazy, scheduler="synchronous")
+    res["cluster_max_rel_diff"] = float(max(np.max(np.abs(a - b) / np.abs(b)) for a, b in zip(got[-1], ref)))
+    res["load"].append(os.getloadavg()[0])
+    return res
+
+
+def render(result: dict) -> str:
+    """The section's Markdown (heading ``## Design studies ...``)."""
+    s, rows = result["sizes"], dict(result["timings"])
+    base = rows["s0"].rate
+    lines = [
+        f"## {TITLE}",
+        "",
+        f"`{s['variant']}`, {s['frequencies']} log-spaced frequencies 1 Hz-1 kHz; a point is one (sample or grid "
+        "value, frequency): one complex solve and the 12 RMS powers. The Monte Carlo varies all body masses, k and c "
+        f"(log-normal, cv {SPREAD}, seed {SEED}) and is reduced to the mean and standard deviation of the total "
+        f"power over the samples. Median of {s['repeats']} repeats, round-robin within the in-memory items and "
+        f"within the dask items; load (1 min) {result['load'][0]:.2f} at start, {result['load'][-1]:.2f} at end. "
+        "Ratio: points/s of the item / points/s of the sweep (item s0), in this run.",
+        "",
+        "| # | item | work | median wall [s] | points/s | per point vs the sweep | note |",
+        "|---|---|---|---:|---:|---:|---|",
+    ]
+    for key, t in result["timings"]:
+        lines.append(f"| {key} | {t.label} | {t.work} | {t.median:,.3f} | {t.rate:,.3g} | {t.rate / base:.2f}x | "
+                     f"{t.note} |")
+    lines.append("")
+    if "s5" in rows:
+        lines.append(f"- Cluster vs chunked in process: **{rows['s3'].median / rows['s5'].median:.2f}x** the "
+                     f"synchronous scheduler, **{rows['s4'].median / rows['s5'].median:.2f}x** the threaded one; "
+                     f"cluster start-up {result['cluster_start_s']:.1f} s (not included); the cluster's mean and std "
+                     f"equal the in-process ones to {result['cluster_max_rel_diff']:.1e} (max relative difference).")
+    if "graph_s" in result:
+        lines.append(f"- Building the lazy Monte Carlo (draws and graph): {result['graph_s']:.2f} s, not included.")
+    lines += [f"- {note}" for note in result["notes"]]
+    return "\n".join(lines) + "\n"
