@@ -100,16 +100,3 @@ def test_public_submodules_are_attributes_and_functions_stay_functions():
         "else:\n    raise AssertionError('no AttributeError')")
     assert loaded_after(statement) == []
 
-
-def test_bench_help_and_the_report_keeps_the_design_studies_section(tmp_path, capsys):
-    """``harmonic bench --help`` works; rewriting the report keeps everything from the dask heading on."""
-    from validation.benchmark import DESIGN_HEADING, PLACEHOLDER, main, write_report
-
-    assert main(["--help"]) == 0 and "harmonic bench" in capsys.readouterr().out
-    report = tmp_path / "performance.md"
-    write_report("# Performance\n\nfirst\n", report)
-    assert report.read_text().endswith(f"{DESIGN_HEADING}\n\n{PLACEHOLDER}")
-    report.write_text(report.read_text().replace(PLACEHOLDER, "| study | 1.0 s |\n"))
-    write_report("# Performance\n\nsecond\n", report)
-    text = report.read_text()
-    assert "second" in text and "first" not in text and text.endswith(f"{DESIGN_HEADING}\n\n| study | 1.0 s |\n")

@@ -196,23 +196,17 @@ def test_check_vary_skips_variants_without_the_parameter():
 # ----------------------------------------------------------------------------- 4. harmonic bench / validate --out
 
 def _stub_benchmark(monkeypatch):
-    """Replace every timed or heavy step of validation.benchmark.main by a stub (the tests time nothing)."""
+    """Replace the sections of validation.benchmark.main and the machine probe by stubs (the tests time nothing)."""
+    import types
+
     from validation import benchmark as b
 
-    def timing(label="stub", work="", points=1, *a, **k):
-        return b.Timing(label, work, points, wall=[1e-3], cpu=[1e-3])
-
-    monkeypatch.setattr(b, "interleaved", lambda timings, fns, repeats, **k: [timing(t.label) for t in timings])
-    monkeypatch.setattr(b, "measure", lambda label, work, points, fn, repeats, **k: timing(label, work, points))
-    for name in ("_time_domain", "_cli"):
-        monkeypatch.setattr(b, name, lambda *a, **k: timing())
-    monkeypatch.setattr(b, "_import", lambda repeats: (timing(), timing(), []))
-    monkeypatch.setattr(b, "_fresh_process", lambda *a, **k: (timing(), timing()))
-    monkeypatch.setattr(b, "_profile", lambda *a, **k: [])
-    monkeypatch.setattr(b, "_memory", lambda n: [])
-    monkeypatch.setattr(b, "_accuracy", lambda n: [])
+    section = types.ModuleType("validation._stub_section")
+    section.run = lambda *, quick: {"quick": quick}
+    section.render = lambda result: f"## Stub section\n\nquick: {result['quick']}\n"
+    monkeypatch.setitem(sys.modules, section.__name__, section)
+    monkeypatch.setattr(b, "SECTIONS", [section.__name__])
     monkeypatch.setattr(b, "machine", lambda: {})
-    monkeypatch.setattr(b, "render", lambda res: "# Performance (stub)\n")
     return b
 
 
@@ -238,7 +232,7 @@ def test_bench_quick_with_out_writes_there(monkeypatch, tmp_path, capsys):
     b = _stub_benchmark(monkeypatch)
     target = tmp_path / "perf.md"
     assert b.main(["--quick", "--out", str(target)]) == 0
-    assert target.read_text().startswith("# Performance (stub)\n") and b.DESIGN_HEADING in target.read_text()
+    assert target.read_text().startswith("# Performance\n") and "## Stub section\n\nquick: True\n" in target.read_text()
     assert capsys.readouterr().out.rstrip().endswith(f"harmonic bench: wrote {target}")
 
 
@@ -255,7 +249,8 @@ def test_bench_errors_are_one_line_before_any_timing(argv, message, monkeypatch,
     def refuse(*a, **k):
         raise AssertionError("the timing started")
 
-    monkeypatch.setattr(b, "_systems", refuse)
+    monkeypatch.setattr(b, "run_sections", refuse)
+    monkeypatch.setattr(b, "machine", refuse)
     assert main(["bench", *argv]) == 2
     captured = capsys.readouterr()
     assert captured.out == ""

@@ -19,9 +19,13 @@ to the sweep's rate in the same run. Section interface of
 
 Examples
 --------
->>> result = run(quick=True, sizes=TINY, log=lambda *a, **k: None)
->>> render(result).startswith("## Design studies"), [key for key, _ in result["timings"]][:3]
-(True, ['s0', 's1', 's2'])
+``run(quick=True, sizes=TINY)`` takes a few seconds (``tests/test_bench.py``); the
+report from given times:
+
+>>> from validation.benchtools import Timing
+>>> times = [("s0", Timing("sweep", "", 10**6, wall=[0.1])), ("s2", Timing("montecarlo", "", 10**6, wall=[0.4]))]
+>>> print(render({"sizes": TINY, "load": [1.0, 1.0], "timings": times, "notes": []}).splitlines()[-2])
+| s2 | montecarlo |  | 0.400 | 2.5e+06 | 0.25x |  |
 """
 
 from __future__ import annotations
@@ -31,7 +35,7 @@ import time
 
 import numpy as np
 
-from .benchmark import Timing, interleaved
+from .benchtools import Timing, interleaved, load, repeats
 
 __all__ = ["run", "render", "SIZES", "TINY", "TITLE"]
 
@@ -63,11 +67,12 @@ def run(*, quick: bool, sizes: dict | None = None, log=print) -> dict:
     import harmonic
 
     s = dict(sizes or SIZES["quick" if quick else "full"])
-    F, variant, reps = s["frequencies"], s["variant"], s["repeats"]
+    F, variant, reps = s["frequencies"], s["variant"], repeats(s["repeats"], quick=quick)
     f = np.geomspace(1.0, 1000.0, F)
     fs = np.geomspace(1.0, 1000.0, s["sweep"])
     masses = np.linspace(1.0, 12.0, s["grid"])
-    res = {"sizes": s, "load": [os.getloadavg()[0]], "timings": [], "notes": []}
+    s["repeats"] = reps
+    res = {"sizes": s, "load": [load()], "timings": [], "notes": []}
     log(f"  studies: {variant}, {F} frequencies, Monte Carlo of {s['samples']:,} samples", flush=True)
 
     def keep(key, t):
@@ -94,7 +99,7 @@ def run(*, quick: bool, sizes: dict | None = None, log=print) -> dict:
         import dask
     except ImportError:
         res["notes"].append("dask not installed: the chunked and cluster items were not run")
-        res["load"].append(os.getloadavg()[0])
+        res["load"].append(load())
         return res
     t0 = time.perf_counter()
     lazy = _reduce(harmonic.montecarlo(variant, f, samples=s["samples"], spread=SPREAD, seed=SEED,
@@ -111,7 +116,7 @@ def run(*, quick: bool, sizes: dict | None = None, log=print) -> dict:
         res["notes"].append("no cluster in this run (workers = 0)")
         for key, t in zip(("s3", "s4"), interleaved(items, fns, reps)):
             keep(key, t)
-        res["load"].append(os.getloadavg()[0])
+        res["load"].append(load())
         return res
     from distributed import Client
 
@@ -129,7 +134,7 @@ def run(*, quick: bool, sizes: dict | None = None, log=print) -> dict:
             keep(key, t)
     ref = dask.compute(*lazy, scheduler="synchronous")
     res["cluster_max_rel_diff"] = float(max(np.max(np.abs(a - b) / np.abs(b)) for a, b in zip(got[-1], ref)))
-    res["load"].append(os.getloadavg()[0])
+    res["load"].append(load())
     return res
 
 
