@@ -22,8 +22,6 @@ from .assemble import assemble
 from .catalog import PAPER, load
 from .errors import HarmonicError
 from .model import Model
-from .engine.compiled import use_compiled
-from .pages import prefault
 from .engine.products import KINDS, total_and_share
 from .engine.steady import steady_response, steady_response_many
 from .engine.window import window_powers
@@ -204,8 +202,6 @@ def sweep(variants="all", frequency: Iterable[float] | float = PAPER_FREQUENCIES
     names = np.full((V, nmax), "", dtype=object)
     done = [None] * V
     if window is None:           # every variant's steady state in one (threaded) pass of the kernel
-        if use_compiled(F):      # fault the result pages in first, while no thread computes (see harmonic.pages)
-            prefault([*rows, total])          # one thread: faulting while another core computes can stall
         with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
             omega = 2.0 * np.pi * f
             done = steady_response_many([_problem(model, i, omega, force, data, disp, total)

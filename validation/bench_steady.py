@@ -33,8 +33,6 @@ cases of table 2 in a quick run:
 
 from __future__ import annotations
 
-import importlib
-
 import numpy as np
 
 from .benchtools import (Timing, baseline, chain_model, control_route, env, interleaved, kernel, load, measure, ms,
@@ -58,17 +56,6 @@ TINY = {"nfreq": 600, "repeats": 1, "control_repeats": 1, "paper_freqs": (600,),
 
 #: Frequencies per batch of the baseline in table 2.
 BLOCK = 2048
-
-
-def _sweep_without_prefault(freq):
-    """``harmonic.sweep`` with the result pages not faulted in first (only if this sweep has a prefault)."""
-    module = importlib.import_module("harmonic.sweep")
-    saved = module.prefault
-    module.prefault = lambda arrays, **kw: 0
-    try:
-        return module.sweep("all", freq)
-    finally:
-        module.prefault = saved
 
 
 def _with(name: str, value: str, fn):
@@ -109,7 +96,6 @@ def _main_table(s: dict, quick: bool, log) -> dict:
         log(f"  {key:>7} {t.label}: {ms(t.median)} ms", flush=True)
         return t
 
-    has_prefault = hasattr(importlib.import_module("harmonic.sweep"), "prefault")
     stacks = [dynamic_stiffness(m, C, K, w) for _, m, C, K, f in sy]
     sweep = lambda: harmonic.sweep("all", freq)                       # noqa: E731
     one_thread = _with("HARMONIC_NUM_THREADS", "1", sweep)
@@ -129,10 +115,6 @@ def _main_table(s: dict, quick: bool, log) -> dict:
              lambda: solve_only(stacks, sy)),
             ("3b", Timing(f"scipy {scipy.__version__} `signal.ss2tf` + `signal.freqs` (TF route)", work, pts,
                           note="loses accuracy towards 1 kHz, see Accuracy"), lambda: scipy_tf(sy, w))]
-    if has_prefault:
-        rows.insert(2, ("1e", Timing("`harmonic.sweep` steady without the prefault", work, pts,
-                                     note="fresh pages faulted in by the kernel threads"),
-                        lambda: _sweep_without_prefault(freq)))
     for (key, _, _), t in zip(rows, interleaved([r[1] for r in rows], [r[2] for r in rows], reps)):
         add(key, t)
     del stacks
@@ -141,10 +123,6 @@ def _main_table(s: dict, quick: bool, log) -> dict:
                   one_thread),
                  ("2-cold", Timing("item 2, cold memory", work, pts, note="`malloc_trim` before each call"),
                   lambda: baseline(sy, w))]
-    if has_prefault:
-        cold_rows.insert(2, ("1e-cold", Timing("item 1e (no prefault), cold memory", work, pts,
-                                               note="`malloc_trim` before each call"),
-                             lambda: _sweep_without_prefault(freq)))
     cold = interleaved([r[1] for r in cold_rows], [r[2] for r in cold_rows], reps, cold=True)
     for (key, _, _), t in zip(cold_rows, cold):
         t.ref = cold[-1]
@@ -251,10 +229,6 @@ def render(result: dict) -> str:
         f"python-control (3a), **{_by(res, '3b').median / sweep.median:.1f}x** faster than scipy's transfer-function "
         "route (3b, which also loses accuracy towards 1 kHz, see Accuracy).",
     ]
-    if _by(res, "1e"):
-        lines.append(f"- Without the prefault (1e): **{base.median / _by(res, '1e').median:.2f}x**, cold "
-                     f"**{cold_base.median / _by(res, '1e-cold').median:.2f}x** (with it: "
-                     f"{base.median / sweep.median:.2f}x and {cold_base.median / cold.median:.2f}x).")
     lines += [
         f"- The Dataset holds {res['dataset_mb']:,.0f} MB.",
         "",
