@@ -23,7 +23,6 @@ if a future xarray lacks one of them, that check is left as it is (only slower).
 
 Examples
 --------
->>> import sys
 >>> from harmonic._xarray import xr
 >>> xr.Dataset({"a": ("x", [1.0, 2.0])}).a.sum().item()
 3.0

@@ -74,13 +74,13 @@ def run(*, quick: bool, sizes: dict | None = None, log=print) -> dict:
     res = {"load": [load()], "repeats": reps, "modules": {}, "timings": []}
     with tempfile.TemporaryDirectory() as tmp:
         commands = _commands(Path(tmp) / "sweep.nc")
-        for name, code in commands.items():
+        for name, code in commands.items():       # each command once, listing what it loads: the warm-up
+            done = run_python(["-c", code + "\n" + _PROBE.format(watched=WATCHED)], check=True)
             if name != "python -c pass":
-                done = run_python(["-c", code + "\n" + _PROBE.format(watched=WATCHED)], check=True)
                 res["modules"][name] = json.loads(done.stdout.strip().splitlines()[-1])
         timings = interleaved(
             [Timing(f"`{name}`", "fresh interpreter", 1) for name in commands],
-            [lambda code=code: run_python(["-c", code], check=True) for code in commands.values()], reps, warmup=True)
+            [lambda code=code: run_python(["-c", code], check=True) for code in commands.values()], reps, warmup=False)
     res["timings"] = list(zip(commands, timings))
     for name, t in res["timings"]:
         log(f"  start {name}: {ms(t.median)} ms", flush=True)

@@ -67,10 +67,14 @@ def _with(name: str, value: str, fn):
 
 
 def _engine_note(nfreq: int) -> str:
+    """Which kernel a sweep of ``nfreq`` frequencies per model runs on (a label for the tables)."""
     from harmonic.engine import compiled
 
-    if not compiled.use_compiled(nfreq):
-        return "numpy kernel"
+    try:
+        if not compiled.use_compiled(nfreq):
+            return "numpy kernel"
+    except TypeError:                     # the engine choice takes more than the frequency count
+        return "default engine"
     nt = compiled.threads()
     return f"compiled kernel (numba), {nt} thread{'s' if nt > 1 else ''}"
 

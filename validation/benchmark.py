@@ -253,7 +253,7 @@ def _parser() -> argparse.ArgumentParser:
                     "python-control and scipy.signal; start-up in fresh processes; the window measure; design "
                     "studies in memory, chunked and on a local cluster; measure accuracy and memory; write "
                     "reports/performance.md (a --quick run writes nothing unless --out is given).",
-        epilog="examples:\n  harmonic bench                           # full run, about 10 minutes\n"
+        epilog="examples:\n  harmonic bench                           # full run, 10-20 minutes\n"
                "  harmonic bench --quick                   # prints the report, writes nothing\n"
                "  harmonic bench --quick --out /tmp/perf.md\n"
                "  python -m validation.benchmark --repeats 9 --out reports/performance.md",
