@@ -38,7 +38,7 @@ import xarray as xr
 
 from ._version import __version__
 from .catalog import PAPER, REFERENCE
-from .impedancecli import THIRD_OCTAVES
+from .quantities import THIRD_OCTAVES
 from .model import SEGMENTS
 from .sweep import PAPER_FREQUENCIES
 

@@ -22,11 +22,10 @@ import argparse
 import json
 import sys
 
-__all__ = ["main", "build_parser", "THIRD_OCTAVES"]
+from .quantities import THIRD_OCTAVES
 
-#: Nominal one-third-octave centre frequencies 10-500 Hz [Hz] (ISO 266), the ISO 10068 range.
-THIRD_OCTAVES = (10.0, 12.5, 16.0, 20.0, 25.0, 31.5, 40.0, 50.0, 63.0, 80.0, 100.0, 125.0, 160.0, 200.0, 250.0,
-                 315.0, 400.0, 500.0)
+__all__ = ["main", "build_parser"]
+
 
 _EPILOG = """\
 examples:

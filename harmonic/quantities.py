@@ -41,7 +41,7 @@ import numpy as np
 
 from .engine.steady import displacement
 
-__all__ = ["unit_response", "impedance", "apparent_mass", "transmissibility", "input_power",
+__all__ = ["THIRD_OCTAVES", "unit_response", "impedance", "apparent_mass", "transmissibility", "input_power",
            "absorbed_power", "force_for_acceleration", "element_segments", "element_ends", "row_terms",
            "term_rms", "ROW_TERMS", "EXCHANGES"]
 
@@ -50,6 +50,11 @@ ROW_TERMS = ("inertia", "loss", "elasticity", "forcing")
 
 #: The exchange terms of row j per element j-k: through its damper ``-c_e z'_k z'_j`` and its spring ``-k_e z_k z'_j``.
 EXCHANGES = ("damper", "spring")
+
+
+#: Nominal one-third-octave centre frequencies 10-500 Hz [Hz] (ISO 266), the ISO 10068 range.
+THIRD_OCTAVES = (10.0, 12.5, 16.0, 20.0, 25.0, 31.5, 40.0, 50.0, 63.0, 80.0, 100.0, 125.0, 160.0, 200.0, 250.0,
+                 315.0, 400.0, 500.0)
 
 
 def unit_response(m, C, K, omega, drive: int):

@@ -29,14 +29,15 @@ LAYERS = {
     # quantities and excitations over the engine; xarray with lazy dask checks
     "harmonic.quantities": 3, "harmonic.excitation": 3, "harmonic._xarray": 3,
     # the only place arrays become a Dataset
-    "harmonic.sweep": 4,
+    "harmonic.sweep": 4, "harmonic.responses": 4,
     # design studies, parallel at their bottom; the paper's comparison
     "harmonic.parallel": 5,
     "harmonic.study": 6, "harmonic.montecarlo": 6, "harmonic.sensitivity": 6, "harmonic.compare": 6,
     # files, figures, reports
     "harmonic.io": 7, "harmonic.plot": 7, "harmonic.report": 7, "harmonic.studyreport": 7,
+    "harmonic.responseplot": 7, "harmonic.biodynamicsreport": 7,
     # command lines
-    "harmonic.cli": 8, "harmonic.studycli": 8,
+    "harmonic.cli": 8, "harmonic.studycli": 8, "harmonic.responsescli": 8, "harmonic.impedancecli": 8,
 }
 
 

@@ -11,7 +11,7 @@ import xarray as xr
 
 from harmonic import io
 from harmonic.cli import main
-from harmonic.impedancecli import THIRD_OCTAVES
+from harmonic.quantities import THIRD_OCTAVES
 from harmonic.responses import responses
 
 
