@@ -22,13 +22,16 @@ from .errors import HarmonicError
 from .model import Model
 from .modelfile import read_model
 
-__all__ = ["names", "load", "PAPER", "REFERENCE"]
+__all__ = ["names", "load", "PAPER", "REFERENCE", "DEFAULT_TOOL_MASS"]
 
 #: The five systems compared in the paper, in the order of its tables.
 PAPER = ("iso10068-z", "dong2007-v1", "dong2007-v2", "dong2007-v3", "dong2007-v4")
 
 #: The paper's reference model (eq. 4.1, 4.8).
 REFERENCE = "iso10068-z"
+
+#: The paper's tool mass mN [kg], the default of :func:`load`.
+DEFAULT_TOOL_MASS = 6.0
 
 
 @functools.lru_cache(maxsize=1)
@@ -54,7 +57,7 @@ def names() -> list[str]:
     return sorted(_files())
 
 
-def load(name_or_path: str | os.PathLike | Model, *, tool_mass: float = 6.0) -> Model:
+def load(name_or_path: str | os.PathLike | Model, *, tool_mass: float = DEFAULT_TOOL_MASS) -> Model:
     """Load a catalog model by name, or a model file by path.
 
     Parameters

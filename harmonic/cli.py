@@ -32,7 +32,7 @@ import sys
 
 from .errors import HarmonicError
 
-__all__ = ["main", "build_parser", "compare_text", "DELEGATES"]
+__all__ = ["main", "build_parser", "compare_text", "DELEGATES", "Interrupted", "WINDOW_ACCURACY"]
 
 #: Commands handed over unchanged to another module's ``main(argv)``: (module, one-line help).
 DELEGATES = {
@@ -90,8 +90,14 @@ def _add_model_options(p, *, variants_default: str = "all") -> None:
                         "default: steady state")
     p.add_argument("--force", type=_number("--force"), default=200.0, metavar="N",
                    help="amplitude F0 of the sine force on the drive point [N] (default: 200, the paper's)")
-    p.add_argument("--tool-mass", type=_number("--tool-mass", allow_zero=True), default=6.0, metavar="KG",
+    p.add_argument("--tool-mass", type=_number("--tool-mass", allow_zero=True), default=None, metavar="KG",
                    help="tool mass on the drive point [kg] (default: 6, the paper's)")
+    _add_quiet(p)
+
+
+def _add_quiet(p) -> None:
+    p.add_argument("--quiet", "-q", action="store_true",
+                   help="no progress bar (bars show on a terminal only, for work that takes more than 2 s)")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -145,9 +151,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--points", type=_count, default=None, metavar="N",
                    help="number of frequencies from fmin to fmax (default: 1000)")
     spacing = p.add_mutually_exclusive_group()
-    spacing.add_argument("--log", dest="log", action="store_true", default=True,
-                         help="log-spaced frequencies (the default)")
-    spacing.add_argument("--linear", dest="log", action="store_false", help="evenly spaced frequencies")
+    spacing.add_argument("--log", dest="log", action="store_const", const=True, default=None,
+                         help="log-spaced frequencies from fmin to fmax (the default)")
+    spacing.add_argument("--linear", dest="log", action="store_const", const=False,
+                         help="evenly spaced frequencies from fmin to fmax")
     p.add_argument("--frequencies", type=_number("--frequencies"), nargs="+", default=None, metavar="HZ",
                    help="explicit frequencies [Hz] instead of --fmin/--fmax/--points, e.g. 16 30 60 90")
     p.add_argument("--out", default="sweep.nc", metavar="PATH",
@@ -162,11 +169,15 @@ def build_parser() -> argparse.ArgumentParser:
         epilog="examples:\n"
                "  harmonic compare                          # steady state at 16 30 60 90 Hz\n"
                "  harmonic compare --window 300             # the paper's 300 s from rest: Table 5\n"
-               "  harmonic compare --frequencies 100 250 --json",
+               "  harmonic compare --frequencies 100 250 --json\n"
+               "  harmonic compare sweep.nc                 # a saved sweep, at its own frequencies",
         formatter_class=_FORMAT)
+    p.add_argument("file", nargs="?", default=None, metavar="FILE.nc",
+                   help="compare a sweep saved by 'harmonic sweep' instead of computing one (its variants, "
+                        "measure, force and tool mass; --frequencies selects some of its frequencies)")
     _add_model_options(p)
-    p.add_argument("--frequencies", type=_number("--frequencies"), nargs="+", default=list(_PAPER_F),
-                   metavar="HZ", help="frequencies [Hz] (default: the paper's 16 30 60 90)")
+    p.add_argument("--frequencies", type=_number("--frequencies"), nargs="+", default=None,
+                   metavar="HZ", help="frequencies [Hz] (default: the paper's 16 30 60 90, or all those of FILE)")
     p.add_argument("--reference", default="iso10068-z", metavar="NAME",
                    help="reference model (default: iso10068-z, the paper's)")
     p.add_argument("--json", action="store_true", help="print JSON instead of tables")
@@ -183,6 +194,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("file", metavar="FILE.nc", help="a sweep written by 'harmonic sweep'")
     p.add_argument("--out", default=None, metavar="DIR",
                    help="directory for the PNG files (default: <FILE>-figures next to FILE)")
+    _add_quiet(p)
 
     p = sub.add_parser(
         "reproduce", help="regenerate the paper reproduction report (markdown + figures)",
@@ -214,22 +226,31 @@ def _cmd_models(args) -> int:
     return 0
 
 
-def _frequency_grid(args):
+def _frequency_grid(args, models=None):
+    """The frequencies of a sweep command and how they were made; sized before they are allocated."""
     import numpy as np
+
+    from .sweep import check_size
 
     ranged = [o for o, v in (("--fmin", args.fmin), ("--fmax", args.fmax), ("--points", args.points))
               if v is not None]
     if args.frequencies is not None:
         if ranged:
             raise HarmonicError(f"give either --frequencies or --fmin/--fmax/--points, not both ({ranged[0]})")
+        if args.log is not None:
+            raise HarmonicError(f"{'--log' if args.log else '--linear'} spaces --fmin/--fmax/--points; it does "
+                                "not apply to --frequencies")
         return np.asarray(args.frequencies, dtype=float), "as given"
     fmin = 1.0 if args.fmin is None else args.fmin
     fmax = 1000.0 if args.fmax is None else args.fmax
     n = 1000 if args.points is None else args.points
+    log = args.log is not False
     if fmin >= fmax:
         raise HarmonicError(f"--fmin must be below --fmax, got {fmin:g} Hz and {fmax:g} Hz")
-    grid = np.geomspace(fmin, fmax, n) if args.log else np.linspace(fmin, fmax, n)
-    return grid, f"{fmin:g}-{fmax:g} Hz, {'log' if args.log else 'linear'}"
+    if models is not None:
+        check_size(models, n, window=args.window, copies=2.0)       # before the grid itself is allocated
+    grid = np.geomspace(fmin, fmax, n) if log else np.linspace(fmin, fmax, n)
+    return grid, f"{fmin:g}-{fmax:g} Hz, {'log' if log else 'linear'}"
 
 
 def _measure(ds) -> str:
@@ -238,18 +259,81 @@ def _measure(ds) -> str:
     return "steady state"
 
 
+def _mass_text(ds) -> str:
+    mass = ds.attrs.get("tool_mass")
+    if isinstance(mass, (list, tuple)) or getattr(mass, "ndim", 0):
+        return "tool mass " + "/".join(f"{float(x):g}" for x in list(mass)) + " kg"
+    return f"tool mass {float(mass):g} kg"
+
+
+#: Below this T * f the window measure loses relative accuracy (README, "What it computes").
+WINDOW_ACCURACY = 1e-3
+
+
+def _warn_window(window, f) -> None:
+    if window is None:
+        return
+    low = float(min(f)) * window
+    if low < WINDOW_ACCURACY:
+        print(f"harmonic: warning: --window {window:g} s is {low:.3g} periods at {float(min(f)):g} Hz, below "
+              f"the {WINDOW_ACCURACY:g} periods where the window measure keeps its relative accuracy",
+              file=sys.stderr)
+
+
+def _bar_wanted(args) -> bool:
+    return not getattr(args, "quiet", False) and sys.stderr.isatty()
+
+
+#: Seconds per (variant, frequency), measured on the development machine, to decide when a bar is worth it.
+_COST = {"steady": 1.5e-6, "window": 4e-4}
+
+
+def _swept(args, models, f):
+    """``sweep(models, f)``, in pieces with a tqdm bar on stderr when it may take more than about 2 s."""
+    import numpy as np
+
+    from .engine.compiled import MIN_FREQUENCIES
+    from .sweep import sweep
+
+    kw = dict(force=args.force, tool_mass=args.tool_mass, window=args.window)
+    per = _COST["steady" if args.window is None else "window"] * len(models)
+    pieces = int(min(f.size * per / 0.5, 50))          # about half a second each
+    if args.window is None:
+        pieces = min(pieces, f.size // MIN_FREQUENCIES)    # each piece big enough for the compiled kernel
+    if not _bar_wanted(args) or f.size * per < 2.0 or pieces < 2:
+        return sweep(models, f, **kw)
+    import xarray as xr
+    from tqdm.auto import tqdm
+
+    parts = []
+    with tqdm(total=int(f.size), unit="Hz", desc="sweep", leave=False, file=sys.stderr) as bar:
+        for chunk in np.array_split(f, pieces):
+            parts.append(sweep(models, chunk, **kw))
+            bar.update(chunk.size)
+    return xr.concat(parts, dim="frequency", data_vars="minimal", coords="minimal", compat="override",
+                     combine_attrs="override")
+
+
+def _resolve(args):
+    from .sweep import resolve_variants
+
+    return resolve_variants(args.variants, tool_mass=args.tool_mass)
+
+
 def _cmd_sweep(args) -> int:
+    import os
+
     import numpy as np
 
     from . import io
-    from .sweep import sweep
 
     target = io.check_target(args.out)
-    f, how = _frequency_grid(args)
-    ds = sweep(args.variants, f, force=args.force, tool_mass=args.tool_mass, window=args.window)
-    io.write(ds, target)
+    models = _resolve(args)
+    f, how = _frequency_grid(args, models)
+    _warn_window(args.window, f)
+    ds = _swept(args, models, f)
     print(f"swept {ds.sizes['variant']} variants x {f.size} frequencies ({how}), {_measure(ds)}, "
-          f"F0 = {args.force:g} N, tool mass {args.tool_mass:g} kg")
+          f"F0 = {args.force:g} N, {_mass_text(ds)}")
     width = max(8, *(len(str(v)) for v in ds.variant.values))
     freq = ds.frequency.values
     print(f"{'variant':<{width}}  {'peak total RMS power [W]':>24}  {'at [Hz]':>8}")
@@ -257,18 +341,69 @@ def _cmd_sweep(args) -> int:
         total = ds.total.sel(variant=v).values
         i = int(np.nanargmax(total))
         print(f"{str(v):<{width}}  {total[i]:>24.4g}  {freq[i]:>8.4g}")
-    kind = "NetCDF; read with harmonic.io.read or xarray.open_dataset" if target.suffix.lower() == ".nc" \
-        else "CSV, tidy long form"
+    kind = {".nc": "NetCDF; read with harmonic.io.read or xarray.open_dataset", ".csv": "CSV, tidy long form",
+            ".zarr": "Zarr store; read with harmonic.io.read or xarray.open_zarr"}[target.suffix.lower()]
+    sys.stdout.flush()
+    before = _identity(target)
+    try:
+        io.write(ds, target, progress=_bar_wanted(args))
+        _hold_signals()               # the file is in place: what remains is to say so, and exit 0
+    except KeyboardInterrupt as e:
+        if not (getattr(e, "harmonic_written", None) or _identity(target) not in (before, None)):
+            raise
+        _hold_signals()
     print(f"wrote {target} ({kind})")
     return 0
 
 
-def _compare(args):
-    from .compare import compare
-    from .sweep import sweep
+def _identity(path):
+    """(inode, device, mtime) of ``path``, None if it does not exist: tells whether a rename replaced it."""
+    import os
 
-    ds = sweep(args.variants, args.frequencies, force=args.force, tool_mass=args.tool_mass, window=args.window)
-    return compare(ds, reference=args.reference)
+    try:
+        st = os.stat(path)
+    except OSError:
+        return None
+    return st.st_ino, st.st_dev, st.st_mtime_ns
+
+
+_HELD = []
+
+
+def _hold_signals() -> None:
+    """Block SIGINT and SIGTERM for the rest of the command (its output is complete; see :func:`main`)."""
+    import signal
+
+    if hasattr(signal, "pthread_sigmask") and not _HELD:
+        _HELD.append(signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT, signal.SIGTERM}))
+
+
+def _compare(args):
+    import numpy as np
+
+    from .compare import compare
+
+    if args.file is not None:
+        from . import io
+
+        given = [o for o, v in (("--variants", args.variants != "all"), ("--window", args.window is not None),
+                                ("--force", args.force != 200.0), ("--tool-mass", args.tool_mass is not None))
+                 if v]
+        if given:
+            raise HarmonicError(f"{given[0]} does not apply to a saved sweep ({args.file!r} has its own)")
+        ds = io.read(args.file)
+        io.check_sweep(ds, name=f"file {args.file!r}")
+        if args.frequencies is not None:
+            have = ds.frequency.values
+            missing = [x for x in args.frequencies if not np.any(have == x)]
+            if missing:
+                raise HarmonicError(f"--frequencies: {missing[0]:g} Hz is not in {args.file!r} "
+                                    f"({have.size} frequencies, {have.min():g}-{have.max():g} Hz)")
+            ds = ds.sel(frequency=list(args.frequencies))
+        return compare(ds, reference=args.reference)
+    f = np.asarray(args.frequencies if args.frequencies is not None else _PAPER_F, dtype=float)
+    _warn_window(args.window, f)
+    return compare(_swept(args, _resolve(args), f), reference=args.reference)
 
 
 def _json_value(x):
@@ -335,7 +470,7 @@ def compare_text(c) -> str:
     fmt = lambda x: ("-" if math.isnan(float(x)) else  # noqa: E731
                      f"{float(x):.2f}" if abs(float(x)) < 1 else f"{float(x):.1f}")
     parts = [f"Comparison with {ref} ({_measure(c)}, F0 = {c.attrs['force_amplitude']:g} N, "
-             f"tool mass {c.attrs['tool_mass']:g} kg); all values in %"]
+             f"{_mass_text(c)}); all values in %"]
     rows = [[str(k), v, *map(fmt, c.ip.sel(kind=k, variant=v).values)] for k in c.kind.values for v in variants]
     parts.append(_table("IP: power of each kind relative to the reference (eq. 4.1)", ["kind", "variant", *freqs],
                         rows))
@@ -374,8 +509,13 @@ def _cmd_plot(args) -> int:
         out.mkdir(parents=True, exist_ok=True)
     except OSError as e:
         raise HarmonicError(f"--out: cannot create directory {str(out)!r}: {e.strerror or e}") from None
+    bar = None
+    if _bar_wanted(args):
+        from tqdm.auto import tqdm
+
+        bar = tqdm(total=5, unit="figure", desc="plot", delay=2.0, leave=False, file=sys.stderr)
     try:
-        paths = figures_of_sweep(ds, out)
+        paths = figures_of_sweep(ds, out, progress=None if bar is None else (lambda: bar.update(1)))
     except BaseException:
         if created:
             try:
@@ -383,6 +523,9 @@ def _cmd_plot(args) -> int:
             except OSError:
                 pass
         raise
+    finally:
+        if bar is not None:
+            bar.close()
     print(f"wrote {len(paths)} figures to {out}/:")
     for p in paths:
         print(f"  {p.name}")
@@ -431,11 +574,38 @@ def _exit_code(e: SystemExit) -> int:
     return 1
 
 
+class Interrupted(KeyboardInterrupt):
+    """SIGINT or SIGTERM in a command: the work stops, temporary files are removed, the old output stays."""
+
+    def __init__(self, signum: int):
+        super().__init__(signum)
+        self.signum = signum
+
+
+def _on_signal(signum, frame):
+    raise Interrupted(signum)
+
+
+#: Exit status after a signal: 128 + its number (SIGINT 130, SIGTERM 143), as a shell reports it.
+def _signal_status(e: KeyboardInterrupt) -> tuple[int, str]:
+    import signal
+
+    signum = getattr(e, "signum", signal.SIGINT)
+    return 128 + int(signum), signal.Signals(signum).name
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run the ``harmonic`` command line on ``argv`` (default ``sys.argv[1:]``); return the exit status.
 
-    Exit status: 0 on success, 2 on a user mistake (one line ``harmonic: error: ...``
-    on stderr, no traceback).
+    Exit status: 0 on success; 2 on a user mistake (one line ``harmonic: error: ...``
+    on stderr, no traceback), and when no command is given (the help goes to
+    stderr); 130 after SIGINT (Ctrl-C) and 143 after SIGTERM, with one line
+    ``harmonic: interrupted (SIGINT)``: the work stops, temporary files are removed
+    and an output file being written is left as it was. A command whose output
+    file was complete before the signal exits 0. Called with ``argv=None`` (the
+    console script), a signal that arrives after the output is complete is held
+    until the process ends; with an explicit ``argv`` the signal mask is restored
+    on return.
 
     Examples
     --------
@@ -445,15 +615,22 @@ def main(argv: list[str] | None = None) -> int:
     ...
     0
     """
+    import signal
+
+    console = argv is None
     argv = list(sys.argv[1:] if argv is None else argv)
+    handlers = {}
+    if threading_main():
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            handlers[sig] = signal.signal(sig, _on_signal)
     try:
         if argv and argv[0] in DELEGATES:
             return _delegate(argv[0], argv[1:])
         parser = build_parser()
         args = parser.parse_args(argv)
         if args.command is None:
-            parser.print_help()
-            return 0
+            parser.print_help(sys.stderr)
+            return 2
         return _COMMANDS[args.command](args)
     except SystemExit as e:
         return _exit_code(e)
@@ -464,9 +641,22 @@ def main(argv: list[str] | None = None) -> int:
         where = f" {e.filename!r}" if getattr(e, "filename", None) else ""
         print(f"harmonic: error: cannot access{where}: {e.strerror or e}", file=sys.stderr)
         return 2
-    except KeyboardInterrupt:
-        print("harmonic: interrupted", file=sys.stderr)
-        return 130
+    except KeyboardInterrupt as e:
+        status, name = _signal_status(e)
+        print(f"harmonic: interrupted ({name})", file=sys.stderr)
+        return status
+    finally:
+        for sig, old in handlers.items():
+            signal.signal(sig, old)
+        if _HELD and not console:
+            signal.pthread_sigmask(signal.SIG_SETMASK, _HELD.pop())
+
+
+def threading_main() -> bool:
+    """Whether this is the main thread (only it can install signal handlers)."""
+    import threading
+
+    return threading.current_thread() is threading.main_thread()
 
 
 if __name__ == "__main__":  # pragma: no cover

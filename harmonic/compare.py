@@ -33,8 +33,14 @@ def _reference(ds: xr.Dataset, reference: str) -> xr.Dataset:
     if extra:
         raise HarmonicError(f"compare: reference {reference!r} is not in this study (dims {', '.join(extra)}); "
                             "include it in the variants so that it sees the same parameter values")
-    ref = sweep(reference, ds.frequency.values, force=ds.attrs["force_amplitude"],
-                tool_mass=ds.attrs["tool_mass"], window=ds.attrs.get("window"))
+    attrs = {k: ds.attrs.get(k) for k in ("force_amplitude", "tool_mass", "measure")}
+    if attrs["measure"] not in ("steady", "window") or (attrs["measure"] == "window") != ("window" in ds.attrs) \
+            or np.ndim(attrs["tool_mass"]) != 0:
+        raise HarmonicError(f"compare: reference {reference!r} is not in the Dataset, and its attrs (measure, "
+                            "window, force_amplitude, one tool_mass) do not say how to sweep it: include it in "
+                            "the variants")
+    ref = sweep(reference, ds.frequency.values, force=attrs["force_amplitude"],
+                tool_mass=attrs["tool_mass"], window=ds.attrs.get("window"))
     return ref.sel(variant=ref.variant.values[0])
 
 
@@ -67,8 +73,16 @@ def compare(ds: xr.Dataset, *, reference: str = REFERENCE) -> xr.Dataset:
     >>> c.relative_error.sel(variant="dong2007-v2").values.round(0)
     array([ 2., 47., 14.,  2.])
     """
-    if "variant" not in ds.dims or "inertia" not in ds:
+    from .io import check_sweep
+
+    if not isinstance(ds, xr.Dataset) or "variant" not in ds.dims or "inertia" not in ds:
         raise HarmonicError("compare needs a Dataset from harmonic.sweep (with variant and power variables)")
+    check_sweep(ds, name="compare: the Dataset", extra_dims=True)
+    if "segment" not in ds.coords:
+        raise HarmonicError("compare: the Dataset has no 'segment' coordinate (variant, point): sweep it again "
+                            "with harmonic.sweep")
+    if not isinstance(reference, str):
+        raise HarmonicError(f"compare: reference must be a variant name, got {reference!r}")
     ref = _reference(ds, str(reference))
     kind = xr.DataArray(list(KINDS), dims="kind", attrs={"long_name": "Kind of power"})
     sums = xr.concat([ds[k].sum("point", skipna=True) for k in KINDS], dim=kind)

@@ -24,21 +24,27 @@ no file is left behind.
 
 from __future__ import annotations
 
-import csv
+import math
 import os
+import secrets
+import signal
 import stat
-import tempfile
+import sys
+import threading
 from pathlib import Path
 
 import numpy as np
 import xarray as xr
 
 from .errors import HarmonicError
+from .limits import check_memory, format_bytes
 
-__all__ = ["write", "read", "open_sweep", "encode", "decode", "check_target", "publish", "SUFFIXES", "COMPLEX_DIM"]
+__all__ = ["write", "read", "open_sweep", "encode", "decode", "check_target", "check_sweep", "publish",
+           "remove_stale", "SWEEP_VARIABLES",
+           "estimate_bytes", "declared_bytes", "SUFFIXES", "COMPLEX_DIM", "NO_SPACE", "TOO_LARGE"]
 
 #: Suffixes :func:`write` understands.
-SUFFIXES = (".nc", ".csv")
+SUFFIXES = (".nc", ".csv", ".zarr")
 
 #: Name of the extra dimension holding the real and imaginary parts in NetCDF.
 COMPLEX_DIM = "complex"
@@ -53,7 +59,7 @@ def _suffix(path: Path) -> str:
     suffix = path.suffix.lower()
     if suffix not in SUFFIXES:
         raise HarmonicError(f"out: unknown file suffix {path.suffix or '(none)'!r} in {str(path)!r} "
-                            f"(use {' or '.join(SUFFIXES)})")
+                            f"(use {', '.join(SUFFIXES[:-1])} or {SUFFIXES[-1]})")
     return suffix
 
 
@@ -67,12 +73,12 @@ def check_target(path: str | os.PathLike) -> Path:
     >>> check_target("results/out.xlsx")
     Traceback (most recent call last):
     ...
-    harmonic.errors.HarmonicError: out: unknown file suffix '.xlsx' in 'results/out.xlsx' (use .nc or .csv)
+    harmonic.errors.HarmonicError: out: unknown file suffix '.xlsx' in 'results/out.xlsx' (use .nc, .csv or .zarr)
     """
     path = Path(path)
     _suffix(path)
     directory = path.parent if str(path.parent) else Path(".")
-    if path.is_dir():
+    if path.is_dir() and path.suffix.lower() != ".zarr":
         raise HarmonicError(f"out: {str(path)!r} is a directory, give a file name ending in {path.suffix}")
     if not directory.is_dir():
         raise HarmonicError(f"out: cannot write {str(path)!r}: directory {str(directory)!r} does not exist")
@@ -133,7 +139,11 @@ def decode(ds: xr.Dataset) -> xr.Dataset:
     """
     out = ds.copy()
     for name, var in ds.variables.items():
-        if var.attrs.get("complex_encoding") == "real_imag":
+        if "complex_encoding" in var.attrs:
+            if var.attrs["complex_encoding"] != "real_imag" or not var.dims or var.dims[-1] != COMPLEX_DIM \
+                    or var.shape[-1] != 2 or var.dtype.kind != "f":
+                raise HarmonicError(f"variable {name!r}: complex_encoding {var.attrs['complex_encoding']!r} needs "
+                                    f"real numbers with a last dimension {COMPLEX_DIM!r} of size 2")
             values = var.values[..., 0] + 1j * var.values[..., 1]
             attrs = {k: v for k, v in var.attrs.items() if k != "complex_encoding"}
             out[name] = xr.Variable(var.dims[:-1], values, attrs)
@@ -149,23 +159,113 @@ def decode(ds: xr.Dataset) -> xr.Dataset:
     return out
 
 
-def _rows(ds: xr.Dataset):
-    """Tidy CSV rows of a sweep Dataset (see the module docstring)."""
-    measure = ds.attrs.get("measure", "")
+#: What a sweep holds: variable -> (dims, units).
+SWEEP_VARIABLES = {
+    "inertia": (("variant", "frequency", "point"), "W"),
+    "loss": (("variant", "frequency", "point"), "W"),
+    "elasticity": (("variant", "frequency", "point"), "W"),
+    "total": (("variant", "frequency"), "W"),
+    "share": (("variant", "frequency", "point"), "%"),
+}
+
+
+def check_sweep(ds, *, name: str = "the Dataset", extra_dims: bool = False) -> None:
+    """Raise a one-line :class:`HarmonicError` unless ``ds`` holds a sweep as :func:`harmonic.sweep` makes it.
+
+    Checked without trusting the file: the power variables exist, are real
+    numbers (float), have the sweep's dims (``extra_dims`` allows a study's extra
+    parameter or sample dims) and the units ``W`` (``%`` for ``share``); the
+    frequency coordinate is finite and > 0 Hz; ``point_name`` and ``segment``, if
+    present, are text over (variant, point). ``name`` starts the message.
+
+    Examples
+    --------
+    >>> import harmonic
+    >>> ds = harmonic.sweep("iso10068-z", [16.0])
+    >>> check_sweep(ds)
+    >>> ds.total.attrs["units"] = "kW"
+    >>> check_sweep(ds, name="file 'x.nc'")
+    Traceback (most recent call last):
+    ...
+    harmonic.errors.HarmonicError: file 'x.nc': variable 'total' has units 'kW', expected 'W'
+    """
+    if not isinstance(ds, xr.Dataset):
+        raise HarmonicError(f"{name} is not a harmonic sweep (an xarray.Dataset), got {type(ds).__name__}")
+    for var, (dims, units) in SWEEP_VARIABLES.items():
+        if var not in ds.data_vars:
+            raise HarmonicError(f"{name} is not a harmonic sweep (variable {var!r} missing)")
+        v = ds[var]
+        if v.dtype.kind != "f":
+            raise HarmonicError(f"{name}: variable {var!r} must hold real numbers, got dtype {v.dtype}")
+        have = set(map(str, v.dims))
+        if not set(dims) <= have or (not extra_dims and have != set(dims)):
+            raise HarmonicError(f"{name}: variable {var!r} has dims ({', '.join(map(str, v.dims))}), expected "
+                                f"({', '.join(dims)}{', ...' if extra_dims else ''})")
+        if str(v.attrs.get("units")) != units:
+            raise HarmonicError(f"{name}: variable {var!r} has units {v.attrs.get('units')!r}, expected {units!r}")
+    f = ds["frequency"]
+    if f.dtype.kind not in "fiu" or not bool(np.all(np.isfinite(f.values) & (f.values > 0))):
+        raise HarmonicError(f"{name}: the frequency coordinate must be finite numbers > 0 (Hz)")
+    if "units" in f.attrs and str(f.attrs["units"]) != "Hz":
+        raise HarmonicError(f"{name}: the frequency has units {f.attrs['units']!r}, expected 'Hz'")
+    for coord in ("point_name", "segment"):
+        if coord in ds.coords:
+            c = ds[coord]
+            if c.dtype.kind not in "UO" or set(map(str, c.dims)) != {"variant", "point"}:
+                raise HarmonicError(f"{name}: coordinate {coord!r} must be text over (variant, point)")
+
+
+def _csv_measure(ds: xr.Dataset) -> str:
+    measure = str(ds.attrs.get("measure", ""))
     if measure == "window" and "window" in ds.attrs:
         measure = f"window {float(ds.attrs['window']):g} s"
-    names = ds["point_name"].values if "point_name" in ds.coords else None
-    power = {k: ds[k].transpose("variant", "frequency", "point").values for k in _KINDS}
+    return measure
+
+
+def _repr_all(values) -> list[str]:
+    """``repr`` of each float (the shortest string that reads back to the same double), in one C loop."""
+    values = np.asarray(values, dtype=float).ravel()
+    if values.size == 0:
+        return []
+    return (("%r\0" * values.size) % tuple(values.tolist())).split("\0")[:-1]
+
+
+def _csv_chunks(ds: xr.Dataset, *, rows_per_chunk: int = 200_000):
+    """The tidy CSV text of a sweep (see the module docstring), in pieces of about ``rows_per_chunk`` rows.
+
+    Vectorised: every distinct string (variant, point name, frequency, share) is
+    formatted once and the rows of a chunk are assembled by one ``%`` formatting
+    (a loop in C); the RMS powers are written with ``repr``, so each value reads
+    back to the identical double. Yields ``(text, rows)``.
+    """
+    measure = _csv_measure(ds).replace("%", "%%")
+    power = np.stack([ds[k].transpose("variant", "frequency", "point").values for k in _KINDS], axis=-1)
     share = ds["share"].transpose("variant", "frequency", "point").values
-    for i, variant in enumerate(ds.variant.values):
-        for j, f in enumerate(ds.frequency.values):
-            for p, point in enumerate(ds.point.values):
-                if np.isnan(power["inertia"][i, j, p]):
-                    continue
-                name = str(names[i, p]) if names is not None else ""
-                for k in _KINDS:
-                    yield (str(variant), repr(float(f)), int(point), name, k,
-                           repr(float(power[k][i, j, p])), repr(float(share[i, j, p])), measure)
+    names = (ds["point_name"].transpose("variant", "point").values if "point_name" in ds.coords
+             else np.full((ds.sizes["variant"], ds.sizes["point"]), "", dtype=object))
+    variants = [str(v) for v in ds.variant.values]
+    points = [str(int(p)) for p in ds.point.values]
+    # per (variant, point): "variant,%s,point,name," with the frequency left as %s
+    heads = np.array([[f"{v.replace('%', '%%')},%s,{p},{str(names[i, j]).replace('%', '%%')},"
+                       for j, p in enumerate(points)] for i, v in enumerate(variants)], dtype=object)
+    template_point = "".join(f"%s{k},%r,%s,{measure}\n" for k in _KINDS)
+    V, F, P = share.shape
+    step = max(1, rows_per_chunk // max(1, 3 * V * P))
+    for j0 in range(0, F, step):
+        j1 = min(F, j0 + step)
+        keep = ~np.isnan(power[:, j0:j1, :, 0])                    # points a variant does not have: left out
+        vi, fi, pi = np.nonzero(keep)                               # row order: variant, frequency, point
+        if vi.size == 0:
+            continue
+        freq = np.array(_repr_all(ds.frequency.values[j0:j1]), dtype=object)
+        # the prefix of each point's three rows: its head with the frequency filled in (one C loop)
+        prefix = ("\0".join(heads[vi, pi].tolist()) % tuple(freq[fi].tolist())).split("\0")
+        shares = _repr_all(share[:, j0:j1, :][keep])
+        args = np.empty((vi.size, 9), dtype=object)
+        args[:, 0::3] = np.array(prefix, dtype=object)[:, None]
+        args[:, 1::3] = power[:, j0:j1, :, :][keep]
+        args[:, 2::3] = np.array(shares, dtype=object)[:, None]
+        yield (template_point * vi.size) % tuple(args.ravel().tolist()), 3 * vi.size
 
 
 def _check_csv(ds: xr.Dataset) -> None:
@@ -180,20 +280,382 @@ def _check_csv(ds: xr.Dataset) -> None:
 
 
 def _write_csv(ds: xr.Dataset, handle) -> None:
-    writer = csv.writer(handle, lineterminator="\n")
-    writer.writerow(_CSV_COLUMNS)
-    writer.writerows(_rows(ds))
+    handle.write(",".join(_CSV_COLUMNS) + "\n")
+    for text, _ in _csv_chunks(ds):
+        handle.write(text)
 
 
-def write(ds: xr.Dataset, path: str | os.PathLike) -> Path:
-    """Write a sweep Dataset to ``path`` (``.nc`` or ``.csv``), atomically.
+def _is_lazy(ds: xr.Dataset) -> bool:
+    return any(v.chunks is not None for v in ds.variables.values())
+
+
+def estimate_bytes(ds: xr.Dataset, suffix: str = ".nc") -> int:
+    """Estimated size [bytes] of the file :func:`write` makes of ``ds``.
+
+    ``.nc`` and ``.zarr``: the arrays (strings counted as 8 bytes each); ``.csv``:
+    110 bytes a row.
+
+    Examples
+    --------
+    >>> import harmonic
+    >>> ds = harmonic.sweep("iso10068-z", [16.0, 30.0])
+    >>> 100 < estimate_bytes(ds) < 5000, estimate_bytes(ds, ".csv")
+    (True, 2080)
+    """
+    if suffix == ".csv":
+        rows = 3 * int(np.count_nonzero(~np.isnan(ds["inertia"].values))) if "inertia" in ds else 0
+        return 110 * rows + 100
+    total = 0
+    for var in ds.variables.values():
+        itemsize = 8 if var.dtype.kind in "OU" else var.dtype.itemsize
+        total += int(np.prod(var.shape, dtype=float)) * itemsize
+    return total
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
+
+
+def remove_stale(path: str | os.PathLike) -> list[Path]:
+    """Remove the temporary files of writes to ``path`` whose process is gone; return what was removed.
+
+    Temporary files are named ``.<name>.<pid>.<hex>.tmp`` in the target's
+    directory. One whose process no longer exists is a leftover (after a
+    ``SIGKILL`` or a power cut) and is deleted by the next write to the same place.
+
+    Examples
+    --------
+    >>> import tempfile, os
+    >>> d = tempfile.mkdtemp()
+    >>> open(os.path.join(d, ".out.nc.999999999.ab12.tmp"), "w").close()     # a pid that cannot exist
+    >>> [p.name for p in remove_stale(os.path.join(d, "out.nc"))], os.listdir(d)
+    (['.out.nc.999999999.ab12.tmp'], [])
+    """
+    import re
+
+    path = Path(path)
+    directory = path.parent if str(path.parent) else Path(".")
+    pattern = re.compile(rf"^\.{re.escape(path.name)}\.(\d+)\.[0-9a-f]+\.tmp$")
+    removed = []
+    try:
+        entries = list(os.scandir(directory))
+    except OSError:
+        return removed
+    for entry in entries:
+        match = pattern.match(entry.name)
+        if match is None or int(match.group(1)) == os.getpid() or _alive(int(match.group(1))):
+            continue
+        _remove(Path(entry.path))
+        if not os.path.lexists(entry.path):
+            removed.append(Path(entry.path))
+    return removed
+
+
+def _free_space(directory: Path) -> tuple[float, float]:
+    """(bytes free on the device of ``directory``, the file size limit RLIMIT_FSIZE); inf where unknown."""
+    free = limit = math.inf
+    try:
+        st = os.statvfs(directory)
+        free = float(st.f_bavail * st.f_frsize)
+    except (OSError, AttributeError):      # pragma: no cover - not POSIX
+        pass
+    try:
+        import resource
+
+        soft = resource.getrlimit(resource.RLIMIT_FSIZE)[0]
+        if soft != resource.RLIM_INFINITY:
+            limit = float(soft)
+    except (ImportError, OSError, ValueError):   # pragma: no cover - not POSIX
+        pass
+    return free, limit
+
+
+#: Causes of a failed write that :func:`write` names in its one-line error.
+NO_SPACE, TOO_LARGE = "no space left on device", "file size limit exceeded"
+
+
+def _check_space(path: Path, directory: Path, nbytes: int) -> None:
+    """Refuse before writing what cannot fit: the free space on the device, the file size limit."""
+    free, limit = _free_space(directory)
+    if nbytes > free:
+        raise HarmonicError(f"out: cannot write {str(path)!r}: {NO_SPACE} (the file needs about "
+                            f"{format_bytes(nbytes)}, {format_bytes(free)} free): free some space or write "
+                            "elsewhere")
+    if nbytes > limit:
+        raise HarmonicError(f"out: cannot write {str(path)!r}: {TOO_LARGE} (the file needs about "
+                            f"{format_bytes(nbytes)}, the limit, ulimit -f, is {format_bytes(limit)})")
+
+
+def _cause(exc: BaseException | None, tmp: Path, directory: Path) -> str | None:
+    """The plain cause of a failed write: an errno in the exception chain, else what the device says now."""
+    import errno
+
+    seen = set()
+    first = exc
+    while exc is not None and id(exc) not in seen:
+        seen.add(id(exc))
+        text = str(exc)
+        if (isinstance(exc, OSError) and exc.errno in (errno.ENOSPC, errno.EDQUOT)) or "errno = 28" in text \
+                or "No space left" in text:
+            return NO_SPACE
+        if (isinstance(exc, OSError) and exc.errno == errno.EFBIG) or "errno = 27" in text \
+                or "File too large" in text:
+            return TOO_LARGE
+        exc = exc.__cause__ or exc.__context__
+    free, limit = _free_space(directory)
+    try:
+        size = os.stat(tmp).st_size
+    except OSError:
+        size = 0
+    if free < (1 << 20):
+        return NO_SPACE
+    if size and size >= limit - (1 << 16):
+        return TOO_LARGE
+    if isinstance(first, OSError):
+        return first.strerror or str(first)
+    return None
+
+
+def _fsync(path) -> None:
+    fd = os.open(path, os.O_RDONLY)
+    try:
+        os.fsync(fd)
+    except OSError:                       # pragma: no cover - some file systems refuse a directory fsync
+        pass
+    finally:
+        os.close(fd)
+
+
+def _serialise(ds: xr.Dataset, suffix: str, tmp: Path) -> None:
+    """Write ``ds`` to the temporary ``tmp`` in the format of ``suffix``, then fsync it."""
+    if suffix == ".csv":
+        with open(tmp, "w", newline="", encoding="utf-8") as handle:
+            _write_csv(ds, handle)
+            handle.flush()
+            os.fsync(handle.fileno())
+        return
+    if suffix == ".zarr":
+        encode(ds).to_zarr(tmp, mode="w")
+        for root, _, files in os.walk(tmp):
+            for name in files:
+                _fsync(os.path.join(root, name))
+        return
+    encode(ds).to_netcdf(tmp, engine="h5netcdf")
+    _fsync(tmp)
+
+
+_SIGNALS = {getattr(signal, s) for s in ("SIGINT", "SIGTERM") if hasattr(signal, s)}
+
+
+def _mask(how) -> None:
+    """Block or unblock SIGINT and SIGTERM; unblocking raises a signal that came meanwhile (its handler runs)."""
+    if hasattr(signal, "pthread_sigmask"):
+        signal.pthread_sigmask(how, _SIGNALS)
+
+
+class _WriterCrashed(Exception):
+    """The writer process died without a report (a crash inside the HDF5 library)."""
+
+
+def _child(ds, suffix, tmp, pipe) -> None:   # pragma: no cover - runs in the forked writer
+    """The forked writer: SIGINT/SIGTERM stay blocked (the parent decides), SIGXFSZ ignored; never returns."""
+    code = 1
+    try:
+        if hasattr(signal, "SIGXFSZ"):
+            signal.signal(signal.SIGXFSZ, signal.SIG_IGN)     # over ulimit -f, write() fails with EFBIG
+        try:
+            import ctypes
+
+            ctypes.CDLL(None).prctl(1, signal.SIGKILL)          # Linux PR_SET_PDEATHSIG: die with the parent
+        except (OSError, AttributeError):
+            pass
+        _serialise(ds, suffix, tmp)
+        code = 0
+    except BaseException as e:                                  # noqa: BLE001 - reported to the parent
+        import pickle
+        import traceback
+
+        try:
+            payload = pickle.dumps((e, traceback.format_exc()))
+        except Exception:                                        # noqa: BLE001 - cannot pickle it
+            payload = pickle.dumps((RuntimeError(f"{type(e).__name__}: {e}"), traceback.format_exc()))
+        try:
+            os.write(pipe, payload)
+        except OSError:
+            pass
+    finally:
+        os._exit(code)
+
+
+def _read_all(fd: int) -> bytes:
+    chunks = []
+    while True:
+        block = os.read(fd, 1 << 16)
+        if not block:
+            return b"".join(chunks)
+        chunks.append(block)
+
+
+def _wait(pid: int, tmp: Path, bar) -> int:
+    """Wait for the writer; with a ``bar`` (see :func:`_bar`), show the size of ``tmp`` meanwhile."""
+    import time
+
+    if bar is None:
+        return os.waitpid(pid, 0)[1]
+    while True:
+        done, status = os.waitpid(pid, os.WNOHANG)
+        if done:
+            return status
+        try:
+            bar(os.stat(tmp).st_size)
+        except OSError:
+            pass
+        time.sleep(0.1)
+
+
+def _kill(pid: int) -> None:
+    try:
+        os.kill(pid, signal.SIGKILL)
+    except ProcessLookupError:
+        pass
+    try:
+        os.waitpid(pid, 0)
+    except ChildProcessError:
+        pass
+
+
+def _run_writer(ds, suffix, tmp: Path, bar) -> None:
+    """Serialise into ``tmp`` in a forked process: a crash or a signal inside the HDF5 library cannot hurt us.
+
+    Called with SIGINT and SIGTERM blocked; unblocks them while waiting and
+    returns with them blocked again. An interrupt kills the writer and propagates.
+    """
+    import warnings
+
+    read_end, write_end = os.pipe()
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", DeprecationWarning)    # fork with threads: the child starts none
+            pid = os.fork()
+    except OSError:                                               # no memory to fork: write in this process
+        os.close(read_end)
+        os.close(write_end)
+        _in_process(ds, suffix, tmp)
+        return
+    if pid == 0:                                                  # pragma: no cover - the child
+        os.close(read_end)
+        _child(ds, suffix, tmp, write_end)
+    os.close(write_end)
+    try:
+        try:
+            _mask(signal.SIG_UNBLOCK)          # an interrupt lands here, while the child writes
+            status = _wait(pid, tmp, bar)
+        finally:
+            _mask(signal.SIG_BLOCK)
+    except BaseException:
+        _kill(pid)
+        os.close(read_end)
+        raise
+    payload = _read_all(read_end)
+    os.close(read_end)
+    if os.WIFEXITED(status) and os.WEXITSTATUS(status) == 0:
+        return
+    if payload:
+        import pickle
+
+        exc, trace = pickle.loads(payload)
+        if not isinstance(exc, OSError) and hasattr(exc, "add_note"):
+            exc.add_note("in the file writer process:\n" + trace)
+        raise exc
+    raise _WriterCrashed(f"signal {os.WTERMSIG(status)}" if os.WIFSIGNALED(status)
+                         else f"status {os.WEXITSTATUS(status)}")
+
+
+def _in_process(ds, suffix, tmp: Path) -> None:
+    """Serialise in this process (dask-backed data, no fork), SIGXFSZ ignored meanwhile."""
+    xfsz = getattr(signal, "SIGXFSZ", None)
+    old = signal.signal(xfsz, signal.SIG_IGN) if xfsz and _main_thread() else None
+    try:
+        try:
+            _mask(signal.SIG_UNBLOCK)
+            _serialise(ds, suffix, tmp)
+        finally:
+            _mask(signal.SIG_BLOCK)
+    finally:
+        if old is not None:
+            signal.signal(xfsz, old)
+
+
+def _main_thread() -> bool:
+    return threading.current_thread() is threading.main_thread()
+
+
+class _Terminate(BaseException):
+    """SIGTERM during a library caller's write: clean up, then die of SIGTERM as the default would."""
+
+
+def _on_term(signum, frame):
+    raise _Terminate()
+
+
+def _remove(tmp: Path) -> None:
+    try:
+        if tmp.is_dir() and not tmp.is_symlink():
+            import shutil
+
+            shutil.rmtree(tmp, ignore_errors=True)
+        else:
+            os.unlink(tmp)
+    except OSError:
+        pass
+
+
+def _bar(total: int, path: Path):
+    """A progress callback over bytes (tqdm on stderr, shown after 2 s): ``bar(n)``; ``bar(None)`` closes it."""
+    from tqdm.auto import tqdm
+
+    state = {}
+
+    def update(n):
+        if n is None:
+            if "bar" in state:
+                state["bar"].close()
+            return
+        if "bar" not in state:
+            state["bar"] = tqdm(total=total, unit="B", unit_scale=True, desc=f"writing {path.name}", delay=2.0,
+                                leave=False, file=sys.stderr)
+        state["bar"].n = min(int(n), total)
+        state["bar"].refresh()
+
+    return update
+
+
+def _require(module: str, message: str) -> None:
+    try:
+        __import__(module)
+    except ImportError:
+        raise HarmonicError(message) from None
+
+
+def write(ds: xr.Dataset, path: str | os.PathLike, *, progress: bool = False) -> Path:
+    """Write a Dataset to ``path`` (``.nc``, ``.csv`` or ``.zarr``): atomic, safe against signals and a full disk.
 
     Parameters
     ----------
     ds : xarray.Dataset
-        A result of :func:`harmonic.sweep` (dims variant, frequency, point).
+        A result of :func:`harmonic.sweep` (dims variant, frequency, point); a study
+        for ``.nc`` or ``.zarr``.
     path : str or path-like
         Target file; the suffix chooses the format (see the module docstring).
+    progress : bool, keyword-only
+        A progress bar (tqdm, on stderr) over the bytes written, if the write takes
+        more than 2 s.
 
     Returns
     -------
@@ -205,8 +667,25 @@ def write(ds: xr.Dataset, path: str | os.PathLike) -> Path:
     HarmonicError
         ``ds`` is not a Dataset; unknown suffix; the directory cannot be written (the
         message names the path); ``.csv`` for a Dataset with dims beyond (variant,
-        frequency, point), e.g. a study (write ``.nc``). No file is created or changed
-        in any of these cases.
+        frequency, point), e.g. a study (write ``.nc``); the file does not fit on the
+        device or under the file size limit (``ulimit -f``), checked before writing
+        and named after a failure ("no space left on device", "file size limit
+        exceeded"). No file is created or changed in any of these cases.
+    KeyboardInterrupt
+        SIGINT during the write (SIGTERM too under the CLI's handler): the temporary
+        file is removed, the old file untouched. A signal that comes after the new
+        file is in place is raised with the attribute ``harmonic_written = path``.
+
+    Notes
+    -----
+    The file is serialised by a forked process into ``.<name>.<pid>.<hex>.tmp`` next
+    to the target and fsync'ed; it is renamed onto the target with SIGINT and
+    SIGTERM blocked, and the directory is fsync'ed. A crash inside the HDF5 library
+    (as on a full disk) or an interrupt arriving inside it only ends the writer. A
+    library caller's SIGTERM (default handler) removes the temporary file, then
+    ends the process as SIGTERM would. After a ``SIGKILL`` the next write to the same
+    place removes the leftover (:func:`remove_stale`). Dask-backed data, or no
+    ``fork``, are serialised in this process.
 
     Examples
     --------
@@ -224,30 +703,71 @@ def write(ds: xr.Dataset, path: str | os.PathLike) -> Path:
     suffix = _suffix(path)
     if suffix == ".csv":
         _check_csv(ds)
+    elif suffix == ".zarr":
+        _require("zarr", "out: Zarr stores need the zarr package (pip install zarr), or write .nc")
+    else:
+        _require_h5py()
     directory = path.parent if str(path.parent) else Path(".")
-    if path.is_dir():
+    if path.is_dir() and suffix != ".zarr":
         raise HarmonicError(f"out: {str(path)!r} is a directory, give a file name ending in {suffix}")
+    if not directory.is_dir():
+        raise HarmonicError(f"out: cannot write {str(path)!r}: directory {str(directory)!r} does not exist")
+    remove_stale(path)
+    nbytes = estimate_bytes(ds, suffix)
+    _check_space(path, directory, nbytes)
+    bar = _bar(nbytes, path) if progress else None
+    old_term = None
+    if _main_thread() and signal.getsignal(signal.SIGTERM) == signal.SIG_DFL:
+        old_term = signal.signal(signal.SIGTERM, _on_term)
+    tmp = directory / f".{path.name}.{os.getpid()}.{secrets.token_hex(4)}.tmp"
+    committed = False
+    _mask(signal.SIG_BLOCK)
     try:
-        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=directory)
-    except OSError as e:
-        raise HarmonicError(f"out: cannot write to {str(path)!r}: {e.strerror or e}") from None
-    try:
-        if suffix == ".csv":
-            with os.fdopen(fd, "w", newline="", encoding="utf-8") as handle:
-                _write_csv(ds, handle)
-        else:
-            os.close(fd)
-            _require_h5py()
-            encode(ds).to_netcdf(tmp, engine="h5netcdf")
-        publish(tmp, path)
-    except BaseException as e:
         try:
-            os.unlink(tmp)
-        except OSError:
-            pass
-        if isinstance(e, OSError):
-            raise HarmonicError(f"out: cannot write {str(path)!r}: {e.strerror or e}") from None
+            if suffix != ".zarr":
+                os.close(os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o600))
+        except OSError as e:
+            raise HarmonicError(f"out: cannot write to {str(path)!r}: {e.strerror or e}") from None
+        try:
+            if _is_lazy(ds) or not hasattr(os, "fork"):
+                _in_process(ds, suffix, tmp)
+            else:
+                _run_writer(ds, suffix, tmp, bar)
+        except (OSError, _WriterCrashed) as e:
+            cause = _cause(e, tmp, directory)
+            if cause is None:
+                cause = f"the file writer stopped ({e})"
+            raise HarmonicError(f"out: cannot write {str(path)!r}: {cause}") from None
+        except Exception as e:                       # an HDF5 error whose cause is a full disk
+            if _cause(e, tmp, directory) in (NO_SPACE, TOO_LARGE):
+                raise HarmonicError(f"out: cannot write {str(path)!r}: {_cause(e, tmp, directory)}") from None
+            raise
+        _mask(signal.SIG_UNBLOCK)       # a signal that came meanwhile is raised here, before any rename
+        _mask(signal.SIG_BLOCK)
+        publish(tmp, path)
+        committed = True
+        _fsync(directory)
+        try:
+            _mask(signal.SIG_UNBLOCK)
+        except BaseException as e:
+            e.harmonic_written = path   # the new file is complete and in place
+            raise
+    except BaseException as e:
+        _mask(signal.SIG_BLOCK)
+        if not committed:
+            _remove(tmp)
+        if old_term is not None:
+            signal.signal(signal.SIGTERM, old_term)
+            old_term = None
+        _mask(signal.SIG_UNBLOCK)
+        if isinstance(e, _Terminate):
+            os.kill(os.getpid(), signal.SIGTERM)    # die of SIGTERM, as without us, the old file whole
         raise
+    finally:
+        if bar is not None:
+            bar(None)
+        if old_term is not None:
+            signal.signal(signal.SIGTERM, old_term)
     return path
 
 
@@ -268,9 +788,10 @@ def _umask() -> int:
 def publish(tmp: str | os.PathLike, path: str | os.PathLike) -> Path:
     """Move the finished temporary file ``tmp`` onto ``path`` (atomic), with the mode a new file would get.
 
-    ``tempfile.mkstemp`` creates its file readable by the owner only (0600);
-    the result should have the permissions of any file the user creates
-    (``0666`` less the umask), or keep those of the file it replaces.
+    A temporary file is created readable by the owner only (0600); the result
+    gets the permissions of any file the user creates (``0666`` less the umask),
+    or keeps those of the file it replaces. A directory (a Zarr store) replaces
+    an old one by two renames (the old one is removed after).
 
     Examples
     --------
@@ -283,6 +804,16 @@ def publish(tmp: str | os.PathLike, path: str | os.PathLike) -> Path:
     >>> _ = os.umask(old)
     """
     path = Path(path)
+    tmp = Path(tmp)
+    if tmp.is_dir():
+        if path.is_dir() and not path.is_symlink():
+            trash = path.with_name(f".{path.name}.{os.getpid()}.{secrets.token_hex(4)}.tmp")
+            os.replace(path, trash)
+            os.replace(tmp, path)
+            _remove(trash)
+        else:
+            os.replace(tmp, path)
+        return path
     try:
         mode = stat.S_IMODE(os.stat(path).st_mode)
     except OSError:
@@ -292,11 +823,53 @@ def publish(tmp: str | os.PathLike, path: str | os.PathLike) -> Path:
     return path
 
 
-def read(path: str | os.PathLike) -> xr.Dataset:
-    """Read a sweep written by :func:`write` (``.nc``), complex values decoded, into memory.
+def declared_bytes(path: str | os.PathLike) -> int:
+    """Bytes the arrays of a NetCDF-4 (HDF5) file declare, read from its metadata alone (no data read).
 
-    Raises :class:`HarmonicError` naming the path if it is missing or not a
-    NetCDF sweep file.
+    A few kB of file can declare arrays of terabytes (compressed or never
+    written chunks); :func:`read` sizes them with this before loading anything.
+
+    Examples
+    --------
+    >>> import tempfile, os, harmonic
+    >>> p = write(harmonic.sweep("iso10068-z", [16.0]), os.path.join(tempfile.mkdtemp(), "s.nc"))
+    >>> 0 < declared_bytes(p) < 10_000
+    True
+    """
+    import h5py
+
+    total = 0
+
+    def visit(name, obj):
+        nonlocal total
+        if isinstance(obj, h5py.Dataset) and obj.shape is not None:
+            itemsize = 8 if obj.dtype.kind == "O" else obj.dtype.itemsize
+            total += int(np.prod(obj.shape, dtype=float)) * max(itemsize, 1)
+
+    with h5py.File(path, "r") as f:
+        f.visititems(visit)
+    return total
+
+
+def _check_readable(path: Path, suffixes=(".nc",)) -> None:
+    """One-line errors for what is not a file of ours: missing, a directory, a FIFO or device, a wrong suffix."""
+    if path.is_dir() and path.suffix.lower() != ".zarr":
+        raise HarmonicError(f"file {str(path)!r} is a directory, not a sweep file (give a .nc file)")
+    if not os.path.lexists(path) or not path.exists():
+        raise HarmonicError(f"file {str(path)!r} not found")
+    if path.suffix.lower() not in suffixes:
+        raise HarmonicError(f"file {str(path)!r}: can only read NetCDF sweep files (.nc)")
+    if path.suffix.lower() != ".zarr" and not stat.S_ISREG(os.stat(path).st_mode):
+        raise HarmonicError(f"file {str(path)!r} is not a regular file")
+
+
+def read(path: str | os.PathLike) -> xr.Dataset:
+    """Read a Dataset written by :func:`write` (``.nc``, or a ``.zarr`` store), complex values decoded, into memory.
+
+    The arrays the file declares are sized first (:func:`declared_bytes`); beyond
+    the available memory the read is refused in one line before anything is
+    loaded. Raises :class:`HarmonicError` naming the path if it is missing, a
+    directory, not a regular file or not a NetCDF file.
 
     Examples
     --------
@@ -306,17 +879,33 @@ def read(path: str | os.PathLike) -> xr.Dataset:
     harmonic.errors.HarmonicError: file 'no-such-file.nc' not found
     """
     path = Path(path)
-    if not path.is_file():
-        raise HarmonicError(f"file {str(path)!r} not found")
-    if path.suffix.lower() != ".nc":
-        raise HarmonicError(f"file {str(path)!r}: can only read NetCDF sweep files (.nc)")
+    _check_readable(path, (".nc", ".zarr"))
+    if path.suffix.lower() == ".zarr":
+        _require("zarr", "Zarr stores need the zarr package (pip install zarr)")
+        try:
+            with xr.open_zarr(path) as ds:
+                check_memory(sum(v.nbytes for v in ds.variables.values()), what=f"reading {str(path)!r}",
+                             hint="the store declares arrays larger than the memory; open it lazily with "
+                                  "xarray.open_zarr")
+                return decode(ds.load())
+        except (OSError, ValueError, KeyError) as e:
+            raise HarmonicError(f"file {str(path)!r} is not a readable Zarr store ({type(e).__name__})") from None
     _require_h5py()
+    try:
+        nbytes = declared_bytes(path)
+    except (OSError, ValueError, TypeError) as e:
+        raise HarmonicError(f"file {str(path)!r} is not a readable NetCDF file ({type(e).__name__})") from None
+    check_memory(nbytes, what=f"reading {str(path)!r}",
+                 hint="the file declares arrays larger than the memory; open it lazily with xarray.open_dataset")
     try:
         with xr.open_dataset(path, engine="h5netcdf") as ds:
             ds = ds.load()
-    except (OSError, ValueError) as e:
+    except (OSError, ValueError, TypeError, KeyError, AttributeError, IndexError) as e:
         raise HarmonicError(f"file {str(path)!r} is not a readable NetCDF file ({type(e).__name__})") from None
-    return decode(ds)
+    try:
+        return decode(ds)
+    except HarmonicError as e:
+        raise HarmonicError(f"file {str(path)!r}: {e}") from None
 
 
 #: Alias of :func:`read`.

@@ -380,9 +380,10 @@ _SWEEP_DIMS = ("variant", "frequency", "point")
 def check_sweep(ds: xr.Dataset, *, name: str = "the Dataset") -> None:
     """Raise a one-line :class:`HarmonicError` unless ``ds`` is a sweep :func:`figures_of_sweep` can draw.
 
-    A sweep has the variables inertia, loss, elasticity, total and share, the dims
-    (variant, frequency, point) and nothing else (a study's parameter or sample
-    dims must be selected away first), and some total power > 0 (log axes).
+    A sweep has the variables inertia, loss, elasticity, total and share, real
+    numbers with their units (W, %), the dims (variant, frequency, point) and
+    nothing else (a study's parameter or sample dims must be selected away first),
+    see :func:`harmonic.io.check_sweep`, and some total power > 0 (log axes).
     ``name`` starts the message (e.g. ``"file 'x.nc'"``).
 
     Examples
@@ -393,31 +394,28 @@ def check_sweep(ds: xr.Dataset, *, name: str = "the Dataset") -> None:
     ...
     harmonic.errors.HarmonicError: the Dataset has extra dims (tool_mass): plot a sweep file, or select one value first
     """
+    from .io import check_sweep as check_contents
+
     if not isinstance(ds, xr.Dataset):
         raise HarmonicError(f"{name} is not a harmonic sweep (an xarray.Dataset), got {type(ds).__name__}")
-    for v in ("inertia", "loss", "elasticity", "total", "share"):
-        if v not in ds:
-            raise HarmonicError(f"{name} is not a harmonic sweep (variable {v!r} missing)")
     extra = [str(d) for d in ds.dims if d not in _SWEEP_DIMS]
-    if extra:
+    if extra and all(v in ds for v in ("inertia", "total")):
         raise HarmonicError(f"{name} has extra dims ({', '.join(extra)}): plot a sweep file, or select one value "
                             "first")
-    missing = [d for d in _SWEEP_DIMS if d not in ds.dims]
-    if missing:
-        raise HarmonicError(f"{name} is not a harmonic sweep (dim {missing[0]!r} missing)")
+    check_contents(ds, name=name)
     total = np.asarray(ds.total.values, dtype=float)
     if not (np.isfinite(total) & (total > 0)).any():
         raise HarmonicError(f"{name}: the total power is zero or NaN everywhere, nothing to draw on log axes "
                             f"(measure: {_measure(ds)})")
 
 
-def figures_of_sweep(ds: xr.Dataset, out) -> list:
+def figures_of_sweep(ds: xr.Dataset, out, *, progress=None) -> list:
     """Write the figures of a sweep to the directory ``out``; return their paths.
 
     ``total.png`` (total power per variant), ``inertia.png``, ``loss.png``,
     ``elasticity.png`` (the power of that kind at each point, one panel per
     variant) and ``shares.png`` (the share of each point vs frequency, one panel
-    per variant).
+    per variant). ``progress``, if given, is called with no argument after each figure.
 
     The Dataset is checked first with :func:`check_sweep` (nothing is written if it
     fails); if drawing fails midway, the figures already written are removed.
@@ -435,6 +433,7 @@ def figures_of_sweep(ds: xr.Dataset, out) -> list:
     plt = pyplot()
     out = Path(out)
     paths = []
+    tick = progress or (lambda: None)
     try:
         fig, ax = plt.subplots(figsize=(8, 5))
         paths.append(out / "total.png")
@@ -444,13 +443,16 @@ def figures_of_sweep(ds: xr.Dataset, out) -> list:
             fig.savefig(out / "total.png", dpi=110)
         finally:
             plt.close(fig)
+        tick()
         for kind in ("inertia", "loss", "elasticity"):
             paths.append(out / f"{kind}.png")
             _grid(ds, lambda d, v, a, kind=kind: plot_spectrum(d, kind, variant=v, ax=a),
                   out / f"{kind}.png", title=f"RMS power of {kind} at each point ({_measure(ds)})")
+            tick()
         paths.append(out / "shares.png")
         _grid(ds, lambda d, v, a: plot_shares(d, v, ax=a), out / "shares.png",
               title=f"Share of each point in the total power, eq. 4.9 ({_measure(ds)})")
+        tick()
     except BaseException:
         for p in paths:
             p.unlink(missing_ok=True)

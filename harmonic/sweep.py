@@ -19,8 +19,9 @@ import xarray as xr
 
 from ._version import __version__
 from .assemble import assemble
-from .catalog import PAPER, load
+from .catalog import DEFAULT_TOOL_MASS, PAPER, load
 from .errors import HarmonicError
+from .limits import check_memory
 from .model import Model
 from .engine.compiled import use_compiled
 from .pages import prefault
@@ -28,7 +29,8 @@ from .engine.products import KINDS, total_and_share
 from .engine.steady import steady_response, steady_response_many
 from .engine.window import window_powers
 
-__all__ = ["sweep", "resolve_variants", "check_frequency", "PAPER_FREQUENCIES", "model_arrays"]
+__all__ = ["sweep", "resolve_variants", "check_frequency", "check_size", "sweep_bytes", "PAPER_FREQUENCIES",
+           "model_arrays"]
 
 #: The four excitation frequencies of the paper's study [Hz] (section 4).
 PAPER_FREQUENCIES = (16.0, 30.0, 60.0, 90.0)
@@ -40,24 +42,41 @@ _LONG = {
 }
 
 
-def resolve_variants(variants, *, tool_mass: float = 6.0) -> list[Model]:
+def resolve_variants(variants, *, tool_mass: float | None = None) -> list[Model]:
     """Models for ``"all"`` (the paper's five systems), a name, a path, a Model, or a list of them.
 
-    A comma-separated string is split. Raises :class:`HarmonicError` naming an
-    unknown variant.
+    A comma-separated string is split. ``tool_mass`` [kg] is put on every model;
+    None keeps a Model's own tool mass and gives catalog models and model files
+    the paper's 6 kg. Raises :class:`HarmonicError` naming an unknown variant.
+
+    Examples
+    --------
+    >>> [m.tool_mass for m in resolve_variants(["iso10068-z", load("iso10068-x", tool_mass=0.5)])]
+    [6.0, 0.5]
     """
+    if tool_mass is not None:
+        tool_mass = _check_scalar(tool_mass, "tool_mass", allow_zero=True)
     if isinstance(variants, (str, os.PathLike, Model)):
         items: Sequence = [variants]
         if isinstance(variants, str):
             items = [v.strip() for v in variants.split(",") if v.strip()]
     else:
-        items = list(variants)
+        try:
+            items = list(variants)
+        except TypeError:
+            raise HarmonicError(f"variants must be 'all', a name, a path, a Model or a list of them, "
+                                f"got {type(variants).__name__}") from None
+    mass = DEFAULT_TOOL_MASS if tool_mass is None else tool_mass
     out: list[Model] = []
     for item in items:
         if isinstance(item, str) and item == "all":
-            out.extend(load(name, tool_mass=tool_mass) for name in PAPER)
+            out.extend(load(name, tool_mass=mass) for name in PAPER)
+        elif isinstance(item, Model):
+            out.append(item if tool_mass is None else load(item, tool_mass=tool_mass))
+        elif isinstance(item, (str, os.PathLike)):
+            out.append(load(item, tool_mass=mass))
         else:
-            out.append(load(item, tool_mass=tool_mass))
+            raise HarmonicError(f"variants: each variant must be a name, a path or a Model, got {item!r}")
     if not out:
         raise HarmonicError(f"variants: no variant given ({variants!r})")
     ids = [m.id or m.name for m in out]
@@ -67,28 +86,101 @@ def resolve_variants(variants, *, tool_mass: float = 6.0) -> list[Model]:
     return out
 
 
+def _plain(x) -> str:
+    """A number as plain text for messages (``600.0``, ``1e+300``; never ``np.float64(600.0)``)."""
+    try:
+        return repr(float(x))
+    except (TypeError, ValueError):
+        return repr(x)
+
+
 def check_frequency(frequency) -> np.ndarray:
-    """The frequencies [Hz] as a 1-D float array; each must be finite and > 0."""
-    f = np.atleast_1d(np.asarray(frequency, dtype=float))
+    """The frequencies [Hz] as a 1-D float array: real numbers (not bool, not text), finite, > 0, distinct.
+
+    Examples
+    --------
+    >>> check_frequency([16, 30.5])
+    array([16. , 30.5])
+    >>> check_frequency([16, 16])
+    Traceback (most recent call last):
+    ...
+    harmonic.errors.HarmonicError: frequency 16.0 Hz is given twice (the frequencies must be distinct)
+    >>> check_frequency([True])
+    Traceback (most recent call last):
+    ...
+    harmonic.errors.HarmonicError: frequency must be numbers in Hz, got True
+    """
+    raw = frequency if isinstance(frequency, np.ndarray) else np.asarray(frequency, dtype=object)
+    if raw.dtype.kind not in "iuf":
+        for x in np.atleast_1d(raw).ravel():
+            if isinstance(x, (bool, np.bool_)) or not isinstance(x, (int, float, np.integer, np.floating)):
+                raise HarmonicError(f"frequency must be numbers in Hz, got {x!r}")
+    try:
+        f = np.atleast_1d(np.asarray(frequency, dtype=float))
+    except (TypeError, ValueError):
+        raise HarmonicError(f"frequency must be numbers in Hz, got {frequency!r}") from None
     if f.ndim != 1 or f.size == 0:
         raise HarmonicError(f"frequency must be a non-empty 1-D list of values in Hz, got shape {f.shape}")
     bad = ~(np.isfinite(f) & (f > 0))
     if bad.any():
-        raise HarmonicError(f"frequency must be finite and > 0 Hz, got {float(f[bad][0])!r}")
+        raise HarmonicError(f"frequency must be finite and > 0 Hz, got {_plain(f[bad][0])}")
+    if f.size > 1:
+        s = np.sort(f)
+        same = s[1:] == s[:-1]
+        if same.any():
+            raise HarmonicError(f"frequency {_plain(s[1:][same][0])} Hz is given twice (the frequencies must be "
+                                "distinct)")
     return f
 
 
 def _check_scalar(value, name: str, *, allow_zero: bool) -> float:
-    if isinstance(value, (bool, np.bool_)):
+    """A real number (not bool, not text), finite and > 0 (>= 0 with ``allow_zero``), or a one-line error."""
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.integer, np.floating)):
         raise HarmonicError(f"{name} must be a number, got {value!r}")
-    try:
-        x = float(value)
-    except (TypeError, ValueError):
-        raise HarmonicError(f"{name} must be a number, got {value!r}") from None
+    x = float(value)
     ok = math.isfinite(x) and (x >= 0 if allow_zero else x > 0)
     if not ok:
-        raise HarmonicError(f"{name} must be {'>= 0' if allow_zero else '> 0'} and finite, got {value!r}")
+        raise HarmonicError(f"{name} must be {'>= 0' if allow_zero else '> 0'} and finite, got {_plain(x)}")
     return x
+
+
+def sweep_bytes(nvariants: int, nfrequencies: int, npoints: int, *, window: float | None = None) -> float:
+    """Estimated peak memory [bytes] of a sweep: the result and the kernels' working arrays.
+
+    Per (variant, frequency, point) the result holds four float64 and one
+    complex128 value (48 B); measured peaks add about a quarter of the result for
+    the steady state and five times the result for the window measure.
+
+    Examples
+    --------
+    >>> sweep_bytes(5, 1000, 4) / 1e6
+    1.25
+    """
+    result = float(nvariants) * float(nfrequencies) * (npoints * 48.0 + 8.0)
+    return result * (1.25 if window is None else 6.0)
+
+
+def check_size(models: Sequence[Model], nfrequencies: int, *, window: float | None = None,
+               copies: float = 1.0) -> None:
+    """Refuse in one line, before anything is allocated, a sweep that cannot fit in the available memory.
+
+    Also sizes the largest model's dense matrices (n x n, for the solve).
+    ``copies`` counts the result again for copies the caller makes.
+
+    Examples
+    --------
+    >>> check_size(resolve_variants("all"), 10**9)
+    Traceback (most recent call last):
+    ...
+    harmonic.errors.HarmonicError: the sweep (5 variants x 1000000000 frequencies x 4 points) needs 1.25 TB of memory, ...
+    """
+    nmax = max(m.n for m in models)
+    need = sweep_bytes(len(models), nfrequencies, nmax, window=window) * copies
+    need += 16.0 * 8.0 * nmax * nmax          # M, C, K and the complex dynamic stiffness of the largest model
+    check_memory(need, what=f"the sweep ({len(models)} variants x {nfrequencies} frequencies x {nmax} "
+                            "points)",
+                 hint="ask for fewer frequencies, variants or points, or sweep in pieces (harmonic study "
+                      "--chunk writes to a file piece by piece)")
 
 
 def model_arrays(model: Model):
@@ -154,7 +246,7 @@ def _fill(model: Model, i: int, f, force: float, window, data: dict, disp, total
 
 
 def sweep(variants="all", frequency: Iterable[float] | float = PAPER_FREQUENCIES, *, force: float = 200.0,
-          tool_mass: float = 6.0, window: float | None = None) -> xr.Dataset:
+          tool_mass: float | None = None, window: float | None = None) -> xr.Dataset:
     """RMS power of inertia, loss and elasticity at every point, over frequency and variants.
 
     Parameters
@@ -166,8 +258,10 @@ def sweep(variants="all", frequency: Iterable[float] | float = PAPER_FREQUENCIES
         Excitation frequencies [Hz], each > 0 (default: the paper's 16, 30, 60, 90 Hz).
     force : float, keyword-only
         Amplitude F0 of the sine force on the drive point [N] (paper: 200 N).
-    tool_mass : float, keyword-only
-        Tool mass mN lumped on the drive point [kg] (paper: 6 kg).
+    tool_mass : float or None, keyword-only
+        Tool mass mN lumped on the drive point [kg] of every variant. None (the
+        default): a Model keeps its own tool mass; catalog names and model files get
+        the paper's 6 kg.
     window : float or None, keyword-only
         None: steady state (RMS over one period of the periodic response).
         T [s]: RMS over [0, T] of the response from rest (the paper: 300 s).
@@ -176,7 +270,7 @@ def sweep(variants="all", frequency: Iterable[float] | float = PAPER_FREQUENCIES
     -------
     xarray.Dataset
         See the module docstring. Global attrs: ``force_amplitude`` [N],
-        ``tool_mass`` [kg], ``measure`` (``"steady"`` or ``"window"``),
+        ``tool_mass`` [kg] (a list, one per variant, if they differ), ``measure`` (``"steady"`` or ``"window"``),
         ``window`` [s] (window only) and ``harmonic_version``.
 
     Examples
@@ -189,10 +283,12 @@ def sweep(variants="all", frequency: Iterable[float] | float = PAPER_FREQUENCIES
     """
     f = check_frequency(frequency)
     force = _check_scalar(force, "force", allow_zero=False)
-    tool_mass = _check_scalar(tool_mass, "tool_mass", allow_zero=True)
     if window is not None:
         window = _check_scalar(window, "window", allow_zero=False)
     models = resolve_variants(variants, tool_mass=tool_mass)
+    check_size(models, f.size, window=window)
+    masses = sorted({m.tool_mass for m in models})
+    tool_mass = masses[0] if len(masses) == 1 else [m.tool_mass for m in models]
     nmax = max(m.n for m in models)
     V, F = len(models), f.size
     # filled in place, no temporaries; point-major memory (each point's values contiguous over

@@ -238,7 +238,7 @@ def test_user_mistakes_exit_2_with_one_line(argv, message, cwd, capsys):
 
 
 def test_unwritable_output_after_compute_leaves_nothing(cwd, monkeypatch, capsys):
-    def fail(ds, path):
+    def fail(ds, path, **kwargs):
         raise OSError(13, "Permission denied", str(path))
 
     monkeypatch.setattr(io, "write", fail)
