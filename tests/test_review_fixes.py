@@ -287,5 +287,5 @@ def test_validate_checks_out_before_the_simulations(monkeypatch, capsys):
     monkeypatch.setattr(crosscheck, "crosscheck", refuse)
     assert main(["validate", "--quick", "--out", "/dev/null/v"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
-    assert err == ["harmonic validate: error: --out: cannot write '/dev/null/v': '/dev/null' is not a writable "
+    assert err == ["harmonic: error: --out: cannot write '/dev/null/v': '/dev/null' is not a writable "
                    "directory"]

@@ -241,7 +241,7 @@ def test_cli_runs_a_model_file_and_writes_the_report(tmp_path, capsys):
 def test_cli_user_errors_exit_2_with_one_line(argv, capsys):
     assert main(argv) == 2
     err = capsys.readouterr().err.strip()
-    assert err.startswith("harmonic validate: error:") and "\n" not in err
+    assert err.startswith("harmonic: error:") and "\n" not in err
 
 
 def test_cli_help_lists_examples(capsys):

@@ -150,11 +150,19 @@ def _run(argv: list[str]) -> int:
 
 def main(argv: list[str] | None = None) -> int:
     """Run ``harmonic validate`` on ``argv`` (default ``sys.argv[1:]``); return the exit status (0, 1 or 2)."""
+    import warnings
+
     argv = list(sys.argv[1:] if argv is None else argv)
     try:
-        return _run(argv)
+        with warnings.catch_warnings():           # a run too short to settle: one line, not a source listing
+            from .simulate import UnsettledWarning
+
+            warnings.simplefilter("always", UnsettledWarning)
+            warnings.showwarning = lambda message, *args, **kwargs: print(f"harmonic: warning: {message}",
+                                                                          file=sys.stderr)
+            return _run(argv)
     except HarmonicError as e:
-        print(f"harmonic validate: error: {str(e).splitlines()[0] if str(e) else type(e).__name__}",
+        print(f"harmonic: error: {str(e).splitlines()[0] if str(e) else type(e).__name__}",
               file=sys.stderr)
         return 2
     except SystemExit as e:         # --help

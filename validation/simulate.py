@@ -52,7 +52,9 @@ The free modes decay as ``exp(-sigma t)``, ``sigma`` the smallest ``-Re`` of the
 eigenvalues of the state matrix. The late window is the last whole number of
 periods of the forcing inside ``[t_settle, T]``, ``t_settle = 30 / sigma``
 (``exp(-30) = 1e-13``) rounded up to 0.1 s; its RMS is the steady state (checked
-against ``harmonic.sweep(window=None)`` by :func:`validation.crosscheck`). The
+against ``harmonic.sweep(window=None)`` by :func:`validation.crosscheck`). If T is
+shorter than that, the late window is the second half of the run, which has not
+settled: the ``settled`` flag is False and an :class:`UnsettledWarning` says so. The
 solver is restarted exactly at the late-window start, where the case's quadrature
 states are stored and reset, so the late mean squares are integrated on their own
 (no cancellation against the transient's integral) and both windows come from
@@ -65,6 +67,7 @@ import dataclasses
 import math
 import sys
 import time
+import warnings
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 
@@ -75,7 +78,12 @@ from harmonic import HarmonicError, Model, __version__
 from harmonic.engine.products import KINDS
 from harmonic.sweep import _check_scalar, check_frequency, resolve_variants
 
-__all__ = ["Settings", "TIGHT", "PAPER", "SETTINGS", "SETTLE", "resolve_settings", "simulate", "default_times"]
+__all__ = ["Settings", "TIGHT", "PAPER", "SETTINGS", "SETTLE", "resolve_settings", "simulate", "default_times",
+           "UnsettledWarning"]
+
+
+class UnsettledWarning(UserWarning):
+    """A case whose run is shorter than its settling time: its late window is not the steady state."""
 
 #: Decay exponent ``sigma t`` after which the late window may start (``exp(-30) = 9e-14``).
 SETTLE = 30.0
@@ -417,7 +425,10 @@ def simulate(variant, frequency: Iterable[float] | float, duration: float, *, fo
           over ``[0, duration]``; ``total`` (variant, frequency) [W]; ``share`` [%];
         - ``inertia_late`` ... ``total_late``: RMS over the late window (steady state);
         - ``late_start`` (variant, frequency) [s]; ``transient_left``
-          (variant, frequency): ``exp(-sigma late_start)``;
+          (variant, frequency): ``exp(-sigma late_start)``; ``settled`` (variant,
+          frequency): whether the late window starts after ``t_settle``, so that it
+          is the steady state (if not, an :class:`UnsettledWarning` says so: the run
+          is too short for that case);
         - ``steps``, ``nfev`` (variant, frequency): solver steps and right-hand-side
           calls of the batch carrying the case; ``wall_time`` [s]: the batch's
           time divided by its cases;
@@ -522,8 +533,17 @@ def simulate(variant, frequency: Iterable[float] | float, duration: float, *, fo
     sigma = np.array([c.sigma for c in cases]).reshape(V, F)
     window_note = f"over [0, {duration:g}] s from rest"
     data = {k: (dims, rms[k], {"long_name": f"{_LONG[k]} {window_note} (numeric)", "units": "W"}) for k in KINDS}
-    data |= {f"{k}_late": (dims, rms_late[k], {"long_name": f"{_LONG[k]} over the late window (numeric, steady)",
-                                               "units": "W"}) for k in KINDS}
+    settled = sigma * late_vf >= SETTLE * (1.0 - 1e-9)            # the late window starts after t_settle
+    if not settled.all():
+        v, k = np.argwhere(~settled)[0]
+        warnings.warn(f"{models[v].id or models[v].name} at {f[k]:g} Hz has not settled in {duration:g} s (the "
+                      f"transient decays to exp(-30) only after {SETTLE / sigma[v, k]:.3g} s): its late window is "
+                      "not the steady state; simulate longer", UnsettledWarning, stacklevel=2)
+    data |= {f"{k}_late": (dims, rms_late[k], {"long_name": f"{_LONG[k]} over the late window (numeric; the steady "
+                                                            "state where settled)", "units": "W"}) for k in KINDS}
+    data["settled"] = (("variant", "frequency"), settled,
+                       {"long_name": "Late window after t_settle = 30 / sigma: its RMS is the steady state",
+                        "units": "1"})
     pair = ("variant", "frequency")
     data |= {
         "total": (pair, total, {"long_name": f"Total RMS power {window_note} (numeric)", "units": "W"}),
