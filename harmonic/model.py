@@ -35,6 +35,24 @@ GROUND = "ground"
 SEGMENTS = ("shoulder-arm", "elbow-forearm-wrist", "hand-tool")
 
 
+def _check_text(value, where: str, *, empty: bool = True) -> str:
+    """A string without NUL or other control characters (they break files and terminals), or a ModelError."""
+    if not isinstance(value, str):
+        raise ModelError(f"{where} must be a string, got {value!r}")
+    if not empty and not value:
+        raise ModelError(f"{where} must be a non-empty string")
+    bad = next((ch for ch in value if ord(ch) < 32 and ch not in "\t" or ord(ch) == 127), None)
+    if bad is not None:
+        raise ModelError(f"{where} must not contain control characters, got {value[:40]!r}")
+    if len(value) > MAX_TEXT:
+        raise ModelError(f"{where} is {len(value)} characters long, at most {MAX_TEXT} are allowed")
+    return value
+
+
+#: Longest id, label or source text accepted [characters].
+MAX_TEXT = 1000
+
+
 def _check_number(value, where: str, *, positive: bool) -> float:
     """Return ``value`` as float, or raise a one-line ModelError naming ``where``."""
     if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
@@ -72,8 +90,10 @@ class Point:
     def __post_init__(self):
         if not isinstance(self.id, str) or not self.id or self.id == GROUND:
             raise ModelError(f"point id must be a non-empty string other than 'ground', got {self.id!r}")
+        _check_text(self.id, f"points.{self.id!r} id")
+        _check_text(self.label, f"points.{self.id}.label")
         object.__setattr__(self, "mass", _check_number(self.mass, f"points.{self.id}.mass", positive=True))
-        if self.segment is not None and self.segment not in SEGMENTS:
+        if self.segment is not None and (not isinstance(self.segment, str) or self.segment not in SEGMENTS):
             raise ModelError(
                 f"points.{self.id}.segment must be one of {', '.join(SEGMENTS)}, got {self.segment!r}"
             )
@@ -101,14 +121,24 @@ class Element:
     name: str = ""
 
     def __post_init__(self):
-        ends = tuple(self.between)
-        if len(ends) != 2 or not all(isinstance(e, str) for e in ends):
-            raise ModelError(f"element between must be two point ids, got {self.between!r}")
+        if isinstance(self.name, str) and self.name:
+            _check_text(self.name, f"elements.{self.name!r} name")
+        where = f"elements.{self.name}" if isinstance(self.name, str) and self.name else "elements"
+        try:
+            ends = tuple(self.between)
+        except TypeError:
+            ends = ()
+        if len(ends) != 2 or not all(isinstance(e, str) and e for e in ends):
+            raise ModelError(f"{where}.between must be two point ids, got {self.between!r}")
+        for end in ends:
+            _check_text(end, f"{where}.between")
         if ends[0] == ends[1]:
-            raise ModelError(f"element between must join two different points, got {list(ends)!r}")
+            raise ModelError(f"{where}.between must join two different points, got {list(ends)!r}")
         object.__setattr__(self, "between", ends)
         if not self.name:
             object.__setattr__(self, "name", f"{ends[0]}-{ends[1]}")
+        elif not isinstance(self.name, str):
+            raise ModelError(f"elements.{ends[0]}-{ends[1]}.name must be a string, got {self.name!r}")
         object.__setattr__(self, "k", _check_number(self.k, f"elements.{self.name}.k", positive=False))
         object.__setattr__(self, "c", _check_number(self.c, f"elements.{self.name}.c", positive=False))
 
@@ -144,6 +174,10 @@ class Model:
         object.__setattr__(self, "points", tuple(self.points))
         object.__setattr__(self, "elements", tuple(self.elements))
         object.__setattr__(self, "tool_mass", _check_number(self.tool_mass, "tool_mass", positive=False))
+        for attr in ("name", "source", "id"):
+            _check_text(getattr(self, attr), attr)
+        if not isinstance(self.drive, str):
+            raise ModelError(f"drive must be a point id string, got {self.drive!r}")
         if not self.points:
             raise ModelError("points: a model needs at least one point")
         ids = [p.id for p in self.points]
@@ -153,7 +187,8 @@ class Model:
                 raise ModelError(f"points.{i}: duplicate point id {i!r}")
             seen.add(i)
         if self.drive not in seen:
-            raise ModelError(f"drive must name one of the points ({', '.join(ids)}), got {self.drive!r}")
+            shown = ", ".join(ids[:10]) + (", ..." if len(ids) > 10 else "")
+            raise ModelError(f"drive must name one of the points ({shown}), got {self.drive!r}")
         names = set()
         for e in self.elements:
             for end in e.between:
@@ -165,20 +200,25 @@ class Model:
         self._check_grounded()
 
     def _check_grounded(self) -> None:
-        """Every point must reach the ground through springs (k > 0): no rigid-body mode."""
-        reached = {GROUND}
-        changed = True
-        while changed:
-            changed = False
-            for e in self.elements:
+        """Every point must reach the ground through springs (k > 0): no rigid-body mode (a linear-time search)."""
+        neighbours: dict[str, list[str]] = {}
+        for e in self.elements:
+            if e.k > 0:
                 a, b = e.between
-                if e.k > 0 and (a in reached) != (b in reached):
-                    reached.update((a, b))
-                    changed = True
+                neighbours.setdefault(a, []).append(b)
+                neighbours.setdefault(b, []).append(a)
+        reached = {GROUND}
+        todo = [GROUND]
+        while todo:
+            for other in neighbours.get(todo.pop(), ()):
+                if other not in reached:
+                    reached.add(other)
+                    todo.append(other)
         loose = [p.id for p in self.points if p.id not in reached]
         if loose:
+            shown = ", ".join(loose[:10]) + (f" and {len(loose) - 10} more" if len(loose) > 10 else "")
             raise ModelError(
-                f"points {', '.join(loose)} are not tied to ground through springs (k > 0): "
+                f"points {shown} are not tied to ground through springs (k > 0): "
                 "the model would have a free rigid-body motion"
             )
 
@@ -216,16 +256,38 @@ class Model:
         """Element damping coefficients (e,) [N s/m]."""
         return np.array([e.c for e in self.elements], dtype=float)
 
-    def incidence(self) -> np.ndarray:
-        """Signed incidence matrix B, shape (e, n): +1 at the first end, -1 at the second."""
+    def ends(self) -> tuple[np.ndarray, np.ndarray]:
+        """The ends ``(a, b)`` of every element, (e,) each: 0-based point indices, ``-1`` for the ground.
+
+        The linear-size form of :meth:`incidence` (``B[e, a[e]] = +1``, ``B[e, b[e]] = -1``).
+
+        Examples
+        --------
+        >>> from harmonic import load
+        >>> load("iso10068-z").ends()
+        (array([-1,  0,  1]), array([0, 1, 2]))
+        """
         index = {pid: i for i, pid in enumerate(self.point_ids)}
+        index[GROUND] = -1
+        a = np.array([index[e.between[0]] for e in self.elements], dtype=np.intp)
+        b = np.array([index[e.between[1]] for e in self.elements], dtype=np.intp)
+        return a, b
+
+    def incidence(self) -> np.ndarray:
+        """Signed incidence matrix B, shape (e, n): +1 at the first end, -1 at the second.
+
+        Dense (e x n): refused in one line if it cannot fit in memory; :meth:`ends` is
+        the linear-size form.
+        """
+        from .limits import check_memory
+
+        check_memory(8.0 * len(self.elements) * self.n, what=f"the incidence matrix of {self.id or self.name!r} "
+                     f"({len(self.elements)} elements x {self.n} points)", hint="use Model.ends()")
+        a, b = self.ends()
         B = np.zeros((len(self.elements), self.n))
-        for r, e in enumerate(self.elements):
-            a, b = e.between
-            if a != GROUND:
-                B[r, index[a]] += 1.0
-            if b != GROUND:
-                B[r, index[b]] -= 1.0
+        rows = np.arange(len(self.elements))
+        B[rows[a >= 0], a[a >= 0]] += 1.0
+        B[rows[b >= 0], b[b >= 0]] -= 1.0
         return B
 
     def matrices(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -235,8 +297,11 @@ class Model:
         ``m4 + m5 + mN``).
         """
         from .assemble import assemble
+        from .limits import check_memory
 
-        m, C, K = assemble(self.masses, self.stiffnesses, self.dampings, self.incidence(),
+        check_memory(3 * 8.0 * self.n * self.n, what=f"the matrices of {self.id or self.name!r} ({self.n} points)",
+                     hint="a model of this size needs a sparse solver; use fewer points")
+        m, C, K = assemble(self.masses, self.stiffnesses, self.dampings, self.ends(),
                            drive=self.drive_index, tool_mass=self.tool_mass)
         return np.diag(m), C, K
 

@@ -28,6 +28,7 @@ Unknown keys are errors, so a typo never passes silently.
 from __future__ import annotations
 
 import os
+import stat
 from pathlib import Path
 
 try:  # Python >= 3.11
@@ -38,7 +39,7 @@ except ModuleNotFoundError:  # pragma: no cover
 from .errors import ModelError
 from .model import Element, Model, Point
 
-__all__ = ["read_model", "parse_model"]
+__all__ = ["read_model", "parse_model", "MAX_BYTES"]
 
 _TOP = {"name", "source", "drive", "points", "elements", "description"}
 _POINT = {"label", "mass", "segment", "source"}
@@ -55,6 +56,17 @@ def _require(table, key, where):
     if key not in table:
         raise ModelError(f"{where}.{key} is missing" if where else f"{key} is missing")
     return table[key]
+
+
+def _element_id(e: dict, i: int) -> str:
+    """How errors name an element: its ``name``, else ``a-b`` from its ends, else ``#i`` (1-based position)."""
+    name = e.get("name")
+    if isinstance(name, str) and name:
+        return name
+    between = e.get("between")
+    if isinstance(between, list) and len(between) == 2 and all(isinstance(b, str) for b in between):
+        return f"{between[0]}-{between[1]}"
+    return f"#{i + 1}"
 
 
 def parse_model(data: dict, *, tool_mass: float = 6.0, id: str = "", path: str | None = None) -> Model:
@@ -84,9 +96,9 @@ def parse_model(data: dict, *, tool_mass: float = 6.0, id: str = "", path: str |
         raise ModelError("elements must be an array of tables [[elements]]")
     elements = []
     for i, e in enumerate(elements_list):
-        where = f"elements[{i}]"
         if not isinstance(e, dict):
-            raise ModelError(f"{where} must be a table, got {e!r}")
+            raise ModelError(f"elements.#{i + 1} must be a table, got {e!r}")
+        where = f"elements.{_element_id(e, i)}"
         _unknown(e, _ELEMENT, where)
         between = _require(e, "between", where)
         if not (isinstance(between, list) and len(between) == 2 and all(isinstance(b, str) for b in between)):
@@ -97,24 +109,66 @@ def parse_model(data: dict, *, tool_mass: float = 6.0, id: str = "", path: str |
                  tool_mass=tool_mass, source=str(data.get("source", "")), id=id, path=path)
 
 
+#: Largest model file read [bytes]; the built-in models are about 2 kB.
+MAX_BYTES = 1_000_000
+
+
+def _read_text(path: Path) -> str:
+    """The text of a model file: a regular file (not a FIFO or device) of at most :data:`MAX_BYTES`, UTF-8."""
+    try:
+        fd = os.open(path, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0))     # a FIFO must not block the open
+    except FileNotFoundError:
+        raise ModelError(f"model file {str(path)!r} not found") from None
+    except OSError as exc:
+        raise ModelError(f"model file {str(path)!r} cannot be read: {exc.strerror or exc}") from None
+    try:
+        info = os.fstat(fd)
+        if stat.S_ISDIR(info.st_mode):
+            raise ModelError(f"model file {str(path)!r} is a directory")
+        if not stat.S_ISREG(info.st_mode):
+            raise ModelError(f"model file {str(path)!r} is not a regular file (a FIFO, socket or device)")
+        if info.st_size > MAX_BYTES:
+            raise ModelError(f"model file {str(path)!r} is {info.st_size} bytes, more than the {MAX_BYTES} bytes "
+                             "a model file may have")
+        with os.fdopen(os.dup(fd), "rb") as handle:
+            raw = handle.read(MAX_BYTES + 1)
+    except OSError as exc:
+        raise ModelError(f"model file {str(path)!r} cannot be read: {exc.strerror or exc}") from None
+    finally:
+        os.close(fd)
+    if len(raw) > MAX_BYTES:
+        raise ModelError(f"model file {str(path)!r} is more than the {MAX_BYTES} bytes a model file may have")
+    try:
+        return raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise ModelError(f"model file {str(path)!r} is not UTF-8 text (byte {exc.start})") from None
+
+
 def read_model(path: str | os.PathLike, *, tool_mass: float = 6.0, id: str | None = None) -> Model:
     """Read and validate a model file.
 
-    Errors (a missing file, a TOML syntax error with its line, a bad value) are
-    raised as :class:`~harmonic.errors.ModelError` with a one-line message that
-    starts with the file name.
+    Errors (a missing file, not a regular file, more than :data:`MAX_BYTES`, a
+    TOML syntax error with its line, nesting too deep, a bad value) are raised as
+    :class:`~harmonic.errors.ModelError` with a one-line message that starts with
+    the file name. Fields are named ``points.<id>.<key>`` and
+    ``elements.<id>.<key>``, the element id being its ``name``, else ``a-b`` from
+    its ends, else ``#<position>``.
+
+    Examples
+    --------
+    >>> read_model("/dev/zero")
+    Traceback (most recent call last):
+    ...
+    harmonic.errors.ModelError: model file '/dev/zero' is not a regular file (a FIFO, socket or device)
     """
     path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise ModelError(f"model file {str(path)!r} not found") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ModelError(f"model file {str(path)!r} cannot be read: {exc}") from None
+    text = _read_text(path)
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ModelError(f"{path.name}: TOML syntax error: {str(exc).splitlines()[0]}") from None
+    except RecursionError:
+        raise ModelError(f"{path.name}: TOML nested too deeply (a model file has two levels of tables)") from None
     try:
         return parse_model(data, tool_mass=tool_mass, id=id if id is not None else path.stem, path=str(path))
     except ModelError as exc:

@@ -185,7 +185,7 @@ def check_size(models: Sequence[Model], nfrequencies: int, *, window: float | No
 
 def model_arrays(model: Model):
     """``(m, C, K)`` of a model, the tool mass on the drive point: (n,), (n, n), (n, n)."""
-    return assemble(model.masses, model.stiffnesses, model.dampings, model.incidence(),
+    return assemble(model.masses, model.stiffnesses, model.dampings, model.ends(),
                     drive=model.drive_index, tool_mass=model.tool_mass)
 
 
