@@ -18,24 +18,7 @@ from harmonic.assemble import assemble, element_ends
 from harmonic.cli import main
 from harmonic.modelfile import MAX_BYTES
 
-GOOD = """\
-name = "two masses"
-drive = "z2"
-[points.z1]
-label = "arm"
-mass = 1.5
-[points.z2]
-label = "hand"
-mass = 0.2
-[[elements]]
-between = ["ground", "z1"]
-k = 1000
-c = 10
-[[elements]]
-between = ["z1", "z2"]
-k = 5000
-c = 3
-"""
+from test_errors import GOOD  # noqa: E402  (the same two-mass model file)
 
 
 def one_line(exc_info, *fragments):
