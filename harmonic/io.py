@@ -250,22 +250,23 @@ def _csv_chunks(ds: xr.Dataset, *, rows_per_chunk: int = 200_000):
                        for j, p in enumerate(points)] for i, v in enumerate(variants)], dtype=object)
     template_point = "".join(f"%s{k},%r,%s,{measure}\n" for k in _KINDS)
     V, F, P = share.shape
-    step = max(1, rows_per_chunk // max(1, 3 * V * P))
-    for j0 in range(0, F, step):
-        j1 = min(F, j0 + step)
-        keep = ~np.isnan(power[:, j0:j1, :, 0])                    # points a variant does not have: left out
-        vi, fi, pi = np.nonzero(keep)                               # row order: variant, frequency, point
-        if vi.size == 0:
-            continue
-        freq = np.array(_repr_all(ds.frequency.values[j0:j1]), dtype=object)
-        # the prefix of each point's three rows: its head with the frequency filled in (one C loop)
-        prefix = ("\0".join(heads[vi, pi].tolist()) % tuple(freq[fi].tolist())).split("\0")
-        shares = _repr_all(share[:, j0:j1, :][keep])
-        args = np.empty((vi.size, 9), dtype=object)
-        args[:, 0::3] = np.array(prefix, dtype=object)[:, None]
-        args[:, 1::3] = power[:, j0:j1, :, :][keep]
-        args[:, 2::3] = np.array(shares, dtype=object)[:, None]
-        yield (template_point * vi.size) % tuple(args.ravel().tolist()), 3 * vi.size
+    freq_text = np.array(_repr_all(ds.frequency.values), dtype=object)
+    step = max(1, rows_per_chunk // max(1, 3 * P))
+    for i in range(V):                                              # row order: variant, frequency, point
+        for j0 in range(0, F, step):
+            j1 = min(F, j0 + step)
+            keep = ~np.isnan(power[i, j0:j1, :, 0])                 # points a variant does not have: left out
+            fi, pi = np.nonzero(keep)
+            if fi.size == 0:
+                continue
+            # the prefix of each point's three rows: its head with the frequency filled in (one C loop)
+            prefix = ("\0".join(heads[i, pi].tolist()) % tuple(freq_text[j0 + fi].tolist())).split("\0")
+            shares = _repr_all(share[i, j0:j1, :][keep])
+            args = np.empty((fi.size, 9), dtype=object)
+            args[:, 0::3] = np.array(prefix, dtype=object)[:, None]
+            args[:, 1::3] = power[i, j0:j1, :, :][keep]
+            args[:, 2::3] = np.array(shares, dtype=object)[:, None]
+            yield (template_point * fi.size) % tuple(args.ravel().tolist()), 3 * fi.size
 
 
 def _check_csv(ds: xr.Dataset) -> None:
