@@ -15,8 +15,11 @@ axes labelled in units. When no display is available the ``Agg`` backend is used
 - :func:`check_sweep`: raise a one-line HarmonicError unless a Dataset can be drawn that way.
 - :func:`mark_iso_range`: shade the frequencies outside the ISO 10068 validity range 10-500 Hz.
 
-Dense sweeps (more than :data:`DENSE` frequencies) get the ISO range marked
-automatically.
+Frequency axes are logarithmic. Dense sweeps (more than :data:`DENSE` frequencies)
+are drawn as curves, each point (or variant) with its own line style and a few
+markers; a handful of frequencies as markers only, nothing interpolated between
+them. The ISO 10068 validity range (10-500 Hz) is marked on ISO 10068 models only.
+Power axes show :data:`DECADES` decades below the largest value drawn.
 """
 
 from __future__ import annotations
@@ -30,12 +33,13 @@ import xarray as xr
 from .errors import HarmonicError
 
 __all__ = ["plot_spectrum", "plot_total", "plot_shares", "plot_increase", "plot_ig", "plot_segment_shares",
-           "mark_iso_range", "figures_of_sweep", "check_sweep", "pyplot", "ISO_RANGE", "DENSE"]
+           "mark_iso_range", "mark_frequencies", "figures_of_sweep", "check_sweep", "is_iso", "pyplot", "ISO_RANGE",
+           "DENSE", "DECADES", "STYLES"]
 
 #: Frequency range [Hz] in which ISO 10068 defines the hand-arm impedance.
 ISO_RANGE = (10.0, 500.0)
 
-#: Sweeps with more frequencies than this are drawn as curves with the ISO range marked.
+#: Sweeps with more frequencies than this are drawn as curves; fewer as markers.
 DENSE = 12
 
 _KIND_LABEL = {"inertia": "inertia", "loss": "loss", "elasticity": "elasticity", "total": "total"}
@@ -105,22 +109,87 @@ def mark_iso_range(ax, *, label: bool = True, style: str = "band"):
     return ax
 
 
-def _frequency_axis(ax, ds: xr.Dataset, *, style: str = "band") -> None:
+def is_iso(ds: xr.Dataset, variant=None) -> bool:
+    """Whether ``variant`` (None: every variant of ``ds``) is an ISO 10068 model, whose validity range is 10-500 Hz.
+
+    Examples
+    --------
+    >>> import harmonic
+    >>> ds = harmonic.sweep(["iso10068-z", "dong2007-v1"], [16.0])
+    >>> is_iso(ds, "iso10068-z"), is_iso(ds, "dong2007-v1"), is_iso(ds)
+    (True, False, False)
+    """
+    variants = [variant] if variant is not None else [str(v) for v in ds.variant.values]
+    names = dict(zip(map(str, ds.variant.values), map(str, ds.model_name.values))) if "model_name" in ds.coords \
+        else {}
+    return all(str(v).startswith("iso10068") or "ISO 10068" in names.get(str(v), "") for v in variants)
+
+
+#: Line styles and markers per point (or variant) index: curves that overlap stay distinguishable.
+STYLES = (("-", "o"), ("--", "s"), ("-.", "^"), (":", "D"), ((0, (5, 1, 1, 1)), "v"), ((0, (1, 1)), "P"))
+
+#: A log power axis shows this many decades below the largest value drawn (smaller powers carry nothing).
+DECADES = 8
+
+
+def _frequency_axis(ax, ds: xr.Dataset, *, style: str = "band", iso: bool = False) -> None:
+    """Log frequency axis (also for a handful of frequencies, drawn as markers); the ISO range only if ``iso``."""
     ax.set_xlabel("Excitation frequency f [Hz]")
     f = ds.frequency.values
+    ax.set_xscale("log")
     if f.size > DENSE:
-        ax.set_xscale("log")
         ax.set_xlim(f.min(), f.max())
+    else:                                   # ticks at the frequencies drawn, in plain numbers
+        from matplotlib.ticker import FixedLocator, NullLocator
+
+        ax.set_xlim(f.min() / 1.35, f.max() * 1.35)
+        ax.xaxis.set_major_locator(FixedLocator(f))
+        ax.xaxis.set_minor_locator(NullLocator())
+        ax.set_xticklabels([f"{x:g}" for x in f])
+    if iso:
         mark_iso_range(ax, style=style)
     ax.grid(True, which="major", alpha=0.4)
     ax.grid(True, which="minor", alpha=0.1)
 
 
-def _line(ax, ds: xr.Dataset, y, **kw) -> None:
-    if ds.frequency.size > DENSE:
-        ax.plot(ds.frequency.values, y, **kw)
+def _line(ax, ds: xr.Dataset, y, *, index: int = 0, **kw) -> None:
+    """A curve over frequency: dense, a styled line with a few markers; a handful of frequencies, markers only."""
+    ls, marker = STYLES[index % len(STYLES)]
+    f = ds.frequency.values
+    if f.size > DENSE:
+        kw.setdefault("linestyle", ls)
+        ax.plot(f, y, marker=marker, markevery=max(1, f.size // 8), markersize=4, **kw)
     else:
-        ax.plot(ds.frequency.values, y, marker="o", **kw)
+        kw.pop("linestyle", None)
+        ax.plot(f, y, linestyle="none", marker=marker, markersize=7, **kw)
+
+
+def _useful_range(ax, values) -> None:
+    """Log power axis from the largest value down :data:`DECADES` decades (or the smallest value, if higher)."""
+    v = np.asarray(values, dtype=float)
+    v = v[np.isfinite(v) & (v > 0)]
+    if v.size == 0:
+        return
+    top = float(v.max()) * 2.0
+    bottom = max(float(v.min()) / 2.0, top / 10.0 ** DECADES)
+    ax.set_ylim(bottom, top)
+
+
+def mark_frequencies(ax, frequencies, *, label: str = "the paper's frequencies"):
+    """Dotted vertical lines at ``frequencies`` [Hz], each labelled with its value, one legend entry.
+
+    Examples
+    --------
+    >>> ax = pyplot().subplots()[1]
+    >>> _ = ax.set_xscale("log"); _ = ax.set_xlim(1, 1000)
+    >>> len(mark_frequencies(ax, [16, 30, 60, 90]).texts)
+    4
+    """
+    for i, f in enumerate(frequencies):
+        ax.axvline(f, color="0.35", lw=0.8, ls=":", zorder=1, label=label if i == 0 else None)
+        ax.text(f, 0.99, f" {f:g} Hz", transform=ax.get_xaxis_transform(), rotation=90, va="top", ha="right",
+                fontsize="x-small", color="0.3")
+    return ax
 
 
 def plot_spectrum(ds: xr.Dataset, kind: str, *, variant: str | None = None, ax=None):
@@ -155,22 +224,27 @@ def plot_spectrum(ds: xr.Dataset, kind: str, *, variant: str | None = None, ax=N
         raise HarmonicError(f"kind must be one of {', '.join(_KIND_LABEL)}, got {kind!r}")
     ax = _axes(ax)
     per_point = ds.inertia + ds.loss + ds.elasticity if kind == "total" else ds[kind]
+    drawn = []
     if variant is None:
-        for v in ds.variant.values:
-            _line(ax, ds, per_point.sel(variant=v).sum("point", skipna=True).values, label=str(v))
+        for i, v in enumerate(ds.variant.values):
+            y = per_point.sel(variant=v).sum("point", skipna=True).values
+            _line(ax, ds, y, index=i, label=str(v), color=f"C{i}")
+            drawn.append(y)
         ax.set_title(f"RMS power of {kind}, sum over the points ({_measure(ds)})")
     else:
         _check_variant(ds, variant)
         one = ds.sel(variant=variant)
-        for p in one.point.values:
+        for i, p in enumerate(one.point.values):
             y = per_point.sel(variant=variant, point=p).values
             if np.all(np.isnan(y)):
                 continue
-            _line(ax, ds, y, label=f"z{p}: {one.point_name.sel(point=p).item()}")
+            _line(ax, ds, y, index=i, label=f"z{p}: {one.point_name.sel(point=p).item()}", color=f"C{i}")
+            drawn.append(y)
         ax.set_title(f"{variant}: RMS power of {kind} per point ({_measure(ds)})")
     ax.set_yscale("log")
+    _useful_range(ax, drawn)
     ax.set_ylabel(f"RMS power of {_KIND_LABEL[kind]} [W]")
-    _frequency_axis(ax, ds)
+    _frequency_axis(ax, ds, iso=is_iso(ds, variant))
     ax.legend(fontsize="small")
     return ax
 
@@ -187,12 +261,13 @@ def plot_total(ds: xr.Dataset, *, ax=None, linestyle: str = "-", label_suffix: s
     """
     ax = _axes(ax)
     for i, v in enumerate(ds.variant.values):
-        _line(ax, ds, ds.total.sel(variant=v).values, label=f"{v}{label_suffix}", linestyle=linestyle,
+        _line(ax, ds, ds.total.sel(variant=v).values, index=i, label=f"{v}{label_suffix}", linestyle=linestyle,
               color=f"C{i}")
     ax.set_yscale("log")
+    _useful_range(ax, ds.total.values)
     ax.set_ylabel("Total RMS power [W]")
     ax.set_title(f"Total RMS power in the hand-arm-tool system ({_measure(ds)})")
-    _frequency_axis(ax, ds)
+    _frequency_axis(ax, ds, iso=is_iso(ds))
     ax.legend(fontsize="small")
     return ax
 
@@ -217,11 +292,15 @@ def plot_shares(ds: xr.Dataset, variant: str, *, ax=None):
             continue
         rows.append(np.nan_to_num(y))
         labels.append(f"z{p}: {one.point_name.sel(point=p).item()}")
-    ax.stackplot(ds.frequency.values, np.array(rows), labels=labels, alpha=0.85)
+    if ds.frequency.size > DENSE:
+        ax.stackplot(ds.frequency.values, np.array(rows), labels=labels, alpha=0.85)
+    else:                          # a handful of frequencies: the values themselves, nothing interpolated
+        for i, (y, text) in enumerate(zip(rows, labels)):
+            _line(ax, ds, y, index=i, label=text, color=f"C{i}")
     ax.set_ylim(0.0, 100.0)
     ax.set_ylabel("Share of the total power [%]")
     ax.set_title(f"{variant}: share of each point, eq. 4.9 ({_measure(ds)})")
-    _frequency_axis(ax, ds, style="lines")
+    _frequency_axis(ax, ds, style="lines", iso=is_iso(ds, variant))
     ax.legend(fontsize="small", loc="upper left", bbox_to_anchor=(1.01, 1.0))
     return ax
 

@@ -143,12 +143,13 @@ def _table5(res) -> str:
 
 
 def _table5_gap(res) -> dict:
-    """Largest |ours - paper| in Table 5 [percentage points] for each measure."""
+    """Largest |ours - paper| in Table 5 [percentage points] for each measure, and where (``<measure>_cell``)."""
     out = {}
     for m in ("window", "steady"):
-        gaps = [np.abs(res[m].relative_error.sel(variant=v).values - np.array(p)).max()
-                for v, p in PAPER_TABLE5.items()]
-        out[m] = float(max(gaps))
+        cells = [(float(abs(x - p)), v, f) for v, paper in PAPER_TABLE5.items()
+                 for x, p, f in zip(res[m].relative_error.sel(variant=v).values, paper, PAPER_FREQUENCIES)]
+        out[m], v, f = max(cells)
+        out[f"{m}_cell"] = f"{v} at {f:g} Hz"
     return out
 
 
@@ -227,7 +228,7 @@ def _paper_fig5(frequency: float) -> dict | None:
 
 def _figures(res: dict, dense: dict, figdir: Path) -> dict[str, Path]:
     """Draw the report's figures into ``figdir``; return {key: path}."""
-    from .plot import (mark_iso_range, plot_increase, plot_ig, plot_segment_shares, plot_shares, plot_spectrum,
+    from .plot import (mark_frequencies, plot_increase, plot_ig, plot_segment_shares, plot_shares, plot_spectrum,
                        plot_total, pyplot)
 
     plt = pyplot()
@@ -273,12 +274,11 @@ def _figures(res: dict, dense: dict, figdir: Path) -> dict[str, Path]:
     ax2.set_ylabel("300 s window / steady - 1 [%]")
     ax2.set_xlabel("Excitation frequency f [Hz]")
     ax2.set_title("What the start-up transient adds to the total RMS power over 300 s")
-    mark_iso_range(ax2)
     ax2.grid(True, which="major", alpha=0.4)
-    ax2.legend(fontsize="small")
     for a in (ax, ax2):
-        for fp in PAPER_FREQUENCIES:
-            a.axvline(fp, color="0.4", lw=0.7, ls=":")
+        mark_frequencies(a, PAPER_FREQUENCIES, label="the paper's frequencies (16, 30, 60, 90 Hz)")
+    ax.legend(fontsize="small", ncol=2)
+    ax2.legend(fontsize="small")
     out["dense_total"] = _save(fig, figdir / "dense-total.png")
 
     fig, axes = plt.subplots(1, 3, figsize=(17, 5), sharey=True)
@@ -368,8 +368,8 @@ All values in %. The paper's rows are in its order.
 
 {tab["table5"]}
 
-The 300 s window reproduces every cell of Table 5 within {gaps["window"]:.1f} percentage points (the paper
-prints whole percent). The steady state differs by up to {gaps["steady"]:.1f} points: the paper's numbers
+The 300 s window reproduces every cell of Table 5 within {gaps["window"]:.2f} percentage points (the largest
+gap: {gaps.get("window_cell", "see the table")}; the paper prints whole percent). The steady state differs by up to {gaps["steady"]:.1f} points: the paper's numbers
 contain the start-up transient.
 
 ## Fig. 3, 4 and 5 redrawn from our numbers
@@ -404,8 +404,8 @@ The ISO 10068 shares per point (Fig. 5):
 ## Dense sweeps to 1 kHz
 
 What the paper could not afford with 300 s simulations: {dense_points} log-spaced frequencies from 1 Hz
-to 1 kHz for each of the five models, in both measures (a few seconds in all). The grey bands mark the
-frequencies outside the validity range of ISO 10068 (10–500 Hz); the dotted lines the paper's four
+to 1 kHz for each of the five models, in both measures (a few seconds in all). On the ISO 10068 panels
+the dashed lines mark its validity range (10–500 Hz); the dotted, labelled lines are the paper's four
 frequencies. Every model has one peak of total power, below 10 Hz ({peaks}, steady state), at its
 lowest, lightly damped mode; above about 10 Hz the total power falls steadily with frequency. The lower
 panel of the first figure shows what the start-up transient adds to the total over 300 s: most for the
@@ -421,7 +421,7 @@ IG, and so Table 5, is smaller in the window than in steady state.
 ## Discussion
 
 **What reproduces.** Table 4 to every printed digit: it depends only on the parameters of Tables 2 and 3.
-Table 5 within {gaps["window"]:.1f} percentage points, and only with the paper's own measure, the RMS over
+Table 5 within {gaps["window"]:.2f} percentage points, and only with the paper's own measure, the RMS over
 300 s from rest. The shares of ISO 10068 at 16 Hz (40 / 34 / 26 %) within 1 point, the ranges of the segment shares
 in Dong's model and of the increase in loss to the paper's rounding, and the range of the increase in
 inertia except its lower end ({inertia_lo:.2f} % here, 0.03 % in the paper).
@@ -443,7 +443,7 @@ inertia except its lower end ({inertia_lo:.2f} % here, 0.03 % in the paper).
   cross-check (`reports/validation.md`) integrates all 20 cases with the paper's settings (an Adams-type
   solver, rtol 1e-3, steps 1e-4 to 1e-3 s) and moves a single point's power by at most 3.8 % and a case's
   total by at most 0.33 %, far from the factor of about two between the paper's upper ends and ours. Since
-  the same runs give Table 5 within 0.6 points, the sums of all three kinds agree with the paper while its
+  the same runs give Table 5 within {gaps["window"]:.2f} points, the sums of all three kinds agree with the paper while its
   stated elasticity ranges do not; we cannot tell from the paper how those ranges were read off (Fig. 3 is
   only a picture), so we report both measures and tune nothing to the paper.
 - *ISO 10068 at 90 Hz.* The paper gives 91 % / over 5 % / under 4 % for hand-tool / forearm-elbow /

@@ -35,7 +35,7 @@ def test_spectrum_per_variant_is_log_log_and_labelled(dense, kind):
     assert ax.get_xlabel() == "Excitation frequency f [Hz]"
     assert ax.get_ylabel().endswith("[W]") and kind in ax.get_ylabel()
     assert len(ax.get_lines()) == 5
-    assert _iso_marked(ax)
+    assert not _iso_marked(ax)              # the ISO range belongs to the ISO models only, not to Dong's
     # the curve is the sum over the points
     y = ax.get_lines()[1].get_ydata()
     per_point = dense.inertia + dense.loss + dense.elasticity if kind == "total" else dense[kind]
@@ -47,12 +47,48 @@ def test_spectrum_per_point_skips_missing_points(dense):
     assert [line.get_label() for line in ax.get_lines()] == ["z1: Arm-shoulder", "z2: Forearm-elbow", "z3: Tool-hand"]
 
 
-def test_few_frequencies_are_markers_without_iso_marking():
+def test_few_frequencies_are_markers_on_a_log_axis():
     ds = harmonic.sweep("all", [16, 30, 60, 90])
     ax = plot.plot_total(ds)
-    assert ax.get_xscale() == "linear"
-    assert ax.get_lines()[0].get_marker() == "o"
-    assert not _iso_marked(ax)
+    assert ax.get_xscale() == "log"
+    assert [t.get_text() for t in ax.get_xticklabels()] == ["16", "30", "60", "90"]
+    assert all(line.get_linestyle() == "None" for line in ax.get_lines())        # nothing interpolated
+    assert len({line.get_marker() for line in ax.get_lines()}) == 5
+    ax = plot.plot_shares(ds, "dong2007-v1")
+    assert len(ax.collections) == 0 and all(line.get_linestyle() == "None" for line in ax.get_lines())
+    np.testing.assert_array_equal(ax.get_lines()[3].get_ydata(), ds.share.sel(variant="dong2007-v1", point=4))
+
+
+def test_overlapping_points_get_distinct_styles(dense):
+    ax = plot.plot_spectrum(dense, "elasticity", variant="dong2007-v2")
+    styles = [(line.get_linestyle(), line.get_marker()) for line in ax.get_lines()]
+    assert len(set(styles)) == 4                 # Dong's z3 and z4 lie on top of each other above 10 Hz
+
+
+def test_power_axes_show_the_useful_range(dense):
+    for ax in (plot.plot_spectrum(dense, "elasticity", variant="dong2007-v1"), plot.plot_total(dense)):
+        lo, hi = ax.get_ylim()
+        assert 1e7 < hi / lo <= 2e8 or hi / lo < 1e7                # at most DECADES decades, not 18
+        top = max(np.nanmax(line.get_ydata()) for line in ax.get_lines())
+        assert lo < top < hi
+
+
+def test_iso_range_only_on_iso_panels(dense):
+    assert _iso_marked(plot.plot_spectrum(dense, "loss", variant="iso10068-z"))
+    assert not _iso_marked(plot.plot_spectrum(dense, "loss", variant="dong2007-v1"))
+    assert _iso_marked(plot.plot_shares(dense, "iso10068-z"))
+    assert not _iso_marked(plot.plot_shares(dense, "dong2007-v3"))
+    assert _iso_marked(plot.plot_total(dense.sel(variant=["iso10068-z"])))
+    assert not _iso_marked(plot.plot_total(dense))
+
+
+def test_paper_frequencies_are_labelled():
+    ax = plot.pyplot().subplots()[1]
+    ax.set_xscale("log")
+    ax.set_xlim(1, 1000)
+    plot.mark_frequencies(ax, [16, 30, 60, 90])
+    assert [t.get_text().strip() for t in ax.texts] == ["16 Hz", "30 Hz", "60 Hz", "90 Hz"]
+    assert [line.get_label() for line in ax.get_lines()][0] == "the paper's frequencies"
 
 
 def test_total_and_shares(dense):
@@ -61,7 +97,7 @@ def test_total_and_shares(dense):
     np.testing.assert_allclose(ax.get_lines()[0].get_ydata(), dense.total.sel(variant="iso10068-z").values)
     ax = plot.plot_shares(dense, "dong2007-v1")
     assert ax.get_ylabel() == "Share of the total power [%]"
-    assert _iso_marked(ax)
+    assert not _iso_marked(ax)
     assert len(ax.collections) == 4  # one stacked band per point
 
 

@@ -74,7 +74,7 @@ def test_render_fills_in_the_numbers(tables):
     figures = {k: f"figures/{k}.png" for k in ("fig3", "fig4", "fig5", "dense_total", "dense_kinds",
                                                 "dense_shares")}
     iso90 = {m: {"shoulder-arm": 1.0, "elbow-forearm-wrist": 2.0, "hand-tool": 97.0} for m in ("window", "steady")}
-    md = report.render(tables, figures, gaps={"window": 0.6, "steady": 22.6}, dense_points=7, peaks="p",
+    md = report.render(tables, figures, gaps={"window": 0.63, "steady": 22.6}, dense_points=7, peaks="p",
                        iso90=iso90, inertia_lo=0.08, iso_gap=14.0, iso_gap_f=40.0, transient="t")
-    assert "within 0.6 percentage points" in md and "7 log-spaced" in md
+    assert "within 0.63 percentage points" in md and "7 log-spaced" in md
     assert "{" not in md.replace("{}", "")  # no unfilled placeholders
