@@ -631,8 +631,8 @@ def _bar(total: int, path: Path):
         if "bar" not in state:
             state["bar"] = tqdm(total=total, unit="B", unit_scale=True, desc=f"writing {path.name}", delay=2.0,
                                 leave=False, file=sys.stderr)
-        state["bar"].n = min(int(n), total)
-        state["bar"].refresh()
+        bar = state["bar"]
+        bar.update(max(0, min(int(n), total) - bar.n))      # update() respects the delay; refresh() would not
 
     return update
 

@@ -192,3 +192,25 @@ def test_validation_says_when_the_late_window_has_not_settled():
     with warnings.catch_warnings():
         warnings.simplefilter("error", UnsettledWarning)
         assert bool(simulate(osc, 10.0, 5.0, tool_mass=0.0, settings="paper").settled.squeeze())
+
+
+# ----------------------------------------------------------------------------- 10. progress
+def test_long_sweeps_show_a_bar_on_a_terminal_only(cwd, capsys, monkeypatch):
+    import sys
+
+    from harmonic import cli
+
+    monkeypatch.setitem(cli._COST, "window", 0.05)                 # pretend each frequency takes long
+    argv = ["sweep", "--variants", "iso10068-z,dong2007-v2", "--fmin", "10", "--fmax", "100", "--points", "30",
+            "--window", "300"]
+    assert main([*argv, "--out", "quiet.nc"]) == 0                  # off a terminal: no bar
+    assert capsys.readouterr().err == ""
+    monkeypatch.setattr(sys.stderr, "isatty", lambda: True)
+    assert main([*argv, "--out", "quiet.nc", "--quiet"]) == 0
+    assert capsys.readouterr().err == ""
+    assert main([*argv, "--out", "bar.nc"]) == 0
+    err = capsys.readouterr().err
+    assert err.startswith("\rsweep:") and "Hz/s" in err             # the bar over the frequencies, on stderr
+    assert "writing" not in err                                     # a write of < 2 s shows none
+    one = harmonic.sweep(["iso10068-z", "dong2007-v2"], np.geomspace(10, 100, 30), window=300.0)
+    xr.testing.assert_identical(io.read("bar.nc"), one)             # pieces joined = one sweep, bit for bit
