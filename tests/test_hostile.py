@@ -155,10 +155,14 @@ def test_matrices_of_a_model_too_big_for_memory_are_refused(monkeypatch):
 
 
 # ----------------------------------------------------------------------------- 8. files that mislead
+@pytest.fixture(scope="module")
+def swept():
+    return harmonic.sweep(["iso10068-z", "dong2007-v2"], np.geomspace(1, 1000, 20))
+
+
 @pytest.fixture()
-def saved(tmp_path):
-    ds = harmonic.sweep(["iso10068-z", "dong2007-v2"], np.geomspace(1, 1000, 20))
-    return ds, tmp_path
+def saved(swept, tmp_path):
+    return swept, tmp_path
 
 
 def _crafted(ds, tmp_path, change, name="x.nc"):

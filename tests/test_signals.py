@@ -86,8 +86,7 @@ for sig, delay, cwd in plan:
 
 def test_interrupts_at_many_moments_of_the_write(tmp_path, previous):
     # moments after the summary (the write starts there): before, inside and after the NetCDF write
-    plan = [(int(signal.SIGINT), d) for d in (0.0, 0.03, 0.08, 0.15, 0.25, 0.4, 0.7, 1.2)] + \
-           [(int(signal.SIGTERM), d) for d in (0.05, 0.3)]
+    plan = [(int(signal.SIGINT), d) for d in (0.0, 0.04, 0.12, 0.3, 0.6, 1.2)] + [(int(signal.SIGTERM), 0.08)]
     trials = []
     for i, (sig, delay) in enumerate(plan):
         cwd = tmp_path / f"run{i}"

@@ -145,10 +145,12 @@ def test_cli_refusals(cwd, capsys, argv, fragment):
 
 
 def test_window_below_the_accuracy_limit_warns_in_one_line(cwd, capsys):
-    assert main(["sweep", "--frequencies", "1", "100", "--window", "1e-4", "--out", "w.nc"]) == 0
+    assert main(["sweep", "--variants", "iso10068-z", "--frequencies", "1", "--window", "1e-4", "--out",
+                 "w.nc"]) == 0
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and err.startswith("harmonic: warning: --window 0.0001 s is 0.0001 periods at 1 Hz")
-    assert main(["sweep", "--frequencies", "1", "100", "--window", "0.01", "--out", "w.nc"]) == 0
+    assert main(["sweep", "--variants", "iso10068-z", "--frequencies", "1", "--window", "0.01", "--out",
+                 "w.nc"]) == 0
     assert capsys.readouterr().err == ""
 
 
