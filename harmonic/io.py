@@ -718,17 +718,18 @@ def write(ds: xr.Dataset, path: str | os.PathLike, *, progress: bool = False) ->
     _check_space(path, directory, nbytes)
     bar = _bar(nbytes, path) if progress else None
     old_term = None
-    if _main_thread() and signal.getsignal(signal.SIGTERM) == signal.SIG_DFL:
-        old_term = signal.signal(signal.SIGTERM, _on_term)
     tmp = directory / f".{path.name}.{os.getpid()}.{secrets.token_hex(4)}.tmp"
     committed = False
     _mask(signal.SIG_BLOCK)
     try:
+        if _main_thread() and signal.getsignal(signal.SIGTERM) == signal.SIG_DFL:
+            old_term = signal.signal(signal.SIGTERM, _on_term)     # installed while the signal is blocked
         try:
             if suffix != ".zarr":
                 os.close(os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o600))
         except OSError as e:
-            raise HarmonicError(f"out: cannot write to {str(path)!r}: {e.strerror or e}") from None
+            cause = _cause(e, tmp, directory) or e.strerror or str(e)
+            raise HarmonicError(f"out: cannot write {str(path)!r}: {cause}") from None
         try:
             if _is_lazy(ds) or not hasattr(os, "fork"):
                 _in_process(ds, suffix, tmp)
