@@ -442,7 +442,7 @@ def _serialise(ds: xr.Dataset, suffix: str, tmp: Path) -> None:
             os.fsync(handle.fileno())
         return
     if suffix == ".zarr":
-        encode(ds).to_zarr(tmp, mode="w")
+        encode(ds).to_zarr(tmp, mode="w", zarr_format=2)     # v2: a stable spec for fixed-length strings
         for root, _, files in os.walk(tmp):
             for name in files:
                 _fsync(os.path.join(root, name))
