@@ -52,7 +52,6 @@ module only lays them out.
 from __future__ import annotations
 
 from collections.abc import Iterable
-from pathlib import Path
 
 import numpy as np
 import xarray as xr
@@ -65,7 +64,7 @@ from .quantities import (EXCHANGES, ROW_TERMS, absorbed_power, apparent_mass, el
                          unit_response)
 from .sweep import PAPER_FREQUENCIES, _check_scalar, check_frequency, model_arrays, resolve_variants
 
-__all__ = ["responses", "balance", "excitation", "at_acceleration", "write_responses", "CSV_COLUMNS", "DEFAULT_FORCE"]
+__all__ = ["responses", "balance", "excitation", "at_acceleration", "csv_rows", "CSV_COLUMNS", "DEFAULT_FORCE"]
 
 #: The force amplitude when neither ``force`` nor ``acceleration`` is given [N] (the paper's).
 DEFAULT_FORCE = 200.0
@@ -219,7 +218,7 @@ _VARS = {
 
 
 def responses(variants="all", frequency: Iterable[float] | float = PAPER_FREQUENCIES, *, force: float | None = None,
-              acceleration: float | None = None, tool_mass: float = 6.0) -> xr.Dataset:
+              acceleration: float | None = None, tool_mass: float | None = None) -> xr.Dataset:
     """Driving-point impedance, apparent mass, transmissibility, input and absorbed power, every row's energy terms.
 
     Parameters
@@ -235,8 +234,9 @@ def responses(variants="all", frequency: Iterable[float] | float = PAPER_FREQUEN
         Prescribed peak acceleration amplitude of the drive point [m/s^2]: at each
         frequency F0 = A / |w^2 H_d| (DESIGN section 7). Excludes ``force``.
         With ``tool_mass=0`` this is the ISO 10068 measurement set-up.
-    tool_mass : float, keyword-only
-        Tool mass on the drive point [kg] (paper: 6 kg).
+    tool_mass : float or None, keyword-only
+        Tool mass on the drive point [kg] of every variant. None (the default): a
+        Model keeps its own tool mass; catalog names and model files get the paper's 6 kg.
 
     Returns
     -------
@@ -260,8 +260,9 @@ def responses(variants="all", frequency: Iterable[float] | float = PAPER_FREQUEN
     """
     f = check_frequency(frequency)
     force, acceleration = excitation(force, acceleration)
-    tool_mass = _check_scalar(tool_mass, "tool_mass", allow_zero=True)
     models = resolve_variants(variants, tool_mass=tool_mass)
+    masses = sorted({m.tool_mass for m in models})
+    tool_mass = masses[0] if len(masses) == 1 else [m.tool_mass for m in models]
     omega = 2.0 * np.pi * f
     parts = [_one(model, omega, force, acceleration) for model in models]
     V, F = len(models), f.size
@@ -376,12 +377,30 @@ def balance(ds: xr.Dataset) -> xr.Dataset:
     return out
 
 
-#: Columns of the tidy CSV of :func:`write_responses`.
+#: Columns of the tidy CSV of a :func:`responses` Dataset (written by :func:`harmonic.io.write`).
 CSV_COLUMNS = ("variant", "frequency_Hz", "quantity", "index", "name", "value", "units")
 
 
-def _csv_rows(ds: xr.Dataset):
-    """Tidy rows (see :func:`write_responses`); the padding (NaN) is left out."""
+def csv_rows(ds: xr.Dataset):
+    """The tidy CSV rows of a :func:`responses` Dataset (columns :data:`CSV_COLUMNS`); the padding (NaN) is left out.
+
+    One row per variant, frequency and quantity, ``quantity`` one of
+    ``force_amplitude`` [N], ``input_power`` [W], ``impedance_modulus`` [N s/m],
+    ``impedance_phase`` [deg], ``apparent_mass_modulus`` [kg],
+    ``apparent_mass_phase`` [deg] (``index`` and ``name`` empty);
+    ``velocity_modulus`` [m/s], ``acceleration_modulus`` [m/s^2],
+    ``transmissibility_modulus`` [1], ``transmissibility_phase`` [deg] per point
+    (``index`` the point number, ``name`` its id); ``absorbed`` [W] per element
+    (``index``, ``name`` = ``element_id``); ``absorbed_segment`` [W] per segment
+    (``name``). The row energy terms and the complex amplitudes are in the ``.nc``
+    only. :func:`harmonic.io.write` writes them to ``.csv`` (atomically).
+
+    Examples
+    --------
+    >>> rows = list(csv_rows(responses("iso10068-z", [16.0])))
+    >>> rows[3]
+    ('iso10068-z', '16.0', 'impedance_phase', '', '', '74.24659213124474', 'deg')
+    """
     deg = lambda z: np.degrees(np.angle(z))  # noqa: E731
     scalar = [("force_amplitude", ds.force_amplitude.values, "N"), ("input_power", ds.input_power.values, "W"),
               ("impedance_modulus", np.abs(ds.impedance.values), "N s/m"),
@@ -410,48 +429,3 @@ def _csv_rows(ds: xr.Dataset):
             for s, name in enumerate(map(str, ds.segment.values)):
                 if not np.isnan(seg[i, j, s]):
                     yield (*where, "absorbed_segment", "", name, repr(float(seg[i, j, s])), "W")
-
-
-def write_responses(ds: xr.Dataset, path) -> Path:
-    """Write a :func:`responses` Dataset to ``.nc`` (everything, :func:`harmonic.io.write`) or ``.csv``, atomically.
-
-    The CSV is tidy long form, columns :data:`CSV_COLUMNS`: one row per variant,
-    frequency and quantity, ``quantity`` one of ``force_amplitude`` [N],
-    ``input_power`` [W], ``impedance_modulus`` [N s/m], ``impedance_phase`` [deg],
-    ``apparent_mass_modulus`` [kg], ``apparent_mass_phase`` [deg] (``index`` and
-    ``name`` empty); ``velocity_modulus`` [m/s], ``acceleration_modulus``
-    [m/s^2], ``transmissibility_modulus`` [1], ``transmissibility_phase`` [deg]
-    per point (``index`` the point number, ``name`` its id); ``absorbed`` [W] per
-    element (``index``, ``name`` = ``element_id``); ``absorbed_segment`` [W] per
-    segment (``name``). The row energy terms and the complex amplitudes are in the
-    ``.nc`` only. On any error no file is left behind.
-
-    Examples
-    --------
-    >>> import os, tempfile
-    >>> path = write_responses(responses("iso10068-z", [16.0]), os.path.join(tempfile.mkdtemp(), "r.csv"))
-    >>> print(open(path).read().splitlines()[4])
-    iso10068-z,16.0,impedance_phase,,,74.24659213124474,deg
-    """
-    import csv
-    import os
-    import tempfile
-
-    from . import io
-
-    path = io.check_target(path)
-    if path.suffix.lower() == ".nc":
-        return io.write(ds, path)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent if str(path.parent) else ".")
-    try:
-        with os.fdopen(fd, "w", newline="", encoding="utf-8") as handle:
-            writer = csv.writer(handle, lineterminator="\n")
-            writer.writerow(CSV_COLUMNS)
-            writer.writerows(_csv_rows(ds))
-        return io.publish(tmp, Path(path))
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except OSError:
-            pass
-        raise

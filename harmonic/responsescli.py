@@ -4,7 +4,7 @@
 ``--force`` or ``--acceleration``, ``--tool-mass``, ``--out``), runs
 :func:`harmonic.responses.responses`, writes ``.nc`` (everything, complex values
 encoded as :mod:`harmonic.io` does) or ``.csv`` (tidy,
-:func:`harmonic.responses.write_responses`) and prints a short summary. Errors are
+:func:`harmonic.io.write`) and prints a short summary. Errors are
 one line ``harmonic: error: ...`` on stderr with exit status 2, and nothing is
 written.
 
@@ -83,12 +83,12 @@ def run(args) -> int:
 
     from . import io
     from .cli import _frequency_grid
-    from .responses import responses, write_responses
+    from .responses import responses
 
     target = io.check_target(args.out)
     f, how = _frequency_grid(args)
     ds = responses(args.variants, f, force=args.force, acceleration=args.acceleration, tool_mass=args.tool_mass)
-    write_responses(ds, target)
+    io.write(ds, target)
     exc = (f"acceleration {args.acceleration:g} m/s^2" if args.acceleration is not None
            else f"F0 = {ds.attrs['force_amplitude']:g} N")
     print(f"responses of {ds.sizes['variant']} variants x {f.size} frequencies ({how}), steady state, {exc}, "

@@ -37,7 +37,7 @@ LAYERS = {
     "harmonic.io": 7, "harmonic.plot": 7, "harmonic.report": 7, "harmonic.studyreport": 7,
     "harmonic.responseplot": 7, "harmonic.biodynamicsreport": 7,
     # command lines
-    "harmonic.cli": 8, "harmonic.studycli": 8, "harmonic.responsescli": 8, "harmonic.impedancecli": 8,
+    "harmonic.cli": 8, "harmonic.__main__": 8, "harmonic.studycli": 8, "harmonic.responsescli": 8, "harmonic.impedancecli": 8,
 }
 
 
