@@ -21,6 +21,10 @@ work as before (the same idea as unyt's ``isinstance`` check, yt-project/unyt#34
 The wrappers replace the functions in every loaded xarray module that holds them;
 if a future xarray lacks one of them, that check is left as it is (only slower).
 
+Only the ``harmonic`` command imports this module, in its own process
+(:func:`harmonic.cli.main`): ``import harmonic`` does not change xarray for a
+library user's process.
+
 Examples
 --------
 >>> from harmonic._xarray import xr

@@ -615,6 +615,15 @@ def _signal_status(e: KeyboardInterrupt) -> tuple[int, str]:
     return 128 + int(signum), signal.Signals(signum).name
 
 
+def _lazy_dask_checks() -> None:
+    """In the command's own process, let xarray answer its dask checks without importing dask (:mod:`harmonic._xarray`).
+
+    Only the ``harmonic`` command does this (its process is its own); ``import
+    harmonic`` leaves xarray as it is for library users.
+    """
+    from . import _xarray  # noqa: F401  (importing it wraps the checks)
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run the ``harmonic`` command line on ``argv`` (default ``sys.argv[1:]``); return the exit status.
 
@@ -646,12 +655,14 @@ def main(argv: list[str] | None = None) -> int:
             handlers[sig] = signal.signal(sig, _on_signal)
     try:
         if argv and argv[0] in DELEGATES:
+            _lazy_dask_checks()
             return _delegate(argv[0], argv[1:])
         parser = build_parser()
         args = parser.parse_args(argv)
         if args.command is None:
             parser.print_help(sys.stderr)
             return 2
+        _lazy_dask_checks()
         return _COMMANDS[args.command](args)
     except SystemExit as e:
         return _exit_code(e)

@@ -36,7 +36,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ._xarray import xr     # xarray with its dask checks lazy: no dask import unless used
+import xarray as xr
 from .errors import HarmonicError
 from .sweep import SWEEP_VARIABLES, check_sweep   # the sweep's data contract (re-exported)
 from .limits import check_memory, format_bytes

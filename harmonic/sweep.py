@@ -15,8 +15,8 @@ import os
 from collections.abc import Iterable, Sequence
 
 import numpy as np
+import xarray as xr
 
-from ._xarray import xr     # xarray with its dask checks lazy: no dask import unless used
 from ._version import __version__
 from .assemble import assemble
 from .catalog import DEFAULT_TOOL_MASS, PAPER, load
