@@ -39,6 +39,7 @@ _EXPORTS = {
     "study": "study",
     "montecarlo": "montecarlo", "montecarlo_summary": "montecarlo",
     "sensitivity": "sensitivity",
+    "responses": "responses", "balance": "responses", "element_segments": "quantities",
 }
 
 __all__ = [
@@ -46,6 +47,7 @@ __all__ = [
     "load", "names", "sweep", "compare", "resonances",
     "HarmonicError", "ModelError", "Element", "Model", "Point",
     "study", "montecarlo", "montecarlo_summary", "sensitivity",
+    "responses", "balance", "element_segments",
 ]
 
 
@@ -71,7 +73,7 @@ class _Package(types.ModuleType):
     """The package's module type: a submodule named like the function it exports stays behind the function.
 
     ``harmonic.sweep``, ``harmonic.compare``, ``harmonic.study``,
-    ``harmonic.montecarlo`` and ``harmonic.sensitivity`` are functions, defined in
+    ``harmonic.montecarlo``, ``harmonic.sensitivity`` and ``harmonic.responses`` are functions, defined in
     modules of the same names. When such a module is first imported (by any
     code, e.g. ``harmonic.compare`` importing :mod:`harmonic.sweep`), the import
     system sets it as an attribute of the package; this keeps the function there
