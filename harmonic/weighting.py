@@ -1,0 +1,121 @@
+"""ISO 5349-1 frequency weighting Wh and the daily vibration exposure A(8).
+
+The hand-arm weighting Wh of ISO 5349-1 is defined, as every weighting of
+ISO 8041, as a product of analogue filters in the Laplace variable ``s = i w``
+(DESIGN section 7):
+
+- band limiting, high-pass (f1 = 10^0.8 Hz) and low-pass (f2 = 10^3.1 Hz), both
+  second-order Butterworth (Q1 = Q2 = 1/sqrt(2)):
+
+      H_h(s) = s^2 / (s^2 + w1 s / Q1 + w1^2),     H_l(s) = w2^2 / (s^2 + w2 s / Q2 + w2^2);
+
+- acceleration-velocity transition, f3 = f4 = 100 / (2 pi) Hz, Q4 = 0.64:
+
+      H_t(s) = (s + w3) / (s^2 + w4 s / Q4 + w4^2) * w4^2 / w3;
+
+- no upward step; gain K = 1.
+
+``Wh(f) = K H_h H_l H_t`` (complex). Between the band limits and above f4 the
+weighting falls as ``f4 / f`` (it weights velocity there); below f1 it rises as
+``(f / f1)^2`` and above f2 it falls as ``f2^2 f4 / f^3``.
+
+``a_hw`` is the RMS of the Wh-weighted acceleration at the handle (the drive
+point): for a periodic acceleration with harmonic amplitudes ``A_k`` at ``f_k``,
+``a_hw^2 = sum_k |Wh(f_k)|^2 |A_k|^2 / 2``; for a stationary random one with
+one-sided PSD ``S_a``, ``a_hw^2 = int |Wh|^2 S_a df``. The daily exposure is
+``A(8) = a_hw sqrt(T / 8 h)`` (ISO 5349-1, eq. 2).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .errors import HarmonicError
+
+__all__ = ["wh", "wh_magnitude", "daily_exposure", "F1", "F2", "F3", "F4", "Q1", "Q2", "Q4"]
+
+#: Band-limiting high-pass corner [Hz] (ISO 8041, Wh).
+F1 = 10.0 ** 0.8
+#: Band-limiting low-pass corner [Hz].
+F2 = 10.0 ** 3.1
+#: a-v transition [Hz].
+F3 = 100.0 / (2.0 * math.pi)
+F4 = 100.0 / (2.0 * math.pi)
+#: Quality factors.
+Q1 = Q2 = 1.0 / math.sqrt(2.0)
+Q4 = 0.64
+
+
+def wh(frequency):
+    """The complex ISO 5349-1 weighting ``Wh(f)`` (ISO 8041 filter definition), any shape.
+
+    Parameters
+    ----------
+    frequency : array_like
+        Frequencies [Hz], finite and >= 0.
+
+    Returns
+    -------
+    ndarray, complex, shape of ``frequency``
+        ``Wh(i 2 pi f)`` [1] (see the module docstring for the formula).
+
+    Examples
+    --------
+    >>> round(abs(complex(wh(16.0))), 4), round(abs(complex(wh(100.0))), 4)
+    (0.892, 0.1602)
+    >>> complex(wh(0.0))
+    0j
+    """
+    f = np.asarray(frequency, dtype=float)
+    if not np.all(np.isfinite(f) & (f >= 0)):
+        bad = f[~(np.isfinite(f) & (f >= 0))].ravel()[0]
+        raise HarmonicError(f"frequency must be finite and >= 0 Hz, got {float(bad)!r}")
+    s = 2j * np.pi * f
+    w1, w2, w3, w4 = (2.0 * np.pi * x for x in (F1, F2, F3, F4))
+    high = s * s / (s * s + w1 * s / Q1 + w1 * w1)
+    low = w2 * w2 / (s * s + w2 * s / Q2 + w2 * w2)
+    transition = (s + w3) / (s * s + w4 * s / Q4 + w4 * w4) * (w4 * w4 / w3)
+    return high * low * transition
+
+
+def wh_magnitude(frequency):
+    """``|Wh(f)|`` [1], shape of ``frequency``.
+
+    Examples
+    --------
+    >>> float(wh_magnitude(8.0).round(4))
+    0.8766
+    """
+    return np.abs(wh(frequency))
+
+
+def daily_exposure(a_hw, hours):
+    """Daily vibration exposure ``A(8) = a_hw sqrt(T / 8 h)`` [m/s^2] (ISO 5349-1, eq. 2).
+
+    Parameters
+    ----------
+    a_hw : array_like
+        Wh-weighted RMS acceleration [m/s^2], >= 0.
+    hours : array_like
+        Daily exposure duration T [h], >= 0; broadcasts against ``a_hw``.
+
+    Returns
+    -------
+    ndarray or float
+        A(8) [m/s^2].
+
+    Examples
+    --------
+    >>> float(daily_exposure(5.0, 2.0))
+    2.5
+    """
+    a = np.asarray(a_hw, dtype=float)
+    t = np.asarray(hours, dtype=float)
+    for name, x in (("a_hw", a), ("hours", t)):
+        if not np.all(np.isfinite(x) & (x >= 0)):
+            bad = x[~(np.isfinite(x) & (x >= 0))].ravel()[0]
+            raise HarmonicError(f"{name} must be finite and >= 0, got {float(bad)!r}")
+    out = a * np.sqrt(t / 8.0)
+    return float(out) if out.ndim == 0 else out

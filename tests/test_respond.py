@@ -1,0 +1,225 @@
+"""harmonic.respond: exactness for periodic and random excitation, balance, scaling, Dataset contract."""
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from scipy.integrate import quad
+
+import harmonic
+from harmonic.errors import HarmonicError
+from harmonic.excitation import Periodic, PulseTrain, RandomBands, Sine
+from harmonic.model import Element, Model, Point
+from harmonic.quantities import unit_response
+from harmonic.respond import element_segments_fallback, respond
+from harmonic.sweep import model_arrays
+from harmonic.weighting import wh
+
+KINDS = ("inertia", "loss", "elasticity")
+POWERS = (*KINDS, "total", "input_power", "absorbed", "absorbed_segment", "a_rms", "a_hw")
+
+
+def _v(ds, name):
+    return ds[name].values
+
+
+def test_sine_equals_sweep():
+    ds = respond("all", Sine(30.0, 200.0))
+    sw = harmonic.sweep("all", [30.0])
+    for k in (*KINDS, "total", "share"):
+        np.testing.assert_allclose(_v(ds, k)[:, 0], _v(sw, k), rtol=1e-13, atol=0)
+
+
+@pytest.mark.parametrize("quantity", ["force", "acceleration"])
+def test_one_harmonic_periodic_equals_sine(quantity):
+    a = respond("all", Sine(16.0, 50.0, quantity=quantity))
+    b = respond("all", Periodic(16.0, [50.0], quantity=quantity))
+    for k in POWERS:
+        x, y = _v(a, k), _v(b, k)
+        ok = np.isfinite(x)
+        np.testing.assert_array_equal(ok, np.isfinite(y))
+        np.testing.assert_allclose(y[ok], x[ok], rtol=1e-14, atol=0)
+
+
+def _brute_force(model, freqs, F, samples=6000):
+    """RMS powers by dense explicit time sampling of the harmonic sum (no FFT), exact for N > 4H."""
+    m, C, K = model_arrays(model)
+    w = 2 * np.pi * np.asarray(freqs)
+    H = unit_response(m, C, K, w, model.drive_index)
+    Z = F[:, None] * H
+    t = np.arange(samples) / samples / freqs[0]
+    e = np.exp(1j * np.outer(t, w))                                      # (N, H)
+    z = np.imag(e @ Z)
+    v = np.imag(e @ (1j * w[:, None] * Z))
+    a = np.imag(e @ (-(w[:, None] ** 2) * Z))
+    rms = lambda p: np.sqrt(np.mean(p**2, axis=0))  # noqa: E731
+    return {"inertia": m * rms(a * v), "loss": np.diag(C) * rms(v * v), "elasticity": np.diag(K) * rms(z * v)}
+
+
+@pytest.mark.parametrize("shape", ["half-sine", "rectangular", "triangular"])
+def test_pulse_train_powers_against_explicit_time_sampling(shape):
+    p = PulseTrain(500.0, 25.0, 6e-3, shape=shape, harmonics=40)
+    ds = respond("dong2007-v2", p)
+    k, F = p.coefficients()
+    ref = _brute_force(harmonic.load("dong2007-v2"), 25.0 * k, F)
+    for kind in KINDS:
+        np.testing.assert_allclose(_v(ds, kind)[0, 0, 0], ref[kind], rtol=1e-12)
+
+
+@pytest.mark.parametrize("excitation", [
+    Sine(30.0, 200.0), Sine(90.0, 20.0, quantity="acceleration"),
+    Periodic(20.0, {1: 100.0, 2: 30j, 5: -10.0}, mean=40.0), Periodic(20.0, [5.0, 2j], quantity="acceleration"),
+    PulseTrain(500.0, 30.0, 4e-3), PulseTrain(50.0, 40.0, 2e-3, shape="rectangular", quantity="acceleration"),
+    RandomBands([(5.0, 20.0, 4.0), (20.0, 200.0, 1.0), (300.0, 900.0, 0.1)]),
+    RandomBands.third_octave([16, 20, 25, 31.5, 40], [1.0, 2.0, 3.0, 2.0, 1.0], quantity="acceleration"),
+], ids=lambda e: type(e).__name__)
+def test_power_balance_mean_input_equals_total_absorbed(excitation):
+    ds = respond("all", excitation)
+    np.testing.assert_allclose(_v(ds, "absorbed_segment").sum(-1), _v(ds, "input_power"), rtol=1e-12)
+    np.testing.assert_allclose(np.nansum(_v(ds, "absorbed"), -1), _v(ds, "input_power"), rtol=1e-12)
+    assert np.all(_v(ds, "input_power") > 0)
+
+
+def test_narrow_random_band_converges_to_the_sine():
+    """Band (f - d, f + d), PSD s^2 / (4 d): variance s^2 / 2 as the sine's. Means and mean squares converge
+    to the sine's as O(d^2); the RMS of each power product is sqrt(2) times the sine's (Gaussian vs sine)."""
+    f, F0 = 30.0, 200.0
+    sine = respond("all", Sine(f, F0))
+    errors = []
+    for d in (0.1, 0.01):
+        r = respond("all", RandomBands([(f - d, f + d, F0**2 / (4 * d))]))
+        err = 0.0
+        for k, factor in [("inertia", math.sqrt(2)), ("loss", math.sqrt(2)), ("elasticity", math.sqrt(2)),
+                          ("input_power", 1.0), ("absorbed", 1.0), ("a_rms", 1.0), ("a_hw", 1.0)]:
+            x, y = _v(r, k), _v(sine, k) * factor
+            ok = np.isfinite(y)
+            err = max(err, float(np.max(np.abs(x[ok] / y[ok] - 1))))
+        errors.append(err)
+    assert errors[0] < 2e-4 and errors[1] < 2e-6 and errors[1] < errors[0] / 50       # O(d^2)
+
+
+@pytest.mark.parametrize("quantity", ["force", "acceleration"])
+def test_random_spectral_integrals_against_adaptive_quadrature(quantity):
+    name = "iso10068-z"
+    bands = [(1.0, 8.0, 3.0), (8.0, 300.0, 1.0)]
+    r = respond(name, RandomBands(bands, quantity=quantity))
+    model = harmonic.load(name)
+    m, C, K = model_arrays(model)
+    d = model.drive_index
+
+    def g(f, j, p):
+        w = 2 * np.pi * f
+        H = unit_response(m, C, K, np.array([w]), d)[0]
+        val = abs(H[j]) ** 2 * w ** (2 * p)
+        return val / (w**4 * abs(H[d]) ** 2) if quantity == "acceleration" else val
+
+    def moment(j, p):
+        return sum(S * quad(g, lo, hi, args=(j, p), epsabs=0, epsrel=1e-13, limit=2000,
+                            points=[x for x in (2.3, 2.4, 5.0, 6.0) if lo < x < hi] or None)[0]
+                   for lo, hi, S in bands)
+
+    Ev = np.array([moment(j, 1) for j in range(model.n)])
+    Ez = np.array([moment(j, 0) for j in range(model.n)])
+    np.testing.assert_allclose(_v(r, "loss")[0, 0, 0], math.sqrt(3) * np.diag(C) * Ev, rtol=1e-10)
+    np.testing.assert_allclose(_v(r, "elasticity")[0, 0, 0], np.diag(K) * np.sqrt(Ez * Ev), rtol=1e-10)
+    assert float(r.integration_error.max()) <= 1e-9
+    if quantity == "acceleration":                       # the prescribed acceleration PSD integrates to a_rms^2
+        assert abs(float(r.a_rms.squeeze()) / math.sqrt(21 + 292) - 1) < 1e-12
+
+
+def test_prescribed_periodic_acceleration_is_reproduced_at_the_drive_point():
+    A = {1: 3.0, 2: 1j, 4: -0.5 + 0.5j}
+    ds = respond("all", Periodic(25.0, A, quantity="acceleration"))
+    amp = np.array([3.0, 1.0, 0.0, abs(-0.5 + 0.5j)])
+    f = 25.0 * np.arange(1, 5)
+    np.testing.assert_allclose(_v(ds, "a_rms"), math.sqrt(np.sum(amp**2) / 2), rtol=1e-13)
+    np.testing.assert_allclose(_v(ds, "a_hw"), math.sqrt(np.sum(np.abs(wh(f)) ** 2 * amp**2) / 2), rtol=1e-13)
+
+
+def _one_mass(k=2000.0, c=8.0, mass=1.5):
+    return Model(name="one mass", drive="z1", points=(Point("z1", "mass", mass, segment="hand-tool"),),
+                 elements=(Element(("ground", "z1"), k=k, c=c),), tool_mass=0.5)
+
+
+def test_static_deflection_only_changes_the_elasticity():
+    model = _one_mass()
+    e = Periodic(10.0, [20.0], mean=50.0)
+    off, on = respond(model, e, tool_mass=0.5), respond(model, e, tool_mass=0.5, static=True)
+    for k in ("inertia", "loss", "input_power", "a_hw"):
+        np.testing.assert_array_equal(_v(on, k), _v(off, k))
+    w = 2 * np.pi * 10.0
+    Z = 20.0 / (2000.0 - w**2 * 2.0 + 1j * w * 8.0)
+    z0 = 50.0 / 2000.0
+    V2 = abs(w * Z) ** 2
+    # RMS^2 of k (z0 + z) v = k^2 (z0^2 |V|^2 / 2 + |Z|^2 |V|^2 / 8); mean(z v^2) = 0
+    expected = 2000.0 * math.sqrt(z0**2 * V2 / 2 + abs(Z) ** 2 * V2 / 8)
+    assert abs(float(on.elasticity.squeeze()) / expected - 1) < 1e-13
+    assert float(off.static_force.squeeze()) == 50.0 and off.attrs["static"] == "excluded"
+
+
+@settings(max_examples=15, deadline=None)
+@given(s=st.floats(0.05, 20.0), kind=st.sampled_from(["pulse", "random", "periodic"]))
+def test_powers_scale_with_the_square_of_the_excitation(s, kind):
+    if kind == "pulse":
+        a, b = PulseTrain(100.0, 30.0, 5e-3, harmonics=20), PulseTrain(100.0 * s, 30.0, 5e-3, harmonics=20)
+    elif kind == "random":
+        a, b = RandomBands([(10.0, 80.0, 1.0)]), RandomBands([(10.0, 80.0, 1.0)], scale=s**2)
+    else:
+        a, b = Periodic(12.0, [3.0, 1j], quantity="acceleration"), \
+            Periodic(12.0, [3.0 * s, 1j * s], quantity="acceleration")
+    x, y = respond("iso10068-z", a), respond("iso10068-z", b)
+    for k in (*KINDS, "total", "input_power", "absorbed"):
+        np.testing.assert_allclose(_v(y, k), s**2 * _v(x, k), rtol=1e-11)
+    np.testing.assert_allclose(_v(y, "a_hw"), s * _v(x, "a_hw"), rtol=1e-12)
+    np.testing.assert_allclose(_v(y, "share"), _v(x, "share"), rtol=1e-11)
+
+
+def test_convergence_in_harmonics():
+    """Half-sine pulses: the total converges in H (|F_k| ~ 1/k^2); successive differences shrink."""
+    totals = [float(respond("dong2007-v2", PulseTrain(500.0, 30.0, 4e-3, harmonics=h)).total.squeeze())
+              for h in (25, 50, 100, 200)]
+    d = np.abs(np.diff(totals)) / totals[-1]
+    assert d[2] < d[1] < d[0] and d[2] < 1e-3
+
+
+def test_array_parameter_and_list_become_the_excitation_dimension():
+    ds = respond("all", PulseTrain(500.0, [20.0, 40.0, 60.0], 4e-3, harmonics=10))
+    assert ds.sizes["excitation"] == 3 and ds.rate.values.tolist() == [20.0, 40.0, 60.0]
+    assert ds.rate.attrs["units"] == "Hz" and np.isnan(ds.frequency.values[0])
+    one = respond("all", PulseTrain(500.0, 40.0, 4e-3, harmonics=10))
+    np.testing.assert_array_equal(_v(ds, "total")[:, 1], _v(one, "total")[:, 0])
+    assert one.frequency.values.tolist() == [40.0]
+    mixed = respond("iso10068-z", [Sine(16.0), RandomBands([(10.0, 20.0, 1.0)])])
+    assert mixed.excitation_kind.values.tolist() == ["sine", "random"]
+    assert np.isnan(mixed.integration_error.values[0, 0, 0]) and mixed.integration_error.values[0, 1, 0] < 1e-9
+
+
+def test_dataset_contract_and_compare():
+    ds = respond("all", [PulseTrain(500.0, 30.0, 4e-3), RandomBands([(20.0, 500.0, 2.0)])])
+    for name, var in ds.variables.items():
+        if name in ds.data_vars or var.dtype.kind == "f":
+            assert "long_name" in var.attrs, name
+            if name in ds.data_vars:
+                assert "units" in var.attrs, name
+    c = harmonic.compare(ds)
+    assert c.relative_error.dims == ("variant", "excitation", "frequency")
+    np.testing.assert_allclose(c.segment_share.sel(variant="iso10068-z").sum("segment"), 100.0)
+    np.testing.assert_allclose(c.ig.sel(variant="iso10068-z"), 100.0)
+    with pytest.raises(HarmonicError, match="include it in the variants"):
+        harmonic.compare(respond("dong2007-v1", Sine(16.0)))
+
+
+def test_element_segments_fallback_gives_the_paper_segments():
+    assert element_segments_fallback(harmonic.load("dong2007-v1")) == (
+        "shoulder-arm", "elbow-forearm-wrist", "elbow-forearm-wrist", "hand-tool", "hand-tool")   # z2-z3: a tie
+
+
+def test_bad_calls():
+    with pytest.raises(HarmonicError, match="window from rest is not offered yet"):
+        respond("all", PulseTrain(500.0, 30.0, 4e-3), window=300.0)
+    with pytest.raises(HarmonicError, match="excitation must be a Sine"):
+        respond("all", 200.0)
+    with pytest.raises(HarmonicError, match="excitation\\[0\\]: in a list"):
+        respond("all", [PulseTrain(500.0, [20.0, 30.0], 4e-3)])
