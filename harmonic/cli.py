@@ -39,6 +39,7 @@ DELEGATES = {
     "validate": ("validation.cli", "time-domain cross-check of the closed forms (delegates to validation.cli)"),
     "study": ("harmonic.studycli", "parameter and design studies (delegates to harmonic.studycli)"),
     "bench": ("validation.benchmark", "performance benchmarks (delegates to validation.benchmark)"),
+    "respond": ("harmonic.respondcli", "response to pulse trains, random bands, excitation files"),
 }
 
 _PAPER_F = (16.0, 30.0, 60.0, 90.0)
@@ -367,6 +368,8 @@ def _cmd_plot(args) -> int:
     from .plot import check_sweep, figures_of_sweep
 
     ds = io.read(args.file)
+    if ds.attrs.get("kind") == "respond":                 # a file of 'harmonic respond' (harmonic.respondplot)
+        from .respondplot import check_respond as check_sweep, figures_of_respond as figures_of_sweep
     check_sweep(ds, name=f"file {args.file!r}")
     out = Path(args.out) if args.out else Path(args.file).with_name(Path(args.file).stem + "-figures")
     created = not out.exists()

@@ -68,7 +68,7 @@ from .engine.products import KINDS, gaussian_powers, periodic_powers, product_me
 from .sweep import _check_scalar, model_arrays, resolve_variants
 from .weighting import wh
 
-__all__ = ["respond", "element_segments_fallback", "static_deflection"]
+__all__ = ["respond", "check_window", "element_segments_fallback", "static_deflection"]
 
 _EXCITATIONS = (Sine, PulseTrain, RandomBands)
 
@@ -253,6 +253,19 @@ def _excitations(excitation):
                         f"them, got {type(excitation).__name__}")
 
 
+def check_window(window) -> None:
+    """Raise the one-line HarmonicError of an unsupported ``window`` (anything but None).
+
+    Periodic: the window from rest is exact in principle (finite sums of exponentials)
+    but not implemented yet. Random: a response started from rest is not stationary,
+    so only the stationary statistics are offered.
+    """
+    if window is not None:
+        raise HarmonicError(f"window={window!r}: the window from rest is not offered yet for these excitations "
+                            "(steady state only; a random response from rest is not stationary; "
+                            "harmonic.sweep(..., window=T) has it for a sine)")
+
+
 def respond(variants, excitation, *, tool_mass: float = 6.0, window: float | None = None,
             static: bool = False) -> xr.Dataset:
     """Steady response of the variants to an excitation: the paper's powers, input, absorbed, a_rms, a_hw.
@@ -297,9 +310,7 @@ def respond(variants, excitation, *, tool_mass: float = 6.0, window: float | Non
     >>> bool(abs(ds.input_power - ds.absorbed.sum("element")).max() < 1e-12 * ds.input_power.max())
     True
     """
-    if window is not None:
-        raise HarmonicError("respond: window from rest is not offered yet (steady state only; "
-                            "harmonic.sweep(..., window=T) has it for a sine)")
+    check_window(window)
     tool_mass = _check_scalar(tool_mass, "tool_mass", allow_zero=True)
     if not isinstance(static, (bool, np.bool_)):
         raise HarmonicError(f"static must be True or False, got {static!r}")

@@ -1,6 +1,7 @@
 """harmonic.respond: exactness for periodic and random excitation, balance, scaling, Dataset contract."""
 
 import math
+import re
 
 import numpy as np
 import pytest
@@ -217,9 +218,76 @@ def test_element_segments_fallback_gives_the_paper_segments():
 
 
 def test_bad_calls():
-    with pytest.raises(HarmonicError, match="window from rest is not offered yet"):
+    with pytest.raises(HarmonicError, match="the window from rest is not offered yet"):
         respond("all", PulseTrain(500.0, 30.0, 4e-3), window=300.0)
     with pytest.raises(HarmonicError, match="excitation must be a Sine"):
         respond("all", 200.0)
     with pytest.raises(HarmonicError, match="excitation\\[0\\]: in a list"):
         respond("all", [PulseTrain(500.0, [20.0, 30.0], 4e-3)])
+
+
+# ----------------------------------------------------------------------------- command line
+from harmonic.cli import main as cli  # noqa: E402
+
+
+def test_cli_respond_writes_nc_and_csv_and_plots(tmp_path, capsys):
+    nc = tmp_path / "r.nc"
+    assert cli(["respond", "--variants", "iso10068-z,dong2007-v2", "--pulses",
+                "peak=500,rate=20:40:3,width=4ms,harmonics=30", "--out", str(nc)]) == 0
+    ds = harmonic.io.read(nc)
+    ref = respond("iso10068-z,dong2007-v2", PulseTrain(500.0, [20.0, 30.0, 40.0], 4e-3, harmonics=30))
+    np.testing.assert_array_equal(ds.total.values, ref.total.values)
+    assert "iso10068-z" in capsys.readouterr().out
+    csv = tmp_path / "r.csv"
+    bands = tmp_path / "b.csv"
+    bands.write_text("# a grinder\ncentre,rms\n63,2\n80,3\n100,2\n")
+    assert cli(["respond", "--variants", "iso10068-z", "--random", str(bands), "--acceleration",
+                "--out", str(csv)]) == 0
+    head = csv.read_text().splitlines()
+    assert head[0] == "variant,excitation,variable,item,value,units"
+    a_rms = [r for r in head if ",a_rms," in r][0]
+    assert abs(float(a_rms.split(",")[-2]) / math.sqrt(4 + 9 + 4) - 1) < 1e-12
+    toml = tmp_path / "e.toml"
+    toml.write_text('[[excitation]]\nkind = "sine"\nfrequency = 30\namplitude = 200\n'
+                    '[[excitation]]\nkind = "periodic"\nfundamental = 30\nharmonics = [[1, 200.0]]\n')
+    assert cli(["respond", "--variants", "iso10068-z", "--excitation", str(toml), "--out", str(nc)]) == 0
+    ds = harmonic.io.read(nc)
+    np.testing.assert_allclose(ds.total.values[0, 0], ds.total.values[0, 1], rtol=1e-14)
+    assert cli(["plot", str(nc), "--out", str(tmp_path / "figs")]) == 0
+    assert sorted(p.name for p in (tmp_path / "figs").iterdir()) == [
+        "distribution.png", "excitation-spectrum.png", "input-spectrum-2.png", "input-spectrum.png"]
+
+
+@pytest.mark.parametrize("args,files,message", [
+    (["--pulses", "peak=500,rate=30,width=40ms"], {}, "PulseTrain.width must be below 1 / rate"),
+    (["--pulses", "peak=500,rate=0,width=4ms"], {}, "PulseTrain.rate must be > 0"),
+    (["--pulses", "peak=500,rate=30,width=-1ms"], {}, "PulseTrain.width must be > 0"),
+    (["--pulses", "peak=500,rate=30,width=4ms,harmonics=0"], {}, "harmonics must be a whole number >= 1"),
+    (["--pulses", "peak=500,rate=30,width=4ms,harmonics=1000000000000"], {}, "of memory"),
+    (["--pulses", "peak=500,rate=30,width=4ms,colour=red"], {}, "unknown key 'colour'"),
+    (["--pulses", "peak=500,rate=30,width=4kg"], {}, "unknown unit 'kg'"),
+    (["--random", "{b}"], {"b": "f_lo,f_hi,psd\n10,20,-1\n"}, "band 1 PSD must be >= 0 and finite, got -1.0"),
+    (["--random", "{b}"], {"b": "f_lo,f_hi,psd\n10,20,nan\n"}, "band 1 PSD must be >= 0 and finite, got nan"),
+    (["--random", "{b}"], {"b": "f_lo,f_hi,psd\n30,40,1\n10,20,1\n"}, "must be sorted by frequency"),
+    (["--random", "{b}"], {"b": "f_lo,f_hi,psd\n10,30,1\n20,40,1\n"}, "overlaps band 1"),
+    (["--random", "{b}"], {"b": "lo,hi\n10,30\n"}, "needs the header f_lo,f_hi,psd or centre,rms"),
+    (["--excitation", "{b}"], {"b": 'kind = "pulses"\npeak = 500\nrate = 30\nwidth = 0.004\nblows = 3\n'},
+     "unknown key 'blows' for kind 'pulses'"),
+    (["--excitation", "{b}"], {"b": 'kind = "hammer"\n'}, "kind must be one of"),
+    (["--pulses", "peak=500,rate=30,width=4ms", "--window", "300"], {}, "the window from rest is not offered"),
+    (["--pulses", "peak=500,rate=30,width=4ms", "--out", "{dir}/x.txt"], {}, "suffix"),
+])
+def test_cli_respond_bad_input_one_line_exit_2_nothing_written(tmp_path, capsys, args, files, message):
+    paths = {}
+    for name, text in files.items():
+        paths[name] = tmp_path / f"{name}.in"
+        paths[name].write_text(text)
+    argv = [a.format(dir=tmp_path, **{k: str(v) for k, v in paths.items()}) for a in args]
+    out = tmp_path / "out.nc"
+    if "--out" not in argv:
+        argv += ["--out", str(out)]
+    before = sorted(p.name for p in tmp_path.iterdir())
+    assert cli(["respond", "--variants", "iso10068-z", *argv]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("harmonic: error: ") and re.search(message, err[0]), err
+    assert sorted(p.name for p in tmp_path.iterdir()) == before

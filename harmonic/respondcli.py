@@ -1,0 +1,408 @@
+"""``harmonic respond``: the steady response to pulse trains, random bands or any excitation file.
+
+:func:`main` parses the arguments, builds the excitation(s) of
+:mod:`harmonic.excitation`, runs :func:`harmonic.respond`, prints a summary and
+writes the Dataset through :mod:`harmonic.io` (atomic): ``.nc`` (NetCDF, lossless,
+:func:`harmonic.io.read` reads it back) or ``.csv`` (tidy long form: one row per
+variant, excitation, variable and item, with the units).
+
+Excitation options (one of them):
+
+- ``--pulses peak=500,rate=30,width=4ms[,shape=half-sine,harmonics=60]``: a
+  :class:`~harmonic.excitation.PulseTrain`; numbers may carry their unit (``N``,
+  ``m/s^2``, ``Hz``, ``s``, ``ms``, ``us``); one of peak, rate, width may be a range
+  ``START:STOP:COUNT`` (both ends included), which becomes the ``excitation`` dimension;
+- ``--sine frequency=30,amplitude=200``;
+- ``--random FILE.csv``: a band table, columns ``f_lo,f_hi,psd`` (Hz, Hz, N^2/Hz or
+  (m/s^2)^2/Hz) or ``centre,rms`` (one-third-octave centres [Hz] and RMS values);
+- ``--excitation FILE.toml``: one excitation, or several as ``[[excitation]]``
+  tables; keys by kind (unknown keys are errors)::
+
+      kind = "pulses"        # peak, rate, width, shape, harmonics, quantity
+      kind = "sine"          # frequency, amplitude, quantity
+      kind = "periodic"      # fundamental, harmonics = [[k, re, im], ...], mean, quantity
+      kind = "random"        # bands = [[f_lo, f_hi, psd], ...]  or  centres = [...] with rms = [...]; quantity, scale
+
+``--acceleration`` makes the values a prescribed drive-point acceleration
+[m/s^2] (for options without a ``quantity``). Errors: one line
+``harmonic: error: ...``, exit status 2, nothing written.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import os
+import re
+import sys
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+from .errors import HarmonicError
+from .studycli import _Parser       # argument errors as one-line HarmonicErrors
+
+__all__ = ["main", "build_parser", "parse_pulses", "parse_sine", "read_bands", "read_excitation", "write_csv"]
+
+_EXAMPLES = """\
+examples:
+  harmonic respond --variants all --pulses peak=500,rate=30,width=4ms
+  harmonic respond --pulses peak=500,rate=20:60:9,width=4ms,shape=rectangular,harmonics=100 --out rates.nc
+  harmonic respond --pulses peak=50,rate=30,width=4ms --acceleration       # 50 m/s^2 pulses at the handle
+  harmonic respond --random grinder.csv --out grinder.csv                 # f_lo,f_hi,psd or centre,rms
+  harmonic respond --excitation tools.toml --static                       # mean force: static deflection
+  harmonic plot respond.nc
+"""
+
+_UNITS = {"": 1.0, "n": 1.0, "hz": 1.0, "s": 1.0, "ms": 1e-3, "us": 1e-6, "m/s^2": 1.0, "m/s2": 1.0}
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The parser of ``harmonic respond``.
+
+    Examples
+    --------
+    >>> a = build_parser().parse_args(["--pulses", "peak=500,rate=30,width=4ms"])
+    >>> a.pulses, a.out, a.variants
+    ('peak=500,rate=30,width=4ms', 'respond.nc', 'all')
+    """
+    p = _Parser(prog="harmonic respond", formatter_class=argparse.RawDescriptionHelpFormatter,
+                description="Steady response of the models to an impact-tool pulse train, a sine, a random "
+                            "band spectrum or an excitation file: the paper's RMS powers (inertia, loss, "
+                            "elasticity per point, total, shares), input and absorbed power per element and "
+                            "segment, and the unweighted and ISO 5349-1 Wh-weighted RMS acceleration of the "
+                            "handle. Closed form, exact in the harmonics kept (periodic) or to 1e-9 (random).",
+                epilog=_EXAMPLES)
+    p.add_argument("--variants", default="all", metavar="LIST",
+                   help="'all' (iso10068-z, dong2007-v1..v4) or a comma list of catalog names and .toml model "
+                        "files (default: all)")
+    g = p.add_mutually_exclusive_group(required=True)
+    g.add_argument("--pulses", metavar="SPEC", help="peak=P,rate=HZ,width=W[,shape=half-sine|rectangular|"
+                                                    "triangular,harmonics=H] (default shape half-sine, H 60)")
+    g.add_argument("--sine", metavar="SPEC", help="frequency=HZ,amplitude=A")
+    g.add_argument("--random", metavar="FILE.csv", help="band table: f_lo,f_hi,psd or centre,rms columns")
+    g.add_argument("--excitation", metavar="FILE.toml", help="excitation file (see 'harmonic respond --help')")
+    p.add_argument("--acceleration", action="store_true",
+                   help="the values are a prescribed drive-point acceleration [m/s^2], not a force [N]")
+    p.add_argument("--static", action="store_true",
+                   help="add the static deflection of the mean force (the feed force) to the displacement")
+    p.add_argument("--tool-mass", type=float, default=6.0, metavar="KG", help="tool mass [kg] (default: 6)")
+    p.add_argument("--window", type=float, default=None, metavar="T",
+                   help="RMS over [0, T] from rest: not offered yet for these excitations (an error)")
+    p.add_argument("--out", default="respond.nc", metavar="PATH",
+                   help="output file: .nc (NetCDF, lossless) or .csv (tidy table) (default: respond.nc)")
+    return p
+
+
+def _number(text: str, key: str) -> float:
+    m = re.fullmatch(r"\s*([-+0-9.eE]+)\s*([a-zA-Z/^0-9]*)\s*", text)
+    if not m:
+        raise HarmonicError(f"{key}: not a number, got {text!r}")
+    unit = m.group(2).lower()
+    if unit not in _UNITS:
+        raise HarmonicError(f"{key}: unknown unit {m.group(2)!r} in {text!r} (use N, m/s^2, Hz, s, ms, us)")
+    try:
+        return float(m.group(1)) * _UNITS[unit]
+    except ValueError:
+        raise HarmonicError(f"{key}: not a number, got {text!r}") from None
+
+
+def _value(text: str, key: str):
+    """A number, or START:STOP:COUNT -> an array (linear, both ends)."""
+    if ":" in text:
+        parts = text.split(":")
+        if len(parts) != 3:
+            raise HarmonicError(f"{key}: a range is START:STOP:COUNT, got {text!r}")
+        start, stop = _number(parts[0], key), _number(parts[1], key)
+        try:
+            count = int(parts[2])
+        except ValueError:
+            raise HarmonicError(f"{key}: COUNT must be a whole number, got {parts[2]!r}") from None
+        if count < 2:
+            raise HarmonicError(f"{key}: COUNT must be >= 2, got {count}")
+        return np.linspace(start, stop, count)
+    return _number(text, key)
+
+
+def _spec(text: str, allowed: tuple, option: str) -> dict:
+    out = {}
+    for item in text.split(","):
+        if not item.strip():
+            continue
+        if "=" not in item:
+            raise HarmonicError(f"{option}: expected key=value, got {item.strip()!r}")
+        k, v = (s.strip() for s in item.split("=", 1))
+        if k not in allowed:
+            raise HarmonicError(f"{option}: unknown key {k!r} (known: {', '.join(allowed)})")
+        if k in out:
+            raise HarmonicError(f"{option}: {k} given twice")
+        out[k] = v
+    return out
+
+
+def parse_pulses(text: str, *, quantity: str = "force"):
+    """The PulseTrain of a ``--pulses`` spec.
+
+    Examples
+    --------
+    >>> parse_pulses("peak=500,rate=30,width=4ms,harmonics=100").label
+    'half-sine pulses 500 N, 30 Hz, 4 ms, H=100'
+    >>> parse_pulses("peak=500,rate=30")
+    Traceback (most recent call last):
+    ...
+    harmonic.errors.HarmonicError: --pulses: width is missing (give peak, rate and width)
+    """
+    from .excitation import PulseTrain
+
+    d = _spec(text, ("peak", "rate", "width", "shape", "harmonics"), "--pulses")
+    for k in ("peak", "rate", "width"):
+        if k not in d:
+            raise HarmonicError(f"--pulses: {k} is missing (give peak, rate and width)")
+    kw = {k: _value(d[k], f"--pulses {k}") for k in ("peak", "rate", "width")}
+    if "harmonics" in d:
+        try:
+            kw["harmonics"] = int(d["harmonics"])
+        except ValueError:
+            raise HarmonicError(f"--pulses: harmonics must be a whole number, got {d['harmonics']!r}") from None
+    if "shape" in d:
+        kw["shape"] = d["shape"]
+    return PulseTrain(**kw, quantity=quantity)
+
+
+def parse_sine(text: str, *, quantity: str = "force"):
+    """The Sine of a ``--sine frequency=HZ,amplitude=A`` spec."""
+    from .excitation import Sine
+
+    d = _spec(text, ("frequency", "amplitude"), "--sine")
+    if "frequency" not in d:
+        raise HarmonicError("--sine: frequency is missing")
+    kw = {k: _value(v, f"--sine {k}") for k, v in d.items()}
+    return Sine(**kw, quantity=quantity)
+
+
+def read_bands(path, *, quantity: str = "force"):
+    """RandomBands from a CSV band table (``f_lo,f_hi,psd`` or ``centre,rms`` header; ``#`` comments).
+
+    Examples
+    --------
+    >>> import tempfile, os
+    >>> p = os.path.join(tempfile.mkdtemp(), "b.csv")
+    >>> _ = open(p, "w").write("f_lo,f_hi,psd\\n10,100,2\\n100,1000,0.5\\n")
+    >>> read_bands(p).label
+    'random 2 bands 10-1000 Hz, 25.1 N rms'
+    """
+    from .excitation import RandomBands
+
+    path = Path(path)
+    if not path.is_file():
+        raise HarmonicError(f"--random: file {str(path)!r} not found")
+    rows = [r for r in csv.reader(line for line in path.read_text().splitlines()
+                                  if line.strip() and not line.lstrip().startswith("#"))]
+    if not rows:
+        raise HarmonicError(f"--random: {str(path)!r} is empty")
+    header = [re.sub(r"[_ ]?\[?(hz|n\^?2/hz|.*/hz)\]?$", "", h.strip().lower()) for h in rows[0]]
+    body = rows[1:]
+
+    def column(name):
+        i = header.index(name)
+        out = []
+        for n, r in enumerate(body, start=2):
+            try:
+                out.append(float(r[i]))
+            except (ValueError, IndexError):
+                raise HarmonicError(f"--random: {str(path)!r} line {n}: {name} is not a number "
+                                    f"({','.join(r)!r})") from None
+        return out
+
+    if header[:3] == ["f_lo", "f_hi", "psd"] and len(header) == 3:
+        return RandomBands(list(zip(column("f_lo"), column("f_hi"), column("psd"))), quantity=quantity)
+    if header[:2] == ["centre", "rms"] and len(header) == 2:
+        return RandomBands.third_octave(column("centre"), column("rms"), quantity=quantity)
+    raise HarmonicError(f"--random: {str(path)!r} needs the header f_lo,f_hi,psd or centre,rms, got "
+                        f"{','.join(rows[0])!r}")
+
+
+_KEYS = {"pulses": ("kind", "peak", "rate", "width", "shape", "harmonics", "quantity"),
+         "sine": ("kind", "frequency", "amplitude", "quantity"),
+         "periodic": ("kind", "fundamental", "harmonics", "mean", "quantity"),
+         "random": ("kind", "bands", "centres", "rms", "quantity", "scale")}
+
+
+def _one(table: dict, where: str, quantity: str):
+    from .excitation import Periodic, PulseTrain, RandomBands, Sine
+
+    kind = table.get("kind")
+    if kind not in _KEYS:
+        raise HarmonicError(f"{where}kind must be one of {', '.join(_KEYS)}, got {kind!r}")
+    unknown = [k for k in table if k not in _KEYS[kind]]
+    if unknown:
+        raise HarmonicError(f"{where}unknown key {unknown[0]!r} for kind {kind!r} (known: "
+                            f"{', '.join(_KEYS[kind][1:])})")
+    kw = {k: v for k, v in table.items() if k != "kind"}
+    kw.setdefault("quantity", quantity)
+    try:
+        if kind == "pulses":
+            return PulseTrain(**kw)
+        if kind == "sine":
+            return Sine(**kw)
+        if kind == "periodic":
+            h = kw.pop("harmonics", None)
+            if not isinstance(h, list) or not all(isinstance(r, list) and len(r) in (2, 3) for r in h):
+                raise HarmonicError(f"{where}harmonics must be a list of [k, re] or [k, re, im], got {h!r}")
+            return Periodic(harmonics={int(r[0]): complex(r[1], r[2] if len(r) == 3 else 0.0) for r in h}, **kw)
+        if "centres" in kw or "rms" in kw:
+            if "bands" in kw:
+                raise HarmonicError(f"{where}give bands or centres with rms, not both")
+            r = RandomBands.third_octave(kw.pop("centres", []), kw.pop("rms", []), quantity=kw.pop("quantity"))
+            return RandomBands(r.bands, quantity=r.quantity, **kw)
+        return RandomBands(kw.pop("bands", []), **kw)
+    except TypeError as e:
+        raise HarmonicError(f"{where}{e}") from None
+    except HarmonicError as e:
+        raise HarmonicError(f"{where}{e}") from None
+
+
+def read_excitation(path, *, quantity: str = "force"):
+    """The excitation (or list of excitations, ``[[excitation]]``) of a TOML file.
+
+    Examples
+    --------
+    >>> import tempfile, os
+    >>> p = os.path.join(tempfile.mkdtemp(), "e.toml")
+    >>> _ = open(p, "w").write('kind = "pulses"\\npeak = 500\\nrate = 30\\nwidth = 0.004\\nsize = 1\\n')
+    >>> read_excitation(p)
+    Traceback (most recent call last):
+    ...
+    harmonic.errors.HarmonicError: e.toml: unknown key 'size' for kind 'pulses' (known: peak, rate, width, shape, harmonics, quantity)
+    """
+    from .modelfile import tomllib
+
+    path = Path(path)
+    if not path.is_file():
+        raise HarmonicError(f"--excitation: file {str(path)!r} not found")
+    try:
+        data = tomllib.loads(path.read_text())
+    except tomllib.TOMLDecodeError as e:
+        raise HarmonicError(f"{path.name}: {e}") from None
+    if "excitation" in data:
+        extra = [k for k in data if k != "excitation"]
+        if extra or not isinstance(data["excitation"], list):
+            raise HarmonicError(f"{path.name}: with [[excitation]] tables nothing else may be at the top level "
+                                f"(got {extra[0] if extra else 'excitation = ...'!r})")
+        return [_one(t, f"{path.name}: excitation {i + 1}: ", quantity) for i, t in enumerate(data["excitation"])]
+    return _one(data, f"{path.name}: ", quantity)
+
+
+def _csv_rows(ds):
+    """Tidy rows: variant, excitation, variable, item, value, units."""
+    items = {"point": "point_id", "element": "element_id", "segment": "segment_name"}
+    for name in ("total", "input_power", "a_rms", "a_hw", "force_rms", "inertia", "loss", "elasticity", "share",
+                 "absorbed", "absorbed_segment"):
+        var = ds[name].isel(frequency=0)
+        unit = var.attrs.get("units", "")
+        extra = [d for d in var.dims if d in items]
+        for i, v in enumerate(ds.variant.values):
+            for j, x in enumerate(ds.excitation.values):
+                one = var.isel(variant=i, excitation=j)
+                if not extra:
+                    yield (str(v), str(x), name, "", repr(float(one)), unit)
+                    continue
+                dim = extra[0]
+                coord = ds[items[dim]]
+                labels = coord.isel(variant=i).values if "variant" in coord.dims else coord.values
+                for k, value in enumerate(one.values):
+                    if np.isfinite(value):
+                        yield (str(v), str(x), name, str(labels[k]), repr(float(value)), unit)
+
+
+def write_csv(ds, path) -> Path:
+    """Write a respond Dataset as tidy CSV, atomically (temporary file + :func:`harmonic.io.publish`).
+
+    Columns ``variant, excitation, variable, item, value, units``; ``item`` is the
+    point id, element id or segment (empty for per-variant values).
+    """
+    from . import io
+
+    path = Path(path)
+    try:
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent if str(path.parent)
+                                   else ".")
+    except OSError as e:
+        raise HarmonicError(f"out: cannot write to {str(path)!r}: {e.strerror or e}") from None
+    try:
+        with os.fdopen(fd, "w", newline="", encoding="utf-8") as handle:
+            w = csv.writer(handle, lineterminator="\n")
+            w.writerow(["variant", "excitation", "variable", "item", "value", "units"])
+            w.writerows(_csv_rows(ds))
+        io.publish(tmp, path)
+    except BaseException:
+        try:
+            os.unlink(tmp)
+        except OSError:
+            pass
+        raise
+    return path
+
+
+def _run(argv) -> int:
+    from . import io
+    from .respond import check_window, respond
+
+    args = build_parser().parse_args(argv)
+    quantity = "acceleration" if args.acceleration else "force"
+    target = io.check_target(args.out)
+    check_window(args.window)
+    if args.pulses is not None:
+        exc = parse_pulses(args.pulses, quantity=quantity)
+    elif args.sine is not None:
+        exc = parse_sine(args.sine, quantity=quantity)
+    elif args.random is not None:
+        exc = read_bands(args.random, quantity=quantity)
+    else:
+        exc = read_excitation(args.excitation, quantity=quantity)
+    ds = respond(args.variants, exc, tool_mass=args.tool_mass, static=args.static)
+    if target.suffix.lower() == ".csv":
+        write_csv(ds, target)
+    else:
+        io.write(ds, target)
+    print(f"responded {ds.sizes['variant']} variants x {ds.sizes['excitation']} excitations, steady state, "
+          f"tool mass {args.tool_mass:g} kg, static force {ds.attrs['static']}")
+    width = max(8, *(len(str(v)) for v in ds.variant.values))
+    for j, label in enumerate(ds.excitation.values):
+        print(f"{label}:")
+        print(f"  {'variant':<{width}}  {'total [W]':>10}  {'input [W]':>10}  {'a_rms [m/s^2]':>13}  "
+              f"{'a_hw [m/s^2]':>12}")
+        for i, v in enumerate(ds.variant.values):
+            one = ds.isel(variant=i, excitation=j, frequency=0)
+            print(f"  {str(v):<{width}}  {float(one.total):>10.4g}  {float(one.input_power):>10.4g}  "
+                  f"{float(one.a_rms):>13.4g}  {float(one.a_hw):>12.4g}")
+    kind = "NetCDF; read with harmonic.io.read" if target.suffix.lower() == ".nc" else "CSV, tidy long form"
+    print(f"wrote {target} ({kind})")
+    return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run ``harmonic respond``; 0 on success, 2 on a user mistake (one line on stderr).
+
+    Examples
+    --------
+    >>> main(["--pulses", "peak=500,rate=30,width=40ms", "--out", "x.nc"])
+    2
+    """
+    argv = list(sys.argv[1:] if argv is None else argv)
+    try:
+        return _run(argv)
+    except SystemExit as e:                       # --help
+        return int(e.code or 0) if isinstance(e.code, int) or e.code is None else 2
+    except HarmonicError as e:
+        print(f"harmonic: error: {str(e).splitlines()[0] if str(e) else type(e).__name__}", file=sys.stderr)
+        return 2
+    except OSError as e:
+        where = f" {e.filename!r}" if getattr(e, "filename", None) else ""
+        print(f"harmonic: error: cannot access{where}: {e.strerror or e}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

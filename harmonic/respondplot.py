@@ -1,0 +1,186 @@
+"""Figures of :func:`harmonic.respond` results (matplotlib imported only when a function is called).
+
+- :func:`plot_distribution`: total RMS power per variant and excitation, each bar
+  split by body segment (the shares of eq. 4.9, points of one segment summed);
+- :func:`plot_excitation_spectrum`: the harmonic amplitudes ``|F_k|`` (or band
+  RMS values) of each excitation;
+- :func:`plot_input_spectrum`: the time-mean input power of each harmonic or
+  band, per variant, for one excitation;
+- :func:`figures_of_respond`: the three as PNG files (``harmonic plot`` on a
+  respond file); :func:`check_respond` refuses other Datasets in one line.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import xarray as xr
+
+from .errors import HarmonicError
+from .model import SEGMENTS
+from .plot import _axes, pyplot
+
+__all__ = ["plot_distribution", "plot_excitation_spectrum", "plot_input_spectrum", "figures_of_respond",
+           "check_respond", "is_respond"]
+
+
+def is_respond(ds) -> bool:
+    """True for a Dataset made by :func:`harmonic.respond`."""
+    return isinstance(ds, xr.Dataset) and ds.attrs.get("kind") == "respond"
+
+
+def check_respond(ds, *, name: str = "the Dataset") -> None:
+    """Raise a one-line :class:`HarmonicError` unless ``ds`` is a respond result with some power > 0.
+
+    Examples
+    --------
+    >>> import harmonic
+    >>> check_respond(harmonic.sweep("iso10068-z", [16.0]))
+    Traceback (most recent call last):
+    ...
+    harmonic.errors.HarmonicError: the Dataset is not a harmonic respond result (attribute kind = 'respond' missing)
+    """
+    if not is_respond(ds):
+        raise HarmonicError(f"{name} is not a harmonic respond result (attribute kind = 'respond' missing)")
+    total = np.asarray(ds.total.values, dtype=float)
+    if not (np.isfinite(total) & (total > 0)).any():
+        raise HarmonicError(f"{name}: the total power is zero or NaN everywhere, nothing to draw")
+
+
+def _segment_totals(ds: xr.Dataset) -> xr.DataArray:
+    """Total RMS power on each body segment (variant, excitation, segment) [W]."""
+    per_point = (ds.inertia + ds.loss + ds.elasticity).isel(frequency=0)
+    return xr.concat([per_point.where(ds.segment == s).sum("point", skipna=True) for s in SEGMENTS],
+                     dim="segment_of_point")
+
+
+def plot_distribution(ds: xr.Dataset, *, ax=None):
+    """Stacked bars: total RMS power per variant (groups) and excitation (bars), split by body segment.
+
+    Examples
+    --------
+    >>> import harmonic
+    >>> from harmonic.excitation import PulseTrain, Sine
+    >>> from harmonic.respond import respond
+    >>> ax = plot_distribution(respond("all", [PulseTrain(500.0, 30.0, 4e-3), Sine(30.0, 200.0)]))
+    >>> ax.get_ylabel()
+    'Total RMS power [W]'
+    """
+    ax = _axes(ax)
+    seg = _segment_totals(ds).values                            # (segment, variant, excitation)
+    V, X = ds.sizes["variant"], ds.sizes["excitation"]
+    width = 0.8 / X
+    colors = ["#4c72b0", "#dd8452", "#55a868"]
+    hatches = ["", "//", "..", "xx", "\\\\", "++"]
+    for j in range(X):
+        x = np.arange(V) + (j - (X - 1) / 2) * width
+        bottom = np.zeros(V)
+        for s, name in enumerate(SEGMENTS):
+            h = np.nan_to_num(seg[s, :, j])
+            ax.bar(x, h, width, bottom=bottom, color=colors[s % 3], hatch=hatches[j % len(hatches)],
+                   edgecolor="black", linewidth=0.4, label=name if j == 0 else None)
+            bottom += h
+    ax.set_xticks(np.arange(V))
+    ax.set_xticklabels([str(v) for v in ds.variant.values], rotation=20)
+    ax.set_ylabel("Total RMS power [W]")
+    ax.set_xlabel("Variant (bars: " + "; ".join(f"{hatches[j % 6] or 'plain'} = {ds.excitation.values[j]}"
+                                             for j in range(X)) + ")", fontsize="small")
+    ax.legend(fontsize="small", title="body segment")
+    ax.set_title("Distribution of the RMS power over the body segments (steady state)")
+    return ax
+
+
+def plot_excitation_spectrum(ds: xr.Dataset, *, ax=None):
+    """Harmonic amplitudes |F_k| (periodic) or band RMS values (random) of each excitation vs frequency.
+
+    Examples
+    --------
+    >>> from harmonic.excitation import PulseTrain
+    >>> from harmonic.respond import respond
+    >>> ax = plot_excitation_spectrum(respond("iso10068-z", PulseTrain(500.0, 30.0, 4e-3)))
+    >>> ax.get_xlabel()
+    'Frequency [Hz]'
+    """
+    ax = _axes(ax)
+    unit = ds.excitation_amplitude.attrs.get("units", "")
+    for j, label in enumerate(ds.excitation.values):
+        f = ds.line_frequency.values[j]
+        a = ds.excitation_amplitude.values[j]
+        ok = np.isfinite(f) & np.isfinite(a) & (a > 0)
+        ax.plot(f[ok], a[ok], "o-" if ok.sum() < 40 else "-", ms=3, label=str(label))
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_xlabel("Frequency [Hz]")
+    ax.set_ylabel(f"Harmonic amplitude or band RMS [{unit}]")
+    ax.legend(fontsize="small")
+    ax.set_title("Spectrum of the excitation")
+    return ax
+
+
+def plot_input_spectrum(ds: xr.Dataset, *, excitation: int = 0, ax=None):
+    """Time-mean input power of each harmonic or band, per variant, for excitation number ``excitation``.
+
+    Examples
+    --------
+    >>> from harmonic.excitation import PulseTrain
+    >>> from harmonic.respond import respond
+    >>> ax = plot_input_spectrum(respond("all", PulseTrain(500.0, 30.0, 4e-3)))
+    >>> ax.get_ylabel()
+    'Input power per harmonic or band [W]'
+    """
+    ax = _axes(ax)
+    if not 0 <= excitation < ds.sizes["excitation"]:
+        raise HarmonicError(f"excitation must be from 0 to {ds.sizes['excitation'] - 1}, got {excitation!r}")
+    f = ds.line_frequency.values[excitation]
+    for i, v in enumerate(ds.variant.values):
+        p = ds.line_input_power.values[i, excitation]
+        ok = np.isfinite(f) & np.isfinite(p) & (p > 0)
+        ax.plot(f[ok], p[ok], "o-" if ok.sum() < 40 else "-", ms=3, label=str(v))
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_xlabel("Frequency [Hz]")
+    ax.set_ylabel("Input power per harmonic or band [W]")
+    ax.legend(fontsize="small")
+    ax.set_title(f"Input power spectrum: {ds.excitation.values[excitation]}")
+    return ax
+
+
+def figures_of_respond(ds: xr.Dataset, out) -> list:
+    """Write ``distribution.png``, ``excitation-spectrum.png`` and ``input-spectrum.png`` (one per excitation
+    beyond the first: ``input-spectrum-2.png`` ...) to the directory ``out``; return their paths.
+
+    Nothing is left behind if drawing fails midway.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> from harmonic.excitation import PulseTrain
+    >>> from harmonic.respond import respond
+    >>> [p.name for p in figures_of_respond(respond("iso10068-z", PulseTrain(500.0, 30.0, 4e-3)), tempfile.mkdtemp())]
+    ['distribution.png', 'excitation-spectrum.png', 'input-spectrum.png']
+    """
+    check_respond(ds)
+    plt = pyplot()
+    out = Path(out)
+    jobs = [("distribution.png", lambda ax: plot_distribution(ds, ax=ax)),
+            ("excitation-spectrum.png", lambda ax: plot_excitation_spectrum(ds, ax=ax))]
+    for j in range(ds.sizes["excitation"]):
+        jobs.append((f"input-spectrum{'' if j == 0 else f'-{j + 1}'}.png",
+                     lambda ax, j=j: plot_input_spectrum(ds, excitation=j, ax=ax)))
+    paths = []
+    try:
+        for name, draw in jobs:
+            fig, ax = plt.subplots(figsize=(9, 5))
+            paths.append(out / name)
+            try:
+                draw(ax)
+                fig.tight_layout()
+                fig.savefig(out / name, dpi=110)
+            finally:
+                plt.close(fig)
+    except BaseException:
+        for p in paths:
+            p.unlink(missing_ok=True)
+        raise
+    return paths
