@@ -291,3 +291,16 @@ def test_cli_respond_bad_input_one_line_exit_2_nothing_written(tmp_path, capsys,
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and err[0].startswith("harmonic: error: ") and re.search(message, err[0]), err
     assert sorted(p.name for p in tmp_path.iterdir()) == before
+
+
+# ----------------------------------------------------------------------------- time-domain cross-check
+@pytest.mark.parametrize("static", [False, True])
+def test_time_stepping_agrees_with_the_closed_form(static):
+    from validation.forced import simulate_periodic
+
+    e = Periodic(25.0, {1: 80.0, 2: 30j, 5: -20.0 + 5j}, mean=60.0)
+    num = simulate_periodic("dong2007-v2", e, static=static, rtol=1e-9)
+    ref = respond("dong2007-v2", e, static=static)
+    for k in ("inertia", "loss", "elasticity", "input_power", "absorbed", "a_rms", "a_hw"):
+        np.testing.assert_allclose(np.atleast_1d(num[k]), ref[k].values.ravel()[:np.atleast_1d(num[k]).size],
+                                   rtol=1e-6)

@@ -106,6 +106,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--no-report", action="store_true", help="print the tables only, write nothing")
     p.add_argument("--no-figure", action="store_true", help="write the report without the figure (faster)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
+    p.add_argument("--no-excitations", action="store_true",
+                   help="skip the pulse-train and random-band cross-check of harmonic.respond (validation.forced; "
+                        "skipped anyway with --variants or --frequencies)")
     return p
 
 
@@ -121,6 +124,12 @@ def _run(argv: list[str]) -> int:
     figure = out is not None and not args.no_figure
     check = crosscheck(args.variants, args.frequencies, args.duration, settings=settings, quick=args.quick,
                        force=args.force, tool_mass=args.tool_mass, series=figure, progress=not args.no_progress)
+    excitations = None                             # validation.forced: pulses and random bands vs harmonic.respond
+    if not (args.no_excitations or args.variants or args.frequencies):
+        from .forced import crosscheck_excitations, render
+
+        excitations = crosscheck_excitations(quick=args.quick, progress=None if args.no_progress else
+                                             (lambda text: print(f"excitations: {text}", file=sys.stderr)))
     tab = tables(check)
     for name in check.numeric:
         print(f"## {name}: numeric vs closed form, max |relative difference| over points\n")
@@ -137,6 +146,9 @@ def _run(argv: list[str]) -> int:
         command = "harmonic validate" + ("" if not argv else " " + shlex.join(argv))
         try:
             paths = write_report(check, out, figure=figure, command=command)
+            if excitations is not None:
+                with open(paths[0], "a", encoding="utf-8") as handle:
+                    handle.write("\n" + render(excitations) + "\n")
         except OSError as e:
             raise HarmonicError(f"--out: cannot write to {out!r}: {e.strerror or e}") from None
         print("wrote " + ", ".join(str(p) for p in paths))
@@ -144,8 +156,11 @@ def _run(argv: list[str]) -> int:
         print(line)
     for line in check.failures():
         print(f"FAIL {line}")
-    print(f"{'PASS' if check.passed else 'FAIL'} ({check.elapsed:.1f} s)")
-    return 0 if check.passed else 1
+    passed = check.passed and (excitations is None or excitations["passed"])
+    if excitations is not None:
+        print(render(excitations) + "\n")
+    print(f"{'PASS' if passed else 'FAIL'} ({check.elapsed:.1f} s)")
+    return 0 if passed else 1
 
 
 def main(argv: list[str] | None = None) -> int:
