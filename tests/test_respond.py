@@ -304,3 +304,12 @@ def test_time_stepping_agrees_with_the_closed_form(static):
     for k in ("inertia", "loss", "elasticity", "input_power", "absorbed", "a_rms", "a_hw"):
         np.testing.assert_allclose(np.atleast_1d(num[k]), ref[k].values.ravel()[:np.atleast_1d(num[k]).size],
                                    rtol=1e-6)
+
+
+def test_committed_impact_report_matches_the_code():
+    from pathlib import Path
+
+    from harmonic.impactreport import compute, render
+
+    committed = (Path(__file__).resolve().parents[1] / "reports" / "impact-tools.md").read_text()
+    assert committed == render(compute()), "regenerate with: python -m harmonic.impactreport"
