@@ -313,3 +313,12 @@ def test_committed_impact_report_matches_the_code():
 
     committed = (Path(__file__).resolve().parents[1] / "reports" / "impact-tools.md").read_text()
     assert committed == render(compute()), "regenerate with: python -m harmonic.impactreport"
+
+
+def test_benchmark_section_runs_quick():
+    from validation.bench_excitations import render, run
+
+    r = run(quick=True)
+    assert set(r["items"]) == {"pulses", "pulses-sweep-baseline", "random", "random-quad_vec-baseline"}
+    assert all(t > 0 for t in r["items"].values()) and r["integration_error"] < 1e-9
+    assert render(r).startswith("## Excitations")

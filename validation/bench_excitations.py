@@ -1,0 +1,126 @@
+"""Benchmark section: :func:`harmonic.respond` under a 100-harmonic pulse train and a 3-band random spectrum.
+
+``run(quick=...)`` times, in one run (medians of repeats, the machine load recorded):
+
+- ``respond("all", PulseTrain(500 N, 30 Hz, 4 ms, harmonics=100))`` on the five
+  paper models, against the plain sine sweep of the same 100 frequencies
+  (``harmonic.sweep``: the cost floor of solving them) and, not in quick mode,
+  against time stepping one model to its steady state (``validation.forced``,
+  shooting, DOP853 rtol 1e-9: what a simulation would cost);
+- ``respond("all", RandomBands(3 bands))``, against ``scipy.integrate.quad_vec``
+  on the same integrands (epsrel 1e-10, the modes as breakpoints), the
+  straightforward adaptive route.
+
+``render(result)`` gives the markdown section.
+
+Examples
+--------
+>>> r = {"items": {"pulses": 0.02, "pulses-sweep-baseline": 0.01, "random": 0.04,
+...                  "random-quad_vec-baseline": 0.6}, "repeats": 3, "load": 1.0, "integration_error": 1e-15}
+>>> print(render(r).splitlines()[-1])
+|   baseline: scipy.integrate.quad_vec, epsrel 1e-10, same integrands | 600.0 | 15.0x |
+"""
+
+from __future__ import annotations
+
+import os
+import statistics
+import time
+
+import numpy as np
+
+__all__ = ["run", "render", "PULSES", "BANDS"]
+
+PULSES = dict(peak=500.0, rate=30.0, width=4e-3, harmonics=100)
+BANDS = ((10.0, 100.0, 4.0), (100.0, 300.0, 1.0), (300.0, 1000.0, 0.1))
+
+
+def _median(fn, repeats: int) -> float:
+    fn()                                           # warm-up (imports, caches)
+    times = []
+    for _ in range(repeats):
+        t = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t)
+    return statistics.median(times)
+
+
+def _quad_vec_random():
+    """The random moments of the five models by scipy.integrate.quad_vec (the baseline)."""
+    from scipy.integrate import quad_vec
+
+    import harmonic
+    from harmonic.quantities import unit_response
+    from harmonic.respond import _modes
+    from harmonic.sweep import model_arrays
+
+    out = []
+    for name in harmonic.PAPER:
+        model = harmonic.load(name)
+        m, C, K = model_arrays(model)
+        d = model.drive_index
+        bp = _modes(m, C, K, d, clamped=False)
+
+        def g(f):
+            w = 2 * np.pi * f
+            H = unit_response(m, C, K, np.array([w]), d)[0]
+            h2 = np.abs(H) ** 2
+            return np.concatenate([h2, w**2 * h2, w**4 * h2])
+
+        total = 0.0
+        for lo, hi, S in BANDS:
+            pts = [x for x in bp if lo < x < hi]
+            total = total + S * quad_vec(g, lo, hi, epsrel=1e-10, points=pts or None)[0]
+        out.append(total)
+    return out
+
+
+def run(*, quick: bool) -> dict:
+    """Time the items (see the module docstring); ``quick``: 3 repeats, no time-stepping baseline."""
+    import harmonic
+    from harmonic.excitation import PulseTrain, RandomBands
+    from harmonic.respond import respond
+
+    repeats = 3 if quick else 7
+    pulse = PulseTrain(**PULSES)
+    bands = RandomBands(BANDS)
+    freqs = PULSES["rate"] * np.arange(1, PULSES["harmonics"] + 1)
+    load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
+    items = {
+        "pulses": _median(lambda: respond("all", pulse), repeats),
+        "pulses-sweep-baseline": _median(lambda: harmonic.sweep("all", freqs), repeats),
+        "random": _median(lambda: respond("all", bands), repeats),
+        "random-quad_vec-baseline": _median(_quad_vec_random, max(1, repeats // 2)),
+    }
+    if not quick:
+        from .forced import simulate_periodic
+
+        t = time.perf_counter()
+        simulate_periodic("dong2007-v2", pulse, rtol=1e-9)
+        items["pulses-timestep-baseline-one-model"] = time.perf_counter() - t
+    check = respond("all", bands)
+    return {"items": items, "repeats": repeats, "load": load, "quick": quick,
+            "integration_error": float(check.integration_error.max())}
+
+
+def render(result: dict) -> str:
+    """The benchmark section as markdown."""
+    it = result["items"]
+    rows = [("respond, half-sine pulse train, 100 harmonics, 5 paper models", it["pulses"], None),
+            ("  baseline: harmonic.sweep of a sine at the same 100 frequencies", it["pulses-sweep-baseline"],
+             it["pulses-sweep-baseline"] / it["pulses"])]
+    if "pulses-timestep-baseline-one-model" in it:
+        b = it["pulses-timestep-baseline-one-model"]
+        rows.append(("  baseline: time stepping one model to its steady state (validation.forced, shooting)", b,
+                     b / (it["pulses"] / 5)))
+    rows += [("respond, 3-band random force (10-1000 Hz), 5 paper models", it["random"], None),
+             ("  baseline: scipy.integrate.quad_vec, epsrel 1e-10, same integrands", it["random-quad_vec-baseline"],
+              it["random-quad_vec-baseline"] / it["random"])]
+    lines = ["## Excitations: respond under pulse trains and random bands", "",
+             f"Medians of {result['repeats']} repeats in one run (load average {result['load']:.2f}); the ratio "
+             "is baseline time / respond time (per model for the time-stepping baseline). Random: largest "
+             f"estimated relative error of the spectral integrals {result['integration_error']:.1e}.", "",
+             "| item | time [ms] | ratio |", "|:---|---:|---:|"]
+    for name, t, ratio in rows:
+        lines.append(f"| {name} | {1e3 * t:.1f} | {'' if ratio is None else f'{ratio:.1f}x'} |")
+    return "\n".join(lines)
