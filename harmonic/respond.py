@@ -42,11 +42,15 @@ moment identities of :func:`harmonic.engine.products.gaussian_powers`. The
 means (input, absorbed) equal those of a sine of the same variance; the RMS of a
 power product is sqrt(2) times the sine's.
 
-The finite window from rest (``window=T``) is not offered here yet: for a
-periodic excitation it is exact in principle (a finite sum of exponentials) but
-not implemented; for a random excitation the response started from rest is not
-stationary, so the steady statistics are the ones offered. ``harmonic.sweep``
-has the window for a sine.
+The finite window from rest (``window=T``, periodic forces): the response from
+rest is the periodic response plus the free decay that cancels it at t = 0, a
+finite sum of exponentials; every integrand over [0, T] is then integrated to
+rounding period by period (:mod:`harmonic.engine.forcedwindow`), the Wh filter
+started at rest too; with ``static=True`` the mean force is applied from t = 0.
+Not offered for a random excitation (a response started from rest is not
+stationary: the steady statistics are the ones offered) nor for a prescribed
+acceleration (from rest, the steady-state force does not give the prescribed
+motion).
 """
 
 from __future__ import annotations
@@ -253,17 +257,72 @@ def _excitations(excitation):
                         f"them, got {type(excitation).__name__}")
 
 
-def check_window(window) -> None:
-    """Raise the one-line HarmonicError of an unsupported ``window`` (anything but None).
+def check_window(window, excitations=()) -> float | None:
+    """The window T [s] (None: steady state); a one-line HarmonicError where it is not offered.
 
-    Periodic: the window from rest is exact in principle (finite sums of exponentials)
-    but not implemented yet. Random: a response started from rest is not stationary,
-    so only the stationary statistics are offered.
+    Offered for periodic forces (``quantity="force"``). Not for a random excitation:
+    its response started from rest is not stationary (the steady statistics are
+    the ones offered); not for a prescribed acceleration: the motion from rest
+    under the steady-state force is not the prescribed one.
     """
-    if window is not None:
-        raise HarmonicError(f"window={window!r}: the window from rest is not offered yet for these excitations "
-                            "(steady state only; a random response from rest is not stationary; "
-                            "harmonic.sweep(..., window=T) has it for a sine)")
+    if window is None:
+        return None
+    T = _check_scalar(window, "window", allow_zero=False)
+    for e in excitations:
+        if isinstance(e, RandomBands):
+            raise HarmonicError(f"window={T:g}: not offered for a random excitation (a response started from rest "
+                                "is not stationary; respond gives the stationary statistics)")
+        if e.quantity != "force":
+            raise HarmonicError(f"window={T:g}: not offered for a prescribed acceleration (from rest the motion "
+                                "is not the prescribed one); use quantity='force'")
+    return T
+
+
+def _augmented(model: Model):
+    """``(A, b, parts)``: first-order system x = [z, v, x_w] with the Wh filter on the drive acceleration."""
+    from .weighting import wh_state_space
+
+    m, C, K = model_arrays(model)
+    n, d = model.n, model.drive_index
+    Aw, Bw, Cw = wh_state_space()
+    q = Aw.shape[0]
+    A = np.zeros((2 * n + q, 2 * n + q))
+    A[:n, n:2 * n] = np.eye(n)
+    A[n:2 * n, :n] = -K / m[:, None]
+    A[n:2 * n, n:2 * n] = -C / m[:, None]
+    A[2 * n:, 2 * n:] = Aw
+    A[2 * n:, :2 * n] += Bw @ A[n + d:n + d + 1, :2 * n]                 # filter input: z''_d
+    b = np.zeros(2 * n + q)
+    b[n + d] = 1.0 / m[d]
+    b[2 * n:] = Bw[:, 0] / m[d]
+    return A, b, (m, C, K, Cw[0])
+
+
+def _periodic_window(model: Model, exc, static: bool, T: float) -> dict:
+    """Window [0, T] from rest (:func:`harmonic.engine.forcedwindow.window_integrals`)."""
+    from .engine.forcedwindow import window_integrals
+
+    A, b, (m, C, K, Cw) = _augmented(model)
+    Cd, Kd = diagonals(C, K)
+    n, d = model.n, model.drive_index
+    B, c = model.incidence(), model.dampings
+    k, F = exc.coefficients()
+
+    def integrand(x, f):
+        z, v = x[:, :n], x[:, n:2 * n]
+        a = (x @ A[n:2 * n].T) + f[:, None] * b[n:2 * n]
+        dv = v @ B.T
+        return np.concatenate([(m * a * v) ** 2, (Cd * v * v) ** 2, (Kd * z * v) ** 2, (f * v[:, d])[:, None],
+                               c * dv * dv, (a[:, d] ** 2)[:, None], ((x[:, 2 * n:] @ Cw) ** 2)[:, None],
+                               (f * f)[:, None]], axis=1)
+
+    I = window_integrals(A, b, integrand, 2.0 * np.pi * float(exc.fundamental), k, F,
+                         float(exc.mean) if static else 0.0, T) / T
+    e = c.size
+    return {"inertia": np.sqrt(I[:n]), "loss": np.sqrt(I[n:2 * n]), "elasticity": np.sqrt(I[2 * n:3 * n]),
+            "input_power": float(I[3 * n]), "absorbed": I[3 * n + 1:3 * n + 1 + e], "a_rms": math.sqrt(I[-3]),
+            "a_hw": math.sqrt(I[-2]), "force_rms": math.sqrt(I[-1]), "line_input": np.full(k.size, np.nan),
+            "error": float("nan")}
 
 
 def respond(variants, excitation, *, tool_mass: float = 6.0, window: float | None = None,
@@ -280,8 +339,9 @@ def respond(variants, excitation, *, tool_mass: float = 6.0, window: float | Non
         (the array values become a coordinate of that name).
     tool_mass : float, keyword-only
         Tool mass on the drive point [kg] (paper: 6 kg).
-    window : None, keyword-only
-        Only the steady state (None) is offered; see the module docstring.
+    window : float or None, keyword-only
+        None: steady state. T [s]: RMS and means over [0, T] of the response from
+        rest, for periodic forces only (see the module docstring).
     static : bool, keyword-only
         Add the static deflection of a periodic force's mean (see the module docstring).
 
@@ -310,11 +370,11 @@ def respond(variants, excitation, *, tool_mass: float = 6.0, window: float | Non
     >>> bool(abs(ds.input_power - ds.absorbed.sum("element")).max() < 1e-12 * ds.input_power.max())
     True
     """
-    check_window(window)
     tool_mass = _check_scalar(tool_mass, "tool_mass", allow_zero=True)
     if not isinstance(static, (bool, np.bool_)):
         raise HarmonicError(f"static must be True or False, got {static!r}")
     items, param, values = _excitations(excitation)
+    window = check_window(window, items)
     models = resolve_variants(variants, tool_mass=tool_mass)
     V, X = len(models), len(items)
     nmax = max(mm.n for mm in models)
@@ -334,7 +394,8 @@ def respond(variants, excitation, *, tool_mass: float = 6.0, window: float | Non
         seg_of.append(seg)
         for j, exc in enumerate(items):
             with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
-                r = _random(model, exc) if isinstance(exc, RandomBands) else _periodic(model, exc, static)
+                r = _random(model, exc) if isinstance(exc, RandomBands) else \
+                    _periodic(model, exc, static) if window is None else _periodic_window(model, exc, static, window)
                 total_and_share(r)
             n, ne = model.n, len(model.elements)
             for k in (*KINDS, "share"):
@@ -352,11 +413,11 @@ def respond(variants, excitation, *, tool_mass: float = 6.0, window: float | Non
                 raise HarmonicError(f"{model.id or model.name!r}: the response to {exc.label!r} is not finite "
                                     "(an undamped resonance, or a frequency too high for double precision)")
     return _dataset(models, items, param, values, lines, L, power, scalars, absorbed, by_segment, line_input,
-                    seg_of, tool_mass, static)
+                    seg_of, tool_mass, static, window)
 
 
 def _dataset(models, items, param, values, lines, L, power, scalars, absorbed, by_segment, line_input, seg_of,
-             tool_mass, static) -> xr.Dataset:
+             tool_mass, static, window) -> xr.Dataset:
     V, X = len(models), len(items)
     nmax = max(mm.n for mm in models)
     emax = max(len(mm.elements) for mm in models)
@@ -447,12 +508,17 @@ def _dataset(models, items, param, values, lines, L, power, scalars, absorbed, b
         name = param if param not in ("frequency", "line", "point", "element", "segment") else f"excitation_{param}"
         unit_p = type(items[0]).UNITS_OF.get(param, UNITS[items[0].quantity])
         coords[name] = ("excitation", values, {"long_name": f"{type(items[0]).__name__}.{param}", "units": unit_p})
+    measure = {"measure": "steady",
+               "measure_description": ("steady state: RMS over one period of the periodic response (periodic "
+                                       "excitation, exact in H harmonics) or stationary statistics (random)")}
+    if window is not None:
+        measure = {"measure": "window", "window": window, "window_units": "s",
+                   "measure_description": f"window from rest: RMS and means over [0, {window:g}] s of the response "
+                                          "started at rest (the Wh filter too)"}
     return xr.Dataset(data, coords=coords, attrs={
         "title": "harmonic: response to an excitation (RMS power distribution, input and absorbed power, a_hw)",
         "tool_mass": tool_mass, "tool_mass_units": "kg",
-        "measure": "steady",
-        "measure_description": ("steady state: RMS over one period of the periodic response (periodic "
-                                "excitation, exact in H harmonics) or stationary statistics (random)"),
+        **measure,
         "static": "included" if static else "excluded",
         "static_description": ("the mean force (static feed force) " +
                                ("adds the static deflection K^-1 e_d F_mean to the displacement"

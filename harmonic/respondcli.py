@@ -89,7 +89,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="add the static deflection of the mean force (the feed force) to the displacement")
     p.add_argument("--tool-mass", type=float, default=6.0, metavar="KG", help="tool mass [kg] (default: 6)")
     p.add_argument("--window", type=float, default=None, metavar="T",
-                   help="RMS over [0, T] from rest: not offered yet for these excitations (an error)")
+                   help="RMS and means over [0, T] s of the response from rest (periodic forces only); "
+                        "default: steady state")
     p.add_argument("--out", default="respond.nc", metavar="PATH",
                    help="output file: .nc (NetCDF, lossless) or .csv (tidy table) (default: respond.nc)")
     return p
@@ -347,12 +348,11 @@ def write_csv(ds, path) -> Path:
 
 def _run(argv) -> int:
     from . import io
-    from .respond import check_window, respond
+    from .respond import respond
 
     args = build_parser().parse_args(argv)
     quantity = "acceleration" if args.acceleration else "force"
     target = io.check_target(args.out)
-    check_window(args.window)
     if args.pulses is not None:
         exc = parse_pulses(args.pulses, quantity=quantity)
     elif args.sine is not None:
@@ -361,12 +361,13 @@ def _run(argv) -> int:
         exc = read_bands(args.random, quantity=quantity)
     else:
         exc = read_excitation(args.excitation, quantity=quantity)
-    ds = respond(args.variants, exc, tool_mass=args.tool_mass, static=args.static)
+    ds = respond(args.variants, exc, tool_mass=args.tool_mass, static=args.static, window=args.window)
     if target.suffix.lower() == ".csv":
         write_csv(ds, target)
     else:
         io.write(ds, target)
-    print(f"responded {ds.sizes['variant']} variants x {ds.sizes['excitation']} excitations, steady state, "
+    measure = "steady state" if args.window is None else f"window {args.window:g} s from rest"
+    print(f"responded {ds.sizes['variant']} variants x {ds.sizes['excitation']} excitations, {measure}, "
           f"tool mass {args.tool_mass:g} kg, static force {ds.attrs['static']}")
     width = max(8, *(len(str(v)) for v in ds.variant.values))
     for j, label in enumerate(ds.excitation.values):

@@ -34,7 +34,7 @@ import numpy as np
 
 from .errors import HarmonicError
 
-__all__ = ["wh", "wh_magnitude", "daily_exposure", "F1", "F2", "F3", "F4", "Q1", "Q2", "Q4"]
+__all__ = ["wh", "wh_magnitude", "wh_polynomials", "wh_state_space", "daily_exposure", "F1", "F2", "F3", "F4", "Q1", "Q2", "Q4"]
 
 #: Band-limiting high-pass corner [Hz] (ISO 8041, Wh).
 F1 = 10.0 ** 0.8
@@ -78,6 +78,46 @@ def wh(frequency):
     low = w2 * w2 / (s * s + w2 * s / Q2 + w2 * w2)
     transition = (s + w3) / (s * s + w4 * s / Q4 + w4 * w4) * (w4 * w4 / w3)
     return high * low * transition
+
+
+def wh_polynomials():
+    """Numerator and denominator of ``Wh(s)`` in powers of s, highest first (degrees 3 and 6).
+
+    Examples
+    --------
+    >>> num, den = wh_polynomials()
+    >>> len(num), len(den)
+    (4, 7)
+    """
+    w1, w2, w3, w4 = (2.0 * np.pi * x for x in (F1, F2, F3, F4))
+    num = np.polymul([1.0, 0.0, 0.0], np.array([w2 * w2]))
+    num = np.polymul(num, np.array([1.0, w3]) * (w4 * w4 / w3))
+    den = np.polymul(np.polymul([1.0, w1 / Q1, w1 * w1], [1.0, w2 / Q2, w2 * w2]), [1.0, w4 / Q4, w4 * w4])
+    return num, den
+
+
+def wh_state_space():
+    """``(A, B, C)`` of Wh in controllable canonical form: ``x' = A x + B u``, ``y = C x`` (strictly proper).
+
+    Examples
+    --------
+    >>> A, B, C = wh_state_space()
+    >>> s = 2j * np.pi * 16.0
+    >>> bool(np.isclose((C @ np.linalg.solve(s * np.eye(6) - A, B))[0, 0], wh(16.0), rtol=1e-12))
+    True
+    """
+    num, den = wh_polynomials()
+    den = den / den[0]
+    num = num / wh_polynomials()[1][0]
+    n = den.size - 1
+    A = np.zeros((n, n))
+    A[0, :] = -den[1:]
+    A[1:, :-1] = np.eye(n - 1)
+    B = np.zeros((n, 1))
+    B[0, 0] = 1.0
+    C = np.zeros((1, n))
+    C[0, n - num.size:] = num
+    return A, B, C
 
 
 def wh_magnitude(frequency):

@@ -218,8 +218,6 @@ def test_element_segments_fallback_gives_the_paper_segments():
 
 
 def test_bad_calls():
-    with pytest.raises(HarmonicError, match="the window from rest is not offered yet"):
-        respond("all", PulseTrain(500.0, 30.0, 4e-3), window=300.0)
     with pytest.raises(HarmonicError, match="excitation must be a Sine"):
         respond("all", 200.0)
     with pytest.raises(HarmonicError, match="excitation\\[0\\]: in a list"):
@@ -274,7 +272,7 @@ def test_cli_respond_writes_nc_and_csv_and_plots(tmp_path, capsys):
     (["--excitation", "{b}"], {"b": 'kind = "pulses"\npeak = 500\nrate = 30\nwidth = 0.004\nblows = 3\n'},
      "unknown key 'blows' for kind 'pulses'"),
     (["--excitation", "{b}"], {"b": 'kind = "hammer"\n'}, "kind must be one of"),
-    (["--pulses", "peak=500,rate=30,width=4ms", "--window", "300"], {}, "the window from rest is not offered"),
+    (["--random", "{b}", "--window", "300"], {"b": "f_lo,f_hi,psd\n10,20,1\n"}, "not offered for a random"),
     (["--pulses", "peak=500,rate=30,width=4ms", "--out", "{dir}/x.txt"], {}, "suffix"),
 ])
 def test_cli_respond_bad_input_one_line_exit_2_nothing_written(tmp_path, capsys, args, files, message):
@@ -322,3 +320,38 @@ def test_benchmark_section_runs_quick():
     assert set(r["items"]) == {"pulses", "pulses-sweep-baseline", "random", "random-quad_vec-baseline"}
     assert all(t > 0 for t in r["items"].values()) and r["integration_error"] < 1e-9
     assert render(r).startswith("## Excitations")
+
+
+# ----------------------------------------------------------------------------- window from rest
+@pytest.mark.parametrize("f,T", [(16.0, 0.02), (30.0, 0.7), (90.0, 300.0), (16.0, 1e6)])
+def test_window_of_a_sine_equals_the_sweep_window(f, T):
+    a = respond("all", Sine(f, 200.0), window=T)
+    b = harmonic.sweep("all", [f], window=T)
+    for k in (*KINDS, "total", "share"):
+        np.testing.assert_allclose(_v(a, k)[:, 0], _v(b, k), rtol=1e-11)
+    assert a.attrs["measure"] == "window" and a.attrs["window"] == T
+
+
+@pytest.mark.parametrize("static", [True])                     # the mean force applied from rest too
+def test_window_of_a_periodic_force_against_time_stepping_from_rest(static):
+    from validation.forced import simulate_periodic
+
+    e = Periodic(25.0, {1: 80.0, 2: 30j, 5: -20.0 + 5j}, mean=60.0)
+    T = 0.17                                                  # not a whole number of periods
+    num = simulate_periodic("dong2007-v2", e, static=static, rtol=1e-10, window=T)
+    ref = respond("dong2007-v2", e, static=static, window=T)
+    for k in ("inertia", "loss", "elasticity", "input_power", "absorbed", "a_rms", "a_hw"):
+        np.testing.assert_allclose(np.atleast_1d(num[k]), ref[k].values.ravel()[:np.atleast_1d(num[k]).size],
+                                   rtol=1e-6)
+
+
+def test_window_tends_to_the_steady_state_and_is_refused_where_not_offered():
+    e = PulseTrain(500.0, 30.0, 4e-3, harmonics=10)
+    steady, long = respond("dong2007-v3", e), respond("dong2007-v3", e, window=1e5)
+    np.testing.assert_allclose(_v(long, "total"), _v(steady, "total"), rtol=1e-4)
+    with pytest.raises(HarmonicError, match="not offered for a random excitation"):
+        respond("all", RandomBands([(10.0, 20.0, 1.0)]), window=10.0)
+    with pytest.raises(HarmonicError, match="not offered for a prescribed acceleration"):
+        respond("all", Sine(30.0, 1.0, quantity="acceleration"), window=10.0)
+    with pytest.raises(HarmonicError, match="window must be > 0 and finite"):
+        respond("all", e, window=-1.0)

@@ -159,6 +159,9 @@ def _steady(system: _System, force, R: int, period: float, *, steady: str, perio
     y0 = np.zeros((R, s + Q))
     _, nfev, big = _step(system, force, R, y0, 0.0, period, 1e-5, np.full(s + Q, 1e-20), scales=True)
     atol = 1e-2 * rtol * np.maximum(big, 1e-300)
+    if steady == "window":                                          # from rest over [0, periods * period]
+        y, k = _step(system, force, R, y0, 0.0, periods * period, rtol, atol)
+        return y[:, s:], nfev + k, 0.0
     if steady == "settle":
         start = math.ceil(SETTLE / system.sigma / period) * period
         y, k = _step(system, force, R, y0, 0.0, start, rtol, atol)
@@ -179,8 +182,11 @@ def _steady(system: _System, force, R: int, period: float, *, steady: str, perio
 
 
 def simulate_periodic(variant, excitation, *, tool_mass: float = 6.0, steady: str = "shooting", periods: int = 1,
-                      static: bool = False, rtol: float = 1e-11) -> dict:
+                      static: bool = False, rtol: float = 1e-11, window: float | None = None) -> dict:
     """Steady response to a periodic force (``Sine``, ``Periodic``, ``PulseTrain`` with ``quantity="force"``).
+
+    ``window=T``: instead, the RMS and means over [0, T] of the response from rest
+    (the Wh filter from rest too), for :func:`harmonic.respond` with ``window=T``.
 
     The force history is ``F(t) = sum_k Im(F_k e^{i k w0 t})`` from the excitation's
     coefficients (plus its mean if ``static``), stepped with DOP853.
@@ -211,9 +217,11 @@ def simulate_periodic(variant, excitation, *, tool_mass: float = 6.0, steady: st
         return np.array([mean + np.imag(np.exp(1j * w * t) @ F)])
 
     start = time.perf_counter()
-    q, nfev, late = _steady(system, force, 1, 1.0 / float(excitation.fundamental), steady=steady,
-                            periods=periods, rtol=rtol)
-    out = {key: v[0] for key, v in system.results(q, periods / float(excitation.fundamental)).items()}
+    P = 1.0 / float(excitation.fundamental)
+    if window is not None:
+        steady, periods = "window", window / P
+    q, nfev, late = _steady(system, force, 1, P, steady=steady, periods=periods, rtol=rtol)
+    out = {key: v[0] for key, v in system.results(q, periods * P).items()}
     out.update(nfev=nfev, seconds=time.perf_counter() - start, late_start=late)
     return out
 
