@@ -308,7 +308,7 @@ def crosscheck_excitations(*, quick: bool = False, progress=None) -> dict:
       shooting (quick: two models), and from rest with late whole periods
       (``steady="settle"``) on dong2007-v3 (not in quick): max relative difference
       over every power, the input and absorbed power and a_rms, a_hw, against
-      :data:`TOLERANCE`;
+      :data:`TOLERANCE`; and (not in quick) the window [0, 1 s] from rest on dong2007-v2;
     - random bands (``BANDS``): ``records`` Gaussian realizations (64, quick 8) on
       dong2007-v3 and iso10068-z (quick: dong2007-v3), df = 1 Hz: each quantity's
       difference against its 99 % half-width ``Z99 * SE``.
@@ -333,6 +333,14 @@ def crosscheck_excitations(*, quick: bool = False, progress=None) -> dict:
         worst = _worst(num, ref, keys)
         rows.append({"case": f"{pulse.label}, {name}", "method": f"DOP853, {steady}", "worst": worst,
                      "limit": TOLERANCE, "passed": worst <= TOLERANCE, "seconds": num["seconds"]})
+    if not quick:                                   # the window from rest (harmonic.respond(window=T))
+        if progress:
+            progress("pulses on dong2007-v2, 1 s from rest")
+        ref = respond("dong2007-v2", pulse, window=1.0)
+        num = simulate_periodic("dong2007-v2", pulse, window=1.0, rtol=1e-10)
+        worst = _worst(num, ref, keys)
+        rows.append({"case": f"{pulse.label}, dong2007-v2", "method": "DOP853, window [0, 1 s] from rest",
+                     "worst": worst, "limit": TOLERANCE, "passed": worst <= TOLERANCE, "seconds": num["seconds"]})
     bands = RandomBands(BANDS)
     records = 8 if quick else 64
     for name in ["dong2007-v3"] + ([] if quick else ["iso10068-z"]):
