@@ -133,6 +133,10 @@ def plot_input_spectrum(ds: xr.Dataset, *, excitation: int = 0, ax=None):
     if not 0 <= excitation < ds.sizes["excitation"]:
         raise HarmonicError(f"excitation must be from 0 to {ds.sizes['excitation'] - 1}, got {excitation!r}")
     f = ds.line_frequency.values[excitation]
+    lines = ds.line_input_power.values[:, excitation]
+    if not (np.isfinite(lines) & (lines > 0)).any():
+        raise HarmonicError("no input power per harmonic or band to draw (a window from rest has none: its "
+                            "harmonics exchange energy with the transient)")
     for i, v in enumerate(ds.variant.values):
         p = ds.line_input_power.values[i, excitation]
         ok = np.isfinite(f) & np.isfinite(p) & (p > 0)
@@ -148,7 +152,7 @@ def plot_input_spectrum(ds: xr.Dataset, *, excitation: int = 0, ax=None):
 
 def figures_of_respond(ds: xr.Dataset, out) -> list:
     """Write ``distribution.png``, ``excitation-spectrum.png`` and ``input-spectrum.png`` (one per excitation
-    beyond the first: ``input-spectrum-2.png`` ...) to the directory ``out``; return their paths.
+    beyond the first: ``input-spectrum-2.png`` ...; none for a window from rest) to ``out``; return their paths.
 
     Nothing is left behind if drawing fails midway.
 
@@ -166,6 +170,9 @@ def figures_of_respond(ds: xr.Dataset, out) -> list:
     jobs = [("distribution.png", lambda ax: plot_distribution(ds, ax=ax)),
             ("excitation-spectrum.png", lambda ax: plot_excitation_spectrum(ds, ax=ax))]
     for j in range(ds.sizes["excitation"]):
+        p = ds.line_input_power.values[:, j]
+        if not (np.isfinite(p) & (p > 0)).any():      # a window from rest has no per-harmonic input power
+            continue
         jobs.append((f"input-spectrum{'' if j == 0 else f'-{j + 1}'}.png",
                      lambda ax, j=j: plot_input_spectrum(ds, excitation=j, ax=ax)))
     paths = []

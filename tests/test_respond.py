@@ -254,6 +254,11 @@ def test_cli_respond_writes_nc_and_csv_and_plots(tmp_path, capsys):
     assert cli(["plot", str(nc), "--out", str(tmp_path / "figs")]) == 0
     assert sorted(p.name for p in (tmp_path / "figs").iterdir()) == [
         "distribution.png", "excitation-spectrum.png", "input-spectrum-2.png", "input-spectrum.png"]
+    assert cli(["respond", "--variants", "iso10068-z", "--pulses", "peak=500,rate=30,width=4ms,harmonics=10",
+                "--window", "0.5", "--out", str(nc)]) == 0
+    assert harmonic.io.read(nc).attrs["window"] == 0.5
+    assert cli(["plot", str(nc), "--out", str(tmp_path / "wfigs")]) == 0
+    assert sorted(p.name for p in (tmp_path / "wfigs").iterdir()) == ["distribution.png", "excitation-spectrum.png"]
 
 
 @pytest.mark.parametrize("args,files,message", [
