@@ -40,6 +40,8 @@ _EXPORTS = {
     "montecarlo": "montecarlo", "montecarlo_summary": "montecarlo",
     "sensitivity": "sensitivity",
     "responses": "responses", "balance": "responses", "element_segments": "quantities",
+    "respond": "respond", "Sine": "excitation", "Periodic": "excitation", "PulseTrain": "excitation",
+    "RandomBands": "excitation", "wh": "weighting", "daily_exposure": "weighting",
 }
 
 __all__ = [
@@ -48,6 +50,7 @@ __all__ = [
     "HarmonicError", "ModelError", "Element", "Model", "Point",
     "study", "montecarlo", "montecarlo_summary", "sensitivity",
     "responses", "balance", "element_segments",
+    "respond", "Sine", "Periodic", "PulseTrain", "RandomBands", "wh", "daily_exposure",
 ]
 
 
@@ -73,7 +76,7 @@ class _Package(types.ModuleType):
     """The package's module type: a submodule named like the function it exports stays behind the function.
 
     ``harmonic.sweep``, ``harmonic.compare``, ``harmonic.study``,
-    ``harmonic.montecarlo``, ``harmonic.sensitivity`` and ``harmonic.responses`` are functions, defined in
+    ``harmonic.montecarlo``, ``harmonic.sensitivity``, ``harmonic.responses`` and ``harmonic.respond`` are functions, defined in
     modules of the same names. When such a module is first imported (by any
     code, e.g. ``harmonic.compare`` importing :mod:`harmonic.sweep`), the import
     system sets it as an attribute of the package; this keeps the function there

@@ -41,6 +41,7 @@ DELEGATES = {
     "bench": ("validation.benchmark", "performance benchmarks (delegates to validation.benchmark)"),
     "responses": ("harmonic.responsescli", "impedance, apparent mass, transmissibility, absorbed power (to .nc/.csv)"),
     "impedance": ("harmonic.impedancecli", "driving-point impedance per variant, 10-500 Hz third octaves"),
+    "respond": ("harmonic.respondcli", "response to pulse trains, random bands, excitation files"),
 }
 
 _PAPER_F = (16.0, 30.0, 60.0, 90.0)
@@ -338,7 +339,6 @@ def _resolve(args):
 
 
 def _cmd_sweep(args) -> int:
-    import os
 
     import numpy as np
 
@@ -519,10 +519,16 @@ def _cmd_plot(args) -> int:
 
     from . import io
     from .plot import check_sweep, figures_of_sweep
-    from .responseplot import check_responses, figures_of_responses, is_responses
 
     ds = io.read(args.file)
-    (check_responses if is_responses(ds) else check_sweep)(ds, name=f"file {args.file!r}")
+    kind = ds.attrs.get("kind")
+    if kind == "responses":                               # a file of 'harmonic responses' (harmonic.responseplot)
+        from .responseplot import check_responses as check, figures_of_responses as figures
+    elif kind == "respond":                               # a file of 'harmonic respond' (harmonic.respondplot)
+        from .respondplot import check_respond as check, figures_of_respond as figures
+    else:                                                 # a sweep: figures drawn one by one, with a bar
+        check, figures = check_sweep, figures_of_sweep
+    check(ds, name=f"file {args.file!r}")
     out = Path(args.out) if args.out else Path(args.file).with_name(Path(args.file).stem + "-figures")
     created = not out.exists()
     try:
@@ -536,7 +542,7 @@ def _cmd_plot(args) -> int:
         bar = tqdm(total=5, unit="figure", desc="plot", delay=2.0, leave=False, file=sys.stderr)
     try:
         progress = None if bar is None else (lambda: bar.update(1))
-        paths = figures_of_responses(ds, out) if is_responses(ds) else figures_of_sweep(ds, out, progress=progress)
+        paths = figures(ds, out, progress=progress) if figures is figures_of_sweep else figures(ds, out)
     except BaseException:
         if created:
             try:

@@ -215,9 +215,13 @@ def _csv_chunks(ds: xr.Dataset, *, rows_per_chunk: int = 200_000):
             yield (template_point * fi.size) % tuple(args.ravel().tolist()), 3 * fi.size
 
 
+#: Datasets other than sweeps that have a tidy CSV: ``attrs["kind"]`` -> the module with ``CSV_COLUMNS`` and ``csv_rows``.
+_TIDY = {"responses": ".responses", "respond": ".respond"}
+
+
 def _check_csv(ds: xr.Dataset) -> None:
-    """Raise a one-line HarmonicError unless ``ds`` is a sweep (or a responses Dataset) that the tidy CSV can hold."""
-    if ds.attrs.get("kind") == "responses":
+    """Raise a one-line HarmonicError unless ``ds`` is a sweep (or a responses/respond Dataset) the tidy CSV can hold."""
+    if ds.attrs.get("kind") in _TIDY:
         return
     missing = [v for v in (*_KINDS, "share") if v not in ds]
     if missing:
@@ -229,12 +233,14 @@ def _check_csv(ds: xr.Dataset) -> None:
 
 
 def _write_csv(ds: xr.Dataset, handle) -> None:
-    if ds.attrs.get("kind") == "responses":       # a harmonic.responses Dataset: its own tidy rows
-        from .responses import CSV_COLUMNS, csv_rows
+    kind = _TIDY.get(ds.attrs.get("kind"))
+    if kind is not None:                          # a responses or respond Dataset: its own tidy rows
+        import importlib
 
+        module = importlib.import_module(kind, __package__)
         writer = csv.writer(handle, lineterminator="\n")
-        writer.writerow(CSV_COLUMNS)
-        writer.writerows(csv_rows(ds))
+        writer.writerow(module.CSV_COLUMNS)
+        writer.writerows(module.csv_rows(ds))
         return
     handle.write(",".join(_CSV_COLUMNS) + "\n")
     for text, _ in _csv_chunks(ds):
@@ -259,8 +265,9 @@ def estimate_bytes(ds: xr.Dataset, suffix: str = ".nc") -> int:
     (True, 2080)
     """
     if suffix == ".csv":
-        if ds.attrs.get("kind") == "responses":     # about 12 rows per (variant, frequency, point)
-            return 80 * 12 * int(np.prod([ds.sizes[d] for d in ("variant", "frequency", "point")])) + 100
+        if ds.attrs.get("kind") in _TIDY:           # about 12 rows per point and per variant and frequency/excitation
+            return 80 * 12 * int(np.prod([n for d, n in ds.sizes.items() if d in ("variant", "frequency", "point",
+                                                                                   "excitation")])) + 100
         rows = 3 * int(np.count_nonzero(~np.isnan(ds["inertia"].values))) if "inertia" in ds else 0
         return 110 * rows + 100
     total = 0

@@ -332,7 +332,7 @@ def row_terms(Z, omega, m, C, K, ends, c, k, force):
                          0.5 * np.real(F * np.conj(V))], axis=-1)
     row_ac = np.stack([-0.5 * m * A * V, -0.5 * Cd * V * V, -0.5 * Kd * Z * V, -0.5 * F * V], axis=-1)
     ends = np.asarray(ends, dtype=int).reshape(-1, 2)
-    ne, n = ends.shape[0], Z.shape[-1]
+    ne = ends.shape[0]
     exchange_mean = np.full((*Z.shape, ne, 2), np.nan)
     exchange_ac = np.full((*Z.shape, ne, 2), complex(np.nan, np.nan))
     c, k = np.asarray(c, dtype=float), np.asarray(k, dtype=float)

@@ -137,7 +137,7 @@ def _table5(res) -> str:
         w = res["window"].relative_error.sel(variant=v).values
         s = res["steady"].relative_error.sel(variant=v).values
         rows.append([f"V{v[-1]} ({v})", "paper", *(f"{x:.0f}" for x in paper)])
-        rows.append(["", f"300 s window", *(_fmt(x) for x in w)])
+        rows.append(["", "300 s window", *(_fmt(x) for x in w)])
         rows.append(["", "steady state", *(_fmt(x) for x in s)])
     return _md_table(["variant", "measure", *(f"{f:g} Hz" for f in PAPER_FREQUENCIES)], rows, align="llrrrr")
 

@@ -409,7 +409,10 @@ def check_sweep(ds, *, name: str = "the Dataset", extra_dims: bool = False) -> N
         if str(v.attrs.get("units")) != units:
             raise HarmonicError(f"{name}: variable {var!r} has units {v.attrs.get('units')!r}, expected {units!r}")
     f = ds["frequency"]
-    if f.dtype.kind not in "fiu" or not bool(np.all(np.isfinite(f.values) & (f.values > 0))):
+    fv = f.values if f.dtype.kind in "fiu" else None
+    if fv is not None and ds.attrs.get("kind") == "respond":
+        fv = fv[~np.isnan(fv)]            # harmonic.respond: NaN where the excitations share no fundamental
+    if fv is None or not bool(np.all(np.isfinite(fv) & (fv > 0))):
         raise HarmonicError(f"{name}: the frequency coordinate must be finite numbers > 0 (Hz)")
     if "units" in f.attrs and str(f.attrs["units"]) != "Hz":
         raise HarmonicError(f"{name}: the frequency has units {f.attrs['units']!r}, expected 'Hz'")

@@ -10,7 +10,6 @@ import stat
 
 import numpy as np
 import pytest
-import xarray as xr
 
 import harmonic
 from harmonic import Element, HarmonicError, Model, ModelError, Point, io, limits

@@ -6,7 +6,6 @@ file declaring huge arrays is refused before they are read.
 """
 
 import csv
-import io as stdio
 import time
 import warnings
 

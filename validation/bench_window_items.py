@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .benchtools import Timing, load, measure, ms, profile, repeats, systems
+from .benchtools import load, measure, ms, profile, repeats, systems
 
 __all__ = ["run", "render", "SIZES", "TINY", "TITLE"]
 
