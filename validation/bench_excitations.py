@@ -29,7 +29,15 @@ import time
 
 import numpy as np
 
-__all__ = ["run", "render", "PULSES", "BANDS"]
+__all__ = ["run", "render", "PULSES", "BANDS", "SIZES", "TINY", "TITLE"]
+
+TITLE = "Excitations: respond under pulse trains and random bands"
+
+#: Repeats and whether the time-stepping baseline runs (about 10 s), per run size.
+SIZES = {"full": {"repeats": 7, "time_domain": True}, "quick": {"repeats": 3, "time_domain": False}}
+
+#: For tests: one repeat, no time stepping.
+TINY = {"repeats": 1, "time_domain": False}
 
 PULSES = dict(peak=500.0, rate=30.0, width=4e-3, harmonics=100)
 BANDS = ((10.0, 100.0, 4.0), (100.0, 300.0, 1.0), (300.0, 1000.0, 0.1))
@@ -75,13 +83,16 @@ def _quad_vec_random():
     return out
 
 
-def run(*, quick: bool) -> dict:
-    """Time the items (see the module docstring); ``quick``: 3 repeats, no time-stepping baseline."""
+def run(*, quick: bool, sizes: dict | None = None) -> dict:
+    """Time the items (see the module docstring); ``sizes`` overrides :data:`SIZES`."""
     import harmonic
     from harmonic.excitation import PulseTrain, RandomBands
     from harmonic.respond import respond
 
-    repeats = 3 if quick else 7
+    from .benchtools import repeats as repeat_count
+
+    s = dict(sizes or SIZES["quick" if quick else "full"])
+    repeats = repeat_count(s["repeats"], quick=quick)
     pulse = PulseTrain(**PULSES)
     bands = RandomBands(BANDS)
     freqs = PULSES["rate"] * np.arange(1, PULSES["harmonics"] + 1)
@@ -92,7 +103,7 @@ def run(*, quick: bool) -> dict:
         "random": _median(lambda: respond("all", bands), repeats),
         "random-quad_vec-baseline": _median(_quad_vec_random, max(1, repeats // 2)),
     }
-    if not quick:
+    if s["time_domain"]:
         from .forced import simulate_periodic
 
         t = time.perf_counter()
@@ -116,7 +127,7 @@ def render(result: dict) -> str:
     rows += [("respond, 3-band random force (10-1000 Hz), 5 paper models", it["random"], None),
              ("  baseline: scipy.integrate.quad_vec, epsrel 1e-10, same integrands", it["random-quad_vec-baseline"],
               it["random-quad_vec-baseline"] / it["random"])]
-    lines = ["## Excitations: respond under pulse trains and random bands", "",
+    lines = [f"## {TITLE}", "",
              f"Medians of {result['repeats']} repeats in one run (load average {result['load']:.2f}); the ratio "
              "is baseline time / respond time (per model for the time-stepping baseline). Random: largest "
              f"estimated relative error of the spectral integrals {result['integration_error']:.1e}.", "",

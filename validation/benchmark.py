@@ -48,6 +48,7 @@ SECTIONS = [
     "validation.bench_start",          # import harmonic, harmonic --help, a small sweep, fresh processes
     "validation.bench_window_items",   # interim: the paper's 20 window cases (until bench_window)
     "validation.bench_study",          # study / montecarlo in memory, chunked, on a LocalCluster
+    "validation.bench_excitations",    # respond: a 100-harmonic pulse train, a 3-band random spectrum
     "validation.bench_accuracy",       # kernels and libraries against np.linalg.solve
     "validation.bench_memory",         # peak memory of 5 x 10^6 frequencies
 ]
