@@ -1,8 +1,8 @@
 """RMS powers over a window [0, T] of the response from rest, in closed form.
 
-This is the paper's protocol (section 4): the equations of motion are started
-from rest, ``z(0) = z'(0) = 0``, and the RMS of each power product is taken over
-``[0, T]`` (T = 300 s in the paper).
+This is the paper's protocol (section 4, DESIGN section 2): the equations of
+motion are started from rest, ``z(0) = z'(0) = 0``, and the RMS of each power
+product is taken over ``[0, T]`` (T = 300 s in the paper).
 
 Derivation
 ----------
@@ -12,54 +12,103 @@ The response from rest is the periodic response plus a free transient,
 
 with the state ``x = [z; z']``, ``A = [[0, I], [-M^{-1}K, -M^{-1}C]] = V L V^{-1}``
 (eigenvalues ``l_1..l_2n``) and ``x_tr(0) = -[Im Z; w Re Z]`` so that the sum
-starts from rest. Each coordinate is therefore a finite sum of exponentials
+starts from rest. With ``u = V^{-1} x_tr(0)`` each coordinate is a finite sum of
+exponentials,
 
-    z_j(t) = sum_k a_jk e^{s_k t},   s = (iw, -iw, l_1, ..., l_2n),
+    z_j^(p)(t) = a_p e^{iwt} + conj(a_p) e^{-iwt} + sum_k R_p[j, k] u_k e^{l_k t},
+    a_p = (iw)^p Z_j / 2i,   R_p[j, k] = V[j, k] l_k^p          (p-th derivative),
 
-with ``a_j = (Z_j/2i, conj(Z_j/2i), V_jk (V^{-1} x_tr(0))_k)``, and its
-derivatives carry factors ``s_k``, ``s_k^2``. A power product
-``p = alpha * z_j^(a) z_j^(b)`` is a sum over the pairs (k <= l) of exponentials
-``c_kl e^{(s_k+s_l) t}``, and ``p^2`` a sum over pairs of pairs, so
+and a power product ``p(t) = alpha z_j^(p) z_j^(q)`` ((p, q) = (2, 1) inertia with
+alpha = m_j, (1, 1) loss with C_jj, (0, 1) elasticity with K_jj; eq. 4.2-4.7) is
 
-    mean_{[0,T]} p^2 = sum_{P,Q} c_P c_Q phi((sigma_P + sigma_Q) T),
+    p = P0 + P1 + P2,
+    P0 = A_2 e^{2iwt} + A_0 + conj(A_2) e^{-2iwt}                     (steady x steady)
+    P1 = sum_k B+_k e^{(iw + l_k) t} + B-_k e^{(-iw + l_k) t}          (steady x transient)
+    P2 = sum_{k <= l} D_kl e^{(l_k + l_l) t},  D_kl = Rsym_kl u_k u_l   (transient x transient)
+
+Its mean square over the window is exact,
+
+    mean_{[0,T]} p^2 = sum over pairs of terms  c c' phi((s + s') T),
     phi(x) = (e^x - 1) / x,  phi(0) = 1,
 
-exactly, where ``sigma_P = s_k + s_l``. ``phi`` is evaluated through ``expm1`` with
-the real and imaginary parts split (no cancellation near 0) and tends to
-``-1/x`` for large negative real parts, so T may range from a few periods to
-10^6 s and beyond with full accuracy. The mean of p is ``sum_P c_P phi(sigma_P T)``.
+(``s``, ``s'`` the exponents of the two terms). Sorted by what they depend on:
 
-Accuracy guard
---------------
-The rounding error of the quadratic form is bounded by
-``eps * sum_{P,Q} |c_P| |phi_PQ| |c_Q|``; where that bound divided by the result
-exceeds :data:`TOLERANCE` (nearly repeated eigenvalues, where the modal
-coefficients grow like 1/separation and cancel; a point cut off from the drive,
-whose exact power is 0), the batch element is recomputed by
-:func:`quadrature_window`: the response from rest evaluated with the matrix
-exponential (no eigenvectors) at Gauss-Legendre nodes over ``[0, t1]``, until the
-transient has decayed below ``e^-50``, plus the steady tail ``[t1, T]`` in closed
-form. Both are exact to rounding; the second is slower and used only where needed.
+- ``P2^2``: ``sum_{P,Q} D_P D_Q phi((sigma_P + sigma_Q) T)`` with ``sigma_P = l_k + l_l``.
+  The kernel depends on the model and T only: it is computed once per model
+  (:func:`prepare_window`), turned into a real symmetric matrix ``M`` by pairing
+  each pair P with its complex conjugate (the signal is real, so ``D`` has
+  conjugate symmetry; the coordinates are ``Re D_P``, ``Im D_P``), and the
+  frequency-dependent part is one real matrix product ``xi M xi^T`` batched over
+  frequencies and points: the cost is ``3n P^2`` per frequency with
+  ``P = n (2n + 1)``.
+- ``P1 P2``: ``4 Re sum_{k,P} B+_k D_P phi((iw + l_k + sigma_P) T)``, a batched
+  product ``D E^T`` with the per-frequency kernel ``E`` (2n x P), evaluated as
+  ``(e^{iwT} e^{(l_k + sigma_P) T} - 1) / ((iw + l_k + sigma_P) T)`` from the
+  model's ``e^{(l_k + sigma_P) T}`` (no transcendental function per element; where
+  the numerator falls below 1/2 the accurate :func:`phi` is used instead);
+- ``P0 P2``, ``P1^2``: sums over the pairs with the kernels ``phi(sigma_P T)`` (model
+  only) and ``phi((2iw + sigma_P) T)``;
+- ``P0^2``, ``P0 P1``: a few terms per point.
+
+(The symmetric terms with ``-iw`` are the complex conjugates of those with ``+iw``:
+hence the ``2 Re`` and ``4 Re``.) The mean of p is ``A_0 + 2 Re(A_2 phi(2iwT)) +
+sum_k (B+_k phi((iw + l_k)T) + B-_k phi((-iw + l_k)T)) + sum_P D_P phi(sigma_P T)``.
+``phi`` is evaluated through ``expm1`` with the real and imaginary parts split (no
+cancellation near 0) and tends to ``-1/x`` for large negative real parts, so T may
+range from a few periods to 10^6 s and beyond with full accuracy.
+
+Points with no path to the force
+--------------------------------
+The points are split into the connected components of the graph of the non-zero
+off-diagonal entries of C and K. A component on which no force acts stays at
+rest: its response and powers are exactly 0 and nothing is computed for it. Each
+forced component is decomposed on its own (its eigenvalues do not mix with those
+of the others).
+
+Accuracy guard and exact fallback
+---------------------------------
+The rounding error of the sum is below ``eps * sum |c| |c'| |phi|``, which by
+Cauchy-Schwarz (``|phi((s + s') T)| <= nu(s) nu(s')``, ``nu(s)^2 = phi(2 Re(s) T)``,
+the Gram matrix of the exponentials on [0, T]) is below ``eps * S^2`` with
+``S = sum |c| nu(s)``: O(P) per point. Where ``eps S^2`` exceeds :data:`TOLERANCE`
+times the result (nearly repeated eigenvalues, where the modal coefficients grow
+like 1/separation and cancel), the element is recomputed by
+:func:`lyapunov_window`, which needs no eigenvectors: the same integrals follow from
+Sylvester and Lyapunov equations for ``x``, ``x x^T`` and the pair products
+``x_k x_l`` (Bartels-Stewart, backward stable), in time and memory bounded by the
+model size (``O(n^6)`` and ``O(n^4)``), whatever T and w.
+
+Memory
+------
+Models are prepared and frequencies evaluated in chunks sized so that the working
+arrays stay below :data:`MEMORY_BUDGET` bytes (the point rows are split too when a
+single frequency would not fit).
 """
 
 from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from .products import KINDS
 from .steady import displacement
 
-__all__ = ["phi", "exponential_sums", "window_powers", "quadrature_window", "TOLERANCE"]
-
-#: Batch elements per chunk: bounds the (chunk, P, P) pair tensor.
-CHUNK = 512
+__all__ = ["phi", "exponential_sums", "window_powers", "prepare_window", "WindowModel", "components",
+           "lyapunov_window", "quadrature_window", "TOLERANCE", "MEMORY_BUDGET"]
 
 #: Largest accepted rounding-error bound (relative) of the exponential-sum result.
 TOLERANCE = 1e-11
 
+#: Bytes of working memory the window measure may use at once (prepared models and chunks).
+MEMORY_BUDGET = 10**9
+
 _EPS = np.finfo(float).eps
 #: product -> (which diagonal, derivative orders of the two factors)
 _ORDERS = {"inertia": ("m", 2, 1), "loss": ("C", 1, 1), "elasticity": ("K", 0, 1)}
+#: largest (-Re l) T beyond which the transient at T is below e^-100 and set to 0
+_DECAYED = 100.0
 
 
 def phi(x):
@@ -80,6 +129,60 @@ def phi(x):
     with np.errstate(divide="ignore", invalid="ignore"):
         out = em1 / np.where(zero, 1.0, x)
     return np.where(zero, 1.0 + 0j, out)
+
+
+def _phi_shifted(e_shift, e_mu, x):
+    """``phi(x)`` with ``e^x = e_shift * e_mu`` given (``x = (iqw + mu) T``); shapes broadcast.
+
+    One complex product per element; where ``|e^x - 1| < 1/2`` (the product's
+    rounding would not be small relative to the numerator) :func:`phi` is used.
+    """
+    num = e_shift * e_mu - 1.0
+    with np.errstate(divide="ignore", invalid="ignore"):
+        out = num / x
+    bad = np.abs(num) < 0.5
+    if bad.any():
+        out[bad] = phi(np.broadcast_to(x, out.shape)[bad])
+    return out
+
+
+def components(pattern) -> list[np.ndarray]:
+    """Connected components of the points: the graph of the non-zero off-diagonal entries.
+
+    Parameters
+    ----------
+    pattern : array_like of bool, shape (n, n)
+        ``pattern[i, j]``: points i and j are joined (an element with k or c non-zero).
+
+    Returns
+    -------
+    list of ndarray of int
+        The points of each component, ascending, components ordered by their first point.
+
+    Examples
+    --------
+    >>> p = np.zeros((4, 4), bool); p[0, 2] = p[2, 0] = True
+    >>> [c.tolist() for c in components(p)]
+    [[0, 2], [1], [3]]
+    """
+    pattern = np.asarray(pattern, dtype=bool)
+    n = pattern.shape[0]
+    label = np.full(n, -1)
+    out = []
+    for start in range(n):
+        if label[start] >= 0:
+            continue
+        label[start] = len(out)
+        stack, members = [start], [start]
+        while stack:
+            i = stack.pop()
+            for j in np.flatnonzero(pattern[i] | pattern[:, i]):
+                if label[j] < 0:
+                    label[j] = len(out)
+                    stack.append(j)
+                    members.append(j)
+        out.append(np.array(sorted(members), dtype=np.intp))
+    return out
 
 
 def exponential_sums(m, C, K, omega, force):
@@ -117,8 +220,552 @@ def exponential_sums(m, C, K, omega, force):
     return s, a, Z
 
 
+
+
+def _state_matrix(m, C, K):
+    """``A = [[0, I], [-M^-1 K, -M^-1 C]]``: (..., 2n, 2n) from m (..., n), C, K (..., n, n)."""
+    n = m.shape[-1]
+    A = np.zeros(m.shape[:-1] + (2 * n, 2 * n))
+    A[..., :n, n:] = np.eye(n)
+    A[..., n:, :n] = -K / m[..., :, None]
+    A[..., n:, n:] = -C / m[..., :, None]
+    return A
+
+
+def _rows(n):
+    """Row layout of the products: (derivative order p, point j) for the 3n rows (inertia, loss, elasticity)."""
+    p = np.repeat([_ORDERS[k][1] for k in KINDS], n)
+    return p, np.tile(np.arange(n), len(KINDS))
+
+
+@dataclass(frozen=True, eq=False)
+class _Prep:
+    """The model-only part of the window measure for a batch of B models of n points (one component).
+
+    Arrays have the model batch as leading axis; ``P = n (2n + 1)`` pairs ``(I[P], J[P])``
+    of the 2n eigenvalues, ``R = 3n`` product rows (:func:`_rows`).
+    """
+
+    T: np.ndarray          # (B,) window [s]
+    lam: np.ndarray        # (B, N) eigenvalues [1/s]
+    Vinv: np.ndarray       # (B, N, N) inverse eigenvector matrix
+    alpha: np.ndarray      # (B, R) m_j, C_jj, K_jj per row
+    Rp: np.ndarray         # (B, R, N) V[j, k] l_k^p
+    Rq: np.ndarray         # (B, R, N) V[j, k] l_k^q
+    Rsym: np.ndarray       # (B, R, P) alpha-weighted symmetrised pair coefficients
+    eL: np.ndarray         # (B, N) e^{l_k T}
+    sig: np.ndarray        # (B, P) pair sums
+    eS: np.ndarray         # (B, P) e^{sigma_P T}
+    mu3: np.ndarray        # (B, N, P) l_k + sigma_P
+    e3: np.ndarray         # (B, N, P) e^{(l_k + sigma_P) T}
+    phi0: np.ndarray       # (B, P) phi(sigma_P T)
+    M: np.ndarray          # (B, P, P) real symmetric P2^2 kernel in the real coordinates
+    cidx: np.ndarray       # (B, P) pair whose Re (or Im) is real coordinate i
+    imag: np.ndarray       # (B, P) bool: coordinate i is an imaginary part
+    nu1: np.ndarray        # (B, N) sqrt(phi(2 Re l_k T))
+    nuP: np.ndarray        # (B, P) sqrt(phi(2 Re sigma_P T))
+    bad: np.ndarray        # (B,) eigen-decomposition unusable (singular eigenvector matrix)
+    absRsym: np.ndarray    # (B, R, P) |Rsym|
+    G1: np.ndarray         # (B, R, P) xi = G1 Re W_c + G2 Im W_c
+    G2: np.ndarray
+    phi0full: np.ndarray   # (B, N, N) phi((l_k + l_l) T)
+    pidx: np.ndarray       # (N, N) pair index of (k, l)
+    I: np.ndarray = field(repr=False, default=None)
+    J: np.ndarray = field(repr=False, default=None)
+
+    @property
+    def n(self) -> int:
+        return self.lam.shape[1] // 2
+
+    @property
+    def nbytes(self) -> int:
+        return sum(v.nbytes for v in vars(self).values() if isinstance(v, np.ndarray))
+
+
+def _prep_bytes(n: int) -> int:
+    """Bytes of one prepared model of n points (arrays kept plus the largest temporaries)."""
+    N, P, R = 2 * n, n * (2 * n + 1), 3 * n
+    return 8 * P * P + 16 * (3 * N * P + 3 * R * N + 3 * R * P) + 16 * N * N * 4 + 64 * P
+
+
+def _prepare(m, C, K, T, *, budget: int = MEMORY_BUDGET) -> _Prep:
+    """:class:`_Prep` of B models: m (B, n), C, K (B, n, n), T (B,)."""
+    B, n = m.shape
+    N = 2 * n
+    A = _state_matrix(m, C, K)
+    lam, V = np.linalg.eig(A)
+    # conjugate partner of each eigenvalue (LAPACK returns exact pairs, positive imaginary part first)
+    k = np.arange(N)
+    partner = np.where(lam.imag > 0, k + 1, np.where(lam.imag < 0, k - 1, k))
+    partner = np.clip(partner, 0, N - 1)
+    ok = np.take_along_axis(lam, partner, axis=1) == np.conj(lam)
+    if not ok.all():                                   # pragma: no cover - not seen with LAPACK's ordering
+        near = np.argmin(np.abs(lam[:, None, :] - np.conj(lam)[:, :, None]), axis=2)
+        partner = np.where(ok, partner, near)
+    bad = np.zeros(B, dtype=bool)
+    Vinv = np.zeros_like(V)
+    try:
+        Vinv[:] = np.linalg.inv(V)
+    except np.linalg.LinAlgError:
+        for b in range(B):
+            try:
+                Vinv[b] = np.linalg.inv(V[b])
+            except np.linalg.LinAlgError:
+                bad[b] = True
+    bad |= ~np.all(np.isfinite(Vinv), axis=(1, 2))
+    Tb = np.asarray(T, dtype=float).reshape(B)[:, None]
+    p, j = _rows(n)
+    q = np.full_like(p, _ORDERS[KINDS[0]][2])
+    alpha = np.concatenate([m, np.diagonal(C, axis1=1, axis2=2), np.diagonal(K, axis1=1, axis2=2)], axis=1)
+    Vz = V[:, j, :]                                                     # (B, R, N)
+    Rp = Vz * lam[:, None, :] ** p[None, :, None]
+    Rq = Vz * lam[:, None, :] ** q[None, :, None]
+    I, J = np.triu_indices(N)
+    half = np.where(I == J, 0.5, 1.0)
+    Rsym = alpha[:, :, None] * half * (Rp[:, :, I] * Rq[:, :, J] + Rp[:, :, J] * Rq[:, :, I])
+    sig = lam[:, I] + lam[:, J]
+    eL = np.exp(lam * Tb)
+    eS = np.exp(sig * Tb)
+    mu3 = lam[:, :, None] + sig[:, None, :]
+    e3 = np.exp(mu3 * Tb[:, :, None])
+    phi0 = phi(sig * Tb)
+    nu1 = np.sqrt(phi(2.0 * lam.real * Tb).real)
+    nuP = np.sqrt(phi(2.0 * sig.real * Tb).real)
+    # real coordinates of the conjugate-symmetric pair vectors: c_P = xi_re + i xi_im, c_conj(P) = conj
+    pidx = np.zeros((N, N), dtype=np.intp)
+    pidx[I, J] = pidx[J, I] = np.arange(I.size)
+    pbar = pidx[partner[:, I], partner[:, J]]                           # (B, P)
+    own = np.arange(I.size)[None, :]
+    cidx = np.minimum(own, pbar)
+    imag = own > pbar
+    u1 = np.where(own < pbar, 1.0 + 0j, np.where(own == pbar, 0.5 + 0j, 1j))
+    # M[i, i'] = 2 Re(u_i u_i' Phi[c_i, c_i'] + u_i conj(u_i') Phi[c_i, conj(c_i')]), in row blocks
+    Pn = I.size
+    M = np.empty((B, Pn, Pn))
+    sc = np.take_along_axis(sig, cidx, axis=1)                           # sigma of c_i
+    scb = np.conj(sc)                                                    # sigma of conj(c_i)
+    rows = max(1, int(budget // 4 // max(1, 48 * Pn * B)))
+    for lo in range(0, Pn, rows):
+        blk = slice(lo, lo + rows)
+        a = sc[:, blk, None]
+        term = u1[:, blk, None] * (u1[:, None, :] * phi((a + sc[:, None, :]) * Tb[:, :, None])
+                                   + np.conj(u1)[:, None, :] * phi((a + scb[:, None, :]) * Tb[:, :, None]))
+        M[:, blk] = 2.0 * term.real
+    Rc = np.take_along_axis(Rsym, cidx[:, None, :], axis=2)
+    G1 = np.where(imag[:, None, :], Rc.imag, Rc.real)
+    G2 = np.where(imag[:, None, :], Rc.real, -Rc.imag)
+    return _Prep(T=Tb[:, 0], lam=lam, Vinv=Vinv, alpha=alpha, Rp=Rp, Rq=Rq, Rsym=Rsym, eL=eL, sig=sig, eS=eS,
+                 mu3=mu3, e3=e3, phi0=phi0, M=M, cidx=cidx, imag=imag, nu1=nu1, nuP=nuP, bad=bad,
+                 absRsym=np.abs(Rsym), G1=G1, G2=G2, phi0full=phi0[:, pidx], pidx=pidx, I=I, J=J)
+
+
+def _eval_bytes(n: int) -> tuple[int, int]:
+    """Working bytes of one (model, frequency) element: (shared by its rows, per product row)."""
+    N, P = 2 * n, n * (2 * n + 1)
+    return 16 * (5 * N * P + 4 * P + 3 * N * N), 16 * (2 * P + 8 * N) + 8 * 3 * P
+
+
+def _evaluate(pr: _Prep, omega, Z, *, return_mean: bool, budget: int = MEMORY_BUDGET):
+    """Mean squares (and means) of the 3n products for B models x F frequencies.
+
+    ``omega`` (B, F) [rad/s], ``Z`` (B, F, n) steady amplitudes [m] (the force enters
+    through them only). Returns ``ms`` (B, F, 3n), ``mean`` (B, F, 3n) or None, and the
+    guard's verdict ``redo`` (B, F). The pair terms are products of the model's
+    ``Rsym`` (B, 3n, P) with per-frequency vectors: ``D_P = Rsym_P W_P`` is never formed
+    as a complex array; ``xi`` (its real coordinates) is ``G1 Re W + G2 Im W``.
+    """
+    B, F = omega.shape
+    n = pr.n
+    N = 2 * n
+    R = 3 * n
+    p, j = _rows(n)
+    q = _ORDERS[KINDS[0]][2]
+    I, J = pr.I, pr.J
+    Tb = pr.T[:, None]                                                 # (B, 1)
+    w = omega
+    x0 = -np.concatenate([Z.imag, w[..., None] * Z.real], axis=-1)     # x_tr(0), (B, F, N)
+    u = np.matmul(x0.astype(complex), np.swapaxes(pr.Vinv, 1, 2))     # modal amplitudes (B, F, N)
+    iw = 1j * w[..., None]
+    Zr = Z[..., j]                                                     # (B, F, R)
+    ap = iw**p * Zr / 2j
+    aq = iw**q * Zr / 2j
+    al = pr.alpha[:, None, :]
+    A2 = al * ap * aq
+    A0 = 2.0 * al * (ap * np.conj(aq)).real
+    # per-frequency kernels (module docstring)
+    wT = w * Tb
+    e1 = np.exp(1j * wT)[..., None]
+    E1p = _phi_shifted(e1, pr.eL[:, None], (iw + pr.lam[:, None]) * Tb[:, :, None])
+    E1m = _phi_shifted(np.conj(e1), pr.eL[:, None], (-iw + pr.lam[:, None]) * Tb[:, :, None])
+    E3 = _phi_shifted(np.exp(3j * wT)[..., None], pr.eL[:, None], (3 * iw + pr.lam[:, None]) * Tb[:, :, None])
+    E2 = _phi_shifted(np.exp(2j * wT)[..., None], pr.eS[:, None], (2 * iw + pr.sig[:, None]) * Tb[:, :, None])
+    phi2, phi4 = phi(2j * wT)[..., None], phi(4j * wT)[..., None]
+    W = u[..., I] * u[..., J]                                          # (B, F, P)
+    # steady x steady, and the pair sums that need no (F, R, P) array: Rsym @ (W * kernel)
+    ms = A0**2 + 2.0 * np.abs(A2) ** 2 + 2.0 * (A2 * A2 * phi4 + 2.0 * A2 * A0 * phi2).real
+    DE2 = np.matmul(W * E2, np.swapaxes(pr.Rsym, 1, 2))                # sum_P D_P E2_P, (B, F, R)
+    DP0 = np.matmul(W * pr.phi0[:, None], np.swapaxes(pr.Rsym, 1, 2)).real   # sum_P D_P phi0_P
+    ms += (4.0 * A2 * DE2).real + 2.0 * A0 * DP0
+    S = np.abs(A0) + 2.0 * np.abs(A2) + np.matmul(np.abs(W) * pr.nuP[:, None], np.swapaxes(pr.absRsym, 1, 2))
+    mean = A0 + 2.0 * (A2 * phi2).real + DP0 if return_mean else None
+    # steady x transient
+    Bp = al[..., None] * u[:, :, None, :] * (ap[..., None] * pr.Rq[:, None] + aq[..., None] * pr.Rp[:, None])
+    Bm = al[..., None] * u[:, :, None, :] * (np.conj(ap)[..., None] * pr.Rq[:, None]
+                                             + np.conj(aq)[..., None] * pr.Rp[:, None])   # (B, F, R, N)
+    ms += 4.0 * np.einsum("bfrk,bfrk->bfr", Bp, A2[..., None] * E3[:, :, None] + A0[..., None] * E1p[:, :, None]
+                          + np.conj(A2)[..., None] * E1m[:, :, None]).real
+    E2full = E2[..., pr.pidx]                                          # (B, F, N, N)
+    ms += 2.0 * np.einsum("bfrk,bfrk->bfr", np.matmul(Bp, E2full), Bp).real
+    ms += 2.0 * np.einsum("bfrk,bfrk->bfr", np.matmul(Bp, pr.phi0full[:, None]), Bm).real
+    S += np.einsum("bfrk,bk->bfr", np.abs(Bp) + np.abs(Bm), pr.nu1)
+    if return_mean:
+        mean += (np.einsum("bfrk,bfk->bfr", Bp, E1p) + np.einsum("bfrk,bfk->bfr", Bm, E1m)).real
+    # steady x transient x transient x transient: 4 Re sum_k B+_k sum_P Rsym_P W_P E1RR[k, P]
+    E1RR = _phi_shifted(e1[..., None], pr.e3[:, None], (iw[..., None] + pr.mu3[:, None]) * Tb[:, :, None, None])
+    X = (W[:, :, None, :] * E1RR).reshape(B, F * N, -1)                  # (B, F N, P)
+    del E1RR
+    DE = np.matmul(pr.Rsym, np.swapaxes(X, 1, 2)).reshape(B, R, F, N)
+    del X
+    ms += 4.0 * np.einsum("brfk,bfrk->bfr", DE, Bp).real
+    del DE
+    # transient^4: xi M xi^T, xi = G1 Re W_c + G2 Im W_c, in row blocks
+    Wc = np.take_along_axis(W, pr.cidx[:, None, :], axis=-1)
+    w1, w2 = Wc.real[:, :, None, :], Wc.imag[:, :, None, :]
+    shared, per_row = _eval_bytes(n)
+    rows = int(max(1, min(R, (budget // 2 // max(F, 1) - shared) // per_row)))
+    for lo in range(0, R, rows):
+        r = slice(lo, lo + rows)
+        xi = pr.G1[:, None, r] * w1 + pr.G2[:, None, r] * w2          # (B, F, r, P)
+        rr = xi.shape[2]
+        Y = np.matmul(xi.reshape(B, F * rr, -1), pr.M).reshape(xi.shape)
+        ms[..., r] += np.einsum("bfrp,bfrp->bfr", Y, xi)
+        del Y, xi
+    with np.errstate(invalid="ignore"):
+        redo = ~np.all(_EPS * S * S <= TOLERANCE * ms, axis=-1) | pr.bad[:, None]
+    return ms, mean, redo
+
+
+def lyapunov_window(m, C, K, omega, force, T, *, return_mean: bool = False):
+    """The window measure of one system without eigenvectors: Sylvester and Lyapunov equations.
+
+    With ``x(t) = e^{At} x_tr(0)`` the transient and ``y = (x_k x_l)_{k <= l}`` its pair
+    products (``y' = B2 y``, ``B2`` the action of ``A (+) A`` on the pairs), the integrals the
+    module docstring needs are, for ``L_s = (1/T) int_0^T e^{isw t} (.) dt``,
+
+        (A + isw) L_s[x] = (e^{iswT} x(T) - x(0)) / T                     s = 1, 3, -1
+        (A + isw) L_s[x x^T] + L_s[x x^T] A^T = [e^{isw t} x x^T]_0^T / T     s = 0, 2
+        (B2 + iw) L_1[y x^T] + L_1[y x^T] A^T = [e^{iw t} y x^T]_0^T / T
+        B2 L_0[y y^T] + L_0[y y^T] B2^T = [y y^T]_0^T / T
+
+    (differentiate the integrand and integrate over [0, T]); ``x(T)`` is the matrix
+    exponential's, or 0 once the slowest mode has decayed by ``e^-100``. Every damped
+    model has these equations non-singular; the Bartels-Stewart solvers are backward
+    stable, so nearly repeated or defective eigenvalues cost no accuracy. Cost
+    ``O((2n^2)^3)``, memory ``O(n^4)``, independent of T and w.
+
+    Parameters
+    ----------
+    m : ndarray, shape (n,)
+    C, K : ndarray, shape (n, n)
+    omega, T : float
+    force : ndarray, shape (n,)
+
+    Returns
+    -------
+    dict of str to ndarray, shape (n,)
+        As :func:`window_powers` for one element.
+
+    Examples
+    --------
+    A critically damped oscillator (a defective eigenvalue, no eigenvector basis):
+
+    >>> p = lyapunov_window(np.array([1.0]), np.array([[200.0]]), np.array([[1e4]]), 62.8, np.array([1.0]), 0.5)
+    >>> round(float(p["elasticity"][0]), 12)
+    0.001121201532
+    """
+    import scipy.linalg
+
+    m, C, K, force = (np.asarray(x, dtype=float) for x in (m, C, K, force))
+    omega, T = float(omega), float(T)
+    n = m.size
+    N = 2 * n
+    Z = np.linalg.solve(K - omega**2 * np.diag(m) + 1j * omega * C, force.astype(complex))
+    A = _state_matrix(m, C, K)
+    x0 = -np.concatenate([Z.imag, omega * Z.real])
+    # work in balanced coordinates x = D xb (a diagonal similarity: better conditioned equations)
+    _, (scale, _) = scipy.linalg.matrix_balance(A, permute=False, separate=True)
+    A = A * scale[None, :] / scale[:, None]
+    x0 = x0 / scale
+    decay = float(np.min(-np.linalg.eigvals(A).real))
+    xT = np.zeros(N) if decay * T > _DECAYED else scipy.linalg.expm(A * T) @ x0
+    I, J = np.triu_indices(N)
+    P = I.size
+    pidx = np.zeros((N, N), dtype=np.intp)
+    pidx[I, J] = pidx[J, I] = np.arange(P)
+    B2 = np.zeros((P, P))
+    rows = np.arange(P)[:, None]
+    cols = np.arange(N)[None, :]
+    np.add.at(B2, (rows, pidx[cols, J[:, None]]), A[I, :])               # (x_k' x_l): sum_m A_km x_m x_l
+    np.add.at(B2, (rows, pidx[I[:, None], cols]), A[J, :])               # (x_k x_l'): sum_m A_lm x_k x_m
+    _, (sy, _) = scipy.linalg.matrix_balance(B2, permute=False, separate=True)
+    B2 = B2 * sy[None, :] / sy[:, None]                                  # balanced pairs y = Dy yb
+    y0, yT = x0[I] * x0[J] / sy, xT[I] * xT[J] / sy
+    eye = np.eye(N)
+
+    def e(s):
+        return np.exp(1j * s * omega * T)
+
+    L1 = {s: np.linalg.solve(A + 1j * s * omega * eye, (e(s) * xT - x0) / T) for s in (1, 3, -1)}
+    At = A.T.astype(complex)      # complex: scipy's solver mixes a real quasi-triangular Schur form otherwise
+    L2 = {s: scipy.linalg.solve_sylvester(A + 1j * s * omega * eye, At,
+                                          (e(s) * np.outer(xT, xT) - np.outer(x0, x0)) / T) for s in (0, 2)}
+    L3 = scipy.linalg.solve_sylvester(B2 + 1j * omega * np.eye(P), At, (e(1) * np.outer(yT, xT) - np.outer(y0, x0)) / T)
+    L4 = scipy.linalg.solve_continuous_lyapunov(B2, (np.outer(yT, yT) - np.outer(y0, y0)) / T)
+    p, j = _rows(n)
+    q = _ORDERS[KINDS[0]][2]
+    alpha = np.concatenate([m, np.diag(C), np.diag(K)])
+    rowsel = [np.eye(N)[j] * scale, np.eye(N)[n + j] * scale, A[n + j, :] * scale[n + j, None]]   # c_p . xb
+    cp = np.choose(p[:, None], rowsel)                                  # (R, N): derivative p of z_j = c_p . x
+    cq = rowsel[q]
+    ap = (1j * omega) ** p * Z[j] / 2j
+    aq = (1j * omega) ** q * Z[j] / 2j
+    A2, A0 = alpha * ap * aq, 2.0 * alpha * (ap * np.conj(aq)).real
+    beta = alpha[:, None] * (ap[:, None] * cq + aq[:, None] * cp)        # P1 = sum_s e^{isw t} beta_s . x
+    g = alpha[:, None] * (cp[:, I] * cq[:, J] + cp[:, J] * cq[:, I]) * np.where(I == J, 0.5, 1.0)   # P2 = g . y
+    gb = g * sy                                                         # P2 = gb . yb
+    phi2, phi4 = phi(2j * omega * T), phi(4j * omega * T)
+    ms = A0**2 + 2 * np.abs(A2) ** 2 + 2 * (A2 * A2 * phi4 + 2 * A2 * A0 * phi2).real
+    ms += 4 * (beta @ L1[3] * A2 + beta @ L1[1] * A0 + beta @ L1[-1] * np.conj(A2)).real
+    G0, G2 = g @ L2[0][I, J], g @ L2[2][I, J]                            # <Gamma, L_s[x x^T]>
+    ms += 2 * A0 * G0.real + 4 * (A2 * G2).real
+    ms += 2 * np.einsum("rk,kl,rl->r", beta, L2[2], beta).real + 2 * np.einsum("rk,kl,rl->r", beta, L2[0], np.conj(beta)).real
+    ms += 4 * np.einsum("rp,pk,rk->r", gb, L3, beta).real
+    ms += np.einsum("rp,pq,rq->r", gb, L4, gb)
+    out = {}
+    rms = np.sqrt(np.maximum(ms, 0.0))
+    mean = A0 + 2 * (A2 * phi2).real + 2 * (beta @ L1[1]).real + G0.real if return_mean else None
+    for i, kind in enumerate(KINDS):
+        out[kind] = rms[i * n:(i + 1) * n]
+        if return_mean:
+            out[f"{kind}_mean"] = mean[i * n:(i + 1) * n]
+    return out
+
+
+#: Largest number of Gauss-Legendre panels the fallback spends before turning to :func:`lyapunov_window`.
+QUADRATURE_PANELS = 100_000
+
+
+def _exact(m, C, K, omega, force, T, *, return_mean):
+    """The fallback of one element: :func:`quadrature_window` (exact to rounding) where it takes at
+    most :data:`QUADRATURE_PANELS` panels, else :func:`lyapunov_window` (bounded whatever T)."""
+    from ..errors import HarmonicError
+
+    try:
+        return quadrature_window(m, C, K, omega, force, T, return_mean=return_mean, max_panels=QUADRATURE_PANELS)
+    except HarmonicError:
+        return lyapunov_window(m, C, K, omega, force, T, return_mean=return_mean)
+
+
+def _budget_models(n: int, budget: int) -> int:
+    return max(1, int(budget // 2 // _prep_bytes(n)))
+
+
+def _budget_freqs(n: int, budget: int) -> int:
+    shared, per_row = _eval_bytes(n)
+    return max(1, int(budget // 2 // (shared + 3 * n * per_row)))
+
+
+def _window_batch(m, C, K, T, omega, Z, *, return_mean, budget):
+    """Mean squares of B models of one structure (one connected component) x F frequencies each.
+
+    m (B, n), C, K (B, n, n), T (B,), omega (B, F), Z (B, F, n). Returns ms (B, F, 3n),
+    mean or None, redo (B, F).
+    """
+    B, F = omega.shape
+    n = m.shape[1]
+    ms = np.empty((B, F, 3 * n))
+    mean = np.empty((B, F, 3 * n)) if return_mean else None
+    redo = np.empty((B, F), dtype=bool)
+    per_model = _budget_models(n, budget)
+    for lo in range(0, B, per_model):
+        mb = slice(lo, lo + per_model)
+        pr = _prepare(m[mb], C[mb], K[mb], T[mb], budget=budget)
+        _run(pr, omega[mb], Z[mb], ms[mb], mean[mb] if return_mean else None, redo[mb], return_mean, budget)
+    return ms, mean, redo
+
+
+def _run(pr, omega, Z, ms, mean, redo, return_mean, budget):
+    """Evaluate a prepared batch over its frequencies in chunks (results written into ms, mean, redo)."""
+    B, F = omega.shape
+    chunk = max(1, _budget_freqs(pr.n, budget) // B)
+    for lo in range(0, F, chunk):
+        fs = slice(lo, lo + chunk)
+        a, b, c = _evaluate(pr, omega[:, fs], Z[:, fs], return_mean=return_mean, budget=budget)
+        ms[:, fs], redo[:, fs] = a, c
+        if return_mean:
+            mean[:, fs] = b
+
+
+@dataclass(frozen=True, eq=False)
+class WindowModel:
+    """A model prepared for the window measure over [0, T] (:func:`prepare_window`).
+
+    Attributes
+    ----------
+    m : ndarray, shape (n,)
+    C, K : ndarray, shape (n, n)
+    T : float
+        Window length [s].
+    parts : tuple of (ndarray of int, _Prep)
+        The connected components (points, prepared decomposition).
+    """
+
+    m: np.ndarray
+    C: np.ndarray
+    K: np.ndarray
+    T: float
+    parts: tuple
+    budget: int = MEMORY_BUDGET
+
+    def powers(self, omega, force, *, return_mean: bool = False) -> dict:
+        """RMS powers over [0, T] from rest for a sine force at each angular frequency.
+
+        Parameters
+        ----------
+        omega : array_like, shape (F,)
+            Angular frequencies [rad/s].
+        force : array_like, shape (n,) or (F, n)
+            Force amplitude on each point [N].
+        return_mean : bool, keyword-only
+
+        Returns
+        -------
+        dict of str to ndarray
+            As :func:`window_powers`: ``"inertia"``, ``"loss"``, ``"elasticity"`` (F, n) [W],
+            ``"displacement"`` (F, n) [m], ``"recomputed"`` (F,), means with ``return_mean``.
+
+        Examples
+        --------
+        >>> wm = prepare_window(np.array([2.0]), np.array([[4.0]]), np.array([[800.0]]), 300.0)
+        >>> p = wm.powers([30.0, 40.0], np.array([1.0]))
+        >>> p["loss"].shape, bool(p["recomputed"].any())
+        ((2, 1), False)
+        """
+        omega = np.atleast_1d(np.asarray(omega, dtype=float))
+        F = omega.size
+        n = self.m.size
+        force = np.broadcast_to(np.asarray(force, dtype=float), (F, n))
+        Z = displacement(self.m, self.C, self.K, omega, force)
+        return _assemble(self.m[None], self.C[None], self.K[None], np.array([self.T]), omega[None], force[None],
+                         Z[None], [(idx, pr) for idx, pr in self.parts], np.zeros(1, dtype=np.intp),
+                         return_mean=return_mean, budget=self.budget, squeeze=True)
+
+
+def prepare_window(m, C, K, T, *, budget: int = MEMORY_BUDGET) -> WindowModel:
+    """Everything of the window measure that depends on the model and T only, computed once.
+
+    The eigen-decomposition of each connected component (:func:`components`), the
+    kernels ``phi`` of the eigenvalue pairs and quadruples (module docstring);
+    :meth:`WindowModel.powers` then contracts them with the forcing, frequency by
+    frequency, as batched matrix products.
+
+    Parameters
+    ----------
+    m : array_like, shape (n,)
+        Diagonal of the mass matrix [kg].
+    C, K : array_like, shape (n, n)
+        Damping [N s/m] and stiffness [N/m] matrices.
+    T : float
+        Window length [s], > 0.
+    budget : int, keyword-only
+        Working memory bound [bytes] (:data:`MEMORY_BUDGET`).
+
+    Returns
+    -------
+    WindowModel
+
+    Examples
+    --------
+    >>> from harmonic.engine.products import steady_powers
+    >>> m, C, K = np.array([2.0]), np.array([[4.0]]), np.array([[800.0]])
+    >>> wm = prepare_window(m, C, K, 1e4)
+    >>> p = wm.powers([30.0], np.array([1.0]))
+    >>> Z = displacement(m, C, K, 30.0, np.array([1.0]))
+    >>> bool(np.isclose(p["loss"][0], steady_powers(Z, 30.0, m, [4.0], [800.0])["loss"], rtol=1e-2))
+    True
+    """
+    m, C, K = (np.asarray(x, dtype=float) for x in (m, C, K))
+    T = _check_T(T)
+    parts = []
+    off = (C != 0) | (K != 0)
+    for idx in components(off):
+        parts.append((idx, _prepare(m[None, idx], C[None][:, idx][:, :, idx], K[None][:, idx][:, :, idx],
+                                    np.array([T]), budget=budget)))
+    return WindowModel(m=m, C=C, K=K, T=T, parts=tuple(parts), budget=budget)
+
+
+def _check_T(T) -> float:
+    from ..errors import HarmonicError
+
+    T = float(T)
+    if not (math.isfinite(T) and T > 0):
+        raise HarmonicError(f"window: T must be > 0 and finite, got {T:g}")
+    return T
+
+
+def _assemble(m, C, K, T, omega, force, Z, parts, group, *, return_mean, budget, squeeze=False):
+    """Outputs of Bm models x F frequencies (``m`` (Bm, n) ..., ``omega`` (Bm, F), ``Z`` (Bm, F, n)).
+
+    ``parts``: list of (points, prepared batch or None) of the components; ``group``:
+    the models (rows of m) these parts belong to.
+    """
+    Bm, F = omega.shape
+    n = m.shape[1]
+    keys = list(KINDS) + ([f"{k}_mean" for k in KINDS] if return_mean else [])
+    out = {k: np.zeros((Bm, F, n)) for k in keys}
+    redo = np.zeros((Bm, F), dtype=bool)
+    for idx, pr in parts:
+        g = group
+        fz = force[g][..., idx]
+        if not np.any(fz):                       # no force on this component: exactly at rest
+            Z[np.ix_(g, np.arange(F), idx)] = 0.0
+            continue
+        Zc = Z[g][..., idx]
+        nc = idx.size
+        if pr is None:
+            ms, mean, rd = _window_batch(m[g][:, idx], C[g][:, idx][:, :, idx], K[g][:, idx][:, :, idx], T[g],
+                                         omega[g], Zc, return_mean=return_mean, budget=budget)
+        else:
+            ms = np.empty((g.size, F, 3 * nc))
+            mean = np.empty((g.size, F, 3 * nc)) if return_mean else None
+            rd = np.empty((g.size, F), dtype=bool)
+            _run(pr, omega[g], Zc, ms, mean, rd, return_mean, budget)
+        rms = np.sqrt(np.maximum(ms, 0.0))
+        for i, kind in enumerate(KINDS):
+            out[kind][np.ix_(g, np.arange(F), idx)] = rms[..., i * nc:(i + 1) * nc]
+            if return_mean:
+                out[f"{kind}_mean"][np.ix_(g, np.arange(F), idx)] = mean[..., i * nc:(i + 1) * nc]
+        for bi, f in zip(*np.nonzero(rd)):
+            b = g[bi]
+            exact = _exact(m[b][idx], C[b][np.ix_(idx, idx)], K[b][np.ix_(idx, idx)], omega[b, f],
+                           force[b, f][idx], T[b], return_mean=return_mean)
+            for key, value in exact.items():
+                out[key][b, f, idx] = value
+        redo[g] |= rd
+    out["displacement"] = Z
+    out["recomputed"] = redo
+    if squeeze:
+        return {k: v[0] for k, v in out.items()}
+    return out
+
+
 def window_powers(m, C, K, omega, force, T, *, return_mean: bool = False):
     """RMS powers of inertia, loss and elasticity over [0, T] from rest.
+
+    The models (the broadcast of m, C, K and T) are prepared once each
+    (:func:`prepare_window`: grouped by the pattern of their non-zero entries, batched)
+    and evaluated at all their frequencies as batched matrix products, in chunks of at
+    most :data:`MEMORY_BUDGET` bytes of working memory.
 
     Parameters
     ----------
@@ -142,7 +789,7 @@ def window_powers(m, C, K, omega, force, T, *, return_mean: bool = False):
         also ``"inertia_mean"`` etc. [W]; ``"displacement"`` (..., n), the
         steady-state amplitudes Z [m] solved on the way; and ``"recomputed"``
         (...,), True where the accuracy guard sent the element to
-        :func:`quadrature_window`.
+        :func:`lyapunov_window`. Points with no path to a force are exactly 0.
 
     Examples
     --------
@@ -155,58 +802,49 @@ def window_powers(m, C, K, omega, force, T, *, return_mean: bool = False):
     >>> bool(np.isclose(p["loss"], steady_powers(Z, w, m, [4.0], [800.0])["loss"], rtol=1e-2))
     True
     """
+    from ..errors import HarmonicError
+
     m = np.asarray(m, dtype=float)
     C = np.asarray(C, dtype=float)
     K = np.asarray(K, dtype=float)
     n = m.shape[-1]
     omega, force, T = (np.asarray(x, dtype=float) for x in (omega, force, T))
-    shape = np.broadcast_shapes(m.shape[:-1], C.shape[:-2], K.shape[:-2], omega.shape,
-                                force.shape[:-1], T.shape)
+    bad = ~(np.isfinite(T) & (T > 0))
+    if bad.any():
+        raise HarmonicError(f"window: T must be > 0 and finite, got {float(T[bad].flat[0]):g}")
+    mshape = np.broadcast_shapes(m.shape[:-1], C.shape[:-2], K.shape[:-2], T.shape)
+    shape = np.broadcast_shapes(mshape, omega.shape, force.shape[:-1])
     size = int(np.prod(shape, dtype=np.int64))
-
-    def flat(x, tail):
-        return np.broadcast_to(x, shape + tail).reshape((size,) + tail)
-
-    m, C, K = flat(m, (n,)), flat(C, (n, n)), flat(K, (n, n))
-    omega, force, T = flat(omega, ()), flat(force, (n,)), flat(T, ())
-    Cd, Kd = np.diagonal(C, axis1=1, axis2=2), np.diagonal(K, axis1=1, axis2=2)
-    N = 2 * n + 2
-    I, J = np.triu_indices(N)
-    pair_weight = np.where(I == J, 1.0, 2.0)   # c_kl e^{..} + c_lk e^{..} for k < l (symmetrised)
+    msize = int(np.prod(mshape, dtype=np.int64))
+    # group the output elements by model: each model index occurs size / msize times
+    which = np.broadcast_to(np.arange(msize).reshape(mshape), shape).ravel()
+    order = np.argsort(which, kind="stable")
+    F = size // max(msize, 1)
+    mm = np.broadcast_to(m, mshape + (n,)).reshape(msize, n)
+    CC = np.broadcast_to(C, mshape + (n, n)).reshape(msize, n, n)
+    KK = np.broadcast_to(K, mshape + (n, n)).reshape(msize, n, n)
+    TT = np.broadcast_to(T, mshape).reshape(msize)
+    om = np.broadcast_to(omega, shape).ravel()[order].reshape(msize, F)
+    fo = np.broadcast_to(force, shape + (n,)).reshape(size, n)[order].reshape(msize, F, n)
+    Z = displacement(mm[:, None], CC[:, None], KK[:, None], om, fo)
     keys = list(KINDS) + ([f"{k}_mean" for k in KINDS] if return_mean else [])
-    out = {k: np.empty((size, n)) for k in keys}
-    out["displacement"] = np.empty((size, n), dtype=complex)
-    redo = np.zeros(size, dtype=bool)
-    for lo in range(0, size, CHUNK):
-        sl = slice(lo, lo + CHUNK)
-        s, a, out["displacement"][sl] = exponential_sums(m[sl], C[sl], K[sl], omega[sl], force[sl])
-        sig = s[:, I] + s[:, J]                                     # (b, P)
-        Tb = T[sl][:, None, None]
-        Phi = phi((sig[:, :, None] + sig[:, None, :]) * Tb)         # (b, P, P)
-        # the three products of every point stacked: (b, 3n, P) pair coefficients
-        s1, s2 = s[:, None, :], s[:, None, :] ** 2
-        u = np.concatenate([m[sl][:, :, None] * a * s2, Cd[sl][:, :, None] * a * s1,
-                            Kd[sl][:, :, None] * a], axis=1)
-        v = np.concatenate([a * s1, a * s1, a * s1], axis=1)
-        cpair = 0.5 * pair_weight * (u[:, :, I] * v[:, :, J] + u[:, :, J] * v[:, :, I])
-        ms = np.einsum("bjp,bjp->bj", cpair @ Phi, cpair).real      # mean of p^2 (module docstring)
-        ac = np.abs(cpair)
-        bound = _EPS * np.einsum("bjp,bjp->bj", ac @ np.abs(Phi), ac)  # rounding-error bound of ms
-        with np.errstate(invalid="ignore"):
-            redo[sl] = ~np.all(bound <= TOLERANCE * ms, axis=1)
-        rms = np.sqrt(np.maximum(ms, 0.0))
-        if return_mean:
-            mean = np.einsum("bjp,bp->bj", cpair, phi(sig * Tb[:, :, 0])).real
-        for i, kind in enumerate(KINDS):
-            out[kind][sl] = rms[:, i * n:(i + 1) * n]
-            if return_mean:
-                out[f"{kind}_mean"][sl] = mean[:, i * n:(i + 1) * n]
-    for b in np.flatnonzero(redo):
-        exact = quadrature_window(m[b], C[b], K[b], omega[b], force[b], T[b], return_mean=return_mean)
-        for key, value in exact.items():
-            out[key][b] = value
-    out["recomputed"] = redo
-    return {k: v.reshape(shape + v.shape[1:]) for k, v in out.items()}
+    res = {k: np.zeros((msize, F, n)) for k in keys}
+    res["recomputed"] = np.zeros((msize, F), dtype=bool)
+    off = (CC != 0) | (KK != 0)
+    patterns, inverse = np.unique(off.reshape(msize, -1), axis=0, return_inverse=True)
+    for u, pat in enumerate(patterns):
+        group = np.flatnonzero(inverse.ravel() == u)
+        parts = [(idx, None) for idx in components(pat.reshape(n, n))]
+        got = _assemble(mm, CC, KK, TT, om, fo, Z, parts, group, return_mean=return_mean, budget=MEMORY_BUDGET)
+        for k in res:
+            res[k][group] = got[k][group]
+    res["displacement"] = Z
+    out = {}
+    for k, v in res.items():
+        flat = np.empty((size,) + v.shape[2:], dtype=v.dtype)
+        flat[order] = v.reshape((size,) + v.shape[2:])
+        out[k] = flat.reshape(shape + v.shape[2:])
+    return out
 
 
 def quadrature_window(m, C, K, omega, force, T, *, return_mean: bool = False, nodes: int = 16,
@@ -248,10 +886,7 @@ def quadrature_window(m, C, K, omega, force, T, *, return_mean: bool = False, no
 
     n = m.size
     Z = np.linalg.solve(K - omega**2 * np.diag(m) + 1j * omega * C, force.astype(complex))
-    A = np.zeros((2 * n, 2 * n))
-    A[:n, n:] = np.eye(n)
-    A[n:, :n] = -K / m[:, None]
-    A[n:, n:] = -C / m[:, None]
+    A = _state_matrix(m, C, K)
     lam = np.linalg.eigvals(A)
     decay = float(np.min(-lam.real))
     t1 = float(T) if decay <= 0 else min(float(T), 50.0 / decay)
@@ -260,8 +895,8 @@ def quadrature_window(m, C, K, omega, force, T, *, return_mean: bool = False, no
     if panels > max_panels:
         from ..errors import HarmonicError
 
-        raise HarmonicError(f"window: T = {T!r} s needs {panels} quadrature panels for this nearly "
-                            "defective system; use a shorter window or the steady state")
+        raise HarmonicError(f"window: T = {float(T):g} s needs {panels} quadrature panels (more than {max_panels}); "
+                            "use lyapunov_window or window_powers")
     h = t1 / panels
     x_gl, w_gl = np.polynomial.legendre.leggauss(nodes)
     tau = h * (x_gl + 1.0) / 2.0
