@@ -87,6 +87,8 @@ single frequency would not fit).
 
 from __future__ import annotations
 
+import functools
+import itertools
 import math
 from dataclasses import dataclass, field
 
@@ -238,54 +240,109 @@ def _rows(n):
     return p, np.tile(np.arange(n), len(KINDS))
 
 
+@functools.lru_cache(maxsize=16)
+def _multisets(N: int, size: int) -> np.ndarray:
+    """The sorted multisets of ``size`` indices out of N: (size, count) int (lexicographic)."""
+    return np.array(list(itertools.combinations_with_replacement(range(N), size)), dtype=np.intp).T.reshape(size, -1)
+
+
+def _splits(sets: np.ndarray, first: int, pidx: np.ndarray):
+    """Distinct ordered splits of each multiset into its first ``first`` (a pair or one index) and the rest.
+
+    ``sets`` (s, count) sorted. Returns a list of (head, pair index of the rest, valid mask),
+    one per choice of positions for the head, duplicates (equal multisets) masked.
+    """
+    s = sets.shape[0]
+    out, seen = [], []
+    for head in itertools.combinations(range(s), first):
+        rest = [i for i in range(s) if i not in head]
+        h = sets[list(head)]
+        key = np.concatenate([h, sets[rest]], axis=0)
+        valid = np.ones(sets.shape[1], dtype=bool)
+        for other in seen:
+            valid &= ~np.all(other == key, axis=0)
+        seen.append(key)
+        hid = h[0] if first == 1 else pidx[h[0], h[1]]
+        out.append((hid, pidx[sets[rest[0]], sets[rest[1]]], valid))
+    return out
+
+
+def _compact_bytes(n: int) -> int:
+    """Bytes of the triple and quadruple tensors of one model (the compact contraction)."""
+    N, R = 2 * n, 3 * n
+    nt, nq = math.comb(N + 2, 3), math.comb(N + 3, 4)
+    return 16 * R * (nq + 2 * nt) + 48 * (nq + nt)
+
+
 @dataclass(frozen=True, eq=False)
 class _Prep:
     """The model-only part of the window measure for a batch of B models of n points (one component).
 
     Arrays have the model batch as leading axis; ``P = n (2n + 1)`` pairs ``(I[P], J[P])``
-    of the 2n eigenvalues, ``R = 3n`` product rows (:func:`_rows`).
+    of the N = 2n eigenvalues, ``R = 3n`` product rows (:func:`_rows`). Transposed
+    tensors (``...T``, (B, ., R)) carry the row weights alpha (alpha^2 for products of two).
+    ``compact``: the P1 P2 and P2^2 sums are folded onto the distinct triples and
+    quadruples of eigenvalues (their products of modal amplitudes and their kernels
+    depend on the multiset only), else done with the pair kernel ``M`` and ``E[k, P]``.
     """
 
     T: np.ndarray          # (B,) window [s]
     lam: np.ndarray        # (B, N) eigenvalues [1/s]
-    Vinv: np.ndarray       # (B, N, N) inverse eigenvector matrix
+    VinvT: np.ndarray      # (B, N, N) inverse eigenvector matrix, transposed
     alpha: np.ndarray      # (B, R) m_j, C_jj, K_jj per row
-    Rp: np.ndarray         # (B, R, N) V[j, k] l_k^p
-    Rq: np.ndarray         # (B, R, N) V[j, k] l_k^q
-    Rsym: np.ndarray       # (B, R, P) alpha-weighted symmetrised pair coefficients
+    RqpT1: np.ndarray      # (B, N, 2R) alpha V[j, k] l_k^q | alpha V[j, k] l_k^p
+    pairT: np.ndarray      # (B, P, 4R) Rsym = alpha S[Rp, Rq] (D_P = Rsym_P W_P) | alpha^2 S[Rq, Rq] | S[Rp, Rq] | S[Rp, Rp]
+    absT: np.ndarray       # (B, N + P, 3R) block diagonal (|alpha Rq| | |alpha Rp|) and |Rsym|, for the guard
     eL: np.ndarray         # (B, N) e^{l_k T}
     sig: np.ndarray        # (B, P) pair sums
     eS: np.ndarray         # (B, P) e^{sigma_P T}
-    mu3: np.ndarray        # (B, N, P) l_k + sigma_P
-    e3: np.ndarray         # (B, N, P) e^{(l_k + sigma_P) T}
     phi0: np.ndarray       # (B, P) phi(sigma_P T)
-    M: np.ndarray          # (B, P, P) real symmetric P2^2 kernel in the real coordinates
-    cidx: np.ndarray       # (B, P) pair whose Re (or Im) is real coordinate i
-    imag: np.ndarray       # (B, P) bool: coordinate i is an imaginary part
     nu1: np.ndarray        # (B, N) sqrt(phi(2 Re l_k T))
     nuP: np.ndarray        # (B, P) sqrt(phi(2 Re sigma_P T))
     bad: np.ndarray        # (B,) eigen-decomposition unusable (singular eigenvector matrix)
-    absRsym: np.ndarray    # (B, R, P) |Rsym|
-    G1: np.ndarray         # (B, R, P) xi = G1 Re W_c + G2 Im W_c
-    G2: np.ndarray
-    phi0full: np.ndarray   # (B, N, N) phi((l_k + l_l) T)
-    pidx: np.ndarray       # (N, N) pair index of (k, l)
-    I: np.ndarray = field(repr=False, default=None)
-    J: np.ndarray = field(repr=False, default=None)
+    I: np.ndarray
+    J: np.ndarray
+    compact: bool
+    # compact: triples t and quadruples q
+    tri: np.ndarray = None      # (3, Nt)
+    muT3: np.ndarray = None     # (B, Nt) (l_a + l_b + l_c) T
+    e3: np.ndarray = None       # (B, Nt) or (B, N, P) e^{mu T}
+    TqpT: np.ndarray = None     # (B, Nt, 2R) alpha sum Rq[k] Rsym[P] over (k, P) -> t | with Rp
+    quad: np.ndarray = None     # (4, Nq)
+    HT: np.ndarray = None       # (B, 2 Nq, R) H = phi_q sum Rsym_P Rsym_Q over (P, Q) -> q: rows Re H_q, -Im H_q
+    # large: pair kernel
+    mu3T: np.ndarray = None     # (B, N, P) (l_k + sigma_P) T
+    XT: np.ndarray = None       # (B, N P, 2R) alpha Rq[k] Rsym[P] | alpha Rp[k] Rsym[P]
+    M: np.ndarray = None        # (B, P, P) real symmetric P2^2 kernel in the real coordinates
+    cidx: np.ndarray = None     # (B, P)
+    G1: np.ndarray = None       # (B, R, P) xi = G1 Re W_c + G2 Im W_c
+    G2: np.ndarray = None
 
     @property
     def n(self) -> int:
         return self.lam.shape[1] // 2
 
-    @property
-    def nbytes(self) -> int:
-        return sum(v.nbytes for v in vars(self).values() if isinstance(v, np.ndarray))
 
-
-def _prep_bytes(n: int) -> int:
+def _prep_bytes(n: int, compact: bool) -> int:
     """Bytes of one prepared model of n points (arrays kept plus the largest temporaries)."""
     N, P, R = 2 * n, n * (2 * n + 1), 3 * n
-    return 8 * P * P + 16 * (3 * N * P + 3 * R * N + 3 * R * P) + 16 * N * N * 4 + 64 * P
+    base = 16 * (6 * P * R + 4 * N * R + 8 * P) + 16 * N * N * 4
+    if compact:
+        return base + 2 * _compact_bytes(n)
+    return base + 8 * P * P + 16 * (2 * N * P * R + 3 * N * P + 2 * R * P)
+
+
+def _is_compact(n: int, budget: int) -> bool:
+    return _compact_bytes(n) <= budget // 8
+
+
+def _pairsum(x, y, I, J, half):
+    """``S[x, y]_P = (x_k y_l + x_l y_k) / (2 if k == l)``: sum_kl x_k y_l K_kl = sum_P S_P K_P (K symmetric)."""
+    return half * (x[..., I] * y[..., J] + x[..., J] * y[..., I])
+
+
+def _T(a):
+    return np.ascontiguousarray(np.swapaxes(a, 1, 2))
 
 
 def _prepare(m, C, K, T, *, budget: int = MEMORY_BUDGET) -> _Prep:
@@ -294,14 +351,7 @@ def _prepare(m, C, K, T, *, budget: int = MEMORY_BUDGET) -> _Prep:
     N = 2 * n
     A = _state_matrix(m, C, K)
     lam, V = np.linalg.eig(A)
-    # conjugate partner of each eigenvalue (LAPACK returns exact pairs, positive imaginary part first)
-    k = np.arange(N)
-    partner = np.where(lam.imag > 0, k + 1, np.where(lam.imag < 0, k - 1, k))
-    partner = np.clip(partner, 0, N - 1)
-    ok = np.take_along_axis(lam, partner, axis=1) == np.conj(lam)
-    if not ok.all():                                   # pragma: no cover - not seen with LAPACK's ordering
-        near = np.argmin(np.abs(lam[:, None, :] - np.conj(lam)[:, :, None]), axis=2)
-        partner = np.where(ok, partner, near)
+    lam, V = lam.astype(complex), V.astype(complex)     # real when all eigenvalues are (overdamped models)
     bad = np.zeros(B, dtype=bool)
     Vinv = np.zeros_like(V)
     try:
@@ -315,25 +365,52 @@ def _prepare(m, C, K, T, *, budget: int = MEMORY_BUDGET) -> _Prep:
     bad |= ~np.all(np.isfinite(Vinv), axis=(1, 2))
     Tb = np.asarray(T, dtype=float).reshape(B)[:, None]
     p, j = _rows(n)
-    q = np.full_like(p, _ORDERS[KINDS[0]][2])
+    q = _ORDERS[KINDS[0]][2]
     alpha = np.concatenate([m, np.diagonal(C, axis1=1, axis2=2), np.diagonal(K, axis1=1, axis2=2)], axis=1)
     Vz = V[:, j, :]                                                     # (B, R, N)
     Rp = Vz * lam[:, None, :] ** p[None, :, None]
-    Rq = Vz * lam[:, None, :] ** q[None, :, None]
+    Rq = Vz * lam[:, None, :] ** q
     I, J = np.triu_indices(N)
     half = np.where(I == J, 0.5, 1.0)
-    Rsym = alpha[:, :, None] * half * (Rp[:, :, I] * Rq[:, :, J] + Rp[:, :, J] * Rq[:, :, I])
+    al = alpha[:, :, None]
+    Spq = _pairsum(Rp, Rq, I, J, half)
+    Rsym = al * Spq
     sig = lam[:, I] + lam[:, J]
-    eL = np.exp(lam * Tb)
-    eS = np.exp(sig * Tb)
-    mu3 = lam[:, :, None] + sig[:, None, :]
-    e3 = np.exp(mu3 * Tb[:, :, None])
-    phi0 = phi(sig * Tb)
-    nu1 = np.sqrt(phi(2.0 * lam.real * Tb).real)
-    nuP = np.sqrt(phi(2.0 * sig.real * Tb).real)
-    # real coordinates of the conjugate-symmetric pair vectors: c_P = xi_re + i xi_im, c_conj(P) = conj
     pidx = np.zeros((N, N), dtype=np.intp)
     pidx[I, J] = pidx[J, I] = np.arange(I.size)
+    phi0 = phi(sig * Tb)
+    R = 3 * n
+    absT = np.zeros((B, N + I.size, 3 * R))
+    absT[:, :N, :R], absT[:, :N, R:2 * R], absT[:, N:, 2 * R:] = np.abs(_T(al * Rq)), np.abs(_T(al * Rp)), np.abs(_T(Rsym))
+    common = dict(T=Tb[:, 0], lam=lam, VinvT=_T(Vinv), alpha=alpha, RqpT1=_T(np.concatenate([al * Rq, al * Rp], 1)),
+                  pairT=_T(np.concatenate([Rsym, al**2 * _pairsum(Rq, Rq, I, J, half), al**2 * Spq,
+                                           al**2 * _pairsum(Rp, Rp, I, J, half)], axis=1)), absT=absT,
+                  eL=np.exp(lam * Tb), sig=sig, eS=np.exp(sig * Tb), phi0=phi0,
+                  nu1=np.sqrt(phi(2.0 * lam.real * Tb).real), nuP=np.sqrt(phi(2.0 * sig.real * Tb).real),
+                  bad=bad, I=I, J=J)
+    if _is_compact(n, budget):
+        tri, quad = _multisets(N, 3), _multisets(N, 4)
+        mu3 = lam[:, tri].sum(axis=1)                                    # (B, Nt)
+        Tq = np.zeros((B, 3 * n, tri.shape[1]), dtype=complex)
+        Tp = np.zeros_like(Tq)
+        for k, P, valid in _splits(tri, 1, pidx):                        # (k, P) -> t
+            Tq += valid * (al * Rq[:, :, k]) * Rsym[:, :, P]
+            Tp += valid * (al * Rp[:, :, k]) * Rsym[:, :, P]
+        H = np.zeros((B, 3 * n, quad.shape[1]), dtype=complex)
+        for P, Q, valid in _splits(quad, 2, pidx):                       # (P, Q) -> q
+            H += valid * Rsym[:, :, P] * Rsym[:, :, Q]
+        H *= phi(lam[:, quad].sum(axis=1) * Tb)[:, None, :]
+        HT = np.empty((B, 2 * quad.shape[1], 3 * n))
+        HT[:, 0::2], HT[:, 1::2] = _T(H.real), -_T(H.imag)
+        return _Prep(**common, compact=True, tri=tri, muT3=mu3 * Tb, e3=np.exp(mu3 * Tb),
+                     TqpT=_T(np.concatenate([Tq, Tp], axis=1)), quad=quad, HT=HT)
+    # large models: the pair kernel in real coordinates (conjugate partners: LAPACK returns exact pairs)
+    k = np.arange(N)
+    partner = np.clip(np.where(lam.imag > 0, k + 1, np.where(lam.imag < 0, k - 1, k)), 0, N - 1)
+    ok = np.take_along_axis(lam, partner, axis=1) == np.conj(lam)
+    if not ok.all():                                   # pragma: no cover - not seen with LAPACK's ordering
+        near = np.argmin(np.abs(lam[:, None, :] - np.conj(lam)[:, :, None]), axis=2)
+        partner = np.where(ok, partner, near)
     pbar = pidx[partner[:, I], partner[:, J]]                           # (B, P)
     own = np.arange(I.size)[None, :]
     cidx = np.minimum(own, pbar)
@@ -352,17 +429,20 @@ def _prepare(m, C, K, T, *, budget: int = MEMORY_BUDGET) -> _Prep:
                                    + np.conj(u1)[:, None, :] * phi((a + scb[:, None, :]) * Tb[:, :, None]))
         M[:, blk] = 2.0 * term.real
     Rc = np.take_along_axis(Rsym, cidx[:, None, :], axis=2)
-    G1 = np.where(imag[:, None, :], Rc.imag, Rc.real)
-    G2 = np.where(imag[:, None, :], Rc.real, -Rc.imag)
-    return _Prep(T=Tb[:, 0], lam=lam, Vinv=Vinv, alpha=alpha, Rp=Rp, Rq=Rq, Rsym=Rsym, eL=eL, sig=sig, eS=eS,
-                 mu3=mu3, e3=e3, phi0=phi0, M=M, cidx=cidx, imag=imag, nu1=nu1, nuP=nuP, bad=bad,
-                 absRsym=np.abs(Rsym), G1=G1, G2=G2, phi0full=phi0[:, pidx], pidx=pidx, I=I, J=J)
+    mu3 = lam[:, :, None] + sig[:, None, :]
+    RqP = (al * Rq)[:, :, :, None] * Rsym[:, :, None, :]                 # (B, R, N, P)
+    RpP = (al * Rp)[:, :, :, None] * Rsym[:, :, None, :]
+    return _Prep(**common, compact=False, mu3T=mu3 * Tb[:, :, None], e3=np.exp(mu3 * Tb[:, :, None]),
+                 XT=_T(np.concatenate([RqP.reshape(B, R, -1), RpP.reshape(B, R, -1)], axis=1)), M=M, cidx=cidx,
+                 G1=np.where(imag[:, None, :], Rc.imag, Rc.real), G2=np.where(imag[:, None, :], Rc.real, -Rc.imag))
 
 
-def _eval_bytes(n: int) -> tuple[int, int]:
+def _eval_bytes(n: int, compact: bool) -> tuple[int, int]:
     """Working bytes of one (model, frequency) element: (shared by its rows, per product row)."""
     N, P = 2 * n, n * (2 * n + 1)
-    return 16 * (5 * N * P + 4 * P + 3 * N * N), 16 * (2 * P + 8 * N) + 8 * 3 * P
+    if compact:
+        return 16 * 4 * (math.comb(N + 3, 4) + math.comb(N + 2, 3)) + 16 * 8 * P, 16 * 40
+    return 16 * (5 * N * P + 4 * P), 16 * 2 * P + 8 * 3 * P + 16 * 40
 
 
 def _evaluate(pr: _Prep, omega, Z, *, return_mean: bool, budget: int = MEMORY_BUDGET):
@@ -370,21 +450,21 @@ def _evaluate(pr: _Prep, omega, Z, *, return_mean: bool, budget: int = MEMORY_BU
 
     ``omega`` (B, F) [rad/s], ``Z`` (B, F, n) steady amplitudes [m] (the force enters
     through them only). Returns ``ms`` (B, F, 3n), ``mean`` (B, F, 3n) or None, and the
-    guard's verdict ``redo`` (B, F). The pair terms are products of the model's
-    ``Rsym`` (B, 3n, P) with per-frequency vectors: ``D_P = Rsym_P W_P`` is never formed
-    as a complex array; ``xi`` (its real coordinates) is ``G1 Re W + G2 Im W``.
+    guard's verdict ``redo`` (B, F). Every sum over modes is a matrix product of a
+    per-frequency vector (B, F, .) with a model tensor (B, ., 3n) (module docstring):
+    with ``Bp_k = alpha u_k (a_p Rq_k + a_q Rp_k)`` and ``S[x, y]`` of :func:`_pairsum`,
+    ``sum_kl Bp_k Bp_l K_kl = alpha^2 (a_p^2 S[Rq,Rq] + 2 a_p a_q S[Rp,Rq] + a_q^2 S[Rp,Rp]) . K``.
     """
     B, F = omega.shape
     n = pr.n
     N = 2 * n
-    R = 3 * n
     p, j = _rows(n)
     q = _ORDERS[KINDS[0]][2]
-    I, J = pr.I, pr.J
     Tb = pr.T[:, None]                                                 # (B, 1)
     w = omega
+    mm = np.matmul
     x0 = -np.concatenate([Z.imag, w[..., None] * Z.real], axis=-1)     # x_tr(0), (B, F, N)
-    u = np.matmul(x0.astype(complex), np.swapaxes(pr.Vinv, 1, 2))     # modal amplitudes (B, F, N)
+    u = np.einsum("bfk,bkl->bfl", x0, pr.VinvT)                       # modal amplitudes (B, F, N)
     iw = 1j * w[..., None]
     Zr = Z[..., j]                                                     # (B, F, R)
     ap = iw**p * Zr / 2j
@@ -395,54 +475,100 @@ def _evaluate(pr: _Prep, omega, Z, *, return_mean: bool, budget: int = MEMORY_BU
     # per-frequency kernels (module docstring)
     wT = w * Tb
     e1 = np.exp(1j * wT)[..., None]
-    E1p = _phi_shifted(e1, pr.eL[:, None], (iw + pr.lam[:, None]) * Tb[:, :, None])
-    E1m = _phi_shifted(np.conj(e1), pr.eL[:, None], (-iw + pr.lam[:, None]) * Tb[:, :, None])
-    E3 = _phi_shifted(np.exp(3j * wT)[..., None], pr.eL[:, None], (3 * iw + pr.lam[:, None]) * Tb[:, :, None])
-    E2 = _phi_shifted(np.exp(2j * wT)[..., None], pr.eS[:, None], (2 * iw + pr.sig[:, None]) * Tb[:, :, None])
+    lamT = pr.lam[:, None] * Tb[:, :, None]
+    E1p = _phi_shifted(e1, pr.eL[:, None], lamT + 1j * wT[..., None])
+    E1m = _phi_shifted(np.conj(e1), pr.eL[:, None], lamT - 1j * wT[..., None])
+    E3 = _phi_shifted(e1**3, pr.eL[:, None], lamT + 3j * wT[..., None])
+    E2 = _phi_shifted(e1**2, pr.eS[:, None], pr.sig[:, None] * Tb[:, :, None] + 2j * wT[..., None])
     phi2, phi4 = phi(2j * wT)[..., None], phi(4j * wT)[..., None]
-    W = u[..., I] * u[..., J]                                          # (B, F, P)
-    # steady x steady, and the pair sums that need no (F, R, P) array: Rsym @ (W * kernel)
+    W = np.take(u, pr.I, axis=-1) * np.take(u, pr.J, axis=-1)          # (B, F, P)
+    # P0^2
     ms = A0**2 + 2.0 * np.abs(A2) ** 2 + 2.0 * (A2 * A2 * phi4 + 2.0 * A2 * A0 * phi2).real
-    DE2 = np.matmul(W * E2, np.swapaxes(pr.Rsym, 1, 2))                # sum_P D_P E2_P, (B, F, R)
-    DP0 = np.matmul(W * pr.phi0[:, None], np.swapaxes(pr.Rsym, 1, 2)).real   # sum_P D_P phi0_P
-    ms += (4.0 * A2 * DE2).real + 2.0 * A0 * DP0
-    S = np.abs(A0) + 2.0 * np.abs(A2) + np.matmul(np.abs(W) * pr.nuP[:, None], np.swapaxes(pr.absRsym, 1, 2))
-    mean = A0 + 2.0 * (A2 * phi2).real + DP0 if return_mean else None
-    # steady x transient
-    Bp = al[..., None] * u[:, :, None, :] * (ap[..., None] * pr.Rq[:, None] + aq[..., None] * pr.Rp[:, None])
-    Bm = al[..., None] * u[:, :, None, :] * (np.conj(ap)[..., None] * pr.Rq[:, None]
-                                             + np.conj(aq)[..., None] * pr.Rp[:, None])   # (B, F, R, N)
-    ms += 4.0 * np.einsum("bfrk,bfrk->bfr", Bp, A2[..., None] * E3[:, :, None] + A0[..., None] * E1p[:, :, None]
-                          + np.conj(A2)[..., None] * E1m[:, :, None]).real
-    E2full = E2[..., pr.pidx]                                          # (B, F, N, N)
-    ms += 2.0 * np.einsum("bfrk,bfrk->bfr", np.matmul(Bp, E2full), Bp).real
-    ms += 2.0 * np.einsum("bfrk,bfrk->bfr", np.matmul(Bp, pr.phi0full[:, None]), Bm).real
-    S += np.einsum("bfrk,bk->bfr", np.abs(Bp) + np.abs(Bm), pr.nu1)
+    # 2 P0 P1 = 4 Re sum_k Bp_k (A2 E3 + A0 E1p + conj(A2) E1m)_k: one product for the three kernels
+    R = 3 * n
+    uE = mm(u[:, None] * np.stack([E3, E1p, E1m], axis=1), pr.RqpT1)            # (B, 3, F, 2R): Rq | Rp
+    uq3, uq1, uqm = uE[:, 0, :, :R], uE[:, 1, :, :R], uE[:, 2, :, :R]
+    up3, up1, upm = uE[:, 0, :, R:], uE[:, 1, :, R:], uE[:, 2, :, R:]
+    ms += 4.0 * (ap * (A2 * uq3 + A0 * uq1 + np.conj(A2) * uqm) + aq * (A2 * up3 + A0 * up1 + np.conj(A2) * upm)).real
+    # 2 P0 P2 and P1^2: pair sums with the kernels phi((2iw + sigma) T) and phi(sigma T), one product
+    WK = mm(W[:, None] * np.stack([E2, np.broadcast_to(pr.phi0[:, None], E2.shape)], axis=1), pr.pairT)
+    DE2, DP0 = WK[:, 0, :, :R], WK[:, 1, :, :R].real                             # Rsym | Sqq | Spq | Spp
+    ms += 4.0 * (A2 * DE2).real + 2.0 * A0 * DP0
+    ms += 2.0 * (ap * ap * WK[:, 0, :, R:2 * R] + 2.0 * ap * aq * WK[:, 0, :, 2 * R:3 * R]
+                 + aq * aq * WK[:, 0, :, 3 * R:]).real
+    ms += 2.0 * (np.abs(ap) ** 2 * WK[:, 1, :, R:2 * R] + 2.0 * (ap * np.conj(aq)).real * WK[:, 1, :, 2 * R:3 * R]
+                 + np.abs(aq) ** 2 * WK[:, 1, :, 3 * R:]).real
+    # guard: S = sum |c| nu (Cauchy-Schwarz), |Bp_k|, |Bm_k| <= alpha |u_k| (|a_p| |Rq_k| + |a_q| |Rp_k|)
+    un = mm(np.concatenate([np.abs(u) * pr.nu1[:, None], np.abs(W) * pr.nuP[:, None]], axis=-1), pr.absT)
+    S = (np.abs(A0) + 2.0 * np.abs(A2) + 2.0 * (np.abs(ap) * un[..., :R] + np.abs(aq) * un[..., R:2 * R])
+         + un[..., 2 * R:])
+    mean = None
     if return_mean:
-        mean += (np.einsum("bfrk,bfk->bfr", Bp, E1p) + np.einsum("bfrk,bfk->bfr", Bm, E1m)).real
-    # steady x transient x transient x transient: 4 Re sum_k B+_k sum_P Rsym_P W_P E1RR[k, P]
-    E1RR = _phi_shifted(e1[..., None], pr.e3[:, None], (iw[..., None] + pr.mu3[:, None]) * Tb[:, :, None, None])
-    X = (W[:, :, None, :] * E1RR).reshape(B, F * N, -1)                  # (B, F N, P)
-    del E1RR
-    DE = np.matmul(pr.Rsym, np.swapaxes(X, 1, 2)).reshape(B, R, F, N)
-    del X
-    ms += 4.0 * np.einsum("brfk,bfrk->bfr", DE, Bp).real
-    del DE
-    # transient^4: xi M xi^T, xi = G1 Re W_c + G2 Im W_c, in row blocks
-    Wc = np.take_along_axis(W, pr.cidx[:, None, :], axis=-1)
-    w1, w2 = Wc.real[:, :, None, :], Wc.imag[:, :, None, :]
-    shared, per_row = _eval_bytes(n)
-    rows = int(max(1, min(R, (budget // 2 // max(F, 1) - shared) // per_row)))
-    for lo in range(0, R, rows):
-        r = slice(lo, lo + rows)
-        xi = pr.G1[:, None, r] * w1 + pr.G2[:, None, r] * w2          # (B, F, r, P)
-        rr = xi.shape[2]
-        Y = np.matmul(xi.reshape(B, F * rr, -1), pr.M).reshape(xi.shape)
-        ms[..., r] += np.einsum("bfrp,bfrp->bfr", Y, xi)
-        del Y, xi
+        mean = (A0 + 2.0 * (A2 * phi2).real + DP0
+                + (ap * uq1 + aq * up1 + np.conj(ap) * uqm + np.conj(aq) * upm).real)
+    del uE, WK, un
+    if pr.compact:
+        t = pr.tri
+        U3 = np.take(u, t[0], axis=-1) * np.take(W, _tail_pair(N), axis=-1)
+        x3 = np.empty(U3.shape, dtype=complex)
+        x3.real[...] = pr.muT3.real[:, None]
+        x3.imag[...] = pr.muT3.imag[:, None] + wT[..., None]
+        V3 = U3 * _phi_shifted(e1, pr.e3[:, None], x3)               # (B, F, Nt)
+        del x3, U3
+        V3 = mm(V3, pr.TqpT)                                           # 2 P1 P2
+        ms += 4.0 * (ap * V3[..., :R] + aq * V3[..., R:]).real
+        del V3
+        qd = pr.quad
+        U4 = np.take(W, _pairs_of(qd, 0, N), axis=-1) * np.take(W, _pairs_of(qd, 2, N), axis=-1)
+        ms += mm(U4.view(float), pr.HT)                                # P2^2 = Re(U4 . H): (re, im) interleaved
+    else:
+        x3 = np.empty((B, F, N, pr.mu3T.shape[-1]), dtype=complex)
+        x3.real[...] = pr.mu3T.real[:, None]
+        x3.imag[...] = pr.mu3T.imag[:, None] + wT[:, :, None, None]
+        X = (u[..., :, None] * W[:, :, None, :] * _phi_shifted(e1[..., None], pr.e3[:, None], x3)).reshape(B, F, -1)
+        del x3
+        X = mm(X, pr.XT)                                               # 2 P1 P2
+        ms += 4.0 * (ap * X[..., :R] + aq * X[..., R:]).real
+        del X
+        Wc = np.take_along_axis(W, pr.cidx[:, None, :], axis=-1)
+        w1, w2 = Wc.real[:, :, None, :], Wc.imag[:, :, None, :]
+        shared, per_row = _eval_bytes(n, False)
+        R = 3 * n
+        rows = int(max(1, min(R, (budget // 2 // max(F, 1) - shared) // per_row)))
+        for lo in range(0, R, rows):                                   # P2^2 = xi M xi^T
+            r = slice(lo, lo + rows)
+            xi = pr.G1[:, None, r] * w1 + pr.G2[:, None, r] * w2      # (B, F, r, P)
+            Y = mm(xi.reshape(B, -1, xi.shape[-1]), pr.M).reshape(xi.shape)
+            ms[..., r] += np.einsum("bfrp,bfrp->bfr", Y, xi)
+            del Y, xi
     with np.errstate(invalid="ignore"):
         redo = ~np.all(_EPS * S * S <= TOLERANCE * ms, axis=-1) | pr.bad[:, None]
     return ms, mean, redo
+
+
+@functools.lru_cache(maxsize=16)
+def _pairs_of_cached(N: int, start: int) -> np.ndarray:
+    qd = _multisets(N, 4)
+    I, J = np.triu_indices(N)
+    pidx = np.zeros((N, N), dtype=np.intp)
+    pidx[I, J] = pidx[J, I] = np.arange(I.size)
+    return pidx[qd[start], qd[start + 1]]
+
+
+@functools.lru_cache(maxsize=16)
+def _tail_pair(N: int) -> np.ndarray:
+    """Pair index of the last two of each sorted triple (U3 = u_a W_bc)."""
+    t = _multisets(N, 3)
+    I, J = np.triu_indices(N)
+    pidx = np.zeros((N, N), dtype=np.intp)
+    pidx[I, J] = pidx[J, I] = np.arange(I.size)
+    return pidx[t[1], t[2]]
+
+
+def _pairs_of(qd, start: int, N: int) -> np.ndarray:
+    """Pair index of positions (start, start + 1) of each sorted quadruple."""
+    return _pairs_of_cached(N, start)
+
 
 
 def lyapunov_window(m, C, K, omega, force, T, *, return_mean: bool = False):
@@ -567,12 +693,12 @@ def _exact(m, C, K, omega, force, T, *, return_mean):
 
 
 def _budget_models(n: int, budget: int) -> int:
-    return max(1, int(budget // 2 // _prep_bytes(n)))
+    return max(1, int(budget // 2 // _prep_bytes(n, _is_compact(n, budget))))
 
 
 def _budget_freqs(n: int, budget: int) -> int:
-    shared, per_row = _eval_bytes(n)
-    return max(1, int(budget // 2 // (shared + 3 * n * per_row)))
+    shared, per_row = _eval_bytes(n, _is_compact(n, budget))
+    return max(1, int(budget // 4 // (shared + 3 * n * per_row)))
 
 
 def _window_batch(m, C, K, T, omega, Z, *, return_mean, budget):
