@@ -16,7 +16,8 @@ from harmonic.assemble import diagonals
 from harmonic.engine.products import KINDS, steady_powers
 from harmonic.engine.steady import displacement
 from harmonic.sweep import model_arrays
-from harmonic.engine.window import exponential_sums, window_powers
+from harmonic.engine.window import exponential_sums, lyapunov_window, quadrature_window, window_powers
+from harmonic.errors import HarmonicError
 
 F0 = 200.0
 PROPERTY = settings(max_examples=60, deadline=None)
@@ -179,3 +180,24 @@ def test_reciprocity(model, freq, data):
     fi, fj = np.eye(model.n)[i], np.eye(model.n)[j]
     Zi, Zj = displacement(m, C, K, w, fi), displacement(m, C, K, w, fj)
     assert Zj[i] == pytest.approx(Zi[j], rel=1e-9, abs=1e-300)
+
+
+@settings(max_examples=20, deadline=None)
+@given(networks(max_points=3), frequencies, st.floats(0.0, 6.0))
+def test_window_works_at_every_length_and_agrees_with_the_eigenvector_free_method(model, freq, decades):
+    """Every T from a few periods to 1e6 s works on every network and equals an eigenvector-free method.
+
+    The reference is the Gauss-Legendre quadrature where it is affordable (exact to rounding),
+    else the Sylvester/Lyapunov form (accurate to about 1e-6 on stiff, lightly damped networks).
+    """
+    m, C, K, f = setup(model)
+    w = 2 * np.pi * freq
+    T = min(1e6, 3.0 / freq * 10.0**decades)
+    got = window_powers(m, C, K, w, f, T, return_mean=True)
+    try:
+        slow, rtol = quadrature_window(m, C, K, w, f, T, max_panels=50_000), 1e-10
+    except HarmonicError:
+        slow, rtol = lyapunov_window(m, C, K, w, f, T), 1e-5
+    for kind in KINDS:
+        assert np.all(np.isfinite(got[kind])) and np.all(got[kind] >= 0)
+        np.testing.assert_allclose(got[kind], slow[kind], rtol=rtol, atol=1e-9 * got[kind].max())

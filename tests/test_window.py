@@ -1,5 +1,7 @@
 """The window measure from rest: exactness where eigenvectors fail, and long windows."""
 
+import functools
+
 import mpmath
 import numpy as np
 import pytest
@@ -9,9 +11,10 @@ from harmonic.assemble import diagonals
 from harmonic.engine.products import KINDS, steady_powers
 from harmonic.engine.steady import displacement
 from harmonic.sweep import model_arrays
-from harmonic.engine.window import quadrature_window, window_powers
+from harmonic.engine.window import FLOOR, TOLERANCE, lyapunov_window, prepare_window, quadrature_window, window_powers
 
 
+@functools.lru_cache(maxsize=None)
 def mp_window(m, k, c, F0, f, T):
     """RMS of the three products over [0, T] from rest for one mass, by hand at 40 digits.
 
@@ -114,3 +117,128 @@ def test_mean_loss_over_a_long_window_is_the_dissipation():
     V = 1j * w * displacement(m, C, K, w, f)
     win = window_powers(m, C, K, w, f, 1e6, return_mean=True)
     np.testing.assert_allclose(win["loss_mean"], 0.5 * np.diag(C) * np.abs(V) ** 2, rtol=1e-5)
+
+
+# ----------------------------------------------------------------------------- structure, reuse, fallback
+def _cut_off_network():
+    """The network of ``test_properties.py --hypothesis-seed=1``: p2 hangs from the ground only, the drive on p1."""
+    pts = tuple(harmonic.Point(p, p, mass) for p, mass in (("p1", 1.0), ("p2", 1.0), ("p3", 0.1)))
+    els = (harmonic.Element(("ground", "p1"), k=100.0, c=10.0), harmonic.Element(("ground", "p2"), k=100.0, c=10.0),
+           harmonic.Element(("p1", "p3"), k=100.0, c=1000.0))
+    model = harmonic.Model(name="cut", id="cut", drive="p1", points=pts, elements=els, tool_mass=0.0)
+    m, C, K = model_arrays(model)
+    f = np.zeros(3)
+    f[0] = 200.0
+    return m, C, K, f
+
+
+@pytest.mark.parametrize("T", [600.0, 1e6])
+def test_point_cut_off_from_the_drive_is_exactly_at_rest(T):
+    """A point with no path to the force has exactly zero response; the others are those of the rest alone."""
+    m, C, K, f = _cut_off_network()
+    w = 2 * np.pi * np.array([1.0, 7.0, 300.0])
+    got = window_powers(m, C, K, w, f, T, return_mean=True)
+    keep = np.array([0, 2])
+    alone = window_powers(m[keep], C[np.ix_(keep, keep)], K[np.ix_(keep, keep)], w, f[keep], T, return_mean=True)
+    assert not got["recomputed"].any()
+    assert np.all(got["displacement"][:, 1] == 0)
+    for kind in KINDS:
+        assert np.all(got[kind][:, 1] == 0.0) and np.all(got[f"{kind}_mean"][:, 1] == 0.0)
+        np.testing.assert_array_equal(got[kind][:, keep], alone[kind])
+    # the rest against the eigenvector-free method (the quadrature would need millions of panels here)
+    slow = lyapunov_window(m[keep], C[np.ix_(keep, keep)], K[np.ix_(keep, keep)], w[1], f[keep], T)
+    for kind in KINDS:
+        np.testing.assert_allclose(alone[kind][1], slow[kind], rtol=1e-8)
+
+
+def test_refusal_prints_plain_numbers():
+    m, C, K, f = _cut_off_network()
+    with pytest.raises(harmonic.HarmonicError, match=r"T = 600 s needs \d+ quadrature panels") as err:
+        quadrature_window(m, C, K, 2 * np.pi, f, np.float64(600.0), max_panels=1000)
+    assert "np." not in str(err.value)
+    with pytest.raises(harmonic.HarmonicError, match=r"T must be > 0 and finite, got -1$"):
+        window_powers(m, C, K, 2 * np.pi, f, np.float64(-1.0))
+
+
+def test_prepared_model_is_reused_and_equals_window_powers():
+    model = harmonic.load("dong2007-v2")
+    m, C, K = model_arrays(model)
+    f = np.zeros(model.n)
+    f[model.drive_index] = 200.0
+    w = 2 * np.pi * np.geomspace(5.0, 500.0, 7)
+    prepared = prepare_window(m, C, K, 300.0)
+    a = prepared.powers(w, f, return_mean=True)
+    b = window_powers(m, C, K, w, f, 300.0, return_mean=True)
+    for key in (*KINDS, "loss_mean", "displacement"):
+        np.testing.assert_allclose(a[key], b[key], rtol=1e-14, atol=0)
+    c = prepared.powers(w[::-1], 2 * f)                          # any forcing on the same model and T
+    np.testing.assert_allclose(c["loss"], 4 * b["loss"][::-1], rtol=1e-12)
+
+
+def test_both_contractions_and_any_chunking_agree():
+    """Compact (triples, quadruples) and pair-kernel contractions, and tiny memory budgets, give the same numbers."""
+    model = harmonic.load("dong2007-v4")
+    m, C, K = model_arrays(model)
+    f = np.zeros(model.n)
+    f[model.drive_index] = 200.0
+    w = 2 * np.pi * np.geomspace(2.0, 2000.0, 9)
+    for T in (0.3, 300.0):
+        ref = prepare_window(m, C, K, T).powers(w, f, return_mean=True)
+        small = prepare_window(m, C, K, T, budget=20_000)       # pair-kernel path, one frequency per chunk
+        assert not small.parts[0][1].compact and prepare_window(m, C, K, T).parts[0][1].compact
+        got = small.powers(w, f, return_mean=True)
+        for key in (*KINDS, *(f"{k}_mean" for k in KINDS)):
+            scale = np.abs(ref[key.replace("_mean", "")]).max(axis=1, keepdims=True)
+            assert np.all(np.abs(got[key] - ref[key]) <= 1e-12 * np.abs(ref[key]) + 1e-13 * scale), key
+
+
+def test_batched_models_broadcast_against_frequencies():
+    """Per-sample models (a study) broadcast against frequencies: the same as one call per model."""
+    model = harmonic.load("iso10068-z")
+    m, C, K = model_arrays(model)
+    f = np.zeros(model.n)
+    f[model.drive_index] = 200.0
+    scale = np.array([0.5, 1.0, 3.0])[:, None]
+    ms, Cs = m[None, None, :] * scale[..., None], C[None, None] * scale[..., None, None]
+    w = 2 * np.pi * np.array([10.0, 40.0, 160.0, 640.0])
+    got = window_powers(ms, Cs, K, w, f, 30.0)
+    assert got["loss"].shape == (3, 4, 3)
+    for i in range(3):
+        one = window_powers(ms[i, 0], Cs[i, 0], K, w, f, 30.0)
+        for kind in KINDS:
+            np.testing.assert_allclose(got[kind][i], one[kind], rtol=1e-13)
+
+
+@pytest.mark.parametrize("T", [0.5, 40.0])
+def test_nearly_repeated_modes_of_a_network_go_to_an_exact_method(T):
+    """Two nearly identical, weakly coupled branches: nearly repeated eigenvalues; the result stays exact."""
+    m = np.array([1.0, 1.0, 2.0])
+    k, c, eps = 1e4, 3.0, 1e-9
+    K = np.array([[k + eps, -eps, 0.0], [-eps, k + eps, 0.0], [0.0, 0.0, 2 * k]])
+    C = np.array([[c, 0.0, 0.0], [0.0, c * (1 + 1e-12), 0.0], [0.0, 0.0, c]])
+    K[0, 2] = K[2, 0] = -10.0
+    K[0, 0] += 10.0
+    K[2, 2] += 10.0
+    f = np.array([1.0, 0.0, 0.0])
+    w = 2 * np.pi * 15.0
+    got = window_powers(m, C, K, w, f, T, return_mean=True)
+    ref = quadrature_window(m, C, K, w, f, T, return_mean=True)
+    lyap = lyapunov_window(m, C, K, w, f, T, return_mean=True)
+    for kind in KINDS:
+        # relative 1e-12; the weakly coupled point (1e-24 of the largest power, below FLOOR) to TOLERANCE * FLOOR
+        floor = FLOOR * ref[kind].max()
+        assert np.all(np.abs(got[kind] - ref[kind]) <= 1e-12 * np.maximum(ref[kind], TOLERANCE * floor / 1e-12)), kind
+        np.testing.assert_allclose(lyap[kind], ref[kind], rtol=1e-9, atol=1e-12 * ref[kind].max())
+
+
+def test_lyapunov_method_on_the_critically_damped_oscillator_at_long_windows():
+    """The bounded fallback is exact for a defective eigenvalue at any T (here against the mpmath reference)."""
+    m, k, F0, f = 1.0, 1.0e4, 1.0, 10.0
+    c = 2 * np.sqrt(k * m) * (1 - 0.0)
+    got = lyapunov_window(np.array([m]), np.array([[c]]), np.array([[k]]), 2 * np.pi * f, np.array([F0]), 0.5)
+    expected = mp_window(m, k, c, F0, f, 0.5)                    # cached: the same case as above
+    for kind in KINDS:
+        assert got[kind][0] == pytest.approx(expected[kind], rel=1e-12), kind
+    # and the guard sends a long window of it to the bounded method (the quadrature would refuse 1e6 s)
+    long = window_powers(np.array([m]), np.array([[c]]), np.array([[k]]), 2 * np.pi * f, np.array([F0]), 1e6)
+    assert long["recomputed"] and np.all(np.isfinite([long[kind] for kind in KINDS]))

@@ -71,9 +71,11 @@ The rounding error of the sum is below ``eps * sum |c| |c'| |phi|``, which by
 Cauchy-Schwarz (``|phi((s + s') T)| <= nu(s) nu(s')``, ``nu(s)^2 = phi(2 Re(s) T)``,
 the Gram matrix of the exponentials on [0, T]) is below ``eps * S^2`` with
 ``S = sum |c| nu(s)``: O(P) per point. Where ``eps S^2`` exceeds :data:`TOLERANCE`
-times the result (nearly repeated eigenvalues, where the modal coefficients grow
-like 1/separation and cancel), the element is recomputed by
-:func:`lyapunov_window`, which needs no eigenvectors: the same integrals follow from
+times the result (or, for powers below :data:`FLOOR` times the largest of their
+kind, times that floor) — nearly repeated eigenvalues, where the modal coefficients
+grow like 1/separation and cancel — the element is recomputed exactly: by
+:func:`quadrature_window` where that takes at most :data:`QUADRATURE_PANELS`
+panels, else by :func:`lyapunov_window`, which needs no eigenvectors: the same integrals follow from
 Sylvester and Lyapunov equations for ``x``, ``x x^T`` and the pair products
 ``x_k x_l`` (Bartels-Stewart, backward stable), in time and memory bounded by the
 model size (``O(n^6)`` and ``O(n^4)``), whatever T and w.
@@ -87,9 +89,11 @@ single frequency would not fit).
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import itertools
 import math
+import os
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -100,8 +104,18 @@ from .steady import displacement
 __all__ = ["phi", "exponential_sums", "window_powers", "prepare_window", "WindowModel", "components",
            "lyapunov_window", "quadrature_window", "TOLERANCE", "MEMORY_BUDGET"]
 
-#: Largest accepted rounding-error bound (relative) of the exponential-sum result.
-TOLERANCE = 1e-11
+#: Largest accepted rounding-error bound (relative) of the exponential-sum result. The bound
+#: (Cauchy-Schwarz, module docstring) is a worst case: measured 50 to 1000 times the actual error
+#: (a nearly critically damped oscillator: bound 5e-10, error 8e-12; a 20-point chain: 1e-10, 1e-13).
+TOLERANCE = 3e-10
+
+#: Powers below FLOOR times the largest of their kind (same model and frequency) are held to
+#: TOLERANCE times that floor in absolute terms rather than relative (far points of long chains
+#: at high frequency, 1e-30 of the drive point's power, need no 10 significant digits).
+FLOOR = 1e-6
+
+#: BLAS threads used by the contractions (None: the library's setting), see :func:`_blas_threads`.
+BLAS_THREADS = 1
 
 #: Bytes of working memory the window measure may use at once (prepared models and chunks).
 MEMORY_BUDGET = 10**9
@@ -109,6 +123,8 @@ MEMORY_BUDGET = 10**9
 _EPS = np.finfo(float).eps
 #: product -> (which diagonal, derivative orders of the two factors)
 _ORDERS = {"inertia": ("m", 2, 1), "loss": ("C", 1, 1), "elasticity": ("K", 0, 1)}
+#: relative size below which normalised modal amplitudes and model tensors are set to 0 (no subnormals)
+_FLUSH = 1e-150
 #: largest (-Re l) T beyond which the transient at T is below e^-100 and set to 0
 _DECAYED = 100.0
 
@@ -336,6 +352,18 @@ def _is_compact(n: int, budget: int) -> bool:
     return _compact_bytes(n) <= budget // 8
 
 
+def _flush(a, rel: float = 1e-200):
+    """``a`` with entries below ``rel`` times its largest (per model, axis 0) set to 0; rel = 0: below 1e-290."""
+    a = np.array(a)
+    mag = np.abs(a)
+    if rel:
+        top = mag.reshape(mag.shape[0], -1).max(axis=1).reshape((-1,) + (1,) * (a.ndim - 1))
+        a[mag < rel * top] = 0.0
+    else:
+        a[mag < 1e-290] = 0.0
+    return a
+
+
 def _pairsum(x, y, I, J, half):
     """``S[x, y]_P = (x_k y_l + x_l y_k) / (2 if k == l)``: sum_kl x_k y_l K_kl = sum_P S_P K_P (K symmetric)."""
     return half * (x[..., I] * y[..., J] + x[..., J] * y[..., I])
@@ -382,10 +410,11 @@ def _prepare(m, C, K, T, *, budget: int = MEMORY_BUDGET) -> _Prep:
     R = 3 * n
     absT = np.zeros((B, N + I.size, 3 * R))
     absT[:, :N, :R], absT[:, :N, R:2 * R], absT[:, N:, 2 * R:] = np.abs(_T(al * Rq)), np.abs(_T(al * Rp)), np.abs(_T(Rsym))
+    Rp, Rq, Rsym, Spq = (_flush(x) for x in (Rp, Rq, Rsym, Spq))
     common = dict(T=Tb[:, 0], lam=lam, VinvT=_T(Vinv), alpha=alpha, RqpT1=_T(np.concatenate([al * Rq, al * Rp], 1)),
                   pairT=_T(np.concatenate([Rsym, al**2 * _pairsum(Rq, Rq, I, J, half), al**2 * Spq,
                                            al**2 * _pairsum(Rp, Rp, I, J, half)], axis=1)), absT=absT,
-                  eL=np.exp(lam * Tb), sig=sig, eS=np.exp(sig * Tb), phi0=phi0,
+                  eL=_flush(np.exp(lam * Tb), 0.0), sig=sig, eS=_flush(np.exp(sig * Tb), 0.0), phi0=phi0,
                   nu1=np.sqrt(phi(2.0 * lam.real * Tb).real), nuP=np.sqrt(phi(2.0 * sig.real * Tb).real),
                   bad=bad, I=I, J=J)
     if _is_compact(n, budget):
@@ -400,9 +429,10 @@ def _prepare(m, C, K, T, *, budget: int = MEMORY_BUDGET) -> _Prep:
         for P, Q, valid in _splits(quad, 2, pidx):                       # (P, Q) -> q
             H += valid * Rsym[:, :, P] * Rsym[:, :, Q]
         H *= phi(lam[:, quad].sum(axis=1) * Tb)[:, None, :]
+        Tq, Tp, H = _flush(Tq), _flush(Tp), _flush(H)
         HT = np.empty((B, 2 * quad.shape[1], 3 * n))
         HT[:, 0::2], HT[:, 1::2] = _T(H.real), -_T(H.imag)
-        return _Prep(**common, compact=True, tri=tri, muT3=mu3 * Tb, e3=np.exp(mu3 * Tb),
+        return _Prep(**common, compact=True, tri=tri, muT3=mu3 * Tb, e3=_flush(np.exp(mu3 * Tb), 0.0),
                      TqpT=_T(np.concatenate([Tq, Tp], axis=1)), quad=quad, HT=HT)
     # large models: the pair kernel in real coordinates (conjugate partners: LAPACK returns exact pairs)
     k = np.arange(N)
@@ -430,9 +460,9 @@ def _prepare(m, C, K, T, *, budget: int = MEMORY_BUDGET) -> _Prep:
         M[:, blk] = 2.0 * term.real
     Rc = np.take_along_axis(Rsym, cidx[:, None, :], axis=2)
     mu3 = lam[:, :, None] + sig[:, None, :]
-    RqP = (al * Rq)[:, :, :, None] * Rsym[:, :, None, :]                 # (B, R, N, P)
-    RpP = (al * Rp)[:, :, :, None] * Rsym[:, :, None, :]
-    return _Prep(**common, compact=False, mu3T=mu3 * Tb[:, :, None], e3=np.exp(mu3 * Tb[:, :, None]),
+    RqP = _flush((al * Rq)[:, :, :, None] * Rsym[:, :, None, :])         # (B, R, N, P)
+    RpP = _flush((al * Rp)[:, :, :, None] * Rsym[:, :, None, :])
+    return _Prep(**common, compact=False, mu3T=mu3 * Tb[:, :, None], e3=_flush(np.exp(mu3 * Tb[:, :, None]), 0.0),
                  XT=_T(np.concatenate([RqP.reshape(B, R, -1), RpP.reshape(B, R, -1)], axis=1)), M=M, cidx=cidx,
                  G1=np.where(imag[:, None, :], Rc.imag, Rc.real), G2=np.where(imag[:, None, :], Rc.real, -Rc.imag))
 
@@ -465,6 +495,12 @@ def _evaluate(pr: _Prep, omega, Z, *, return_mean: bool, budget: int = MEMORY_BU
     mm = np.matmul
     x0 = -np.concatenate([Z.imag, w[..., None] * Z.real], axis=-1)     # x_tr(0), (B, F, N)
     u = np.einsum("bfk,bkl->bfl", x0, pr.VinvT)                       # modal amplitudes (B, F, N)
+    # normalised, u = s uh with |uh| <= 1, tiny entries flushed: no subnormal numbers in the products below
+    s = np.max(np.abs(u), axis=-1, keepdims=True)
+    s = np.where(s > 0, s, 1.0)
+    u = u / s
+    u[np.abs(u) < _FLUSH] = 0.0
+    s2 = s * s
     iw = 1j * w[..., None]
     Zr = Z[..., j]                                                     # (B, F, R)
     ap = iw**p * Zr / 2j
@@ -486,12 +522,12 @@ def _evaluate(pr: _Prep, omega, Z, *, return_mean: bool, budget: int = MEMORY_BU
     ms = A0**2 + 2.0 * np.abs(A2) ** 2 + 2.0 * (A2 * A2 * phi4 + 2.0 * A2 * A0 * phi2).real
     # 2 P0 P1 = 4 Re sum_k Bp_k (A2 E3 + A0 E1p + conj(A2) E1m)_k: one product for the three kernels
     R = 3 * n
-    uE = mm(u[:, None] * np.stack([E3, E1p, E1m], axis=1), pr.RqpT1)            # (B, 3, F, 2R): Rq | Rp
+    uE = mm(u[:, None] * np.stack([E3, E1p, E1m], axis=1), pr.RqpT1[:, None]) * s[:, None]   # (B, 3, F, 2R): Rq | Rp
     uq3, uq1, uqm = uE[:, 0, :, :R], uE[:, 1, :, :R], uE[:, 2, :, :R]
     up3, up1, upm = uE[:, 0, :, R:], uE[:, 1, :, R:], uE[:, 2, :, R:]
     ms += 4.0 * (ap * (A2 * uq3 + A0 * uq1 + np.conj(A2) * uqm) + aq * (A2 * up3 + A0 * up1 + np.conj(A2) * upm)).real
     # 2 P0 P2 and P1^2: pair sums with the kernels phi((2iw + sigma) T) and phi(sigma T), one product
-    WK = mm(W[:, None] * np.stack([E2, np.broadcast_to(pr.phi0[:, None], E2.shape)], axis=1), pr.pairT)
+    WK = mm(W[:, None] * np.stack([E2, np.broadcast_to(pr.phi0[:, None], E2.shape)], axis=1), pr.pairT[:, None]) * s2[:, None]
     DE2, DP0 = WK[:, 0, :, :R], WK[:, 1, :, :R].real                             # Rsym | Sqq | Spq | Spp
     ms += 4.0 * (A2 * DE2).real + 2.0 * A0 * DP0
     ms += 2.0 * (ap * ap * WK[:, 0, :, R:2 * R] + 2.0 * ap * aq * WK[:, 0, :, 2 * R:3 * R]
@@ -499,9 +535,9 @@ def _evaluate(pr: _Prep, omega, Z, *, return_mean: bool, budget: int = MEMORY_BU
     ms += 2.0 * (np.abs(ap) ** 2 * WK[:, 1, :, R:2 * R] + 2.0 * (ap * np.conj(aq)).real * WK[:, 1, :, 2 * R:3 * R]
                  + np.abs(aq) ** 2 * WK[:, 1, :, 3 * R:]).real
     # guard: S = sum |c| nu (Cauchy-Schwarz), |Bp_k|, |Bm_k| <= alpha |u_k| (|a_p| |Rq_k| + |a_q| |Rp_k|)
-    un = mm(np.concatenate([np.abs(u) * pr.nu1[:, None], np.abs(W) * pr.nuP[:, None]], axis=-1), pr.absT)
+    un = mm(np.abs(u) * pr.nu1[:, None], pr.absT[:, :N, :2 * R]) * s
     S = (np.abs(A0) + 2.0 * np.abs(A2) + 2.0 * (np.abs(ap) * un[..., :R] + np.abs(aq) * un[..., R:2 * R])
-         + un[..., 2 * R:])
+         + mm(np.abs(W) * pr.nuP[:, None], pr.absT[:, N:, 2 * R:]) * s2)
     mean = None
     if return_mean:
         mean = (A0 + 2.0 * (A2 * phi2).real + DP0
@@ -515,19 +551,19 @@ def _evaluate(pr: _Prep, omega, Z, *, return_mean: bool, budget: int = MEMORY_BU
         x3.imag[...] = pr.muT3.imag[:, None] + wT[..., None]
         V3 = U3 * _phi_shifted(e1, pr.e3[:, None], x3)               # (B, F, Nt)
         del x3, U3
-        V3 = mm(V3, pr.TqpT)                                           # 2 P1 P2
+        V3 = mm(V3, pr.TqpT) * (s * s2)                                # 2 P1 P2
         ms += 4.0 * (ap * V3[..., :R] + aq * V3[..., R:]).real
         del V3
         qd = pr.quad
         U4 = np.take(W, _pairs_of(qd, 0, N), axis=-1) * np.take(W, _pairs_of(qd, 2, N), axis=-1)
-        ms += mm(U4.view(float), pr.HT)                                # P2^2 = Re(U4 . H): (re, im) interleaved
+        ms += mm(U4.view(float), pr.HT) * (s2 * s2)                    # P2^2 = Re(U4 . H): (re, im) interleaved
     else:
         x3 = np.empty((B, F, N, pr.mu3T.shape[-1]), dtype=complex)
         x3.real[...] = pr.mu3T.real[:, None]
         x3.imag[...] = pr.mu3T.imag[:, None] + wT[:, :, None, None]
         X = (u[..., :, None] * W[:, :, None, :] * _phi_shifted(e1[..., None], pr.e3[:, None], x3)).reshape(B, F, -1)
         del x3
-        X = mm(X, pr.XT)                                               # 2 P1 P2
+        X = mm(X, pr.XT) * (s * s2)                                    # 2 P1 P2
         ms += 4.0 * (ap * X[..., :R] + aq * X[..., R:]).real
         del X
         Wc = np.take_along_axis(W, pr.cidx[:, None, :], axis=-1)
@@ -539,10 +575,12 @@ def _evaluate(pr: _Prep, omega, Z, *, return_mean: bool, budget: int = MEMORY_BU
             r = slice(lo, lo + rows)
             xi = pr.G1[:, None, r] * w1 + pr.G2[:, None, r] * w2      # (B, F, r, P)
             Y = mm(xi.reshape(B, -1, xi.shape[-1]), pr.M).reshape(xi.shape)
-            ms[..., r] += np.einsum("bfrp,bfrp->bfr", Y, xi)
+            ms[..., r] += np.einsum("bfrp,bfrp->bfr", Y, xi) * (s2 * s2)
             del Y, xi
     with np.errstate(invalid="ignore"):
-        redo = ~np.all(_EPS * S * S <= TOLERANCE * ms, axis=-1) | pr.bad[:, None]
+        floor = FLOOR * ms.reshape(B, F, len(KINDS), n).max(axis=-1, keepdims=True)
+        floor = np.broadcast_to(floor, (B, F, len(KINDS), n)).reshape(ms.shape)
+        redo = ~np.all(_EPS * S * S <= TOLERANCE * np.maximum(ms, floor), axis=-1) | pr.bad[:, None]
     return ms, mean, redo
 
 
@@ -720,10 +758,52 @@ def _window_batch(m, C, K, T, omega, Z, *, return_mean, budget):
     return ms, mean, redo
 
 
+@functools.lru_cache(maxsize=1)
+def _blas_local_threads():
+    """OpenBLAS's ``openblas_set_num_threads_local`` (numpy's bundled library), or None where unavailable."""
+    import ctypes
+    import glob
+
+    libs = glob.glob(os.path.join(os.path.dirname(np.__file__), os.pardir, "numpy.libs", "libscipy_openblas*.so*"))
+    for path in libs:
+        try:
+            fn = ctypes.CDLL(path).openblas_set_num_threads_local
+        except (OSError, AttributeError):
+            continue
+        fn.restype, fn.argtypes = ctypes.c_int, [ctypes.c_int]
+        return fn
+    return None
+
+
+@contextlib.contextmanager
+def _blas_threads(count):
+    """Run the block with ``count`` BLAS threads in the calling thread (None: leave as is).
+
+    The contractions are many medium-sized products; on a loaded machine OpenBLAS's
+    threads wait for each other (measured up to 10x slower than one thread), so the
+    window measure uses :data:`BLAS_THREADS`.
+    """
+    fn = _blas_local_threads() if count else None
+    if fn is None:
+        yield
+        return
+    previous = fn(int(count))
+    try:
+        yield
+    finally:
+        fn(previous)
+
+
 def _run(pr, omega, Z, ms, mean, redo, return_mean, budget):
     """Evaluate a prepared batch over its frequencies in chunks (results written into ms, mean, redo)."""
     B, F = omega.shape
     chunk = max(1, _budget_freqs(pr.n, budget) // B)
+    with _blas_threads(BLAS_THREADS):
+        _run_chunks(pr, omega, Z, ms, mean, redo, return_mean, budget, chunk)
+
+
+def _run_chunks(pr, omega, Z, ms, mean, redo, return_mean, budget, chunk):
+    F = omega.shape[1]
     for lo in range(0, F, chunk):
         fs = slice(lo, lo + chunk)
         a, b, c = _evaluate(pr, omega[:, fs], Z[:, fs], return_mean=return_mean, budget=budget)
