@@ -120,6 +120,15 @@ def test_mean_loss_over_a_long_window_is_the_dissipation():
 
 
 # ----------------------------------------------------------------------------- structure, reuse, fallback
+def _paper(name):
+    """(m, C, K, f) of a catalog model, 200 N on the drive point."""
+    model = harmonic.load(name)
+    m, C, K = model_arrays(model)
+    f = np.zeros(model.n)
+    f[model.drive_index] = 200.0
+    return m, C, K, f
+
+
 def _cut_off_network():
     """The network of ``test_properties.py --hypothesis-seed=1``: p2 hangs from the ground only, the drive on p1."""
     pts = tuple(harmonic.Point(p, p, mass) for p, mass in (("p1", 1.0), ("p2", 1.0), ("p3", 0.1)))
@@ -161,10 +170,7 @@ def test_refusal_prints_plain_numbers():
 
 
 def test_prepared_model_is_reused_and_equals_window_powers():
-    model = harmonic.load("dong2007-v2")
-    m, C, K = model_arrays(model)
-    f = np.zeros(model.n)
-    f[model.drive_index] = 200.0
+    m, C, K, f = _paper("dong2007-v2")
     w = 2 * np.pi * np.geomspace(5.0, 500.0, 7)
     prepared = prepare_window(m, C, K, 300.0)
     a = prepared.powers(w, f, return_mean=True)
@@ -177,10 +183,7 @@ def test_prepared_model_is_reused_and_equals_window_powers():
 
 def test_both_contractions_and_any_chunking_agree():
     """Compact (triples, quadruples) and pair-kernel contractions, and tiny memory budgets, give the same numbers."""
-    model = harmonic.load("dong2007-v4")
-    m, C, K = model_arrays(model)
-    f = np.zeros(model.n)
-    f[model.drive_index] = 200.0
+    m, C, K, f = _paper("dong2007-v4")
     w = 2 * np.pi * np.geomspace(2.0, 2000.0, 9)
     for T in (0.3, 300.0):
         ref = prepare_window(m, C, K, T).powers(w, f, return_mean=True)
@@ -194,10 +197,7 @@ def test_both_contractions_and_any_chunking_agree():
 
 def test_batched_models_broadcast_against_frequencies():
     """Per-sample models (a study) broadcast against frequencies: the same as one call per model."""
-    model = harmonic.load("iso10068-z")
-    m, C, K = model_arrays(model)
-    f = np.zeros(model.n)
-    f[model.drive_index] = 200.0
+    m, C, K, f = _paper("iso10068-z")
     scale = np.array([0.5, 1.0, 3.0])[:, None]
     ms, Cs = m[None, None, :] * scale[..., None], C[None, None] * scale[..., None, None]
     w = 2 * np.pi * np.array([10.0, 40.0, 160.0, 640.0])
