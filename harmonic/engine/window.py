@@ -522,12 +522,14 @@ def _evaluate(pr: _Prep, omega, Z, *, return_mean: bool, budget: int = MEMORY_BU
     ms = A0**2 + 2.0 * np.abs(A2) ** 2 + 2.0 * (A2 * A2 * phi4 + 2.0 * A2 * A0 * phi2).real
     # 2 P0 P1 = 4 Re sum_k Bp_k (A2 E3 + A0 E1p + conj(A2) E1m)_k: one product for the three kernels
     R = 3 * n
-    uE = mm(u[:, None] * np.stack([E3, E1p, E1m], axis=1), pr.RqpT1[:, None]) * s[:, None]   # (B, 3, F, 2R): Rq | Rp
+    uE = (mm((u[:, None] * np.stack([E3, E1p, E1m], axis=1)).reshape(B, 3 * F, N), pr.RqpT1)
+          .reshape(B, 3, F, 2 * R) * s[:, None])                                   # (B, 3, F, 2R): Rq | Rp
     uq3, uq1, uqm = uE[:, 0, :, :R], uE[:, 1, :, :R], uE[:, 2, :, :R]
     up3, up1, upm = uE[:, 0, :, R:], uE[:, 1, :, R:], uE[:, 2, :, R:]
     ms += 4.0 * (ap * (A2 * uq3 + A0 * uq1 + np.conj(A2) * uqm) + aq * (A2 * up3 + A0 * up1 + np.conj(A2) * upm)).real
     # 2 P0 P2 and P1^2: pair sums with the kernels phi((2iw + sigma) T) and phi(sigma T), one product
-    WK = mm(W[:, None] * np.stack([E2, np.broadcast_to(pr.phi0[:, None], E2.shape)], axis=1), pr.pairT[:, None]) * s2[:, None]
+    WK = mm((W[:, None] * np.stack([E2, np.broadcast_to(pr.phi0[:, None], E2.shape)], axis=1)).reshape(B, 2 * F, -1),
+            pr.pairT).reshape(B, 2, F, 4 * R) * s2[:, None]
     DE2, DP0 = WK[:, 0, :, :R], WK[:, 1, :, :R].real                             # Rsym | Sqq | Spq | Spp
     ms += 4.0 * (A2 * DE2).real + 2.0 * A0 * DP0
     ms += 2.0 * (ap * ap * WK[:, 0, :, R:2 * R] + 2.0 * ap * aq * WK[:, 0, :, 2 * R:3 * R]
