@@ -328,7 +328,6 @@ class _Prep:
     HT: np.ndarray = None       # (B, 2 Nq, R) H = phi_q sum Rsym_P Rsym_Q over (P, Q) -> q: rows Re H_q, -Im H_q
     # large: pair kernel
     mu3T: np.ndarray = None     # (B, N, P) (l_k + sigma_P) T
-    XT: np.ndarray = None       # (B, N P, 2R) alpha Rq[k] Rsym[P] | alpha Rp[k] Rsym[P]
     M: np.ndarray = None        # (B, P, P) real symmetric P2^2 kernel in the real coordinates
     cidx: np.ndarray = None     # (B, P)
     G1: np.ndarray = None       # (B, R, P) xi = G1 Re W_c + G2 Im W_c
@@ -345,7 +344,7 @@ def _prep_bytes(n: int, compact: bool) -> int:
     base = 16 * (6 * P * R + 4 * N * R + 8 * P) + 16 * N * N * 4
     if compact:
         return base + 2 * _compact_bytes(n)
-    return base + 8 * P * P + 16 * (2 * N * P * R + 3 * N * P + 2 * R * P)
+    return base + 8 * P * P + 16 * (3 * N * P + 2 * R * P)
 
 
 def _is_compact(n: int, budget: int) -> bool:
@@ -460,10 +459,8 @@ def _prepare(m, C, K, T, *, budget: int = MEMORY_BUDGET) -> _Prep:
         M[:, blk] = 2.0 * term.real
     Rc = np.take_along_axis(Rsym, cidx[:, None, :], axis=2)
     mu3 = lam[:, :, None] + sig[:, None, :]
-    RqP = _flush((al * Rq)[:, :, :, None] * Rsym[:, :, None, :])         # (B, R, N, P)
-    RpP = _flush((al * Rp)[:, :, :, None] * Rsym[:, :, None, :])
     return _Prep(**common, compact=False, mu3T=mu3 * Tb[:, :, None], e3=_flush(np.exp(mu3 * Tb[:, :, None]), 0.0),
-                 XT=_T(np.concatenate([RqP.reshape(B, R, -1), RpP.reshape(B, R, -1)], axis=1)), M=M, cidx=cidx,
+                 M=M, cidx=cidx,
                  G1=np.where(imag[:, None, :], Rc.imag, Rc.real), G2=np.where(imag[:, None, :], Rc.real, -Rc.imag))
 
 
@@ -472,7 +469,7 @@ def _eval_bytes(n: int, compact: bool) -> tuple[int, int]:
     N, P = 2 * n, n * (2 * n + 1)
     if compact:
         return 16 * 4 * (math.comb(N + 3, 4) + math.comb(N + 2, 3)) + 16 * 8 * P, 16 * 40
-    return 16 * (5 * N * P + 4 * P), 16 * 2 * P + 8 * 3 * P + 16 * 40
+    return 16 * (6 * N * P + 4 * P), 16 * 2 * P + 8 * 3 * P + 16 * (40 + N)
 
 
 def _evaluate(pr: _Prep, omega, Z, *, return_mean: bool, budget: int = MEMORY_BUDGET):
@@ -560,14 +557,17 @@ def _evaluate(pr: _Prep, omega, Z, *, return_mean: bool, budget: int = MEMORY_BU
         U4 = np.take(W, _pairs_of(qd, 0, N), axis=-1) * np.take(W, _pairs_of(qd, 2, N), axis=-1)
         ms += mm(U4.view(float), pr.HT) * (s2 * s2)                    # P2^2 = Re(U4 . H): (re, im) interleaved
     else:
-        x3 = np.empty((B, F, N, pr.mu3T.shape[-1]), dtype=complex)
+        Pn = pr.mu3T.shape[-1]
+        x3 = np.empty((B, F, N, Pn), dtype=complex)
         x3.real[...] = pr.mu3T.real[:, None]
         x3.imag[...] = pr.mu3T.imag[:, None] + wT[:, :, None, None]
-        X = (u[..., :, None] * W[:, :, None, :] * _phi_shifted(e1[..., None], pr.e3[:, None], x3)).reshape(B, F, -1)
+        X = (u[..., :, None] * W[:, :, None, :] * _phi_shifted(e1[..., None], pr.e3[:, None], x3)).reshape(B, -1, Pn)
         del x3
-        X = mm(X, pr.XT) * (s * s2)                                    # 2 P1 P2
-        ms += 4.0 * (ap * X[..., :R] + aq * X[..., R:]).real
+        DE = mm(X, pr.pairT[:, :, :R]).reshape(B, F, N, R) * (s * s2)[..., None]   # sum_P Rsym_P u_k W_P E[k, P]
         del X
+        ms += 4.0 * (ap * np.einsum("bfkr,bkr->bfr", DE, pr.RqpT1[..., :R])      # 2 P1 P2
+                     + aq * np.einsum("bfkr,bkr->bfr", DE, pr.RqpT1[..., R:])).real
+        del DE
         Wc = np.take_along_axis(W, pr.cidx[:, None, :], axis=-1)
         w1, w2 = Wc.real[:, :, None, :], Wc.imag[:, :, None, :]
         shared, per_row = _eval_bytes(n, False)
