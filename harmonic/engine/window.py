@@ -50,6 +50,14 @@ Its mean square over the window is exact,
   only) and ``phi((2iw + sigma_P) T)``;
 - ``P0^2``, ``P0 P1``: a few terms per point.
 
+For models up to about 12 points (:func:`_is_compact`) the two largest sums are
+folded further: ``u_k W_P = u_k u_l u_m`` and ``W_P W_Q`` depend only on the multiset
+of eigenvalue indices, and so do their kernels, so the sums run over the distinct
+triples and quadruples (``C(2n+2, 3)`` and ``C(2n+3, 4)``) with model tensors that
+absorb the row coefficients (:class:`_Prep`); beyond that the pair form above keeps
+the model's arrays at ``O(n^4)`` bytes. Every sum over modes is then a matrix
+product of a per-frequency vector with a model tensor.
+
 (The symmetric terms with ``-iw`` are the complex conjugates of those with ``+iw``:
 hence the ``2 Re`` and ``4 Re``.) The mean of p is ``A_0 + 2 Re(A_2 phi(2iwT)) +
 sum_k (B+_k phi((iw + l_k)T) + B-_k phi((-iw + l_k)T)) + sum_P D_P phi(sigma_P T)``.
@@ -451,11 +459,13 @@ def _prepare(m, C, K, T, *, budget: int = MEMORY_BUDGET) -> _Prep:
     sc = np.take_along_axis(sig, cidx, axis=1)                           # sigma of c_i
     scb = np.conj(sc)                                                    # sigma of conj(c_i)
     rows = max(1, int(budget // 4 // max(1, 48 * Pn * B)))
+    esc = _flush(np.exp(sc * Tb), 0.0)                                    # e^{sigma T} of c_i
     for lo in range(0, Pn, rows):
         blk = slice(lo, lo + rows)
-        a = sc[:, blk, None]
-        term = u1[:, blk, None] * (u1[:, None, :] * phi((a + sc[:, None, :]) * Tb[:, :, None])
-                                   + np.conj(u1)[:, None, :] * phi((a + scb[:, None, :]) * Tb[:, :, None]))
+        a, ea = sc[:, blk, None], esc[:, blk, None]
+        term = u1[:, blk, None] * (
+            u1[:, None, :] * _phi_shifted(ea, esc[:, None, :], (a + sc[:, None, :]) * Tb[:, :, None])
+            + np.conj(u1)[:, None, :] * _phi_shifted(ea, np.conj(esc)[:, None, :], (a + scb[:, None, :]) * Tb[:, :, None]))
         M[:, blk] = 2.0 * term.real
     Rc = np.take_along_axis(Rsym, cidx[:, None, :], axis=2)
     mu3 = lam[:, :, None] + sig[:, None, :]
