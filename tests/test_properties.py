@@ -188,16 +188,17 @@ def test_window_works_at_every_length_and_agrees_with_the_eigenvector_free_metho
     """Every T from a few periods to 1e6 s works on every network and equals an eigenvector-free method.
 
     The reference is the Gauss-Legendre quadrature where it is affordable (exact to rounding),
-    else the Sylvester/Lyapunov form (accurate to about 1e-6 on stiff, lightly damped networks).
+    else the Sylvester/Lyapunov form (normwise: about 1e-8 of the largest power on stiff,
+    lightly damped networks).
     """
     m, C, K, f = setup(model)
     w = 2 * np.pi * freq
     T = min(1e6, 3.0 / freq * 10.0**decades)
     got = window_powers(m, C, K, w, f, T, return_mean=True)
     try:
-        slow, rtol = quadrature_window(m, C, K, w, f, T, max_panels=50_000), 1e-10
+        slow, rtol, atol = quadrature_window(m, C, K, w, f, T, max_panels=50_000), 1e-10, 1e-12
     except HarmonicError:
-        slow, rtol = lyapunov_window(m, C, K, w, f, T), 1e-5
+        slow, rtol, atol = lyapunov_window(m, C, K, w, f, T), 1e-5, 1e-7
     for kind in KINDS:
         assert np.all(np.isfinite(got[kind])) and np.all(got[kind] >= 0)
-        np.testing.assert_allclose(got[kind], slow[kind], rtol=rtol, atol=1e-9 * got[kind].max())
+        np.testing.assert_allclose(got[kind], slow[kind], rtol=rtol, atol=atol * got[kind].max())
