@@ -501,7 +501,7 @@ def _evaluate(pr: _Prep, omega, Z, *, return_mean: bool, budget: int = MEMORY_BU
     w = omega
     mm = np.matmul
     x0 = -np.concatenate([Z.imag, w[..., None] * Z.real], axis=-1)     # x_tr(0), (B, F, N)
-    u = np.einsum("bfk,bkl->bfl", x0, pr.VinvT)                       # modal amplitudes (B, F, N)
+    u = mm(x0.astype(complex), pr.VinvT)                               # modal amplitudes (B, F, N)
     # normalised, u = s uh with |uh| <= 1, tiny entries flushed: no subnormal numbers in the products below
     s = np.max(np.abs(u), axis=-1, keepdims=True)
     s = np.where(s > 0, s, 1.0)
