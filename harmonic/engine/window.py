@@ -1,8 +1,8 @@
 """RMS powers over a window [0, T] of the response from rest, in closed form.
 
-This is the paper's protocol (section 4): the equations of motion are started
-from rest, ``z(0) = z'(0) = 0``, and the RMS of each power product is taken over
-``[0, T]`` (T = 300 s in the paper).
+This is the paper's protocol (section 4, DESIGN section 2): the equations of
+motion are started from rest, ``z(0) = z'(0) = 0``, and the RMS of each power
+product is taken over ``[0, T]`` (T = 300 s in the paper).
 
 Derivation
 ----------
@@ -12,54 +12,129 @@ The response from rest is the periodic response plus a free transient,
 
 with the state ``x = [z; z']``, ``A = [[0, I], [-M^{-1}K, -M^{-1}C]] = V L V^{-1}``
 (eigenvalues ``l_1..l_2n``) and ``x_tr(0) = -[Im Z; w Re Z]`` so that the sum
-starts from rest. Each coordinate is therefore a finite sum of exponentials
+starts from rest. With ``u = V^{-1} x_tr(0)`` each coordinate is a finite sum of
+exponentials,
 
-    z_j(t) = sum_k a_jk e^{s_k t},   s = (iw, -iw, l_1, ..., l_2n),
+    z_j^(p)(t) = a_p e^{iwt} + conj(a_p) e^{-iwt} + sum_k R_p[j, k] u_k e^{l_k t},
+    a_p = (iw)^p Z_j / 2i,   R_p[j, k] = V[j, k] l_k^p          (p-th derivative),
 
-with ``a_j = (Z_j/2i, conj(Z_j/2i), V_jk (V^{-1} x_tr(0))_k)``, and its
-derivatives carry factors ``s_k``, ``s_k^2``. A power product
-``p = alpha * z_j^(a) z_j^(b)`` is a sum over the pairs (k <= l) of exponentials
-``c_kl e^{(s_k+s_l) t}``, and ``p^2`` a sum over pairs of pairs, so
+and a power product ``p(t) = alpha z_j^(p) z_j^(q)`` ((p, q) = (2, 1) inertia with
+alpha = m_j, (1, 1) loss with C_jj, (0, 1) elasticity with K_jj; eq. 4.2-4.7) is
 
-    mean_{[0,T]} p^2 = sum_{P,Q} c_P c_Q phi((sigma_P + sigma_Q) T),
+    p = P0 + P1 + P2,
+    P0 = A_2 e^{2iwt} + A_0 + conj(A_2) e^{-2iwt}                     (steady x steady)
+    P1 = sum_k B+_k e^{(iw + l_k) t} + B-_k e^{(-iw + l_k) t}          (steady x transient)
+    P2 = sum_{k <= l} D_kl e^{(l_k + l_l) t},  D_kl = Rsym_kl u_k u_l   (transient x transient)
+
+Its mean square over the window is exact,
+
+    mean_{[0,T]} p^2 = sum over pairs of terms  c c' phi((s + s') T),
     phi(x) = (e^x - 1) / x,  phi(0) = 1,
 
-exactly, where ``sigma_P = s_k + s_l``. ``phi`` is evaluated through ``expm1`` with
-the real and imaginary parts split (no cancellation near 0) and tends to
-``-1/x`` for large negative real parts, so T may range from a few periods to
-10^6 s and beyond with full accuracy. The mean of p is ``sum_P c_P phi(sigma_P T)``.
+(``s``, ``s'`` the exponents of the two terms). Sorted by what they depend on:
 
-Accuracy guard
---------------
-The rounding error of the quadratic form is bounded by
-``eps * sum_{P,Q} |c_P| |phi_PQ| |c_Q|``; where that bound divided by the result
-exceeds :data:`TOLERANCE` (nearly repeated eigenvalues, where the modal
-coefficients grow like 1/separation and cancel; a point cut off from the drive,
-whose exact power is 0), the batch element is recomputed by
-:func:`quadrature_window`: the response from rest evaluated with the matrix
-exponential (no eigenvectors) at Gauss-Legendre nodes over ``[0, t1]``, until the
-transient has decayed below ``e^-50``, plus the steady tail ``[t1, T]`` in closed
-form. Both are exact to rounding; the second is slower and used only where needed.
+- ``P2^2``: ``sum_{P,Q} D_P D_Q phi((sigma_P + sigma_Q) T)`` with ``sigma_P = l_k + l_l``.
+  The kernel depends on the model and T only: it is computed once per model
+  (:func:`prepare_window`), turned into a real symmetric matrix ``M`` by pairing
+  each pair P with its complex conjugate (the signal is real, so ``D`` has
+  conjugate symmetry; the coordinates are ``Re D_P``, ``Im D_P``), and the
+  frequency-dependent part is one real matrix product ``xi M xi^T`` batched over
+  frequencies and points: the cost is ``3n P^2`` per frequency with
+  ``P = n (2n + 1)``.
+- ``P1 P2``: ``4 Re sum_{k,P} B+_k D_P phi((iw + l_k + sigma_P) T)``, a batched
+  product ``D E^T`` with the per-frequency kernel ``E`` (2n x P), evaluated as
+  ``(e^{iwT} e^{(l_k + sigma_P) T} - 1) / ((iw + l_k + sigma_P) T)`` from the
+  model's ``e^{(l_k + sigma_P) T}`` (no transcendental function per element; where
+  the numerator falls below 1/2 the accurate :func:`phi` is used instead);
+- ``P0 P2``, ``P1^2``: sums over the pairs with the kernels ``phi(sigma_P T)`` (model
+  only) and ``phi((2iw + sigma_P) T)``;
+- ``P0^2``, ``P0 P1``: a few terms per point.
+
+For models up to about 12 points (:func:`_is_compact`) the two largest sums are
+folded further: ``u_k W_P = u_k u_l u_m`` and ``W_P W_Q`` depend only on the multiset
+of eigenvalue indices, and so do their kernels, so the sums run over the distinct
+triples and quadruples (``C(2n+2, 3)`` and ``C(2n+3, 4)``) with model tensors that
+absorb the row coefficients (:class:`_Prep`); beyond that the pair form above keeps
+the model's arrays at ``O(n^4)`` bytes. Every sum over modes is then a matrix
+product of a per-frequency vector with a model tensor.
+
+(The symmetric terms with ``-iw`` are the complex conjugates of those with ``+iw``:
+hence the ``2 Re`` and ``4 Re``.) The mean of p is ``A_0 + 2 Re(A_2 phi(2iwT)) +
+sum_k (B+_k phi((iw + l_k)T) + B-_k phi((-iw + l_k)T)) + sum_P D_P phi(sigma_P T)``.
+``phi`` is evaluated through ``expm1`` with the real and imaginary parts split (no
+cancellation near 0) and tends to ``-1/x`` for large negative real parts, so T may
+range from a few periods to 10^6 s and beyond with full accuracy.
+
+Points with no path to the force
+--------------------------------
+The points are split into the connected components of the graph of the non-zero
+off-diagonal entries of C and K. A component on which no force acts stays at
+rest: its response and powers are exactly 0 and nothing is computed for it. Each
+forced component is decomposed on its own (its eigenvalues do not mix with those
+of the others).
+
+Accuracy guard and exact fallback
+---------------------------------
+The rounding error of the sum is below ``eps * sum |c| |c'| |phi|``, which by
+Cauchy-Schwarz (``|phi((s + s') T)| <= nu(s) nu(s')``, ``nu(s)^2 = phi(2 Re(s) T)``,
+the Gram matrix of the exponentials on [0, T]) is below ``eps * S^2`` with
+``S = sum |c| nu(s)``: O(P) per point. Where ``eps S^2`` exceeds :data:`TOLERANCE`
+times the result (or, for powers below :data:`FLOOR` times the largest of their
+kind, times that floor) — nearly repeated eigenvalues, where the modal coefficients
+grow like 1/separation and cancel — the element is recomputed exactly: by
+:func:`quadrature_window` where that takes at most :data:`QUADRATURE_PANELS`
+panels, else by :func:`lyapunov_window`, which needs no eigenvectors: the same integrals follow from
+Sylvester and Lyapunov equations for ``x``, ``x x^T`` and the pair products
+``x_k x_l`` (Bartels-Stewart, backward stable), in time and memory bounded by the
+model size (``O(n^6)`` and ``O(n^4)``), whatever T and w.
+
+Memory
+------
+Models are prepared and frequencies evaluated in chunks sized so that the working
+arrays stay below :data:`MEMORY_BUDGET` bytes (the point rows are split too when a
+single frequency would not fit).
 """
 
 from __future__ import annotations
+
+import contextlib
+import functools
+import itertools
+import math
+import os
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from .products import KINDS
 from .steady import displacement
 
-__all__ = ["phi", "exponential_sums", "window_powers", "quadrature_window", "TOLERANCE"]
+__all__ = ["phi", "exponential_sums", "window_powers", "prepare_window", "WindowModel", "components",
+           "lyapunov_window", "quadrature_window", "TOLERANCE", "MEMORY_BUDGET"]
 
-#: Batch elements per chunk: bounds the (chunk, P, P) pair tensor.
-CHUNK = 512
+#: Largest accepted rounding-error bound (relative) of the exponential-sum result. The bound
+#: (Cauchy-Schwarz, module docstring) is a worst case: measured 50 to 1000 times the actual error
+#: (a nearly critically damped oscillator: bound 5e-10, error 8e-12; a 20-point chain: 1e-10, 1e-13).
+TOLERANCE = 3e-10
 
-#: Largest accepted rounding-error bound (relative) of the exponential-sum result.
-TOLERANCE = 1e-11
+#: Powers below FLOOR times the largest of their kind (same model and frequency) are held to
+#: TOLERANCE times that floor in absolute terms rather than relative (far points of long chains
+#: at high frequency, 1e-30 of the drive point's power, need no 10 significant digits).
+FLOOR = 1e-6
+
+#: BLAS threads used by the contractions (None: the library's setting), see :func:`_blas_threads`.
+BLAS_THREADS = 1
+
+#: Bytes of working memory the window measure may use at once (prepared models and chunks).
+MEMORY_BUDGET = 10**9
 
 _EPS = np.finfo(float).eps
 #: product -> (which diagonal, derivative orders of the two factors)
 _ORDERS = {"inertia": ("m", 2, 1), "loss": ("C", 1, 1), "elasticity": ("K", 0, 1)}
+#: relative size below which normalised modal amplitudes and model tensors are set to 0 (no subnormals)
+_FLUSH = 1e-150
+#: largest (-Re l) T beyond which the transient at T is below e^-100 and set to 0
+_DECAYED = 100.0
 
 
 def phi(x):
@@ -80,6 +155,60 @@ def phi(x):
     with np.errstate(divide="ignore", invalid="ignore"):
         out = em1 / np.where(zero, 1.0, x)
     return np.where(zero, 1.0 + 0j, out)
+
+
+def _phi_shifted(e_shift, e_mu, x):
+    """``phi(x)`` with ``e^x = e_shift * e_mu`` given (``x = (iqw + mu) T``); shapes broadcast.
+
+    One complex product per element; where ``|e^x - 1| < 1/2`` (the product's
+    rounding would not be small relative to the numerator) :func:`phi` is used.
+    """
+    num = e_shift * e_mu - 1.0
+    with np.errstate(divide="ignore", invalid="ignore"):
+        out = num / x
+    bad = np.abs(num) < 0.5
+    if bad.any():
+        out[bad] = phi(np.broadcast_to(x, out.shape)[bad])
+    return out
+
+
+def components(pattern) -> list[np.ndarray]:
+    """Connected components of the points: the graph of the non-zero off-diagonal entries.
+
+    Parameters
+    ----------
+    pattern : array_like of bool, shape (n, n)
+        ``pattern[i, j]``: points i and j are joined (an element with k or c non-zero).
+
+    Returns
+    -------
+    list of ndarray of int
+        The points of each component, ascending, components ordered by their first point.
+
+    Examples
+    --------
+    >>> p = np.zeros((4, 4), bool); p[0, 2] = p[2, 0] = True
+    >>> [c.tolist() for c in components(p)]
+    [[0, 2], [1], [3]]
+    """
+    pattern = np.asarray(pattern, dtype=bool)
+    n = pattern.shape[0]
+    label = np.full(n, -1)
+    out = []
+    for start in range(n):
+        if label[start] >= 0:
+            continue
+        label[start] = len(out)
+        stack, members = [start], [start]
+        while stack:
+            i = stack.pop()
+            for j in np.flatnonzero(pattern[i] | pattern[:, i]):
+                if label[j] < 0:
+                    label[j] = len(out)
+                    stack.append(j)
+                    members.append(j)
+        out.append(np.array(sorted(members), dtype=np.intp))
+    return out
 
 
 def exponential_sums(m, C, K, omega, force):
@@ -117,8 +246,744 @@ def exponential_sums(m, C, K, omega, force):
     return s, a, Z
 
 
+
+
+def _state_matrix(m, C, K):
+    """``A = [[0, I], [-M^-1 K, -M^-1 C]]``: (..., 2n, 2n) from m (..., n), C, K (..., n, n)."""
+    n = m.shape[-1]
+    A = np.zeros(m.shape[:-1] + (2 * n, 2 * n))
+    A[..., :n, n:] = np.eye(n)
+    A[..., n:, :n] = -K / m[..., :, None]
+    A[..., n:, n:] = -C / m[..., :, None]
+    return A
+
+
+def _rows(n):
+    """Row layout of the products: (derivative order p, point j) for the 3n rows (inertia, loss, elasticity)."""
+    p = np.repeat([_ORDERS[k][1] for k in KINDS], n)
+    return p, np.tile(np.arange(n), len(KINDS))
+
+
+@functools.lru_cache(maxsize=16)
+def _multisets(N: int, size: int) -> np.ndarray:
+    """The sorted multisets of ``size`` indices out of N: (size, count) int (lexicographic)."""
+    return np.array(list(itertools.combinations_with_replacement(range(N), size)), dtype=np.intp).T.reshape(size, -1)
+
+
+def _splits(sets: np.ndarray, first: int, pidx: np.ndarray):
+    """Distinct ordered splits of each multiset into its first ``first`` (a pair or one index) and the rest.
+
+    ``sets`` (s, count) sorted. Returns a list of (head, pair index of the rest, valid mask),
+    one per choice of positions for the head, duplicates (equal multisets) masked.
+    """
+    s = sets.shape[0]
+    out, seen = [], []
+    for head in itertools.combinations(range(s), first):
+        rest = [i for i in range(s) if i not in head]
+        h = sets[list(head)]
+        key = np.concatenate([h, sets[rest]], axis=0)
+        valid = np.ones(sets.shape[1], dtype=bool)
+        for other in seen:
+            valid &= ~np.all(other == key, axis=0)
+        seen.append(key)
+        hid = h[0] if first == 1 else pidx[h[0], h[1]]
+        out.append((hid, pidx[sets[rest[0]], sets[rest[1]]], valid))
+    return out
+
+
+def _compact_bytes(n: int) -> int:
+    """Bytes of the triple and quadruple tensors of one model (the compact contraction)."""
+    N, R = 2 * n, 3 * n
+    nt, nq = math.comb(N + 2, 3), math.comb(N + 3, 4)
+    return 16 * R * (nq + 2 * nt) + 48 * (nq + nt)
+
+
+@dataclass(frozen=True, eq=False)
+class _Prep:
+    """The model-only part of the window measure for a batch of B models of n points (one component).
+
+    Arrays have the model batch as leading axis; ``P = n (2n + 1)`` pairs ``(I[P], J[P])``
+    of the N = 2n eigenvalues, ``R = 3n`` product rows (:func:`_rows`). Transposed
+    tensors (``...T``, (B, ., R)) carry the row weights alpha (alpha^2 for products of two).
+    ``compact``: the P1 P2 and P2^2 sums are folded onto the distinct triples and
+    quadruples of eigenvalues (their products of modal amplitudes and their kernels
+    depend on the multiset only), else done with the pair kernel ``M`` and ``E[k, P]``.
+    """
+
+    T: np.ndarray          # (B,) window [s]
+    lam: np.ndarray        # (B, N) eigenvalues [1/s]
+    VinvT: np.ndarray      # (B, N, N) inverse eigenvector matrix, transposed
+    alpha: np.ndarray      # (B, R) m_j, C_jj, K_jj per row
+    RqpT1: np.ndarray      # (B, N, 2R) alpha V[j, k] l_k^q | alpha V[j, k] l_k^p
+    pairT: np.ndarray      # (B, P, 4R) Rsym = alpha S[Rp, Rq] (D_P = Rsym_P W_P) | alpha^2 S[Rq, Rq] | S[Rp, Rq] | S[Rp, Rp]
+    absT: np.ndarray       # (B, N + P, 3R) block diagonal (|alpha Rq| | |alpha Rp|) and |Rsym|, for the guard
+    eL: np.ndarray         # (B, N) e^{l_k T}
+    sig: np.ndarray        # (B, P) pair sums
+    eS: np.ndarray         # (B, P) e^{sigma_P T}
+    phi0: np.ndarray       # (B, P) phi(sigma_P T)
+    nu1: np.ndarray        # (B, N) sqrt(phi(2 Re l_k T))
+    nuP: np.ndarray        # (B, P) sqrt(phi(2 Re sigma_P T))
+    bad: np.ndarray        # (B,) eigen-decomposition unusable (singular eigenvector matrix)
+    I: np.ndarray
+    J: np.ndarray
+    compact: bool
+    # compact: triples t and quadruples q
+    tri: np.ndarray = None      # (3, Nt)
+    muT3: np.ndarray = None     # (B, Nt) (l_a + l_b + l_c) T
+    e3: np.ndarray = None       # (B, Nt) or (B, N, P) e^{mu T}
+    TqpT: np.ndarray = None     # (B, Nt, 2R) alpha sum Rq[k] Rsym[P] over (k, P) -> t | with Rp
+    quad: np.ndarray = None     # (4, Nq)
+    HT: np.ndarray = None       # (B, 2 Nq, R) H = phi_q sum Rsym_P Rsym_Q over (P, Q) -> q: rows Re H_q, -Im H_q
+    # large: pair kernel
+    mu3T: np.ndarray = None     # (B, N, P) (l_k + sigma_P) T
+    M: np.ndarray = None        # (B, P, P) real symmetric P2^2 kernel in the real coordinates
+    cidx: np.ndarray = None     # (B, P)
+    G1: np.ndarray = None       # (B, R, P) xi = G1 Re W_c + G2 Im W_c
+    G2: np.ndarray = None
+
+    @property
+    def n(self) -> int:
+        return self.lam.shape[1] // 2
+
+
+def _prep_bytes(n: int, compact: bool) -> int:
+    """Bytes of one prepared model of n points (arrays kept plus the largest temporaries)."""
+    N, P, R = 2 * n, n * (2 * n + 1), 3 * n
+    base = 16 * (6 * P * R + 4 * N * R + 8 * P) + 16 * N * N * 4
+    if compact:
+        return base + 2 * _compact_bytes(n)
+    return base + 8 * P * P + 16 * (3 * N * P + 2 * R * P)
+
+
+def _is_compact(n: int, budget: int) -> bool:
+    return _compact_bytes(n) <= budget // 8
+
+
+def _flush(a, rel: float = 1e-200):
+    """``a`` with entries below ``rel`` times its largest (per model, axis 0) set to 0; rel = 0: below 1e-290."""
+    a = np.array(a)
+    mag = np.abs(a)
+    if rel:
+        top = mag.reshape(mag.shape[0], -1).max(axis=1).reshape((-1,) + (1,) * (a.ndim - 1))
+        a[mag < rel * top] = 0.0
+    else:
+        a[mag < 1e-290] = 0.0
+    return a
+
+
+def _pairsum(x, y, I, J, half):
+    """``S[x, y]_P = (x_k y_l + x_l y_k) / (2 if k == l)``: sum_kl x_k y_l K_kl = sum_P S_P K_P (K symmetric)."""
+    return half * (x[..., I] * y[..., J] + x[..., J] * y[..., I])
+
+
+def _T(a):
+    return np.ascontiguousarray(np.swapaxes(a, 1, 2))
+
+
+def _prepare(m, C, K, T, *, budget: int = MEMORY_BUDGET) -> _Prep:
+    """:class:`_Prep` of B models: m (B, n), C, K (B, n, n), T (B,)."""
+    B, n = m.shape
+    N = 2 * n
+    A = _state_matrix(m, C, K)
+    lam, V = np.linalg.eig(A)
+    lam, V = lam.astype(complex), V.astype(complex)     # real when all eigenvalues are (overdamped models)
+    bad = np.zeros(B, dtype=bool)
+    Vinv = np.zeros_like(V)
+    try:
+        Vinv[:] = np.linalg.inv(V)
+    except np.linalg.LinAlgError:
+        for b in range(B):
+            try:
+                Vinv[b] = np.linalg.inv(V[b])
+            except np.linalg.LinAlgError:
+                bad[b] = True
+    bad |= ~np.all(np.isfinite(Vinv), axis=(1, 2))
+    Tb = np.asarray(T, dtype=float).reshape(B)[:, None]
+    p, j = _rows(n)
+    q = _ORDERS[KINDS[0]][2]
+    alpha = np.concatenate([m, np.diagonal(C, axis1=1, axis2=2), np.diagonal(K, axis1=1, axis2=2)], axis=1)
+    Vz = V[:, j, :]                                                     # (B, R, N)
+    Rp = Vz * lam[:, None, :] ** p[None, :, None]
+    Rq = Vz * lam[:, None, :] ** q
+    I, J = np.triu_indices(N)
+    half = np.where(I == J, 0.5, 1.0)
+    al = alpha[:, :, None]
+    Spq = _pairsum(Rp, Rq, I, J, half)
+    Rsym = al * Spq
+    sig = lam[:, I] + lam[:, J]
+    pidx = np.zeros((N, N), dtype=np.intp)
+    pidx[I, J] = pidx[J, I] = np.arange(I.size)
+    phi0 = phi(sig * Tb)
+    R = 3 * n
+    absT = np.zeros((B, N + I.size, 3 * R))
+    absT[:, :N, :R], absT[:, :N, R:2 * R], absT[:, N:, 2 * R:] = np.abs(_T(al * Rq)), np.abs(_T(al * Rp)), np.abs(_T(Rsym))
+    Rp, Rq, Rsym, Spq = (_flush(x) for x in (Rp, Rq, Rsym, Spq))
+    common = dict(T=Tb[:, 0], lam=lam, VinvT=_T(Vinv), alpha=alpha, RqpT1=_T(np.concatenate([al * Rq, al * Rp], 1)),
+                  pairT=_T(np.concatenate([Rsym, al**2 * _pairsum(Rq, Rq, I, J, half), al**2 * Spq,
+                                           al**2 * _pairsum(Rp, Rp, I, J, half)], axis=1)), absT=absT,
+                  eL=_flush(np.exp(lam * Tb), 0.0), sig=sig, eS=_flush(np.exp(sig * Tb), 0.0), phi0=phi0,
+                  nu1=np.sqrt(phi(2.0 * lam.real * Tb).real), nuP=np.sqrt(phi(2.0 * sig.real * Tb).real),
+                  bad=bad, I=I, J=J)
+    if _is_compact(n, budget):
+        tri, quad = _multisets(N, 3), _multisets(N, 4)
+        mu3 = lam[:, tri].sum(axis=1)                                    # (B, Nt)
+        Tq = np.zeros((B, 3 * n, tri.shape[1]), dtype=complex)
+        Tp = np.zeros_like(Tq)
+        for k, P, valid in _splits(tri, 1, pidx):                        # (k, P) -> t
+            Tq += valid * (al * Rq[:, :, k]) * Rsym[:, :, P]
+            Tp += valid * (al * Rp[:, :, k]) * Rsym[:, :, P]
+        H = np.zeros((B, 3 * n, quad.shape[1]), dtype=complex)
+        for P, Q, valid in _splits(quad, 2, pidx):                       # (P, Q) -> q
+            H += valid * Rsym[:, :, P] * Rsym[:, :, Q]
+        H *= phi(lam[:, quad].sum(axis=1) * Tb)[:, None, :]
+        Tq, Tp, H = _flush(Tq), _flush(Tp), _flush(H)
+        HT = np.empty((B, 2 * quad.shape[1], 3 * n))
+        HT[:, 0::2], HT[:, 1::2] = _T(H.real), -_T(H.imag)
+        return _Prep(**common, compact=True, tri=tri, muT3=mu3 * Tb, e3=_flush(np.exp(mu3 * Tb), 0.0),
+                     TqpT=_T(np.concatenate([Tq, Tp], axis=1)), quad=quad, HT=HT)
+    # large models: the pair kernel in real coordinates (conjugate partners: LAPACK returns exact pairs)
+    k = np.arange(N)
+    partner = np.clip(np.where(lam.imag > 0, k + 1, np.where(lam.imag < 0, k - 1, k)), 0, N - 1)
+    ok = np.take_along_axis(lam, partner, axis=1) == np.conj(lam)
+    if not ok.all():                                   # pragma: no cover - not seen with LAPACK's ordering
+        near = np.argmin(np.abs(lam[:, None, :] - np.conj(lam)[:, :, None]), axis=2)
+        partner = np.where(ok, partner, near)
+    pbar = pidx[partner[:, I], partner[:, J]]                           # (B, P)
+    own = np.arange(I.size)[None, :]
+    cidx = np.minimum(own, pbar)
+    imag = own > pbar
+    u1 = np.where(own < pbar, 1.0 + 0j, np.where(own == pbar, 0.5 + 0j, 1j))
+    # M[i, i'] = 2 Re(u_i u_i' Phi[c_i, c_i'] + u_i conj(u_i') Phi[c_i, conj(c_i')]), in row blocks
+    Pn = I.size
+    M = np.empty((B, Pn, Pn))
+    sc = np.take_along_axis(sig, cidx, axis=1)                           # sigma of c_i
+    scb = np.conj(sc)                                                    # sigma of conj(c_i)
+    rows = max(1, int(budget // 4 // max(1, 48 * Pn * B)))
+    esc = _flush(np.exp(sc * Tb), 0.0)                                    # e^{sigma T} of c_i
+    for lo in range(0, Pn, rows):
+        blk = slice(lo, lo + rows)
+        a, ea = sc[:, blk, None], esc[:, blk, None]
+        term = u1[:, blk, None] * (
+            u1[:, None, :] * _phi_shifted(ea, esc[:, None, :], (a + sc[:, None, :]) * Tb[:, :, None])
+            + np.conj(u1)[:, None, :] * _phi_shifted(ea, np.conj(esc)[:, None, :], (a + scb[:, None, :]) * Tb[:, :, None]))
+        M[:, blk] = 2.0 * term.real
+    Rc = np.take_along_axis(Rsym, cidx[:, None, :], axis=2)
+    mu3 = lam[:, :, None] + sig[:, None, :]
+    return _Prep(**common, compact=False, mu3T=mu3 * Tb[:, :, None], e3=_flush(np.exp(mu3 * Tb[:, :, None]), 0.0),
+                 M=M, cidx=cidx,
+                 G1=np.where(imag[:, None, :], Rc.imag, Rc.real), G2=np.where(imag[:, None, :], Rc.real, -Rc.imag))
+
+
+def _eval_bytes(n: int, compact: bool) -> tuple[int, int]:
+    """Working bytes of one (model, frequency) element: (shared by its rows, per product row)."""
+    N, P = 2 * n, n * (2 * n + 1)
+    if compact:
+        return 16 * 4 * (math.comb(N + 3, 4) + math.comb(N + 2, 3)) + 16 * 8 * P, 16 * 40
+    return 16 * (6 * N * P + 4 * P), 16 * 2 * P + 8 * 3 * P + 16 * (40 + N)
+
+
+def _evaluate(pr: _Prep, omega, Z, *, return_mean: bool, budget: int = MEMORY_BUDGET):
+    """Mean squares (and means) of the 3n products for B models x F frequencies.
+
+    ``omega`` (B, F) [rad/s], ``Z`` (B, F, n) steady amplitudes [m] (the force enters
+    through them only). Returns ``ms`` (B, F, 3n), ``mean`` (B, F, 3n) or None, and the
+    guard's verdict ``redo`` (B, F). Every sum over modes is a matrix product of a
+    per-frequency vector (B, F, .) with a model tensor (B, ., 3n) (module docstring):
+    with ``Bp_k = alpha u_k (a_p Rq_k + a_q Rp_k)`` and ``S[x, y]`` of :func:`_pairsum`,
+    ``sum_kl Bp_k Bp_l K_kl = alpha^2 (a_p^2 S[Rq,Rq] + 2 a_p a_q S[Rp,Rq] + a_q^2 S[Rp,Rp]) . K``.
+    """
+    B, F = omega.shape
+    n = pr.n
+    N = 2 * n
+    p, j = _rows(n)
+    q = _ORDERS[KINDS[0]][2]
+    Tb = pr.T[:, None]                                                 # (B, 1)
+    w = omega
+    mm = np.matmul
+    x0 = -np.concatenate([Z.imag, w[..., None] * Z.real], axis=-1)     # x_tr(0), (B, F, N)
+    u = mm(x0.astype(complex), pr.VinvT)                               # modal amplitudes (B, F, N)
+    # normalised, u = s uh with |uh| <= 1, tiny entries flushed: no subnormal numbers in the products below
+    s = np.max(np.abs(u), axis=-1, keepdims=True)
+    s = np.where(s > 0, s, 1.0)
+    u = u / s
+    u[np.abs(u) < _FLUSH] = 0.0
+    s2 = s * s
+    iw = 1j * w[..., None]
+    Zr = Z[..., j]                                                     # (B, F, R)
+    ap = iw**p * Zr / 2j
+    aq = iw**q * Zr / 2j
+    al = pr.alpha[:, None, :]
+    A2 = al * ap * aq
+    A0 = 2.0 * al * (ap * np.conj(aq)).real
+    # per-frequency kernels (module docstring)
+    wT = w * Tb
+    e1 = np.exp(1j * wT)[..., None]
+    lamT = pr.lam[:, None] * Tb[:, :, None]
+    E1p = _phi_shifted(e1, pr.eL[:, None], lamT + 1j * wT[..., None])
+    E1m = _phi_shifted(np.conj(e1), pr.eL[:, None], lamT - 1j * wT[..., None])
+    E3 = _phi_shifted(e1**3, pr.eL[:, None], lamT + 3j * wT[..., None])
+    E2 = _phi_shifted(e1**2, pr.eS[:, None], pr.sig[:, None] * Tb[:, :, None] + 2j * wT[..., None])
+    phi2, phi4 = phi(2j * wT)[..., None], phi(4j * wT)[..., None]
+    W = np.take(u, pr.I, axis=-1) * np.take(u, pr.J, axis=-1)          # (B, F, P)
+    # P0^2
+    ms = A0**2 + 2.0 * np.abs(A2) ** 2 + 2.0 * (A2 * A2 * phi4 + 2.0 * A2 * A0 * phi2).real
+    # 2 P0 P1 = 4 Re sum_k Bp_k (A2 E3 + A0 E1p + conj(A2) E1m)_k: one product for the three kernels
+    R = 3 * n
+    uE = (mm((u[:, None] * np.stack([E3, E1p, E1m], axis=1)).reshape(B, 3 * F, N), pr.RqpT1)
+          .reshape(B, 3, F, 2 * R) * s[:, None])                                   # (B, 3, F, 2R): Rq | Rp
+    uq3, uq1, uqm = uE[:, 0, :, :R], uE[:, 1, :, :R], uE[:, 2, :, :R]
+    up3, up1, upm = uE[:, 0, :, R:], uE[:, 1, :, R:], uE[:, 2, :, R:]
+    ms += 4.0 * (ap * (A2 * uq3 + A0 * uq1 + np.conj(A2) * uqm) + aq * (A2 * up3 + A0 * up1 + np.conj(A2) * upm)).real
+    # 2 P0 P2 and P1^2: pair sums with the kernels phi((2iw + sigma) T) and phi(sigma T), one product
+    WK = mm((W[:, None] * np.stack([E2, np.broadcast_to(pr.phi0[:, None], E2.shape)], axis=1)).reshape(B, 2 * F, -1),
+            pr.pairT).reshape(B, 2, F, 4 * R) * s2[:, None]
+    DE2, DP0 = WK[:, 0, :, :R], WK[:, 1, :, :R].real                             # Rsym | Sqq | Spq | Spp
+    ms += 4.0 * (A2 * DE2).real + 2.0 * A0 * DP0
+    ms += 2.0 * (ap * ap * WK[:, 0, :, R:2 * R] + 2.0 * ap * aq * WK[:, 0, :, 2 * R:3 * R]
+                 + aq * aq * WK[:, 0, :, 3 * R:]).real
+    ms += 2.0 * (np.abs(ap) ** 2 * WK[:, 1, :, R:2 * R] + 2.0 * (ap * np.conj(aq)).real * WK[:, 1, :, 2 * R:3 * R]
+                 + np.abs(aq) ** 2 * WK[:, 1, :, 3 * R:]).real
+    # guard: S = sum |c| nu (Cauchy-Schwarz), |Bp_k|, |Bm_k| <= alpha |u_k| (|a_p| |Rq_k| + |a_q| |Rp_k|)
+    un = mm(np.abs(u) * pr.nu1[:, None], pr.absT[:, :N, :2 * R]) * s
+    S = (np.abs(A0) + 2.0 * np.abs(A2) + 2.0 * (np.abs(ap) * un[..., :R] + np.abs(aq) * un[..., R:2 * R])
+         + mm(np.abs(W) * pr.nuP[:, None], pr.absT[:, N:, 2 * R:]) * s2)
+    mean = None
+    if return_mean:
+        mean = (A0 + 2.0 * (A2 * phi2).real + DP0
+                + (ap * uq1 + aq * up1 + np.conj(ap) * uqm + np.conj(aq) * upm).real)
+    del uE, WK, un
+    if pr.compact:
+        t = pr.tri
+        U3 = np.take(u, t[0], axis=-1) * np.take(W, _tail_pair(N), axis=-1)
+        x3 = np.empty(U3.shape, dtype=complex)
+        x3.real[...] = pr.muT3.real[:, None]
+        x3.imag[...] = pr.muT3.imag[:, None] + wT[..., None]
+        V3 = U3 * _phi_shifted(e1, pr.e3[:, None], x3)               # (B, F, Nt)
+        del x3, U3
+        V3 = mm(V3, pr.TqpT) * (s * s2)                                # 2 P1 P2
+        ms += 4.0 * (ap * V3[..., :R] + aq * V3[..., R:]).real
+        del V3
+        qd = pr.quad
+        U4 = np.take(W, _pairs_of(qd, 0, N), axis=-1) * np.take(W, _pairs_of(qd, 2, N), axis=-1)
+        ms += mm(U4.view(float), pr.HT) * (s2 * s2)                    # P2^2 = Re(U4 . H): (re, im) interleaved
+    else:
+        Pn = pr.mu3T.shape[-1]
+        x3 = np.empty((B, F, N, Pn), dtype=complex)
+        x3.real[...] = pr.mu3T.real[:, None]
+        x3.imag[...] = pr.mu3T.imag[:, None] + wT[:, :, None, None]
+        X = (u[..., :, None] * W[:, :, None, :] * _phi_shifted(e1[..., None], pr.e3[:, None], x3)).reshape(B, -1, Pn)
+        del x3
+        DE = mm(X, pr.pairT[:, :, :R]).reshape(B, F, N, R) * (s * s2)[..., None]   # sum_P Rsym_P u_k W_P E[k, P]
+        del X
+        ms += 4.0 * (ap * np.einsum("bfkr,bkr->bfr", DE, pr.RqpT1[..., :R])      # 2 P1 P2
+                     + aq * np.einsum("bfkr,bkr->bfr", DE, pr.RqpT1[..., R:])).real
+        del DE
+        Wc = np.take_along_axis(W, pr.cidx[:, None, :], axis=-1)
+        w1, w2 = Wc.real[:, :, None, :], Wc.imag[:, :, None, :]
+        shared, per_row = _eval_bytes(n, False)
+        R = 3 * n
+        rows = int(max(1, min(R, (budget // 2 // max(F, 1) - shared) // per_row)))
+        for lo in range(0, R, rows):                                   # P2^2 = xi M xi^T
+            r = slice(lo, lo + rows)
+            xi = pr.G1[:, None, r] * w1 + pr.G2[:, None, r] * w2      # (B, F, r, P)
+            Y = mm(xi.reshape(B, -1, xi.shape[-1]), pr.M).reshape(xi.shape)
+            ms[..., r] += np.einsum("bfrp,bfrp->bfr", Y, xi) * (s2 * s2)
+            del Y, xi
+    with np.errstate(invalid="ignore"):
+        floor = FLOOR * ms.reshape(B, F, len(KINDS), n).max(axis=-1, keepdims=True)
+        floor = np.broadcast_to(floor, (B, F, len(KINDS), n)).reshape(ms.shape)
+        redo = ~np.all(_EPS * S * S <= TOLERANCE * np.maximum(ms, floor), axis=-1) | pr.bad[:, None]
+    return ms, mean, redo
+
+
+@functools.lru_cache(maxsize=16)
+def _pairs_of_cached(N: int, start: int) -> np.ndarray:
+    qd = _multisets(N, 4)
+    I, J = np.triu_indices(N)
+    pidx = np.zeros((N, N), dtype=np.intp)
+    pidx[I, J] = pidx[J, I] = np.arange(I.size)
+    return pidx[qd[start], qd[start + 1]]
+
+
+@functools.lru_cache(maxsize=16)
+def _tail_pair(N: int) -> np.ndarray:
+    """Pair index of the last two of each sorted triple (U3 = u_a W_bc)."""
+    t = _multisets(N, 3)
+    I, J = np.triu_indices(N)
+    pidx = np.zeros((N, N), dtype=np.intp)
+    pidx[I, J] = pidx[J, I] = np.arange(I.size)
+    return pidx[t[1], t[2]]
+
+
+def _pairs_of(qd, start: int, N: int) -> np.ndarray:
+    """Pair index of positions (start, start + 1) of each sorted quadruple."""
+    return _pairs_of_cached(N, start)
+
+
+
+def lyapunov_window(m, C, K, omega, force, T, *, return_mean: bool = False):
+    """The window measure of one system without eigenvectors: Sylvester and Lyapunov equations.
+
+    With ``x(t) = e^{At} x_tr(0)`` the transient and ``y = (x_k x_l)_{k <= l}`` its pair
+    products (``y' = B2 y``, ``B2`` the action of ``A (+) A`` on the pairs), the integrals the
+    module docstring needs are, for ``L_s = (1/T) int_0^T e^{isw t} (.) dt``,
+
+        (A + isw) L_s[x] = (e^{iswT} x(T) - x(0)) / T                     s = 1, 3, -1
+        (A + isw) L_s[x x^T] + L_s[x x^T] A^T = [e^{isw t} x x^T]_0^T / T     s = 0, 2
+        (B2 + iw) L_1[y x^T] + L_1[y x^T] A^T = [e^{iw t} y x^T]_0^T / T
+        B2 L_0[y y^T] + L_0[y y^T] B2^T = [y y^T]_0^T / T
+
+    (differentiate the integrand and integrate over [0, T]); ``x(T)`` is the matrix
+    exponential's, or 0 once the slowest mode has decayed by ``e^-100``. Every damped
+    model has these equations non-singular; the Bartels-Stewart solvers are backward
+    stable, so nearly repeated or defective eigenvalues cost no accuracy. Cost
+    ``O((2n^2)^3)``, memory ``O(n^4)``, independent of T and w.
+
+    Parameters
+    ----------
+    m : ndarray, shape (n,)
+    C, K : ndarray, shape (n, n)
+    omega, T : float
+    force : ndarray, shape (n,)
+
+    Returns
+    -------
+    dict of str to ndarray, shape (n,)
+        As :func:`window_powers` for one element.
+
+    Examples
+    --------
+    A critically damped oscillator (a defective eigenvalue, no eigenvector basis):
+
+    >>> p = lyapunov_window(np.array([1.0]), np.array([[200.0]]), np.array([[1e4]]), 62.8, np.array([1.0]), 0.5)
+    >>> round(float(p["elasticity"][0]), 12)
+    0.001121201532
+    """
+    import scipy.linalg
+
+    m, C, K, force = (np.asarray(x, dtype=float) for x in (m, C, K, force))
+    omega, T = float(omega), float(T)
+    n = m.size
+    N = 2 * n
+    Z = np.linalg.solve(K - omega**2 * np.diag(m) + 1j * omega * C, force.astype(complex))
+    A = _state_matrix(m, C, K)
+    x0 = -np.concatenate([Z.imag, omega * Z.real])
+    # work in balanced coordinates x = D xb (a diagonal similarity: better conditioned equations)
+    _, (scale, _) = scipy.linalg.matrix_balance(A, permute=False, separate=True)
+    A = A * scale[None, :] / scale[:, None]
+    x0 = x0 / scale
+    decay = float(np.min(-np.linalg.eigvals(A).real))
+    xT = np.zeros(N) if decay * T > _DECAYED else scipy.linalg.expm(A * T) @ x0
+    I, J = np.triu_indices(N)
+    P = I.size
+    pidx = np.zeros((N, N), dtype=np.intp)
+    pidx[I, J] = pidx[J, I] = np.arange(P)
+    B2 = np.zeros((P, P))
+    rows = np.arange(P)[:, None]
+    cols = np.arange(N)[None, :]
+    np.add.at(B2, (rows, pidx[cols, J[:, None]]), A[I, :])               # (x_k' x_l): sum_m A_km x_m x_l
+    np.add.at(B2, (rows, pidx[I[:, None], cols]), A[J, :])               # (x_k x_l'): sum_m A_lm x_k x_m
+    _, (sy, _) = scipy.linalg.matrix_balance(B2, permute=False, separate=True)
+    B2 = B2 * sy[None, :] / sy[:, None]                                  # balanced pairs y = Dy yb
+    y0, yT = x0[I] * x0[J] / sy, xT[I] * xT[J] / sy
+    eye = np.eye(N)
+
+    def e(s):
+        return np.exp(1j * s * omega * T)
+
+    L1 = {s: np.linalg.solve(A + 1j * s * omega * eye, (e(s) * xT - x0) / T) for s in (1, 3, -1)}
+    At = A.T.astype(complex)      # complex: scipy's solver mixes a real quasi-triangular Schur form otherwise
+    L2 = {s: scipy.linalg.solve_sylvester(A + 1j * s * omega * eye, At,
+                                          (e(s) * np.outer(xT, xT) - np.outer(x0, x0)) / T) for s in (0, 2)}
+    L3 = scipy.linalg.solve_sylvester(B2 + 1j * omega * np.eye(P), At, (e(1) * np.outer(yT, xT) - np.outer(y0, x0)) / T)
+    L4 = scipy.linalg.solve_continuous_lyapunov(B2, (np.outer(yT, yT) - np.outer(y0, y0)) / T)
+    p, j = _rows(n)
+    q = _ORDERS[KINDS[0]][2]
+    alpha = np.concatenate([m, np.diag(C), np.diag(K)])
+    rowsel = [np.eye(N)[j] * scale, np.eye(N)[n + j] * scale, A[n + j, :] * scale[n + j, None]]   # c_p . xb
+    cp = np.choose(p[:, None], rowsel)                                  # (R, N): derivative p of z_j = c_p . x
+    cq = rowsel[q]
+    ap = (1j * omega) ** p * Z[j] / 2j
+    aq = (1j * omega) ** q * Z[j] / 2j
+    A2, A0 = alpha * ap * aq, 2.0 * alpha * (ap * np.conj(aq)).real
+    beta = alpha[:, None] * (ap[:, None] * cq + aq[:, None] * cp)        # P1 = sum_s e^{isw t} beta_s . x
+    g = alpha[:, None] * (cp[:, I] * cq[:, J] + cp[:, J] * cq[:, I]) * np.where(I == J, 0.5, 1.0)   # P2 = g . y
+    gb = g * sy                                                         # P2 = gb . yb
+    phi2, phi4 = phi(2j * omega * T), phi(4j * omega * T)
+    ms = A0**2 + 2 * np.abs(A2) ** 2 + 2 * (A2 * A2 * phi4 + 2 * A2 * A0 * phi2).real
+    ms += 4 * (beta @ L1[3] * A2 + beta @ L1[1] * A0 + beta @ L1[-1] * np.conj(A2)).real
+    G0, G2 = g @ L2[0][I, J], g @ L2[2][I, J]                            # <Gamma, L_s[x x^T]>
+    ms += 2 * A0 * G0.real + 4 * (A2 * G2).real
+    ms += 2 * np.einsum("rk,kl,rl->r", beta, L2[2], beta).real + 2 * np.einsum("rk,kl,rl->r", beta, L2[0], np.conj(beta)).real
+    ms += 4 * np.einsum("rp,pk,rk->r", gb, L3, beta).real
+    ms += np.einsum("rp,pq,rq->r", gb, L4, gb)
+    out = {}
+    rms = np.sqrt(np.maximum(ms, 0.0))
+    mean = A0 + 2 * (A2 * phi2).real + 2 * (beta @ L1[1]).real + G0.real if return_mean else None
+    for i, kind in enumerate(KINDS):
+        out[kind] = rms[i * n:(i + 1) * n]
+        if return_mean:
+            out[f"{kind}_mean"] = mean[i * n:(i + 1) * n]
+    return out
+
+
+#: Largest number of Gauss-Legendre panels the fallback spends before turning to :func:`lyapunov_window`.
+QUADRATURE_PANELS = 100_000
+
+
+def _exact(m, C, K, omega, force, T, *, return_mean):
+    """The fallback of one element: :func:`quadrature_window` (exact to rounding) where it takes at
+    most :data:`QUADRATURE_PANELS` panels, else :func:`lyapunov_window` (bounded whatever T)."""
+    from ..errors import HarmonicError
+
+    try:
+        return quadrature_window(m, C, K, omega, force, T, return_mean=return_mean, max_panels=QUADRATURE_PANELS)
+    except HarmonicError:
+        return lyapunov_window(m, C, K, omega, force, T, return_mean=return_mean)
+
+
+def _budget_models(n: int, budget: int) -> int:
+    return max(1, int(budget // 2 // _prep_bytes(n, _is_compact(n, budget))))
+
+
+def _budget_freqs(n: int, budget: int) -> int:
+    shared, per_row = _eval_bytes(n, _is_compact(n, budget))
+    return max(1, int(budget // 4 // (shared + 3 * n * per_row)))
+
+
+def _window_batch(m, C, K, T, omega, Z, *, return_mean, budget):
+    """Mean squares of B models of one structure (one connected component) x F frequencies each.
+
+    m (B, n), C, K (B, n, n), T (B,), omega (B, F), Z (B, F, n). Returns ms (B, F, 3n),
+    mean or None, redo (B, F).
+    """
+    B, F = omega.shape
+    n = m.shape[1]
+    ms = np.empty((B, F, 3 * n))
+    mean = np.empty((B, F, 3 * n)) if return_mean else None
+    redo = np.empty((B, F), dtype=bool)
+    per_model = _budget_models(n, budget)
+    for lo in range(0, B, per_model):
+        mb = slice(lo, lo + per_model)
+        pr = _prepare(m[mb], C[mb], K[mb], T[mb], budget=budget)
+        _run(pr, omega[mb], Z[mb], ms[mb], mean[mb] if return_mean else None, redo[mb], return_mean, budget)
+    return ms, mean, redo
+
+
+@functools.lru_cache(maxsize=1)
+def _blas_local_threads():
+    """OpenBLAS's ``openblas_set_num_threads_local`` (numpy's bundled library), or None where unavailable."""
+    import ctypes
+    import glob
+
+    libs = glob.glob(os.path.join(os.path.dirname(np.__file__), os.pardir, "numpy.libs", "libscipy_openblas*.so*"))
+    for path in libs:
+        try:
+            fn = ctypes.CDLL(path).openblas_set_num_threads_local
+        except (OSError, AttributeError):
+            continue
+        fn.restype, fn.argtypes = ctypes.c_int, [ctypes.c_int]
+        return fn
+    return None
+
+
+@contextlib.contextmanager
+def _blas_threads(count):
+    """Run the block with ``count`` BLAS threads in the calling thread (None: leave as is).
+
+    The contractions are many medium-sized products; on a loaded machine OpenBLAS's
+    threads wait for each other (measured up to 10x slower than one thread), so the
+    window measure uses :data:`BLAS_THREADS`.
+    """
+    fn = _blas_local_threads() if count else None
+    if fn is None:
+        yield
+        return
+    previous = fn(int(count))
+    try:
+        yield
+    finally:
+        fn(previous)
+
+
+def _run(pr, omega, Z, ms, mean, redo, return_mean, budget):
+    """Evaluate a prepared batch over its frequencies in chunks (results written into ms, mean, redo)."""
+    B, F = omega.shape
+    chunk = max(1, _budget_freqs(pr.n, budget) // B)
+    with _blas_threads(BLAS_THREADS):
+        _run_chunks(pr, omega, Z, ms, mean, redo, return_mean, budget, chunk)
+
+
+def _run_chunks(pr, omega, Z, ms, mean, redo, return_mean, budget, chunk):
+    F = omega.shape[1]
+    for lo in range(0, F, chunk):
+        fs = slice(lo, lo + chunk)
+        a, b, c = _evaluate(pr, omega[:, fs], Z[:, fs], return_mean=return_mean, budget=budget)
+        ms[:, fs], redo[:, fs] = a, c
+        if return_mean:
+            mean[:, fs] = b
+
+
+@dataclass(frozen=True, eq=False)
+class WindowModel:
+    """A model prepared for the window measure over [0, T] (:func:`prepare_window`).
+
+    Attributes
+    ----------
+    m : ndarray, shape (n,)
+    C, K : ndarray, shape (n, n)
+    T : float
+        Window length [s].
+    parts : tuple of (ndarray of int, _Prep)
+        The connected components (points, prepared decomposition).
+    """
+
+    m: np.ndarray
+    C: np.ndarray
+    K: np.ndarray
+    T: float
+    parts: tuple
+    budget: int = MEMORY_BUDGET
+
+    def powers(self, omega, force, *, return_mean: bool = False) -> dict:
+        """RMS powers over [0, T] from rest for a sine force at each angular frequency.
+
+        Parameters
+        ----------
+        omega : array_like, shape (F,)
+            Angular frequencies [rad/s].
+        force : array_like, shape (n,) or (F, n)
+            Force amplitude on each point [N].
+        return_mean : bool, keyword-only
+
+        Returns
+        -------
+        dict of str to ndarray
+            As :func:`window_powers`: ``"inertia"``, ``"loss"``, ``"elasticity"`` (F, n) [W],
+            ``"displacement"`` (F, n) [m], ``"recomputed"`` (F,), means with ``return_mean``.
+
+        Examples
+        --------
+        >>> wm = prepare_window(np.array([2.0]), np.array([[4.0]]), np.array([[800.0]]), 300.0)
+        >>> p = wm.powers([30.0, 40.0], np.array([1.0]))
+        >>> p["loss"].shape, bool(p["recomputed"].any())
+        ((2, 1), False)
+        """
+        omega = np.atleast_1d(np.asarray(omega, dtype=float))
+        F = omega.size
+        n = self.m.size
+        force = np.broadcast_to(np.asarray(force, dtype=float), (F, n))
+        Z = displacement(self.m, self.C, self.K, omega, force)
+        return _assemble(self.m[None], self.C[None], self.K[None], np.array([self.T]), omega[None], force[None],
+                         Z[None], [(idx, pr) for idx, pr in self.parts], np.zeros(1, dtype=np.intp),
+                         return_mean=return_mean, budget=self.budget, squeeze=True)
+
+
+def prepare_window(m, C, K, T, *, budget: int = MEMORY_BUDGET) -> WindowModel:
+    """Everything of the window measure that depends on the model and T only, computed once.
+
+    The eigen-decomposition of each connected component (:func:`components`), the
+    kernels ``phi`` of the eigenvalue pairs and quadruples (module docstring);
+    :meth:`WindowModel.powers` then contracts them with the forcing, frequency by
+    frequency, as batched matrix products.
+
+    Parameters
+    ----------
+    m : array_like, shape (n,)
+        Diagonal of the mass matrix [kg].
+    C, K : array_like, shape (n, n)
+        Damping [N s/m] and stiffness [N/m] matrices.
+    T : float
+        Window length [s], > 0.
+    budget : int, keyword-only
+        Working memory bound [bytes] (:data:`MEMORY_BUDGET`).
+
+    Returns
+    -------
+    WindowModel
+
+    Examples
+    --------
+    >>> from harmonic.engine.products import steady_powers
+    >>> m, C, K = np.array([2.0]), np.array([[4.0]]), np.array([[800.0]])
+    >>> wm = prepare_window(m, C, K, 1e4)
+    >>> p = wm.powers([30.0], np.array([1.0]))
+    >>> Z = displacement(m, C, K, 30.0, np.array([1.0]))
+    >>> bool(np.isclose(p["loss"][0], steady_powers(Z, 30.0, m, [4.0], [800.0])["loss"], rtol=1e-2))
+    True
+    """
+    m, C, K = (np.asarray(x, dtype=float) for x in (m, C, K))
+    T = _check_T(T)
+    parts = []
+    off = (C != 0) | (K != 0)
+    for idx in components(off):
+        parts.append((idx, _prepare(m[None, idx], C[None][:, idx][:, :, idx], K[None][:, idx][:, :, idx],
+                                    np.array([T]), budget=budget)))
+    return WindowModel(m=m, C=C, K=K, T=T, parts=tuple(parts), budget=budget)
+
+
+def _check_T(T) -> float:
+    from ..errors import HarmonicError
+
+    T = float(T)
+    if not (math.isfinite(T) and T > 0):
+        raise HarmonicError(f"window: T must be > 0 and finite, got {T:g}")
+    return T
+
+
+def _assemble(m, C, K, T, omega, force, Z, parts, group, *, return_mean, budget, squeeze=False):
+    """Outputs of Bm models x F frequencies (``m`` (Bm, n) ..., ``omega`` (Bm, F), ``Z`` (Bm, F, n)).
+
+    ``parts``: list of (points, prepared batch or None) of the components; ``group``:
+    the models (rows of m) these parts belong to.
+    """
+    Bm, F = omega.shape
+    n = m.shape[1]
+    keys = list(KINDS) + ([f"{k}_mean" for k in KINDS] if return_mean else [])
+    out = {k: np.zeros((Bm, F, n)) for k in keys}
+    redo = np.zeros((Bm, F), dtype=bool)
+    for idx, pr in parts:
+        g = group
+        fz = force[g][..., idx]
+        if not np.any(fz):                       # no force on this component: exactly at rest
+            Z[np.ix_(g, np.arange(F), idx)] = 0.0
+            continue
+        Zc = Z[g][..., idx]
+        nc = idx.size
+        if pr is None:
+            ms, mean, rd = _window_batch(m[g][:, idx], C[g][:, idx][:, :, idx], K[g][:, idx][:, :, idx], T[g],
+                                         omega[g], Zc, return_mean=return_mean, budget=budget)
+        else:
+            ms = np.empty((g.size, F, 3 * nc))
+            mean = np.empty((g.size, F, 3 * nc)) if return_mean else None
+            rd = np.empty((g.size, F), dtype=bool)
+            _run(pr, omega[g], Zc, ms, mean, rd, return_mean, budget)
+        rms = np.sqrt(np.maximum(ms, 0.0))
+        for i, kind in enumerate(KINDS):
+            out[kind][np.ix_(g, np.arange(F), idx)] = rms[..., i * nc:(i + 1) * nc]
+            if return_mean:
+                out[f"{kind}_mean"][np.ix_(g, np.arange(F), idx)] = mean[..., i * nc:(i + 1) * nc]
+        for bi, f in zip(*np.nonzero(rd)):
+            b = g[bi]
+            exact = _exact(m[b][idx], C[b][np.ix_(idx, idx)], K[b][np.ix_(idx, idx)], omega[b, f],
+                           force[b, f][idx], T[b], return_mean=return_mean)
+            for key, value in exact.items():
+                out[key][b, f, idx] = value
+        redo[g] |= rd
+    out["displacement"] = Z
+    out["recomputed"] = redo
+    if squeeze:
+        return {k: v[0] for k, v in out.items()}
+    return out
+
+
 def window_powers(m, C, K, omega, force, T, *, return_mean: bool = False):
     """RMS powers of inertia, loss and elasticity over [0, T] from rest.
+
+    The models (the broadcast of m, C, K and T) are prepared once each
+    (:func:`prepare_window`: grouped by the pattern of their non-zero entries, batched)
+    and evaluated at all their frequencies as batched matrix products, in chunks of at
+    most :data:`MEMORY_BUDGET` bytes of working memory.
 
     Parameters
     ----------
@@ -142,7 +1007,7 @@ def window_powers(m, C, K, omega, force, T, *, return_mean: bool = False):
         also ``"inertia_mean"`` etc. [W]; ``"displacement"`` (..., n), the
         steady-state amplitudes Z [m] solved on the way; and ``"recomputed"``
         (...,), True where the accuracy guard sent the element to
-        :func:`quadrature_window`.
+        :func:`lyapunov_window`. Points with no path to a force are exactly 0.
 
     Examples
     --------
@@ -155,58 +1020,49 @@ def window_powers(m, C, K, omega, force, T, *, return_mean: bool = False):
     >>> bool(np.isclose(p["loss"], steady_powers(Z, w, m, [4.0], [800.0])["loss"], rtol=1e-2))
     True
     """
+    from ..errors import HarmonicError
+
     m = np.asarray(m, dtype=float)
     C = np.asarray(C, dtype=float)
     K = np.asarray(K, dtype=float)
     n = m.shape[-1]
     omega, force, T = (np.asarray(x, dtype=float) for x in (omega, force, T))
-    shape = np.broadcast_shapes(m.shape[:-1], C.shape[:-2], K.shape[:-2], omega.shape,
-                                force.shape[:-1], T.shape)
+    bad = ~(np.isfinite(T) & (T > 0))
+    if bad.any():
+        raise HarmonicError(f"window: T must be > 0 and finite, got {float(T[bad].flat[0]):g}")
+    mshape = np.broadcast_shapes(m.shape[:-1], C.shape[:-2], K.shape[:-2], T.shape)
+    shape = np.broadcast_shapes(mshape, omega.shape, force.shape[:-1])
     size = int(np.prod(shape, dtype=np.int64))
-
-    def flat(x, tail):
-        return np.broadcast_to(x, shape + tail).reshape((size,) + tail)
-
-    m, C, K = flat(m, (n,)), flat(C, (n, n)), flat(K, (n, n))
-    omega, force, T = flat(omega, ()), flat(force, (n,)), flat(T, ())
-    Cd, Kd = np.diagonal(C, axis1=1, axis2=2), np.diagonal(K, axis1=1, axis2=2)
-    N = 2 * n + 2
-    I, J = np.triu_indices(N)
-    pair_weight = np.where(I == J, 1.0, 2.0)   # c_kl e^{..} + c_lk e^{..} for k < l (symmetrised)
+    msize = int(np.prod(mshape, dtype=np.int64))
+    # group the output elements by model: each model index occurs size / msize times
+    which = np.broadcast_to(np.arange(msize).reshape(mshape), shape).ravel()
+    order = np.argsort(which, kind="stable")
+    F = size // max(msize, 1)
+    mm = np.broadcast_to(m, mshape + (n,)).reshape(msize, n)
+    CC = np.broadcast_to(C, mshape + (n, n)).reshape(msize, n, n)
+    KK = np.broadcast_to(K, mshape + (n, n)).reshape(msize, n, n)
+    TT = np.broadcast_to(T, mshape).reshape(msize)
+    om = np.broadcast_to(omega, shape).ravel()[order].reshape(msize, F)
+    fo = np.broadcast_to(force, shape + (n,)).reshape(size, n)[order].reshape(msize, F, n)
+    Z = displacement(mm[:, None], CC[:, None], KK[:, None], om, fo)
     keys = list(KINDS) + ([f"{k}_mean" for k in KINDS] if return_mean else [])
-    out = {k: np.empty((size, n)) for k in keys}
-    out["displacement"] = np.empty((size, n), dtype=complex)
-    redo = np.zeros(size, dtype=bool)
-    for lo in range(0, size, CHUNK):
-        sl = slice(lo, lo + CHUNK)
-        s, a, out["displacement"][sl] = exponential_sums(m[sl], C[sl], K[sl], omega[sl], force[sl])
-        sig = s[:, I] + s[:, J]                                     # (b, P)
-        Tb = T[sl][:, None, None]
-        Phi = phi((sig[:, :, None] + sig[:, None, :]) * Tb)         # (b, P, P)
-        # the three products of every point stacked: (b, 3n, P) pair coefficients
-        s1, s2 = s[:, None, :], s[:, None, :] ** 2
-        u = np.concatenate([m[sl][:, :, None] * a * s2, Cd[sl][:, :, None] * a * s1,
-                            Kd[sl][:, :, None] * a], axis=1)
-        v = np.concatenate([a * s1, a * s1, a * s1], axis=1)
-        cpair = 0.5 * pair_weight * (u[:, :, I] * v[:, :, J] + u[:, :, J] * v[:, :, I])
-        ms = np.einsum("bjp,bjp->bj", cpair @ Phi, cpair).real      # mean of p^2 (module docstring)
-        ac = np.abs(cpair)
-        bound = _EPS * np.einsum("bjp,bjp->bj", ac @ np.abs(Phi), ac)  # rounding-error bound of ms
-        with np.errstate(invalid="ignore"):
-            redo[sl] = ~np.all(bound <= TOLERANCE * ms, axis=1)
-        rms = np.sqrt(np.maximum(ms, 0.0))
-        if return_mean:
-            mean = np.einsum("bjp,bp->bj", cpair, phi(sig * Tb[:, :, 0])).real
-        for i, kind in enumerate(KINDS):
-            out[kind][sl] = rms[:, i * n:(i + 1) * n]
-            if return_mean:
-                out[f"{kind}_mean"][sl] = mean[:, i * n:(i + 1) * n]
-    for b in np.flatnonzero(redo):
-        exact = quadrature_window(m[b], C[b], K[b], omega[b], force[b], T[b], return_mean=return_mean)
-        for key, value in exact.items():
-            out[key][b] = value
-    out["recomputed"] = redo
-    return {k: v.reshape(shape + v.shape[1:]) for k, v in out.items()}
+    res = {k: np.zeros((msize, F, n)) for k in keys}
+    res["recomputed"] = np.zeros((msize, F), dtype=bool)
+    off = (CC != 0) | (KK != 0)
+    patterns, inverse = np.unique(off.reshape(msize, -1), axis=0, return_inverse=True)
+    for u, pat in enumerate(patterns):
+        group = np.flatnonzero(inverse.ravel() == u)
+        parts = [(idx, None) for idx in components(pat.reshape(n, n))]
+        got = _assemble(mm, CC, KK, TT, om, fo, Z, parts, group, return_mean=return_mean, budget=MEMORY_BUDGET)
+        for k in res:
+            res[k][group] = got[k][group]
+    res["displacement"] = Z
+    out = {}
+    for k, v in res.items():
+        flat = np.empty((size,) + v.shape[2:], dtype=v.dtype)
+        flat[order] = v.reshape((size,) + v.shape[2:])
+        out[k] = flat.reshape(shape + v.shape[2:])
+    return out
 
 
 def quadrature_window(m, C, K, omega, force, T, *, return_mean: bool = False, nodes: int = 16,
@@ -248,10 +1104,7 @@ def quadrature_window(m, C, K, omega, force, T, *, return_mean: bool = False, no
 
     n = m.size
     Z = np.linalg.solve(K - omega**2 * np.diag(m) + 1j * omega * C, force.astype(complex))
-    A = np.zeros((2 * n, 2 * n))
-    A[:n, n:] = np.eye(n)
-    A[n:, :n] = -K / m[:, None]
-    A[n:, n:] = -C / m[:, None]
+    A = _state_matrix(m, C, K)
     lam = np.linalg.eigvals(A)
     decay = float(np.min(-lam.real))
     t1 = float(T) if decay <= 0 else min(float(T), 50.0 / decay)
@@ -260,8 +1113,8 @@ def quadrature_window(m, C, K, omega, force, T, *, return_mean: bool = False, no
     if panels > max_panels:
         from ..errors import HarmonicError
 
-        raise HarmonicError(f"window: T = {T!r} s needs {panels} quadrature panels for this nearly "
-                            "defective system; use a shorter window or the steady state")
+        raise HarmonicError(f"window: T = {float(T):g} s needs {panels} quadrature panels (more than {max_panels}); "
+                            "use lyapunov_window or window_powers")
     h = t1 / panels
     x_gl, w_gl = np.polynomial.legendre.leggauss(nodes)
     tau = h * (x_gl + 1.0) / 2.0
