@@ -42,6 +42,7 @@ _EXPORTS = {
     "responses": "responses", "balance": "responses", "element_segments": "quantities",
     "respond": "respond", "Sine": "excitation", "Periodic": "excitation", "PulseTrain": "excitation",
     "RandomBands": "excitation", "wh": "weighting", "daily_exposure": "weighting",
+    "prepare_window": "engine.window", "WindowModel": "engine.window",
 }
 
 __all__ = [
@@ -51,6 +52,7 @@ __all__ = [
     "study", "montecarlo", "montecarlo_summary", "sensitivity",
     "responses", "balance", "element_segments",
     "respond", "Sine", "Periodic", "PulseTrain", "RandomBands", "wh", "daily_exposure",
+    "prepare_window", "WindowModel",
 ]
 
 

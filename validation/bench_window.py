@@ -26,9 +26,17 @@ import tracemalloc
 
 import numpy as np
 
-__all__ = ["chain", "run", "render", "HEADING"]
+__all__ = ["chain", "run", "render", "HEADING", "SIZES", "TINY", "TITLE"]
 
-HEADING = "## Window measure from rest (T = 300 s)"
+TITLE = "Window measure from rest (T = 300 s)"
+HEADING = f"## {TITLE}"
+
+#: Sizes per run: paper models' frequency counts, chain sizes, repeats, and the n = 40 time-stepping comparison.
+SIZES = {"full": {"paper_F": (200, 2000, 10_000), "chains": (3, 4, 8, 12, 20, 40), "repeats": 3, "simulate": True},
+         "quick": {"paper_F": (200, 2000), "chains": (3, 4, 8, 12), "repeats": 1, "simulate": False}}
+
+#: For tests: the smallest cases only.
+TINY = {"paper_F": (200,), "chains": (3,), "repeats": 1, "simulate": False}
 T_WINDOW = 300.0
 
 
@@ -154,13 +162,15 @@ def _simulate_n40(T: float = T_WINDOW) -> dict:
             "speedup": t_sim / t_win, "max_rel_dev": dev}
 
 
-def run(*, quick: bool) -> dict:
+def run(*, quick: bool, sizes: dict | None = None) -> dict:
     """Time the window measure: paper models against F, chains against n, and n = 40.
 
     Parameters
     ----------
     quick : bool, keyword-only
         A smoke run (< 30 s): fewer sizes and repeats.
+    sizes : dict, optional, keyword-only
+        Overrides :data:`SIZES` (tests use :data:`TINY`).
 
     Returns
     -------
@@ -169,17 +179,18 @@ def run(*, quick: bool) -> dict:
         µs per point, recomputed elements, peak memory [bytes]; ``simulate`` (full
         mode only) or None; ``load_before``, ``load_after``, ``quick``, ``cpus``.
     """
+    from .benchtools import repeats as repeat_count
+
+    s = dict(sizes or SIZES["quick" if quick else "full"])
     load0 = _load()
-    repeats = 1 if quick else 3
+    repeats = repeat_count(s["repeats"], quick=quick)
     paper = _paper()
-    rows = [_case("5 paper models", paper, F, repeats, memory=F <= 2000)
-            for F in ((200, 2000) if quick else (200, 2000, 10_000))]
-    sizes = (3, 4, 8, 12) if quick else (3, 4, 8, 12, 20, 40)
+    rows = [_case("5 paper models", paper, F, repeats, memory=F <= 2000) for F in s["paper_F"]]
     chains = []
-    for n in sizes:
+    for n in s["chains"]:
         for F in ((200,) if quick else ((200, 2000) if n <= 12 else (200,))):
             chains.append(_case(f"chain n = {n}", [chain(n)], F, 1 if n >= 20 else repeats))
-    sim = None if quick else _simulate_n40()
+    sim = _simulate_n40() if s["simulate"] else None
     return {"paper": rows, "chains": chains, "simulate": sim, "load_before": load0, "load_after": _load(),
             "quick": quick, "cpus": os.cpu_count(), "T": T_WINDOW}
 

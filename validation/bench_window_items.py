@@ -1,7 +1,6 @@
-"""Benchmark section (interim): the window measure on the paper's 20 cases, against the time-domain module.
+"""Benchmark section: the window measure on the paper's 20 cases, against the time-domain module.
 
-Kept from the single-file benchmark until ``validation/bench_window.py`` (the
-window measure against n and F) replaces it in :data:`validation.benchmark.SECTIONS`.
+(``validation/bench_window.py`` measures it against n and F.)
 Times ``harmonic.engine.window.window_powers`` for the paper's 20 cases (5
 systems x 16/30/60/90 Hz, T = 300 s), ``harmonic.sweep(..., window=300)`` on
 them (whole Dataset), and ``validation.simulate`` (the paper's LSODA protocol)

@@ -46,7 +46,8 @@ __all__ = ["main", "SECTIONS", "run_sections", "assemble", "write_report", "mach
 SECTIONS = [
     "validation.bench_steady",         # sweeps small and large vs np.linalg.solve, python-control, scipy
     "validation.bench_start",          # import harmonic, harmonic --help, a small sweep, fresh processes
-    "validation.bench_window_items",   # interim: the paper's 20 window cases (until bench_window)
+    "validation.bench_window_items",   # the window measure on the paper's 20 cases, vs time stepping
+    "validation.bench_window",         # the window measure against n (3 to 40) and F, vs a batched solve
     "validation.bench_study",          # study / montecarlo in memory, chunked, on a LocalCluster
     "validation.bench_excitations",    # respond: a 100-harmonic pulse train, a 3-band random spectrum
     "validation.bench_accuracy",       # kernels and libraries against np.linalg.solve

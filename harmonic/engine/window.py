@@ -101,8 +101,7 @@ import contextlib
 import functools
 import itertools
 import math
-import os
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -771,39 +770,29 @@ def _window_batch(m, C, K, T, omega, Z, *, return_mean, budget):
 
 
 @functools.lru_cache(maxsize=1)
-def _blas_local_threads():
-    """OpenBLAS's ``openblas_set_num_threads_local`` (numpy's bundled library), or None where unavailable."""
-    import ctypes
-    import glob
-
-    libs = glob.glob(os.path.join(os.path.dirname(np.__file__), os.pardir, "numpy.libs", "libscipy_openblas*.so*"))
-    for path in libs:
-        try:
-            fn = ctypes.CDLL(path).openblas_set_num_threads_local
-        except (OSError, AttributeError):
-            continue
-        fn.restype, fn.argtypes = ctypes.c_int, [ctypes.c_int]
-        return fn
-    return None
+def _blas_controller():
+    """threadpoolctl's controller of the loaded BLAS libraries (found once), or None without threadpoolctl."""
+    try:
+        from threadpoolctl import ThreadpoolController
+    except ImportError:                   # pragma: no cover - threadpoolctl is a dependency
+        return None
+    return ThreadpoolController()
 
 
 @contextlib.contextmanager
 def _blas_threads(count):
-    """Run the block with ``count`` BLAS threads in the calling thread (None: leave as is).
+    """Run the block with at most ``count`` BLAS threads (None: leave as is), by threadpoolctl.
 
     The contractions are many medium-sized products; on a loaded machine OpenBLAS's
     threads wait for each other (measured up to 10x slower than one thread), so the
     window measure uses :data:`BLAS_THREADS`.
     """
-    fn = _blas_local_threads() if count else None
-    if fn is None:
+    controller = _blas_controller() if count else None
+    if controller is None:
         yield
         return
-    previous = fn(int(count))
-    try:
+    with controller.limit(limits=int(count), user_api="blas"):
         yield
-    finally:
-        fn(previous)
 
 
 def _run(pr, omega, Z, ms, mean, redo, return_mean, budget):
