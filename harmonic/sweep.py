@@ -22,13 +22,13 @@ from .assemble import assemble
 from .catalog import PAPER, load
 from .errors import HarmonicError
 from .model import Model
-from .engine.compiled import use_compiled
+from .engine.compiled import use_compiled  # noqa: F401  (tests/test_pages.py)
 from .pages import prefault
 from .engine.products import KINDS, total_and_share
-from .engine.steady import steady_response, steady_response_many
+from .engine.steady import check_finite, steady_response, steady_response_many
 from .engine.window import window_powers
 
-__all__ = ["sweep", "resolve_variants", "check_frequency", "PAPER_FREQUENCIES", "model_arrays"]
+__all__ = ["sweep", "resolve_variants", "check_frequency", "PAPER_FREQUENCIES", "model_arrays", "dataset"]
 
 #: The four excitation frequencies of the paper's study [Hz] (section 4).
 PAPER_FREQUENCIES = (16.0, 30.0, 60.0, 90.0)
@@ -144,13 +144,36 @@ def _fill(model: Model, i: int, f, force: float, window, data: dict, disp, total
         v[i, :, n:] = np.nan
     disp[i, :, n:] = complex(np.nan, np.nan)
     names[i, :n] = model.labels
-    with np.errstate(over="ignore", invalid="ignore"):
-        if math.isfinite(float(np.sum(total[i]))):     # all finite (one pass, no temporaries)
-            return
-    broken = ~np.isfinite(total[i])                    # or only the sum overflows
-    if broken.any():
-        raise HarmonicError(f"frequency {float(f[broken][0])!r} Hz: the response of {model.id or model.name!r} "
-                            "is not finite (an undamped resonance, or a frequency too high for double precision)")
+    m, C, K = model_arrays(model)
+    fvec = np.zeros((1, n))
+    fvec[0, model.drive_index] = force
+    check_finite(m[None], C[None], K[None], f, fvec, {"total": total[i][None], "share": data["share"][i, :, :n][None]},
+                 name=model.id or model.name)           # one-line error, or exact shares; never a silent NaN
+
+
+def dataset(data_vars: dict, coords: dict, attrs: dict) -> xr.Dataset:
+    """``xr.Dataset(data_vars, coords=coords, attrs=attrs)`` for ``(dims, values, attrs)`` tuples, built directly.
+
+    The public constructor checks and aligns what is already consistent here
+    (about 0.5 ms of a 1000-frequency sweep's 2 ms); this builds the variables and
+    the default indexes of the dimension coordinates itself. Falls back to the
+    public constructor if this xarray lacks the internals (the test suite checks
+    that both give identical Datasets).
+    """
+    try:
+        import pandas as pd
+
+        variables = {k: xr.Variable(d, np.asarray(x), a, fastpath=True) for k, (d, x, a) in (data_vars | coords).items()}
+        indexes = {}
+        for name, (d, x, _) in coords.items():
+            if d == name or d == (name,):
+                x = np.asarray(x)
+                idx = xr.indexes.PandasIndex(pd.Index(x), name, coord_dtype=x.dtype)
+                indexes[name] = idx
+                variables[name] = idx.create_variables({name: variables[name]})[name]
+        return xr.Dataset._construct_direct(variables, set(coords), dims=None, attrs=dict(attrs), indexes=indexes)
+    except Exception:      # pragma: no cover - other xarray versions
+        return xr.Dataset(data_vars, coords=coords, attrs=attrs)
 
 
 def sweep(variants="all", frequency: Iterable[float] | float = PAPER_FREQUENCIES, *, force: float = 200.0,
@@ -204,18 +227,18 @@ def sweep(variants="all", frequency: Iterable[float] | float = PAPER_FREQUENCIES
     names = np.full((V, nmax), "", dtype=object)
     done = [None] * V
     if window is None:           # every variant's steady state in one (threaded) pass of the kernel
-        if use_compiled(F):      # fault the result pages in first, while no thread computes (see harmonic.pages)
-            prefault([*rows, total])          # one thread: faulting while another core computes can stall
         with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
             omega = 2.0 * np.pi * f
+            # before the compiled kernel's threads: fault the result pages in (see harmonic.pages)
             done = steady_response_many([_problem(model, i, omega, force, data, disp, total)
-                                         for i, model in enumerate(models)])
+                                         for i, model in enumerate(models)],
+                                        before_run=lambda: prefault([*rows, total]))
             del omega
     for i, model in enumerate(models):
         _fill(model, i, f, force, window, data, disp, total, names, done[i])
     share = data.pop("share")
     dims = ("variant", "frequency", "point")
-    ds = xr.Dataset(
+    ds = dataset(
         {k: (dims, data[k], {"long_name": _LONG[k], "units": "W"}) for k in KINDS}
         | {
             "total": (("variant", "frequency"), total,
@@ -225,7 +248,7 @@ def sweep(variants="all", frequency: Iterable[float] | float = PAPER_FREQUENCIES
             "displacement": (dims, disp, {"long_name": "Complex displacement amplitude, z(t) = Im(Z exp(i 2 pi f t))",
                                           "units": "m"}),
         },
-        coords={
+        {
             "variant": ("variant", [m.id or m.name for m in models], {"long_name": "Model variant"}),
             "frequency": ("frequency", f, {"long_name": "Excitation frequency", "units": "Hz"}),
             "point": ("point", np.arange(1, nmax + 1), {"long_name": "Point of reduction (1-based)"}),
@@ -240,7 +263,7 @@ def sweep(variants="all", frequency: Iterable[float] | float = PAPER_FREQUENCIES
             "model_name": ("variant", [m.name for m in models], {"long_name": "Model"}),
             "drive_point": ("variant", [m.drive_index + 1 for m in models], {"long_name": "Drive point (1-based)"}),
         },
-        attrs={
+        {
             "title": "harmonic: RMS power distribution in hand-arm-tool models",
             "force_amplitude": force,
             "force_amplitude_units": "N",

@@ -39,7 +39,7 @@ def engine(monkeypatch):
 
 def compiled_response(m, C, K, w, f):
     """steady_response forced through the compiled kernel: (Z, powers with total and share)."""
-    assert w.size >= SMALL_BATCH and compiled.use_compiled(w.size)
+    assert w.size >= SMALL_BATCH and compiled.use_compiled(w.size)       # HARMONIC_ENGINE=numba (callers)
     return steady_response(m, C, K, w, f, out={"total": None, "share": None})
 
 
@@ -162,7 +162,7 @@ def test_non_finite_pivot_is_flagged():
 def test_sweep_is_the_same_with_either_engine(engine):
     """The paper's study on 60,001 frequencies: compiled (auto) and numpy kernels agree to 1e-12."""
     f = np.linspace(0.1, 1000.0, 60_001)
-    assert compiled.use_compiled(f.size)
+    engine("numba")
     fast = harmonic.sweep("all", f)
     engine("numpy")
     slow = harmonic.sweep("all", f)
@@ -187,8 +187,9 @@ def test_sweep_with_the_compiled_kernel_reports_an_undamped_resonance(engine):
 
 def test_engine_selection(engine):
     engine("auto")
-    assert not compiled.use_compiled(compiled.MIN_FREQUENCIES - 1)
-    assert compiled.use_compiled(compiled.MIN_FREQUENCIES)
+    assert not compiled.use_compiled(10)                  # the cost model (harmonic.engine.cost)
+    compiled._kernel()                                    # numba imported, the kernel loaded: it pays
+    assert compiled.use_compiled(10**6)
     engine("numba")
     assert compiled.use_compiled(1)
     engine("numpy")

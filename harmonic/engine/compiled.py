@@ -46,16 +46,14 @@ import numpy as np
 from ..errors import HarmonicError
 from .elimination import EliminationPlan, default_threads, usable_cores
 
-__all__ = ["BLOCK", "MIN_FREQUENCIES", "MAX_THREADS", "available", "use_compiled", "threads", "plan_arrays", "Job", "prepare",
+__all__ = ["BLOCK", "CACHE", "block_size", "installed", "MAX_THREADS", "available", "use_compiled", "threads", "plan_arrays", "Job", "prepare",
            "run", "steady_response_compiled"]
 
 #: Frequencies per block of the compiled loop (the work rows of one block stay in L2).
 BLOCK = 512
 
-#: Below this many frequencies per model the numpy kernel is used (in a fresh process
-#: importing numba and loading the cached kernel costs ~0.4 s, the numpy kernel
-#: ~80 ns per frequency and variant).
-MIN_FREQUENCIES = 50_000
+#: Bytes of work rows per block the default block size aims at (about an L2 cache).
+CACHE = 2**20
 
 #: Default upper bound of :func:`threads` (measured on 2 cores only; more threads
 #: than that mostly wait for memory).
@@ -80,6 +78,20 @@ def _numba_importable() -> bool:
     return True
 
 
+@lru_cache(maxsize=1)
+def installed() -> bool:
+    """True if numba can be found (without importing it: the import alone takes about 0.4 s).
+
+    Examples
+    --------
+    >>> isinstance(installed(), bool)
+    True
+    """
+    import importlib.util
+
+    return importlib.util.find_spec("numba") is not None
+
+
 def available() -> bool:
     """True if the compiled kernel can be used (numba importable, not switched off).
 
@@ -91,11 +103,13 @@ def available() -> bool:
     return _engine() != "numpy" and _numba_importable()
 
 
-def use_compiled(frequencies: int) -> bool:
+def use_compiled(frequencies: int, *, plan: EliminationPlan | None = None) -> bool:
     """Whether a steady sweep of ``frequencies`` frequencies of one model uses this kernel.
 
     ``HARMONIC_ENGINE=numba``: always (if numba is importable); ``numpy``: never;
-    ``auto`` (default): from :data:`MIN_FREQUENCIES` frequencies on.
+    ``auto`` (default): when :func:`harmonic.engine.cost.choose` finds it the
+    cheapest for ``plan`` (default: the paper's 4-point Dong model), numba's
+    import and the kernel's load included while they are not done yet.
 
     Examples
     --------
@@ -103,9 +117,24 @@ def use_compiled(frequencies: int) -> bool:
     False
     """
     engine = _engine()
-    if engine == "numpy" or not _numba_importable():
+    if engine == "numpy" or not installed():
         return False
-    return engine == "numba" or frequencies >= MIN_FREQUENCIES
+    if engine == "numba":
+        return True
+    from .cost import choose
+
+    return choose(plan or _paper_plan(), frequencies) == "compiled"
+
+
+@lru_cache(maxsize=1)
+def _paper_plan() -> EliminationPlan:
+    """The elimination plan of the Dong et al. 4-point model (elements z1-g, z1-z2, z2-z3, z2-z4, z3-z4; drive z4)."""
+    from .elimination import make_plan
+
+    pat = np.eye(4, dtype=bool)
+    for a, b in ((0, 1), (1, 2), (1, 3), (2, 3)):
+        pat[a, b] = pat[b, a] = True
+    return make_plan(pat, [False, False, False, True])
 
 
 def plan_arrays(plan: EliminationPlan, m, C, K):
@@ -115,14 +144,14 @@ def plan_arrays(plan: EliminationPlan, m, C, K):
     ----------
     plan : EliminationPlan
         With exactly one forced point, eliminated last.
-    m : array_like, shape (n,)
+    m : array_like, shape (..., n)
         Mass diagonal [kg] (tool mass included).
-    C, K : array_like, shape (n, n)
-        Symmetric damping [N s/m] and stiffness [N/m] matrices.
+    C, K : array_like, shape (..., n, n)
+        Symmetric damping [N s/m] and stiffness [N/m] matrices (leading axes: models of one pattern).
 
     Returns
     -------
-    ek, ec, em : ndarray, shape (E,)
+    ek, ec, em : ndarray, shape (..., E)
         ``K``, ``C`` and ``m`` (diagonal rows only) of each stored entry; rows
         ``0..n-1`` are the diagonal ``(i, i)``.
     pivots : ndarray of int, shape (n,)
@@ -154,9 +183,9 @@ def plan_arrays(plan: EliminationPlan, m, C, K):
 
     keys = sorted(row, key=row.get)
     m, C, K = (np.asarray(x, dtype=float) for x in (m, C, K))
-    ek = np.array([K[i, j] for i, j in keys])
-    ec = np.array([C[i, j] for i, j in keys])
-    em = np.array([m[i] if i == j else 0.0 for i, j in keys])
+    ii, jj = (np.array(x, dtype=np.int64) for x in zip(*keys))
+    ek, ec = K[..., ii, jj], C[..., ii, jj]                       # (..., E): one row per model
+    em = np.where(ii == jj, m[..., ii], 0.0)
     mult, update, back, mrange, urange, index = [], [], [], [], [], {}
     for k, later in plan.steps:
         m0, u0 = len(mult), len(update)
@@ -180,15 +209,22 @@ def plan_arrays(plan: EliminationPlan, m, C, K):
 
 def _steady_block_loop(ek, ec, em, pivots, mult, update, back, mrange, urange, kd, cd, md, drive, f0, omega,
                        Zo, Io, Lo, Eo, So, To, flag, growth, block, start, stop):
-    """The compiled loop over the frequencies ``start:stop`` (see the module docstring); jitted by :func:`_kernel`.
+    """The compiled loop over the lanes ``start:stop`` (see the module docstring); jitted by :func:`_kernel`.
 
-    Shapes: ``omega`` (F,); ``Zo`` (n, F) complex; ``Io``, ``Lo``, ``Eo``, ``So``
-    (n, F); ``To`` (F,); ``flag`` (F,) bool; ``kd``, ``cd``, ``md`` (n,) the
-    diagonals ``K_jj``, ``sqrt 3 C_jj``, ``m_j``. Only columns ``start:stop``
-    are read and written, so disjoint ranges can run on different threads.
+    ``G`` models (parameter sets) of one pattern over the same ``F`` frequencies;
+    lane ``l = g F + f``. Shapes: ``ek``, ``ec``, ``em`` (G, E) the entries of
+    each model; ``kd``, ``cd``, ``md`` (G, n) the diagonals ``K_jj``,
+    ``sqrt 3 C_jj``, ``m_j``; ``f0`` (G,) the drive force; ``omega`` (F,);
+    ``Zo`` (G, n, F) complex; ``Io``, ``Lo``, ``Eo``, ``So`` (G, n, F); ``To``
+    (G, F); ``flag`` (G, F) bool. Only lanes ``start:stop`` are read and
+    written, so disjoint ranges can run on different threads. A block within
+    one model assembles from scalars and stores unit-stride rows; a block that
+    spans models (few frequencies per model, e.g. a Monte Carlo study) gathers
+    per lane.
     """
-    nE = ek.size
-    n = kd.size
+    nE = ek.shape[1]
+    n = kd.shape[1]
+    F = omega.size
     nM = max(mult.shape[0], 1)
     B = block
     Er = np.empty((nE, B))
@@ -206,16 +242,36 @@ def _steady_block_loop(ek, ec, em, pivots, mult, update, back, mrange, urange, k
     u2 = np.empty(B)
     u3 = np.empty(B)
     tot = np.empty(B)
-    for c0 in range(start, stop, B):
+    om = np.empty(B)
+    gl = np.empty(B, dtype=np.int64)
+    fl_ = np.empty(B, dtype=np.int64)
+    c0 = start
+    while c0 < stop:
         b = min(B, stop - c0)
-        om = omega[c0:c0 + b]
+        g0 = c0 // F
+        f00 = c0 - g0 * F
+        if F >= B:                                       # blocks end where a model ends
+            b = min(b, F - f00)
+        single = f00 + b <= F                            # the block lies within model g0
+        for l in range(b):
+            g = (c0 + l) // F
+            gl[l] = g
+            fl_[l] = c0 + l - g * F
+            om[l] = omega[fl_[l]]
         for r in range(nE):                              # D = K - w^2 M + i w C (eq. 3.1, 3.2)
-            kk, cc, mm = ek[r], ec[r], em[r]
             er, ei = Er[r], Ei[r]
-            for l in range(b):
-                w = om[l]
-                er[l] = kk - w * w * mm
-                ei[l] = cc * w
+            if single:
+                kk, cc, mm = ek[g0, r], ec[g0, r], em[g0, r]
+                for l in range(b):
+                    w = om[l]
+                    er[l] = kk - w * w * mm
+                    ei[l] = cc * w
+            else:
+                for l in range(b):
+                    w = om[l]
+                    g = gl[l]
+                    er[l] = ek[g, r] - w * w * em[g, r]
+                    ei[l] = ec[g, r] * w
         for l in range(b):
             qmax[l] = -np.inf
             bad[l] = 0.0
@@ -256,8 +312,9 @@ def _steady_block_loop(ek, ec, em, pivots, mult, update, back, mrange, urange, k
                 zi_[l] = 0.0
         zr_, zi_, rr_, ri_ = Zr[drive], Zi[drive], Rr[drive], Ri[drive]
         for l in range(b):                               # Z_drive = f0 / d
-            zr_[l] = -f0 * rr_[l]
-            zi_[l] = -f0 * ri_[l]
+            fz = f0[gl[l]]
+            zr_[l] = -fz * rr_[l]
+            zi_[l] = -fz * ri_[l]
         for t in range(back.shape[0]):                   # Z_k = sum_a m_ak Z_a
             zr_, zi_ = Zr[back[t, 0]], Zi[back[t, 0]]
             ar_, ai_ = Mr[back[t, 1]], Mi[back[t, 1]]
@@ -274,33 +331,51 @@ def _steady_block_loop(ek, ec, em, pivots, mult, update, back, mrange, urange, k
             tot[l] = 0.0
         for j in range(n):                               # eq. 4.2-4.7, steady state
             zr_, zi_ = Zr[j], Zi[j]
-            zo, io, lo = Zo[j, c0:c0 + b], Io[j, c0:c0 + b], Lo[j, c0:c0 + b]
-            eo, so = Eo[j, c0:c0 + b], So[j, c0:c0 + b]
-            kj, cj, mj = kd[j], cd[j], md[j]
-            for l in range(b):
-                zr, zi = zr_[l], zi_[l]
-                a = zr * zr + zi * zi
-                pe = kj * u1[l] * a
-                pl = cj * u2[l] * a
-                pi = mj * u3[l] * a
-                zo[l] = complex(zr, zi)
-                io[l] = pi
-                lo[l] = pl
-                eo[l] = pe
-                s_ = pi + pl + pe
-                so[l] = s_
-                tot[l] += s_
-        to = To[c0:c0 + b]
+            if single:
+                zo, io, lo = Zo[g0, j, f00:f00 + b], Io[g0, j, f00:f00 + b], Lo[g0, j, f00:f00 + b]
+                eo, so = Eo[g0, j, f00:f00 + b], So[g0, j, f00:f00 + b]
+                kj, cj, mj = kd[g0, j], cd[g0, j], md[g0, j]
+                for l in range(b):
+                    zr, zi = zr_[l], zi_[l]
+                    a = zr * zr + zi * zi
+                    pe = kj * u1[l] * a
+                    pl = cj * u2[l] * a
+                    pi = mj * u3[l] * a
+                    zo[l] = complex(zr, zi)
+                    io[l] = pi
+                    lo[l] = pl
+                    eo[l] = pe
+                    s_ = pi + pl + pe
+                    so[l] = s_
+                    tot[l] += s_
+            else:
+                for l in range(b):
+                    g, f = gl[l], fl_[l]
+                    zr, zi = zr_[l], zi_[l]
+                    a = zr * zr + zi * zi
+                    pe = kd[g, j] * u1[l] * a
+                    pl = cd[g, j] * u2[l] * a
+                    pi = md[g, j] * u3[l] * a
+                    Zo[g, j, f] = complex(zr, zi)
+                    Io[g, j, f] = pi
+                    Lo[g, j, f] = pl
+                    Eo[g, j, f] = pe
+                    s_ = pi + pl + pe
+                    So[g, j, f] = s_
+                    tot[l] += s_
         for l in range(b):                               # eq. 4.9
-            to[l] = tot[l]
+            To[gl[l], fl_[l]] = tot[l]
             u1[l] = 100.0 / tot[l]
+            flag[gl[l], fl_[l]] = not (bad[l] == 0.0 and qmax[l] < 0.0 and grow[l] <= growth)
         for j in range(n):
-            so = So[j, c0:c0 + b]
-            for l in range(b):
-                so[l] *= u1[l]
-        fl = flag[c0:c0 + b]
-        for l in range(b):
-            fl[l] = not (bad[l] == 0.0 and qmax[l] < 0.0 and grow[l] <= growth)
+            if single:
+                so = So[g0, j, f00:f00 + b]
+                for l in range(b):
+                    so[l] *= u1[l]
+            else:
+                for l in range(b):
+                    So[gl[l], j, fl_[l]] *= u1[l]
+        c0 += b
 
 
 @lru_cache(maxsize=1)
@@ -341,7 +416,7 @@ def _pool(workers: int) -> ThreadPoolExecutor:
 
 
 def steady_response_compiled(plan: EliminationPlan, m, C, K, omega, force: float, drive: int, out: dict,
-                             *, growth: float, block: int = BLOCK, nthreads: int | None = None):
+                             *, growth: float, block: int | None = None, nthreads: int | None = None):
     """Fill ``out`` with the steady response of one model by the compiled loop.
 
     Parameters
@@ -362,8 +437,8 @@ def steady_response_compiled(plan: EliminationPlan, m, C, K, omega, force: float
         are fine; point-major memory, ``(n, F)`` rows contiguous, is fastest).
     growth : float, keyword-only
         Multiplier bound of the guard.
-    block : int, keyword-only
-        Frequencies per block.
+    block : int, optional, keyword-only
+        Frequencies per block (default :func:`block_size`).
     nthreads : int, optional, keyword-only
         Threads over contiguous frequency ranges (default :func:`threads`; one
         thread below two blocks per thread). See :func:`run`.
@@ -397,20 +472,63 @@ class Job:
         return self.flag.size
 
 
-def prepare(plan: EliminationPlan, m, C, K, omega, force: float, drive: int, out: dict, *, growth: float,
-            block: int = BLOCK) -> Job:
-    """The :class:`Job` of one model (arguments as :func:`steady_response_compiled`); nothing is computed yet."""
-    arrays = plan_arrays(plan, m, C, K)
-    kd = np.ascontiguousarray(np.diagonal(K), dtype=float)
-    cd = np.sqrt(3.0) * np.ascontiguousarray(np.diagonal(C), dtype=float)
+def block_size(plan: EliminationPlan) -> int:
+    """Lanes per block: the work rows of one block in about :data:`CACHE` bytes, 16..:data:`BLOCK`.
+
+    Examples
+    --------
+    >>> from harmonic.engine.elimination import make_plan
+    >>> chain = np.eye(4, dtype=bool) | np.eye(4, k=1, dtype=bool) | np.eye(4, k=-1, dtype=bool)
+    >>> block_size(make_plan(chain, [False, False, False, True]))
+    512
+    >>> block_size(make_plan(np.ones((80, 80), dtype=bool), [True] + [False] * 79))
+    16
+    """
+    n = len(plan.order)
+    rows = 2 * (len(plan.stored) + sum(len(t) for _, t in plan.steps) + 2 * n) + 10   # doubles per lane
+    return int(min(BLOCK, max(16, CACHE // (8 * rows) // 16 * 16)))
+
+
+def prepare(plan: EliminationPlan, m, C, K, omega, force, drive: int, out: dict, *, growth: float,
+            block: int | None = None) -> Job:
+    """The :class:`Job` of one model or of G models of one pattern; nothing is computed yet.
+
+    Parameters
+    ----------
+    plan, drive, growth : as :func:`steady_response_compiled`.
+    m : array_like, shape (n,) or (G, n)
+    C, K : array_like, shape (n, n) or (G, n, n)
+    omega : array_like, shape (F,)
+    force : float or array_like, shape (G,)
+        The drive force of each model [N].
+    out : dict
+        As :func:`steady_response_compiled` for one model, or with a leading G
+        axis: ``"displacement"`` and the powers (G, F, n), ``"total"`` (G, F).
+    block : int, optional, keyword-only
+        Lanes per block (default :func:`block_size`).
+    """
+    m, C, K = (np.asarray(x, dtype=float) for x in (m, C, K))
+    one = m.ndim == 1
+    m, C, K = (x[None] if one else x for x in (m, C, K))
+    G = m.shape[0]
+    ek, ec, em, *arrays = plan_arrays(plan, m, C, K)
+    kd = np.ascontiguousarray(np.diagonal(K, axis1=-2, axis2=-1), dtype=float)
+    cd = np.sqrt(3.0) * np.ascontiguousarray(np.diagonal(C, axis1=-2, axis2=-1), dtype=float)
     md = np.ascontiguousarray(m, dtype=float)
+    f0 = np.ascontiguousarray(np.broadcast_to(np.asarray(force, dtype=float), (G,)))
     omega = np.ascontiguousarray(omega, dtype=float)
-    block = max(int(block), 1)
-    flag = np.empty(omega.size, dtype=bool)
-    args = (*arrays, kd, cd, md, int(drive), float(force), omega,
-            out["displacement"].T, out["inertia"].T, out["loss"].T, out["elasticity"].T, out["share"].T,
-            out["total"], flag, float(growth), block)
-    return Job(args, flag, block)
+    block = block_size(plan) if block is None else max(int(block), 1)
+    flag = np.empty((G, omega.size), dtype=bool)
+
+    def rows(x):                                   # (F, n) -> (1, n, F); (G, F, n) -> (G, n, F)
+        return x.T[None] if one else x.transpose(0, 2, 1)
+
+    total = out["total"][None] if one else out["total"]
+    args = (np.ascontiguousarray(ek), np.ascontiguousarray(ec), np.ascontiguousarray(em), *arrays,
+            kd, cd, md, int(drive), f0, omega,
+            rows(out["displacement"]), rows(out["inertia"]), rows(out["loss"]), rows(out["elasticity"]),
+            rows(out["share"]), total, flag, float(growth), block)
+    return Job(args, flag.reshape(-1) if not one else flag[0], block)
 
 
 def run(jobs: list[Job], *, nthreads: int | None = None) -> None:

@@ -51,6 +51,8 @@ threads (``threads=`` or ``HARMONIC_NUM_THREADS``); one thread is the default.
 from __future__ import annotations
 
 import os
+import threading
+from collections import OrderedDict
 from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
@@ -60,7 +62,7 @@ import numpy as np
 
 from ..errors import HarmonicError
 
-__all__ = ["GROWTH", "CHUNK", "CACHE", "SMALL_BATCH", "chunk_size", "EliminationPlan", "make_plan", "solve_symmetric", "as_batch",
+__all__ = ["GROWTH", "CHUNK", "CACHE", "SMALL_BATCH", "chunk_size", "EliminationPlan", "make_plan", "solve_symmetric", "as_batch", "plan_for",
            "default_threads", "usable_cores"]
 
 #: Largest real or imaginary part of a multiplier ``l_ik`` accepted without falling back to
@@ -166,9 +168,24 @@ def make_plan(pattern, rhs_pattern) -> EliminationPlan:
 
 @lru_cache(maxsize=256)
 def _cached_plan(n: int, pattern: bytes, rhs: bytes) -> EliminationPlan:
-    """:func:`make_plan` memoised on the packed patterns."""
-    unpack = lambda b, k: np.unpackbits(np.frombuffer(b, dtype=np.uint8))[:k].astype(bool)  # noqa: E731
+    """:func:`make_plan` memoised on the patterns (bytes of the bool arrays (n, n) and (n,))."""
+    unpack = lambda b, k: np.frombuffer(b, dtype=bool)[:k]  # noqa: E731
     return make_plan(unpack(pattern, n * n).reshape(n, n), unpack(rhs, n))
+
+
+def plan_for(K, C, force) -> EliminationPlan:
+    """The (memoised) plan of the structural non-zeros of ``K``, ``C`` (..., n, n) and ``force`` (..., n).
+
+    Examples
+    --------
+    >>> K = np.array([[2.0, -1.0], [-1.0, 1.0]])
+    >>> plan_for(K, 0.1 * K, [0.0, 1.0]).order
+    (0, 1)
+    """
+    K, C, force = (np.asarray(x, dtype=float) for x in (K, C, force))
+    nz = _nonzero(K, 2) | _nonzero(C, 2)
+    nz = nz | nz.T
+    return _cached_plan(nz.shape[-1], nz.tobytes(), np.ascontiguousarray(_nonzero(force, 1)).tobytes())
 
 
 def _entry_source(x, batch: tuple[int, ...]):
@@ -206,9 +223,12 @@ def solve_symmetric(m, C, K, omega, force, *, plan: EliminationPlan | None = Non
         Real force amplitudes [N].
     plan : EliminationPlan, optional, keyword-only
         Reuse a plan (default: :func:`make_plan` from the non-zeros of ``K``, ``C``, ``force``).
-    out : ndarray, shape (size, n), complex, optional, keyword-only
+    out : ndarray, shape (size, n), complex, or False, optional, keyword-only
         Output for the flattened batch (``size`` = product of the batch shape);
-        may be a strided view (e.g. a slice of a larger array).
+        may be a strided view (e.g. a slice of a larger array). ``False``: each
+        chunk is solved into a scratch block that only ``on_chunk`` sees (the
+        caller stores what it needs; nothing of full size is allocated), and
+        None is returned.
     chunk : int, keyword-only
         Batch elements per step (default: :func:`chunk_size` of the plan; memory is
         bounded by the work arrays of one chunk per thread).
@@ -246,39 +266,68 @@ def solve_symmetric(m, C, K, omega, force, *, plan: EliminationPlan | None = Non
     n = m.shape[-1]
     size = int(np.prod(batch, dtype=np.int64))
     if plan is None:
-        nz, fz = _nonzero(K, 2) | _nonzero(C, 2), _nonzero(force, 1)
-        plan = _cached_plan(n, np.packbits(nz | nz.T).tobytes(), np.packbits(fz).tobytes())
-    src = _Sources(
+        plan = plan_for(K, C, force)
+    src = _sources(plan, m, C, K, omega, force, batch)
+    keep = out is not False
+    if out is None:
+        out = np.empty((size, n), dtype=complex)
+    chunk = chunk_size(plan) if chunk is None else max(int(chunk), 1)
+    spans = src.spans(size, chunk)
+    nthreads = min(default_threads() if threads is None else max(int(threads), 1), len(spans) // 2 or 1)
+
+    def work(part):
+        ws = _workspace(plan, max(hi - lo for lo, hi in part))
+        ws.load(src)
+        for lo, hi in part:
+            zb = out[lo:hi] if keep else ws.Z[:hi - lo]
+            with np.errstate(divide="ignore", invalid="ignore", over="ignore"):   # the guard catches these
+                flag = _eliminate(plan, src, lo, hi, ws, zb, growth)
+            if flag.any():
+                idx = np.flatnonzero(flag)
+                zb[idx] = _fallback(m, C, K, omega, force, batch, lo + idx)
+            if on_chunk is not None:
+                on_chunk(lo, hi, src.w_of(lo, hi), zb)
+
+    starts = spans
+    if nthreads == 1:
+        work(starts)
+    else:
+        with ThreadPoolExecutor(nthreads) as pool:
+            list(pool.map(work, [starts[t::nthreads] for t in range(nthreads)]))
+    return out.reshape(batch + (n,)) if keep else None
+
+
+def _grouped(m, C, K, omega, force, batch) -> bool:
+    """G models (parameter sets) x F frequencies: m (G, 1, n), C, K (G, 1, n, n), omega (F,), force (n,) or (G, 1, n)."""
+    return (m.ndim == 3 and m.shape[1] == 1 and C.ndim == K.ndim == 4 and C.shape[:2] == K.shape[:2] == m.shape[:2]
+            and omega.ndim == 1 and batch == (m.shape[0], omega.size)
+            and (force.ndim == 1 or (force.ndim == 3 and force.shape[:2] == m.shape[:2])))
+
+
+def _sources(plan: EliminationPlan, m, C, K, omega, force, batch) -> "_Sources":
+    """The per-entry sources of a problem (Python floats where constant over the batch)."""
+    n = m.shape[-1]
+    if _grouped(m, C, K, omega, force, batch):          # per-model columns (G,), frequencies (F,)
+        keys = list(plan.stored)
+        idx = tuple(zip(*keys))
+        kv, cv = K[:, 0][(slice(None), *idx)].T, C[:, 0][(slice(None), *idx)].T   # (entries, G)
+        fv = force if force.ndim == 1 else force[:, 0].T                           # (n,) or (n, G)
+        return _Sources(k=dict(zip(keys, kv)), c=dict(zip(keys, cv)), m=list(m[:, 0].T),
+                        f={i: float(fv[i]) if fv.ndim == 1 else fv[i] for i in plan.rhs},
+                        w=np.ascontiguousarray(omega), groups=m.shape[0])
+    if m.ndim == 1 and C.ndim == K.ndim == 2 and force.ndim == 1:      # one model: floats, no array views
+        keys = list(plan.stored)
+        kv, cv, mv = K[tuple(zip(*keys))].tolist(), C[tuple(zip(*keys))].tolist(), m.tolist()
+        fv = force.tolist()
+        return _Sources(k=dict(zip(keys, kv)), c=dict(zip(keys, cv)), m=mv, f={i: fv[i] for i in plan.rhs},
+                        w=_entry_source(omega, batch))
+    return _Sources(
         k={key: _entry_source(K[..., key[0], key[1]], batch) for key in plan.stored},
         c={key: _entry_source(C[..., key[0], key[1]], batch) for key in plan.stored},
         m=[_entry_source(m[..., i], batch) for i in range(n)],
         f={i: _entry_source(force[..., i], batch) for i in plan.rhs},
         w=_entry_source(omega, batch),
     )
-    if out is None:
-        out = np.empty((size, n), dtype=complex)
-    chunk = chunk_size(plan) if chunk is None else max(int(chunk), 1)
-    starts = list(range(0, size, chunk))
-    nthreads = min(default_threads() if threads is None else max(int(threads), 1), len(starts) // 2 or 1)
-
-    def work(part):
-        ws = _Workspace(plan, src, min(chunk, size))
-        for lo in part:
-            hi = min(lo + chunk, size)
-            with np.errstate(divide="ignore", invalid="ignore", over="ignore"):   # the guard catches these
-                flag = _eliminate(plan, src, lo, hi, ws, out[lo:hi], growth)
-            if flag.any():
-                idx = lo + np.flatnonzero(flag)
-                out[idx] = _fallback(m, C, K, omega, force, batch, idx)
-            if on_chunk is not None:
-                on_chunk(lo, hi, _take(src.w, lo, hi), out[lo:hi])
-
-    if nthreads == 1:
-        work(starts)
-    else:
-        with ThreadPoolExecutor(nthreads) as pool:
-            list(pool.map(work, [starts[t::nthreads] for t in range(nthreads)]))
-    return out.reshape(batch + (n,))
 
 
 def chunk_size(plan: EliminationPlan) -> int:
@@ -361,24 +410,85 @@ def _nonzero(x: np.ndarray, tail: int) -> np.ndarray:
 
 @dataclass(frozen=True)
 class _Sources:
-    """Per-entry batch sources (float or flat array) of K, C, m, f and w."""
+    """Per-entry batch sources (float or flat array) of K, C, m, f and w.
+
+    ``groups = G > 0``: G models of one pattern over the same F frequencies
+    (lane ``g F + f``); then ``k``, ``c``, ``m`` hold (G,) columns, ``f`` floats or
+    (G,) columns and ``w`` the (F,) frequencies, and every chunk covers either
+    whole models or a part of one model (:meth:`spans`), so that the assembly
+    stays a few block operations.
+    """
 
     k: dict
     c: dict
     m: list
     f: dict
     w: object
+    groups: int = 0
 
     @cached_property
     def constant(self) -> bool:
         """True when only the frequency varies over the batch (one model)."""
-        return all(isinstance(x, float) for x in (*self.k.values(), *self.c.values(), *self.m))
+        return self.groups == 0 and all(isinstance(x, float) for x in (*self.k.values(), *self.c.values(), *self.m))
+
+    def spans(self, size: int, chunk: int) -> list:
+        """The chunks ``(lo, hi)`` of the flat batch."""
+        if not self.groups:
+            return [(lo, min(lo + chunk, size)) for lo in range(0, size, chunk)]
+        F = self.w.size
+        if F <= chunk:
+            step = (chunk // F) * F
+            return [(lo, min(lo + step, size)) for lo in range(0, size, step)]
+        return [(g * F + lo, g * F + min(lo + chunk, F)) for g in range(self.groups) for lo in range(0, F, chunk)]
+
+    def w_of(self, lo: int, hi: int):
+        """The frequencies [rad/s] of the lanes ``lo:hi`` (b,) (or a float)."""
+        if not self.groups:
+            return _take(self.w, lo, hi)
+        F = self.w.size
+        g0, f0 = divmod(lo, F)
+        if f0 or hi - lo <= F:
+            return self.w[f0:f0 + hi - lo]
+        return np.tile(self.w, (hi - lo) // F)
+
+    def f_of(self, i: int, lo: int, hi: int):
+        """The force on point ``i`` for the lanes ``lo:hi``: a float or (b,)."""
+        x = self.f[i]
+        if not self.groups or isinstance(x, float):
+            return _take(x, lo, hi) if not self.groups else x
+        F = self.w.size
+        g0, f0 = divmod(lo, F)
+        if f0 or hi - lo <= F:
+            return float(x[g0])
+        return np.repeat(x[g0:g0 + (hi - lo) // F], F)
+
+
+_LOCAL = threading.local()
+
+#: Workspaces kept per thread (each about :data:`CACHE` bytes): reused by later calls, so a
+#: small sweep does not page-fault fresh work memory in each time.
+KEEP = 4
+
+
+def _workspace(plan: EliminationPlan, b: int) -> "_Workspace":
+    """A cached :class:`_Workspace` of this thread for ``plan`` and at least ``b`` batch elements."""
+    cache = getattr(_LOCAL, "ws", None)
+    if cache is None:
+        cache = _LOCAL.ws = OrderedDict()
+    key = (plan, b)
+    ws = cache.pop(key, None)
+    if ws is None:
+        ws = _Workspace(plan, b)
+    cache[key] = ws
+    while len(cache) > KEEP:
+        cache.popitem(last=False)
+    return ws
 
 
 class _Workspace:
     """Preallocated work blocks for one thread (rows of ``b`` batch elements): no allocation per chunk."""
 
-    def __init__(self, plan: EliminationPlan, src: _Sources, b: int):
+    def __init__(self, plan: EliminationPlan, b: int):
         n = len(plan.order)
         self.n = n
         self.off = sorted(key for key in plan.stored if key[0] != key[1])
@@ -394,7 +504,20 @@ class _Workspace:
         self.w2, self.tmp, self.worst = np.empty((3, b))
         self.mx = np.empty(2 * b)
         self.cz = np.empty(b, dtype=complex)
-        if src.constant:                                           # (rows, 1) columns for block assembly
+        self.Z = np.empty((b, n), dtype=complex)                   # the chunk's solution (out=False)
+
+    def load(self, src: _Sources) -> None:
+        """Set the (rows, 1) columns of a one-model problem (or (rows, G) of a group) for the block assembly."""
+        if src.groups:
+            n = self.n
+            self.kd = np.array([src.k[i, i] for i in range(n)])
+            self.cd = np.array([src.c[i, i] for i in range(n)])
+            self.md = np.array(src.m)
+            G = src.groups
+            self.ko = np.array([src.k[key] for key in self.off]).reshape(len(self.off), G)
+            self.co = np.array([src.c[key] for key in self.off]).reshape(len(self.off), G)
+        elif src.constant:
+            n = self.n
             col = lambda v: np.array(v, dtype=float).reshape(-1, 1)  # noqa: E731
             self.kd, self.md = col([src.k[i, i] for i in range(n)]), col(src.m)
             self.cd = col([src.c[i, i] for i in range(n)])
@@ -404,6 +527,21 @@ class _Workspace:
 def _assemble(src: _Sources, ws: _Workspace, lo: int, hi: int, w, w2):
     """Rows of ``ws.E``: ``D_ij = K_ij - w^2 m_i delta_ij + i w C_ij`` for the chunk (eq. 3.1, 3.2)."""
     b, n = hi - lo, ws.n
+    if src.groups:                                                 # five block operations over (rows, g, f)
+        F = src.w.size
+        g0, f0 = divmod(lo, F)
+        g = 1 if f0 or b <= F else b // F
+        c = slice(g0, g0 + g)
+        Ed, Eo, T = ws.E[:n, :b], ws.E[n:, :b], ws.P[:, :b]
+        shape = (n, g, b // g)
+        Ed3, T3, Eo3 = Ed.reshape(shape), T.reshape(shape), Eo.reshape((Eo.shape[0], g, b // g))
+        w3, w23 = w[:b // g], w2[:b // g]
+        np.multiply(ws.md[:, c, None], w23, out=T3)
+        np.subtract(ws.kd[:, c, None], T3, out=Ed3.real)
+        np.multiply(ws.cd[:, c, None], w3, out=Ed3.imag)
+        Eo3.real[...] = ws.ko[:, c, None]
+        np.multiply(ws.co[:, c, None], w3, out=Eo3.imag)
+        return
     if src.constant:                                               # five block operations
         Ed, Eo, T = ws.E[:n, :b], ws.E[n:, :b], ws.P[:, :b]
         np.multiply(ws.md, w2, out=T)
@@ -432,12 +570,12 @@ def _eliminate(plan: EliminationPlan, src: _Sources, lo: int, hi: int, ws: _Work
     overflowing or non-finite pivot.
     """
     b = hi - lo
-    w = np.broadcast_to(_take(src.w, lo, hi), (b,))
+    w = np.broadcast_to(src.w_of(lo, hi), (b,))
     w2, tmp, worst, cz = ws.w2[:b], ws.tmp[:b], ws.worst[:b], ws.cz[:b]
     np.multiply(w, w, out=w2)
     _assemble(src, ws, lo, hi, w, w2)
     E = {key: ws.E[r, :b] for key, r in ws.row.items()}
-    y = {i: _take(src.f[i], lo, hi) for i in plan.rhs}
+    y = {i: src.f_of(i, lo, hi) for i in plan.rhs}
     M, R = {}, {}
     nl = ny = 0
     for k, later in plan.steps:

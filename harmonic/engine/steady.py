@@ -18,15 +18,20 @@ import threading
 
 import numpy as np
 
-from .compiled import prepare, run, use_compiled
-from .elimination import GROWTH, SMALL_BATCH, _cached_plan, _fallback, as_batch, solve_symmetric
+from .compiled import _engine, available, installed, prepare, run, use_compiled
+from .cost import choose
+from ..errors import HarmonicError
+from .elimination import GROWTH, SMALL_BATCH, _fallback, as_batch, chunk_size, plan_for, solve_symmetric
 from .products import _RSQRT8, _SQRT3, KINDS, steady_powers, total_and_share
 
 __all__ = ["dynamic_stiffness", "displacement", "reference_displacement", "steady_response",
-           "steady_response_many"]
+           "steady_response_many", "steady_batch", "engine_for", "check_finite", "exact_shares"]
 
-#: Batch elements handled per chunk by :func:`reference_displacement` (bounded memory).
+#: Batch elements handled per chunk by :func:`reference_displacement` (bounded memory) ...
 CHUNK = 1 << 15
+
+#: ... and at most this many bytes of stacked dynamic stiffness per chunk.
+STACK = 1 << 25
 
 
 def dynamic_stiffness(m, C, K, omega):
@@ -117,8 +122,9 @@ def reference_displacement(m, C, K, omega, force):
     m, omega, force = m.reshape(size, n), omega.reshape(size), force.reshape(size, n)
     C, K = C.reshape(size, n, n), K.reshape(size, n, n)
     out = np.empty((size, n), dtype=complex)
-    for lo in range(0, size, CHUNK):
-        s = slice(lo, lo + CHUNK)
+    step = max(16, min(CHUNK, STACK // (16 * n * n)))
+    for lo in range(0, size, step):
+        s = slice(lo, lo + step)
         D = dynamic_stiffness(m[s], C[s], K[s], omega[s])
         out[s] = np.linalg.solve(D, force[s][..., None].astype(complex))[..., 0]
     return out.reshape(shape + (n,))
@@ -132,13 +138,14 @@ def steady_response(m, C, K, omega, force, *, out: dict | None = None):
     are computed while its ``Z`` is still in cache (formulas of
     :func:`steady_powers`), into caller-provided arrays if given: no full-size
     temporaries. Optionally also the total over the points and the shares
-    (eq. 4.9), as :func:`harmonic.sweep` defines them.
+    (eq. 4.9), as :func:`harmonic.sweep` defines them. One model goes through
+    :func:`steady_batch` (the kernel chosen by :mod:`harmonic.engine.cost`).
 
     Parameters
     ----------
     m : array_like, shape (n,)
-        Diagonal of the mass matrix [kg] (one model; batched parameters go
-        through :func:`harmonic.engine.steady.displacement` and :func:`steady_powers`).
+        Diagonal of the mass matrix [kg] (one model; batched parameters of one
+        pattern go through :func:`steady_batch`).
     C, K : array_like, shape (n, n)
         Symmetric damping [N s/m] and stiffness [N/m] matrices.
     omega : array_like, shape (F,)
@@ -187,42 +194,26 @@ def steady_response(m, C, K, omega, force, *, out: dict | None = None):
         if "total" in out or "share" in out:
             total_and_share(p, out)
         return Z, p
-    Z = out.get("displacement")
-    Z = np.empty((F, n), dtype=complex) if Z is None else Z
-    p = {k: np.empty((F, n)) if out.get(k) is None else out[k] for k in KINDS}
+    full = {k: (np.empty((F, n), dtype=complex if k == "displacement" else float) if out.get(k) is None
+                else out[k]) for k in ("displacement", *KINDS, "share")}
+    full["total"] = np.empty(F) if out.get("total") is None else out["total"]
+    steady_batch(m[None], C[None], K[None], omega, force[None],
+                 out={k: v[None] for k, v in full.items()})
+    p = {k: full[k] for k in KINDS}
     if "total" in out or "share" in out:
-        p["total"] = np.empty(F) if out.get("total") is None else out["total"]
-        p["share"] = np.empty((F, n)) if out.get("share") is None else out["share"]
-    drive = _compiled_drive(force, F)
-    if drive is not None:                            # the fused compiled loop (harmonic.engine.compiled)
-        _compiled(m, C, K, omega, force, drive, Z, p)
-        return Z, p
-    coef = [(k, c.reshape(n, 1)) for k, c in
-            (("elasticity", np.diagonal(K)), ("loss", _SQRT3 * np.diagonal(C)), ("inertia", m))]
-    ws = {}
+        p["total"], p["share"] = full["total"], full["share"]
+    return full["displacement"], p
 
-    def powers(lo, hi, w, Zb):                       # rows = points: long inner loops over the chunk
-        b, key = hi - lo, (threading.get_ident(), hi - lo)   # scratch per thread (threads= of the kernel)
-        if key not in ws:
-            ws[key] = np.empty((n, b)), np.empty((n, b)), np.empty(b)
-        a, t, u = ws[key]
-        Zt = Zb.T
-        np.square(Zt.real, out=a)
-        a += np.square(Zt.imag, out=t)                # |Z|^2
-        np.multiply(w, _RSQRT8, out=u)
-        for kind, c in coef:                          # times w/sqrt(8), w^2/sqrt(8), w^3/sqrt(8)
-            a *= u if kind == "elasticity" else w
-            np.multiply(a, c, out=p[kind][lo:hi].T)
-        if "total" in p:                              # eq. 4.9, as total_and_share, rows = points
-            np.add(p["inertia"][lo:hi].T, p["loss"][lo:hi].T, out=t)
-            t += p["elasticity"][lo:hi].T
-            tot = p["total"][lo:hi]
-            np.sum(t, axis=0, out=tot)
-            np.divide(100.0, tot, out=u)
-            np.multiply(t, u, out=p["share"][lo:hi].T)
 
-    solve_symmetric(m, C, K, omega, force, out=Z, on_chunk=powers)
-    return Z, p
+_LOCAL = threading.local()
+
+
+def _scratch(n: int, b: int):
+    """This thread's scratch rows ``(n, b), (n, b), (b,)`` for the powers of a chunk (kept for reuse)."""
+    cache = getattr(_LOCAL, "scratch", None)
+    if cache is None or cache[0].shape != (n, b):
+        cache = _LOCAL.scratch = (np.empty((n, b)), np.empty((n, b)), np.empty(b))
+    return cache
 
 
 def _one_model(m, C, K, omega, force) -> bool:
@@ -238,60 +229,300 @@ def _compiled_drive(force, frequencies: int) -> int | None:
     return int(drive[0]) if drive.size == 1 and use_compiled(frequencies) else None
 
 
-def _compiled_job(m, C, K, omega, force, drive: int, Z, p: dict):
-    """The :class:`harmonic.engine.compiled.Job` of one model and the function that completes it after the run.
+def _drive_of(force) -> int | None:
+    """The one forced point of every model of a batch ``force`` (G, n), or None."""
+    nz = np.any(force != 0, axis=0)
+    drive = np.flatnonzero(nz)
+    return int(drive[0]) if drive.size == 1 else None
 
-    The completion re-solves the flagged frequencies with pivoting (e.g. an
-    undamped system at a resonance; ``np.linalg.LinAlgError`` if singular).
+
+def engine_for(m, C, K, omega, force) -> str:
+    """The kernel :func:`steady_batch` runs for these inputs (``"lapack"``, ``"numpy"`` or ``"compiled"``).
+
+    The cheapest by :func:`harmonic.engine.cost.choose`, among the kernels that
+    apply: the elimination needs symmetric ``C``, ``K`` and the compiled kernel one
+    forced point; ``HARMONIC_ENGINE=numpy`` leaves the compiled kernel out,
+    ``HARMONIC_ENGINE=numba`` takes it whenever it applies.
+
+    Examples
+    --------
+    >>> m, C, K = np.ones((1, 2)), np.eye(2)[None], 10 * np.eye(2)[None]
+    >>> engine_for(m, C, K, np.ones(3), np.array([[0.0, 1.0]]))
+    'lapack'
     """
-    F, n = omega.size, m.size
-    nz = (K != 0) | (C != 0)
-    plan = _cached_plan(n, np.packbits(nz | nz.T).tobytes(), np.packbits(force != 0).tobytes())
-    full = dict(p)
-    if full.get("total") is None:          # not setdefault: that would allocate them even when given
-        full["total"] = np.empty(F)
-    if full.get("share") is None:
-        full["share"] = np.empty((F, n))
-    job = prepare(plan, m, C, K, omega, float(force[drive]), drive, full | {"displacement": Z}, growth=GROWTH)
+    m, C, K, omega, force = (np.asarray(x, dtype=float) for x in (m, C, K, omega, force))
+    lanes = m.shape[0] * omega.size
+    symmetric = _symmetric(C) and _symmetric(K)
+    if not symmetric:
+        return "lapack"
+    drive = _drive_of(force)
+    compiled_ok = drive is not None and _engine() != "numpy" and installed()   # numba not imported here
+    if compiled_ok and _engine() == "numba":
+        return "compiled"
+    if lanes < SMALL_BATCH:
+        return "lapack"
+    return choose(plan_for(K, C, force), lanes, compiled=compiled_ok)
+
+
+def steady_batch(m, C, K, omega, force, *, out: dict | None = None, engine: str | None = None):
+    """Displacement, steady RMS powers, total and shares of G models of one pattern over F frequencies.
+
+    One pass: each chunk of lanes (model, frequency) is solved and its powers
+    (:func:`steady_powers`), total and shares (eq. 4.9) computed while it is in
+    cache, by the kernel :func:`engine_for` chooses (compiled, numpy elimination
+    or LAPACK; they agree to about 1e-13). Lanes the elimination flags are solved
+    again with partial pivoting; a singular one (an undamped resonance) raises
+    ``np.linalg.LinAlgError``.
+
+    Parameters
+    ----------
+    m : array_like, shape (G, n)
+        Mass diagonals [kg] (tool mass included).
+    C, K : array_like, shape (G, n, n)
+        Damping [N s/m] and stiffness [N/m] matrices (one sparsity pattern).
+    omega : array_like, shape (F,)
+        Angular frequencies [rad/s].
+    force : array_like, shape (G, n)
+        Force amplitudes [N] (F0 on the drive point).
+    out : dict, optional, keyword-only
+        Arrays to fill (views are fine): ``"displacement"`` (G, F, n) complex,
+        ``"inertia"``, ``"loss"``, ``"elasticity"``, ``"share"`` (G, F, n) and
+        ``"total"`` (G, F); missing ones are allocated.
+    engine : str, optional, keyword-only
+        Force a kernel (``"lapack"``, ``"numpy"``, ``"compiled"``); tests and benchmarks.
+
+    Returns
+    -------
+    Z : ndarray, shape (G, F, n), complex
+    powers : dict of str to ndarray
+        ``"inertia"``, ``"loss"``, ``"elasticity"``, ``"share"`` (G, F, n) and ``"total"`` (G, F).
+
+    Examples
+    --------
+    Two one-mass models at once, against the closed form ``Z = F0 / (k - w^2 m + i w c)``:
+
+    >>> m, C, K = np.array([[2.0], [3.0]]), np.array([[[4.0]], [[5.0]]]), np.array([[[800.0]], [[900.0]]])
+    >>> w = np.array([10.0, 20.0])
+    >>> Z, p = steady_batch(m, C, K, w, np.ones((2, 1)))
+    >>> bool(np.allclose(Z[1, :, 0], 1.0 / (900.0 - 3.0 * w**2 + 5j * w), rtol=1e-14))
+    True
+    >>> p["total"].shape, p["share"][0, :, 0].tolist()
+    ((2, 2), [100.0, 100.0])
+    """
+    m, C, K, omega, force = (np.asarray(x, dtype=float) for x in (m, C, K, omega, force))
+    G, n, F = m.shape[0], m.shape[-1], omega.size
+    out = dict(out or {})
+    for k in ("displacement", *KINDS, "share"):
+        if out.get(k) is None:
+            out[k] = np.empty((G, F, n), dtype=complex if k == "displacement" else float)
+    if out.get("total") is None:
+        out["total"] = np.empty((G, F))
+    engine = engine or engine_for(m, C, K, omega, force)
+    if engine == "compiled" and not available():     # numba found but not importable (broken install)
+        engine = "numpy"
+    if engine == "compiled":
+        job, finish = _compiled_batch(m, C, K, omega, force, out)
+        run([job])
+        finish()
+    elif engine == "numpy":
+        _numpy_batch(m, C, K, omega, force, out)
+    else:
+        _lapack_batch(m, C, K, omega, force, out)
+    return out["displacement"], {k: out[k] for k in (*KINDS, "total", "share")}
+
+
+def check_finite(m, C, K, frequency, force, out: dict, *, name: str) -> None:
+    """Raise a one-line HarmonicError where a result of :func:`steady_batch` is not finite; no silent NaN.
+
+    Every total must be finite (else: an undamped resonance, or a frequency too
+    high for double precision; the message names the model and the first such
+    frequency). A share that is not finite while its total is (the powers
+    underflow: a total of 0 W or a subnormal one, e.g. a tool mass of 1e300 kg)
+    is computed exactly instead by :func:`exact_shares`; one that still is not
+    finite is an error too.
+
+    Parameters
+    ----------
+    m, C, K, force : as :func:`steady_batch`, (G, n), (G, n, n), (G, n)
+    frequency : ndarray, shape (F,)
+        Frequencies [Hz] (for the message).
+    out : dict
+        The results (views (G, F, n), ``"total"`` (G, F)); ``"share"`` is repaired in place.
+    name : str, keyword-only
+        The model's name for the message.
+    """
+    total = out["total"]
+    with np.errstate(over="ignore", invalid="ignore"):
+        ok = math.isfinite(float(np.sum(total)))           # one pass, no temporaries, in the common case
+    if not ok:
+        broken = ~np.isfinite(total)
+        if broken.any():
+            f = float(np.asarray(frequency)[np.nonzero(broken)[1][0]])
+            raise HarmonicError(f"frequency {f!r} Hz: the response of {name!r} is not finite (an undamped "
+                                "resonance, or a frequency too high for double precision)")
+    small = total < _TINY                                  # the shares of a total below this may be inexact
+    if not small.any():
+        return
+    g, i = np.nonzero(small)
+    share = out["share"]
+    for h in np.unique(g):
+        idx = i[g == h]
+        share[h, idx] = exact_shares(m[h], C[h], K[h], 2.0 * np.pi * np.asarray(frequency)[idx], force[h])
+    if not np.isfinite(share[g, i]).all():
+        f = float(np.asarray(frequency)[i[~np.isfinite(share[g, i]).all(-1)][0]])
+        raise HarmonicError(f"frequency {f!r} Hz: the shares of {name!r} cannot be computed (the response "
+                            "is below the range of double precision)")
+
+
+#: Totals below this [W] get their shares from :func:`exact_shares` (the powers are near underflow).
+_TINY = 1e-290
+
+
+def exact_shares(m, C, K, omega, force):
+    """The shares (eq. 4.9) [%] of one model, exact where the powers themselves underflow: (F, n).
+
+    The shares do not depend on the force amplitude, so the system is solved
+    again (``np.linalg.solve``) with the force scaled by a power of two that
+    brings the largest amplitude near 1, and the shares are formed in the log
+    domain: ``share_j = 100 q_j |Z_j|^2 / sum_k q_k |Z_k|^2`` with
+    ``q_j = K_jj + sqrt 3 C_jj w + m_j w^2`` (the powers of
+    :func:`steady_powers` without the common factor ``w / sqrt 8``).
+
+    Examples
+    --------
+    A tool mass of 1e300 kg: every power underflows to 0 W, the shares do not.
+
+    >>> m, C, K = np.array([1.0, 1e300]), np.array([[3.0, -1.0], [-1.0, 1.0]]), np.array([[3e4, -1e4], [-1e4, 1e4]])
+    >>> s = exact_shares(m, C, K, np.array([100.0]), np.array([0.0, 200.0]))
+    >>> bool(np.isclose(s.sum(), 100.0)), bool(s[0, 1] > 99.9)
+    (True, True)
+    """
+    m, C, K, omega, force = (np.asarray(x, dtype=float) for x in (m, C, K, omega, force))
+    D = dynamic_stiffness(m, C, K, omega)
+    with np.errstate(all="ignore"):
+        Z = np.linalg.solve(D, np.broadcast_to(force.astype(complex), omega.shape + force.shape)[..., None])[..., 0]
+        _, e = np.frexp(np.max(np.abs(Z), axis=-1))
+        scale = np.ldexp(1.0, np.clip(-e, -1000, 1000))[:, None]
+        Z = np.linalg.solve(D, (force * scale).astype(complex)[..., None])[..., 0]
+        w = omega[:, None]
+        logq = np.logaddexp(np.logaddexp(np.log(np.diagonal(K)) + 0 * w, np.log(_SQRT3 * np.diagonal(C)) + np.log(w)),
+                            np.log(m) + 2 * np.log(w))
+        logp = logq + 2 * np.log(np.abs(Z))
+        top = np.max(logp, axis=-1, keepdims=True)
+        r = np.exp(logp - top)
+        return 100.0 * r / np.sum(r, axis=-1, keepdims=True)
+
+
+def _coefficients(m, C, K):
+    """Per model and point (G, n): ``K_jj``, ``sqrt 3 C_jj``, ``m_j`` of the steady powers (:func:`steady_powers`)."""
+    return (np.diagonal(K, axis1=-2, axis2=-1), _SQRT3 * np.diagonal(C, axis1=-2, axis2=-1), m)
+
+
+def _store(out: dict, sl, Z, m, C, K, w) -> None:
+    """Powers, total and shares of lanes ``sl`` = (models, frequencies) from their ``Z`` (g, f, n) (eq. 4.2-4.9).
+
+    Computed point-major, (g, n, f): unit stride for the sweep's point-major arrays.
+    """
+    g = sl[0]
+    kd, cd, md = (x[g, :, None] for x in _coefficients(m, C, K))
+
+    def T(name):
+        return out[name][sl].transpose(0, 2, 1)
+
+    out["displacement"][sl] = Z
+    Zt = T("displacement")
+    a = np.square(Zt.real)
+    a += np.square(Zt.imag)                          # |Z|^2
+    a *= w * _RSQRT8
+    np.multiply(a, kd, out=T("elasticity"))
+    a *= w
+    np.multiply(a, cd, out=T("loss"))
+    a *= w
+    np.multiply(a, md, out=T("inertia"))
+    np.add(T("inertia"), T("loss"), out=a)
+    a += T("elasticity")                             # per point
+    tot = out["total"][sl]
+    np.sum(a, axis=1, out=tot)
+    np.multiply(a, (100.0 / tot)[:, None, :], out=T("share"))
+
+
+def _numpy_batch(m, C, K, omega, force, out: dict) -> None:
+    """:func:`steady_batch` by the numpy elimination, grouped (model-major lanes), chunk by chunk."""
+    F = omega.size
+    same = bool(np.all(force == force[:1]))
+
+    def powers(lo, hi, w, Zb):
+        g0, f0 = divmod(lo, F)
+        b = hi - lo
+        g = 1 if f0 or b <= F else b // F
+        fl = b // g
+        sl = (slice(g0, g0 + g), slice(f0, f0 + fl))
+        _store(out, sl, Zb.reshape(g, fl, -1), m, C, K, np.asarray(w)[:fl])
+
+    f = force[0] if same else force[:, None]
+    solve_symmetric(m[:, None], C[:, None], K[:, None], omega, f, out=False, on_chunk=powers)
+
+
+def _lapack_batch(m, C, K, omega, force, out: dict) -> None:
+    """:func:`steady_batch` by batched ``np.linalg.solve``, :data:`CHUNK` lanes at a time."""
+    G, F = m.shape[0], omega.size
+    step = max(1, CHUNK // max(F, 1))
+    for g0 in range(0, G, step):
+        g = slice(g0, min(G, g0 + step))
+        Z = reference_displacement(m[g, None], C[g, None], K[g, None], omega, force[g, None])
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+            _store(out, (g, slice(None)), Z, m, C, K, omega)
+
+
+def _compiled_batch(m, C, K, omega, force, out: dict):
+    """The :class:`harmonic.engine.compiled.Job` of a batch and the function that completes it after the run.
+
+    The completion re-solves the flagged lanes with pivoting (e.g. an undamped
+    system at a resonance; ``np.linalg.LinAlgError`` if singular).
+    """
+    drive = _drive_of(force)
+    plan = plan_for(K, C, force)
+    job = prepare(plan, m, C, K, omega, force[:, drive], drive, out, growth=GROWTH)
 
     def finish():
-        if job.flag.any():
-            idx = np.flatnonzero(job.flag)
-            Zf = _fallback(m, C, K, omega, force, (F,), idx)
-            q = total_and_share(steady_powers(Zf, omega[idx], m, np.diagonal(C), np.diagonal(K)))
-            Z[idx] = Zf
-            for k in (*KINDS, "total", "share"):
-                full[k][idx] = q[k]
-        return Z, p
+        flag = job.flag.reshape(m.shape[0], omega.size)
+        if flag.any():
+            for g in np.flatnonzero(flag.any(axis=1)):
+                idx = np.flatnonzero(flag[g])
+                Zf = _fallback(m[g], C[g], K[g], omega, force[g], (omega.size,), idx)
+                sub = {k: v[g:g + 1, idx] for k, v in out.items()}
+                with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+                    _store(sub, (slice(None), slice(None)), Zf[None], m[g:g + 1], C[g:g + 1], K[g:g + 1],
+                           omega[idx])
+                for k, v in sub.items():
+                    out[k][g:g + 1, idx] = v
 
     return job, finish
 
 
-def _compiled(m, C, K, omega, force, drive: int, Z, p: dict) -> None:
-    """:func:`steady_response` by :mod:`harmonic.engine.compiled`; flagged frequencies re-solved with pivoting."""
-    job, finish = _compiled_job(m, C, K, omega, force, drive, Z, p)
-    run([job])
-    finish()
+def steady_response_many(problems, *, before_run=None) -> list:
+    """:func:`steady_response` of several models, in as few kernel passes as possible.
 
-
-def steady_response_many(problems) -> list:
-    """:func:`steady_response` of several models, in one threaded pass where the compiled kernel applies.
+    Consecutive models of one sparsity pattern and drive point over the same
+    frequencies are solved together as one batch (:func:`steady_batch`: the
+    numpy kernel's fixed cost is paid once per group); all compiled groups run in
+    one threaded pass.
 
     Parameters
     ----------
     problems : list of (m, C, K, omega, force, out)
         Arguments of :func:`steady_response` for each model; ``out`` must hold
         every array (``"displacement"``, the :data:`KINDS`, ``"total"``, ``"share"``).
+    before_run : callable, optional, keyword-only
+        Called with no argument just before the compiled kernel runs (if it does).
 
     Returns
     -------
     list of callable
         One per problem: calling it completes that problem and returns
-        ``(Z, powers)`` as :func:`steady_response` does (the frequencies the
-        compiled kernel flagged are re-solved then; an undamped resonance raises
+        ``(Z, powers)`` as :func:`steady_response` does (the lanes the compiled
+        kernel flagged are re-solved then; an undamped resonance raises
         ``np.linalg.LinAlgError`` there, so the caller knows which model).
-        Where the compiled kernel does not apply, the call runs
-        :func:`steady_response` itself.
 
     Examples
     --------
@@ -304,17 +535,79 @@ def steady_response_many(problems) -> list:
     >>> p["share"][:, 0]
     array([100., 100.])
     """
-    jobs, finishers = [], []
-    for m, C, K, omega, force, out in problems:
-        m, C, K, omega, force = (np.asarray(x, dtype=float) for x in (m, C, K, omega, force))
-        drive = _compiled_drive(force, omega.size) if _one_model(m, C, K, omega, force) else None
-        if drive is None:
-            finishers.append(lambda a=(m, C, K, omega, force), o=out: steady_response(*a, out=o))
+    probs = [tuple(np.asarray(x, dtype=float) for x in pr[:5]) + (pr[5],) for pr in problems]
+    groups, i = [], 0
+    while i < len(probs):                     # runs of one pattern, drive and frequency grid
+        j = i + 1
+        key = _group_key(probs[i])
+        while key is not None and j < len(probs) and _group_key(probs[j]) == key \
+                and np.array_equal(probs[j][3], probs[i][3]):
+            j += 1
+        groups.append((i, j))
+        i = j
+    finishers = [None] * len(probs)
+    jobs = []
+    for i, j in groups:
+        members = probs[i:j]
+        if _group_key(members[0]) is None and not _one_model(*members[0][:5]):
+            m, C, K, omega, force, out = members[0]
+            finishers[i] = (lambda a=(m, C, K, omega, force), o=out: steady_response(*a, out=o))
             continue
-        p = {k: out[k] for k in (*KINDS, "total", "share")}
-        job, finish = _compiled_job(m, C, K, omega, force, drive, out["displacement"], p)
-        jobs.append(job)
-        finishers.append(finish)
+        m, C, K = (np.stack([pr[x] for pr in members]) for x in range(3))
+        omega, force = members[0][3], np.stack([pr[4] for pr in members])
+        outs = [pr[5] for pr in members]
+        engine = engine_for(m, C, K, omega, force)
+        if engine == "compiled" and not available():
+            engine = "numpy"
+        if engine == "compiled":
+            parts = [_compiled_batch(m[g:g + 1], C[g:g + 1], K[g:g + 1], omega, force[g:g + 1],
+                                     {k: o[k][None] for k in ("displacement", *KINDS, "total", "share")})
+                     for g, o in enumerate(outs)]
+            jobs.extend(job for job, _ in parts)
+            for g, (o, (_, fin)) in enumerate(zip(outs, parts)):
+                finishers[i + g] = (lambda fin=fin, o=o: (fin(), _result(o))[1])
+            continue
+        state = {}
+
+        def compute(g, m=m, C=C, K=K, omega=omega, force=force, outs=outs, engine=engine, state=state):
+            if "done" not in state:
+                state["done"] = True
+                tmp = {k: np.empty((len(outs),) + outs[0][k].shape, dtype=outs[0][k].dtype)
+                       for k in ("displacement", *KINDS, "total", "share")} if len(outs) > 1 else \
+                    {k: outs[0][k][None] for k in ("displacement", *KINDS, "total", "share")}
+                try:
+                    steady_batch(m, C, K, omega, force, out=tmp, engine=engine)
+                except np.linalg.LinAlgError:
+                    state["failed"] = True
+                if len(outs) > 1 and "failed" not in state:
+                    for h, o in enumerate(outs):
+                        for k in tmp:
+                            o[k][...] = tmp[k][h]
+            if "failed" in state:             # find which model is singular: one at a time
+                o = outs[g]
+                steady_batch(m[g:g + 1], C[g:g + 1], K[g:g + 1], omega, force[g:g + 1],
+                             out={k: o[k][None] for k in ("displacement", *KINDS, "total", "share")})
+            return _result(outs[g])
+
+        for g in range(j - i):
+            finishers[i + g] = (lambda g=g, compute=compute: compute(g))
     if jobs:
+        if before_run is not None:
+            before_run()
         run(jobs)
     return finishers
+
+
+def _group_key(problem):
+    """What must agree for models to share a batch (pattern, drive, F), or None if the model is not batchable."""
+    m, C, K, omega, force, _ = problem
+    if not _one_model(m, C, K, omega, force):
+        return None
+    plan = plan_for(K, C, force)
+    if omega.size > chunk_size(plan) // 2:   # grouping pays for few frequencies only; alone, no copies
+        return None
+    return plan, omega.size, tuple(np.flatnonzero(force))
+
+
+def _result(out: dict):
+    return out["displacement"], {k: out[k] for k in (*KINDS, "total", "share")}
