@@ -39,7 +39,7 @@ import xarray as xr
 from .catalog import REFERENCE
 from .errors import HarmonicError
 from .model import SEGMENTS, Model
-from .study import _resolve, _scalar, check_parameter_values, order_parameters, run_study
+from .study import _resolve, _scalar, check_parameter_values, drop_varied_attrs, order_parameters, run_study
 from .sweep import PAPER_FREQUENCIES, check_frequency
 
 __all__ = ["DISTRIBUTIONS", "body_parameters", "draw_factors", "montecarlo", "montecarlo_summary"]
@@ -257,6 +257,7 @@ def montecarlo(variants="all", frequency: Iterable[float] | float = PAPER_FREQUE
     ds = ds.assign_coords(sample=sample, parameter=("parameter", pnames, {"long_name": "Model parameter"}))
     ds["factor"] = (("variant", "sample", "parameter"), fac,
                     {"long_name": "Drawn factor p / p0 of the parameter", "units": "1"})
+    drop_varied_attrs(ds, set(order))
     ds.attrs.update({
         "study": "montecarlo", "seed": str(seed), "samples": samples, "distribution": distribution,
         "spread": repr(dict(spread)) if isinstance(spread, Mapping) else float(spread),

@@ -95,7 +95,8 @@ def normalize_chunks(chunks, dims: Sequence[str]) -> dict[str, int | str]:
 
 
 def apply_kernel(func: Callable, args: Sequence[xr.DataArray], *, core_sizes: Mapping[str, int],
-                 dtype=float, kwargs: Mapping | None = None, chunks=None) -> xr.DataArray:
+                 dtype=float, kwargs: Mapping | None = None, chunks=None,
+                 core_dims: Sequence[Sequence[str]] | None = None) -> xr.DataArray:
     """Apply a broadcasting kernel to DataArrays, in memory or chunk by chunk with dask.
 
     Parameters
@@ -118,6 +119,8 @@ def apply_kernel(func: Callable, args: Sequence[xr.DataArray], *, core_sizes: Ma
     chunks : None, int, "auto" or mapping, keyword-only
         Chunk the inputs first (see :func:`normalize_chunks`); needs dask. With
         None the inputs are used as they are: dask-backed inputs run chunk by chunk.
+    core_dims : sequence of sequence of str, keyword-only
+        The trailing dims of each output (default: all of ``core_sizes`` for every output).
 
     Returns
     -------
@@ -149,7 +152,7 @@ def apply_kernel(func: Callable, args: Sequence[xr.DataArray], *, core_sizes: Ma
         func, *args,
         kwargs=dict(kwargs or {}),
         input_core_dims=[[] for _ in args],
-        output_core_dims=[list(core_sizes) for _ in dtypes],
+        output_core_dims=[list(d) for d in core_dims] if core_dims is not None else [list(core_sizes) for _ in dtypes],
         dask="parallelized" if lazy else "forbidden",
         output_dtypes=dtypes,
         dask_gufunc_kwargs={"output_sizes": dict(core_sizes)},

@@ -49,8 +49,8 @@ import xarray as xr
 from .assemble import diagonals
 from .errors import HarmonicError
 from .model import Model
-from .engine.products import KINDS, steady_powers
-from .engine.steady import displacement, dynamic_stiffness
+from .engine.products import KINDS
+from .engine.steady import check_finite, dynamic_stiffness, steady_batch
 from .study import order_parameters
 from .sweep import PAPER_FREQUENCIES, check_frequency, model_arrays, resolve_variants
 
@@ -105,38 +105,60 @@ def model_sensitivity(model: Model, frequency, *, force: float = 200.0):
     B = model.incidence()
     fvec = np.zeros(n)
     fvec[d] = force
-    Z = displacement(m, C, K, omega, fvec)                       # (F, n)
-    D = dynamic_stiffness(m, C, K, omega)                        # (F, n, n)
+    name = model.id or model.name
+    try:
+        with np.errstate(over="ignore", invalid="ignore", divide="ignore"):   # checked just below
+            Z, power = steady_batch(m[None], C[None], K[None], omega, fvec[None])   # the sweep's kernel
+        check_finite(m[None], C[None], K[None], f, fvec[None], {"total": power["total"], "share": power["share"]},
+                     name=name)
+        Z = Z[0]                                                 # (F, n)
+        power = {k: power[k][0] for k in KINDS}
+        D = dynamic_stiffness(m, C, K, omega)                    # (F, n, n)
+        dZ = _derivative_solve(D, Z, model, omega, n)
+    except np.linalg.LinAlgError:
+        raise HarmonicError(f"{name!r}: the dynamic stiffness is singular at one of the frequencies (an undamped "
+                            "resonance): the response and its sensitivities are not finite") from None
     params = model.parameters()
     names = tuple(params)
     col = {name: i for i, name in enumerate(names)}
     Np = len(names)
     w = omega[:, None]
-    R = np.zeros((f.size, n, Np), dtype=complex)                 # (dD/dp) Z
     da = {kind: np.zeros((n, Np)) for kind in KINDS}             # d(coefficient)/dp without the w factors
     for j, point in enumerate(model.points):
-        i = col[f"{point.id}.mass"]
-        R[:, j, i] = -(omega**2) * Z[:, j]
-        da["inertia"][j, i] = 1.0
-    i = col["tool_mass"]
-    R[:, d, i] = -(omega**2) * Z[:, d]
-    da["inertia"][d, i] = 1.0
-    BZ = Z @ B.T                                                 # (F, e): b_e . Z
+        da["inertia"][j, col[f"{point.id}.mass"]] = 1.0
+    da["inertia"][d, col["tool_mass"]] = 1.0
     for r, element in enumerate(model.elements):
-        ik, ic = col[f"{element.name}.k"], col[f"{element.name}.c"]
-        R[:, :, ik] = B[r] * BZ[:, r, None]
-        R[:, :, ic] = 1j * w * B[r] * BZ[:, r, None]
-        da["elasticity"][:, ik] = B[r] ** 2
-        da["loss"][:, ic] = B[r] ** 2
-    dZ = -np.linalg.solve(D, R)                                  # (F, n, Np)
+        da["elasticity"][:, col[f"{element.name}.k"]] = B[r] ** 2
+        da["loss"][:, col[f"{element.name}.c"]] = B[r] ** 2
     Z2 = np.abs(Z) ** 2
     dZ2 = 2.0 * np.real(np.conj(Z)[:, :, None] * dZ)
     scale = {"inertia": w**3 * _R8, "loss": w**2 * _R38, "elasticity": w * _R8}   # (F, 1)
     coef = {"inertia": m, "loss": Cd, "elasticity": Kd}
-    power = steady_powers(Z, omega, m, Cd, Kd)
     dpower = {kind: scale[kind][:, :, None] * (da[kind][None] * Z2[:, :, None] + coef[kind][None, :, None] * dZ2)
               for kind in KINDS}
     return names, np.array([params[k] for k in names]), power, dpower
+
+
+def _derivative_solve(D, Z, model: Model, omega, n: int):
+    """``dZ/dp = -D^-1 (dD/dp) Z`` for every parameter: (F, n, Np).
+
+    All Np right-hand sides of a frequency share one LU factorisation, so this
+    is one batched ``np.linalg.solve`` with Np columns (the elimination kernels
+    solve one right-hand side per lane).
+    """
+    params = model.parameters()
+    col = {name: i for i, name in enumerate(params)}
+    d, B = model.drive_index, model.incidence()
+    w = omega[:, None]
+    R = np.zeros((omega.size, n, len(params)), dtype=complex)   # (dD/dp) Z
+    for j, point in enumerate(model.points):
+        R[:, j, col[f"{point.id}.mass"]] = -(omega**2) * Z[:, j]
+    R[:, d, col["tool_mass"]] = -(omega**2) * Z[:, d]
+    BZ = Z @ B.T                                                 # (F, e): b_e . Z
+    for r, element in enumerate(model.elements):
+        R[:, :, col[f"{element.name}.k"]] = B[r] * BZ[:, r, None]
+        R[:, :, col[f"{element.name}.c"]] = 1j * w * B[r] * BZ[:, r, None]
+    return -np.linalg.solve(D, R)
 
 
 def sensitivity(variants="all", frequency: Iterable[float] | float = PAPER_FREQUENCIES, *,
@@ -202,6 +224,10 @@ def sensitivity(variants="all", frequency: Iterable[float] | float = PAPER_FREQU
             out["point_total"][v][np.ix_(idx, range(F), range(n))] = np.moveaxis(
                 pvals * dpp / pp[:, :, None], -1, 0)
             total[v, idx] = (pvals * dpp.sum(axis=1) / pp.sum(axis=1)[:, None]).T
+        if not np.isfinite(total[v, idx]).all():             # no silent NaN: the total power underflowed
+            i = int(np.nonzero(~np.isfinite(total[v, idx]).all(axis=0))[0][0])
+            raise HarmonicError(f"frequency {float(f[i])!r} Hz: the total power of {models[v].id or models[v].name!r} "
+                                "is below the range of double precision; its sensitivities are not defined")
     dims = ("variant", "parameter", "frequency", "point")
     long = {"inertia": "power of inertia", "loss": "power of loss", "elasticity": "power of elasticity",
             "point_total": "total power at the point"}

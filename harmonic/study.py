@@ -46,17 +46,18 @@ from collections.abc import Iterable, Mapping, Sequence
 import numpy as np
 import xarray as xr
 
-from .assemble import assemble, diagonals
+from .assemble import assemble
+from .engine.products import KINDS, total_and_share
+from .engine.steady import check_finite, steady_batch
+from .engine.window import window_powers
 from .errors import HarmonicError
+from .limits import check_memory
 from .model import Model
 from .parallel import apply_kernel, is_dask
-from .engine.products import KINDS, steady_powers
-from .engine.steady import displacement
 from .sweep import PAPER_FREQUENCIES, check_frequency, resolve_variants, sweep
-from .engine.window import window_powers
 
 __all__ = ["study", "parameter_names", "order_parameters", "check_parameter_values", "check_vary", "run_study",
-           "RESERVED_DIMS"]
+           "RESERVED_DIMS", "study_bytes", "drop_varied_attrs"]
 
 #: Dims of the result that a parameter axis may not use.
 RESERVED_DIMS = ("frequency", "point")
@@ -146,75 +147,106 @@ def _axis(name: str, value) -> xr.DataArray:
     return da.astype(float)
 
 
-#: Points (batch elements) per block inside the kernel: bounds the temporaries of
-#: the steady power formulas so that large in-memory studies stay memory-friendly.
-BLOCK = 1 << 16
+#: Bytes of results per block of parameter sets inside the kernel: bounds the working
+#: memory of one call (the blocks are also the progress bar's steps).
+BLOCK_BYTES = 1 << 25
+
+#: Kernel outputs: the three RMS powers [W], the shares [%] (..., points), the complex
+#: displacement [m] (..., points) and the total [W] (...).
+_OUTPUTS = (*KINDS, "share", "displacement", "total")
 
 
 def _kernel(*args, model: Model, names: tuple[str, ...], force: float, window: float | None, points: int,
-            absent: int = 0):
-    """Powers and displacement of one model over a batch: a tuple of 4 arrays (..., points), see ``_OUTPUTS``.
+            absent: int = 0, progress=None, out: dict | None = None):
+    """Powers, shares, displacement and total of one model over a batch: a tuple of 6 arrays, see ``_OUTPUTS``.
 
-    ``points >= model.n``: the points the model does not have are NaN (variants of
-    different sizes share the ``point`` dim). ``args`` end with ``absent`` arrays
-    of parameters the model lacks, then the frequency: with ``absent > 0`` the
-    result is NaN over the whole broadcast shape (see the module docstring).
+    ``args`` are the varied parameter values (in the order of ``names``), then
+    ``absent`` arrays of parameters the model lacks, then the frequency [Hz]; all
+    broadcast against each other, the frequency on the last axis (as
+    :func:`xarray.apply_ufunc` passes them). The parameter sets (the broadcast of
+    all but the last axis, G of them) are assembled (eq. 3.1, 3.2) and solved by
+    :func:`harmonic.engine.steady.steady_batch` (the kernel of :func:`harmonic.sweep`,
+    chosen by its cost model) or :func:`harmonic.engine.window.window_powers`, in
+    blocks of about :data:`BLOCK_BYTES` of results. ``points >= model.n``: the
+    points the model does not have are NaN; with ``absent > 0`` everything is NaN.
+    ``progress(k)`` is called after each block with the lanes done. ``out``:
+    point-major arrays to fill, ``(G, points, F)`` for the five outputs with a
+    point axis and ``"total"`` (G, F) (the in-memory study writes straight into
+    its Dataset's arrays).
 
-    ``args`` are the varied parameter values (in the order of ``names``), then the
-    frequency [Hz]; all broadcast against each other (leading batch axes). Large
-    batches are processed in blocks of about :data:`BLOCK` points along the first
-    batch axis (a loop over blocks, not over samples; the result is the same).
+    Returns arrays of shape (..., F, points) (the total (..., F)).
     """
     arrays = [np.asarray(a, dtype=float) for a in args]
     shape = np.broadcast_shapes(*(a.shape for a in arrays))
-    if absent:
-        return tuple(np.full(shape + (points,), np.nan, dtype=complex if name == "displacement" else float)
-                     for name in _OUTPUTS)
-    row = int(np.prod(shape[1:], dtype=np.int64)) if shape else 1
+    if not shape:
+        shape = (1,)
+        arrays = [a.reshape(1) for a in arrays]
+    pshape, F = shape[:-1], shape[-1]
+    G = int(np.prod(pshape, dtype=np.int64))
     n = model.n
-    outs = tuple(np.full(shape + (points,), np.nan, dtype=complex if name == "displacement" else float)
-                 for name in _OUTPUTS)
-    single = not shape or shape[0] * row <= BLOCK or shape[0] == 1
-    rows = shape[0] if single else max(1, BLOCK // max(row, 1))
-    lead = len(shape)
-    for lo in range(0, shape[0] if shape else 1, rows):
-        part = arrays if single else [a[lo:lo + rows] if a.ndim == lead and a.shape[0] != 1 else a for a in arrays]
-        for out, res in zip(outs, _block(part, model=model, names=names, force=force, window=window)):
-            if shape:
-                out[lo:lo + rows, ..., :n] = res
-            else:
-                out[..., :n] = res
-    return outs
+    # results point-major (G, points, F), presented as (..., F, points)
+    if out is None:
+        out = {k: np.empty((G, points, F), dtype=complex if k == "displacement" else float)
+               for k in _OUTPUTS if k != "total"} | {"total": np.empty((G, F))}
+    rows = {k: v for k, v in out.items() if k != "total"}
+    total = out["total"]
+    for v in rows.values():                  # NaN where the model has no point (or lacks a parameter)
+        v[:, 0 if absent else n:] = np.nan
+    if absent:
+        total[...] = np.nan
+    views = {k: v.transpose(0, 2, 1) for k, v in rows.items()} | {"total": total}
+    if not absent and G and F:
+        values, frequency = arrays[:len(names)], arrays[-1].reshape(-1)
+        flat = [np.broadcast_to(v, shape)[..., 0].reshape(G) for v in values]   # constant over frequency
+        m, C, K, f0 = _assemble(model, names, force, flat)
+        step = max(1, BLOCK_BYTES // max(1, F * n * 64))
+        for lo in range(0, G, step):
+            g = slice(lo, min(G, lo + step))
+            out = {k: v[g, :, :n] for k, v in views.items() if k != "total"} | {"total": total[g]}
+            fvec = np.zeros((g.stop - lo, n))
+            fvec[:, model.drive_index] = f0[g]
+            _solve_block(m[g], C[g], K[g], frequency, fvec, window, out, model)
+            if progress is not None:
+                progress((g.stop - lo) * F)
+    res = tuple(views[k].reshape(pshape + views[k].shape[1:]) for k in _OUTPUTS)
+    return res
 
 
-def _block(arrays, *, model: Model, names: tuple[str, ...], force: float, window: float | None):
-    """One block of :func:`_kernel`: assemble (eq. 3.1, 3.2), solve, powers (eq. 4.2-4.7)."""
-    *values, frequency = arrays
+def _assemble(model: Model, names, force: float, flat):
+    """``m (G, n), C, K (G, n, n), f0 (G,)`` of G parameter sets (the given names varied, the rest the model's)."""
     base = {**model.parameters(), "force": force}
-    given = dict(zip(names, values))
-    pshape = np.broadcast_shapes(*(v.shape for v in given.values())) if given else ()
+    given = dict(zip(names, flat))
+    G = flat[0].size if flat else 1
 
     def column(keys):
-        return np.stack([np.broadcast_to(given.get(key, base[key]), pshape) for key in keys], axis=-1)
+        return np.stack([np.broadcast_to(given.get(key, base[key]), (G,)) for key in keys], axis=-1)
 
     masses = column([f"{p.id}.mass" for p in model.points])
     k = column([f"{e.name}.k" for e in model.elements])
     c = column([f"{e.name}.c" for e in model.elements])
-    tool = np.broadcast_to(given.get("tool_mass", base["tool_mass"]), pshape)
-    f0 = np.broadcast_to(given.get("force", base["force"]), pshape)
+    tool = np.broadcast_to(given.get("tool_mass", base["tool_mass"]), (G,))
+    f0 = np.broadcast_to(given.get("force", base["force"]), (G,))
     m, C, K = assemble(masses, k, c, model.incidence(), drive=model.drive_index, tool_mass=tool)
-    onehot = np.zeros(model.n)
-    onehot[model.drive_index] = 1.0
-    fvec = f0[..., None] * onehot
+    return m, C, K, np.asarray(f0, dtype=float)
+
+
+def _solve_block(m, C, K, frequency, fvec, window, out: dict, model: Model) -> None:
+    """One block of G parameter sets into ``out`` (views (g, F, n), total (g, F)); one-line errors."""
     omega = 2.0 * np.pi * frequency
-    if window is None:
-        Z = displacement(m, C, K, omega, fvec)
-        Cd, Kd = diagonals(C, K)
-        p = steady_powers(Z, omega, m, Cd, Kd)
-    else:
-        p = window_powers(m, C, K, omega, fvec, window)       # solves Z on the way
-        Z = p["displacement"]
-    return (*(np.broadcast_to(p[kind], Z.shape) for kind in KINDS), Z)
+    try:
+        with np.errstate(over="ignore", invalid="ignore", divide="ignore"):    # checked just below
+            if window is None:
+                steady_batch(m, C, K, omega, fvec, out=out)
+            else:
+                p = window_powers(m[:, None], C[:, None], K[:, None], omega, fvec[:, None], window)
+                out["displacement"][...] = p["displacement"]
+                for k in KINDS:
+                    out[k][...] = p[k]
+                total_and_share(out, out)
+    except np.linalg.LinAlgError:
+        raise HarmonicError(f"{model.id or model.name!r}: the dynamic stiffness is singular at one of the "
+                            "frequencies (an undamped resonance): the response is not finite") from None
+    check_finite(m, C, K, frequency, fvec, out, name=model.id or model.name)
 
 
 def run_study(models: Sequence[Model], values: Sequence[Mapping[str, xr.DataArray]], frequency: np.ndarray, *,
@@ -238,44 +270,40 @@ def run_study(models: Sequence[Model], values: Sequence[Mapping[str, xr.DataArra
         ``"variant:parameter"`` -> that parameter's values: the variant lacks it and
         gets NaN along the parameter's dims.
     progress : callable, keyword-only
-        Called with no argument after each variant is set up (a progress bar hook).
+        Called as ``progress(k)`` with the number of points (parameter set x
+        frequency) done, after each block of work (in memory; with dask, the
+        chunks' progress is the caller's).
 
     Returns
     -------
     xarray.Dataset
         dims ``(variant, *parameter_dims, frequency, point)``; see the module docstring.
+
+    Raises
+    ------
+    HarmonicError
+        A non-finite response at some frequency (an undamped resonance, or a
+        frequency too high for double precision), naming the variant and the
+        frequency; the result would not fit in memory (:func:`harmonic.limits.check_memory`).
     """
     missing = dict(missing or {})
-    meta = sweep(list(models), frequency[:1], force=force, tool_mass=tool_mass, window=window)
+    meta = _meta(models, frequency, force=force, tool_mass=tool_mass, window=window)
     nmax = meta.sizes["point"]
     freq = xr.DataArray(frequency, dims="frequency")
-    outs = []
-    for model, vals in zip(models, values):
-        vid = model.id or model.name
-        names = tuple(vals)
-        absent = [da.drop_vars(list(da.coords)) for key, da in missing.items() if key.split(":", 1)[0] == vid]
-        res = apply_kernel(_kernel, [*vals.values(), *absent, freq], core_sizes={"point": nmax},
-                           dtype=[complex if name == "displacement" else float for name in _OUTPUTS],
-                           kwargs={"model": model, "names": names, "force": force, "window": window,
-                                   "points": nmax, "absent": len(absent)},
-                           chunks=chunks)
-        res = xr.Dataset(dict(zip(_OUTPUTS, res)))
-        outs.append(res.drop_vars([c for c in res.coords if c not in res.dims], errors="ignore"))
-        if progress is not None:
-            progress()
-    pdims = list(dict.fromkeys(d for o in outs for d in o["inertia"].dims if d not in ("frequency", "point")))
-    outs = list(xr.broadcast(*outs))
-    if len(outs) == 1:
-        q = outs[0].expand_dims("variant")
+    pdims, sizes = _parameter_dims(values, missing), _sizes(values, missing)
+    lazy = chunks is not None or any(is_dask(v) for vals in values for v in vals.values())
+    if not lazy:
+        check_memory(study_bytes(len(models), sizes, frequency.size, nmax),
+                     what=f"the study ({_describe(len(models), sizes, frequency.size, nmax)})",
+                     hint="ask for fewer values or frequencies, or run it in chunks on dask (chunks=, --workers)")
+    if not lazy:
+        q = _in_memory(models, values, missing, freq, pdims, sizes, nmax, force=force, window=window,
+                       progress=progress)
     else:
-        q = xr.concat(outs, dim="variant", coords="minimal", compat="override", join="exact")
-    q = q.transpose("variant", *pdims, "frequency", "point")
-    per_point = q["inertia"] + q["loss"] + q["elasticity"]
-    total = per_point.sum("point", min_count=1)
-    data = {name: q[name].assign_attrs(meta[name].attrs) for name in _OUTPUTS}
-    data["total"] = total.assign_attrs(meta["total"].attrs)
-    data["share"] = (100.0 * per_point / total).assign_attrs(meta["share"].attrs)
-    data = {name: data[name] for name in ("inertia", "loss", "elasticity", "total", "share", "displacement")}
+        q = _on_dask(models, values, missing, freq, pdims, sizes, nmax, force=force, window=window, chunks=chunks)
+    data = {}
+    for name in ("inertia", "loss", "elasticity", "total", "share", "displacement"):
+        data[name] = q[name].assign_attrs(meta[name].attrs)
     ds = xr.Dataset(data)
     ds = ds.assign_coords({name: meta[name] for name in ("variant", "point", "point_name", "point_id", "segment",
                                                          "model_name", "drive_point")})
@@ -283,6 +311,102 @@ def run_study(models: Sequence[Model], values: Sequence[Mapping[str, xr.DataArra
     ds.attrs = dict(meta.attrs)
     ds.attrs["missing_parameters"] = ", ".join(missing)
     return ds
+
+
+def _model_inputs(model: Model, vals, missing):
+    """The kernel's inputs of one model: its varied values and the absent parameters' values (DataArrays)."""
+    vid = model.id or model.name
+    absent = [da.drop_vars(list(da.coords)) for key, da in missing.items() if key.split(":", 1)[0] == vid]
+    return tuple(vals), [*vals.values(), *absent], len(absent)
+
+
+def _in_memory(models, values, missing, freq, pdims, sizes, nmax, *, force, window, progress) -> dict:
+    """The study's arrays computed in place: point-major (V, G, points, F) blocks presented as DataArrays."""
+    V, F = len(models), freq.size
+    pshape = tuple(sizes[d] for d in pdims)
+    G = math.prod(pshape)
+    rows = {k: np.empty((V, G, nmax, F), dtype=complex if k == "displacement" else float)
+            for k in _OUTPUTS if k != "total"}
+    total = np.empty((V, G, F))
+    template = xr.DataArray(np.empty(pshape, dtype=bool), dims=pdims) if pdims else None
+    for v, (model, vals) in enumerate(zip(models, values)):
+        names, inputs, absent = _model_inputs(model, vals, missing)
+        arrays = [(xr.broadcast(da, template)[0].transpose(*pdims).values if template is not None else da.values)
+                  [..., None] for da in inputs]
+        _kernel(*arrays, freq.values.reshape((1,) * len(pdims) + (F,)), model=model, names=names, force=force,
+                window=window, points=nmax, absent=absent, progress=progress,
+                out={k: r[v] for k, r in rows.items()} | {"total": total[v]})
+    dims = ("variant", *pdims, "frequency", "point")
+    q = {k: xr.DataArray(r.reshape((V, *pshape, nmax, F)).swapaxes(-1, -2), dims=dims) for k, r in rows.items()}
+    q["total"] = xr.DataArray(total.reshape((V, *pshape, F)), dims=dims[:-1])
+    return q
+
+
+def _on_dask(models, values, missing, freq, pdims, sizes, nmax, *, force, window, chunks) -> dict:
+    """The study's arrays as lazy dask-backed DataArrays (the kernel per chunk, :func:`apply_kernel`)."""
+    outs = []
+    for model, vals in zip(models, values):
+        names, inputs, absent = _model_inputs(model, vals, missing)
+        res = apply_kernel(_kernel, [*inputs, freq], core_sizes={"point": nmax},
+                           dtype=[complex if name == "displacement" else float for name in _OUTPUTS],
+                           kwargs={"model": model, "names": names, "force": force, "window": window,
+                                   "points": nmax, "absent": absent},
+                           chunks=chunks, core_dims=[["point"]] * 5 + [[]])
+        res = xr.Dataset(dict(zip(_OUTPUTS, res)))
+        res = res.drop_vars([c for c in res.coords if c not in res.dims], errors="ignore")
+        extra = {d: sizes[d] for d in pdims if d not in res.dims}
+        if extra:                           # a dim this model does not depend on (its values repeat)
+            res = xr.Dataset({k: v.expand_dims(extra) for k, v in res.data_vars.items()})
+        outs.append(res.transpose(*pdims, "frequency", "point"))
+    if len(outs) == 1:
+        q = outs[0].expand_dims("variant")
+    else:
+        q = xr.concat(outs, dim="variant", coords="minimal", compat="override", join="exact")
+    return {name: q[name].transpose("variant", *pdims, "frequency", *(("point",) if name != "total" else ()))
+            for name in _OUTPUTS}
+
+
+def _parameter_dims(values, missing) -> list[str]:
+    """The parameter dims of a study, in order of first appearance."""
+    das = [da for vals in values for da in vals.values()] + list(missing.values())
+    return list(dict.fromkeys(d for da in das for d in da.dims if d != "variant"))
+
+
+def _sizes(values, missing) -> dict:
+    das = [da for vals in values for da in vals.values()] + list(missing.values())
+    return {d: n for da in das for d, n in da.sizes.items() if d != "variant"}
+
+
+#: Bytes per result point (parameter set x frequency x point): inertia, loss, elasticity,
+#: share (8 each), the complex displacement (16), the total (8 per point of reduction at most),
+#: and the same again for the Dataset's concatenation over the variants.
+POINT_BYTES = 2 * (4 * 8 + 16 + 8)
+
+
+def study_bytes(variants: int, pdims, frequencies: int, points: int, sizes: Mapping[str, int] | None = None) -> float:
+    """Estimated peak bytes of an in-memory study result (see :data:`POINT_BYTES`).
+
+    ``pdims`` is a mapping {dim: size} (or a list of dims with ``sizes``).
+
+    Examples
+    --------
+    >>> study_bytes(5, {"tool_mass": 100_000}, 10_000, 4) > 1e12
+    True
+    """
+    sizes = dict(pdims) if isinstance(pdims, Mapping) else {d: sizes[d] for d in pdims}
+    return float(variants) * math.prod(sizes.values()) * frequencies * points * POINT_BYTES
+
+
+def _describe(variants: int, pdims, frequencies: int, points: int) -> str:
+    parts = [f"{variants} variants"] + [f"{n} {d}" for d, n in (pdims.items() if isinstance(pdims, Mapping)
+                                                                else [])]
+    return " x ".join(parts + [f"{frequencies} frequencies", f"{points} points"])
+
+
+def _meta(models: Sequence[Model], frequency: np.ndarray, *, force: float, tool_mass: float,
+          window: float | None) -> xr.Dataset:
+    """The sweep's coordinates and attrs for these models (computed at the first frequency, not checked)."""
+    return sweep(list(models), frequency[:1], force=force, tool_mass=tool_mass, window=window)
 
 
 def _resolve(variants, tool_mass: float) -> list[Model]:
@@ -382,7 +506,23 @@ def study(variants="all", frequency: Iterable[float] | float = PAPER_FREQUENCIES
         coords.update({c: da.coords[c] for c in da.coords if c != name and c not in ds.coords})
     ds = ds.assign_coords(coords)
     ds.attrs["varied_parameters"] = ", ".join(axes)
+    drop_varied_attrs(ds, axes)
     return ds
+
+
+#: Global attrs of a sweep that a varied parameter makes meaningless: parameter -> attrs.
+_SCALAR_ATTRS = {"tool_mass": ("tool_mass", "tool_mass_units"), "force": ("force_amplitude", "force_amplitude_units")}
+
+
+def drop_varied_attrs(ds: xr.Dataset, varied) -> None:
+    """Remove the scalar attrs (``tool_mass``, ``force_amplitude``) of parameters that are varied, in place.
+
+    Their values are in the coordinate of the same name; a single number in the
+    attrs would be wrong for all but one of them.
+    """
+    for name in varied:
+        for key in _SCALAR_ATTRS.get(name, ()):
+            ds.attrs.pop(key, None)
 
 
 def check_vary(models: Sequence[Model], vary: Mapping[str, object] | None):

@@ -34,7 +34,7 @@ __all__ = ["main", "parse_vary", "build_parser"]
 _EXAMPLES = """\
 examples:
   harmonic study --variants all --frequencies 16 30 60 90 --vary tool_mass=1:12:12 --window 300 --out tool.nc
-  harmonic study --variants dong2007-v2 --fmin 5 --fmax 500 --points 200 --log \\
+  harmonic study --variants dong2007-v2 --fmin 5 --fmax 500 --points 200 \\
       --vary z2-z4.k=2e4:6e4:9 --vary tool_mass=2,6,10 --out grid.nc
   harmonic study --variants all --monte-carlo 2000 --cv 0.15 --seed 2015 --window 300 --out mc.nc
   harmonic study --variants dong2007-v2 --points 1000 --fmax 1000 --monte-carlo 100000 --workers 2 --out big.nc
@@ -43,6 +43,9 @@ parameters are named as in the model files: <point>.mass (z3.mass), <element>.k 
 <element>.c with element ids a-b (z2-z4.k, ground-z1.c), tool_mass, force.
 NAME=START:STOP:COUNT is a linear range (COUNT values, both ends included);
 NAME=V1,V2,... a list. Several --vary make an outer grid.
+frequencies: without options the paper's 16, 30, 60, 90 Hz; --fmin/--fmax/--points give a
+range spaced as in 'harmonic sweep' (log by default, --linear; 1000 points; 1-1000 Hz).
+The result is sized first: beyond the available memory the study is refused (exit 2).
 """
 
 
@@ -69,12 +72,17 @@ def build_parser() -> argparse.ArgumentParser:
         epilog=_EXAMPLES)
     p.add_argument("--variants", default="all",
                    help="'all' (the paper's five systems), or comma-separated catalog names / model files")
-    g = p.add_argument_group("frequencies (default: the paper's 16 30 60 90 Hz)")
+    g = p.add_argument_group("frequencies (default: the paper's 16 30 60 90 Hz; a range is spaced as in "
+                             "'harmonic sweep': log, 1000 points, 1-1000 Hz)")
     g.add_argument("--frequencies", type=float, nargs="+", metavar="HZ", help="explicit frequencies [Hz]")
     g.add_argument("--fmin", type=float, help="lowest frequency [Hz] (default 1)")
     g.add_argument("--fmax", type=float, help="highest frequency [Hz] (default 1000)")
-    g.add_argument("--points", type=int, help="number of frequencies from fmin to fmax (default 100)")
-    g.add_argument("--log", action="store_true", help="logarithmic frequency spacing")
+    g.add_argument("--points", type=int, help="number of frequencies from fmin to fmax (default 1000)")
+    spacing = g.add_mutually_exclusive_group()
+    spacing.add_argument("--log", dest="spacing", action="store_const", const="log",
+                         help="log-spaced frequencies (the default for a range)")
+    spacing.add_argument("--linear", dest="spacing", action="store_const", const="linear",
+                         help="evenly spaced frequencies")
     s = p.add_argument_group("study")
     s.add_argument("--vary", action="append", default=[], metavar="NAME=START:STOP:COUNT",
                    help="parameter axis (repeatable; NAME=V1,V2,... for a list)")
@@ -133,21 +141,22 @@ def parse_vary(text: str) -> tuple[str, np.ndarray]:
 def _frequencies(args) -> np.ndarray | tuple:
     from .sweep import PAPER_FREQUENCIES
 
-    ranged = any(v is not None for v in (args.fmin, args.fmax, args.points)) or args.log
+    ranged = any(v is not None for v in (args.fmin, args.fmax, args.points)) or args.spacing is not None
     if args.frequencies is not None:
         if ranged:
-            raise HarmonicError("frequencies: give --frequencies or --fmin/--fmax/--points/--log, not both")
+            raise HarmonicError("frequencies: give --frequencies or --fmin/--fmax/--points/--log/--linear, "
+                                "not both")
         return np.array(args.frequencies)
     if not ranged:
         return PAPER_FREQUENCIES
     fmin = 1.0 if args.fmin is None else args.fmin
     fmax = 1000.0 if args.fmax is None else args.fmax
-    points = 100 if args.points is None else args.points
+    points = 1000 if args.points is None else args.points
     if points < 1:
         raise HarmonicError(f"--points must be >= 1, got {points}")
     if not (fmin > 0 and fmax >= fmin):
         raise HarmonicError(f"frequencies: need 0 < fmin <= fmax, got fmin={fmin!r}, fmax={fmax!r}")
-    return np.geomspace(fmin, fmax, points) if args.log else np.linspace(fmin, fmax, points)
+    return np.linspace(fmin, fmax, points) if args.spacing == "linear" else np.geomspace(fmin, fmax, points)
 
 
 def _check_out(out: str | None) -> Path | None:
@@ -189,7 +198,8 @@ def _compute(ds, client, quiet: bool):
 
         persisted = client.persist(ds)
         futures = futures_of(persisted)
-        for _ in tqdm(as_completed(futures), total=len(futures), desc="chunks", unit="chunk", disable=quiet):
+        for _ in tqdm(as_completed(futures), total=len(futures), desc="chunks", unit="chunk", delay=2.0,
+                      disable=True if quiet else None):
             pass
         return persisted.compute()
     from dask.callbacks import Callback
@@ -197,7 +207,7 @@ def _compute(ds, client, quiet: bool):
     class _Bar(Callback):
         def _start_state(self, dsk, state):
             self.bar = tqdm(total=sum(len(state[k]) for k in ("ready", "waiting", "running")),
-                            desc="tasks", unit="task", disable=quiet)
+                            desc="tasks", unit="task", delay=2.0, disable=True if quiet else None)
 
         def _posttask(self, key, result, dsk, state, worker_id):
             self.bar.update(1)
@@ -244,7 +254,7 @@ def main(argv: list[str] | None = None) -> int:
     0
     """
     args = build_parser().parse_args(argv)
-    f, out, vary, nvariants = _check(args)
+    f, out, vary, nvariants, points = _check(args)
     use_dask = args.workers is not None or args.scheduler is not None or args.chunk is not None
     from .parallel import dask_client, require_dask
 
@@ -261,7 +271,10 @@ def main(argv: list[str] | None = None) -> int:
             else:
                 axis, size = "frequency", len(np.atleast_1d(f))
             chunks = {axis: args.chunk or max(1, -(-size // (4 * max(nworkers, 1))))}
-        with _LazyBar(total=nvariants, desc="variants", unit="variant", disable=args.quiet or use_dask) as bar:
+        if use_dask:
+            _check_chunks(args, f, vary, chunks, nworkers)
+        with _LazyBar(total=points, desc="study", unit="pt", unit_scale=True, delay=2.0,
+                      disable=True if (args.quiet or use_dask) else None) as bar:
             ds = _run(args, f, vary, chunks, bar.update)
         if use_dask:
             ds = _compute(ds, client, args.quiet)
@@ -279,8 +292,9 @@ def _check(args):
 
     Raises a one-line HarmonicError naming the option and the value.
     """
+    from .limits import check_memory
     from .montecarlo import DISTRIBUTIONS
-    from .study import check_vary
+    from .study import check_vary, study_bytes
     from .sweep import _check_scalar, check_frequency, resolve_variants
 
     f = check_frequency(_frequencies(args))
@@ -312,8 +326,27 @@ def _check(args):
                                 "--vary")
         vary[name] = values
     models = resolve_variants(args.variants, tool_mass=tool_mass)
+    sets = args.monte_carlo if args.monte_carlo is not None else int(np.prod([len(v) for v in vary.values()]))
+    points = len(models) * sets * f.size
+    check_memory(study_bytes(len(models), {"set": sets}, f.size, max(m.n for m in models)),   # before any work
+                 what=f"the study ({len(models)} variants x {sets} parameter sets x {f.size} frequencies)",
+                 hint="fewer --vary values, samples or --points (the result is gathered in memory to write it)")
     check_vary(models, vary)
-    return f, out, vary, len(models)
+    return f, out, vary, len(models), points
+
+
+def _check_chunks(args, f, vary, chunks, workers: int) -> None:
+    """Refuse dask chunks whose results would not fit in the workers' share of the memory (one line)."""
+    from .limits import check_memory
+    from .study import study_bytes
+
+    (axis, size), = chunks.items()
+    other = (1 if args.monte_carlo is not None else
+             int(np.prod([len(v) for k, v in vary.items() if k != axis])) if axis != "frequency" else 1)
+    fsize = size if axis == "frequency" else np.atleast_1d(f).size
+    check_memory(study_bytes(1, {"chunk": size * other}, fsize, 4) * max(workers, 1),
+                 what=f"{max(workers, 1)} dask chunks of {size} {axis} values at once",
+                 hint="a smaller --chunk")
 
 
 class _LazyBar:

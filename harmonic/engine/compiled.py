@@ -515,7 +515,7 @@ def prepare(plan: EliminationPlan, m, C, K, omega, force, drive: int, out: dict,
     kd = np.ascontiguousarray(np.diagonal(K, axis1=-2, axis2=-1), dtype=float)
     cd = np.sqrt(3.0) * np.ascontiguousarray(np.diagonal(C, axis1=-2, axis2=-1), dtype=float)
     md = np.ascontiguousarray(m, dtype=float)
-    f0 = np.ascontiguousarray(np.broadcast_to(np.asarray(force, dtype=float), (G,)))
+    f0 = np.array(np.broadcast_to(np.asarray(force, dtype=float), (G,)))     # writeable, C: one signature
     omega = np.ascontiguousarray(omega, dtype=float)
     block = block_size(plan) if block is None else max(int(block), 1)
     flag = np.empty((G, omega.size), dtype=bool)
