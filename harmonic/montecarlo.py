@@ -38,11 +38,13 @@ import xarray as xr
 
 from .catalog import REFERENCE
 from .errors import HarmonicError
+from .limits import check_memory
 from .model import SEGMENTS, Model
 from .study import _resolve, _scalar, check_parameter_values, drop_varied_attrs, order_parameters, run_study
 from .sweep import PAPER_FREQUENCIES, check_frequency
 
-__all__ = ["DISTRIBUTIONS", "body_parameters", "draw_factors", "montecarlo", "montecarlo_summary"]
+__all__ = ["DISTRIBUTIONS", "body_parameters", "draw_factors", "montecarlo", "montecarlo_summary", "montecarlo_stats",
+           "BUDGET"]
 
 #: Distributions of the multiplicative factor.
 DISTRIBUTIONS = ("lognormal", "normal", "uniform")
@@ -152,6 +154,64 @@ def _rng(seed: int, vid: str) -> np.random.Generator:
     return np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(zlib.crc32(vid.encode()),)))
 
 
+def _draw(variants, frequency, *, samples, spread, seed, distribution, correlation, parameters, force, tool_mass,
+          per_sample=None):
+    """Check the Monte Carlo inputs and draw: ``(models, f, seed, force, tool_mass, draws)``.
+
+    ``per_sample(models, f)``: bytes the caller keeps per sample besides the draws;
+    the total is sized (:func:`harmonic.limits.check_memory`) before anything is drawn.
+
+    ``draws`` holds, per model, ``(values, factors)``: dicts of parameter name to
+    (S,) arrays, the drawn values and the factors (see :func:`montecarlo`).
+    """
+    if isinstance(samples, bool) or not isinstance(samples, (int, np.integer)) or samples < 1:
+        raise HarmonicError(f"samples must be a positive integer, got {samples!r}")
+    samples = int(samples)
+    if seed is None:
+        seed = int(np.random.SeedSequence().entropy)
+    elif isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise HarmonicError(f"seed must be a non-negative integer, got {seed!r}")
+    _check_spread(spread)
+    f = check_frequency(frequency)
+    force = _scalar(force, "force")
+    tool_mass = _scalar(tool_mass, "tool_mass")
+    models = _resolve(variants, tool_mass)
+    if parameters is not None:
+        parameters = list(parameters)
+        known = {name for mod in models for name in (*mod.parameters(), "force")}
+        for name in parameters:
+            if name not in known:
+                raise HarmonicError(f"parameters: unknown parameter {name!r}; known: {', '.join(sorted(known))}")
+    if isinstance(spread, Mapping):
+        every = {name for mod in models for name in (parameters or body_parameters(mod))}
+        for pattern in spread:
+            if not any(fnmatch.fnmatchcase(name, pattern) for name in every):
+                raise HarmonicError(f"spread: key {pattern!r} matches no parameter that is drawn")
+    if correlation is not None and np.ndim(correlation) and parameters is None:
+        raise HarmonicError("correlation: a matrix needs an explicit parameters list (its order)")
+    width = sum(len(parameters or body_parameters(mod)) for mod in models)
+    extra = per_sample(models, f) if per_sample is not None else 0.0
+    check_memory(float(samples) * (3 * 8 * width + extra),
+                 what=f"the Monte Carlo study ({len(models)} variants x {samples} samples x {f.size} frequencies)",
+                 hint="fewer samples or frequencies (montecarlo_stats keeps one frequency block at a time)")
+    draws = []
+    for mod in models:
+        vid = mod.id or mod.name
+        base = {**mod.parameters(), "force": force}
+        names = [n for n in (parameters or body_parameters(mod)) if n in base]
+        if correlation is not None and np.ndim(correlation) and len(names) != len(parameters):
+            raise HarmonicError(f"correlation: variant {vid!r} lacks some of the parameters of the matrix")
+        cv = np.array([_cv_of(n, spread) for n in names])
+        x = draw_factors(samples, cv, rng=_rng(seed, vid), distribution=distribution, correlation=correlation)
+        vals = {}
+        for i, name in enumerate(names):
+            v = base[name] * x[:, i]
+            check_parameter_values(name, v, field="montecarlo")
+            vals[name] = v
+        draws.append((vals, dict(zip(names, x.T))))
+    return models, f, seed, force, tool_mass, draws
+
+
 def montecarlo(variants="all", frequency: Iterable[float] | float = PAPER_FREQUENCIES, *, samples: int,
                spread: float | Mapping[str, float] = 0.15, seed: int | None = None,
                distribution: str = "lognormal", correlation=None, parameters: Sequence[str] | None = None,
@@ -204,49 +264,15 @@ def montecarlo(variants="all", frequency: Iterable[float] | float = PAPER_FREQUE
     >>> bool((montecarlo("iso10068-z", [16.0], samples=1000, seed=1).total == ds.total).all())
     True
     """
-    if isinstance(samples, bool) or not isinstance(samples, (int, np.integer)) or samples < 1:
-        raise HarmonicError(f"samples must be a positive integer, got {samples!r}")
+    models, f, seed, force, tool_mass, draws = _draw(variants, frequency, samples=samples, spread=spread, seed=seed,
+                                                     distribution=distribution, correlation=correlation,
+                                                     parameters=parameters, force=force, tool_mass=tool_mass,
+                                                     per_sample=lambda ms, f: _result_bytes(ms, f))
     samples = int(samples)
-    if seed is None:
-        seed = int(np.random.SeedSequence().entropy)
-    elif isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
-        raise HarmonicError(f"seed must be a non-negative integer, got {seed!r}")
-    _check_spread(spread)
-    f = check_frequency(frequency)
-    force = _scalar(force, "force")
-    tool_mass = _scalar(tool_mass, "tool_mass")
-    models = _resolve(variants, tool_mass)
-    if parameters is not None:
-        parameters = list(parameters)
-        known = {name for mod in models for name in (*mod.parameters(), "force")}
-        for name in parameters:
-            if name not in known:
-                raise HarmonicError(f"parameters: unknown parameter {name!r}; known: {', '.join(sorted(known))}")
-    if isinstance(spread, Mapping):
-        every = {name for mod in models for name in (parameters or body_parameters(mod))}
-        for pattern in spread:
-            if not any(fnmatch.fnmatchcase(name, pattern) for name in every):
-                raise HarmonicError(f"spread: key {pattern!r} matches no parameter that is drawn")
-    if correlation is not None and np.ndim(correlation) and parameters is None:
-        raise HarmonicError("correlation: a matrix needs an explicit parameters list (its order)")
     sample = xr.DataArray(np.arange(samples), dims="sample", name="sample")
-    per_model, factors, order = [], [], []
-    for mod in models:
-        vid = mod.id or mod.name
-        base = {**mod.parameters(), "force": force}
-        names = [n for n in (parameters or body_parameters(mod)) if n in base]
-        if correlation is not None and np.ndim(correlation) and len(names) != len(parameters):
-            raise HarmonicError(f"correlation: variant {vid!r} lacks some of the parameters of the matrix")
-        cv = np.array([_cv_of(n, spread) for n in names])
-        x = draw_factors(samples, cv, rng=_rng(seed, vid), distribution=distribution, correlation=correlation)
-        vals = {}
-        for i, name in enumerate(names):
-            v = base[name] * x[:, i]
-            check_parameter_values(name, v, field="montecarlo")
-            vals[name] = xr.DataArray(v, dims="sample")
-        per_model.append(vals)
-        factors.append(dict(zip(names, x.T)))
-        order.extend(names)
+    per_model = [{name: xr.DataArray(v, dims="sample") for name, v in vals.items()} for vals, _ in draws]
+    factors = [fac for _, fac in draws]
+    order = [name for vals, _ in draws for name in vals]
     ds = run_study(models, per_model, f, force=force, tool_mass=tool_mass, window=window, chunks=chunks,
                    progress=progress)
     pnames = order_parameters(order)
@@ -348,3 +374,201 @@ def montecarlo_summary(ds: xr.Dataset, *, quantiles: Sequence[float] = (0.05, 0.
             long_name="How often the variant has the smallest error averaged over the frequencies", units="%")
     out.attrs = {**ds.attrs, "reference": reference}
     return out
+
+
+#: Bytes of per-sample results one block of work may hold (see :func:`montecarlo_stats`).
+BUDGET = 1 << 28
+
+
+def montecarlo_stats(variants="all", frequency: Iterable[float] | float = PAPER_FREQUENCIES, *, samples: int,
+                     spread: float | Mapping[str, float] = 0.15, seed: int | None = None,
+                     distribution: str = "lognormal", correlation=None, parameters: Sequence[str] | None = None,
+                     window: float | None = None, force: float = 200.0, tool_mass: float = 6.0,
+                     quantiles: Sequence[float] = (0.05, 0.5, 0.95), reference: str | None = REFERENCE,
+                     budget: int = BUDGET, parallel: bool = False, progress=None) -> xr.Dataset:
+    """The statistics of :func:`montecarlo_summary` computed block by block, without holding all samples.
+
+    The same draws as :func:`montecarlo` (same arguments, same seed), but the
+    per-sample results are never gathered: the frequencies are cut into blocks,
+    and each block is computed for all samples (in sample chunks) and reduced at
+    once. Quantiles over the samples are exact (all samples of a frequency are
+    in one block); the mean and standard deviation are those of the block; the
+    "closest at every frequency" and "closest on average" counts accumulate a
+    per-sample flag and sum over the blocks. Memory: the draws (samples x
+    parameters x 8 bytes per variant), one block's per-sample totals, shares and
+    errors (about ``budget`` bytes) and one sample chunk's full results.
+
+    Parameters
+    ----------
+    variants, frequency, samples, spread, seed, distribution, correlation, parameters, window, force, tool_mass
+        As in :func:`montecarlo`.
+    quantiles : sequence of float, keyword-only
+        Levels in [0, 1].
+    reference : str or None, keyword-only
+        The reference variant of the Table 5 error and the ``closest`` counts (as
+        :func:`montecarlo_summary`); None, or a reference not among the
+        variants, computes the totals and shares only.
+    budget : int, keyword-only
+        Bytes of per-sample results per block (sets the block sizes).
+    parallel : bool, keyword-only
+        Run the blocks as dask tasks (``dask.delayed``) on the current scheduler,
+        e.g. a ``distributed.Client``: each worker computes and reduces its
+        blocks, only the statistics travel back. Needs dask.
+    progress : callable, keyword-only
+        Called as ``progress(k)`` with the points done (in-process runs).
+
+    Returns
+    -------
+    xarray.Dataset
+        ``total_mean``, ``total_std`` (variant, frequency) [W]; ``total``
+        (quantile, variant, frequency) [W]; ``segment_share`` (quantile, variant,
+        frequency, segment) [%]; with a reference: ``relative_error_quantile``
+        (quantile, variant, frequency) [%], ``closest`` (variant, frequency),
+        ``closest_all`` and ``closest_mean`` (variant) [%]. Equal to the same
+        variables of ``montecarlo_summary(montecarlo(...))``.
+
+    Examples
+    --------
+    >>> s = montecarlo_stats("all", [16, 30, 60, 90], samples=1000, spread=0.15, seed=2015)
+    >>> full = montecarlo_summary(montecarlo("all", [16, 30, 60, 90], samples=1000, spread=0.15, seed=2015))
+    >>> same = lambda a, b: np.array_equal(a.values, b.transpose(*a.dims).values, equal_nan=True)
+    >>> same(s.total, full.total), same(s.closest, full.closest), same(s.segment_share, full.segment_share)
+    (True, True, True)
+    """
+    models, f, seed, force, tool_mass, draws = _draw(variants, frequency, samples=samples, spread=spread, seed=seed,
+                                                     distribution=distribution, correlation=correlation,
+                                                     parameters=parameters, force=force, tool_mass=tool_mass,
+                                                     per_sample=lambda ms, f: len(ms) * 8 * (len(SEGMENTS) + 4))
+    q = [float(x) for x in quantiles]
+    if not all(0.0 <= x <= 1.0 for x in q):
+        raise HarmonicError(f"quantiles must be in [0, 1], got {list(quantiles)!r}")
+    ids = [m.id or m.name for m in models]
+    ref = ids.index(reference) if reference in ids else None
+    S, V, F = int(samples), len(models), f.size
+    nmax = max(m.n for m in models)
+    # per block: totals, 3 segment shares and the error of every sample and variant, plus one chunk's results
+    per_f = V * S * 8 * (len(SEGMENTS) + 3)
+    fb = int(max(1, min(F, budget // per_f)))
+    sc = int(max(1, min(S, budget // max(1, fb * nmax * 72))))
+    engines = tuple(_engine_of(model, vals, f, force, S) for model, (vals, _) in zip(models, draws))
+    job = _StatsJob(tuple(models), tuple(vals for vals, _ in draws), force, window, nmax, ref, tuple(q), sc, engines)
+    blocks = [f[lo:lo + fb] for lo in range(0, F, fb)]
+    if parallel:
+        from .parallel import require_dask
+
+        dask = require_dask("parallel")
+        djob = dask.delayed(job, pure=True)            # one graph key: the draws travel once per worker
+        parts = dask.compute(*[djob(fblock) for fblock in blocks])
+    else:
+        parts = []
+        for fblock in blocks:
+            parts.append(job(fblock))
+            if progress is not None:
+                progress(V * S * fblock.size)
+    return _stats_dataset(parts, models, f, q, ref, S)
+
+
+def _result_bytes(models, f) -> float:
+    """Bytes of :func:`montecarlo`'s result per sample (:data:`harmonic.study.POINT_BYTES` per point)."""
+    from .study import POINT_BYTES
+
+    return float(len(models) * f.size * max(m.n for m in models) * POINT_BYTES)
+
+
+def _engine_of(model: Model, vals: dict, f: np.ndarray, force: float, samples: int) -> str:
+    """The steady kernel of the whole run (all samples x frequencies), chosen once: every chunk computed alike."""
+    from .engine.steady import engine_for
+    from .study import _assemble
+
+    names = tuple(vals)
+    m, C, K, f0 = _assemble(model, names, force, [vals[k][:1] for k in names])
+    fvec = np.zeros((1, model.n))
+    fvec[0, model.drive_index] = f0[0]
+    return engine_for(m, C, K, 2.0 * np.pi * f, fvec, lanes=samples * f.size)
+
+
+class _StatsJob:
+    """One frequency block of :func:`montecarlo_stats`, picklable for dask workers: ``job(frequencies) -> dict``."""
+
+    def __init__(self, models, values, force, window, points, ref, quantiles, chunk, engines):
+        self.models, self.values, self.force, self.window = models, values, force, window
+        self.points, self.ref, self.quantiles, self.chunk, self.engines = points, ref, quantiles, chunk, engines
+
+    def __call__(self, fblock: np.ndarray) -> dict:
+        from .study import _kernel
+
+        V, Fb = len(self.models), fblock.size
+        S = next(iter(self.values[0].values())).size if self.values[0] else 1
+        tot = np.empty((V, S, Fb))
+        seg = np.full((V, S, Fb, len(SEGMENTS)), np.nan)
+        for v, (model, vals) in enumerate(zip(self.models, self.values)):
+            names = tuple(vals)
+            masks = [np.array([p.segment == s for p in model.points]) for s in SEGMENTS]
+            for lo in range(0, S, self.chunk):
+                hi = min(S, lo + self.chunk)
+                arrays = [vals[k][lo:hi, None] for k in names]
+                res = dict(zip(("inertia", "loss", "elasticity", "share", "displacement", "total"),
+                               _kernel(*arrays, fblock[None, :], model=model, names=names, force=self.force,
+                                       window=self.window, points=self.points, engine=self.engines[v])))
+                tot[v, lo:hi] = res["total"]
+                share = res["share"][..., :model.n]
+                for i, mask in enumerate(masks):
+                    if mask.any():
+                        seg[v, lo:hi, :, i] = share[..., mask].sum(-1)
+        q = list(self.quantiles)
+        out = {"mean": tot.mean(axis=1), "std": tot.std(axis=1),
+               "total": np.nanquantile(tot, q, axis=1), "segment": np.nanquantile(seg, q, axis=1)}
+        if self.ref is not None:
+            err = np.abs(100.0 * tot / tot[self.ref] - 100.0)
+            out["error"] = np.nanquantile(err, q, axis=1)
+            others = [v for v in range(V) if v != self.ref]
+            if others:
+                best = np.argmin(err[others], axis=0)                     # (S, Fb)
+                hit = best[None] == np.arange(len(others))[:, None, None]  # (V-1, S, Fb)
+                out["hits"] = hit.sum(axis=1)                              # (V-1, Fb)
+                out["all"] = hit.all(axis=2)                               # (V-1, S): closest at every f here
+                out["err_sum"] = err[others].sum(axis=2)                   # (V-1, S)
+        return out
+
+
+def _stats_dataset(parts, models, f, q, ref, S) -> xr.Dataset:
+    """Combine the blocks of :func:`montecarlo_stats` into its Dataset."""
+    ids = [m.id or m.name for m in models]
+    axis = {"mean": 1, "std": 1, "total": 2, "segment": 2}        # the frequency axis of each part
+    cat = {k: np.concatenate([p[k] for p in parts], axis=a) for k, a in axis.items()}
+    coords = {"quantile": ("quantile", q, {"long_name": "Quantile level"}),
+              "variant": ("variant", ids, {"long_name": "Model variant"}),
+              "frequency": ("frequency", f, {"long_name": "Excitation frequency", "units": "Hz"}),
+              "segment": ("segment", list(SEGMENTS), {"long_name": "Body segment"})}
+    data = {
+        "total_mean": (("variant", "frequency"), cat["mean"], {"long_name": "Mean total RMS power", "units": "W"}),
+        "total_std": (("variant", "frequency"), cat["std"],
+                      {"long_name": "Standard deviation of the total RMS power", "units": "W"}),
+        "total": (("quantile", "variant", "frequency"), cat["total"],
+                  {"long_name": "Quantile of the total RMS power", "units": "W"}),
+        "segment_share": (("quantile", "variant", "frequency", "segment"), cat["segment"],
+                          {"long_name": "Quantile of the share of the total power on the body segment (eq. 4.9)",
+                           "units": "%"}),
+    }
+    if ref is not None:
+        data["relative_error_quantile"] = (("quantile", "variant", "frequency"),
+                                           np.concatenate([p["error"] for p in parts], axis=2),
+                                           {"long_name": "Quantile of the relative error |IG - 100 %| (Table 5)",
+                                            "units": "%"})
+    ds = xr.Dataset(data, coords=coords)
+    if ref is not None and "hits" in parts[0]:
+        others = [v for i, v in enumerate(ids) if i != ref]
+        hits = np.concatenate([p["hits"] for p in parts], axis=1)
+        every = np.logical_and.reduce([p["all"] for p in parts])
+        mean_best = np.argmin(sum(p["err_sum"] for p in parts), axis=0)
+        sub = {"variant": others}
+        ds["closest"] = xr.DataArray(100.0 * (hits / S), dims=("variant", "frequency"), coords=sub).assign_attrs(
+            long_name="How often the variant is the closest to the reference (smallest |IG - 100|)", units="%")
+        ds["closest_all"] = xr.DataArray(100.0 * every.mean(axis=1), dims="variant", coords=sub).assign_attrs(
+            long_name="How often the variant is the closest at every frequency at once", units="%")
+        ds["closest_mean"] = xr.DataArray(
+            100.0 * (mean_best[None] == np.arange(len(others))[:, None]).mean(axis=1), dims="variant",
+            coords=sub).assign_attrs(
+            long_name="How often the variant has the smallest error averaged over the frequencies", units="%")
+    ds.attrs = {"study": "montecarlo statistics", "samples": S, "reference": ids[ref] if ref is not None else ""}
+    return ds

@@ -48,7 +48,7 @@ import xarray as xr
 
 from .assemble import assemble
 from .engine.products import KINDS, total_and_share
-from .engine.steady import check_finite, steady_batch
+from .engine.steady import check_finite, engine_for, steady_batch
 from .engine.window import window_powers
 from .errors import HarmonicError
 from .limits import check_memory
@@ -157,7 +157,7 @@ _OUTPUTS = (*KINDS, "share", "displacement", "total")
 
 
 def _kernel(*args, model: Model, names: tuple[str, ...], force: float, window: float | None, points: int,
-            absent: int = 0, progress=None, out: dict | None = None):
+            absent: int = 0, progress=None, out: dict | None = None, engine: str | None = None):
     """Powers, shares, displacement and total of one model over a batch: a tuple of 6 arrays, see ``_OUTPUTS``.
 
     ``args`` are the varied parameter values (in the order of ``names``), then
@@ -172,7 +172,9 @@ def _kernel(*args, model: Model, names: tuple[str, ...], force: float, window: f
     ``progress(k)`` is called after each block with the lanes done. ``out``:
     point-major arrays to fill, ``(G, points, F)`` for the five outputs with a
     point axis and ``"total"`` (G, F) (the in-memory study writes straight into
-    its Dataset's arrays).
+    its Dataset's arrays). ``engine``: the steady kernel for every block (default:
+    :func:`harmonic.engine.steady.engine_for` of the whole batch, chosen once, so that
+    all blocks are computed alike).
 
     Returns arrays of shape (..., F, points) (the total (..., F)).
     """
@@ -200,12 +202,16 @@ def _kernel(*args, model: Model, names: tuple[str, ...], force: float, window: f
         flat = [np.broadcast_to(v, shape)[..., 0].reshape(G) for v in values]   # constant over frequency
         m, C, K, f0 = _assemble(model, names, force, flat)
         step = max(1, BLOCK_BYTES // max(1, F * n * 64))
+        if window is None and engine is None:
+            fall = np.zeros((G, n))
+            fall[:, model.drive_index] = f0
+            engine = engine_for(m, C, K, 2.0 * np.pi * frequency, fall)
         for lo in range(0, G, step):
             g = slice(lo, min(G, lo + step))
             out = {k: v[g, :, :n] for k, v in views.items() if k != "total"} | {"total": total[g]}
             fvec = np.zeros((g.stop - lo, n))
             fvec[:, model.drive_index] = f0[g]
-            _solve_block(m[g], C[g], K[g], frequency, fvec, window, out, model)
+            _solve_block(m[g], C[g], K[g], frequency, fvec, window, out, model, engine)
             if progress is not None:
                 progress((g.stop - lo) * F)
     res = tuple(views[k].reshape(pshape + views[k].shape[1:]) for k in _OUTPUTS)
@@ -230,13 +236,13 @@ def _assemble(model: Model, names, force: float, flat):
     return m, C, K, np.asarray(f0, dtype=float)
 
 
-def _solve_block(m, C, K, frequency, fvec, window, out: dict, model: Model) -> None:
+def _solve_block(m, C, K, frequency, fvec, window, out: dict, model: Model, engine: str | None = None) -> None:
     """One block of G parameter sets into ``out`` (views (g, F, n), total (g, F)); one-line errors."""
     omega = 2.0 * np.pi * frequency
     try:
         with np.errstate(over="ignore", invalid="ignore", divide="ignore"):    # checked just below
             if window is None:
-                steady_batch(m, C, K, omega, fvec, out=out)
+                steady_batch(m, C, K, omega, fvec, out=out, engine=engine)
             else:
                 p = window_powers(m[:, None], C[:, None], K[:, None], omega, fvec[:, None], window)
                 out["displacement"][...] = p["displacement"]

@@ -52,8 +52,9 @@ __all__ = ["BLOCK", "CACHE", "block_size", "installed", "MAX_THREADS", "availabl
 #: Frequencies per block of the compiled loop (the work rows of one block stay in L2).
 BLOCK = 512
 
-#: Bytes of work rows per block the default block size aims at (about an L2 cache).
-CACHE = 2**20
+#: Bytes of work rows per block the default block size aims at (measured best on dense
+#: 40- and 80-point models: blocks of 16 lanes cost 1.5x those of 64; an L3 slice).
+CACHE = 2**23
 
 #: Default upper bound of :func:`threads` (measured on 2 cores only; more threads
 #: than that mostly wait for memory).
@@ -482,7 +483,7 @@ def block_size(plan: EliminationPlan) -> int:
     >>> block_size(make_plan(chain, [False, False, False, True]))
     512
     >>> block_size(make_plan(np.ones((80, 80), dtype=bool), [True] + [False] * 79))
-    16
+    64
     """
     n = len(plan.order)
     rows = 2 * (len(plan.stored) + sum(len(t) for _, t in plan.steps) + 2 * n) + 10   # doubles per lane

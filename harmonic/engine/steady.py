@@ -236,13 +236,15 @@ def _drive_of(force) -> int | None:
     return int(drive[0]) if drive.size == 1 else None
 
 
-def engine_for(m, C, K, omega, force) -> str:
+def engine_for(m, C, K, omega, force, *, lanes: int | None = None) -> str:
     """The kernel :func:`steady_batch` runs for these inputs (``"lapack"``, ``"numpy"`` or ``"compiled"``).
 
     The cheapest by :func:`harmonic.engine.cost.choose`, among the kernels that
     apply: the elimination needs symmetric ``C``, ``K`` and the compiled kernel one
     forced point; ``HARMONIC_ENGINE=numpy`` leaves the compiled kernel out,
-    ``HARMONIC_ENGINE=numba`` takes it whenever it applies.
+    ``HARMONIC_ENGINE=numba`` takes it whenever it applies. ``lanes``: the
+    number of lanes to cost (default G x F of the inputs), e.g. a whole run
+    done in chunks.
 
     Examples
     --------
@@ -251,7 +253,7 @@ def engine_for(m, C, K, omega, force) -> str:
     'lapack'
     """
     m, C, K, omega, force = (np.asarray(x, dtype=float) for x in (m, C, K, omega, force))
-    lanes = m.shape[0] * omega.size
+    lanes = m.shape[0] * omega.size if lanes is None else int(lanes)
     symmetric = _symmetric(C) and _symmetric(K)
     if not symmetric:
         return "lapack"
@@ -414,8 +416,8 @@ def exact_shares(m, C, K, omega, force):
 
 
 def _coefficients(m, C, K):
-    """Per model and point (G, n): ``K_jj``, ``sqrt 3 C_jj``, ``m_j`` of the steady powers (:func:`steady_powers`)."""
-    return (np.diagonal(K, axis1=-2, axis2=-1), _SQRT3 * np.diagonal(C, axis1=-2, axis2=-1), m)
+    """Per model and point (G, n): ``K_jj``, ``C_jj``, ``m_j`` of the steady powers (:func:`steady_powers`)."""
+    return (np.diagonal(K, axis1=-2, axis2=-1), np.diagonal(C, axis1=-2, axis2=-1), m)
 
 
 def _store(out: dict, sl, Z, m, C, K, w) -> None:
@@ -436,7 +438,9 @@ def _store(out: dict, sl, Z, m, C, K, w) -> None:
     a *= w * _RSQRT8
     np.multiply(a, kd, out=T("elasticity"))
     a *= w
-    np.multiply(a, cd, out=T("loss"))
+    loss = T("loss")
+    np.multiply(a, cd, out=loss)
+    loss *= _SQRT3                                   # in the order of steady_powers: the same bits
     a *= w
     np.multiply(a, md, out=T("inertia"))
     np.add(T("inertia"), T("loss"), out=a)
