@@ -487,6 +487,20 @@ def _engine_of(model: Model, vals: dict, f: np.ndarray, force: float, samples: i
     return engine_for(m, C, K, 2.0 * np.pi * f, fvec, lanes=samples * f.size)
 
 
+def _quantile(x: np.ndarray, q) -> np.ndarray:
+    """Quantiles over axis 1 as xarray's ``quantile`` (NaN skipped), vectorised where nothing is NaN.
+
+    ``np.nanquantile`` works slice by slice; slices without NaN give the same numbers
+    by ``np.quantile`` (the same linear interpolation), so only NaN-holding slices
+    (a segment a variant lacks) take the slow path.
+    """
+    nan = np.isnan(x).any(axis=1)                       # (V, ...): slices with a NaN
+    out = np.quantile(np.where(nan[:, None], 0.0, x), q, axis=1)
+    if nan.any():
+        out[:, nan] = np.nanquantile(np.moveaxis(x, 1, -1)[nan], q, axis=-1)
+    return out
+
+
 class _StatsJob:
     """One frequency block of :func:`montecarlo_stats`, picklable for dask workers: ``job(frequencies) -> dict``."""
 
@@ -517,10 +531,10 @@ class _StatsJob:
                         seg[v, lo:hi, :, i] = share[..., mask].sum(-1)
         q = list(self.quantiles)
         out = {"mean": tot.mean(axis=1), "std": tot.std(axis=1),
-               "total": np.nanquantile(tot, q, axis=1), "segment": np.nanquantile(seg, q, axis=1)}
+               "total": _quantile(tot, q), "segment": _quantile(seg, q)}
         if self.ref is not None:
             err = np.abs(100.0 * tot / tot[self.ref] - 100.0)
-            out["error"] = np.nanquantile(err, q, axis=1)
+            out["error"] = _quantile(err, q)
             others = [v for v in range(V) if v != self.ref]
             if others:
                 best = np.argmin(err[others], axis=0)                     # (S, Fb)

@@ -230,6 +230,9 @@ def _summary(ds, mc: bool) -> str:
             s = montecarlo_summary(ds)
             lines.append("how often each variant is the closest to ISO 10068 (smallest |IG - 100|) [%]:")
             closest = s.closest.dropna("variant", how="all")
+            if closest.sizes["frequency"] > 8:          # a terminal line: 8 frequencies, evenly picked
+                closest = closest.isel(frequency=np.unique(np.linspace(0, closest.sizes["frequency"] - 1, 8)
+                                                           .round().astype(int)))
             freq = " ".join(f"{f:>8g}" for f in closest.frequency.values)
             lines.append(f"  {'variant':<14}{freq}  all f at once")
             for v in closest.variant.values:
@@ -237,6 +240,8 @@ def _summary(ds, mc: bool) -> str:
                 lines.append(f"  {v:<14}{row}  {float(s.closest_all.sel(variant=v)):8.1f}")
     else:
         t = ds.total.median([d for d in ds.total.dims if d not in ("variant", "frequency")])
+        if t.sizes["frequency"] > 8:
+            t = t.isel(frequency=np.unique(np.linspace(0, t.sizes["frequency"] - 1, 8).round().astype(int)))
         lines.append("median total RMS power over the study [W]:")
         for v in t.variant.values:
             lines.append(f"  {v:<14}" + " ".join(f"{x:10.4g}" for x in t.sel(variant=v).values))

@@ -133,10 +133,11 @@ def test_readme_study_error_example_prints_exactly_one_line():
     assert len(lines) == 1 and lines[0].startswith("harmonic: error: vary: unknown parameter 'z9.mass'"), lines
 
 
-def test_study_still_shows_the_progress_bar_when_it_runs(capsys):
+def test_study_progress_bar_stays_off_a_terminal_and_for_short_work(capsys):
+    """The bar is for a terminal and for work over about 2 s (issue 14 item 10); captured output is neither."""
     assert main(["study", "--variants", "iso10068-z", "--frequencies", "16", "--vary", "tool_mass=2,6"]) == 0
     captured = capsys.readouterr()
-    assert "variants" in captured.err and "dims: variant=1, tool_mass=2, frequency=1, point=3" in captured.out
+    assert captured.err == "" and "dims: variant=1, tool_mass=2, frequency=1, point=3" in captured.out
 
 
 # ----------------------------------------------------------------------------- 5. io.write of non-sweeps

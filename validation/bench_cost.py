@@ -129,11 +129,81 @@ def load_costs() -> dict:
     return {"LOAD_IMPORT": float(f"{_fresh(imp):.3g}"), "LOAD_KERNEL": float(f"{_fresh(ker):.3g}")}
 
 
+def as_model(kind: str, n: int):
+    """A :class:`harmonic.Model` of :func:`chain_model` or :func:`dense_model` (tool mass 0)."""
+    from harmonic import Element, Model, Point
+
+    m, C, K, f = (chain_model if kind == "chain" else dense_model)(n)
+    ids = [f"p{i + 1}" for i in range(n)]
+    elements = []
+    for i in range(n):
+        ground_k = K[i].sum()                       # row sums: the element to ground
+        if abs(ground_k) > 1e-9 * abs(K[i, i]):
+            elements.append(Element(("ground", ids[i]), k=float(ground_k), c=float(C[i].sum())))
+        for j in range(i + 1, n):
+            if K[i, j] != 0:
+                elements.append(Element((ids[i], ids[j]), k=float(-K[i, j]), c=float(-C[i, j])))
+    drive = ids[int(np.flatnonzero(f)[0])]
+    return Model(name=f"{kind}{n}", id=f"{kind}{n}", drive=drive,
+                 points=tuple(Point(pid, pid, float(mi)) for pid, mi in zip(ids, m)),
+                 elements=tuple(elements), tool_mass=0.0)
+
+
+def ratios(cases, *, repeats: int = 5):
+    """``harmonic.sweep`` (the whole Dataset) vs the benchmark's baseline (stack D, ``np.linalg.solve``).
+
+    Rows ``(model, n, F, sweep s, lapack s, engine)``, medians of ``repeats``
+    round-robin calls in this process (whatever numba state it is in).
+    """
+    import harmonic
+    from harmonic.engine.steady import engine_for
+    from harmonic.sweep import model_arrays
+
+    rows = []
+    for kind, n, F in cases:
+        model = harmonic.load(kind) if kind.startswith(("iso", "dong")) else as_model(kind, n)
+        m, C, K = model_arrays(model)
+        f = np.zeros(model.n)
+        f[model.drive_index] = 200.0
+        fr = np.geomspace(1.0, 1000.0, F)
+        w = 2 * np.pi * fr
+
+        def base():
+            W = w[:, None, None]
+            return np.linalg.solve(K - W**2 * np.diag(m) + 1j * W * C, f.astype(complex))
+
+        engine = engine_for(m[None], C[None], K[None], w, f[None])
+        harmonic.sweep([model], fr, force=200.0, tool_mass=0.0)
+        base()
+        ta, tb = [], []
+        for _ in range(repeats):
+            t = time.perf_counter()
+            harmonic.sweep([model], fr, force=200.0, tool_mass=0.0)
+            ta.append(time.perf_counter() - t)
+            t = time.perf_counter()
+            base()
+            tb.append(time.perf_counter() - t)
+        rows.append((kind, model.n, F, float(np.median(ta)), float(np.median(tb)), engine))
+    return rows
+
+
 def main(argv=None) -> int:
     """Run the measurement and print the fitted constants (JSON) and a table of measured vs modelled times."""
     p = argparse.ArgumentParser(prog="python -m validation.bench_cost", description=__doc__.splitlines()[0])
     p.add_argument("--quick", action="store_true", help="fewer sizes and repeats")
+    p.add_argument("--ratios", action="store_true",
+                   help="instead: harmonic.sweep vs the batched LAPACK baseline, n = 3 to 80, F = 1e3 to 1e5")
     args = p.parse_args(argv)
+    if args.ratios:
+        cases = [(k, 0, F) for k in ("iso10068-z", "dong2007-v2") for F in (1000, 10000, 100000)]
+        cases += [(k, n, F) for k in ("chain", "dense") for n in (20, 40, 80) for F in (1000, 10000, 100000)
+                  if F * n * n <= 2e8]
+        print(f"load {os.getloadavg()[0]:.2f}")
+        print(f"{'model':>12} {'n':>3} {'F':>7} {'sweep ms':>10} {'lapack ms':>10} {'ratio':>6}  engine")
+        for kind, n, F, a, b, e in ratios(cases, repeats=3 if args.quick else 5):
+            print(f"{kind:>12} {n:>3} {F:>7} {a * 1e3:10.2f} {b * 1e3:10.2f} {b / a:6.2f}  {e}", flush=True)
+        print(f"load {os.getloadavg()[0]:.2f}")
+        return 0
     sizes = (3, 4, 20, 80) if args.quick else (3, 4, 8, 20, 40, 80)
     lanes = (1000, 10000) if args.quick else (1000, 10000, 100000)
     cases = [(kind, n, P) for kind in ("chain", "dense") for n in sizes for P in lanes
