@@ -187,8 +187,13 @@ def test_steady_powers_equal_the_product_formula():
 
 
 @pytest.mark.parametrize("nfreq", [4, 3000])
-def test_steady_response_fills_views_and_matches_the_two_step_path(nfreq):
-    """Fused chunked path (3000) and the small-batch path (4) fill the same views with the same numbers."""
+def test_steady_response_fills_views_and_matches_the_two_step_path(nfreq, monkeypatch):
+    """Fused chunked path (3000) and the small-batch path (4) fill the same views with the same numbers.
+
+    The numpy kernel on both paths (the cost model would take the compiled one once numba is
+    loaded; it agrees to ~1e-13, tests/test_compiled.py).
+    """
+    monkeypatch.setenv("HARMONIC_ENGINE", "numpy")
     model = catalog.load("dong2007-v3")
     m, C, K = model_arrays(model)
     f = drive_force(model)
