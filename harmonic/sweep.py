@@ -113,9 +113,9 @@ def _powers(model: Model, f: np.ndarray, force: float, window: float | None, out
     total_and_share(out)
 
 
-def _problem(model: Model, i: int, omega, force: float, data: dict, disp, total):
+def _problem(model: Model, i: int, omega, force: float, data: dict, disp, total, arrays=None):
     """``(m, C, K, omega, force, out)`` of variant ``i`` for :func:`harmonic.engine.steady.steady_response_many`."""
-    m, C, K = model_arrays(model)
+    m, C, K = model_arrays(model) if arrays is None else arrays
     fvec = np.zeros(model.n)
     fvec[model.drive_index] = force
     n = model.n
@@ -123,7 +123,8 @@ def _problem(model: Model, i: int, omega, force: float, data: dict, disp, total)
     return m, C, K, omega, fvec, out
 
 
-def _fill(model: Model, i: int, f, force: float, window, data: dict, disp, total, names, done=None) -> None:
+def _fill(model: Model, i: int, f, force: float, window, data: dict, disp, total, names, done=None,
+          arrays=None) -> None:
     """Variant ``i`` of the sweep's arrays (views (F, n)), padded with NaN past the model's points.
 
     ``done``: the steady state's completion from :func:`harmonic.engine.steady.steady_response_many`
@@ -144,7 +145,7 @@ def _fill(model: Model, i: int, f, force: float, window, data: dict, disp, total
         v[i, :, n:] = np.nan
     disp[i, :, n:] = complex(np.nan, np.nan)
     names[i, :n] = model.labels
-    m, C, K = model_arrays(model)
+    m, C, K = model_arrays(model) if arrays is None else arrays
     fvec = np.zeros((1, n))
     fvec[0, model.drive_index] = force
     check_finite(m[None], C[None], K[None], f, fvec, {"total": total[i][None], "share": data["share"][i, :, :n][None]},
@@ -226,16 +227,17 @@ def sweep(variants="all", frequency: Iterable[float] | float = PAPER_FREQUENCIES
     total = np.empty((V, F))
     names = np.full((V, nmax), "", dtype=object)
     done = [None] * V
+    arrays = [model_arrays(model) for model in models]
     if window is None:           # every variant's steady state in one (threaded) pass of the kernel
         with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
             omega = 2.0 * np.pi * f
             # before the compiled kernel's threads: fault the result pages in (see harmonic.pages)
-            done = steady_response_many([_problem(model, i, omega, force, data, disp, total)
+            done = steady_response_many([_problem(model, i, omega, force, data, disp, total, arrays[i])
                                          for i, model in enumerate(models)],
                                         before_run=lambda: prefault([*rows, total]))
             del omega
     for i, model in enumerate(models):
-        _fill(model, i, f, force, window, data, disp, total, names, done[i])
+        _fill(model, i, f, force, window, data, disp, total, names, done[i], arrays[i])
     share = data.pop("share")
     dims = ("variant", "frequency", "point")
     ds = dataset(

@@ -50,11 +50,15 @@ def dynamic_stiffness(m, C, K, omega):
     -------
     D : ndarray, shape (..., n, n), complex [N/m]
     """
-    m = np.asarray(m, dtype=float)
+    m, C, K = (np.asarray(x, dtype=float) for x in (m, C, K))
     w = np.asarray(omega, dtype=float)[..., None, None]
     n = m.shape[-1]
-    eye = np.eye(n)
-    return np.asarray(K) - w**2 * (m[..., :, None] * eye) + 1j * w * np.asarray(C)
+    D = np.empty(np.broadcast_shapes(K.shape, C.shape, w.shape, m.shape[:-1] + (n, n)), dtype=complex)
+    D.real[...] = K                                   # two passes over the stack, no complex temporaries
+    np.multiply(w, C, out=D.imag)
+    i = np.arange(n)
+    D.real[..., i, i] -= w[..., 0] ** 2 * m
+    return D
 
 
 def displacement(m, C, K, omega, force):
@@ -354,12 +358,14 @@ def check_finite(m, C, K, frequency, force, out: dict, *, name: str) -> None:
         The model's name for the message.
     """
     total = out["total"]
+    frequency = np.asarray(frequency, dtype=float)
     with np.errstate(over="ignore", invalid="ignore"):
         ok = math.isfinite(float(np.sum(total)))           # one pass, no temporaries, in the common case
-    if not ok:
-        broken = ~np.isfinite(total)
+        high = ~np.isfinite((2.0 * np.pi * frequency) ** 2)   # w^2 overflows: D is not representable
+    if not ok or high.any():
+        broken = ~np.isfinite(total) | high
         if broken.any():
-            f = float(np.asarray(frequency)[np.nonzero(broken)[1][0]])
+            f = float(frequency[np.nonzero(broken)[-1][0]])
             raise HarmonicError(f"frequency {f!r} Hz: the response of {name!r} is not finite (an undamped "
                                 "resonance, or a frequency too high for double precision)")
     small = total < _TINY                                  # the shares of a total below this may be inexact
@@ -468,14 +474,20 @@ def _numpy_batch(m, C, K, omega, force, out: dict) -> None:
 
 
 def _lapack_batch(m, C, K, omega, force, out: dict) -> None:
-    """:func:`steady_batch` by batched ``np.linalg.solve``, :data:`CHUNK` lanes at a time."""
-    G, F = m.shape[0], omega.size
-    step = max(1, CHUNK // max(F, 1))
-    for g0 in range(0, G, step):
-        g = slice(g0, min(G, g0 + step))
-        Z = reference_displacement(m[g, None], C[g, None], K[g, None], omega, force[g, None])
-        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-            _store(out, (g, slice(None)), Z, m, C, K, omega)
+    """:func:`steady_batch` by batched ``np.linalg.solve``, a model and a chunk of frequencies at a time.
+
+    Each chunk's stack ``D`` is built from the model's own matrices (no broadcast
+    copies of ``C``, ``K`` per lane), at most :data:`STACK` bytes of it.
+    """
+    G, F, n = m.shape[0], omega.size, m.shape[-1]
+    step = max(16, min(CHUNK, STACK // (16 * n * n)))
+    for g in range(G):
+        rhs = force[g].astype(complex)
+        for lo in range(0, F, step):
+            w = omega[lo:lo + step]
+            Z = np.linalg.solve(dynamic_stiffness(m[g], C[g], K[g], w), np.broadcast_to(rhs, (w.size, n))[..., None])
+            with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+                _store(out, (slice(g, g + 1), slice(lo, lo + w.size)), Z[None, :, :, 0], m, C, K, w)
 
 
 def _compiled_batch(m, C, K, omega, force, out: dict):
@@ -540,11 +552,11 @@ def steady_response_many(problems, *, before_run=None) -> list:
     array([100., 100.])
     """
     probs = [tuple(np.asarray(x, dtype=float) for x in pr[:5]) + (pr[5],) for pr in problems]
+    keys = [_group_key(pr) for pr in probs]
     groups, i = [], 0
     while i < len(probs):                     # runs of one pattern, drive and frequency grid
         j = i + 1
-        key = _group_key(probs[i])
-        while key is not None and j < len(probs) and _group_key(probs[j]) == key \
+        while keys[i] is not None and j < len(probs) and keys[j] == keys[i] \
                 and np.array_equal(probs[j][3], probs[i][3]):
             j += 1
         groups.append((i, j))
@@ -553,7 +565,7 @@ def steady_response_many(problems, *, before_run=None) -> list:
     jobs = []
     for i, j in groups:
         members = probs[i:j]
-        if _group_key(members[0]) is None and not _one_model(*members[0][:5]):
+        if keys[i] is None and not _one_model(*members[0][:5]):
             m, C, K, omega, force, out = members[0]
             finishers[i] = (lambda a=(m, C, K, omega, force), o=out: steady_response(*a, out=o))
             continue
