@@ -26,11 +26,15 @@ with ``calls = 5 + 6 n + L + 2 U + 2 L + 20`` (the numpy operations per chunk of
 :func:`choose` takes the cheapest. ``load`` is :data:`LOAD_IMPORT` while numba is
 not imported, :data:`LOAD_KERNEL` while the kernel is not loaded, else 0.
 
-The constants were measured with ``python -m validation.bench_cost`` (which fits
-them by least squares to timings of random chain and dense models, n = 3 to 80,
-P = 10^3 to 10^5, median of repeats) on the project's 2-core Xeon VM (Python 3.11,
-numpy with OpenBLAS, one thread); a machine that differs much can re-run it and set
-``HARMONIC_COST`` (a JSON object of constants) to its output.
+The constants were measured with ``python -m validation.bench_cost --quick`` (which
+fits them by non-negative least squares, in relative error, to timings of random chain
+and dense models, n = 3, 4, 20, 80, P = 10^3 and 10^4 lanes, median of 3 round-robin
+repeats, one thread; numba's import and the kernel's load timed in fresh processes) on
+the project's 2-core Xeon VM (Python 3.11, numpy with OpenBLAS), load average about 2
+(shared with other jobs). A full run at load 4 to 10 gave constants 1.5 to 5 times
+larger but nearly the same choices; what matters is their ratios. A machine that
+differs much can re-run it and set ``HARMONIC_COST`` (a JSON object of constants) to
+its output.
 """
 
 from __future__ import annotations
