@@ -93,8 +93,12 @@ def test_grouped_elimination_is_bit_identical_to_one_model_at_a_time():
     assert np.array_equal(grouped, alone)
 
 
-def test_sweep_groups_variants_without_changing_a_bit():
-    """The paper's five systems at 1000 frequencies (the four Dong variants are one batch) vs one at a time."""
+def test_sweep_groups_variants_to_rounding(monkeypatch):
+    """The paper's five systems at 1000 frequencies (one padded batch) vs one at a time: within 1e-15.
+
+    The numpy kernel on both sides (once numba is loaded a lone model may take the compiled one).
+    """
+    monkeypatch.setenv("HARMONIC_ENGINE", "numpy")
     f = np.geomspace(1, 1000, 1000)
     ds = harmonic.sweep("all", f)
     for i, variant in enumerate(harmonic.PAPER):
@@ -104,10 +108,11 @@ def test_sweep_groups_variants_without_changing_a_bit():
         force[model.drive_index] = 200.0
         Z, p = steady_response(m, C, K, 2 * np.pi * f, force, out={"total": None, "share": None})
         n = model.n
-        assert np.array_equal(ds.displacement.values[i, :, :n], Z)
+        assert np.max(np.abs(ds.displacement.values[i, :, :n] - Z) / np.abs(Z)) <= 1e-15
         for k in (*KINDS, "share"):
-            assert np.array_equal(ds[k].values[i, :, :n], p[k]), k
-        assert np.array_equal(ds.total.values[i], p["total"])
+            assert np.max(np.abs(ds[k].values[i, :, :n] - p[k]) / np.abs(p[k])) <= 1e-15, k
+        assert np.max(np.abs(ds.total.values[i] - p["total"]) / p["total"]) <= 1e-15
+        assert np.isnan(ds.share.values[i, :, n:]).all()
 
 
 def test_undamped_resonance_in_a_group_names_the_model():

@@ -519,10 +519,10 @@ def _compiled_batch(m, C, K, omega, force, out: dict):
 def steady_response_many(problems, *, before_run=None) -> list:
     """:func:`steady_response` of several models, in as few kernel passes as possible.
 
-    Consecutive models of one sparsity pattern and drive point over the same
-    frequencies are solved together as one batch (:func:`steady_batch`: the
-    numpy kernel's fixed cost is paid once per group); all compiled groups run in
-    one threaded pass.
+    Consecutive models over the same few frequencies (fewer than half a chunk) are
+    solved together as one batch (:func:`steady_batch`, padded to a common size by
+    :func:`_padded`: the numpy kernel's fixed cost is paid once per group); the
+    others one by one, all compiled ones in one threaded pass.
 
     Parameters
     ----------
@@ -569,8 +569,8 @@ def steady_response_many(problems, *, before_run=None) -> list:
             m, C, K, omega, force, out = members[0]
             finishers[i] = (lambda a=(m, C, K, omega, force), o=out: steady_response(*a, out=o))
             continue
-        m, C, K = (np.stack([pr[x] for pr in members]) for x in range(3))
-        omega, force = members[0][3], np.stack([pr[4] for pr in members])
+        m, C, K, force = _padded(members)
+        omega = members[0][3]
         outs = [pr[5] for pr in members]
         engine = engine_for(m, C, K, omega, force)
         if engine == "compiled" and not available():
@@ -588,7 +588,8 @@ def steady_response_many(problems, *, before_run=None) -> list:
         def compute(g, m=m, C=C, K=K, omega=omega, force=force, outs=outs, engine=engine, state=state):
             if "done" not in state:
                 state["done"] = True
-                tmp = {k: np.empty((len(outs),) + outs[0][k].shape, dtype=outs[0][k].dtype)
+                tmp = {k: np.empty((len(outs), omega.size) + ((m.shape[-1],) if k != "total" else ()),
+                                   dtype=outs[0][k].dtype)
                        for k in ("displacement", *KINDS, "total", "share")} if len(outs) > 1 else \
                     {k: outs[0][k][None] for k in ("displacement", *KINDS, "total", "share")}
                 try:
@@ -598,10 +599,10 @@ def steady_response_many(problems, *, before_run=None) -> list:
                 if len(outs) > 1 and "failed" not in state:
                     for h, o in enumerate(outs):
                         for k in tmp:
-                            o[k][...] = tmp[k][h]
+                            o[k][...] = tmp[k][h] if k == "total" else tmp[k][h][:, :o[k].shape[-1]]
             if "failed" in state:             # find which model is singular: one at a time
-                o = outs[g]
-                steady_batch(m[g:g + 1], C[g:g + 1], K[g:g + 1], omega, force[g:g + 1],
+                o, n = outs[g], outs[g]["displacement"].shape[-1]
+                steady_batch(m[g:g + 1, :n], C[g:g + 1, :n, :n], K[g:g + 1, :n, :n], omega, force[g:g + 1, :n],
                              out={k: o[k][None] for k in ("displacement", *KINDS, "total", "share")})
             return _result(outs[g])
 
@@ -614,6 +615,26 @@ def steady_response_many(problems, *, before_run=None) -> list:
     return finishers
 
 
+def _padded(members):
+    """``m (G, N), C, K (G, N, N), force (G, N)`` of models of up to N points, padded to N.
+
+    A model of n < N points gets N - n dummy points of no mass, no damping, unit
+    stiffness to ground, no force and no coupling: their amplitude is exactly 0,
+    every operation the elimination does with their (zero) coupling entries adds an
+    exact zero, and their powers are 0 W, so the real points' numbers are those of
+    the model alone (bit for bit when the elimination order of its points is the
+    same). One batch then serves models of different sizes and patterns.
+    """
+    N = max(pr[0].shape[-1] for pr in members)
+    G = len(members)
+    m, C, K, force = np.zeros((G, N)), np.zeros((G, N, N)), np.zeros((G, N, N)), np.zeros((G, N))
+    for g, (mg, Cg, Kg, _, fg, _) in enumerate(members):
+        n = mg.shape[-1]
+        m[g, :n], C[g, :n, :n], K[g, :n, :n], force[g, :n] = mg, Cg, Kg, fg
+        K[g, range(n, N), range(n, N)] = 1.0
+    return m, C, K, force
+
+
 def _group_key(problem):
     """What must agree for models to share a batch (pattern, drive, F), or None if the model is not batchable."""
     m, C, K, omega, force, _ = problem
@@ -622,7 +643,7 @@ def _group_key(problem):
     plan = plan_for(K, C, force)
     if omega.size > chunk_size(plan) // 2:   # grouping pays for few frequencies only; alone, no copies
         return None
-    return plan, omega.size, tuple(np.flatnonzero(force))
+    return omega.size                        # models of other patterns and sizes join too (see _padded)
 
 
 def _result(out: dict):
