@@ -302,14 +302,16 @@ def _bar_wanted(args) -> bool:
 
 
 #: Seconds per (variant, frequency), measured on the development machine, to decide when a bar is worth it.
-_COST = {"steady": 1.5e-6, "window": 4e-4}
+_COST = {"steady": 1.5e-6, "window": 2e-5}
+
+#: Fewest frequencies in one piece of a steady sweep shown with a bar (each piece pays the kernel's fixed cost).
+_MIN_PIECE = 50_000
 
 
 def _swept(args, models, f):
     """``sweep(models, f)``, in pieces with a tqdm bar on stderr when it may take more than about 2 s."""
     import numpy as np
 
-    from .engine.compiled import MIN_FREQUENCIES
     from .sweep import sweep
 
     kw = dict(force=args.force, tool_mass=args.tool_mass, window=args.window,
@@ -317,7 +319,7 @@ def _swept(args, models, f):
     per = _COST["steady" if args.window is None else "window"] * len(models)
     pieces = int(min(f.size * per / 0.5, 50))          # about half a second each
     if args.window is None:
-        pieces = min(pieces, f.size // MIN_FREQUENCIES)    # each piece big enough for the compiled kernel
+        pieces = min(pieces, f.size // _MIN_PIECE)         # each piece big enough for the compiled kernel
     if not _bar_wanted(args) or f.size * per < 2.0 or pieces < 2:
         return sweep(models, f, **kw)
     import xarray as xr

@@ -65,8 +65,6 @@ def test_a_small_sweep_written_to_netcdf_loads_no_dask_matplotlib_or_scipy_integ
     assert loaded_after(_small_sweep(tmp_path), ("dask", "distributed", "matplotlib", "scipy.integrate")) == []
 
 
-@pytest.mark.xfail(strict=True, reason="the engine choice (harmonic.engine.compiled.use_compiled) still imports numba "
-                                       "to check it for small sweeps; remove this mark when it stops")
 def test_a_small_sweep_loads_no_numba(tmp_path):
     assert loaded_after(_small_sweep(tmp_path), ("numba",)) == []
 

@@ -114,7 +114,10 @@ __all__ = ["phi", "exponential_sums", "window_powers", "prepare_window", "Window
 #: Largest accepted rounding-error bound (relative) of the exponential-sum result. The bound
 #: (Cauchy-Schwarz, module docstring) is a worst case: measured 50 to 1000 times the actual error
 #: (a nearly critically damped oscillator: bound 5e-10, error 8e-12; a 20-point chain: 1e-10, 1e-13).
-TOLERANCE = 3e-10
+#: 1e-11, as before the per-model rewrite: with :data:`FLOOR` it costs nothing measurable on the
+#: chains (20 x 200 and 40 x 200 frequencies took the same time as with 3e-10) and keeps windows
+#: shorter than one period exact (at 3e-10, T = 0.02 s at 16 Hz lost 3e-11 relative).
+TOLERANCE = 1e-11
 
 #: Powers below FLOOR times the largest of their kind (same model and frequency) are held to
 #: TOLERANCE times that floor in absolute terms rather than relative (far points of long chains
