@@ -34,13 +34,17 @@ def _reference(ds: xr.Dataset, reference: str) -> xr.Dataset:
         raise HarmonicError(f"compare: reference {reference!r} is not in this study (dims {', '.join(extra)}); "
                             "include it in the variants so that it sees the same parameter values")
     attrs = {k: ds.attrs.get(k) for k in ("force_amplitude", "tool_mass", "measure")}
+    given = "acceleration" if ds.attrs.get("excitation") == "acceleration" else "force_amplitude"
     if attrs["measure"] not in ("steady", "window") or (attrs["measure"] == "window") != ("window" in ds.attrs) \
-            or np.ndim(attrs["tool_mass"]) != 0:
+            or np.ndim(attrs["tool_mass"]) != 0 or ds.attrs.get(given) is None:
         raise HarmonicError(f"compare: reference {reference!r} is not in the Dataset, and its attrs (measure, "
                             "window, force_amplitude, one tool_mass) do not say how to sweep it: include it in "
                             "the variants")
-    ref = sweep(reference, ds.frequency.values, force=attrs["force_amplitude"],
-                tool_mass=attrs["tool_mass"], window=ds.attrs.get("window"))
+    if ds.attrs.get("excitation") == "acceleration":     # a prescribed drive-point acceleration (issue 11)
+        how = {"acceleration": ds.attrs["acceleration"]}
+    else:
+        how = {"force": attrs["force_amplitude"]}
+    ref = sweep(reference, ds.frequency.values, tool_mass=attrs["tool_mass"], window=ds.attrs.get("window"), **how)
     return ref.sel(variant=ref.variant.values[0])
 
 

@@ -329,3 +329,12 @@ def test_committed_biodynamics_report_matches_the_code():
 
     text = (Path(__file__).resolve().parents[1] / "reports" / "biodynamics.md").read_text(encoding="utf-8")
     assert tables() in text, "reports/biodynamics.md is stale: run python -m harmonic.biodynamicsreport"
+
+
+def test_compare_of_an_acceleration_sweep_sweeps_the_reference_at_the_same_acceleration():
+    """Without the reference in the Dataset, compare sweeps it with the prescribed acceleration (not a force)."""
+    f = [16.0, 90.0]
+    alone = harmonic.compare(harmonic.sweep("dong2007-v2", f, acceleration=10.0, tool_mass=0.0))
+    both = harmonic.compare(harmonic.sweep(["iso10068-z", "dong2007-v2"], f, acceleration=10.0, tool_mass=0.0))
+    np.testing.assert_allclose(alone.relative_error.sel(variant="dong2007-v2"),
+                               both.relative_error.sel(variant="dong2007-v2"), rtol=1e-12)

@@ -7,11 +7,12 @@ Times, in one run (medians of the repeats, round-robin within each group):
 - ``harmonic.study`` over a grid of tool masses and ``harmonic.montecarlo`` (all
   body masses, k and c log-normal, cv 0.15) in memory, one call each, the
   Monte Carlo reduced to its mean and standard deviation over the samples;
-- the same Monte Carlo on many samples, lazy (``chunks={"sample": chunk}``) and
-  reduced the same way, computed by dask in this process (the synchronous
-  scheduler, and the threaded one) and on a ``distributed.LocalCluster`` of
-  worker processes (:func:`harmonic.parallel.local_cluster`; its start-up is
-  timed apart).
+- the statistics of a Monte Carlo on many samples (10^8 points at full size) by
+  :func:`harmonic.montecarlo.montecarlo_stats`, block by block so that the
+  per-sample results are never held: in this process (default threads, and one
+  thread), and with ``parallel=True`` on a ``distributed.LocalCluster`` of worker
+  processes (:func:`harmonic.parallel.local_cluster`; its start-up is timed
+  apart), each worker reducing its frequency blocks.
 
 Every figure is a rate in points (sample x frequency) per second and its ratio
 to the sweep's rate in the same run. Section interface of
@@ -39,7 +40,7 @@ from .benchtools import Timing, interleaved, load, repeats
 
 __all__ = ["run", "render", "SIZES", "TINY", "TITLE"]
 
-TITLE = "Design studies (in memory, chunked, cluster)"
+TITLE = "Design studies (in memory, block by block, cluster)"
 
 #: Work of a full and of a quick run.
 SIZES = {
@@ -95,47 +96,62 @@ def run(*, quick: bool, sizes: dict | None = None, log=print) -> dict:
         lambda: reduced(harmonic.montecarlo(variant, f, samples=s["in_memory"], spread=SPREAD, seed=SEED))], reps)
     for key, t in zip(("s0", "s1", "s2"), group):
         keep(key, t)
-    try:
-        import dask
-    except ImportError:
-        res["notes"].append("dask not installed: the chunked and cluster items were not run")
-        res["load"].append(load())
-        return res
-    t0 = time.perf_counter()
-    lazy = _reduce(harmonic.montecarlo(variant, f, samples=s["samples"], spread=SPREAD, seed=SEED,
-                                       chunks={"sample": s["chunk"]}))
-    res["graph_s"] = time.perf_counter() - t0
+    from harmonic.montecarlo import montecarlo_stats
+
     work, points = f"{s['samples']:,} samples x {F} f", s["samples"] * F
-    nchunks = -(-s["samples"] // s["chunk"])
-    items = [Timing("chunked in process, dask synchronous scheduler", work, points,
-                    note=f"{nchunks} chunks of {s['chunk']} samples; one thread"),
-             Timing("chunked in process, dask threaded scheduler", work, points,
-                    note=f"{nchunks} chunks, {os.cpu_count()} threads")]
-    fns = [lambda: dask.compute(*lazy, scheduler="synchronous"), lambda: dask.compute(*lazy, scheduler="threads")]
+    kw = dict(samples=s["samples"], spread=SPREAD, seed=SEED, reference=None)
+    stats = lambda **o: montecarlo_stats(variant, f, **kw, **o)   # noqa: E731
+    one_thread = _with_env("HARMONIC_NUM_THREADS", "1", stats)
+    items = [Timing("`harmonic.montecarlo_stats` in process (block by block), default threads", work, points,
+                    note="quantiles, mean and std of total and shares; one frequency block in memory"),
+             Timing("`harmonic.montecarlo_stats` in process, one thread", work, points,
+                    note="`HARMONIC_NUM_THREADS=1`")]
+    fns = [stats, one_thread]
+    try:
+        import dask  # noqa: F401
+        from distributed import Client
+    except ImportError:
+        res["notes"].append("dask not installed: the cluster item was not run")
+        s["workers"] = 0
     if not s["workers"]:
         res["notes"].append("no cluster in this run (workers = 0)")
         for key, t in zip(("s3", "s4"), interleaved(items, fns, reps)):
             keep(key, t)
         res["load"].append(load())
         return res
-    from distributed import Client
-
     from harmonic.parallel import local_cluster
 
     t0 = time.perf_counter()
     with local_cluster(s["workers"]) as cluster, Client(cluster) as client:
         client.submit(sum, [1]).result()
         res["cluster_start_s"] = time.perf_counter() - t0
-        items.append(Timing(f"LocalCluster, {s['workers']} worker processes", work, points,
-                            note="1 thread each, `harmonic.parallel.WORKER_ENVIRON`; start-up not included"))
+        stats(parallel=True)                                    # warm the workers (imports, kernel load)
+        items.append(Timing(f"LocalCluster, {s['workers']} worker processes, `parallel=True`", work, points,
+                            note="1 thread each; every worker reduces its frequency blocks; start-up not included"))
         got = []
-        fns.append(lambda: got.append(dask.compute(*lazy)))
+        fns.append(lambda: got.append(stats(parallel=True)))
         for key, t in zip(("s3", "s4", "s5"), interleaved(items, fns, reps)):
             keep(key, t)
-    ref = dask.compute(*lazy, scheduler="synchronous")
-    res["cluster_max_rel_diff"] = float(max(np.max(np.abs(a - b) / np.abs(b)) for a, b in zip(got[-1], ref)))
+    ref = stats()
+    res["cluster_max_rel_diff"] = float(max(np.nanmax(np.abs(got[-1][k].values - ref[k].values) /
+                                                      np.abs(ref[k].values)) for k in ref.data_vars))
     res["load"].append(load())
     return res
+
+
+def _with_env(name: str, value: str, fn):
+    """``fn`` run with the environment variable ``name`` set to ``value`` (restored after)."""
+    def run():
+        old = os.environ.get(name)
+        os.environ[name] = value
+        try:
+            return fn()
+        finally:
+            if old is None:
+                del os.environ[name]
+            else:
+                os.environ[name] = old
+    return run
 
 
 def render(result: dict) -> str:
@@ -160,11 +176,9 @@ def render(result: dict) -> str:
                      f"{t.note} |")
     lines.append("")
     if "s5" in rows:
-        lines.append(f"- Cluster vs chunked in process: **{rows['s3'].median / rows['s5'].median:.2f}x** the "
-                     f"synchronous scheduler, **{rows['s4'].median / rows['s5'].median:.2f}x** the threaded one; "
-                     f"cluster start-up {result['cluster_start_s']:.1f} s (not included); the cluster's mean and std "
+        lines.append(f"- Cluster vs in process: **{rows['s3'].median / rows['s5'].median:.2f}x** the default "
+                     f"threads, **{rows['s4'].median / rows['s5'].median:.2f}x** one thread; "
+                     f"cluster start-up {result['cluster_start_s']:.1f} s (not included); the cluster's statistics "
                      f"equal the in-process ones to {result['cluster_max_rel_diff']:.1e} (max relative difference).")
-    if "graph_s" in result:
-        lines.append(f"- Building the lazy Monte Carlo (draws and graph): {result['graph_s']:.2f} s, not included.")
     lines += [f"- {note}" for note in result["notes"]]
     return "\n".join(lines) + "\n"
