@@ -677,6 +677,9 @@ def main(argv: list[str] | None = None) -> int:
     except HarmonicError as e:
         print(f"harmonic: error: {str(e).splitlines()[0] if str(e) else type(e).__name__}", file=sys.stderr)
         return 2
+    except BrokenPipeError:          # the reader of stdout went away (`harmonic impedance | head`): stop quietly
+        _quiet_stdout()
+        return 141                   # 128 + SIGPIPE, as a shell reports a writer killed by the closed pipe
     except OSError as e:
         where = f" {e.filename!r}" if getattr(e, "filename", None) else ""
         print(f"harmonic: error: cannot access{where}: {e.strerror or e}", file=sys.stderr)
@@ -690,6 +693,17 @@ def main(argv: list[str] | None = None) -> int:
             signal.signal(sig, old)
         if _HELD and not console:
             signal.pthread_sigmask(signal.SIG_SETMASK, _HELD.pop())
+
+
+def _quiet_stdout() -> None:
+    """Point stdout at /dev/null, so that the interpreter's flush at exit does not fail on the closed pipe again."""
+    import os
+
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+    except (OSError, ValueError, AttributeError):
+        pass
 
 
 def threading_main() -> bool:

@@ -252,3 +252,14 @@ def test_netcdf_from_cli_opens_with_plain_xarray(cwd):
     assert main(["sweep", "--frequencies", "16", "90", "--window", "300"]) == 0
     with xr.open_dataset(cwd / "sweep.nc") as raw:
         assert raw.attrs["window"] == 300.0 and "complex" in raw.dims
+
+
+def test_a_closed_pipe_on_stdout_stops_quietly(tmp_path):
+    """``harmonic models | head -1``: no 'Broken pipe' error line, the status of a writer stopped by SIGPIPE (141)."""
+    import subprocess
+    import sys
+
+    code = ("import sys, os; r, w = os.pipe(); os.close(r); os.dup2(w, 1)\n"
+            "from harmonic.cli import main\nsys.exit(main(['impedance']))")
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert done.returncode == 141 and "error" not in done.stderr, (done.returncode, done.stderr)
