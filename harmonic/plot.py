@@ -33,7 +33,7 @@ import xarray as xr
 from .errors import HarmonicError
 
 __all__ = ["plot_spectrum", "plot_total", "plot_shares", "plot_increase", "plot_ig", "plot_segment_shares",
-           "mark_iso_range", "mark_frequencies", "figures_of_sweep", "check_sweep", "is_iso", "pyplot", "ISO_RANGE",
+           "mark_iso_range", "mark_frequencies", "figures_of_sweep", "write_figures", "check_sweep", "is_iso", "pyplot", "ISO_RANGE",
            "DENSE", "DECADES", "STYLES"]
 
 #: Frequency range [Hz] in which ISO 10068 defines the hand-arm impedance.
@@ -430,6 +430,42 @@ def plot_segment_shares(c: xr.Dataset, frequency: float, *, ax=None, paper: dict
     ax.legend(fontsize="small", loc="upper center", ncol=2)
     ax.set_title(f"Share of the total power per body segment at {float(frequency):g} Hz ({_measure(c)})")
     return ax
+
+
+def write_figures(out, figures, *, panel: tuple[float, float] = (6.5, 4.5)) -> list:
+    """Write figures of one row of panels each to the directory ``out``; return their paths.
+
+    ``figures`` is a list of ``(file name, [draw, ...])``: each ``draw(ax)`` fills one
+    panel of size ``panel`` [inches]. If drawing or saving fails, the files written so
+    far are removed and the error is raised.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> [p.name for p in write_figures(tempfile.mkdtemp(), [("a.png", [lambda ax: ax.plot([0, 1])])])]
+    ['a.png']
+    """
+    from pathlib import Path
+
+    plt = pyplot()
+    out = Path(out)
+    paths = []
+    try:
+        for name, draws in figures:
+            fig, axes = plt.subplots(1, len(draws), figsize=(panel[0] * len(draws), panel[1]), squeeze=False)
+            paths.append(out / name)
+            try:
+                for ax, draw in zip(axes.ravel(), draws):
+                    draw(ax)
+                fig.tight_layout()
+                fig.savefig(out / name, dpi=110)
+            finally:
+                plt.close(fig)
+    except BaseException:
+        for path in paths:
+            path.unlink(missing_ok=True)
+        raise
+    return paths
 
 
 def _grid(ds: xr.Dataset, draw, path, *, title: str):

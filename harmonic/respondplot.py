@@ -12,14 +12,13 @@
 
 from __future__ import annotations
 
-from pathlib import Path
 
 import numpy as np
 import xarray as xr
 
 from .errors import HarmonicError
 from .model import SEGMENTS
-from .plot import _axes, pyplot
+from .plot import _axes, write_figures
 
 __all__ = ["plot_distribution", "plot_excitation_spectrum", "plot_input_spectrum", "figures_of_respond",
            "check_respond", "is_respond"]
@@ -165,8 +164,6 @@ def figures_of_respond(ds: xr.Dataset, out) -> list:
     ['distribution.png', 'excitation-spectrum.png', 'input-spectrum.png']
     """
     check_respond(ds)
-    plt = pyplot()
-    out = Path(out)
     jobs = [("distribution.png", lambda ax: plot_distribution(ds, ax=ax)),
             ("excitation-spectrum.png", lambda ax: plot_excitation_spectrum(ds, ax=ax))]
     for j in range(ds.sizes["excitation"]):
@@ -175,19 +172,4 @@ def figures_of_respond(ds: xr.Dataset, out) -> list:
             continue
         jobs.append((f"input-spectrum{'' if j == 0 else f'-{j + 1}'}.png",
                      lambda ax, j=j: plot_input_spectrum(ds, excitation=j, ax=ax)))
-    paths = []
-    try:
-        for name, draw in jobs:
-            fig, ax = plt.subplots(figsize=(9, 5))
-            paths.append(out / name)
-            try:
-                draw(ax)
-                fig.tight_layout()
-                fig.savefig(out / name, dpi=110)
-            finally:
-                plt.close(fig)
-    except BaseException:
-        for p in paths:
-            p.unlink(missing_ok=True)
-        raise
-    return paths
+    return write_figures(out, [(name, [draw]) for name, draw in jobs], panel=(9, 5))

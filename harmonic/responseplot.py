@@ -180,29 +180,11 @@ def figures_of_responses(ds: xr.Dataset, out) -> list[Path]:
     >>> [p.name for p in figures_of_responses(ds, tempfile.mkdtemp())]
     ['impedance.png', 'apparent-mass.png', 'absorbed-segments.png']
     """
-    from .plot import pyplot
+    from .plot import write_figures
 
     check_responses(ds)
-    plt = pyplot()
-    out = Path(out)
-    paths: list[Path] = []
     panels = [("impedance.png", [lambda a: plot_impedance(ds, ax=a), lambda a: plot_impedance(ds, part="phase", ax=a)]),
               ("apparent-mass.png", [lambda a: plot_apparent_mass(ds, ax=a),
                                      lambda a: plot_apparent_mass(ds, part="phase", ax=a)]),
               ("absorbed-segments.png", [lambda a, s=s: plot_absorbed_segment(ds, s, ax=a) for s in SEGMENTS])]
-    try:
-        for name, draws in panels:
-            fig, axes = plt.subplots(1, len(draws), figsize=(6.5 * len(draws), 4.5), squeeze=False)
-            paths.append(out / name)
-            try:
-                for ax, draw in zip(axes.ravel(), draws):
-                    draw(ax)
-                fig.tight_layout()
-                fig.savefig(out / name, dpi=110)
-            finally:
-                plt.close(fig)
-    except BaseException:
-        for p in paths:
-            p.unlink(missing_ok=True)
-        raise
-    return paths
+    return write_figures(out, panels)
