@@ -16,6 +16,8 @@ Formats, chosen by the suffix of the path:
   total power [%] (eq. 4.9, the same on the three rows of a point) and ``measure``
   the global ``measure`` attribute (``steady`` or ``window 300 s``). Points a variant
   does not have are left out. The complex displacement is not written to CSV.
+  Written by polars (every number in the shortest form that reads back to the
+  identical double), in pieces of about 10^6 rows.
 
 Writes are atomic: the data go to a temporary file in the target directory,
 which replaces the target only when complete (:func:`os.replace`); on any error
@@ -168,51 +170,49 @@ def _csv_measure(ds: xr.Dataset) -> str:
     return measure
 
 
-def _repr_all(values) -> list[str]:
-    """``repr`` of each float (the shortest string that reads back to the same double), in one C loop."""
-    values = np.asarray(values, dtype=float).ravel()
-    if values.size == 0:
-        return []
-    return (("%r\0" * values.size) % tuple(values.tolist())).split("\0")[:-1]
+def _csv_frames(ds: xr.Dataset, *, rows_per_chunk: int = 1_000_000):
+    """The tidy CSV rows of a sweep (see the module docstring) as polars DataFrames of about ``rows_per_chunk`` rows.
 
-
-def _csv_chunks(ds: xr.Dataset, *, rows_per_chunk: int = 200_000):
-    """The tidy CSV text of a sweep (see the module docstring), in pieces of about ``rows_per_chunk`` rows.
-
-    Vectorised: every distinct string (variant, point name, frequency, share) is
-    formatted once and the rows of a chunk are assembled by one ``%`` formatting
-    (a loop in C); the RMS powers are written with ``repr``, so each value reads
-    back to the identical double. Yields ``(text, rows)``.
+    The string columns are gathered from the distinct names by index, the numbers
+    are float64 columns; polars' CSV writer (:func:`_write_csv`) formats every
+    float in the shortest form that reads back to the identical double (``16.0``,
+    ``0.00009994803650234788``, ``1e-7``) and quotes a field only where it must.
+    Rows in the order variant, frequency, point, kind; memory bounded by the chunk
+    whatever the size of the sweep.
     """
-    measure = _csv_measure(ds).replace("%", "%%")
+    import polars as pl
+
+    measure = _csv_measure(ds)
     power = np.stack([ds[k].transpose("variant", "frequency", "point").values for k in _KINDS], axis=-1)
     share = ds["share"].transpose("variant", "frequency", "point").values
     names = (ds["point_name"].transpose("variant", "point").values if "point_name" in ds.coords
              else np.full((ds.sizes["variant"], ds.sizes["point"]), "", dtype=object))
-    variants = [str(v) for v in ds.variant.values]
-    points = [str(int(p)) for p in ds.point.values]
-    # per (variant, point): "variant,%s,point,name," with the frequency left as %s
-    heads = np.array([[f"{v.replace('%', '%%')},%s,{p},{str(names[i, j]).replace('%', '%%')},"
-                       for j, p in enumerate(points)] for i, v in enumerate(variants)], dtype=object)
-    template_point = "".join(f"%s{k},%r,%s,{measure}\n" for k in _KINDS)
     V, F, P = share.shape
-    freq_text = np.array(_repr_all(ds.frequency.values), dtype=object)
+    frequency = np.asarray(ds.frequency.values, dtype=float)
+    points = np.asarray(ds.point.values).astype(np.int64)
+    kinds = pl.Series(_KINDS)
     step = max(1, rows_per_chunk // max(1, 3 * P))
     for i in range(V):                                              # row order: variant, frequency, point
+        point_names = pl.Series([str(n) for n in names[i]])
         for j0 in range(0, F, step):
             j1 = min(F, j0 + step)
             keep = ~np.isnan(power[i, j0:j1, :, 0])                 # points a variant does not have: left out
             fi, pi = np.nonzero(keep)
             if fi.size == 0:
                 continue
-            # the prefix of each point's three rows: its head with the frequency filled in (one C loop)
-            prefix = ("\0".join(heads[i, pi].tolist()) % tuple(freq_text[j0 + fi].tolist())).split("\0")
-            shares = _repr_all(share[i, j0:j1, :][keep])
-            args = np.empty((fi.size, 9), dtype=object)
-            args[:, 0::3] = np.array(prefix, dtype=object)[:, None]
-            args[:, 1::3] = power[i, j0:j1, :, :][keep]
-            args[:, 2::3] = np.array(shares, dtype=object)[:, None]
-            yield (template_point * fi.size) % tuple(args.ravel().tolist()), 3 * fi.size
+            row = np.repeat(np.arange(fi.size), 3)                  # each (frequency, point) on three rows
+            point = pi[row]
+            frame = pl.DataFrame({
+                "variant": pl.repeat(str(ds.variant.values[i]), row.size, eager=True),
+                "frequency_Hz": frequency[j0 + fi[row]],
+                "point": points[point],
+                "point_name": point_names.gather(point),
+                "kind": kinds.gather(np.tile(np.arange(3), fi.size)),
+                "rms_power_W": power[i, j0:j1][keep].ravel(),
+                "share_percent": share[i, j0:j1][keep][row],
+                "measure": pl.repeat(measure, row.size, eager=True),
+            })
+            yield frame
 
 
 #: Datasets other than sweeps that have a tidy CSV: ``attrs["kind"]`` -> the module with ``CSV_COLUMNS`` and ``csv_rows``.
@@ -232,19 +232,26 @@ def _check_csv(ds: xr.Dataset) -> None:
                             f"extra dims ({', '.join(extra)}): write .nc")
 
 
-def _write_csv(ds: xr.Dataset, handle) -> None:
+def _write_csv(ds: xr.Dataset, handle, bar=None) -> None:
+    """Write the tidy CSV of ``ds`` to the binary file ``handle``; ``bar(bytes)`` after each piece."""
     kind = _TIDY.get(ds.attrs.get("kind"))
     if kind is not None:                          # a responses or respond Dataset: its own tidy rows
         import importlib
+        import io as _io
 
         module = importlib.import_module(kind, __package__)
-        writer = csv.writer(handle, lineterminator="\n")
+        text = _io.TextIOWrapper(handle, encoding="utf-8", newline="")
+        writer = csv.writer(text, lineterminator="\n")
         writer.writerow(module.CSV_COLUMNS)
         writer.writerows(module.csv_rows(ds))
+        text.flush()
+        text.detach()
         return
-    handle.write(",".join(_CSV_COLUMNS) + "\n")
-    for text, _ in _csv_chunks(ds):
-        handle.write(text)
+    handle.write((",".join(_CSV_COLUMNS) + "\n").encode())
+    for frame in _csv_frames(ds):
+        frame.write_csv(handle, include_header=False, line_terminator="\n")
+        if bar is not None:
+            bar(handle.tell())
 
 
 def _is_lazy(ds: xr.Dataset) -> bool:
@@ -397,11 +404,11 @@ def _fsync(path) -> None:
         os.close(fd)
 
 
-def _serialise(ds: xr.Dataset, suffix: str, tmp: Path) -> None:
-    """Write ``ds`` to the temporary ``tmp`` in the format of ``suffix``, then fsync it."""
+def _serialise(ds: xr.Dataset, suffix: str, tmp: Path, bar=None) -> None:
+    """Write ``ds`` to the temporary ``tmp`` in the format of ``suffix``, then fsync it (``bar``: CSV progress)."""
     if suffix == ".csv":
-        with open(tmp, "w", newline="", encoding="utf-8") as handle:
-            _write_csv(ds, handle)
+        with open(tmp, "wb") as handle:
+            _write_csv(ds, handle, bar)
             handle.flush()
             os.fsync(handle.fileno())
         return
@@ -542,14 +549,14 @@ def _run_writer(ds, suffix, tmp: Path, bar) -> None:
                          else f"status {os.WEXITSTATUS(status)}")
 
 
-def _in_process(ds, suffix, tmp: Path) -> None:
-    """Serialise in this process (dask-backed data, no fork), SIGXFSZ ignored meanwhile."""
+def _in_process(ds, suffix, tmp: Path, bar=None) -> None:
+    """Serialise in this process (CSV, dask-backed data, no fork), SIGXFSZ ignored meanwhile."""
     xfsz = getattr(signal, "SIGXFSZ", None)
     old = signal.signal(xfsz, signal.SIG_IGN) if xfsz and _main_thread() else None
     try:
         try:
             _mask(signal.SIG_UNBLOCK)
-            _serialise(ds, suffix, tmp)
+            _serialise(ds, suffix, tmp, bar)
         finally:
             _mask(signal.SIG_BLOCK)
     finally:
@@ -649,7 +656,8 @@ def write(ds: xr.Dataset, path: str | os.PathLike, *, progress: bool = False) ->
     (as on a full disk) or an interrupt arriving inside it only ends the writer. A
     library caller's SIGTERM (default handler) removes the temporary file, then
     ends the process as SIGTERM would. After a ``SIGKILL`` the next write to the same
-    place removes the leftover (:func:`remove_stale`). Dask-backed data, or no
+    place removes the leftover (:func:`remove_stale`). CSV (polars' multithreaded
+    writer, whose thread pool does not survive a ``fork``), dask-backed data, or no
     ``fork``, are serialised in this process.
 
     Examples
@@ -695,8 +703,8 @@ def write(ds: xr.Dataset, path: str | os.PathLike, *, progress: bool = False) ->
             cause = _cause(e, tmp, directory) or e.strerror or str(e)
             raise HarmonicError(f"out: cannot write {str(path)!r}: {cause}") from None
         try:
-            if _is_lazy(ds) or not hasattr(os, "fork"):
-                _in_process(ds, suffix, tmp)
+            if suffix == ".csv" or _is_lazy(ds) or not hasattr(os, "fork"):
+                _in_process(ds, suffix, tmp, bar)         # CSV: polars' thread pool must not cross a fork
             else:
                 _run_writer(ds, suffix, tmp, bar)
         except (OSError, _WriterCrashed) as e:

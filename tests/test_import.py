@@ -14,7 +14,7 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
-HEAVY = ("matplotlib", "scipy.integrate", "dask", "distributed", "numba")
+HEAVY = ("matplotlib", "scipy.integrate", "dask", "distributed", "numba", "polars")
 DATA = ("xarray", "pandas")
 
 
@@ -62,7 +62,7 @@ def _small_sweep(tmp_path) -> str:
 
 def test_a_small_sweep_written_to_netcdf_loads_no_dask_matplotlib_or_scipy_integrate(tmp_path):
     """xarray imports dask (and distributed) to build and write a Dataset unless harmonic._xarray wraps its checks."""
-    assert loaded_after(_small_sweep(tmp_path), ("dask", "distributed", "matplotlib", "scipy.integrate")) == []
+    assert loaded_after(_small_sweep(tmp_path), ("dask", "distributed", "matplotlib", "scipy.integrate", "polars")) == []
 
 
 def test_a_small_sweep_loads_no_numba(tmp_path):

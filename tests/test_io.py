@@ -99,7 +99,7 @@ def test_failed_write_leaves_no_file_and_keeps_the_old_one(ds, tmp_path, monkeyp
         raise RuntimeError("disk on fire")
 
     monkeypatch.setattr(io, "encode", boom)
-    monkeypatch.setattr(io, "_csv_chunks", boom)
+    monkeypatch.setattr(io, "_csv_frames", boom)
     with pytest.raises(RuntimeError, match="disk on fire"):
         io.write(ds, target)
     assert target.read_text() == "old content"

@@ -59,12 +59,12 @@ DRIVER = r"""
 import json, os, signal, sys, time
 import harmonic.cli
 plan = json.loads(sys.argv[1])
-for sig, delay, cwd in plan:
+for sig, delay, cwd, name in plan:
     out_r, out_w = os.pipe(); err_r, err_w = os.pipe()
     pid = os.fork()
     if pid == 0:
         os.chdir(cwd); os.dup2(out_w, 1); os.dup2(err_w, 2)
-        sys.argv = ["harmonic", "sweep", "--points", str(%(points)d), "--out", "big.nc"]
+        sys.argv = ["harmonic", "sweep", "--points", str(%(points)d), "--out", name]
         code = 1
         try:
             code = harmonic.cli.main()
@@ -80,19 +80,21 @@ for sig, delay, cwd in plan:
     os.kill(pid, sig)
     rest = out.read(); err = os.fdopen(err_r).read()
     status = os.waitpid(pid, 0)[1]
-    print(json.dumps([sig, delay, cwd, os.waitstatus_to_exitcode(status), "".join(seen) + rest, err]), flush=True)
+    print(json.dumps([sig, delay, cwd, name, os.waitstatus_to_exitcode(status), "".join(seen) + rest, err]), flush=True)
 """ % {"points": POINTS}
 
 
-def test_interrupts_at_many_moments_of_the_write(tmp_path, previous):
-    # moments after the summary (the write starts there): before, inside and after the NetCDF write
+@pytest.mark.parametrize("name", ["big.nc", "big.csv"])
+def test_interrupts_at_many_moments_of_the_write(tmp_path, previous, name):
+    # moments after the summary (the write starts there): before, inside and after the write (NetCDF in a
+    # forked writer, CSV in this process)
     plan = [(int(signal.SIGINT), d) for d in (0.0, 0.04, 0.12, 0.3, 0.6, 1.2)] + [(int(signal.SIGTERM), 0.08)]
     trials = []
     for i, (sig, delay) in enumerate(plan):
         cwd = tmp_path / f"run{i}"
         cwd.mkdir()
-        (cwd / "big.nc").write_bytes(previous.read_bytes())
-        trials.append((sig, delay, str(cwd)))
+        (cwd / name).write_bytes(previous.read_bytes())
+        trials.append((sig, delay, str(cwd), name))
     import json
 
     run = subprocess.run([sys.executable, "-c", DRIVER, json.dumps(trials)], env=_env(), capture_output=True,
@@ -100,21 +102,25 @@ def test_interrupts_at_many_moments_of_the_write(tmp_path, previous):
     assert run.returncode == 0, run.stderr
     outcomes = []
     for line in run.stdout.splitlines():
-        sig, delay, cwd, code, out, err = json.loads(line)
+        sig, delay, cwd, name, code, out, err = json.loads(line)
         cwd = Path(cwd)
-        leftovers = [p.name for p in cwd.iterdir() if p.name != "big.nc"]
+        leftovers = [p.name for p in cwd.iterdir() if p.name != name]
         assert leftovers == [], (sig, delay, leftovers)
         assert "Exception ignored" not in err and "Traceback" not in err, err
         if code == 0:                                 # the write completed before the signal
-            assert err == "" and out.splitlines()[-1].startswith("wrote big.nc"), (out, err)
-            back = io.read(cwd / "big.nc")
-            assert back.sizes["frequency"] == POINTS
-            np.testing.assert_allclose(back.frequency.values[[0, -1]], [1.0, 1000.0])
+            assert err == "" and out.splitlines()[-1].startswith(f"wrote {name}"), (out, err)
+            if name.endswith(".nc"):
+                back = io.read(cwd / name)
+                assert back.sizes["frequency"] == POINTS
+                np.testing.assert_allclose(back.frequency.values[[0, -1]], [1.0, 1000.0])
+            else:                                     # every row there: 19 points of the 5 models x 3 kinds
+                lines = (cwd / name).read_text().splitlines()
+                assert len(lines) == 1 + POINTS * 19 * 3 and lines[-1].startswith("dong2007-v4,1000.0,4,")
         else:
             assert code == 128 + sig, (sig, delay, code, err)
             assert err == f"harmonic: interrupted ({signal.Signals(sig).name})\n"
             assert not out.splitlines()[-1].startswith("wrote"), out
-            assert _digest(cwd / "big.nc") == _digest(previous), (sig, delay)
+            assert _digest(cwd / name) == _digest(previous), (sig, delay)
         outcomes.append(code)
     assert len(outcomes) == len(plan)
     assert 130 in outcomes and 143 in outcomes, outcomes     # the plan does interrupt writes in progress

@@ -12,6 +12,7 @@ import warnings
 import numpy as np
 import pytest
 import xarray as xr
+from hypothesis import given, settings, strategies as st
 
 import harmonic
 from harmonic import HarmonicError, io
@@ -64,7 +65,7 @@ def test_a_tiny_file_declaring_huge_arrays_is_not_read(cwd, capsys):
 
 # ----------------------------------------------------------------------------- 9. CSV and Zarr
 def _reference_rows(ds):
-    """The tidy rows written one by one: the definition the vectorised writer must reproduce exactly."""
+    """The tidy rows one by one, the numbers as doubles: the definition the polars writer must reproduce exactly."""
     measure = "window 300 s" if ds.attrs.get("measure") == "window" else ds.attrs["measure"]
     for v in ds.variant.values:
         for f in ds.frequency.values:
@@ -73,28 +74,59 @@ def _reference_rows(ds):
                 if np.isnan(float(one.inertia)):
                     continue
                 for k in ("inertia", "loss", "elasticity"):
-                    yield [str(v), repr(float(f)), str(int(p)), str(one.point_name.item()), k,
-                           repr(float(one[k])), repr(float(one.share)), measure]
+                    yield [str(v), float(f), str(int(p)), str(one.point_name.item()), k,
+                           float(one[k]), float(one.share), measure]
 
 
-def test_vectorised_csv_is_the_tidy_table_exactly(tmp_path):
+def _parsed(path):
+    """The rows of a tidy CSV file as read back by :mod:`csv`, numbers parsed to doubles."""
+    with open(path, newline="") as handle:
+        rows = list(csv.reader(handle))
+    return rows[0], [[float(x) if i in (1, 5, 6) else x for i, x in enumerate(r)] for r in rows[1:]]
+
+
+def test_csv_is_the_tidy_table_exactly(tmp_path):
     ds = harmonic.sweep(["iso10068-z", "dong2007-v3"], [1.5, 16.0, 333.25], window=300.0)
     ds = ds.assign_coords(point_name=ds.point_name.copy(data=np.where(ds.point_name == "Fingers", "50% grip",
                                                                      ds.point_name)))
-    path = io.write(ds, tmp_path / "s.csv")
-    with open(path, newline="") as handle:
-        rows = list(csv.reader(handle))
-    assert rows[0] == list(io._CSV_COLUMNS)
-    assert rows[1:] == list(_reference_rows(ds))
+    header, rows = _parsed(io.write(ds, tmp_path / "s.csv"))
+    assert header == list(io._CSV_COLUMNS)
+    assert rows == list(_reference_rows(ds))          # every number the identical double
     assert any(r[3] == "50% grip" for r in rows)
 
 
+def test_csv_quotes_names_that_need_it(tmp_path):
+    ds = harmonic.sweep("dong2007-v2", [16.0, 30.0])
+    odd = 'Hand, "palm"\nside'
+    ds = ds.assign_coords(point_name=ds.point_name.copy(data=np.where(ds.point_name == "Fingers", odd,
+                                                                     ds.point_name)))
+    path = io.write(ds, tmp_path / "s.csv")
+    header, rows = _parsed(path)
+    assert rows == list(_reference_rows(ds)) and sum(r[3] == odd for r in rows) == 6
+    assert path.read_text().splitlines()[1].startswith("dong2007-v2,16.0,1,")      # plain fields unquoted
+
+
+@settings(max_examples=25, deadline=None)
+@given(st.lists(st.floats(min_value=0.0, allow_nan=False, allow_infinity=False), min_size=9, max_size=9))
+def test_csv_numbers_read_back_to_the_same_double(tmp_path_factory, values):
+    """Any finite power, share or frequency (subnormals and 1e308 included) is written so that it reads back exactly."""
+    ds = harmonic.sweep("iso10068-z", [16.0])
+    power = np.array(values).reshape(3, 1, 1, 3)
+    ds = ds.assign({k: ds[k].copy(data=power[i]) for i, k in enumerate(("inertia", "loss", "elasticity"))})
+    ds = ds.assign(share=ds.share.copy(data=power[0, :, :, ::-1].copy()))
+    ds = ds.assign_coords(frequency=[max(values[0], 1e-300)])
+    _, rows = _parsed(io.write(ds, tmp_path_factory.mktemp("csv") / "s.csv"))
+    assert rows == list(_reference_rows(ds))
+
+
 def test_csv_in_pieces_equals_one_piece():
+    import polars as pl
+
     ds = harmonic.sweep("all", np.geomspace(1, 1000, 37))
-    whole = "".join(text for text, _ in io._csv_chunks(ds))
-    pieces = list(io._csv_chunks(ds, rows_per_chunk=100))
-    assert len(pieces) > 5 and "".join(text for text, _ in pieces) == whole
-    assert sum(n for _, n in pieces) == whole.count("\n") == 37 * 19 * 3
+    whole = pl.concat(list(io._csv_frames(ds)))
+    pieces = list(io._csv_frames(ds, rows_per_chunk=100))
+    assert len(pieces) > 5 and pl.concat(pieces).equals(whole)
+    assert sum(p.height for p in pieces) == whole.height == 37 * 19 * 3
 
 
 def test_zarr_round_trip(tmp_path):
@@ -215,3 +247,15 @@ def test_long_sweeps_show_a_bar_on_a_terminal_only(cwd, capsys, monkeypatch):
     assert "writing" not in err                                     # a write of < 2 s shows none
     one = harmonic.sweep(["iso10068-z", "dong2007-v2"], np.geomspace(10, 100, 30), window=300.0)
     xr.testing.assert_identical(io.read("bar.nc"), one)             # pieces joined = one sweep, bit for bit
+
+
+def test_csv_write_shows_progress_over_the_bytes(tmp_path, monkeypatch):
+    import functools
+
+    seen = []
+    monkeypatch.setattr(io, "_bar", lambda total, path: seen.append)
+    monkeypatch.setattr(io, "_csv_frames", functools.partial(io._csv_frames, rows_per_chunk=3000))
+    path = io.write(harmonic.sweep("all", np.geomspace(1, 1000, 400)), tmp_path / "s.csv", progress=True)
+    sizes = seen[:-1]
+    assert seen[-1] is None and len(sizes) > 5                  # one update a piece, then closed
+    assert sizes == sorted(sizes) and sizes[-1] == path.stat().st_size

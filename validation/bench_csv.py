@@ -1,0 +1,160 @@
+"""Benchmark section: the tidy CSV of a sweep, polars' writer against the row-by-row writer.
+
+``run(quick=...)`` writes the five paper models' sweep (``SIZES``: 2 x 10^4
+frequencies, 1.14 x 10^6 rows, about 110 MB) as CSV through :func:`harmonic.io.write`
+twice per repeat, round-robin, in one run:
+
+- with the writer harmonic uses (:func:`harmonic.io._write_csv`: polars DataFrames
+  of about 10^6 rows, written by polars' multithreaded CSV writer);
+- with the baseline swapped in for it: the row-by-row writer harmonic had before
+  (:func:`row_writer`: Python's :mod:`csv` module, each number formatted by
+  ``repr``), the one a 10^6-frequency sweep took 539 s with.
+
+Both go through the same atomic path (temporary file, fsync, rename), so the
+ratio is that of the whole write. The two files are then read back and compared
+value by value (every number as the identical double, every string equal).
+
+``render(result)`` gives the markdown section.
+
+Examples
+--------
+>>> r = {"rows": 1140000, "bytes": 113000000, "new": 0.4, "baseline": 8.0, "repeats": 3,
+...      "load": [0.5, 0.6], "mismatches": 0, "frequencies": 20000}
+>>> print(render(r).splitlines()[-1])
+| rows written per second | 2,850,000 | 142,500 |
+"""
+
+from __future__ import annotations
+
+import contextlib
+import csv
+import os
+import statistics
+import tempfile
+import time
+
+import numpy as np
+
+__all__ = ["run", "render", "row_writer", "compare_files", "SIZES", "TINY", "TITLE"]
+
+TITLE = "CSV output"
+
+#: Frequencies of the five-model sweep written, and repeats, per run size.
+SIZES = {"full": {"frequencies": 20_000, "repeats": 3}, "quick": {"frequencies": 2_000, "repeats": 2}}
+
+#: For tests: a small sweep, one repeat.
+TINY = {"frequencies": 50, "repeats": 1}
+
+_KINDS = ("inertia", "loss", "elasticity")
+
+
+def _rows(ds):
+    """The tidy rows one by one, every number by ``repr`` (the former writer's definition)."""
+    from harmonic.io import _csv_measure
+
+    measure = _csv_measure(ds)
+    names = ds["point_name"].values
+    power = {k: ds[k].transpose("variant", "frequency", "point").values for k in _KINDS}
+    share = ds["share"].transpose("variant", "frequency", "point").values
+    for i, variant in enumerate(ds.variant.values):
+        for j, f in enumerate(ds.frequency.values):
+            for p, point in enumerate(ds.point.values):
+                if np.isnan(power["inertia"][i, j, p]):
+                    continue
+                for k in _KINDS:
+                    yield (str(variant), repr(float(f)), int(point), str(names[i, p]), k,
+                           repr(float(power[k][i, j, p])), repr(float(share[i, j, p])), measure)
+
+
+def row_writer(ds, handle, bar=None) -> None:
+    """The baseline: the tidy CSV written row by row with :mod:`csv` (same signature as ``io._write_csv``)."""
+    import io as _io
+
+    from harmonic.io import _CSV_COLUMNS
+
+    text = _io.TextIOWrapper(handle, encoding="utf-8", newline="")
+    writer = csv.writer(text, lineterminator="\n")
+    writer.writerow(_CSV_COLUMNS)
+    writer.writerows(_rows(ds))
+    text.flush()
+    text.detach()
+
+
+@contextlib.contextmanager
+def _baseline_writer():
+    from harmonic import io
+
+    new = io._write_csv
+    io._write_csv = row_writer
+    try:
+        yield
+    finally:
+        io._write_csv = new
+
+
+def compare_files(a, b) -> tuple[int, int]:
+    """(rows, mismatches) of two tidy CSV files: numbers compared as doubles, the rest as text."""
+    numeric = (1, 5, 6)
+    rows = bad = 0
+    with open(a, newline="") as fa, open(b, newline="") as fb:
+        ra, rb = csv.reader(fa), csv.reader(fb)
+        if next(ra) != next(rb):
+            return 0, 1
+        for x, y in zip(ra, rb, strict=True):
+            rows += 1
+            same = all(float(x[i]) == float(y[i]) if i in numeric else x[i] == y[i] for i in range(len(x)))
+            bad += not same or len(x) != len(y)
+    return rows, bad
+
+
+def run(*, quick: bool, sizes: dict | None = None) -> dict:
+    """Time both writers (see the module docstring); ``sizes`` overrides :data:`SIZES`."""
+    import harmonic
+    from harmonic import io
+
+    from .benchtools import load, repeats as repeat_count
+
+    s = dict(sizes or SIZES["quick" if quick else "full"])
+    reps = repeat_count(s["repeats"], quick=quick)
+    ds = harmonic.sweep("all", np.geomspace(1.0, 1000.0, s["frequencies"]))
+    times = {"new": [], "baseline": []}
+    loads = [load()]
+    with tempfile.TemporaryDirectory() as d:
+        new_path, old_path = os.path.join(d, "new.csv"), os.path.join(d, "old.csv")
+        io.write(ds, new_path)                                    # warm-up: polars imported, pages mapped
+        for _ in range(reps):                                     # round-robin: both see the same machine
+            t = time.perf_counter()
+            io.write(ds, new_path)
+            times["new"].append(time.perf_counter() - t)
+            with _baseline_writer():
+                t = time.perf_counter()
+                io.write(ds, old_path)
+                times["baseline"].append(time.perf_counter() - t)
+        rows, mismatches = compare_files(new_path, old_path)
+        size = os.path.getsize(new_path)
+    loads.append(load())
+    return {"rows": rows, "bytes": size, "frequencies": s["frequencies"], "repeats": reps, "load": loads,
+            "new": statistics.median(times["new"]), "baseline": statistics.median(times["baseline"]),
+            "mismatches": mismatches}
+
+
+def render(result: dict) -> str:
+    """The benchmark section as markdown (heading ``## CSV output``)."""
+    r = result
+    ratio = r["baseline"] / r["new"]
+    return "\n".join([
+        f"## {TITLE}",
+        "",
+        f"The five paper models x {r['frequencies']:,} frequencies written as tidy CSV by `harmonic.io.write` "
+        f"({r['rows']:,} rows, {r['bytes'] / 1e6:.0f} MB), median of {r['repeats']} round-robin repeats, "
+        f"load {r['load'][0]:.2f} to {r['load'][-1]:.2f}. Baseline: the row-by-row `csv` writer "
+        "(`repr` of every number) through the same atomic path. The two files agree value by value: "
+        f"{r['mismatches']} mismatching rows.",
+        "",
+        "| | polars writer | row-by-row baseline |",
+        "|---|---:|---:|",
+        f"| time [s] | {r['new']:.2f} | {r['baseline']:.2f} |",
+        f"| speed-up | **{ratio:.1f}x** | 1x |",
+        f"| rows written per second | {r['rows'] / r['new']:,.0f} | {r['rows'] / r['baseline']:,.0f} |",
+        "",
+    ])
