@@ -12,6 +12,8 @@ from __future__ import annotations
 
 import math
 import os
+import threading
+from collections import OrderedDict
 from collections.abc import Iterable, Sequence
 
 import numpy as np
@@ -181,10 +183,75 @@ def check_size(models: Sequence[Model], nfrequencies: int, *, window: float | No
                       "--chunk writes to a file piece by piece)")
 
 
+#: Models whose arrays :func:`model_arrays` keeps (least recently used first out) ...
+ARRAYS_CACHE = 64
+
+#: ... and at most this many bytes of them; a model larger than a quarter of it is not kept.
+ARRAYS_CACHE_BYTES = 32 * 2**20
+
+
+class _Key:
+    """A model as a cache key: its hash computed once (hashing a Model walks all its points and elements)."""
+
+    __slots__ = ("model", "hash")
+
+    def __init__(self, model: Model):
+        self.model, self.hash = model, hash((type(model), model))
+
+    def __hash__(self) -> int:
+        return self.hash
+
+    def __eq__(self, other) -> bool:
+        return type(other) is _Key and type(other.model) is type(self.model) and other.model == self.model
+
+
+_ARRAYS: OrderedDict = OrderedDict()
+_ARRAYS_LOCK = threading.Lock()
+_ARRAYS_BYTES = [0]
+
+
 def model_arrays(model: Model):
-    """``(m, C, K)`` of a model, the tool mass on the drive point: (n,), (n, n), (n, n)."""
-    return assemble(model.masses, model.stiffnesses, model.dampings, model.ends(),
-                    drive=model.drive_index, tool_mass=model.tool_mass)
+    """``(m, C, K)`` of a model, the tool mass on the drive point: (n,), (n, n), (n, n), read-only.
+
+    Assembled (:func:`harmonic.assemble.assemble`) once per model and kept: a
+    Model is immutable, so its arrays are a function of its value (the cache is
+    keyed by the model's fields, as ``==`` compares them; a variant made with
+    :func:`dataclasses.replace` or :meth:`Model.with_parameters` is another key).
+    The arrays are shared between calls and therefore not writable; copy them to
+    change them. At most :data:`ARRAYS_CACHE` models and :data:`ARRAYS_CACHE_BYTES`
+    bytes are kept (least recently used dropped first).
+
+    Examples
+    --------
+    >>> m, C, K = model_arrays(load("iso10068-z"))
+    >>> m.shape, K.shape, K.flags.writeable
+    ((3,), (3, 3), False)
+    >>> model_arrays(load("iso10068-z"))[2] is K
+    True
+    """
+    try:
+        key = _Key(model)
+    except TypeError:                     # pragma: no cover - a Model is hashable; a subclass may not be
+        key = None
+    if key is not None:
+        with _ARRAYS_LOCK:
+            hit = _ARRAYS.get(key)
+            if hit is not None:
+                _ARRAYS.move_to_end(key)
+                return hit
+    arrays = assemble(model.masses, model.stiffnesses, model.dampings, model.ends(),
+                      drive=model.drive_index, tool_mass=model.tool_mass)
+    for a in arrays:
+        a.flags.writeable = False
+    size = sum(a.nbytes for a in arrays)
+    if key is not None and 4 * size <= ARRAYS_CACHE_BYTES:
+        with _ARRAYS_LOCK:
+            if key not in _ARRAYS:
+                _ARRAYS[key] = arrays
+                _ARRAYS_BYTES[0] += size
+            while len(_ARRAYS) > ARRAYS_CACHE or _ARRAYS_BYTES[0] > ARRAYS_CACHE_BYTES:
+                _ARRAYS_BYTES[0] -= sum(a.nbytes for a in _ARRAYS.popitem(last=False)[1])
+    return arrays
 
 
 def _powers(model: Model, f: np.ndarray, force: float, window: float | None, out: dict) -> None:
@@ -339,7 +406,8 @@ def sweep(variants="all", frequency: Iterable[float] | float = PAPER_FREQUENCIES
         with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
             omega = 2.0 * np.pi * f
             done = steady_response_many([_problem(model, i, omega, force, data, disp, total, arrays[i])
-                                         for i, model in enumerate(models)])
+                                         for i, model in enumerate(models)],
+                                        stacked=data | {"displacement": disp, "total": total})
             del omega
     for i, model in enumerate(models):
         _fill(model, i, f, force, window, data, disp, total, names, done[i], arrays[i])

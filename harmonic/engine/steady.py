@@ -516,7 +516,7 @@ def _compiled_batch(m, C, K, omega, force, out: dict):
     return job, finish
 
 
-def steady_response_many(problems) -> list:
+def steady_response_many(problems, *, stacked: dict | None = None) -> list:
     """:func:`steady_response` of several models, in as few kernel passes as possible.
 
     Consecutive models over the same few frequencies (fewer than half a chunk) are
@@ -529,6 +529,12 @@ def steady_response_many(problems) -> list:
     problems : list of (m, C, K, omega, force, out)
         Arguments of :func:`steady_response` for each model; ``out`` must hold
         every array (``"displacement"``, the :data:`KINDS`, ``"total"``, ``"share"``).
+    stacked : dict, optional, keyword-only
+        The arrays the ``out`` of the problems are views of: ``"total"`` (P, F) and
+        the others (P, F, N), problem p's ``out`` being ``[p, :, :n_p]`` of them
+        (:func:`harmonic.sweep` does so). A batch of models is then solved into
+        them directly, without a copy; the padding ``[p, :, n_p:]`` is overwritten
+        (with zeros), for the caller to fill.
 
     Returns
     -------
@@ -583,18 +589,23 @@ def steady_response_many(problems) -> list:
             continue
         state = {}
 
-        def compute(g, m=m, C=C, K=K, omega=omega, force=force, outs=outs, engine=engine, state=state):
+        def compute(g, m=m, C=C, K=K, omega=omega, force=force, outs=outs, engine=engine, state=state, i=i, j=j):
             if "done" not in state:
                 state["done"] = True
-                tmp = {k: np.empty((len(outs), omega.size) + ((m.shape[-1],) if k != "total" else ()),
-                                   dtype=outs[0][k].dtype)
-                       for k in ("displacement", *KINDS, "total", "share")} if len(outs) > 1 else \
-                    {k: outs[0][k][None] for k in ("displacement", *KINDS, "total", "share")}
+                direct = len(outs) == 1 or (stacked is not None and m.shape[-1] <= stacked["displacement"].shape[-1])
+                if len(outs) == 1:
+                    tmp = {k: outs[0][k][None] for k in ("displacement", *KINDS, "total", "share")}
+                elif direct:                  # the caller's arrays, padding included
+                    tmp = {k: v[i:j] if k == "total" else v[i:j, :, :m.shape[-1]] for k, v in stacked.items()}
+                else:
+                    tmp = {k: np.empty((len(outs), omega.size) + ((m.shape[-1],) if k != "total" else ()),
+                                       dtype=outs[0][k].dtype)
+                           for k in ("displacement", *KINDS, "total", "share")}
                 try:
                     steady_batch(m, C, K, omega, force, out=tmp, engine=engine)
                 except np.linalg.LinAlgError:
                     state["failed"] = True
-                if len(outs) > 1 and "failed" not in state:
+                if not direct and "failed" not in state:
                     for h, o in enumerate(outs):
                         for k in tmp:
                             o[k][...] = tmp[k][h] if k == "total" else tmp[k][h][:, :o[k].shape[-1]]
