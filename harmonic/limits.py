@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 import os
+import time
 
 from .errors import HarmonicError
 
@@ -54,6 +55,34 @@ def format_bytes(n: float) -> str:
     return f"{int(n)} B"
 
 
+#: A reading of the available memory younger than this [s] ...
+RECENT = 1.0
+
+#: ... answers a request for less than this fraction of it without reading again.
+SMALL = 1.0 / 64
+
+_LAST: list = [None, -math.inf, 0]          # (reader, time.monotonic(), bytes) of the last reading
+
+
+def _available(nbytes: float) -> int:
+    """:func:`available_memory`, or the last reading if it is recent and ``nbytes`` a small part of it.
+
+    Reading ``/proc/meminfo`` costs about 50 us, a noticeable part of a small
+    sweep; a request below :data:`SMALL` of a reading taken less than
+    :data:`RECENT` s ago would need the available memory to fall by more than
+    98 % in that time to be refused. The reading is tied to the function that
+    made it (tests replace :func:`available_memory`).
+    """
+    reader = available_memory
+    last_reader, when, value = _LAST
+    now = time.monotonic()
+    if last_reader is reader and now - when < RECENT and nbytes <= SMALL * value:
+        return value
+    value = reader()
+    _LAST[:] = [reader, now, value]
+    return value
+
+
 def check_memory(nbytes: float, *, what: str, hint: str = "ask for fewer points") -> None:
     """Raise a one-line :class:`HarmonicError` if ``nbytes`` exceed :data:`FRACTION` of the available memory.
 
@@ -74,6 +103,6 @@ def check_memory(nbytes: float, *, what: str, hint: str = "ask for fewer points"
     ...
     harmonic.errors.HarmonicError: the sweep needs 1e+18 TB of memory, ... available: ask for fewer points
     """
-    if not math.isfinite(nbytes) or nbytes > FRACTION * available_memory():
+    if not math.isfinite(nbytes) or nbytes > FRACTION * _available(nbytes):
         raise HarmonicError(f"{what} needs {format_bytes(nbytes)} of memory, {format_bytes(available_memory())} "
                             f"available: {hint}")

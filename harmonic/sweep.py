@@ -26,7 +26,7 @@ from .errors import HarmonicError
 from .limits import check_memory
 from .model import Model
 from .engine.products import KINDS, total_and_share
-from .engine.steady import check_finite, steady_response, steady_response_many
+from .engine.steady import all_clean, check_finite, steady_response, steady_response_many
 from .engine.window import window_powers
 
 __all__ = ["sweep", "check_sweep", "SWEEP_VARIABLES", "resolve_variants", "check_frequency", "check_size",
@@ -280,12 +280,11 @@ def _problem(model: Model, i: int, omega, force: float, data: dict, disp, total,
     return m, C, K, omega, fvec, out
 
 
-def _fill(model: Model, i: int, f, force: float, window, data: dict, disp, total, names, done=None,
-          arrays=None) -> None:
+def _fill(model: Model, i: int, f, force: float, window, data: dict, disp, total, names, done=None) -> None:
     """Variant ``i`` of the sweep's arrays (views (F, n)), padded with NaN past the model's points.
 
     ``done``: the steady state's completion from :func:`harmonic.engine.steady.steady_response_many`
-    (the kernel has run already); else computed here.
+    (the kernel has run already); else computed here. The results are checked by :func:`_check`.
     """
     n = model.n
     try:
@@ -302,11 +301,21 @@ def _fill(model: Model, i: int, f, force: float, window, data: dict, disp, total
         v[i, :, n:] = np.nan
     disp[i, :, n:] = complex(np.nan, np.nan)
     names[i, :n] = model.labels
-    m, C, K = model_arrays(model) if arrays is None else arrays
-    fvec = np.zeros((1, n))
-    fvec[0, model.drive_index] = force
-    check_finite(m[None], C[None], K[None], f, fvec, {"total": total[i][None], "share": data["share"][i, :, :n][None]},
-                 name=model.id or model.name)           # one-line error, or exact shares; never a silent NaN
+
+
+def _check(models, f, force: float, data: dict, total, arrays) -> None:
+    """A one-line error for the first model whose results are not finite, or exact shares; never a silent NaN.
+
+    :func:`harmonic.engine.steady.check_finite` per model, unless all the totals
+    are clean (:func:`harmonic.engine.steady.all_clean`, one pass over all of them).
+    """
+    if not models or all_clean(total[:len(models)], f):
+        return
+    for i, (model, (m, C, K)) in enumerate(zip(models, arrays)):
+        fvec = np.zeros((1, model.n))
+        fvec[0, model.drive_index] = force
+        check_finite(m[None], C[None], K[None], f, fvec,
+                     {"total": total[i][None], "share": data["share"][i, :, :model.n][None]}, name=model.id or model.name)
 
 
 def dataset(data_vars: dict, coords: dict, attrs: dict) -> xr.Dataset:
@@ -410,7 +419,12 @@ def sweep(variants="all", frequency: Iterable[float] | float = PAPER_FREQUENCIES
                                         stacked=data | {"displacement": disp, "total": total})
             del omega
     for i, model in enumerate(models):
-        _fill(model, i, f, force, window, data, disp, total, names, done[i], arrays[i])
+        try:
+            _fill(model, i, f, force, window, data, disp, total, names, done[i])
+        except HarmonicError:
+            _check(models[:i], f, force, data, total, arrays)     # the models before it are reported first
+            raise
+    _check(models, f, force, data, total, arrays)
     share = data.pop("share")
     dims = ("variant", "frequency", "point")
     ds = dataset(

@@ -25,7 +25,7 @@ from .elimination import GROWTH, SMALL_BATCH, _fallback, as_batch, chunk_size, p
 from .products import _RSQRT8, _SQRT3, KINDS, steady_powers, total_and_share
 
 __all__ = ["dynamic_stiffness", "displacement", "reference_displacement", "steady_response",
-           "steady_response_many", "steady_batch", "engine_for", "check_finite", "exact_shares"]
+           "steady_response_many", "steady_batch", "engine_for", "check_finite", "all_clean", "exact_shares"]
 
 #: Batch elements handled per chunk by :func:`reference_displacement` (bounded memory) ...
 CHUNK = 1 << 15
@@ -384,6 +384,25 @@ def check_finite(m, C, K, frequency, force, out: dict, *, name: str) -> None:
 
 #: Totals below this [W] get their shares from :func:`exact_shares` (the powers are near underflow).
 _TINY = 1e-290
+
+
+def all_clean(total, frequency) -> bool:
+    """True when :func:`check_finite` has nothing to do for any of these totals (..., F) [W] and frequencies [Hz].
+
+    That is: every total finite and at least :data:`_TINY`, and ``w^2`` finite at
+    the highest frequency (``(2 pi f)^2`` grows with ``f``, rounding included). One
+    pass over the totals: a sweep of many models checks them all at once and runs
+    :func:`check_finite` per model only if this is False.
+
+    Examples
+    --------
+    >>> all_clean(np.array([[1.0, 2.0]]), np.array([16.0, 30.0])), all_clean(np.array([0.0]), np.array([16.0]))
+    (True, False)
+    """
+    total = np.asarray(total, dtype=float)
+    with np.errstate(over="ignore", invalid="ignore"):
+        return (math.isfinite(float(np.sum(total))) and float(np.min(total)) >= _TINY
+                and math.isfinite(float(np.square(2.0 * np.pi * np.max(frequency)))))
 
 
 def exact_shares(m, C, K, omega, force):
