@@ -318,24 +318,56 @@ def _check(models, f, force: float, data: dict, total, arrays) -> None:
                      {"total": total[i][None], "share": data["share"][i, :, :model.n][None]}, name=model.id or model.name)
 
 
+#: Small coordinates (at most this many bytes) whose pandas Index :func:`dataset` keeps ...
+INDEX_BYTES = 4096
+
+#: ... for this many distinct values (least recently used dropped first).
+INDEX_CACHE = 64
+
+_INDEXES: OrderedDict = OrderedDict()
+
+
+def _pandas_index(x: np.ndarray):
+    """``pd.Index(x)``; kept for small ``x`` (the variant names, the points), which recur from sweep to sweep.
+
+    A pandas Index is immutable, and xarray's index takes a shallow copy of it to
+    give it its name, so one Index can serve many Datasets. Building one of text
+    values costs about 20-100 us (pandas infers its string type).
+    """
+    import pandas as pd
+
+    if x.nbytes > INDEX_BYTES or x.dtype.kind not in "iuU":
+        return pd.Index(x)
+    key = (x.dtype.str, x.shape, x.tobytes())
+    with _ARRAYS_LOCK:
+        idx = _INDEXES.get(key)
+        if idx is not None:
+            _INDEXES.move_to_end(key)
+            return idx
+    idx = pd.Index(x)
+    with _ARRAYS_LOCK:
+        _INDEXES[key] = idx
+        while len(_INDEXES) > INDEX_CACHE:
+            _INDEXES.popitem(last=False)
+    return idx
+
+
 def dataset(data_vars: dict, coords: dict, attrs: dict) -> xr.Dataset:
     """``xr.Dataset(data_vars, coords=coords, attrs=attrs)`` for ``(dims, values, attrs)`` tuples, built directly.
 
     The public constructor checks and aligns what is already consistent here
     (about 0.5 ms of a 1000-frequency sweep's 2 ms); this builds the variables and
-    the default indexes of the dimension coordinates itself. Falls back to the
-    public constructor if this xarray lacks the internals (the test suite checks
-    that both give identical Datasets).
+    the default indexes of the dimension coordinates itself (small ones reused,
+    :func:`_pandas_index`). Falls back to the public constructor if this xarray
+    lacks the internals (the test suite checks that both give identical Datasets).
     """
     try:
-        import pandas as pd
-
         variables = {k: xr.Variable(d, np.asarray(x), a, fastpath=True) for k, (d, x, a) in (data_vars | coords).items()}
         indexes = {}
         for name, (d, x, _) in coords.items():
             if d == name or d == (name,):
                 x = np.asarray(x)
-                idx = xr.indexes.PandasIndex(pd.Index(x), name, coord_dtype=x.dtype)
+                idx = xr.indexes.PandasIndex(_pandas_index(x), name, coord_dtype=x.dtype)
                 indexes[name] = idx
                 variables[name] = idx.create_variables({name: variables[name]})[name]
         return xr.Dataset._construct_direct(variables, set(coords), dims=None, attrs=dict(attrs), indexes=indexes)
