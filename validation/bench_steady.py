@@ -13,12 +13,15 @@ the repeats, the items of a table timed round-robin):
    before each call, so every array is fresh); python-control's
    ``frequency_response`` (fewer repeats); and where ``harmonic.sweep`` spends
    its time (profile).
-2. **Small and large sweeps**: the paper's systems at 10^3 and 10^4 frequencies,
-   and test chains of n = 10 to 80 points (``chain``: neighbours coupled;
-   ``dense``: every pair coupled) at 10^3 and 2 x 10^4 frequencies:
-   ``harmonic.sweep`` against the baseline (in blocks of 2048 frequencies, which
-   bounds its memory), and python-control and scipy where they are usable
-   (n <= 10, up to 10^4 frequencies).
+2. **Small and large sweeps**: the paper's five systems at 10^3 and 10^4
+   frequencies in one ``harmonic.sweep`` call (as ``harmonic.sweep("all", ...)``
+   does), one of them alone (``iso10068-z``: the fixed cost of a call, the
+   Dataset included, against the smallest baseline), and test chains of n = 10
+   to 80 points (``chain``: neighbours coupled; ``dense``: every pair coupled) at
+   10^3 and 2 x 10^4 frequencies: one ``harmonic.sweep`` call per case against
+   the baseline (in blocks of 2048 frequencies, which bounds its memory), and
+   python-control and scipy where they are usable (n <= 10, up to 10^4
+   frequencies).
 
 Section interface of :mod:`validation.benchmark`: :func:`run` and :func:`render`.
 
@@ -28,7 +31,7 @@ Examples
 cases of table 2 in a quick run:
 
 >>> [(name, F) for name, _, F, _ in _cases(SIZES["quick"])][:3]
-[('paper (5 systems)', 1000), ('chain-10', 1000), ('chain-10', 5000)]
+[('paper (5 systems)', 1000), ('iso10068-z alone', 1000), ('chain-10', 1000)]
 """
 
 from __future__ import annotations
@@ -56,6 +59,12 @@ TINY = {"nfreq": 600, "repeats": 1, "control_repeats": 1, "paper_freqs": (600,),
 
 #: Frequencies per batch of the baseline in table 2.
 BLOCK = 2048
+
+#: Cases of table 2 with at most this many lanes x n^2 (about a millisecond of work) ...
+SHORT = 100_000
+
+#: ... are repeated this many times more (their medians are otherwise at the mercy of a busy machine).
+SHORT_REPEATS = 7
 
 
 def _with(name: str, value: str, fn):
@@ -146,6 +155,7 @@ def _cases(s: dict):
     paper = [load_model(name) for name in PAPER]
     for F in s["paper_freqs"]:
         yield "paper (5 systems)", paper, F, F <= 10_000
+        yield f"{PAPER[0]} alone", paper[:1], F, F <= 10_000
     for dense in (False, True):
         for n in s["chains"]:
             for F in s["chain_freqs"]:
@@ -163,11 +173,13 @@ def _sizes_table(s: dict, quick: bool, log) -> list[dict]:
         sy = model_systems(models)
         pts = len(sy) * F
         work = f"{name}, {F:,} f"
+        n = sorted({m.n for m in models})
+        r = reps * SHORT_REPEATS if pts * n[-1] ** 2 <= SHORT else reps     # a millisecond: more repeats
         sweep, base = interleaved([Timing("sweep", work, pts), Timing("baseline", work, pts)],
-                                  [lambda: [harmonic.sweep([m], freq, tool_mass=m.tool_mass) for m in models],
-                                   lambda: baseline(sy, w, block=BLOCK)], reps)
-        row = {"case": name, "n": models[0].n if len(models) == 1 else "3-4", "F": F, "sweep": sweep, "baseline": base,
-               "engine": _engine_note(F)}
+                                  [lambda: harmonic.sweep(models, freq),        # one call, as a user makes it
+                                   lambda: baseline(sy, w, block=BLOCK)], r)
+        row = {"case": name, "n": n[0] if len(n) == 1 else f"{n[0]}-{n[-1]}", "F": F, "sweep": sweep, "baseline": base,
+               "engine": _engine_note(F), "repeats": r}
         if others:
             row["control"] = measure("python-control", work, pts, lambda: control_route(sy, w), 1, warmup=False)
             row["scipy"] = measure("scipy", work, pts, lambda: scipy_tf(sy, w), reps)
@@ -244,19 +256,20 @@ def render(result: dict) -> str:
         "",
         "### Small and large sweeps",
         "",
-        "`harmonic.sweep` (whole Dataset) against the baseline (batched `np.linalg.solve` of the displacements, "
-        f"{BLOCK} frequencies per batch) on the same systems, round-robin, medians; python-control and scipy's "
+        "One `harmonic.sweep` call per case (all its systems, the whole Dataset) against the baseline (batched "
+        f"`np.linalg.solve` of the displacements, {BLOCK} frequencies per batch) on the same systems, round-robin, "
+        "medians; python-control and scipy's "
         "transfer-function route where they are usable. `chain-n`: a grounded chain of n points driven at its "
         "free end; `dense-n`: the same with every pair of points coupled (`validation.benchtools.chain_model`). "
         "Ratio = baseline time / item time.",
         "",
-        "| case | n | frequencies | engine | sweep [ms] | baseline [ms] | sweep vs baseline | "
+        "| case | n | frequencies | engine | repeats | sweep [ms] | baseline [ms] | sweep vs baseline | "
         "python-control vs baseline | scipy TF vs baseline |",
-        "|---|---:|---:|---|---:|---:|---:|---:|---:|",
+        "|---|---:|---:|---|---:|---:|---:|---:|---:|---:|",
     ]
     for r in res["sizes"]:
         b = r["baseline"].median
         other = [f"{b / r[k].median:.2f}x" if k in r else "-" for k in ("control", "scipy")]
-        lines.append(f"| {r['case']} | {r['n']} | {r['F']:,} | {r['engine']} | {ms(r['sweep'].median)} | {ms(b)} | "
-                     f"**{b / r['sweep'].median:.2f}x** | {other[0]} | {other[1]} |")
+        lines.append(f"| {r['case']} | {r['n']} | {r['F']:,} | {r['engine']} | {r.get('repeats', '-')} | "
+                     f"{ms(r['sweep'].median)} | {ms(b)} | **{b / r['sweep'].median:.2f}x** | {other[0]} | {other[1]} |")
     return "\n".join(lines) + "\n"
