@@ -75,6 +75,32 @@ def _with(name: str, value: str, fn):
     return call
 
 
+def _kernels_run(fn) -> str:
+    """The kernels one call of ``fn`` runs (watched at :mod:`harmonic.engine.steady`'s three batch kernels)."""
+    from harmonic.engine import compiled, steady
+
+    names = {"_numpy_batch": "numpy kernel", "_lapack_batch": "LAPACK",
+             "_compiled_batch": f"compiled kernel (numba), {compiled.threads()} thread(s)"}
+    seen: list[str] = []
+    originals = {name: getattr(steady, name) for name in names}
+
+    def spy(name):
+        def call(*args, **kwargs):
+            if names[name] not in seen:
+                seen.append(names[name])
+            return originals[name](*args, **kwargs)
+        return call
+
+    try:
+        for name in names:
+            setattr(steady, name, spy(name))
+        fn()
+    finally:
+        for name, original in originals.items():
+            setattr(steady, name, original)
+    return " + ".join(seen) or "-"
+
+
 def _engine_note(nfreq: int) -> str:
     """Which kernel a sweep of ``nfreq`` frequencies per model runs on (a label for the tables)."""
     from harmonic.engine import compiled
@@ -179,7 +205,7 @@ def _sizes_table(s: dict, quick: bool, log) -> list[dict]:
                                   [lambda: harmonic.sweep(models, freq),        # one call, as a user makes it
                                    lambda: baseline(sy, w, block=BLOCK)], r)
         row = {"case": name, "n": n[0] if len(n) == 1 else f"{n[0]}-{n[-1]}", "F": F, "sweep": sweep, "baseline": base,
-               "engine": _engine_note(F), "repeats": r}
+               "engine": _kernels_run(lambda: harmonic.sweep(models, freq)), "repeats": r}
         if others:
             row["control"] = measure("python-control", work, pts, lambda: control_route(sy, w), 1, warmup=False)
             row["scipy"] = measure("scipy", work, pts, lambda: scipy_tf(sy, w), reps)
