@@ -12,6 +12,8 @@ from __future__ import annotations
 
 import math
 import os
+import threading
+from collections import OrderedDict
 from collections.abc import Iterable, Sequence
 
 import numpy as np
@@ -24,7 +26,7 @@ from .errors import HarmonicError
 from .limits import check_memory
 from .model import Model
 from .engine.products import KINDS, total_and_share
-from .engine.steady import check_finite, steady_response, steady_response_many
+from .engine.steady import all_clean, check_finite, steady_response, steady_response_many
 from .engine.window import window_powers
 
 __all__ = ["sweep", "check_sweep", "SWEEP_VARIABLES", "resolve_variants", "check_frequency", "check_size",
@@ -181,10 +183,75 @@ def check_size(models: Sequence[Model], nfrequencies: int, *, window: float | No
                       "--chunk writes to a file piece by piece)")
 
 
+#: Models whose arrays :func:`model_arrays` keeps (least recently used first out) ...
+ARRAYS_CACHE = 64
+
+#: ... and at most this many bytes of them; a model larger than a quarter of it is not kept.
+ARRAYS_CACHE_BYTES = 32 * 2**20
+
+
+class _Key:
+    """A model as a cache key: its hash computed once (hashing a Model walks all its points and elements)."""
+
+    __slots__ = ("model", "hash")
+
+    def __init__(self, model: Model):
+        self.model, self.hash = model, hash((type(model), model))
+
+    def __hash__(self) -> int:
+        return self.hash
+
+    def __eq__(self, other) -> bool:
+        return type(other) is _Key and type(other.model) is type(self.model) and other.model == self.model
+
+
+_ARRAYS: OrderedDict = OrderedDict()
+_ARRAYS_LOCK = threading.Lock()
+_ARRAYS_BYTES = [0]
+
+
 def model_arrays(model: Model):
-    """``(m, C, K)`` of a model, the tool mass on the drive point: (n,), (n, n), (n, n)."""
-    return assemble(model.masses, model.stiffnesses, model.dampings, model.ends(),
-                    drive=model.drive_index, tool_mass=model.tool_mass)
+    """``(m, C, K)`` of a model, the tool mass on the drive point: (n,), (n, n), (n, n), read-only.
+
+    Assembled (:func:`harmonic.assemble.assemble`) once per model and kept: a
+    Model is immutable, so its arrays are a function of its value (the cache is
+    keyed by the model's fields, as ``==`` compares them; a variant made with
+    :func:`dataclasses.replace` or :meth:`Model.with_parameters` is another key).
+    The arrays are shared between calls and therefore not writable; copy them to
+    change them. At most :data:`ARRAYS_CACHE` models and :data:`ARRAYS_CACHE_BYTES`
+    bytes are kept (least recently used dropped first).
+
+    Examples
+    --------
+    >>> m, C, K = model_arrays(load("iso10068-z"))
+    >>> m.shape, K.shape, K.flags.writeable
+    ((3,), (3, 3), False)
+    >>> model_arrays(load("iso10068-z"))[2] is K
+    True
+    """
+    try:
+        key = _Key(model)
+    except TypeError:                     # pragma: no cover - a Model is hashable; a subclass may not be
+        key = None
+    if key is not None:
+        with _ARRAYS_LOCK:
+            hit = _ARRAYS.get(key)
+            if hit is not None:
+                _ARRAYS.move_to_end(key)
+                return hit
+    arrays = assemble(model.masses, model.stiffnesses, model.dampings, model.ends(),
+                      drive=model.drive_index, tool_mass=model.tool_mass)
+    for a in arrays:
+        a.flags.writeable = False
+    size = sum(a.nbytes for a in arrays)
+    if key is not None and 4 * size <= ARRAYS_CACHE_BYTES:
+        with _ARRAYS_LOCK:
+            if key not in _ARRAYS:
+                _ARRAYS[key] = arrays
+                _ARRAYS_BYTES[0] += size
+            while len(_ARRAYS) > ARRAYS_CACHE or _ARRAYS_BYTES[0] > ARRAYS_CACHE_BYTES:
+                _ARRAYS_BYTES[0] -= sum(a.nbytes for a in _ARRAYS.popitem(last=False)[1])
+    return arrays
 
 
 def _powers(model: Model, f: np.ndarray, force: float, window: float | None, out: dict) -> None:
@@ -213,12 +280,11 @@ def _problem(model: Model, i: int, omega, force: float, data: dict, disp, total,
     return m, C, K, omega, fvec, out
 
 
-def _fill(model: Model, i: int, f, force: float, window, data: dict, disp, total, names, done=None,
-          arrays=None) -> None:
+def _fill(model: Model, i: int, f, force: float, window, data: dict, disp, total, names, done=None) -> None:
     """Variant ``i`` of the sweep's arrays (views (F, n)), padded with NaN past the model's points.
 
     ``done``: the steady state's completion from :func:`harmonic.engine.steady.steady_response_many`
-    (the kernel has run already); else computed here.
+    (the kernel has run already); else computed here. The results are checked by :func:`_check`.
     """
     n = model.n
     try:
@@ -235,11 +301,55 @@ def _fill(model: Model, i: int, f, force: float, window, data: dict, disp, total
         v[i, :, n:] = np.nan
     disp[i, :, n:] = complex(np.nan, np.nan)
     names[i, :n] = model.labels
-    m, C, K = model_arrays(model) if arrays is None else arrays
-    fvec = np.zeros((1, n))
-    fvec[0, model.drive_index] = force
-    check_finite(m[None], C[None], K[None], f, fvec, {"total": total[i][None], "share": data["share"][i, :, :n][None]},
-                 name=model.id or model.name)           # one-line error, or exact shares; never a silent NaN
+
+
+def _check(models, f, force: float, data: dict, total, arrays) -> None:
+    """A one-line error for the first model whose results are not finite, or exact shares; never a silent NaN.
+
+    :func:`harmonic.engine.steady.check_finite` per model, unless all the totals
+    are clean (:func:`harmonic.engine.steady.all_clean`, one pass over all of them).
+    """
+    if not models or all_clean(total[:len(models)], f):
+        return
+    for i, (model, (m, C, K)) in enumerate(zip(models, arrays)):
+        fvec = np.zeros((1, model.n))
+        fvec[0, model.drive_index] = force
+        check_finite(m[None], C[None], K[None], f, fvec,
+                     {"total": total[i][None], "share": data["share"][i, :, :model.n][None]}, name=model.id or model.name)
+
+
+#: Small coordinates (at most this many bytes) whose pandas Index :func:`dataset` keeps ...
+INDEX_BYTES = 4096
+
+#: ... for this many distinct values (least recently used dropped first).
+INDEX_CACHE = 64
+
+_INDEXES: OrderedDict = OrderedDict()
+
+
+def _pandas_index(x: np.ndarray):
+    """``pd.Index(x)``; kept for small ``x`` (the variant names, the points), which recur from sweep to sweep.
+
+    A pandas Index is immutable, and xarray's index takes a shallow copy of it to
+    give it its name, so one Index can serve many Datasets. Building one of text
+    values costs about 20-100 us (pandas infers its string type).
+    """
+    import pandas as pd
+
+    if x.nbytes > INDEX_BYTES or x.dtype.kind not in "iuU":
+        return pd.Index(x)
+    key = (x.dtype.str, x.shape, x.tobytes())
+    with _ARRAYS_LOCK:
+        idx = _INDEXES.get(key)
+        if idx is not None:
+            _INDEXES.move_to_end(key)
+            return idx
+    idx = pd.Index(x)
+    with _ARRAYS_LOCK:
+        _INDEXES[key] = idx
+        while len(_INDEXES) > INDEX_CACHE:
+            _INDEXES.popitem(last=False)
+    return idx
 
 
 def dataset(data_vars: dict, coords: dict, attrs: dict) -> xr.Dataset:
@@ -247,19 +357,17 @@ def dataset(data_vars: dict, coords: dict, attrs: dict) -> xr.Dataset:
 
     The public constructor checks and aligns what is already consistent here
     (about 0.5 ms of a 1000-frequency sweep's 2 ms); this builds the variables and
-    the default indexes of the dimension coordinates itself. Falls back to the
-    public constructor if this xarray lacks the internals (the test suite checks
-    that both give identical Datasets).
+    the default indexes of the dimension coordinates itself (small ones reused,
+    :func:`_pandas_index`). Falls back to the public constructor if this xarray
+    lacks the internals (the test suite checks that both give identical Datasets).
     """
     try:
-        import pandas as pd
-
         variables = {k: xr.Variable(d, np.asarray(x), a, fastpath=True) for k, (d, x, a) in (data_vars | coords).items()}
         indexes = {}
         for name, (d, x, _) in coords.items():
             if d == name or d == (name,):
                 x = np.asarray(x)
-                idx = xr.indexes.PandasIndex(pd.Index(x), name, coord_dtype=x.dtype)
+                idx = xr.indexes.PandasIndex(_pandas_index(x), name, coord_dtype=x.dtype)
                 indexes[name] = idx
                 variables[name] = idx.create_variables({name: variables[name]})[name]
         return xr.Dataset._construct_direct(variables, set(coords), dims=None, attrs=dict(attrs), indexes=indexes)
@@ -339,10 +447,16 @@ def sweep(variants="all", frequency: Iterable[float] | float = PAPER_FREQUENCIES
         with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
             omega = 2.0 * np.pi * f
             done = steady_response_many([_problem(model, i, omega, force, data, disp, total, arrays[i])
-                                         for i, model in enumerate(models)])
+                                         for i, model in enumerate(models)],
+                                        stacked=data | {"displacement": disp, "total": total})
             del omega
     for i, model in enumerate(models):
-        _fill(model, i, f, force, window, data, disp, total, names, done[i], arrays[i])
+        try:
+            _fill(model, i, f, force, window, data, disp, total, names, done[i])
+        except HarmonicError:
+            _check(models[:i], f, force, data, total, arrays)     # the models before it are reported first
+            raise
+    _check(models, f, force, data, total, arrays)
     share = data.pop("share")
     dims = ("variant", "frequency", "point")
     ds = dataset(

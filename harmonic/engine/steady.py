@@ -25,7 +25,7 @@ from .elimination import GROWTH, SMALL_BATCH, _fallback, as_batch, chunk_size, p
 from .products import _RSQRT8, _SQRT3, KINDS, steady_powers, total_and_share
 
 __all__ = ["dynamic_stiffness", "displacement", "reference_displacement", "steady_response",
-           "steady_response_many", "steady_batch", "engine_for", "check_finite", "exact_shares"]
+           "steady_response_many", "steady_batch", "engine_for", "check_finite", "all_clean", "exact_shares"]
 
 #: Batch elements handled per chunk by :func:`reference_displacement` (bounded memory) ...
 CHUNK = 1 << 15
@@ -386,6 +386,25 @@ def check_finite(m, C, K, frequency, force, out: dict, *, name: str) -> None:
 _TINY = 1e-290
 
 
+def all_clean(total, frequency) -> bool:
+    """True when :func:`check_finite` has nothing to do for any of these totals (..., F) [W] and frequencies [Hz].
+
+    That is: every total finite and at least :data:`_TINY`, and ``w^2`` finite at
+    the highest frequency (``(2 pi f)^2`` grows with ``f``, rounding included). One
+    pass over the totals: a sweep of many models checks them all at once and runs
+    :func:`check_finite` per model only if this is False.
+
+    Examples
+    --------
+    >>> all_clean(np.array([[1.0, 2.0]]), np.array([16.0, 30.0])), all_clean(np.array([0.0]), np.array([16.0]))
+    (True, False)
+    """
+    total = np.asarray(total, dtype=float)
+    with np.errstate(over="ignore", invalid="ignore"):
+        return (math.isfinite(float(np.sum(total))) and float(np.min(total)) >= _TINY
+                and math.isfinite(float(np.square(2.0 * np.pi * np.max(frequency)))))
+
+
 def exact_shares(m, C, K, omega, force):
     """The shares (eq. 4.9) [%] of one model, exact where the powers themselves underflow: (F, n).
 
@@ -516,7 +535,7 @@ def _compiled_batch(m, C, K, omega, force, out: dict):
     return job, finish
 
 
-def steady_response_many(problems) -> list:
+def steady_response_many(problems, *, stacked: dict | None = None) -> list:
     """:func:`steady_response` of several models, in as few kernel passes as possible.
 
     Consecutive models over the same few frequencies (fewer than half a chunk) are
@@ -529,6 +548,12 @@ def steady_response_many(problems) -> list:
     problems : list of (m, C, K, omega, force, out)
         Arguments of :func:`steady_response` for each model; ``out`` must hold
         every array (``"displacement"``, the :data:`KINDS`, ``"total"``, ``"share"``).
+    stacked : dict, optional, keyword-only
+        The arrays the ``out`` of the problems are views of: ``"total"`` (P, F) and
+        the others (P, F, N), problem p's ``out`` being ``[p, :, :n_p]`` of them
+        (:func:`harmonic.sweep` does so). A batch of models is then solved into
+        them directly, without a copy; the padding ``[p, :, n_p:]`` is overwritten
+        (with zeros), for the caller to fill.
 
     Returns
     -------
@@ -583,18 +608,23 @@ def steady_response_many(problems) -> list:
             continue
         state = {}
 
-        def compute(g, m=m, C=C, K=K, omega=omega, force=force, outs=outs, engine=engine, state=state):
+        def compute(g, m=m, C=C, K=K, omega=omega, force=force, outs=outs, engine=engine, state=state, i=i, j=j):
             if "done" not in state:
                 state["done"] = True
-                tmp = {k: np.empty((len(outs), omega.size) + ((m.shape[-1],) if k != "total" else ()),
-                                   dtype=outs[0][k].dtype)
-                       for k in ("displacement", *KINDS, "total", "share")} if len(outs) > 1 else \
-                    {k: outs[0][k][None] for k in ("displacement", *KINDS, "total", "share")}
+                direct = len(outs) == 1 or (stacked is not None and m.shape[-1] <= stacked["displacement"].shape[-1])
+                if len(outs) == 1:
+                    tmp = {k: outs[0][k][None] for k in ("displacement", *KINDS, "total", "share")}
+                elif direct:                  # the caller's arrays, padding included
+                    tmp = {k: v[i:j] if k == "total" else v[i:j, :, :m.shape[-1]] for k, v in stacked.items()}
+                else:
+                    tmp = {k: np.empty((len(outs), omega.size) + ((m.shape[-1],) if k != "total" else ()),
+                                       dtype=outs[0][k].dtype)
+                           for k in ("displacement", *KINDS, "total", "share")}
                 try:
                     steady_batch(m, C, K, omega, force, out=tmp, engine=engine)
                 except np.linalg.LinAlgError:
                     state["failed"] = True
-                if len(outs) > 1 and "failed" not in state:
+                if not direct and "failed" not in state:
                     for h, o in enumerate(outs):
                         for k in tmp:
                             o[k][...] = tmp[k][h] if k == "total" else tmp[k][h][:, :o[k].shape[-1]]
