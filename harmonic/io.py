@@ -232,8 +232,8 @@ def _check_csv(ds: xr.Dataset) -> None:
                             f"extra dims ({', '.join(extra)}): write .nc")
 
 
-def _write_csv(ds: xr.Dataset, handle, bar=None) -> None:
-    """Write the tidy CSV of ``ds`` to the binary file ``handle``; ``bar(bytes)`` after each piece."""
+def _write_csv(ds: xr.Dataset, handle, bar=None, checkpoint=None) -> None:
+    """Write the tidy CSV of ``ds`` to the binary file ``handle``; ``bar(bytes)`` and ``checkpoint()`` after each piece."""
     kind = _TIDY.get(ds.attrs.get("kind"))
     if kind is not None:                          # a responses or respond Dataset: its own tidy rows
         import importlib
@@ -252,6 +252,8 @@ def _write_csv(ds: xr.Dataset, handle, bar=None) -> None:
         frame.write_csv(handle, include_header=False, line_terminator="\n")
         if bar is not None:
             bar(handle.tell())
+        if checkpoint is not None:
+            checkpoint()
 
 
 def _is_lazy(ds: xr.Dataset) -> bool:
@@ -404,11 +406,14 @@ def _fsync(path) -> None:
         os.close(fd)
 
 
-def _serialise(ds: xr.Dataset, suffix: str, tmp: Path, bar=None) -> None:
-    """Write ``ds`` to the temporary ``tmp`` in the format of ``suffix``, then fsync it (``bar``: CSV progress)."""
+def _serialise(ds: xr.Dataset, suffix: str, tmp: Path, bar=None, checkpoint=None) -> None:
+    """Write ``ds`` to the temporary ``tmp`` in the format of ``suffix``, then fsync it.
+
+    ``bar`` (CSV progress) and ``checkpoint`` (CSV: delivers a pending signal) are called after each piece.
+    """
     if suffix == ".csv":
         with open(tmp, "wb") as handle:
-            _write_csv(ds, handle, bar)
+            _write_csv(ds, handle, bar, checkpoint)
             handle.flush()
             os.fsync(handle.fileno())
         return
@@ -549,11 +554,98 @@ def _run_writer(ds, suffix, tmp: Path, bar) -> None:
                          else f"status {os.WEXITSTATUS(status)}")
 
 
+def _deliver_pending() -> None:
+    """Run the handler of a SIGINT or SIGTERM that came while they were blocked here, in this frame.
+
+    The pending signal is taken (``sigtimedwait``) and its Python handler called
+    directly, so that what it raises (``KeyboardInterrupt``, the CLI's interrupt)
+    starts from this frame, never from a callback that happens to be running; a
+    signal with the default action is let through (it ends the process).
+    """
+    if not hasattr(signal, "sigtimedwait"):          # pragma: no cover - not on Linux
+        _mask(signal.SIG_UNBLOCK)
+        _mask(signal.SIG_BLOCK)
+        return
+    for sig in sorted(_SIGNALS & signal.sigpending()):
+        handler = signal.getsignal(sig)
+        if callable(handler):
+            signal.sigtimedwait([sig], 0)
+            handler(sig, None)
+        elif handler != signal.SIG_IGN:
+            _mask(signal.SIG_UNBLOCK)
+            _mask(signal.SIG_BLOCK)
+
+
+class _Deferred:
+    """SIGINT and SIGTERM recorded by a handler that does not raise, and raised later at a checkpoint.
+
+    Blocking the signals in this thread is not enough while other threads run
+    (BLAS, polars): the signal lands in one of them and Python then runs its
+    handler in the main thread wherever that is, a finalizer or an import lock's
+    callback included, which ignores what the handler raises. Installed in the main
+    thread only; :meth:`checkpoint` puts the old handlers back and calls the old
+    handler of the first recorded signal, in the caller's frame.
+    """
+
+    def __init__(self):
+        self.caught: list[int] = []
+        self.old = None
+
+    def _record(self, signum, frame):
+        self.caught.append(signum)
+
+    def install(self) -> None:
+        if not _main_thread():
+            return
+        old = {s: signal.signal(s, self._record) for s in _SIGNALS}
+        if self.old is None:
+            self.old = old
+
+    def restore(self) -> None:
+        if self.old is not None:
+            for s, handler in self.old.items():
+                signal.signal(s, handler)
+            self.old = None
+
+    def checkpoint(self) -> None:
+        _deliver_pending()
+        if self.caught:
+            self.restore()
+            sig = self.caught[0]
+            handler = signal.getsignal(sig)
+            if callable(handler):
+                handler(sig, None)
+            elif handler != signal.SIG_IGN:
+                _mask(signal.SIG_UNBLOCK)
+                os.kill(os.getpid(), sig)                   # the default action: end the process
+
+
+def _serialise_csv(ds, tmp: Path, bar=None) -> None:
+    """Serialise CSV here with SIGINT and SIGTERM deferred (:class:`_Deferred`) and raised between pieces."""
+    deferred = _Deferred()
+    deferred.install()
+    try:
+        import polars  # noqa: F401  - it hooks SIGINT at import: the handlers are installed again after it
+
+        deferred.install()
+        _serialise(ds, ".csv", tmp, bar, checkpoint=deferred.checkpoint)
+        deferred.checkpoint()
+    finally:
+        deferred.restore()
+
+
 def _in_process(ds, suffix, tmp: Path, bar=None) -> None:
-    """Serialise in this process (CSV, dask-backed data, no fork), SIGXFSZ ignored meanwhile."""
+    """Serialise in this process (CSV, dask-backed data, no fork), SIGXFSZ ignored meanwhile.
+
+    CSV is written with SIGINT and SIGTERM deferred (:func:`_serialise_csv`) and
+    raised between pieces, at most about 10^6 rows late.
+    """
     xfsz = getattr(signal, "SIGXFSZ", None)
     old = signal.signal(xfsz, signal.SIG_IGN) if xfsz and _main_thread() else None
     try:
+        if suffix == ".csv":
+            _serialise_csv(ds, tmp, bar)
+            return
         try:
             _mask(signal.SIG_UNBLOCK)
             _serialise(ds, suffix, tmp, bar)
@@ -716,12 +808,12 @@ def write(ds: xr.Dataset, path: str | os.PathLike, *, progress: bool = False) ->
             if _cause(e, tmp, directory) in (NO_SPACE, TOO_LARGE):
                 raise HarmonicError(f"out: cannot write {str(path)!r}: {_cause(e, tmp, directory)}") from None
             raise
-        _mask(signal.SIG_UNBLOCK)       # a signal that came meanwhile is raised here, before any rename
-        _mask(signal.SIG_BLOCK)
+        _deliver_pending()              # a signal that came meanwhile is raised here, before any rename
         publish(tmp, path)
         committed = True
         _fsync(directory)
         try:
+            _deliver_pending()
             _mask(signal.SIG_UNBLOCK)
         except BaseException as e:
             e.harmonic_written = path   # the new file is complete and in place

@@ -89,6 +89,8 @@ def test_interrupts_at_many_moments_of_the_write(tmp_path, previous, name):
     # moments after the summary (the write starts there): before, inside and after the write (NetCDF in a
     # forked writer, CSV in this process)
     plan = [(int(signal.SIGINT), d) for d in (0.0, 0.04, 0.12, 0.3, 0.6, 1.2)] + [(int(signal.SIGTERM), 0.08)]
+    if name.endswith(".csv"):     # written in this process among BLAS and polars threads: more moments
+        plan += [(int(signal.SIGINT), d) for d in (0.02, 0.08, 0.2)] + [(int(signal.SIGTERM), d) for d in (0.2, 0.4)]
     trials = []
     for i, (sig, delay) in enumerate(plan):
         cwd = tmp_path / f"run{i}"
@@ -153,9 +155,10 @@ def test_stale_files_of_live_processes_and_other_names_stay(tmp_path):
     assert all(p.exists() for p in (mine, other, odd))
 
 
-def test_library_sigterm_cleans_up_then_terminates(tmp_path, previous):
+@pytest.mark.parametrize("name", ["big.nc", "big.csv"])
+def test_library_sigterm_cleans_up_then_terminates(tmp_path, previous, name):
     """A library caller (default SIGTERM): the temporary file goes, the old file stays, the process dies of it."""
-    target = tmp_path / "big.nc"
+    target = tmp_path / name
     target.write_bytes(previous.read_bytes())
     code = ("import sys, numpy as np, harmonic; from harmonic import io\n"
             f"ds = harmonic.sweep('all', np.geomspace(1, 1000, {POINTS}))\n"
@@ -170,5 +173,5 @@ def test_library_sigterm_cleans_up_then_terminates(tmp_path, previous):
     proc.send_signal(signal.SIGTERM)
     proc.communicate(timeout=60)
     assert proc.returncode == -signal.SIGTERM
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["big.nc"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == [name]
     assert _digest(target) == _digest(previous)
