@@ -174,6 +174,29 @@ def _phi_shifted(e_shift, e_mu, x):
     return out
 
 
+def _live(e_mu) -> np.ndarray | None:
+    """Columns (last axis) where ``e_mu`` is non-zero for some model, or None when that is most of them.
+
+    Elsewhere ``e^{mu T}`` is flushed to 0 (decayed) and :func:`_phi_shifted` reduces to ``-1/x``.
+    """
+    cols = np.flatnonzero(np.any(e_mu.reshape(-1, e_mu.shape[-1]) != 0, axis=0))
+    return None if 2 * cols.size > e_mu.shape[-1] else cols
+
+
+def _kernel(e_shift, e_mu, x, live):
+    """:func:`_phi_shifted` when only the columns ``live`` (:func:`_live`) of ``e_mu`` are non-zero.
+
+    The other columns are ``(e_shift * 0 - 1) / x = -1/x``, the same numbers without the
+    products and the cancellation test; ``live`` None: every column as :func:`_phi_shifted`.
+    """
+    if live is None:
+        return _phi_shifted(e_shift, e_mu, x)
+    out = np.divide(-1.0, x)
+    if live.size:
+        out[..., live] = _phi_shifted(e_shift, e_mu[..., live], x[..., live])
+    return out
+
+
 def components(pattern) -> list[np.ndarray]:
     """Connected components of the points: the graph of the non-zero off-diagonal entries.
 
@@ -272,6 +295,41 @@ def _multisets(N: int, size: int) -> np.ndarray:
     return np.array(list(itertools.combinations_with_replacement(range(N), size)), dtype=np.intp).T.reshape(size, -1)
 
 
+@functools.lru_cache(maxsize=16)
+def _split_table(N: int, size: int, first: int):
+    """:func:`_splits` of the multisets of ``size`` out of N (model independent, computed once per N)."""
+    I, J = np.triu_indices(N)
+    pidx = np.zeros((N, N), dtype=np.intp)
+    pidx[I, J] = pidx[J, I] = np.arange(I.size)
+    return tuple(_splits(_multisets(N, size), first, pidx))
+
+
+def _conjugate_half(lam: np.ndarray, quad: np.ndarray):
+    """The quadruples to keep when the conjugate quadruple's term is the conjugate: (kept (Nk,), weights (Nk,)).
+
+    With the eigenvalues in exact conjugate pairs, alike in every model of the batch
+    (LAPACK's order for real matrices: ``l_k, conj(l_k)`` adjacent), the term of the
+    quadruple of the partners is the complex conjugate of the term itself (the signal is
+    real: ``u`` and ``Rsym`` of the partners are the conjugates), so ``Re(U4 . H)`` sums
+    each pair of partner quadruples as twice the first (weight 2; self-conjugate ones: 1).
+    None when the pairing does not hold (then every quadruple is kept).
+    """
+    N = lam.shape[1]
+    k = np.arange(N)
+    partner = np.clip(np.where(lam.imag > 0, k + 1, np.where(lam.imag < 0, k - 1, k)), 0, N - 1)
+    if not (np.all(partner == partner[:1]) and np.all(np.take_along_axis(lam, partner, axis=1) == np.conj(lam))):
+        return None
+    conj = np.sort(partner[0][quad], axis=0)
+
+    def rank(a):                                       # the multisets are sorted lexicographically: keys ascend
+        return ((a[0] * N + a[1]) * N + a[2]) * N + a[3]
+
+    own = np.arange(quad.shape[1])
+    other = np.searchsorted(rank(quad), rank(conj))
+    kept = np.flatnonzero(own <= other)
+    return kept, np.where(other[kept] == kept, 1.0, 2.0)
+
+
 def _splits(sets: np.ndarray, first: int, pidx: np.ndarray):
     """Distinct ordered splits of each multiset into its first ``first`` (a pair or one index) and the rest.
 
@@ -318,6 +376,7 @@ class _Prep:
     alpha: np.ndarray      # (B, R) m_j, C_jj, K_jj per row
     RqpT1: np.ndarray      # (B, N, 2R) alpha V[j, k] l_k^q | alpha V[j, k] l_k^p
     pairT: np.ndarray      # (B, P, 4R) Rsym = alpha S[Rp, Rq] (D_P = Rsym_P W_P) | alpha^2 S[Rq, Rq] | S[Rp, Rq] | S[Rp, Rp]
+    pairT0: np.ndarray     # (B, P, 4R) phi(sigma_P T) pairT (the kernel of P0 P2 and P1^2 folded in)
     absT: np.ndarray       # (B, N + P, 3R) block diagonal (|alpha Rq| | |alpha Rp|) and |Rsym|, for the guard
     eL: np.ndarray         # (B, N) e^{l_k T}
     sig: np.ndarray        # (B, P) pair sums
@@ -335,7 +394,9 @@ class _Prep:
     e3: np.ndarray = None       # (B, Nt) or (B, N, P) e^{mu T}
     TqpT: np.ndarray = None     # (B, Nt, 2R) alpha sum Rq[k] Rsym[P] over (k, P) -> t | with Rp
     quad: np.ndarray = None     # (4, Nq)
-    HT: np.ndarray = None       # (B, 2 Nq, R) H = phi_q sum Rsym_P Rsym_Q over (P, Q) -> q: rows Re H_q, -Im H_q
+    HT: np.ndarray = None       # (B, 2 Nk, R) H = phi_q sum Rsym_P Rsym_Q over (P, Q) -> q: rows Re H_q, -Im H_q
+    q0: np.ndarray = None       # (Nk,) pair of the first two indices of each kept quadruple (_conjugate_half)
+    q2: np.ndarray = None       # (Nk,) pair of the last two
     # large: pair kernel
     mu3T: np.ndarray = None     # (B, N, P) (l_k + sigma_P) T
     M: np.ndarray = None        # (B, P, P) real symmetric P2^2 kernel in the real coordinates
@@ -351,7 +412,7 @@ class _Prep:
 def _prep_bytes(n: int, compact: bool) -> int:
     """Bytes of one prepared model of n points (arrays kept plus the largest temporaries)."""
     N, P, R = 2 * n, n * (2 * n + 1), 3 * n
-    base = 16 * (6 * P * R + 4 * N * R + 8 * P) + 16 * N * N * 4
+    base = 16 * (10 * P * R + 4 * N * R + 8 * P) + 16 * N * N * 4
     if compact:
         return base + 2 * _compact_bytes(n)
     return base + 8 * P * P + 16 * (3 * N * P + 2 * R * P)
@@ -420,9 +481,10 @@ def _prepare(m, C, K, T, *, budget: int = MEMORY_BUDGET) -> _Prep:
     absT = np.zeros((B, N + I.size, 3 * R))
     absT[:, :N, :R], absT[:, :N, R:2 * R], absT[:, N:, 2 * R:] = np.abs(_T(al * Rq)), np.abs(_T(al * Rp)), np.abs(_T(Rsym))
     Rp, Rq, Rsym, Spq = (_flush(x) for x in (Rp, Rq, Rsym, Spq))
+    pairT = _T(np.concatenate([Rsym, al**2 * _pairsum(Rq, Rq, I, J, half), al**2 * Spq,
+                               al**2 * _pairsum(Rp, Rp, I, J, half)], axis=1))
     common = dict(T=Tb[:, 0], lam=lam, VinvT=_T(Vinv), alpha=alpha, RqpT1=_T(np.concatenate([al * Rq, al * Rp], 1)),
-                  pairT=_T(np.concatenate([Rsym, al**2 * _pairsum(Rq, Rq, I, J, half), al**2 * Spq,
-                                           al**2 * _pairsum(Rp, Rp, I, J, half)], axis=1)), absT=absT,
+                  pairT=pairT, pairT0=phi0[:, :, None] * pairT, absT=absT,
                   eL=_flush(np.exp(lam * Tb), 0.0), sig=sig, eS=_flush(np.exp(sig * Tb), 0.0), phi0=phi0,
                   nu1=np.sqrt(phi(2.0 * lam.real * Tb).real), nuP=np.sqrt(phi(2.0 * sig.real * Tb).real),
                   bad=bad, I=I, J=J)
@@ -431,18 +493,23 @@ def _prepare(m, C, K, T, *, budget: int = MEMORY_BUDGET) -> _Prep:
         mu3 = lam[:, tri].sum(axis=1)                                    # (B, Nt)
         Tq = np.zeros((B, 3 * n, tri.shape[1]), dtype=complex)
         Tp = np.zeros_like(Tq)
-        for k, P, valid in _splits(tri, 1, pidx):                        # (k, P) -> t
+        for k, P, valid in _split_table(N, 3, 1):                        # (k, P) -> t
             Tq += valid * (al * Rq[:, :, k]) * Rsym[:, :, P]
             Tp += valid * (al * Rp[:, :, k]) * Rsym[:, :, P]
         H = np.zeros((B, 3 * n, quad.shape[1]), dtype=complex)
-        for P, Q, valid in _splits(quad, 2, pidx):                       # (P, Q) -> q
+        for P, Q, valid in _split_table(N, 4, 2):                        # (P, Q) -> q
             H += valid * Rsym[:, :, P] * Rsym[:, :, Q]
         H *= phi(lam[:, quad].sum(axis=1) * Tb)[:, None, :]
         Tq, Tp, H = _flush(Tq), _flush(Tp), _flush(H)
-        HT = np.empty((B, 2 * quad.shape[1], 3 * n))
+        q0, q2 = _pairs_of_cached(N, 0), _pairs_of_cached(N, 2)
+        half = _conjugate_half(lam, quad)
+        if half is not None:
+            kept, weight = half
+            H, q0, q2 = H[:, :, kept] * weight, q0[kept], q2[kept]
+        HT = np.empty((B, 2 * H.shape[2], 3 * n))
         HT[:, 0::2], HT[:, 1::2] = _T(H.real), -_T(H.imag)
         return _Prep(**common, compact=True, tri=tri, muT3=mu3 * Tb, e3=_flush(np.exp(mu3 * Tb), 0.0),
-                     TqpT=_T(np.concatenate([Tq, Tp], axis=1)), quad=quad, HT=HT)
+                     TqpT=_T(np.concatenate([Tq, Tp], axis=1)), quad=quad, HT=HT, q0=q0, q2=q2)
     # large models: the pair kernel in real coordinates (conjugate partners: LAPACK returns exact pairs)
     k = np.arange(N)
     partner = np.clip(np.where(lam.imag > 0, k + 1, np.where(lam.imag < 0, k - 1, k)), 0, N - 1)
@@ -521,10 +588,11 @@ def _evaluate(pr: _Prep, omega, Z, *, return_mean: bool, budget: int = MEMORY_BU
     wT = w * Tb
     e1 = np.exp(1j * wT)[..., None]
     lamT = pr.lam[:, None] * Tb[:, :, None]
-    E1p = _phi_shifted(e1, pr.eL[:, None], lamT + 1j * wT[..., None])
-    E1m = _phi_shifted(np.conj(e1), pr.eL[:, None], lamT - 1j * wT[..., None])
-    E3 = _phi_shifted(e1**3, pr.eL[:, None], lamT + 3j * wT[..., None])
-    E2 = _phi_shifted(e1**2, pr.eS[:, None], pr.sig[:, None] * Tb[:, :, None] + 2j * wT[..., None])
+    liveL, liveS = _live(pr.eL), _live(pr.eS)
+    E1p = _kernel(e1, pr.eL[:, None], lamT + 1j * wT[..., None], liveL)
+    E1m = _kernel(np.conj(e1), pr.eL[:, None], lamT - 1j * wT[..., None], liveL)
+    E3 = _kernel(e1**3, pr.eL[:, None], lamT + 3j * wT[..., None], liveL)
+    E2 = _kernel(e1**2, pr.eS[:, None], pr.sig[:, None] * Tb[:, :, None] + 2j * wT[..., None], liveS)
     phi2, phi4 = phi(2j * wT)[..., None], phi(4j * wT)[..., None]
     W = np.take(u, pr.I, axis=-1) * np.take(u, pr.J, axis=-1)          # (B, F, P)
     # P0^2
@@ -537,8 +605,9 @@ def _evaluate(pr: _Prep, omega, Z, *, return_mean: bool, budget: int = MEMORY_BU
     up3, up1, upm = uE[:, 0, :, R:], uE[:, 1, :, R:], uE[:, 2, :, R:]
     ms += 4.0 * (ap * (A2 * uq3 + A0 * uq1 + np.conj(A2) * uqm) + aq * (A2 * up3 + A0 * up1 + np.conj(A2) * upm)).real
     # 2 P0 P2 and P1^2: pair sums with the kernels phi((2iw + sigma) T) and phi(sigma T), one product
-    WK = mm((W[:, None] * np.stack([E2, np.broadcast_to(pr.phi0[:, None], E2.shape)], axis=1)).reshape(B, 2 * F, -1),
-            pr.pairT).reshape(B, 2, F, 4 * R) * s2[:, None]
+    E2 *= W
+    WK = np.stack([mm(E2, pr.pairT), mm(W, pr.pairT0)], axis=1)
+    WK *= s2[:, None]
     DE2, DP0 = WK[:, 0, :, :R], WK[:, 1, :, :R].real                             # Rsym | Sqq | Spq | Spp
     ms += 4.0 * (A2 * DE2).real + 2.0 * A0 * DP0
     ms += 2.0 * (ap * ap * WK[:, 0, :, R:2 * R] + 2.0 * ap * aq * WK[:, 0, :, 2 * R:3 * R]
@@ -556,17 +625,29 @@ def _evaluate(pr: _Prep, omega, Z, *, return_mean: bool, budget: int = MEMORY_BU
     del uE, WK, un
     if pr.compact:
         t = pr.tri
-        U3 = np.take(u, t[0], axis=-1) * np.take(W, _tail_pair(N), axis=-1)
+        U3 = np.take(u, t[0], axis=-1)
+        U3 *= np.take(W, _tail_pair(N), axis=-1)
         x3 = np.empty(U3.shape, dtype=complex)
         x3.real[...] = pr.muT3.real[:, None]
         x3.imag[...] = pr.muT3.imag[:, None] + wT[..., None]
-        V3 = U3 * _phi_shifted(e1, pr.e3[:, None], x3)               # (B, F, Nt)
-        del x3, U3
-        V3 = mm(V3, pr.TqpT) * (s * s2)                                # 2 P1 P2
-        ms += 4.0 * (ap * V3[..., :R] + aq * V3[..., R:]).real
+        live3 = _live(pr.e3)
+        if live3 is None:
+            U3 *= _phi_shifted(e1, pr.e3[:, None], x3)                 # (B, F, Nt)
+            sign = 4.0
+        else:                                                          # decayed triples: U3 phi = -U3 / x
+            keep = U3[..., live3] * -_phi_shifted(e1, pr.e3[:, None, live3], x3[..., live3]) if live3.size else None
+            np.divide(U3, x3, out=U3)
+            if live3.size:
+                U3[..., live3] = keep
+            sign = -4.0
+        del x3
+        V3 = mm(U3, pr.TqpT)                                           # 2 P1 P2
+        del U3
+        V3 *= s * s2
+        ms += sign * (ap * V3[..., :R] + aq * V3[..., R:]).real
         del V3
-        qd = pr.quad
-        U4 = np.take(W, _pairs_of(qd, 0, N), axis=-1) * np.take(W, _pairs_of(qd, 2, N), axis=-1)
+        U4 = np.take(W, pr.q0, axis=-1)
+        U4 *= np.take(W, pr.q2, axis=-1)
         ms += mm(U4.view(float), pr.HT) * (s2 * s2)                    # P2^2 = Re(U4 . H): (re, im) interleaved
     else:
         Pn = pr.mu3T.shape[-1]
@@ -600,6 +681,7 @@ def _evaluate(pr: _Prep, omega, Z, *, return_mean: bool, budget: int = MEMORY_BU
 
 @functools.lru_cache(maxsize=16)
 def _pairs_of_cached(N: int, start: int) -> np.ndarray:
+    """Pair index of positions (start, start + 1) of each sorted quadruple."""
     qd = _multisets(N, 4)
     I, J = np.triu_indices(N)
     pidx = np.zeros((N, N), dtype=np.intp)
@@ -617,9 +699,6 @@ def _tail_pair(N: int) -> np.ndarray:
     return pidx[t[1], t[2]]
 
 
-def _pairs_of(qd, start: int, N: int) -> np.ndarray:
-    """Pair index of positions (start, start + 1) of each sorted quadruple."""
-    return _pairs_of_cached(N, start)
 
 
 
@@ -753,6 +832,19 @@ def _budget_freqs(n: int, budget: int) -> int:
     return max(1, int(budget // 4 // (shared + 3 * n * per_row)))
 
 
+#: Bytes of the largest per-frequency array of one chunk (the quadruple products, or the pair kernel
+#: rows of the large models): chunks of frequencies this size stay in the cache between the element
+#: operations (measured on the paper models: 2000 frequencies in one chunk 1.6x the time of chunks of 512).
+CHUNK_BYTES = 2**21
+
+
+def _cache_freqs(n: int, budget: int) -> int:
+    """Frequencies per chunk (all models of a batch together) so that the largest array is :data:`CHUNK_BYTES`."""
+    N = 2 * n
+    widest = math.comb(N + 3, 4) if _is_compact(n, budget) else N * n * (N + 1)
+    return max(16, CHUNK_BYTES // (16 * widest))
+
+
 def _window_batch(m, C, K, T, omega, Z, *, return_mean, budget):
     """Mean squares of B models of one structure (one connected component) x F frequencies each.
 
@@ -801,7 +893,7 @@ def _blas_threads(count):
 def _run(pr, omega, Z, ms, mean, redo, return_mean, budget):
     """Evaluate a prepared batch over its frequencies in chunks (results written into ms, mean, redo)."""
     B, F = omega.shape
-    chunk = max(1, _budget_freqs(pr.n, budget) // B)
+    chunk = max(1, min(_budget_freqs(pr.n, budget), _cache_freqs(pr.n, budget)) // B)
     with _blas_threads(BLAS_THREADS):
         _run_chunks(pr, omega, Z, ms, mean, redo, return_mean, budget, chunk)
 
