@@ -543,6 +543,26 @@ def _prepare(m, C, K, T, *, budget: int = MEMORY_BUDGET) -> _Prep:
                  G1=np.where(imag[:, None, :], Rc.imag, Rc.real), G2=np.where(imag[:, None, :], Rc.real, -Rc.imag))
 
 
+class _Workspace:
+    """Buffers reused by the chunks of one evaluation: the large per-frequency arrays are written
+    into these (``out=``) instead of fresh temporaries, so the chunks after the first touch no new
+    memory (fresh arrays of a few 100 kB cost page faults: measured 0.6-2 ms of system time per
+    chunk of 400-800 frequencies on a paper model, 20-30 % of the call)."""
+
+    def __init__(self):
+        self._bufs = {}
+
+    def get(self, name: str, shape: tuple, dtype=complex) -> np.ndarray:
+        """An uninitialised array of ``shape``, the same memory at each call with this name
+        (names are reused for arrays whose lifetimes do not overlap). ``np.take`` into these
+        needs ``mode="clip"`` (the indices are valid): with the default mode numpy buffers ``out``."""
+        size = math.prod(shape)
+        buf = self._bufs.get(name)
+        if buf is None or buf.size < size or buf.dtype != np.dtype(dtype):
+            buf = self._bufs[name] = np.empty(size, dtype=dtype)
+        return buf[:size].reshape(shape)
+
+
 def _eval_bytes(n: int, compact: bool) -> tuple[int, int]:
     """Working bytes of one (model, frequency) element: (shared by its rows, per product row)."""
     N, P = 2 * n, n * (2 * n + 1)
@@ -551,7 +571,7 @@ def _eval_bytes(n: int, compact: bool) -> tuple[int, int]:
     return 16 * (6 * N * P + 4 * P), 16 * 2 * P + 8 * 3 * P + 16 * (40 + N)
 
 
-def _evaluate(pr: _Prep, omega, Z, *, return_mean: bool, budget: int = MEMORY_BUDGET):
+def _evaluate(pr: _Prep, omega, Z, *, return_mean: bool, budget: int = MEMORY_BUDGET, work: _Workspace | None = None):
     """Mean squares (and means) of the 3n products for B models x F frequencies.
 
     ``omega`` (B, F) [rad/s], ``Z`` (B, F, n) steady amplitudes [m] (the force enters
@@ -566,6 +586,7 @@ def _evaluate(pr: _Prep, omega, Z, *, return_mean: bool, budget: int = MEMORY_BU
     N = 2 * n
     p, j = _rows(n)
     q = _ORDERS[KINDS[0]][2]
+    ws = work if work is not None else _Workspace()
     Tb = pr.T[:, None]                                                 # (B, 1)
     w = omega
     mm = np.matmul
@@ -594,26 +615,31 @@ def _evaluate(pr: _Prep, omega, Z, *, return_mean: bool, budget: int = MEMORY_BU
     E3 = _kernel(e1**3, pr.eL[:, None], lamT + 3j * wT[..., None], liveL)
     E2 = _kernel(e1**2, pr.eS[:, None], pr.sig[:, None] * Tb[:, :, None] + 2j * wT[..., None], liveS)
     phi2, phi4 = phi(2j * wT)[..., None], phi(4j * wT)[..., None]
-    W = np.take(u, pr.I, axis=-1) * np.take(u, pr.J, axis=-1)          # (B, F, P)
+    W = np.take(u, pr.I, axis=-1, mode="clip", out=ws.get("W", (B, F, pr.I.size)))  # (B, F, P)
+    W *= np.take(u, pr.J, axis=-1, mode="clip", out=ws.get("b", W.shape))
     # P0^2
     ms = A0**2 + 2.0 * np.abs(A2) ** 2 + 2.0 * (A2 * A2 * phi4 + 2.0 * A2 * A0 * phi2).real
     # 2 P0 P1 = 4 Re sum_k Bp_k (A2 E3 + A0 E1p + conj(A2) E1m)_k: one product for the three kernels
     R = 3 * n
-    uE = (mm((u[:, None] * np.stack([E3, E1p, E1m], axis=1)).reshape(B, 3 * F, N), pr.RqpT1)
-          .reshape(B, 3, F, 2 * R) * s[:, None])                                   # (B, 3, F, 2R): Rq | Rp
+    uE = ws.get("uE", (B, 3, F, N))
+    for i, E in enumerate((E3, E1p, E1m)):
+        np.multiply(u, E, out=uE[:, i])
+    uE = mm(uE.reshape(B, 3 * F, N), pr.RqpT1, out=ws.get("uER", (B, 3 * F, 2 * R))).reshape(B, 3, F, 2 * R)
+    uE *= s[:, None]
     uq3, uq1, uqm = uE[:, 0, :, :R], uE[:, 1, :, :R], uE[:, 2, :, :R]
     up3, up1, upm = uE[:, 0, :, R:], uE[:, 1, :, R:], uE[:, 2, :, R:]
     ms += 4.0 * (ap * (A2 * uq3 + A0 * uq1 + np.conj(A2) * uqm) + aq * (A2 * up3 + A0 * up1 + np.conj(A2) * upm)).real
     # 2 P0 P2 and P1^2: pair sums with the kernels phi((2iw + sigma) T) and phi(sigma T), one product
     E2 *= W
-    WK = np.stack([mm(E2, pr.pairT), mm(W, pr.pairT0)], axis=1)
-    WK *= s2[:, None]
-    DE2, DP0 = WK[:, 0, :, :R], WK[:, 1, :, :R].real                             # Rsym | Sqq | Spq | Spp
+    WK2 = mm(E2, pr.pairT, out=ws.get("WK2", (B, F, 4 * R)))                   # Rsym | Sqq | Spq | Spp
+    WK0 = mm(W, pr.pairT0, out=ws.get("WK0", (B, F, 4 * R)))
+    WK2 *= s2
+    WK0 *= s2
+    DE2, DP0 = WK2[..., :R], WK0[..., :R].real
     ms += 4.0 * (A2 * DE2).real + 2.0 * A0 * DP0
-    ms += 2.0 * (ap * ap * WK[:, 0, :, R:2 * R] + 2.0 * ap * aq * WK[:, 0, :, 2 * R:3 * R]
-                 + aq * aq * WK[:, 0, :, 3 * R:]).real
-    ms += 2.0 * (np.abs(ap) ** 2 * WK[:, 1, :, R:2 * R] + 2.0 * (ap * np.conj(aq)).real * WK[:, 1, :, 2 * R:3 * R]
-                 + np.abs(aq) ** 2 * WK[:, 1, :, 3 * R:]).real
+    ms += 2.0 * (ap * ap * WK2[..., R:2 * R] + 2.0 * ap * aq * WK2[..., 2 * R:3 * R] + aq * aq * WK2[..., 3 * R:]).real
+    ms += 2.0 * (np.abs(ap) ** 2 * WK0[..., R:2 * R] + 2.0 * (ap * np.conj(aq)).real * WK0[..., 2 * R:3 * R]
+                 + np.abs(aq) ** 2 * WK0[..., 3 * R:]).real
     # guard: S = sum |c| nu (Cauchy-Schwarz), |Bp_k|, |Bm_k| <= alpha |u_k| (|a_p| |Rq_k| + |a_q| |Rp_k|)
     un = mm(np.abs(u) * pr.nu1[:, None], pr.absT[:, :N, :2 * R]) * s
     S = (np.abs(A0) + 2.0 * np.abs(A2) + 2.0 * (np.abs(ap) * un[..., :R] + np.abs(aq) * un[..., R:2 * R])
@@ -622,14 +648,13 @@ def _evaluate(pr: _Prep, omega, Z, *, return_mean: bool, budget: int = MEMORY_BU
     if return_mean:
         mean = (A0 + 2.0 * (A2 * phi2).real + DP0
                 + (ap * uq1 + aq * up1 + np.conj(ap) * uqm + np.conj(aq) * upm).real)
-    del uE, WK, un
+    del uE, WK2, WK0, un
     if pr.compact:
         t = pr.tri
-        U3 = np.take(u, t[0], axis=-1)
-        U3 *= np.take(W, _tail_pair(N), axis=-1)
-        x3 = np.empty(U3.shape, dtype=complex)
-        x3.real[...] = pr.muT3.real[:, None]
-        x3.imag[...] = pr.muT3.imag[:, None] + wT[..., None]
+        U3 = np.take(u, t[0], axis=-1, mode="clip", out=ws.get("a", (B, F, t.shape[1])))
+        x3 = np.take(W, _tail_pair(N), axis=-1, mode="clip", out=ws.get("b", U3.shape))
+        U3 *= x3
+        np.add(pr.muT3[:, None], 1j * wT[..., None], out=x3)
         live3 = _live(pr.e3)
         if live3 is None:
             U3 *= _phi_shifted(e1, pr.e3[:, None], x3)                 # (B, F, Nt)
@@ -641,13 +666,13 @@ def _evaluate(pr: _Prep, omega, Z, *, return_mean: bool, budget: int = MEMORY_BU
                 U3[..., live3] = keep
             sign = -4.0
         del x3
-        V3 = mm(U3, pr.TqpT)                                           # 2 P1 P2
+        V3 = mm(U3, pr.TqpT, out=ws.get("V3", (B, F, 2 * R)))           # 2 P1 P2
         del U3
         V3 *= s * s2
         ms += sign * (ap * V3[..., :R] + aq * V3[..., R:]).real
         del V3
-        U4 = np.take(W, pr.q0, axis=-1)
-        U4 *= np.take(W, pr.q2, axis=-1)
+        U4 = np.take(W, pr.q0, axis=-1, mode="clip", out=ws.get("a", (B, F, pr.q0.size)))
+        U4 *= np.take(W, pr.q2, axis=-1, mode="clip", out=ws.get("b", U4.shape))
         ms += mm(U4.view(float), pr.HT) * (s2 * s2)                    # P2^2 = Re(U4 . H): (re, im) interleaved
     else:
         Pn = pr.mu3T.shape[-1]
@@ -900,9 +925,10 @@ def _run(pr, omega, Z, ms, mean, redo, return_mean, budget):
 
 def _run_chunks(pr, omega, Z, ms, mean, redo, return_mean, budget, chunk):
     F = omega.shape[1]
+    work = _Workspace()
     for lo in range(0, F, chunk):
         fs = slice(lo, lo + chunk)
-        a, b, c = _evaluate(pr, omega[:, fs], Z[:, fs], return_mean=return_mean, budget=budget)
+        a, b, c = _evaluate(pr, omega[:, fs], Z[:, fs], return_mean=return_mean, budget=budget, work=work)
         ms[:, fs], redo[:, fs] = a, c
         if return_mean:
             mean[:, fs] = b
