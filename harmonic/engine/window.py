@@ -58,6 +58,12 @@ absorb the row coefficients (:class:`_Prep`); beyond that the pair form above ke
 the model's arrays at ``O(n^4)`` bytes. Every sum over modes is then a matrix
 product of a per-frequency vector with a model tensor.
 
+With the eigenvalues in exact conjugate pairs (every underdamped mode), the quadruple of
+the partners carries the conjugate term, so ``P2^2`` sums one of each pair twice
+(:func:`_conjugate_half`: about half the quadruples). Where ``e^{mu T}`` has decayed
+to 0 (all of them at T = 300 s on the paper models), ``phi((iqw + mu) T) = -1/((iqw + mu) T)``
+exactly (:func:`_kernel`).
+
 (The symmetric terms with ``-iw`` are the complex conjugates of those with ``+iw``:
 hence the ``2 Re`` and ``4 Re``.) The mean of p is ``A_0 + 2 Re(A_2 phi(2iwT)) +
 sum_k (B+_k phi((iw + l_k)T) + B-_k phi((-iw + l_k)T)) + sum_P D_P phi(sigma_P T)``.
@@ -92,7 +98,9 @@ Memory
 ------
 Models are prepared and frequencies evaluated in chunks sized so that the working
 arrays stay below :data:`MEMORY_BUDGET` bytes (the point rows are split too when a
-single frequency would not fit).
+single frequency would not fit), and so that the largest per-frequency array of a chunk
+is about :data:`CHUNK_BYTES` (it stays in the cache); the chunks write their large
+arrays into buffers reused from one chunk to the next (:class:`_Workspace`).
 """
 
 from __future__ import annotations
@@ -722,9 +730,6 @@ def _tail_pair(N: int) -> np.ndarray:
     pidx = np.zeros((N, N), dtype=np.intp)
     pidx[I, J] = pidx[J, I] = np.arange(I.size)
     return pidx[t[1], t[2]]
-
-
-
 
 
 def lyapunov_window(m, C, K, omega, force, T, *, return_mean: bool = False):
