@@ -8,20 +8,11 @@ quadruples, the decayed kernels ``-1/x``, and the chunks writing into reused buf
 import numpy as np
 import pytest
 
-import harmonic
 import harmonic.engine.window as window
 from harmonic.engine.products import KINDS
-from harmonic.sweep import model_arrays
+from test_window import _paper as _model
 
 W = 2 * np.pi * np.geomspace(1.0, 1000.0, 41)
-
-
-def _model(name):
-    model = harmonic.load(name)
-    m, C, K = model_arrays(model)
-    f = np.zeros(model.n)
-    f[model.drive_index] = 200.0
-    return m, C, K, f
 
 
 def _overdamped():
