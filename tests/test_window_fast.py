@@ -101,3 +101,16 @@ def test_workspace_hands_back_the_same_memory():
     assert np.shares_memory(a, b) and b.shape == (3, 2)
     c = ws.get("a", (4, 4))                                     # larger: a new buffer
     assert c.shape == (4, 4) and not np.shares_memory(a, c)
+
+
+def test_batch_of_models_with_different_pairings_gives_each_models_own_numbers():
+    """An overdamped and an underdamped model in one batch: each halved as in its own call."""
+    m, C, K, f = _overdamped()
+    m2, C2, K2 = m, C / 30.0, K                                  # same pattern, underdamped
+    assert window._conjugate_half(window._eig(m2[None], C2[None], K2[None])[0], window._multisets(4, 4))[0].size < 70
+    got = window.window_powers(np.stack([m, m2])[:, None], np.stack([C, C2])[:, None], np.stack([K, K2])[:, None],
+                               W[None, :], f, 300.0)
+    for b, (mb, Cb, Kb) in enumerate(((m, C, K), (m2, C2, K2))):
+        own = window.window_powers(mb, Cb, Kb, W, f, 300.0)
+        for key in KINDS:
+            np.testing.assert_array_equal(got[key][b], own[key], err_msg=key)          # the same arithmetic

@@ -312,6 +312,13 @@ def _split_table(N: int, size: int, first: int):
     return tuple(_splits(_multisets(N, size), first, pidx))
 
 
+def _partners(lam: np.ndarray) -> np.ndarray:
+    """Index of each eigenvalue's conjugate in LAPACK's order for real matrices (B, N): the next one
+    after a positive imaginary part, the previous one after a negative, itself when real."""
+    k = np.arange(lam.shape[1])
+    return np.clip(np.where(lam.imag > 0, k + 1, np.where(lam.imag < 0, k - 1, k)), 0, lam.shape[1] - 1)
+
+
 def _conjugate_half(lam: np.ndarray, quad: np.ndarray):
     """The quadruples to keep when the conjugate quadruple's term is the conjugate: (kept (Nk,), weights (Nk,)).
 
@@ -323,8 +330,7 @@ def _conjugate_half(lam: np.ndarray, quad: np.ndarray):
     None when the pairing does not hold (then every quadruple is kept).
     """
     N = lam.shape[1]
-    k = np.arange(N)
-    partner = np.clip(np.where(lam.imag > 0, k + 1, np.where(lam.imag < 0, k - 1, k)), 0, N - 1)
+    partner = _partners(lam)
     if not (np.all(partner == partner[:1]) and np.all(np.take_along_axis(lam, partner, axis=1) == np.conj(lam))):
         return None
     conj = np.sort(partner[0][quad], axis=0)
@@ -451,13 +457,32 @@ def _T(a):
     return np.ascontiguousarray(np.swapaxes(a, 1, 2))
 
 
-def _prepare(m, C, K, T, *, budget: int = MEMORY_BUDGET) -> _Prep:
-    """:class:`_Prep` of B models: m (B, n), C, K (B, n, n), T (B,)."""
+def _eig(m, C, K):
+    """Eigenvalues (B, N) and eigenvectors (B, N, N) of the state matrices, complex."""
+    lam, V = np.linalg.eig(_state_matrix(m, C, K))
+    return lam.astype(complex), V.astype(complex)      # real when all eigenvalues are (overdamped models)
+
+
+def _prepare_groups(m, C, K, T, *, budget: int = MEMORY_BUDGET) -> list:
+    """``[(models, _Prep)]`` of B models, grouped by the conjugate pairing of their eigenvalues.
+
+    Each group is halved by :func:`_conjugate_half` as each of its models alone would be, so
+    a batch gives every model the numbers of its own call (a Monte Carlo sample whose mode
+    turned overdamped does not stop the halving of the others).
+    """
+    lam, V = _eig(m, C, K)
+    keys, inverse = np.unique(_partners(lam), axis=0, return_inverse=True)
+    if len(keys) == 1:
+        return [(np.arange(m.shape[0]), _prepare(m, C, K, T, budget=budget, eig=(lam, V)))]
+    groups = [np.flatnonzero(inverse.ravel() == g) for g in range(len(keys))]
+    return [(g, _prepare(m[g], C[g], K[g], T[g], budget=budget, eig=(lam[g], V[g]))) for g in groups]
+
+
+def _prepare(m, C, K, T, *, budget: int = MEMORY_BUDGET, eig=None) -> _Prep:
+    """:class:`_Prep` of B models: m (B, n), C, K (B, n, n), T (B,); ``eig``: :func:`_eig`'s result if known."""
     B, n = m.shape
     N = 2 * n
-    A = _state_matrix(m, C, K)
-    lam, V = np.linalg.eig(A)
-    lam, V = lam.astype(complex), V.astype(complex)     # real when all eigenvalues are (overdamped models)
+    lam, V = _eig(m, C, K) if eig is None else eig
     bad = np.zeros(B, dtype=bool)
     Vinv = np.zeros_like(V)
     try:
@@ -519,8 +544,7 @@ def _prepare(m, C, K, T, *, budget: int = MEMORY_BUDGET) -> _Prep:
         return _Prep(**common, compact=True, tri=tri, muT3=mu3 * Tb, e3=_flush(np.exp(mu3 * Tb), 0.0),
                      TqpT=_T(np.concatenate([Tq, Tp], axis=1)), quad=quad, HT=HT, q0=q0, q2=q2)
     # large models: the pair kernel in real coordinates (conjugate partners: LAPACK returns exact pairs)
-    k = np.arange(N)
-    partner = np.clip(np.where(lam.imag > 0, k + 1, np.where(lam.imag < 0, k - 1, k)), 0, N - 1)
+    partner = _partners(lam)
     ok = np.take_along_axis(lam, partner, axis=1) == np.conj(lam)
     if not ok.all():                                   # pragma: no cover - not seen with LAPACK's ordering
         near = np.argmin(np.abs(lam[:, None, :] - np.conj(lam)[:, :, None]), axis=2)
@@ -888,9 +912,15 @@ def _window_batch(m, C, K, T, omega, Z, *, return_mean, budget):
     redo = np.empty((B, F), dtype=bool)
     per_model = _budget_models(n, budget)
     for lo in range(0, B, per_model):
-        mb = slice(lo, lo + per_model)
-        pr = _prepare(m[mb], C[mb], K[mb], T[mb], budget=budget)
-        _run(pr, omega[mb], Z[mb], ms[mb], mean[mb] if return_mean else None, redo[mb], return_mean, budget)
+        rows = np.arange(lo, min(lo + per_model, B))
+        for g, pr in _prepare_groups(m[rows], C[rows], K[rows], T[rows], budget=budget):
+            r = rows[g]
+            out = np.empty((r.size, F, 3 * n)), np.empty((r.size, F, 3 * n)) if return_mean else None
+            rd = np.empty((r.size, F), dtype=bool)
+            _run(pr, omega[r], Z[r], out[0], out[1], rd, return_mean, budget)
+            ms[r], redo[r] = out[0], rd
+            if return_mean:
+                mean[r] = out[1]
     return ms, mean, redo
 
 
