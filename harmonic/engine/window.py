@@ -471,9 +471,10 @@ def _prepare_groups(m, C, K, T, *, budget: int = MEMORY_BUDGET) -> list:
     turned overdamped does not stop the halving of the others).
     """
     lam, V = _eig(m, C, K)
-    keys, inverse = np.unique(_partners(lam), axis=0, return_inverse=True)
-    if len(keys) == 1:
+    partner = _partners(lam)
+    if np.all(partner == partner[:1]):
         return [(np.arange(m.shape[0]), _prepare(m, C, K, T, budget=budget, eig=(lam, V)))]
+    keys, inverse = np.unique(partner, axis=0, return_inverse=True)
     groups = [np.flatnonzero(inverse.ravel() == g) for g in range(len(keys))]
     return [(g, _prepare(m[g], C[g], K[g], T[g], budget=budget, eig=(lam[g], V[g]))) for g in groups]
 
