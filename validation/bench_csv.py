@@ -66,7 +66,7 @@ def _rows(ds):
                            repr(float(power[k][i, j, p])), repr(float(share[i, j, p])), measure)
 
 
-def row_writer(ds, handle, bar=None) -> None:
+def row_writer(ds, handle, bar=None, checkpoint=None) -> None:
     """The baseline: the tidy CSV written row by row with :mod:`csv` (same signature as ``io._write_csv``)."""
     import io as _io
 
