@@ -567,13 +567,18 @@ def _deliver_pending() -> None:
         _mask(signal.SIG_BLOCK)
         return
     for sig in sorted(_SIGNALS & signal.sigpending()):
-        handler = signal.getsignal(sig)
-        if callable(handler):
-            signal.sigtimedwait([sig], 0)
-            handler(sig, None)
-        elif handler != signal.SIG_IGN:
-            _mask(signal.SIG_UNBLOCK)
-            _mask(signal.SIG_BLOCK)
+        signal.sigtimedwait([sig], 0)
+        _act_on(sig)
+
+
+def _act_on(sig: int) -> None:
+    """Do what the installed handler of ``sig`` does, from this frame: call it, or let the default action end us."""
+    handler = signal.getsignal(sig)
+    if callable(handler):
+        handler(sig, None)
+    elif handler != signal.SIG_IGN:
+        _mask(signal.SIG_UNBLOCK)
+        os.kill(os.getpid(), sig)
 
 
 class _Deferred:
@@ -611,13 +616,7 @@ class _Deferred:
         _deliver_pending()
         if self.caught:
             self.restore()
-            sig = self.caught[0]
-            handler = signal.getsignal(sig)
-            if callable(handler):
-                handler(sig, None)
-            elif handler != signal.SIG_IGN:
-                _mask(signal.SIG_UNBLOCK)
-                os.kill(os.getpid(), sig)                   # the default action: end the process
+            _act_on(self.caught[0])
 
 
 def _serialise_csv(ds, tmp: Path, bar=None) -> None:
