@@ -69,14 +69,14 @@ def measure(cases, *, repeats: int = 5):
     from harmonic.engine.elimination import plan_for
     from harmonic.engine.steady import steady_batch
 
-    os.environ["HARMONIC_NUM_THREADS"] = "1"
+    os.environ["HARMONIC_NUM_THREADS"] = "1"      # and LAPACK one BLAS thread (its path in steady_batch)
     rows = []
     for kind, n, lanes in cases:
         m, C, K, f = (chain_model if kind == "chain" else dense_model)(n)
         w = 2 * np.pi * np.geomspace(1.0, 1000.0, lanes)
         args = (m[None], C[None], K[None], w, f[None])
         for engine in ("lapack", "numpy", "compiled"):
-            if engine == "numpy" and kind == "dense" and n > 40 and lanes > 2000:
+            if engine == "numpy" and kind == "dense" and (n > 80 or (n > 40 and lanes > 2000)):
                 continue                     # minutes: clearly never the choice
             steady_batch(*args, engine=engine)          # warm (the compiled kernel loaded)
             rows.append((kind, n, lanes, engine, _time(lambda: steady_batch(*args, engine=engine), repeats),
@@ -208,6 +208,7 @@ def main(argv=None) -> int:
     lanes = (1000, 10000) if args.quick else (1000, 10000, 100000)
     cases = [(kind, n, P) for kind in ("chain", "dense") for n in sizes for P in lanes
              if not (kind == "dense" and n >= 40 and P > 10000)]
+    cases += [("dense", n, 1000) for n in (120, 160, 200)]       # where LAPACK takes over
     print(f"load {os.getloadavg()[0]:.2f}", file=sys.stderr)
     rows = measure(cases, repeats=3 if args.quick else 5)
     c = fit(rows) | load_costs()

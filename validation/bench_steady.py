@@ -48,14 +48,16 @@ TITLE = "Steady sweeps"
 #: Work of a full and of a quick run: frequencies of table 1, and the cases of table 2.
 SIZES = {
     "full": {"nfreq": 100_000, "repeats": 7, "control_repeats": 3, "paper_freqs": (1000, 10_000),
-             "chains": (10, 20, 40, 80), "chain_freqs": (1000, 20_000), "sizes_repeats": 3},
+             "chains": (10, 20, 40, 80), "chain_freqs": (1000, 20_000), "sizes_repeats": 3,
+             "dense_large": ((120, 1000), (160, 1000), (200, 1000), (160, 10_000))},
     "quick": {"nfreq": 10_000, "repeats": 3, "control_repeats": 1, "paper_freqs": (1000,),
-              "chains": (10, 40), "chain_freqs": (1000, 5000), "sizes_repeats": 2},
+              "chains": (10, 40), "chain_freqs": (1000, 5000), "sizes_repeats": 2,
+              "dense_large": ((120, 1000), (200, 1000))},
 }
 
 #: Seconds of work (for tests).
 TINY = {"nfreq": 600, "repeats": 1, "control_repeats": 1, "paper_freqs": (600,), "chains": (6,),
-        "chain_freqs": (600,), "sizes_repeats": 1}
+        "chain_freqs": (600,), "sizes_repeats": 1, "dense_large": ()}
 
 #: Frequencies per batch of the baseline in table 2.
 BLOCK = 2048
@@ -73,6 +75,19 @@ def _with(name: str, value: str, fn):
             return fn()
 
     return call
+
+
+def _block(n: int) -> int:
+    """Frequencies per batch of the baseline: :data:`BLOCK`, or fewer so that a stack ``D`` stays within 32 MB."""
+    return max(16, min(BLOCK, 2**25 // (16 * n * n)))
+
+
+def _blas(count, fn):
+    """``fn()`` with at most ``count`` BLAS threads (None: the library's default)."""
+    from harmonic.engine.blas import blas_threads
+
+    with blas_threads(count):
+        return fn()
 
 
 def _kernels_run(fn) -> str:
@@ -186,6 +201,8 @@ def _cases(s: dict):
         for n in s["chains"]:
             for F in s["chain_freqs"]:
                 yield f"{'dense' if dense else 'chain'}-{n}", [chain_model(n, dense=dense)], F, n <= 10 and F <= 10_000
+    for n, F in s.get("dense_large", ()):         # where LAPACK takes over from the compiled kernel
+        yield f"dense-{n}", [chain_model(n, dense=True)], F, False
 
 
 def _sizes_table(s: dict, quick: bool, log) -> list[dict]:
@@ -201,11 +218,13 @@ def _sizes_table(s: dict, quick: bool, log) -> list[dict]:
         work = f"{name}, {F:,} f"
         n = sorted({m.n for m in models})
         r = reps * SHORT_REPEATS if pts * n[-1] ** 2 <= SHORT else reps     # a millisecond: more repeats
+        big = n[-1] >= 100                          # the baseline with one BLAS thread (see render)
         sweep, base = interleaved([Timing("sweep", work, pts), Timing("baseline", work, pts)],
                                   [lambda: harmonic.sweep(models, freq),        # one call, as a user makes it
-                                   lambda: baseline(sy, w, block=BLOCK)], r)
+                                   lambda: _blas(1 if big else None, lambda: baseline(sy, w, block=_block(n[-1])))],
+                                  r)
         row = {"case": name, "n": n[0] if len(n) == 1 else f"{n[0]}-{n[-1]}", "F": F, "sweep": sweep, "baseline": base,
-               "engine": _kernels_run(lambda: harmonic.sweep(models, freq)), "repeats": r}
+               "engine": _kernels_run(lambda: harmonic.sweep(models, freq)), "repeats": r, "one_blas": big}
         if others:
             row["control"] = measure("python-control", work, pts, lambda: control_route(sy, w), 1, warmup=False)
             row["scipy"] = measure("scipy", work, pts, lambda: scipy_tf(sy, w), reps)
@@ -283,11 +302,15 @@ def render(result: dict) -> str:
         "### Small and large sweeps",
         "",
         "One `harmonic.sweep` call per case (all its systems, the whole Dataset) against the baseline (batched "
-        f"`np.linalg.solve` of the displacements, {BLOCK} frequencies per batch) on the same systems, round-robin, "
+        f"`np.linalg.solve` of the displacements, {BLOCK} frequencies per batch, fewer where a stack would exceed "
+        "32 MB: 327 at n = 80, 52-145 at n = 120-200; OpenBLAS's default threads) on the same systems, round-robin, "
         "medians; python-control and scipy's "
         "transfer-function route where they are usable. `chain-n`: a grounded chain of n points driven at its "
         "free end; `dense-n`: the same with every pair of points coupled (`validation.benchtools.chain_model`). "
-        "Ratio = baseline time / item time.",
+        "Ratio = baseline time / item time. From n = 100 (marked *) the baseline runs with one BLAS thread, "
+        "the stronger baseline there: with OpenBLAS's default two threads on these small matrices it took 35.8 s "
+        "for dense-120 x 1,000 at load 5-8 (the sweep 0.82 s, 44x), the threads waiting for each other. The "
+        "sweep's LAPACK path runs one BLAS thread per kernel thread.",
         "",
         "| case | n | frequencies | engine | repeats | sweep [ms] | baseline [ms] | sweep vs baseline | "
         "python-control vs baseline | scipy TF vs baseline |",
@@ -296,6 +319,8 @@ def render(result: dict) -> str:
     for r in res["sizes"]:
         b = r["baseline"].median
         other = [f"{b / r[k].median:.2f}x" if k in r else "-" for k in ("control", "scipy")]
+        star = "*" if r.get("one_blas") else ""
         lines.append(f"| {r['case']} | {r['n']} | {r['F']:,} | {r['engine']} | {r.get('repeats', '-')} | "
-                     f"{ms(r['sweep'].median)} | {ms(b)} | **{b / r['sweep'].median:.2f}x** | {other[0]} | {other[1]} |")
+                     f"{ms(r['sweep'].median)} | {ms(b)}{star} | **{b / r['sweep'].median:.2f}x** | {other[0]} | "
+                     f"{other[1]} |")
     return "\n".join(lines) + "\n"

@@ -4,7 +4,7 @@ Three kernels give the same complex amplitudes (to about 1e-13):
 
 - ``"lapack"``: batched ``np.linalg.solve`` of the stacked dynamic stiffness
   (LU with partial pivoting, dense ``O(n^3)`` per lane, one LAPACK call per
-  :data:`~harmonic.engine.steady.CHUNK` lanes);
+  chunk of lanes, the chunks over the kernel threads with one BLAS thread each);
 - ``"numpy"``: the elementwise symmetric elimination of
   :mod:`harmonic.engine.elimination` (one numpy call per entry operation and chunk:
   a fixed cost per call, then memory speed; structural zeros skipped);
@@ -28,10 +28,15 @@ not imported, :data:`LOAD_KERNEL` while the kernel is not loaded, else 0.
 
 The constants were measured with ``python -m validation.bench_cost --quick`` (which
 fits them by non-negative least squares, in relative error, to timings of random chain
-and dense models, n = 3, 4, 20, 80, P = 10^3 and 10^4 lanes, median of 3 round-robin
-repeats, one thread; numba's import and the kernel's load timed in fresh processes) on
-the project's 2-core Xeon VM (Python 3.11, numpy with OpenBLAS), load average about 2
-(shared with other jobs). A full run at load 4 to 10 gave constants 1.5 to 5 times
+and dense models, n = 3, 4, 20, 80, P = 10^3 and 10^4 lanes, and dense n = 120, 160,
+200 at 10^3 lanes, median of 3 round-robin repeats, one thread and one BLAS thread;
+numba's import and the kernel's load timed in fresh processes) on the project's
+2-core Xeon VM (Python 3.11, numpy with OpenBLAS), load average about 4 (shared with
+other jobs). LAPACK's time per lane grows about as n^2 over n = 3 to 200 (these
+matrices are too small for its blocked n^3 kernels to dominate), the compiled
+kernel's as its operation count (n^3 / 6 for dense models): LAPACK takes over from
+about n = 100 on dense models (measured: 1.3x faster at n = 120, 2.1x at 160, 3.6x
+at 200), never on chains. A run at load 4 to 10 gave constants 1.5 to 5 times
 larger but nearly the same choices; what matters is their ratios. A machine that
 differs much can re-run it and set ``HARMONIC_COST`` (a JSON object of constants) to
 its output.
@@ -51,16 +56,16 @@ __all__ = ["CONSTANTS", "constants", "estimate", "choose", "plan_counts"]
 
 #: Measured constants [s] (see the module docstring); ``HARMONIC_COST`` overrides any of them.
 CONSTANTS = {
-    "L0": 4.02e-07,        # LAPACK per lane: call, pivoting
-    "L2": 2.4e-08,         # per lane and n^2 (building D)
-    "L3": 1.72e-10,        # per lane and n^3 (the LU)
-    "N0": 3.43e-04,        # numpy elimination per call (set-up, workspace, powers)
+    "L0": 2.88e-07,        # LAPACK per lane: call, pivoting
+    "L2": 2.75e-08,        # per lane and n^2 (building D, the LU of these small matrices)
+    "L3": 0.0,             # per lane and n^3 (absorbed by L2 up to n = 200 in the fit)
+    "N0": 1.05e-04,        # numpy elimination per call (set-up, workspace, powers)
     "NC": 0.0,             # per numpy operation and chunk (absorbed by N0 and NF in the fit)
-    "NF": 4.71e-09,        # per complex multiply-add and lane
-    "C0": 2.33e-04,        # compiled kernel per call (arguments, threads)
-    "CF": 1.36e-09,        # per complex multiply-add and lane, one thread
-    "LOAD_IMPORT": 0.229,  # import numba and load the cached kernel in a fresh process
-    "LOAD_KERNEL": 0.0053,  # load the cached kernel, numba already imported
+    "NF": 9.19e-09,        # per complex multiply-add and lane
+    "C0": 1.49e-04,        # compiled kernel per call (arguments, threads)
+    "CF": 1.59e-09,        # per complex multiply-add and lane, one thread
+    "LOAD_IMPORT": 0.314,  # import numba and load the cached kernel in a fresh process
+    "LOAD_KERNEL": 0.0032,  # load the cached kernel, numba already imported
 }
 
 

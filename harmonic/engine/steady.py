@@ -18,7 +18,8 @@ import threading
 
 import numpy as np
 
-from .compiled import _engine, available, installed, prepare, run, use_compiled
+from .blas import blas_threads
+from .compiled import _engine, _pool, available, installed, prepare, run, threads, use_compiled
 from .cost import choose
 from ..errors import HarmonicError
 from .elimination import GROWTH, SMALL_BATCH, _fallback, as_batch, chunk_size, plan_for, solve_symmetric
@@ -496,17 +497,39 @@ def _lapack_batch(m, C, K, omega, force, out: dict) -> None:
     """:func:`steady_batch` by batched ``np.linalg.solve``, a model and a chunk of frequencies at a time.
 
     Each chunk's stack ``D`` is built from the model's own matrices (no broadcast
-    copies of ``C``, ``K`` per lane), at most :data:`STACK` bytes of it.
+    copies of ``C``, ``K`` per lane), at most :data:`STACK` bytes of it. The chunks
+    are spread over :func:`harmonic.engine.compiled.threads` threads (contiguous
+    runs of chunks, ``np.linalg.solve`` releases the GIL) with one BLAS thread
+    each (:func:`harmonic.engine.blas.blas_threads`): OpenBLAS's own threads on
+    matrices of 100-200 points cost 5-15x more than one at load 4 on 2 cores.
+    Every lane is computed the same way whatever the split.
     """
     G, F, n = m.shape[0], omega.size, m.shape[-1]
     step = max(16, min(CHUNK, STACK // (16 * n * n)))
-    for g in range(G):
-        rhs = force[g].astype(complex)
-        for lo in range(0, F, step):
+    tasks = [(g, lo) for g in range(G) for lo in range(0, F, step)]
+
+    def work(part):
+        for g, lo in part:
             w = omega[lo:lo + step]
-            Z = np.linalg.solve(dynamic_stiffness(m[g], C[g], K[g], w), np.broadcast_to(rhs, (w.size, n))[..., None])
+            rhs = np.broadcast_to(force[g].astype(complex), (w.size, n))[..., None]
+            Z = np.linalg.solve(dynamic_stiffness(m[g], C[g], K[g], w), rhs)
             with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
                 _store(out, (slice(g, g + 1), slice(lo, lo + w.size)), Z[None, :, :, 0], m, C, K, w)
+
+    nt = max(1, min(threads(), len(tasks), G * F * n * n // _LAPACK_SPLIT))
+    with blas_threads(1):
+        if nt == 1:
+            work(tasks)
+            return
+        parts = [tasks[len(tasks) * t // nt:len(tasks) * (t + 1) // nt] for t in range(nt)]
+        futures = [_pool(nt - 1).submit(work, part) for part in parts[1:]]
+        work(parts[0])
+        for fut in futures:
+            fut.result()
+
+
+#: Lanes x n^2 per extra thread of :func:`_lapack_batch` (below it, one thread: the split costs more).
+_LAPACK_SPLIT = 1 << 22
 
 
 def _compiled_batch(m, C, K, omega, force, out: dict):

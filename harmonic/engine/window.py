@@ -105,7 +105,6 @@ arrays into buffers reused from one chunk to the next (:class:`_Workspace`).
 
 from __future__ import annotations
 
-import contextlib
 import functools
 import itertools
 import math
@@ -113,6 +112,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .blas import blas_threads
 from .products import KINDS
 from .steady import displacement
 
@@ -132,7 +132,7 @@ TOLERANCE = 1e-11
 #: at high frequency, 1e-30 of the drive point's power, need no 10 significant digits).
 FLOOR = 1e-6
 
-#: BLAS threads used by the contractions (None: the library's setting), see :func:`_blas_threads`.
+#: BLAS threads used by the contractions (None: the library's setting), see :func:`harmonic.engine.blas.blas_threads`.
 BLAS_THREADS = 1
 
 #: Bytes of working memory the window measure may use at once (prepared models and chunks).
@@ -925,37 +925,11 @@ def _window_batch(m, C, K, T, omega, Z, *, return_mean, budget):
     return ms, mean, redo
 
 
-@functools.lru_cache(maxsize=1)
-def _blas_controller():
-    """threadpoolctl's controller of the loaded BLAS libraries (found once), or None without threadpoolctl."""
-    try:
-        from threadpoolctl import ThreadpoolController
-    except ImportError:                   # pragma: no cover - threadpoolctl is a dependency
-        return None
-    return ThreadpoolController()
-
-
-@contextlib.contextmanager
-def _blas_threads(count):
-    """Run the block with at most ``count`` BLAS threads (None: leave as is), by threadpoolctl.
-
-    The contractions are many medium-sized products; on a loaded machine OpenBLAS's
-    threads wait for each other (measured up to 10x slower than one thread), so the
-    window measure uses :data:`BLAS_THREADS`.
-    """
-    controller = _blas_controller() if count else None
-    if controller is None:
-        yield
-        return
-    with controller.limit(limits=int(count), user_api="blas"):
-        yield
-
-
 def _run(pr, omega, Z, ms, mean, redo, return_mean, budget):
     """Evaluate a prepared batch over its frequencies in chunks (results written into ms, mean, redo)."""
     B, F = omega.shape
     chunk = max(1, min(_budget_freqs(pr.n, budget), _cache_freqs(pr.n, budget)) // B)
-    with _blas_threads(BLAS_THREADS):
+    with blas_threads(BLAS_THREADS):
         _run_chunks(pr, omega, Z, ms, mean, redo, return_mean, budget, chunk)
 
 
