@@ -121,16 +121,31 @@ def check_frequency(frequency) -> np.ndarray:
         raise HarmonicError(f"frequency must be numbers in Hz, got {frequency!r}") from None
     if f.ndim != 1 or f.size == 0:
         raise HarmonicError(f"frequency must be a non-empty 1-D list of values in Hz, got shape {f.shape}")
-    bad = ~(np.isfinite(f) & (f > 0))
-    if bad.any():
+    if not (f.min() > 0 and f.max() < np.inf):     # two passes, no temporaries (NaN fails both)
+        bad = ~(np.isfinite(f) & (f > 0))
         raise HarmonicError(f"frequency must be finite and > 0 Hz, got {_plain(f[bad][0])}")
-    if f.size > 1:
+    if f.size > 1 and not _monotonic(f):     # a sorted grid (the usual case) is distinct in one pass
         s = np.sort(f)
         same = s[1:] == s[:-1]
         if same.any():
             raise HarmonicError(f"frequency {_plain(s[1:][same][0])} Hz is given twice (the frequencies must be "
                                 "distinct)")
     return f
+
+
+def _monotonic(f: np.ndarray) -> bool:
+    """True if ``f`` is strictly increasing or strictly decreasing (so its values are distinct); no sort, no copy
+    of the size of ``f`` (blocks of :data:`_BLOCK` values)."""
+    up = f[1] > f[0]
+    for lo in range(0, f.size - 1, _BLOCK):
+        hi = min(lo + _BLOCK, f.size - 1)
+        a, b = f[lo:hi], f[lo + 1:hi + 1]
+        if not (np.all(b > a) if up else np.all(b < a)):
+            return False
+    return True
+
+
+_BLOCK = 1 << 16
 
 
 def _check_scalar(value, name: str, *, allow_zero: bool) -> float:
@@ -281,7 +296,7 @@ def _problem(model: Model, i: int, omega, force: float, data: dict, disp, total,
 
 
 def _fill(model: Model, i: int, f, force: float, window, data: dict, disp, total, names, done=None) -> None:
-    """Variant ``i`` of the sweep's arrays (views (F, n)), padded with NaN past the model's points.
+    """Variant ``i`` of the sweep's arrays (views (F, n)); :func:`_pad` puts NaN past the model's points.
 
     ``done``: the steady state's completion from :func:`harmonic.engine.steady.steady_response_many`
     (the kernel has run already); else computed here. The results are checked by :func:`_check`.
@@ -297,10 +312,41 @@ def _fill(model: Model, i: int, f, force: float, window, data: dict, disp, total
     except np.linalg.LinAlgError:
         raise HarmonicError(f"{model.id or model.name!r}: the dynamic stiffness is singular at one of the "
                             "frequencies (an undamped resonance): the response is not finite") from None
-    for v in data.values():
-        v[i, :, n:] = np.nan
-    disp[i, :, n:] = complex(np.nan, np.nan)
     names[i, :n] = model.labels
+
+
+def _pad(models, data: dict, disp) -> None:
+    """NaN past each model's points in the sweep's arrays (views (V, F, N) of point-major memory).
+
+    The padding rows are fresh memory (their first write faults the pages in): they
+    are written in pieces over the kernel's threads (numpy releases the GIL), so
+    the faults are taken in parallel.
+    """
+    from .engine.compiled import _pool, threads
+
+    rows = [(v, i, j) for i, model in enumerate(models) for j in range(model.n, disp.shape[-1])
+            for v in (*data.values(), disp)]
+    if not rows:
+        return
+    F = disp.shape[1]
+    nt = max(1, min(threads(), len(rows) * F // _PAD_SPLIT))
+    pieces = [(v, i, j, lo, min(lo + _PAD_PIECE, F)) for v, i, j in rows for lo in range(0, F, _PAD_PIECE)]
+
+    def work(part):
+        for v, i, j, lo, hi in part:
+            v[i, lo:hi, j] = np.nan
+
+    if nt == 1:
+        work(pieces)
+        return
+    futures = [_pool(nt - 1).submit(work, pieces[t::nt]) for t in range(1, nt)]
+    work(pieces[0::nt])
+    for fut in futures:
+        fut.result()
+
+
+#: Padding values per piece of :func:`_pad`, and values per extra thread.
+_PAD_PIECE, _PAD_SPLIT = 1 << 16, 1 << 18
 
 
 def _check(models, f, force: float, data: dict, total, arrays) -> None:
@@ -457,6 +503,7 @@ def sweep(variants="all", frequency: Iterable[float] | float = PAPER_FREQUENCIES
             _check(models[:i], f, force, data, total, arrays)     # the models before it are reported first
             raise
     _check(models, f, force, data, total, arrays)
+    _pad(models, data, disp)
     share = data.pop("share")
     dims = ("variant", "frequency", "point")
     ds = dataset(
