@@ -488,17 +488,38 @@ def _engine_of(model: Model, vals: dict, f: np.ndarray, force: float, samples: i
 
 
 def _quantile(x: np.ndarray, q) -> np.ndarray:
-    """Quantiles over axis 1 as xarray's ``quantile`` (NaN skipped), vectorised where nothing is NaN.
+    """Quantiles over the last axis as xarray's ``quantile`` (NaN skipped); ``x`` is overwritten (partitioned).
 
     ``np.nanquantile`` works slice by slice; slices without NaN give the same numbers
     by ``np.quantile`` (the same linear interpolation), so only NaN-holding slices
-    (a segment a variant lacks) take the slow path.
+    (a segment a variant lacks) take the slow path. The samples are the last,
+    contiguous axis and the slices are partitioned in place, in pieces over the
+    kernel's threads (numpy's partition releases the GIL).
     """
-    nan = np.isnan(x).any(axis=1)                       # (V, ...): slices with a NaN
-    out = np.quantile(np.where(nan[:, None], 0.0, x), q, axis=1)
-    if nan.any():
-        out[:, nan] = np.nanquantile(np.moveaxis(x, 1, -1)[nan], q, axis=-1)
+    from .engine.compiled import _pool, threads
+
+    nan = np.isnan(x).any(axis=-1)                      # (...): slices with a NaN
+    saved = np.nanquantile(x[nan], q, axis=-1) if nan.any() else None
+    out = np.empty((len(q),) + x.shape[:-1])
+    flat, res = x.reshape(-1, x.shape[-1]), out.reshape(len(q), -1)
+    nt = max(1, min(threads(), flat.shape[0], x.size // _QUANTILE_SPLIT))
+    cuts = [flat.shape[0] * t // nt for t in range(nt + 1)]
+
+    def work(t):
+        a, b = cuts[t], cuts[t + 1]
+        res[:, a:b] = np.quantile(flat[a:b], q, axis=-1, overwrite_input=True)
+
+    futures = [_pool(nt - 1).submit(work, t) for t in range(1, nt)] if nt > 1 else []
+    work(0)
+    for fut in futures:
+        fut.result()
+    if saved is not None:
+        out[:, nan] = saved
     return out
+
+
+#: Values per extra thread of :func:`_quantile`.
+_QUANTILE_SPLIT = 1 << 20
 
 
 class _StatsJob:
@@ -513,36 +534,51 @@ class _StatsJob:
 
         V, Fb = len(self.models), fblock.size
         S = next(iter(self.values[0].values())).size if self.values[0] else 1
-        tot = np.empty((V, S, Fb))
-        seg = np.full((V, S, Fb, len(SEGMENTS)), np.nan)
+        tot = np.empty((V, Fb, S))                     # samples last: contiguous for the quantiles
+        seg = np.empty((V, Fb, len(SEGMENTS), S))
         for v, (model, vals) in enumerate(zip(self.models, self.values)):
             names = tuple(vals)
-            masks = [np.array([p.segment == s for p in model.points]) for s in SEGMENTS]
+            masks = [[j for j, p in enumerate(model.points) if p.segment == s] for s in SEGMENTS]
+            for i, mask in enumerate(masks):
+                if not mask:
+                    seg[v, :, i] = np.nan
+            buffers = _buffers(min(S, self.chunk), self.points, Fb)     # reused: no fresh pages per chunk
             for lo in range(0, S, self.chunk):
                 hi = min(S, lo + self.chunk)
                 arrays = [vals[k][lo:hi, None] for k in names]
                 res = dict(zip(("inertia", "loss", "elasticity", "share", "displacement", "total"),
                                _kernel(*arrays, fblock[None, :], model=model, names=names, force=self.force,
-                                       window=self.window, points=self.points, engine=self.engines[v])))
-                tot[v, lo:hi] = res["total"]
-                share = res["share"][..., :model.n]
+                                       window=self.window, points=self.points, engine=self.engines[v],
+                                       out={k: b[:hi - lo] for k, b in buffers.items()})))
+                tot[v, :, lo:hi] = res["total"].T
+                share = res["share"]                   # (samples, Fb, points), point-major memory
                 for i, mask in enumerate(masks):
-                    if mask.any():
-                        seg[v, lo:hi, :, i] = share[..., mask].sum(-1)
+                    if mask:
+                        acc = share[..., mask[0]].copy()
+                        for j in mask[1:]:
+                            acc += share[..., j]
+                        seg[v, :, i, lo:hi] = acc.T
         q = list(self.quantiles)
-        out = {"mean": tot.mean(axis=1), "std": tot.std(axis=1),
-               "total": _quantile(tot, q), "segment": _quantile(seg, q)}
+        out = {"mean": tot.mean(axis=-1), "std": tot.std(axis=-1)}
         if self.ref is not None:
-            err = np.abs(100.0 * tot / tot[self.ref] - 100.0)
-            out["error"] = _quantile(err, q)
+            err = np.abs(100.0 * tot / tot[self.ref] - 100.0)          # (V, Fb, S)
             others = [v for v in range(V) if v != self.ref]
             if others:
-                best = np.argmin(err[others], axis=0)                     # (S, Fb)
-                hit = best[None] == np.arange(len(others))[:, None, None]  # (V-1, S, Fb)
-                out["hits"] = hit.sum(axis=1)                              # (V-1, Fb)
-                out["all"] = hit.all(axis=2)                               # (V-1, S): closest at every f here
-                out["err_sum"] = err[others].sum(axis=2)                   # (V-1, S)
+                best = np.argmin(err[others], axis=0)                     # (Fb, S)
+                hit = best[None] == np.arange(len(others))[:, None, None]  # (V-1, Fb, S)
+                out["hits"] = hit.sum(axis=2)                              # (V-1, Fb)
+                out["all"] = hit.all(axis=1)                               # (V-1, S): closest at every f here
+                out["err_sum"] = err[others].sum(axis=1)                   # (V-1, S)
+            out["error"] = _quantile(err, q)
+        out["total"], out["segment"] = _quantile(tot, q), _quantile(seg, q)
         return out
+
+
+def _buffers(G: int, points: int, F: int) -> dict:
+    """Point-major result arrays of one sample chunk, ``(G, points, F)`` and the total ``(G, F)``, for
+    :func:`harmonic.study._kernel`'s ``out``."""
+    return {k: np.empty((G, points, F), dtype=complex if k == "displacement" else float)
+            for k in ("inertia", "loss", "elasticity", "share", "displacement")} | {"total": np.empty((G, F))}
 
 
 def _stats_dataset(parts, models, f, q, ref, S) -> xr.Dataset:
