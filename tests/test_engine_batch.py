@@ -152,6 +152,8 @@ def test_cost_model_choices(monkeypatch):
     monkeypatch.setattr(cost, "_load_cost", lambda c: 0.0)            # loaded: the compiled kernel
     assert cost.choose(_plan("chain", 4), 1000) == "compiled"
     assert cost.choose(_plan("dense", 80), 10**4) == "compiled"
+    for n in (120, 160, 200):                                          # LAPACK takes over (issue 22)
+        assert cost.choose(_plan("dense", n), 10**3) == cost.choose(_plan("dense", n), 10**4) == "lapack"
 
 
 def test_ski_rental_loads_numba_once_the_regret_pays_for_it(monkeypatch):
@@ -166,7 +168,7 @@ def test_ski_rental_loads_numba_once_the_regret_pays_for_it(monkeypatch):
     load = cost.constants()["LOAD_IMPORT"]
     calls = len(choices)
     assert choices[-1] == "compiled" and set(choices[:-1]) == {"numpy"}
-    assert calls == int(np.ceil(load / (t["numpy"] - (t["compiled"] - load))))
+    assert calls == int(np.ceil(cost.PRELOAD * load / (t["numpy"] - (t["compiled"] - load))))
 
 
 def test_cost_override_and_errors(monkeypatch):

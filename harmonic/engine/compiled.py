@@ -47,7 +47,7 @@ from ..errors import HarmonicError
 from .elimination import EliminationPlan, default_threads, usable_cores
 
 __all__ = ["BLOCK", "CACHE", "block_size", "installed", "MAX_THREADS", "available", "use_compiled", "threads", "plan_arrays", "Job", "prepare",
-           "run", "steady_response_compiled"]
+           "run", "steady_response_compiled", "warm"]
 
 #: Frequencies per block of the compiled loop (the work rows of one block stay in L2).
 BLOCK = 512
@@ -400,6 +400,27 @@ def _kernel():
     return numba.njit(cache=True, nogil=True, error_model="numpy", boundscheck=False)(_steady_block_loop)
 
 
+def warm() -> None:
+    """Load the kernel's machine code now: numba imported, the kernel called on zero lanes of a one-point
+    model with the argument types every call uses (numba loads the code from its on-disk cache, next to this
+    file or, for a read-only install, in the user's cache directory such as ``~/.cache/numba``; or compiles it
+    once after an install).
+
+    Examples
+    --------
+    >>> warm() if available() else None
+    """
+    kernel = _kernel()
+    from .elimination import make_plan
+
+    F = 16
+    out = {k: np.empty((1, F), dtype=complex if k == "displacement" else float).T
+           for k in ("displacement", "inertia", "loss", "elasticity", "share")} | {"total": np.empty(F)}
+    job = prepare(make_plan(np.ones((1, 1), dtype=bool), [True]), np.ones(1), np.ones((1, 1)), np.ones((1, 1)),
+                  np.ones(F), 1.0, 0, out, growth=16.0)
+    kernel(*job.args, 0, 0)
+
+
 def threads() -> int:
     """Threads of the compiled kernel: ``HARMONIC_NUM_THREADS`` if set (``0``: all usable cores), else the
     usable cores up to :data:`MAX_THREADS`.
@@ -522,9 +543,10 @@ def prepare(plan: EliminationPlan, m, C, K, omega, force, drive: int, out: dict,
     m, C, K = (x[None] if one else x for x in (m, C, K))
     G = m.shape[0]
     ek, ec, em, *arrays = plan_arrays(plan, m, C, K)
-    kd = np.ascontiguousarray(np.diagonal(K, axis1=-2, axis2=-1), dtype=float)
+    # writeable copies: one argument type whatever n (np.diagonal of a 1-point model is a read-only view)
+    kd = np.array(np.diagonal(K, axis1=-2, axis2=-1), dtype=float)
     cd = np.sqrt(3.0) * np.ascontiguousarray(np.diagonal(C, axis1=-2, axis2=-1), dtype=float)
-    md = np.ascontiguousarray(m, dtype=float)
+    md = np.array(m, dtype=float)
     f0 = np.array(np.broadcast_to(np.asarray(force, dtype=float), (G,)))     # writeable, C: one signature
     omega = np.ascontiguousarray(omega, dtype=float)
     block = block_size(plan) if block is None else max(int(block), 1)
