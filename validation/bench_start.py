@@ -5,8 +5,10 @@ bare interpreter (``python -c pass``, the baseline), ``import harmonic``,
 ``harmonic --help``, ``harmonic sweep --variants all --out FILE.nc`` (5 x 1000
 frequencies, NetCDF written) and ``harmonic.sweep`` of the five paper systems
 at the benchmark's large size (with numba's cache, and once with an empty
-cache: the compile after an install). Each figure is also given above the bare
-interpreter's time, and the modules each of the first three loads of
+cache: the compile after an install); and a fresh process's first consecutive
+large sweeps, each against the baseline (batched ``np.linalg.solve``) timed in
+the same process, with numba loaded by the current rule and at a quarter of
+its load cost. Each figure is also given above the bare interpreter's time, and the modules each of the first three loads of
 matplotlib, scipy.integrate, dask, distributed, numba, xarray and pandas are
 listed (``tests/test_import.py`` asserts them).
 
@@ -38,11 +40,32 @@ __all__ = ["run", "render", "SIZES", "TINY", "TITLE", "WATCHED", "TARGETS"]
 
 TITLE = "Start-up"
 
-SIZES = {"full": {"repeats": 9, "nfreq": 100_000, "compile": True},
-         "quick": {"repeats": 3, "nfreq": 10_000, "compile": False}}
+SIZES = {"full": {"repeats": 9, "nfreq": 100_000, "compile": True, "first_calls": 6, "first_repeats": 5},
+         "quick": {"repeats": 3, "nfreq": 10_000, "compile": False, "first_calls": 4, "first_repeats": 2}}
 
 #: For tests: one repeat, no large sweep.
-TINY = {"repeats": 1, "nfreq": 0, "compile": False}
+TINY = {"repeats": 1, "nfreq": 0, "compile": False, "first_calls": 0, "first_repeats": 1}
+
+#: A fresh process's consecutive sweeps, then the baseline (batched ``np.linalg.solve`` of the
+#: displacements, 2048 frequencies per batch) in the same process; JSON of the times [s].
+_FIRST = """
+import json, sys, time
+t0 = time.perf_counter()
+import numpy as np, harmonic
+from harmonic.engine import cost
+from validation.benchtools import baseline, systems
+cost.PRELOAD = {preload!r}
+f = np.linspace(0.1, 1000.0, {nfreq})
+calls = []
+for _ in range({calls}):
+    t = time.perf_counter(); harmonic.sweep("all", f); calls.append(time.perf_counter() - t)
+total = time.perf_counter() - t0
+sy, w = systems(), 2 * np.pi * f
+base = []
+for _ in range(3):
+    t = time.perf_counter(); baseline(sy, w, block=2048); base.append(time.perf_counter() - t)
+print(json.dumps({{"calls": calls, "total": total, "baseline": sorted(base)[1], "numba": "numba" in sys.modules}}))
+"""
 
 #: Modules whose presence after each command is reported.
 WATCHED = ("matplotlib", "scipy.integrate", "dask", "distributed", "numba", "xarray", "pandas")
@@ -103,8 +126,39 @@ def run(*, quick: bool, sizes: dict | None = None, log=print) -> dict:
                         note="the first run after an install: the kernel is compiled")
             res["timings"].append(("empty cache", t))
             log(f"  start empty numba cache: {ms(t.median)} ms", flush=True)
+    if s.get("first_calls"):
+        res["first"] = _first_calls(s, log)
     res["load"].append(load())
     return res
+
+
+def _first_calls(s: dict, log) -> dict:
+    """Consecutive sweeps in fresh processes, numba loaded by the current rule (now) or at a quarter (early).
+
+    Interleaved processes, ``first_repeats`` each; per call the median time and its ratio to the
+    baseline timed in the same process (warm) afterwards.
+    """
+    import statistics
+
+    from harmonic.engine.cost import PRELOAD
+
+    runs = {"now": [], "early": []}
+    loads = [load()]
+    for _ in range(s["first_repeats"]):
+        for key, preload in (("now", PRELOAD), ("early", 0.25)):
+            code = _FIRST.format(preload=preload, nfreq=s["nfreq"], calls=s["first_calls"])
+            runs[key].append(json.loads(run_python(["-c", code], check=True).stdout.strip().splitlines()[-1]))
+    loads.append(load())
+    out = {"load": loads, "nfreq": s["nfreq"], "repeats": s["first_repeats"]}
+    for key, rs in runs.items():
+        out[key] = {"calls": [statistics.median(r["calls"][i] for r in rs) for i in range(s["first_calls"])],
+                    "ratios": [statistics.median(r["baseline"] / r["calls"][i] for r in rs)
+                               for i in range(s["first_calls"])],
+                    "total": statistics.median(r["total"] for r in rs),
+                    "baseline": statistics.median(r["baseline"] for r in rs)}
+        log(f"  start first calls ({key}): " + ", ".join(f"{t * 1e3:,.0f}" for t in out[key]["calls"]) + " ms",
+            flush=True)
+    return out
 
 
 def render(result: dict) -> str:
@@ -128,4 +182,27 @@ def render(result: dict) -> str:
         loaded = ", ".join(result["modules"].get(name, [])) or ("none" if name in result["modules"] else "")
         lines.append(f"| {t.label} | {ms(t.median)} | {ms(min(t.wall))} | {ms(t.median - bare)} | "
                      f"{t.median / bare:.1f}x | {verdict} | {loaded} |")
+    first = result.get("first")
+    if first:
+        n = len(first["now"]["calls"])
+        lines += [
+            "",
+            f"### First calls: {n} consecutive `harmonic.sweep('all', ...)` of 5 systems x {first['nfreq']:,} "
+            "frequencies in a fresh process",
+            "",
+            f"Medians over {first['repeats']} fresh processes per rule, interleaved; load (1 min) "
+            f"{first['load'][0]:.2f} at start, {first['load'][-1]:.2f} at end. Ratio: the baseline (batched "
+            "`np.linalg.solve` of the displacements alone, timed warm in the same process afterwards) / the call "
+            "(> 1: faster than the baseline). Current rule: numba (its import and the kernel's load from the "
+            "on-disk cache) once the ski-rental regret reaches one load cost, the calls before on the numpy "
+            "kernel; the alternative measured: at a quarter of it (numba in the first call).",
+            "",
+            "| rule | " + " | ".join(f"call {i + 1} [ms] (ratio)" for i in range(n)) + " | all calls + imports [s] |",
+            "|---|" + "---:|" * (n + 1),
+        ]
+        for key, label in (("now", "current: numba at a regret of one load cost"),
+                           ("early", "numba at a quarter of it")):
+            r = first[key]
+            cells = " | ".join(f"{t * 1e3:,.0f} ({q:.2f}x)" for t, q in zip(r["calls"], r["ratios"]))
+            lines.append(f"| {label} | {cells} | {r['total']:.2f} |")
     return "\n".join(lines) + "\n"

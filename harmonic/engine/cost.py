@@ -162,16 +162,15 @@ def choose(plan, lanes: int, *, compiled: bool = True, numpy: bool = True) -> st
     ski rental: each call that runs another kernel although the loaded compiled
     kernel would have been faster adds the difference to a running regret; once
     the regret reaches :data:`PRELOAD` (a quarter) of the load cost, numba is
-    loaded. A session then spends at most one load cost more than the best
-    choice made with hindsight (never load: the load is the excess; load at
-    once: the regret, a quarter of it), and a single small call
-    (``harmonic sweep --variants all``) never imports numba. The classic rule,
-    load at a regret of one load cost, is within twice the best but let the
-    first large sweeps of a session run at a quarter of the speed.
-    Measured, six sweeps of the paper's five systems x 10^5 frequencies in a fresh
-    process (load 6-7, medians of 5 interleaved): 4.44 s in all with the quarter,
-    5.89 s with one load cost (the compiled kernel from the first call instead of
-    the fourth; the first call pays the load: 3.2 s instead of 1.9 s).
+    loaded (:data:`PRELOAD` = 1: within twice the best choice made with
+    hindsight), and a single small call (``harmonic sweep --variants all``)
+    never imports numba. A paper-size session of sweeps of 5 x 10^5 frequencies
+    runs its first three calls on the numpy kernel and loads numba in the
+    fourth. Loading earlier (at a quarter of the load cost: the compiled kernel
+    from the first call) was measured and not kept: six such sweeps in a fresh
+    process took 4.51 s against 4.60 s (medians of 7 interleaved processes, load
+    4-5; the load, 0.3-1.6 s, is mostly numba's import, which cannot be made
+    cheaper here), and a session of three calls pays the load for nothing.
 
     Examples
     --------
@@ -202,4 +201,4 @@ def choose(plan, lanes: int, *, compiled: bool = True, numpy: bool = True) -> st
 
 
 #: The fraction of the load cost the regret must reach before numba is loaded (see :func:`choose`).
-PRELOAD = 0.25
+PRELOAD = 1.0
