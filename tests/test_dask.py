@@ -69,7 +69,7 @@ def test_local_cluster_processes_equals_in_memory():
 def test_cli_on_local_cluster_equals_in_memory(tmp_path):
     pytest.importorskip("distributed")
     from harmonic import io
-    from harmonic.studycli import main
+    from harmonic.cli.study import main
 
     out = tmp_path / "mc.nc"
     assert main(["--variants", "iso10068-z,dong2007-v2", "--monte-carlo", "30", "--seed", "4", "--workers", "2",

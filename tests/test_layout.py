@@ -39,8 +39,10 @@ LAYERS = {
     "harmonic.responseplot": 7, "harmonic.biodynamicsreport": 7, "harmonic.respondplot": 7,
     "harmonic.impactreport": 7,
     # command lines
-    "harmonic.cli": 8, "harmonic.__main__": 8, "harmonic.studycli": 8, "harmonic.responsescli": 8, "harmonic.impedancecli": 8,
-    "harmonic.respondcli": 8,
+    "harmonic.cli": 8, "harmonic.__main__": 8, "harmonic.cli.__main__": 8, "harmonic.cli.options": 8,
+    "harmonic.cli.signals": 8, "harmonic.cli.models": 8, "harmonic.cli.sweep": 8, "harmonic.cli.compare": 8,
+    "harmonic.cli.plot": 8, "harmonic.cli.reproduce": 8, "harmonic.cli.validate": 8, "harmonic.cli.study": 8,
+    "harmonic.cli.bench": 8, "harmonic.cli.responses": 8, "harmonic.cli.impedance": 8, "harmonic.cli.respond": 8,
 }
 
 
@@ -133,7 +135,7 @@ def find_cycle(graph: dict[str, set[str]]) -> list[str] | None:
 def test_the_reader_sees_relative_and_absolute_imports():
     top, inner = GRAPH["harmonic.sweep"]
     assert {"harmonic.errors", "harmonic.engine.steady", "harmonic.catalog"} <= top
-    top, inner = GRAPH["harmonic.cli"]
+    top, inner = GRAPH["harmonic.cli.sweep"]
     assert "harmonic.sweep" in inner and "harmonic.sweep" not in top
     assert GRAPH["harmonic"][0] <= {"harmonic._version", "harmonic.errors"}
 

@@ -40,7 +40,7 @@ def test_compare_only_the_reference_is_a_one_line_error(argv, ref, extra, capsys
 
 
 def test_compare_text_raises_without_a_variant_besides_the_reference():
-    from harmonic.cli import compare_text
+    from harmonic.cli.compare import compare_text
 
     c = harmonic.compare(harmonic.sweep("iso10068-z", [16.0]))
     with pytest.raises(HarmonicError, match="nothing to compare"):

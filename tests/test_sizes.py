@@ -196,7 +196,9 @@ def test_a_models_own_tool_mass_stands_unless_given():
     assert harmonic.load("iso10068-z").tool_mass == 6.0
     mixed = harmonic.sweep(["iso10068-x", own], [16.0])
     assert list(mixed.attrs["tool_mass"]) == [6.0, 0.5]
-    assert "tool mass 6/0.5 kg" in harmonic.cli.compare_text(harmonic.compare(mixed, reference="iso10068-x"))
+    from harmonic.cli.compare import compare_text
+
+    assert "tool mass 6/0.5 kg" in compare_text(harmonic.compare(mixed, reference="iso10068-x"))
 
 
 @pytest.mark.parametrize("kwargs, fragment", [
@@ -231,7 +233,7 @@ def test_validation_says_when_the_late_window_has_not_settled():
 def test_long_sweeps_show_a_bar_on_a_terminal_only(cwd, capsys, monkeypatch):
     import sys
 
-    from harmonic import cli
+    from harmonic.cli import sweep as cli
 
     monkeypatch.setitem(cli._COST, "window", 0.05)                 # pretend each frequency takes long
     argv = ["sweep", "--variants", "iso10068-z,dong2007-v2", "--fmin", "10", "--fmax", "100", "--points", "30",

@@ -146,7 +146,7 @@ def test_other_input_errors(kwargs, message):
 
 def test_cli_grid_writes_netcdf_equal_to_study(tmp_path, capsys):
     from harmonic import io
-    from harmonic.studycli import main
+    from harmonic.cli.study import main
 
     out = tmp_path / "grid.nc"
     assert main(["--variants", "iso10068-z,dong2007-v2", "--fmin", "10", "--fmax", "100", "--points", "5",
@@ -164,7 +164,7 @@ def test_cli_grid_writes_netcdf_equal_to_study(tmp_path, capsys):
 def test_cli_montecarlo_equals_api(tmp_path, capsys):
     from harmonic import io
     from harmonic.montecarlo import montecarlo
-    from harmonic.studycli import main
+    from harmonic.cli.study import main
 
     out = tmp_path / "mc.nc"
     assert main(["--monte-carlo", "40", "--cv", "0.1", "--seed", "9", "--out", str(out), "--quiet"]) == 0
@@ -186,7 +186,7 @@ def test_cli_montecarlo_equals_api(tmp_path, capsys):
     (["--workers", "1", "--scheduler", "tcp://x:1"], "not both"),
 ])
 def test_cli_errors(argv, message):
-    from harmonic.studycli import main
+    from harmonic.cli.study import main
 
     with pytest.raises(HarmonicError, match=re.escape(message)):
         main(argv + ["--quiet"])
@@ -196,11 +196,11 @@ def test_cli_help_and_standalone_exit_code():
     import subprocess
     import sys
 
-    from harmonic.studycli import build_parser
+    from harmonic.cli.study import build_parser
 
     text = build_parser().format_help()
     assert text.startswith("usage: harmonic study") and "--vary tool_mass=1:12:12" in text
-    r = subprocess.run([sys.executable, "-m", "harmonic.studycli", "--vary", "bad", "--quiet"],
+    r = subprocess.run([sys.executable, "-m", "harmonic.cli.study", "--vary", "bad", "--quiet"],
                        capture_output=True, text=True)
     assert r.returncode == 2
     assert r.stderr.strip().splitlines() == ["harmonic: error: --vary 'bad': give NAME=START:STOP:COUNT "

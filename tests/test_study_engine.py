@@ -98,7 +98,7 @@ def test_study_is_sized_before_it_runs():
 
 
 def _cli(*argv, **kw):
-    return subprocess.run([sys.executable, "-m", "harmonic.studycli", *argv], capture_output=True, text=True,
+    return subprocess.run([sys.executable, "-m", "harmonic.cli.study", *argv], capture_output=True, text=True,
                           **kw)
 
 
@@ -123,7 +123,7 @@ def test_cli_nan_frequency_exits_2_without_a_file(tmp_path):
 
 def test_cli_frequency_range_follows_the_sweep_convention(tmp_path):
     from harmonic import io
-    from harmonic.studycli import main
+    from harmonic.cli.study import main
 
     out = tmp_path / "a.nc"
     assert main(["--variants", "iso10068-z", "--fmin", "2", "--fmax", "200", "--vary", "tool_mass=2,6",

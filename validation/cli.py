@@ -20,7 +20,7 @@ import sys
 from pathlib import Path
 
 from harmonic import HarmonicError
-from harmonic.cli import _number   # the same argparse number type as the other commands
+from harmonic.cli.options import number as _number   # the same argparse number type as the other commands
 
 __all__ = ["main", "build_parser", "check_writable"]
 

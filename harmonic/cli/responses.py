@@ -19,9 +19,9 @@ from __future__ import annotations
 import argparse
 import sys
 
-from .errors import HarmonicError
+from .options import FORMAT, Parser, add_excitation_options, add_frequency_options, frequency_grid, guard, number
 
-__all__ = ["main", "build_parser", "add_excitation_options", "run"]
+__all__ = ["main", "build_parser", "run"]
 
 _EPILOG = """\
 examples:
@@ -36,18 +36,6 @@ in every element's damper and body segment [W] (time means), every row's energy 
 """
 
 
-def add_excitation_options(p) -> None:
-    """``--force N`` or ``--acceleration A`` (mutually exclusive; argparse rejects both in one line)."""
-    from .cli import _number
-
-    g = p.add_mutually_exclusive_group()
-    g.add_argument("--force", type=_number("--force"), default=None, metavar="N",
-                   help="amplitude F0 of the sine force on the drive point [N] (default: 200, the paper's)")
-    g.add_argument("--acceleration", type=_number("--acceleration"), default=None, metavar="A",
-                   help="prescribed peak acceleration amplitude of the drive point [m/s^2] instead of a force: "
-                        "the force amplitude at each frequency is A / |w^2 H_drive|")
-
-
 def build_parser() -> argparse.ArgumentParser:
     """The parser of ``harmonic responses``.
 
@@ -57,9 +45,7 @@ def build_parser() -> argparse.ArgumentParser:
     >>> a.acceleration, a.force, a.frequencies, a.out
     (9.81, None, [16.0], 'responses.nc')
     """
-    from .cli import _FORMAT, _Parser, _number, add_frequency_options
-
-    p = _Parser(prog="harmonic responses", formatter_class=_FORMAT, epilog=_EPILOG,
+    p = Parser(prog="harmonic responses", formatter_class=FORMAT, epilog=_EPILOG,
                 description="Biodynamic responses of the models over frequency, steady state: driving-point "
                             "impedance and apparent mass, transmissibility, input power and the power absorbed "
                             "in every element and body segment, and every row of the energy equation. Without "
@@ -69,7 +55,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="'all' (the paper's study: iso10068-z, dong2007-v1..v4) or a comma list of catalog "
                         "names and .toml model files (default: all)")
     add_excitation_options(p)
-    p.add_argument("--tool-mass", type=_number("--tool-mass", allow_zero=True), default=6.0, metavar="KG",
+    p.add_argument("--tool-mass", type=number("--tool-mass", allow_zero=True), default=6.0, metavar="KG",
                    help="tool mass on the drive point [kg] (default: 6, the paper's; 0: the ISO 10068 set-up)")
     add_frequency_options(p)
     p.add_argument("--out", default="responses.nc", metavar="PATH",
@@ -81,12 +67,11 @@ def run(args) -> int:
     """Run a parsed ``harmonic responses`` command (see :func:`main`)."""
     import numpy as np
 
-    from . import io
-    from .cli import _frequency_grid
-    from .responses import responses
+    from .. import io
+    from ..responses import responses
 
     target = io.check_target(args.out)
-    f, how = _frequency_grid(args)
+    f, how = frequency_grid(args)
     ds = responses(args.variants, f, force=args.force, acceleration=args.acceleration, tool_mass=args.tool_mass)
     io.write(ds, target)
     exc = (f"acceleration {args.acceleration:g} m/s^2" if args.acceleration is not None
@@ -109,19 +94,7 @@ def run(args) -> int:
 
 def main(argv: list[str] | None = None) -> int:
     """Run ``harmonic responses`` on ``argv``; return the exit status (2 on a user mistake, one line on stderr)."""
-    return _guard(lambda: run(build_parser().parse_args(argv)))
-
-
-def _guard(call) -> int:
-    """Run ``call()``, turning a HarmonicError into one line on stderr and exit status 2, SystemExit into its code."""
-    try:
-        return call()
-    except HarmonicError as e:
-        print(f"harmonic: error: {str(e).splitlines()[0] if str(e) else type(e).__name__}", file=sys.stderr)
-        return 2
-    except SystemExit as e:
-        return e.code if isinstance(e.code, int) else 0 if e.code is None else 2
-
+    return guard(lambda: run(build_parser().parse_args(argv)))
 
 if __name__ == "__main__":  # pragma: no cover
     sys.exit(main())

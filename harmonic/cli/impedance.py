@@ -22,7 +22,8 @@ import argparse
 import json
 import sys
 
-from .quantities import THIRD_OCTAVES
+from ..quantities import THIRD_OCTAVES
+from .options import FORMAT, Parser, guard, number
 
 __all__ = ["main", "build_parser"]
 
@@ -44,19 +45,17 @@ def build_parser() -> argparse.ArgumentParser:
     >>> build_parser().parse_args([]).tool_mass
     0.0
     """
-    from .cli import _FORMAT, _Parser, _number
-
-    p = _Parser(prog="harmonic impedance", formatter_class=_FORMAT, epilog=_EPILOG,
+    p = Parser(prog="harmonic impedance", formatter_class=FORMAT, epilog=_EPILOG,
                 description="Driving-point mechanical impedance F/V (modulus and phase) of every variant, "
                             "steady state, at the one-third-octave centres 10-500 Hz (the ISO 10068 range) "
                             "unless --frequencies is given.")
     p.add_argument("--variants", default="all", metavar="LIST",
                    help="'all' (iso10068-z, dong2007-v1..v4) or a comma list of catalog names and .toml model "
                         "files (default: all)")
-    p.add_argument("--tool-mass", type=_number("--tool-mass", allow_zero=True), default=0.0, metavar="KG",
+    p.add_argument("--tool-mass", type=number("--tool-mass", allow_zero=True), default=0.0, metavar="KG",
                    help="tool mass on the drive point [kg] (default: 0, the hand-arm alone as ISO 10068 "
                         "defines it)")
-    p.add_argument("--frequencies", type=_number("--frequencies"), nargs="+", default=list(THIRD_OCTAVES),
+    p.add_argument("--frequencies", type=number("--frequencies"), nargs="+", default=list(THIRD_OCTAVES),
                    metavar="HZ", help="frequencies [Hz] (default: the third-octave centres 10 ... 500)")
     p.add_argument("--json", action="store_true", help="print JSON instead of a table")
     return p
@@ -65,7 +64,7 @@ def build_parser() -> argparse.ArgumentParser:
 def _run(args) -> int:
     import numpy as np
 
-    from .responses import responses
+    from ..responses import responses
 
     ds = responses(args.variants, args.frequencies, tool_mass=args.tool_mass)
     z = ds.impedance.transpose("variant", "frequency").values
@@ -91,9 +90,7 @@ def _run(args) -> int:
 
 def main(argv: list[str] | None = None) -> int:
     """Run ``harmonic impedance`` on ``argv``; return the exit status (2 on a user mistake, one line on stderr)."""
-    from .responsescli import _guard
-
-    return _guard(lambda: _run(build_parser().parse_args(argv)))
+    return guard(lambda: _run(build_parser().parse_args(argv)))
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -38,8 +38,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import HarmonicError
-from .studycli import _Parser       # argument errors as one-line HarmonicErrors
+from ..errors import HarmonicError
+from .options import ErrorParser, guard   # argument errors as one-line HarmonicErrors
 
 __all__ = ["main", "build_parser", "parse_pulses", "parse_sine", "read_bands", "read_excitation"]
 
@@ -65,7 +65,7 @@ def build_parser() -> argparse.ArgumentParser:
     >>> a.pulses, a.out, a.variants
     ('peak=500,rate=30,width=4ms', 'respond.nc', 'all')
     """
-    p = _Parser(prog="harmonic respond", formatter_class=argparse.RawDescriptionHelpFormatter,
+    p = ErrorParser(prog="harmonic respond", formatter_class=argparse.RawDescriptionHelpFormatter,
                 description="Steady response of the models to an impact-tool pulse train, a sine, a random "
                             "band spectrum or an excitation file: the paper's RMS powers (inertia, loss, "
                             "elasticity per point, total, shares), input and absorbed power per element and "
@@ -152,7 +152,7 @@ def parse_pulses(text: str, *, quantity: str = "force"):
     ...
     harmonic.errors.HarmonicError: --pulses: width is missing (give peak, rate and width)
     """
-    from .excitation import PulseTrain
+    from ..excitation import PulseTrain
 
     d = _spec(text, ("peak", "rate", "width", "shape", "harmonics"), "--pulses")
     for k in ("peak", "rate", "width"):
@@ -171,7 +171,7 @@ def parse_pulses(text: str, *, quantity: str = "force"):
 
 def parse_sine(text: str, *, quantity: str = "force"):
     """The Sine of a ``--sine frequency=HZ,amplitude=A`` spec."""
-    from .excitation import Sine
+    from ..excitation import Sine
 
     d = _spec(text, ("frequency", "amplitude"), "--sine")
     if "frequency" not in d:
@@ -191,7 +191,7 @@ def read_bands(path, *, quantity: str = "force"):
     >>> read_bands(p).label
     'random 2 bands 10-1000 Hz, 25.1 N rms'
     """
-    from .excitation import RandomBands
+    from ..excitation import RandomBands
 
     path = Path(path)
     if not path.is_file():
@@ -229,7 +229,7 @@ _KEYS = {"pulses": ("kind", "peak", "rate", "width", "shape", "harmonics", "quan
 
 
 def _one(table: dict, where: str, quantity: str):
-    from .excitation import Periodic, PulseTrain, RandomBands, Sine
+    from ..excitation import Periodic, PulseTrain, RandomBands, Sine
 
     kind = table.get("kind")
     if kind not in _KEYS:
@@ -275,7 +275,7 @@ def read_excitation(path, *, quantity: str = "force"):
     ...
     harmonic.errors.HarmonicError: e.toml: unknown key 'size' for kind 'pulses' (known: peak, rate, width, shape, harmonics, quantity)
     """
-    from .modelfile import tomllib
+    from ..modelfile import tomllib
 
     path = Path(path)
     if not path.is_file():
@@ -294,8 +294,8 @@ def read_excitation(path, *, quantity: str = "force"):
 
 
 def _run(argv) -> int:
-    from . import io
-    from .respond import respond
+    from .. import io
+    from ..respond import respond
 
     args = build_parser().parse_args(argv)
     quantity = "acceleration" if args.acceleration else "force"
@@ -339,17 +339,7 @@ def main(argv: list[str] | None = None) -> int:
     2
     """
     argv = list(sys.argv[1:] if argv is None else argv)
-    try:
-        return _run(argv)
-    except SystemExit as e:                       # --help
-        return int(e.code or 0) if isinstance(e.code, int) or e.code is None else 2
-    except HarmonicError as e:
-        print(f"harmonic: error: {str(e).splitlines()[0] if str(e) else type(e).__name__}", file=sys.stderr)
-        return 2
-    except OSError as e:
-        where = f" {e.filename!r}" if getattr(e, "filename", None) else ""
-        print(f"harmonic: error: cannot access{where}: {e.strerror or e}", file=sys.stderr)
-        return 2
+    return guard(lambda: _run(argv), oserror=True)
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -13,7 +13,7 @@ one), shows a tqdm progress bar, prints a short summary and writes the Dataset:
 
 User errors raise :class:`harmonic.HarmonicError` (the top-level ``harmonic`` CLI
 maps it to one line ``harmonic: error: ...`` on stderr and exit status 2);
-``python -m harmonic.studycli`` does the same itself. Argument errors are one line
+``python -m harmonic.cli.study`` does the same itself. Argument errors are one line
 too (no usage block), and every input (options, ``--vary`` names and values, the
 grounding of the varied models, ``--out``) is checked before the progress bar
 starts, so an error is the only line on stderr.
@@ -27,7 +27,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import HarmonicError
+from ..errors import HarmonicError
+from .options import ErrorParser, error_line
 
 __all__ = ["main", "parse_vary", "build_parser"]
 
@@ -49,13 +50,6 @@ The result is sized first: beyond the available memory the study is refused (exi
 """
 
 
-class _Parser(argparse.ArgumentParser):
-    """Argument errors become a one-line HarmonicError (no usage block; exit status 2 in the CLI)."""
-
-    def error(self, message):  # noqa: D102 (argparse API)
-        raise HarmonicError(f"{message} (see '{self.prog} --help')")
-
-
 def build_parser() -> argparse.ArgumentParser:
     """The argparse parser of ``harmonic study`` (prog ``"harmonic study"``).
 
@@ -66,7 +60,7 @@ def build_parser() -> argparse.ArgumentParser:
     ...
     harmonic.errors.HarmonicError: unrecognized arguments: --bogus (see 'harmonic study --help')
     """
-    p = _Parser(
+    p = ErrorParser(
         prog="harmonic study", formatter_class=argparse.RawDescriptionHelpFormatter,
         description="Design studies: RMS power over parameter grids or Monte Carlo samples of body parameters.",
         epilog=_EXAMPLES)
@@ -142,7 +136,7 @@ def parse_vary(text: str) -> tuple[str, np.ndarray]:
 
 
 def _frequencies(args) -> np.ndarray | tuple:
-    from .sweep import PAPER_FREQUENCIES
+    from ..sweep import PAPER_FREQUENCIES
 
     ranged = any(v is not None for v in (args.fmin, args.fmax, args.points)) or args.spacing is not None
     if args.frequencies is not None:
@@ -178,13 +172,13 @@ def _check_out(out: str | None) -> Path | None:
         return path
     if suffix != ".nc":
         raise HarmonicError(f"out: unknown file suffix {path.suffix or '(none)'!r} in {out!r} (use .nc or .zarr)")
-    from .io import check_target
+    from ..io import check_target
 
     return check_target(path)
 
 
 def _write(ds, path: Path) -> None:
-    from . import io
+    from .. import io
 
     if path.suffix.lower() == ".zarr":
         io.encode(ds).to_zarr(path, mode="w")
@@ -226,8 +220,8 @@ def _summary(ds, mc: bool) -> str:
     """A few lines for the terminal: dims, and the Table 5 verdict for a Monte Carlo with the reference."""
     lines = ["dims: " + ", ".join(f"{d}={n}" for d, n in ds.sizes.items())]
     if mc:
-        from .catalog import REFERENCE
-        from .montecarlo import montecarlo_summary
+        from ..catalog import REFERENCE
+        from ..montecarlo import montecarlo_summary
 
         if REFERENCE in ds.variant.values and ds.sizes["variant"] > 2:
             s = montecarlo_summary(ds)
@@ -264,7 +258,7 @@ def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     f, out, vary, nvariants, points = _check(args)
     use_dask = args.workers is not None or args.scheduler is not None or args.chunk is not None
-    from .parallel import dask_client, require_dask
+    from ..parallel import dask_client, require_dask
 
     if use_dask:
         require_dask("--workers/--scheduler/--chunk")
@@ -300,10 +294,10 @@ def _check(args):
 
     Raises a one-line HarmonicError naming the option and the value.
     """
-    from .limits import check_memory
-    from .montecarlo import DISTRIBUTIONS
-    from .study import check_vary, study_bytes
-    from .sweep import _check_scalar, check_frequency, resolve_variants
+    from ..limits import check_memory
+    from ..montecarlo import DISTRIBUTIONS
+    from ..study import check_vary, study_bytes
+    from ..sweep import _check_scalar, check_frequency, resolve_variants
 
     f = check_frequency(_frequencies(args))
     out = _check_out(args.out)
@@ -315,7 +309,7 @@ def _check(args):
         raise HarmonicError(f"--workers must be >= 1, got {args.workers}")
     _check_scalar(args.force, "force", allow_zero=False)
     if args.acceleration is not None:
-        from .responses import excitation
+        from ..responses import excitation
 
         excitation(None, args.acceleration)
         if args.monte_carlo is not None:
@@ -353,8 +347,8 @@ def _check(args):
 
 def _check_chunks(args, f, vary, chunks, workers: int) -> None:
     """Refuse dask chunks whose results would not fit in the workers' share of the memory (one line)."""
-    from .limits import check_memory
-    from .study import study_bytes
+    from ..limits import check_memory
+    from ..study import study_bytes
 
     (axis, size), = chunks.items()
     other = (1 if args.monte_carlo is not None else
@@ -390,12 +384,12 @@ class _LazyBar:
 def _run(args, f, vary, chunks, progress):
     """The study or Monte Carlo Dataset of the parsed arguments (lazy when ``chunks``)."""
     if args.monte_carlo is not None:
-        from .montecarlo import montecarlo
+        from ..montecarlo import montecarlo
 
         return montecarlo(args.variants, f, samples=args.monte_carlo, spread=args.cv, seed=args.seed,
                           distribution=args.distribution, window=args.window, force=args.force,
                           tool_mass=args.tool_mass, chunks=chunks, progress=progress)
-    from .study import study
+    from ..study import study
 
     return study(args.variants, f, vary=vary, window=args.window,
                  force=args.force if args.acceleration is None else None, acceleration=args.acceleration,
@@ -403,11 +397,11 @@ def _run(args, f, vary, chunks, progress):
 
 
 def _standalone(argv: list[str] | None = None) -> int:
-    """``python -m harmonic.studycli``: one-line message on stderr and exit status 2 for user errors."""
+    """``python -m harmonic.cli.study``: one-line message on stderr and exit status 2 for user errors."""
     try:
         return main(argv)
     except HarmonicError as exc:
-        print(f"harmonic: error: {str(exc).splitlines()[0] if str(exc) else type(exc).__name__}", file=sys.stderr)
+        print(error_line(exc), file=sys.stderr)
         return 2
 
 

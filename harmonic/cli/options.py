@@ -1,0 +1,256 @@
+"""What the ``harmonic`` commands share: the one-line-error parsers, number types and common options.
+
+Only :mod:`argparse` (and the standard library) is imported at module level, so
+``harmonic --help`` stays fast; numpy and the solver load inside the functions
+that need them.
+
+- :class:`Parser`: an ``ArgumentParser`` whose errors are one line on stderr,
+  ``harmonic: error: ...``, exit status 2; :class:`ErrorParser` raises the same
+  line as a :class:`~harmonic.errors.HarmonicError` instead (``harmonic study``,
+  ``harmonic respond``);
+- :func:`number`, :func:`count`: argparse types naming the option in the error;
+- :func:`add_frequency_options` / :func:`frequency_grid`, :func:`add_model_options`,
+  :func:`add_excitation_options`, :func:`add_quiet`, :func:`bar_wanted`;
+- :func:`guard`, :func:`error_line`: a command's ``main`` turning a user mistake
+  into one line on stderr and exit status 2;
+- :func:`run_module`: hand a command's arguments to another module's ``main``.
+
+Examples
+--------
+>>> number("--force")("200")
+200.0
+>>> number("--force")("0")
+Traceback (most recent call last):
+...
+argparse.ArgumentTypeError: must be > 0 and finite, got '0'
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+
+from ..errors import HarmonicError
+
+__all__ = ["Parser", "ErrorParser", "FORMAT", "number", "count", "add_frequency_options", "frequency_grid",
+           "add_model_options", "add_excitation_options", "add_quiet", "bar_wanted", "measure_text", "mass_text",
+           "WINDOW_ACCURACY", "warn_window", "error_line", "oserror_line", "guard", "run_module", "forward"]
+
+FORMAT = argparse.RawDescriptionHelpFormatter
+
+
+class Parser(argparse.ArgumentParser):
+    """ArgumentParser whose errors are one line on stderr, ``harmonic: error: ...``, exit status 2."""
+
+    def error(self, message):  # noqa: D102 (argparse API)
+        print(f"harmonic: error: {message} (see '{self.prog} --help')", file=sys.stderr)
+        raise SystemExit(2)
+
+
+class ErrorParser(argparse.ArgumentParser):
+    """Argument errors become a one-line HarmonicError (no usage block; exit status 2 in the CLI)."""
+
+    def error(self, message):  # noqa: D102 (argparse API)
+        raise HarmonicError(f"{message} (see '{self.prog} --help')")
+
+
+def number(name: str, *, allow_zero: bool = False):
+    """argparse type: a finite float > 0 (or >= 0), the error naming the option."""
+
+    def convert(text: str) -> float:
+        try:
+            x = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"must be a number, got {text!r}") from None
+        if not math.isfinite(x) or x < 0 or (x == 0 and not allow_zero):
+            raise argparse.ArgumentTypeError(f"must be {'>= 0' if allow_zero else '> 0'} and finite, got {text!r}")
+        return x
+
+    convert.__name__ = name
+    return convert
+
+
+def count(text: str) -> int:
+    """argparse type: a whole number >= 2 (``--points``)."""
+    try:
+        n = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a whole number, got {text!r}") from None
+    if n < 2:
+        raise argparse.ArgumentTypeError(f"must be >= 2, got {text!r}")
+    return n
+
+
+def add_frequency_options(p) -> None:
+    """The frequency options of ``harmonic sweep`` (and ``harmonic responses``); read by :func:`frequency_grid`."""
+    p.add_argument("--fmin", type=number("--fmin"), default=None, metavar="HZ",
+                   help="lowest frequency [Hz] (default: 1)")
+    p.add_argument("--fmax", type=number("--fmax"), default=None, metavar="HZ",
+                   help="highest frequency [Hz] (default: 1000)")
+    p.add_argument("--points", type=count, default=None, metavar="N",
+                   help="number of frequencies from fmin to fmax (default: 1000)")
+    spacing = p.add_mutually_exclusive_group()
+    spacing.add_argument("--log", dest="log", action="store_const", const=True, default=None,
+                         help="log-spaced frequencies from fmin to fmax (the default)")
+    spacing.add_argument("--linear", dest="log", action="store_const", const=False,
+                         help="evenly spaced frequencies from fmin to fmax")
+    p.add_argument("--frequencies", type=number("--frequencies"), nargs="+", default=None, metavar="HZ",
+                   help="explicit frequencies [Hz] instead of --fmin/--fmax/--points, e.g. 16 30 60 90")
+
+
+def frequency_grid(args, models=None):
+    """The frequencies of a sweep command and how they were made; sized before they are allocated."""
+    import numpy as np
+
+    from ..sweep import check_size
+
+    ranged = [o for o, v in (("--fmin", args.fmin), ("--fmax", args.fmax), ("--points", args.points))
+              if v is not None]
+    if args.frequencies is not None:
+        if ranged:
+            raise HarmonicError(f"give either --frequencies or --fmin/--fmax/--points, not both ({ranged[0]})")
+        if args.log is not None:
+            raise HarmonicError(f"{'--log' if args.log else '--linear'} spaces --fmin/--fmax/--points; it does "
+                                "not apply to --frequencies")
+        return np.asarray(args.frequencies, dtype=float), "as given"
+    fmin = 1.0 if args.fmin is None else args.fmin
+    fmax = 1000.0 if args.fmax is None else args.fmax
+    n = 1000 if args.points is None else args.points
+    log = args.log is not False
+    if fmin >= fmax:
+        raise HarmonicError(f"--fmin must be below --fmax, got {fmin:g} Hz and {fmax:g} Hz")
+    if models is not None:
+        check_size(models, n, window=args.window, copies=2.0)       # before the grid itself is allocated
+    grid = np.geomspace(fmin, fmax, n) if log else np.linspace(fmin, fmax, n)
+    return grid, f"{fmin:g}-{fmax:g} Hz, {'log' if log else 'linear'}"
+
+
+def add_excitation_options(p) -> None:
+    """``--force N`` or ``--acceleration A`` (mutually exclusive; argparse rejects both in one line)."""
+    g = p.add_mutually_exclusive_group()
+    g.add_argument("--force", type=number("--force"), default=None, metavar="N",
+                   help="amplitude F0 of the sine force on the drive point [N] (default: 200, the paper's)")
+    g.add_argument("--acceleration", type=number("--acceleration"), default=None, metavar="A",
+                   help="prescribed peak acceleration amplitude of the drive point [m/s^2] instead of a force: "
+                        "the force amplitude at each frequency is A / |w^2 H_drive|")
+
+
+def add_model_options(p, *, variants_default: str = "all", acceleration: bool = False) -> None:
+    """``--variants``, ``--window``, ``--force`` (or also ``--acceleration``), ``--tool-mass``, ``--quiet``."""
+    p.add_argument("--variants", default=variants_default, metavar="LIST",
+                   help="'all' (the paper's study: iso10068-z, dong2007-v1..v4) or a comma list of catalog "
+                        f"names and .toml model files (default: {variants_default})")
+    p.add_argument("--window", type=number("--window"), default=None, metavar="T",
+                   help="RMS over [0, T] s of the response from rest (the paper: 300); "
+                        "default: steady state")
+    if acceleration:                 # --force or --acceleration
+        add_excitation_options(p)
+    else:
+        p.add_argument("--force", type=number("--force"), default=200.0, metavar="N",
+                       help="amplitude F0 of the sine force on the drive point [N] (default: 200, the paper's)")
+    p.add_argument("--tool-mass", type=number("--tool-mass", allow_zero=True), default=None, metavar="KG",
+                   help="tool mass on the drive point [kg] (default: 6, the paper's)")
+    add_quiet(p)
+
+
+def add_quiet(p) -> None:
+    """``--quiet`` / ``-q``: no progress bar."""
+    p.add_argument("--quiet", "-q", action="store_true",
+                   help="no progress bar (bars show on a terminal only, for work that takes more than 2 s)")
+
+
+def bar_wanted(args) -> bool:
+    """Whether to show a progress bar: not ``--quiet`` and stderr is a terminal."""
+    return not getattr(args, "quiet", False) and sys.stderr.isatty()
+
+
+def measure_text(ds) -> str:
+    """``"steady state"`` or ``"RMS over T s from rest"``, from a result's attrs."""
+    if ds.attrs.get("measure") == "window":
+        return f"RMS over {float(ds.attrs['window']):g} s from rest"
+    return "steady state"
+
+
+def mass_text(ds) -> str:
+    """``"tool mass 6 kg"`` (or ``6/0.5 kg`` for one mass per variant), from a result's attrs."""
+    mass = ds.attrs.get("tool_mass")
+    if isinstance(mass, (list, tuple)) or getattr(mass, "ndim", 0):
+        return "tool mass " + "/".join(f"{float(x):g}" for x in list(mass)) + " kg"
+    return f"tool mass {float(mass):g} kg"
+
+
+#: Below this T * f the window measure loses relative accuracy (README, "What it computes").
+WINDOW_ACCURACY = 1e-3
+
+
+def warn_window(window, f) -> None:
+    """A warning line on stderr when ``window * min(f)`` is below :data:`WINDOW_ACCURACY` periods."""
+    if window is None:
+        return
+    low = float(min(f)) * window
+    if low < WINDOW_ACCURACY:
+        print(f"harmonic: warning: --window {window:g} s is {low:.3g} periods at {float(min(f)):g} Hz, below "
+              f"the {WINDOW_ACCURACY:g} periods where the window measure keeps its relative accuracy",
+              file=sys.stderr)
+
+
+def error_line(e: BaseException) -> str:
+    """The one line ``harmonic: error: ...`` of a user mistake (the first line of its message)."""
+    return f"harmonic: error: {str(e).splitlines()[0] if str(e) else type(e).__name__}"
+
+
+def oserror_line(e: OSError) -> str:
+    """The one line ``harmonic: error: cannot access 'FILE': REASON`` of a file that cannot be read or written."""
+    where = f" {e.filename!r}" if getattr(e, "filename", None) else ""
+    return f"harmonic: error: cannot access{where}: {e.strerror or e}"
+
+
+def guard(call, *, oserror: bool = False) -> int:
+    """Run ``call()``, turning a HarmonicError into one line on stderr and exit status 2, SystemExit into its code.
+
+    With ``oserror``, an OSError (a file that cannot be read or written) is one line and 2 as well.
+    """
+    try:
+        return call()
+    except HarmonicError as e:
+        print(error_line(e), file=sys.stderr)
+        return 2
+    except SystemExit as e:
+        return e.code if isinstance(e.code, int) else 0 if e.code is None else 2
+    except OSError as e:
+        if not oserror:
+            raise
+        print(oserror_line(e), file=sys.stderr)
+        return 2
+
+
+def run_module(module_name: str, command: str, argv: list[str]) -> int:
+    """``module_name.main(argv)``; one line on stderr and exit status 2 if that module is not installed."""
+    import importlib
+
+    try:
+        module = importlib.import_module(module_name)
+    except ModuleNotFoundError as e:
+        if e.name and module_name.startswith(e.name):
+            print(f"harmonic: error: 'harmonic {command}' is not available: module {module_name} is not installed",
+                  file=sys.stderr)
+            return 2
+        raise
+    run = getattr(module, "main", None)
+    if run is None:
+        print(f"harmonic: error: 'harmonic {command}' is not available: {module_name} has no main()",
+              file=sys.stderr)
+        return 2
+    code = run(list(argv))
+    return int(code or 0)
+
+
+def forward(module_name: str, command: str):
+    """A ``main(argv=None)`` that runs ``module_name.main`` on ``argv`` (default ``sys.argv[1:]``), see :func:`run_module`."""
+
+    def main(argv: list[str] | None = None) -> int:
+        return run_module(module_name, command, list(sys.argv[1:] if argv is None else argv))
+
+    main.__doc__ = f"Run ``harmonic {command}`` ({module_name}.main) on ``argv``; return the exit status."
+    return main
