@@ -232,7 +232,7 @@ def tables() -> str:
 
 def _figures(fig_dir: Path) -> list[Path]:
     from .plot import pyplot
-    from .responseplot import plot_absorbed_segment, plot_apparent_mass, plot_impedance
+    from .plot.responses import plot_absorbed_segment, plot_apparent_mass, plot_impedance
     from .responses import responses
 
     plt = pyplot()

@@ -35,9 +35,10 @@ LAYERS = {
     "harmonic.parallel": 5,
     "harmonic.study": 6, "harmonic.montecarlo": 6, "harmonic.sensitivity": 6, "harmonic.compare": 6,
     # files, figures, reports
-    "harmonic.io": 7, "harmonic.plot": 7, "harmonic.report": 7, "harmonic.studyreport": 7,
-    "harmonic.responseplot": 7, "harmonic.biodynamicsreport": 7, "harmonic.respondplot": 7,
-    "harmonic.impactreport": 7,
+    "harmonic.io": 7, "harmonic.report": 7, "harmonic.studyreport": 7,
+    "harmonic.biodynamicsreport": 7, "harmonic.impactreport": 7,
+    "harmonic.plot": 7, "harmonic.plot.common": 7, "harmonic.plot.sweep": 7, "harmonic.plot.responses": 7,
+    "harmonic.plot.respond": 7,
     # command lines
     "harmonic.cli": 8, "harmonic.__main__": 8, "harmonic.cli.__main__": 8, "harmonic.cli.options": 8,
     "harmonic.cli.signals": 8, "harmonic.cli.models": 8, "harmonic.cli.sweep": 8, "harmonic.cli.compare": 8,

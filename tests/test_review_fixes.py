@@ -90,7 +90,7 @@ def test_plot_of_a_sweep_with_zero_total_is_a_one_line_error(tmp_path, capsys):
 
 
 def test_a_failing_figure_leaves_no_partial_figures(tmp_path, monkeypatch):
-    from harmonic import plot
+    from harmonic.plot import sweep as plot
 
     def boom(*a, **k):
         raise RuntimeError("drawing failed")

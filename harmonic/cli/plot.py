@@ -49,14 +49,14 @@ def run(args) -> int:
     from pathlib import Path
 
     from .. import io
-    from ..plot import check_sweep, figures_of_sweep
+    from ..plot.sweep import check_sweep, figures_of_sweep
 
     ds = io.read(args.file)
     kind = ds.attrs.get("kind")
-    if kind == "responses":                               # a file of 'harmonic responses' (harmonic.responseplot)
-        from ..responseplot import check_responses as check, figures_of_responses as figures
-    elif kind == "respond":                               # a file of 'harmonic respond' (harmonic.respondplot)
-        from ..respondplot import check_respond as check, figures_of_respond as figures
+    if kind == "responses":                               # a file of 'harmonic responses' (harmonic.plot.responses)
+        from ..plot.responses import check_responses as check, figures_of_responses as figures
+    elif kind == "respond":                               # a file of 'harmonic respond' (harmonic.plot.respond)
+        from ..plot.respond import check_respond as check, figures_of_respond as figures
     else:                                                 # a sweep: figures drawn one by one, with a bar
         check, figures = check_sweep, figures_of_sweep
     check(ds, name=f"file {args.file!r}")

@@ -16,9 +16,9 @@ from __future__ import annotations
 import numpy as np
 import xarray as xr
 
-from .errors import HarmonicError
-from .model import SEGMENTS
-from .plot import _axes, write_figures
+from ..errors import HarmonicError
+from ..model import SEGMENTS
+from .common import axes as _axes, write_figures
 
 __all__ = ["plot_distribution", "plot_excitation_spectrum", "plot_input_spectrum", "figures_of_respond",
            "check_respond", "is_respond"]

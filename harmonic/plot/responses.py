@@ -19,8 +19,8 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
-from .errors import HarmonicError
-from .model import SEGMENTS
+from ..errors import HarmonicError
+from ..model import SEGMENTS
 
 __all__ = ["plot_impedance", "plot_apparent_mass", "plot_absorbed_segment", "figures_of_responses",
            "is_responses", "check_responses", "PARTS"]
@@ -66,7 +66,7 @@ def check_responses(ds, *, name: str = "the Dataset") -> None:
 
 
 def _axis(ax, ds: xr.Dataset) -> None:
-    from .plot import mark_iso_range
+    from .common import mark_iso_range
 
     f = ds.frequency.values
     ax.set_xlabel("Excitation frequency f [Hz]")
@@ -80,7 +80,7 @@ def _axis(ax, ds: xr.Dataset) -> None:
 
 
 def _lines(ax, ds: xr.Dataset, values: xr.DataArray) -> None:
-    from .plot import DENSE
+    from .common import DENSE
 
     marker = None if ds.frequency.size > DENSE else "o"
     for i, v in enumerate(ds.variant.values):
@@ -96,7 +96,7 @@ def _excitation(ds: xr.Dataset) -> str:
 def _complex(ax, ds, name: str, part: str, label: str, units: str):
     if part not in PARTS:
         raise HarmonicError(f"part must be one of {', '.join(PARTS)}, got {part!r}")
-    from .plot import _axes
+    from .common import axes as _axes
 
     ax = _axes(ax)
     z = ds[name]
@@ -153,7 +153,7 @@ def plot_absorbed_segment(ds: xr.Dataset, segment: str, *, ax=None):
     """
     if segment not in SEGMENTS:
         raise HarmonicError(f"segment must be one of {', '.join(SEGMENTS)}, got {segment!r}")
-    from .plot import _axes
+    from .common import axes as _axes
 
     ax = _axes(ax)
     _lines(ax, ds, ds.absorbed_segment.sel(segment=segment))
@@ -180,7 +180,7 @@ def figures_of_responses(ds: xr.Dataset, out) -> list[Path]:
     >>> [p.name for p in figures_of_responses(ds, tempfile.mkdtemp())]
     ['impedance.png', 'apparent-mass.png', 'absorbed-segments.png']
     """
-    from .plot import write_figures
+    from .common import write_figures
 
     check_responses(ds)
     panels = [("impedance.png", [lambda a: plot_impedance(ds, ax=a), lambda a: plot_impedance(ds, part="phase", ax=a)]),

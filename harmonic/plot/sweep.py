@@ -13,9 +13,8 @@ axes labelled in units. When no display is available the ``Agg`` backend is used
 - :func:`plot_segment_shares`: the segment shares at one frequency (Fig. 5).
 - :func:`figures_of_sweep`: all the figures of a sweep as PNG files (``harmonic plot``).
 - :func:`check_sweep`: raise a one-line HarmonicError unless a Dataset can be drawn that way.
-- :func:`mark_iso_range`: shade the frequencies outside the ISO 10068 validity range 10-500 Hz.
 
-Frequency axes are logarithmic. Dense sweeps (more than :data:`DENSE` frequencies)
+Frequency axes are logarithmic. Dense sweeps (more than :data:`~harmonic.plot.common.DENSE` frequencies)
 are drawn as curves, each point (or variant) with its own line style and a few
 markers; a handful of frequencies as markers only, nothing interpolated between
 them. The ISO 10068 validity range (10-500 Hz) is marked on ISO 10068 models only.
@@ -24,43 +23,16 @@ Power axes show :data:`DECADES` decades below the largest value drawn.
 
 from __future__ import annotations
 
-import os
-import sys
-
 import numpy as np
 import xarray as xr
 
-from .errors import HarmonicError
+from ..errors import HarmonicError
+from .common import DENSE, ISO_RANGE, axes as _axes, is_iso, mark_iso_range, pyplot, write_figures
 
 __all__ = ["plot_spectrum", "plot_total", "plot_shares", "plot_increase", "plot_ig", "plot_segment_shares",
-           "mark_iso_range", "mark_frequencies", "figures_of_sweep", "write_figures", "check_sweep", "is_iso", "pyplot", "ISO_RANGE",
-           "DENSE", "DECADES", "STYLES"]
-
-#: Frequency range [Hz] in which ISO 10068 defines the hand-arm impedance.
-ISO_RANGE = (10.0, 500.0)
-
-#: Sweeps with more frequencies than this are drawn as curves; fewer as markers.
-DENSE = 12
+           "mark_frequencies", "figures_of_sweep", "check_sweep", "DECADES", "STYLES"]
 
 _KIND_LABEL = {"inertia": "inertia", "loss": "loss", "elasticity": "elasticity", "total": "total"}
-
-
-def pyplot():
-    """``matplotlib.pyplot``, with the non-interactive Agg backend when there is no display."""
-    import matplotlib
-
-    if ("matplotlib.pyplot" not in sys.modules and not os.environ.get("MPLBACKEND")
-            and not os.environ.get("DISPLAY") and sys.platform.startswith("linux")):
-        matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
-
-
-def _axes(ax):
-    if ax is None:
-        return pyplot().subplots(figsize=(7, 4.5))[1]
-    return ax
 
 
 def _measure(ds: xr.Dataset) -> str:
@@ -74,55 +46,6 @@ def _measure(ds: xr.Dataset) -> str:
 def _check_variant(ds: xr.Dataset, variant: str) -> None:
     if variant not in ds.variant.values:
         raise HarmonicError(f"variant {variant!r} is not in the data ({', '.join(map(str, ds.variant.values))})")
-
-
-def mark_iso_range(ax, *, label: bool = True, style: str = "band"):
-    """Mark the frequencies outside ISO 10068's validity range (10-500 Hz) on a frequency axis.
-
-    ``style="band"`` shades them (behind the curves); ``style="lines"`` draws dashed
-    lines at 10 and 500 Hz on top (for filled plots). The legend entry is added once.
-
-    Examples
-    --------
-    >>> ax = pyplot().subplots()[1]
-    >>> _ = ax.set_xscale("log"); _ = ax.set_xlim(1, 1000)
-    >>> mark_iso_range(ax) is ax
-    True
-    """
-    lo, hi = ISO_RANGE
-    xmin, xmax = ax.get_xlim()
-    text = "outside ISO 10068 range (10-500 Hz)" if style == "band" else "ISO 10068 range 10-500 Hz"
-    labelled = any(a.get_label() == text for a in (*ax.patches, *ax.lines))
-    first = text if label and not labelled else None
-    if style == "lines":
-        for x in ISO_RANGE:
-            if xmin < x < xmax:
-                ax.axvline(x, color="black", ls="--", lw=1.0, zorder=5, label=first)
-                first = None
-    else:
-        kw = dict(color="0.85", alpha=0.5, zorder=0, lw=0)
-        if xmin < lo:
-            ax.axvspan(xmin, lo, label=first, **kw)
-        if xmax > hi:
-            ax.axvspan(hi, xmax, **kw)
-    ax.set_xlim(xmin, xmax)
-    return ax
-
-
-def is_iso(ds: xr.Dataset, variant=None) -> bool:
-    """Whether ``variant`` (None: every variant of ``ds``) is an ISO 10068 model, whose validity range is 10-500 Hz.
-
-    Examples
-    --------
-    >>> import harmonic
-    >>> ds = harmonic.sweep(["iso10068-z", "dong2007-v1"], [16.0])
-    >>> is_iso(ds, "iso10068-z"), is_iso(ds, "dong2007-v1"), is_iso(ds)
-    (True, False, False)
-    """
-    variants = [variant] if variant is not None else [str(v) for v in ds.variant.values]
-    names = dict(zip(map(str, ds.variant.values), map(str, ds.model_name.values))) if "model_name" in ds.coords \
-        else {}
-    return all(str(v).startswith("iso10068") or "ISO 10068" in names.get(str(v), "") for v in variants)
 
 
 #: Line styles and markers per point (or variant) index: curves that overlap stay distinguishable.
@@ -432,42 +355,6 @@ def plot_segment_shares(c: xr.Dataset, frequency: float, *, ax=None, paper: dict
     return ax
 
 
-def write_figures(out, figures, *, panel: tuple[float, float] = (6.5, 4.5)) -> list:
-    """Write figures of one row of panels each to the directory ``out``; return their paths.
-
-    ``figures`` is a list of ``(file name, [draw, ...])``: each ``draw(ax)`` fills one
-    panel of size ``panel`` [inches]. If drawing or saving fails, the files written so
-    far are removed and the error is raised.
-
-    Examples
-    --------
-    >>> import tempfile
-    >>> [p.name for p in write_figures(tempfile.mkdtemp(), [("a.png", [lambda ax: ax.plot([0, 1])])])]
-    ['a.png']
-    """
-    from pathlib import Path
-
-    plt = pyplot()
-    out = Path(out)
-    paths = []
-    try:
-        for name, draws in figures:
-            fig, axes = plt.subplots(1, len(draws), figsize=(panel[0] * len(draws), panel[1]), squeeze=False)
-            paths.append(out / name)
-            try:
-                for ax, draw in zip(axes.ravel(), draws):
-                    draw(ax)
-                fig.tight_layout()
-                fig.savefig(out / name, dpi=110)
-            finally:
-                plt.close(fig)
-    except BaseException:
-        for path in paths:
-            path.unlink(missing_ok=True)
-        raise
-    return paths
-
-
 def _grid(ds: xr.Dataset, draw, path, *, title: str):
     """One subplot per variant, ``draw(ds, variant, ax)`` on each; saved to ``path``."""
     plt = pyplot()
@@ -509,7 +396,7 @@ def check_sweep(ds: xr.Dataset, *, name: str = "the Dataset") -> None:
     ...
     harmonic.errors.HarmonicError: the Dataset has extra dims (tool_mass): plot a sweep file, or select one value first
     """
-    from .sweep import check_sweep as check_contents
+    from ..sweep import check_sweep as check_contents
 
     if not isinstance(ds, xr.Dataset):
         raise HarmonicError(f"{name} is not a harmonic sweep (an xarray.Dataset), got {type(ds).__name__}")

@@ -1,0 +1,131 @@
+"""What every figure shares: pyplot on the Agg backend without a display, new axes, atomic figure writing.
+
+matplotlib is imported only inside :func:`pyplot`, so importing :mod:`harmonic.plot`
+does not import it. The ISO 10068 validity range (10-500 Hz) is marked on frequency
+axes by :func:`mark_iso_range` where :func:`is_iso` says a variant is an ISO 10068 model.
+
+Examples
+--------
+>>> ISO_RANGE
+(10.0, 500.0)
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    import xarray as xr
+
+__all__ = ["pyplot", "axes", "write_figures", "mark_iso_range", "is_iso", "ISO_RANGE", "DENSE"]
+
+#: Frequency range [Hz] in which ISO 10068 defines the hand-arm impedance.
+ISO_RANGE = (10.0, 500.0)
+
+#: Sweeps with more frequencies than this are drawn as curves; fewer as markers.
+DENSE = 12
+
+def pyplot():
+    """``matplotlib.pyplot``, with the non-interactive Agg backend when there is no display."""
+    import matplotlib
+
+    if ("matplotlib.pyplot" not in sys.modules and not os.environ.get("MPLBACKEND")
+            and not os.environ.get("DISPLAY") and sys.platform.startswith("linux")):
+        matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def axes(ax):
+    """``ax``, or the Axes of a new figure (7 x 4.5 in) when it is None."""
+    if ax is None:
+        return pyplot().subplots(figsize=(7, 4.5))[1]
+    return ax
+
+
+def mark_iso_range(ax, *, label: bool = True, style: str = "band"):
+    """Mark the frequencies outside ISO 10068's validity range (10-500 Hz) on a frequency axis.
+
+    ``style="band"`` shades them (behind the curves); ``style="lines"`` draws dashed
+    lines at 10 and 500 Hz on top (for filled plots). The legend entry is added once.
+
+    Examples
+    --------
+    >>> ax = pyplot().subplots()[1]
+    >>> _ = ax.set_xscale("log"); _ = ax.set_xlim(1, 1000)
+    >>> mark_iso_range(ax) is ax
+    True
+    """
+    lo, hi = ISO_RANGE
+    xmin, xmax = ax.get_xlim()
+    text = "outside ISO 10068 range (10-500 Hz)" if style == "band" else "ISO 10068 range 10-500 Hz"
+    labelled = any(a.get_label() == text for a in (*ax.patches, *ax.lines))
+    first = text if label and not labelled else None
+    if style == "lines":
+        for x in ISO_RANGE:
+            if xmin < x < xmax:
+                ax.axvline(x, color="black", ls="--", lw=1.0, zorder=5, label=first)
+                first = None
+    else:
+        kw = dict(color="0.85", alpha=0.5, zorder=0, lw=0)
+        if xmin < lo:
+            ax.axvspan(xmin, lo, label=first, **kw)
+        if xmax > hi:
+            ax.axvspan(hi, xmax, **kw)
+    ax.set_xlim(xmin, xmax)
+    return ax
+
+
+def is_iso(ds: xr.Dataset, variant=None) -> bool:
+    """Whether ``variant`` (None: every variant of ``ds``) is an ISO 10068 model, whose validity range is 10-500 Hz.
+
+    Examples
+    --------
+    >>> import harmonic
+    >>> ds = harmonic.sweep(["iso10068-z", "dong2007-v1"], [16.0])
+    >>> is_iso(ds, "iso10068-z"), is_iso(ds, "dong2007-v1"), is_iso(ds)
+    (True, False, False)
+    """
+    variants = [variant] if variant is not None else [str(v) for v in ds.variant.values]
+    names = dict(zip(map(str, ds.variant.values), map(str, ds.model_name.values))) if "model_name" in ds.coords \
+        else {}
+    return all(str(v).startswith("iso10068") or "ISO 10068" in names.get(str(v), "") for v in variants)
+
+
+def write_figures(out, figures, *, panel: tuple[float, float] = (6.5, 4.5)) -> list:
+    """Write figures of one row of panels each to the directory ``out``; return their paths.
+
+    ``figures`` is a list of ``(file name, [draw, ...])``: each ``draw(ax)`` fills one
+    panel of size ``panel`` [inches]. If drawing or saving fails, the files written so
+    far are removed and the error is raised.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> [p.name for p in write_figures(tempfile.mkdtemp(), [("a.png", [lambda ax: ax.plot([0, 1])])])]
+    ['a.png']
+    """
+    from pathlib import Path
+
+    plt = pyplot()
+    out = Path(out)
+    paths = []
+    try:
+        for name, draws in figures:
+            fig, axes = plt.subplots(1, len(draws), figsize=(panel[0] * len(draws), panel[1]), squeeze=False)
+            paths.append(out / name)
+            try:
+                for ax, draw in zip(axes.ravel(), draws):
+                    draw(ax)
+                fig.tight_layout()
+                fig.savefig(out / name, dpi=110)
+            finally:
+                plt.close(fig)
+    except BaseException:
+        for path in paths:
+            path.unlink(missing_ok=True)
+        raise
+    return paths
