@@ -325,10 +325,10 @@ def test_time_domain_flows_agree_with_the_closed_forms():
 def test_committed_biodynamics_report_matches_the_code():
     from pathlib import Path
 
-    from harmonic.biodynamicsreport import tables
+    from harmonic.reports.biodynamics import tables
 
     text = (Path(__file__).resolve().parents[1] / "reports" / "biodynamics.md").read_text(encoding="utf-8")
-    assert tables() in text, "reports/biodynamics.md is stale: run python -m harmonic.biodynamicsreport"
+    assert tables() in text, "reports/biodynamics.md is stale: run python -m harmonic.reports.biodynamics"
 
 
 def test_compare_of_an_acceleration_sweep_sweeps_the_reference_at_the_same_acceleration():

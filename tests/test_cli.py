@@ -123,7 +123,7 @@ def test_plot_writes_figures(cwd, capsys):
 
 
 def test_reproduce_passes_out(cwd, monkeypatch, capsys):
-    import harmonic.report
+    import harmonic.reports.paper
 
     seen = {}
 
@@ -132,7 +132,7 @@ def test_reproduce_passes_out(cwd, monkeypatch, capsys):
         progress("step")
         return Path(out) / "paper-reproduction.md"
 
-    monkeypatch.setattr(harmonic.report, "reproduce", fake)
+    monkeypatch.setattr(harmonic.reports.paper, "reproduce", fake)
     assert main(["reproduce", "--out", "rep"]) == 0
     assert seen["out"] == "rep"
     assert "wrote rep/paper-reproduction.md" in capsys.readouterr().out

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 import harmonic
-from harmonic import report
+from harmonic.reports import paper as report
 
 ROOT = Path(__file__).resolve().parents[1]
 COMMITTED = ROOT / "reports" / report.REPORT_NAME

@@ -313,10 +313,10 @@ def test_time_stepping_agrees_with_the_closed_form(static):
 def test_committed_impact_report_matches_the_code():
     from pathlib import Path
 
-    from harmonic.impactreport import compute, render
+    from harmonic.reports.impact import compute, render
 
     committed = (Path(__file__).resolve().parents[1] / "reports" / "impact-tools.md").read_text()
-    assert committed == render(compute()), "regenerate with: python -m harmonic.impactreport"
+    assert committed == render(compute()), "regenerate with: python -m harmonic.reports.impact"
 
 
 def test_benchmark_section_runs_quick():

@@ -208,7 +208,7 @@ def test_cli_help_and_standalone_exit_code():
 
 
 def test_report_generator_writes_markdown_and_figures(tmp_path):
-    from harmonic.studyreport import build_report
+    from harmonic.reports.study import build_report
 
     path = build_report(tmp_path, samples=20, seed=1)
     text = path.read_text()

@@ -1,6 +1,6 @@
 """``harmonic reproduce``: regenerate the paper reproduction report (markdown and figures).
 
-Runs :func:`harmonic.report.reproduce`: Tables 4 and 5 (paper vs 300 s window vs
+Runs :func:`harmonic.reports.paper.reproduce`: Tables 4 and 5 (paper vs 300 s window vs
 steady state), Fig. 3-5 redrawn, the ranges stated in the paper's section 4 and
 dense sweeps to 1 kHz.
 
@@ -34,7 +34,7 @@ def add_parser(sub):
 
 def run(args) -> int:
     """Run a parsed ``harmonic reproduce``; return 0."""
-    from ..report import reproduce
+    from ..reports.paper import reproduce
 
     path = reproduce(args.out, progress=lambda text: print(text, flush=True))
     print(f"wrote {path}")

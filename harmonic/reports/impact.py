@@ -1,4 +1,4 @@
-"""``python -m harmonic.impactreport``: the paper's comparison redone under impact-tool pulses and grinder noise.
+"""``python -m harmonic.reports.impact``: the paper's comparison redone under impact-tool pulses and grinder noise.
 
 Regenerates ``reports/impact-tools.md`` (issue 12, item 6) from :func:`harmonic.respond`:
 
@@ -28,7 +28,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .catalog import REFERENCE
+from ..catalog import REFERENCE
 
 __all__ = ["compute", "render", "write", "main", "RATES", "WIDTHS", "HARMONICS", "GRINDER", "HOURS", "PEAK"]
 
@@ -45,9 +45,9 @@ _SINES = (16.0, 30.0, 60.0, 90.0)
 
 def compute(*, quick: bool = False) -> dict:
     """All the Datasets of the report (``quick``: fewer rates, widths and harmonics, for tests)."""
-    from .compare import compare
-    from .excitation import PulseTrain, RandomBands, Sine
-    from .respond import respond
+    from ..compare import compare
+    from ..excitation import PulseTrain, RandomBands, Sine
+    from ..respond import respond
 
     rates = RATES[::2] if quick else RATES
     widths = WIDTHS[::2] if quick else WIDTHS
@@ -86,11 +86,11 @@ def _closest(c) -> tuple[str, float]:
 
 def render(r: dict) -> str:
     """The report as markdown."""
-    from .weighting import daily_exposure
+    from ..weighting import daily_exposure
 
     rates, widths, H = r["rates"], r["widths"], r["H"]
     L = ["# Impact tools and grinders: the power distribution under pulses and noise", "",
-         "Regenerate with `python -m harmonic.impactreport`. Steady state, tool mass 6 kg, reference "
+         "Regenerate with `python -m harmonic.reports.impact`. Steady state, tool mass 6 kg, reference "
          f"{REFERENCE}; all numbers from `harmonic.respond` (closed form: exact in the {H} harmonics kept for "
          "pulses, spectral integrals to 1e-11 for noise). The static feed force (the pulses' mean) is excluded "
          "from the vibration.", ""]
@@ -165,14 +165,14 @@ def render(r: dict) -> str:
 
 
 def _grinder_table():
-    from .excitation import RandomBands
+    from ..excitation import RandomBands
 
     return RandomBands.third_octave([c for c, _ in GRINDER], [r for _, r in GRINDER]).bands
 
 
 def write(out: str | os.PathLike = "reports", *, quick: bool = False) -> Path:
     """Compute and write ``<out>/impact-tools.md`` atomically; return its path."""
-    from .io import publish
+    from ..io import publish
 
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
@@ -190,10 +190,10 @@ def write(out: str | os.PathLike = "reports", *, quick: bool = False) -> Path:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """``python -m harmonic.impactreport [--out DIR] [--quick]``."""
+    """``python -m harmonic.reports.impact [--out DIR] [--quick]``."""
     import argparse
 
-    p = argparse.ArgumentParser(prog="python -m harmonic.impactreport", description=__doc__.splitlines()[0])
+    p = argparse.ArgumentParser(prog="python -m harmonic.reports.impact", description=__doc__.splitlines()[0])
     p.add_argument("--out", default="reports", help="directory of impact-tools.md (default: reports)")
     p.add_argument("--quick", action="store_true", help="fewer cases (a test run)")
     args = p.parse_args(sys.argv[1:] if argv is None else argv)

@@ -1,0 +1,17 @@
+"""The report generators: each writes one markdown report of ``reports/`` and its figures.
+
+Each module is runnable, ``python -m harmonic.reports.NAME``:
+
+- :mod:`harmonic.reports.paper`: the paper reproduction, ``reports/paper-reproduction.md``
+  (also ``harmonic reproduce``);
+- :mod:`harmonic.reports.biodynamics`: impedance, apparent mass and absorbed power,
+  ``reports/biodynamics.md``;
+- :mod:`harmonic.reports.impact`: the paper's comparison under impact-tool pulses and
+  grinder noise, ``reports/impact-tools.md``;
+- :mod:`harmonic.reports.study`: the design study (grids, Monte Carlo, sensitivity),
+  ``reports/design-study.md``.
+
+Nothing is imported here: a report's module loads when it is used.
+"""
+
+__all__: list[str] = []
