@@ -57,7 +57,7 @@ def test_cli_over_the_file_size_limit(tmp_path, previous):
 def test_library_caller_survives_a_write_failing_midway(tmp_path, previous, name):
     """The size estimate is defeated, so the writer really hits EFBIG in the middle of the file."""
     code = ("import gc, numpy as np, harmonic; from harmonic import io\n"
-            "io.estimate_bytes = lambda ds, suffix='.nc': 0\n"
+            "io.atomic.estimate_bytes = lambda ds, suffix='.nc': 0\n"
             "ds = harmonic.sweep('all', np.geomspace(1, 1000, 4000))\n"
             "try:\n"
             f"    io.write(ds, {name!r})\n"
@@ -73,7 +73,7 @@ def test_library_caller_survives_a_write_failing_midway(tmp_path, previous, name
 
 
 def test_no_space_left_is_refused_before_writing(tmp_path, monkeypatch, previous):
-    monkeypatch.setattr(io, "_free_space", lambda directory: (1000.0, float("inf")))
+    monkeypatch.setattr(io.target, "_free_space", lambda directory: (1000.0, float("inf")))
     with pytest.raises(HarmonicError) as exc:
         io.write(harmonic.sweep("all", [16.0, 30.0]), tmp_path / "f.nc")
     message = str(exc.value)
@@ -85,7 +85,7 @@ def test_enospc_from_the_writer_is_named(tmp_path, monkeypatch):
     def full(*args, **kwargs):
         raise OSError(28, "No space left on device")
 
-    monkeypatch.setattr(io, "encode", full)
+    monkeypatch.setattr(io.writer, "encode", full)
     with pytest.raises(HarmonicError, match="no space left on device$"):
         io.write(harmonic.sweep("iso10068-z", [16.0]), tmp_path / "g.nc")
     assert list(tmp_path.iterdir()) == []

@@ -98,8 +98,8 @@ def test_failed_write_leaves_no_file_and_keeps_the_old_one(ds, tmp_path, monkeyp
     def boom(*args, **kwargs):
         raise RuntimeError("disk on fire")
 
-    monkeypatch.setattr(io, "encode", boom)
-    monkeypatch.setattr(io, "_csv_frames", boom)
+    monkeypatch.setattr(io.writer, "encode", boom)
+    monkeypatch.setattr(io.csv, "_csv_frames", boom)
     with pytest.raises(RuntimeError, match="disk on fire"):
         io.write(ds, target)
     assert target.read_text() == "old content"
@@ -107,7 +107,7 @@ def test_failed_write_leaves_no_file_and_keeps_the_old_one(ds, tmp_path, monkeyp
 
 
 def test_failed_first_write_leaves_nothing(ds, tmp_path, monkeypatch):
-    monkeypatch.setattr(io, "encode", lambda d: (_ for _ in ()).throw(OSError(28, "No space left on device")))
+    monkeypatch.setattr(io.writer, "encode", lambda d: (_ for _ in ()).throw(OSError(28, "No space left on device")))
     with pytest.raises(HarmonicError, match="no space left on device"):
         io.write(ds, tmp_path / "sweep.nc")
     assert os.listdir(tmp_path) == []

@@ -35,7 +35,8 @@ LAYERS = {
     "harmonic.parallel": 5,
     "harmonic.study": 6, "harmonic.montecarlo": 6, "harmonic.sensitivity": 6, "harmonic.compare": 6,
     # files, figures, reports
-    "harmonic.io": 7, "harmonic.reports": 7, "harmonic.reports.paper": 7, "harmonic.reports.study": 7,
+    "harmonic.io": 7, "harmonic.io.netcdf": 7, "harmonic.io.csv": 7, "harmonic.io.target": 7, "harmonic.io.signals": 7,
+    "harmonic.io.writer": 7, "harmonic.io.atomic": 7, "harmonic.io.reading": 7, "harmonic.reports": 7, "harmonic.reports.paper": 7, "harmonic.reports.study": 7,
     "harmonic.reports.biodynamics": 7, "harmonic.reports.impact": 7,
     "harmonic.plot": 7, "harmonic.plot.common": 7, "harmonic.plot.sweep": 7, "harmonic.plot.responses": 7,
     "harmonic.plot.respond": 7,

@@ -90,7 +90,7 @@ def test_csv_is_the_tidy_table_exactly(tmp_path):
     ds = ds.assign_coords(point_name=ds.point_name.copy(data=np.where(ds.point_name == "Fingers", "50% grip",
                                                                      ds.point_name)))
     header, rows = _parsed(io.write(ds, tmp_path / "s.csv"))
-    assert header == list(io._CSV_COLUMNS)
+    assert header == list(io.csv._CSV_COLUMNS)
     assert rows == list(_reference_rows(ds))          # every number the identical double
     assert any(r[3] == "50% grip" for r in rows)
 
@@ -123,8 +123,8 @@ def test_csv_in_pieces_equals_one_piece():
     import polars as pl
 
     ds = harmonic.sweep("all", np.geomspace(1, 1000, 37))
-    whole = pl.concat(list(io._csv_frames(ds)))
-    pieces = list(io._csv_frames(ds, rows_per_chunk=100))
+    whole = pl.concat(list(io.csv._csv_frames(ds)))
+    pieces = list(io.csv._csv_frames(ds, rows_per_chunk=100))
     assert len(pieces) > 5 and pl.concat(pieces).equals(whole)
     assert sum(p.height for p in pieces) == whole.height == 37 * 19 * 3
 
@@ -255,8 +255,8 @@ def test_csv_write_shows_progress_over_the_bytes(tmp_path, monkeypatch):
     import functools
 
     seen = []
-    monkeypatch.setattr(io, "_bar", lambda total, path: seen.append)
-    monkeypatch.setattr(io, "_csv_frames", functools.partial(io._csv_frames, rows_per_chunk=3000))
+    monkeypatch.setattr(io.atomic, "_bar", lambda total, path: seen.append)
+    monkeypatch.setattr(io.csv, "_csv_frames", functools.partial(io.csv._csv_frames, rows_per_chunk=3000))
     path = io.write(harmonic.sweep("all", np.geomspace(1, 1000, 400)), tmp_path / "s.csv", progress=True)
     sizes = seen[:-1]
     assert seen[-1] is None and len(sizes) > 5                  # one update a piece, then closed

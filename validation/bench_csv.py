@@ -4,7 +4,7 @@
 frequencies, 1.14 x 10^6 rows, about 110 MB) as CSV through :func:`harmonic.io.write`
 twice per repeat, round-robin, in one run:
 
-- with the writer harmonic uses (:func:`harmonic.io._write_csv`: polars DataFrames
+- with the writer harmonic uses (:func:`harmonic.io.csv._write_csv`: polars DataFrames
   of about 10^6 rows, written by polars' multithreaded CSV writer);
 - with the baseline swapped in for it: the row-by-row writer harmonic had before
   (:func:`row_writer`: Python's :mod:`csv` module, each number formatted by
@@ -50,7 +50,7 @@ _KINDS = ("inertia", "loss", "elasticity")
 
 def _rows(ds):
     """The tidy rows one by one, every number by ``repr`` (the former writer's definition)."""
-    from harmonic.io import _csv_measure
+    from harmonic.io.csv import _csv_measure
 
     measure = _csv_measure(ds)
     names = ds["point_name"].values
@@ -70,7 +70,7 @@ def row_writer(ds, handle, bar=None, checkpoint=None) -> None:
     """The baseline: the tidy CSV written row by row with :mod:`csv` (same signature as ``io._write_csv``)."""
     import io as _io
 
-    from harmonic.io import _CSV_COLUMNS
+    from harmonic.io.csv import _CSV_COLUMNS
 
     text = _io.TextIOWrapper(handle, encoding="utf-8", newline="")
     writer = csv.writer(text, lineterminator="\n")
@@ -82,14 +82,14 @@ def row_writer(ds, handle, bar=None, checkpoint=None) -> None:
 
 @contextlib.contextmanager
 def _baseline_writer():
-    from harmonic import io
+    from harmonic.io import writer
 
-    new = io._write_csv
-    io._write_csv = row_writer
+    new = writer._write_csv
+    writer._write_csv = row_writer
     try:
         yield
     finally:
-        io._write_csv = new
+        writer._write_csv = new
 
 
 def compare_files(a, b) -> tuple[int, int]:

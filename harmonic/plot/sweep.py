@@ -27,7 +27,7 @@ import numpy as np
 import xarray as xr
 
 from ..errors import HarmonicError
-from .common import DENSE, ISO_RANGE, axes as _axes, is_iso, mark_iso_range, pyplot, write_figures
+from .common import DENSE, axes as _axes, is_iso, mark_iso_range, pyplot
 
 __all__ = ["plot_spectrum", "plot_total", "plot_shares", "plot_increase", "plot_ig", "plot_segment_shares",
            "mark_frequencies", "figures_of_sweep", "check_sweep", "DECADES", "STYLES"]

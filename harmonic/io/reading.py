@@ -1,0 +1,75 @@
+"""Reading a file of :func:`harmonic.io.write` back: checked, sized before loading, complex values decoded.
+"""
+
+from __future__ import annotations
+
+import os
+import stat
+from pathlib import Path
+
+import xarray as xr
+from ..errors import HarmonicError
+from ..limits import check_memory
+from .netcdf import _require, _require_h5py, declared_bytes, decode
+
+__all__ = ['read', 'open_sweep']
+
+def _check_readable(path: Path, suffixes=(".nc",)) -> None:
+    """One-line errors for what is not a file of ours: missing, a directory, a FIFO or device, a wrong suffix."""
+    if path.is_dir() and path.suffix.lower() != ".zarr":
+        raise HarmonicError(f"file {str(path)!r} is a directory, not a sweep file (give a .nc file)")
+    if not os.path.lexists(path) or not path.exists():
+        raise HarmonicError(f"file {str(path)!r} not found")
+    if path.suffix.lower() not in suffixes:
+        raise HarmonicError(f"file {str(path)!r}: can only read NetCDF sweep files (.nc)")
+    if path.suffix.lower() != ".zarr" and not stat.S_ISREG(os.stat(path).st_mode):
+        raise HarmonicError(f"file {str(path)!r} is not a regular file")
+
+
+def read(path: str | os.PathLike) -> xr.Dataset:
+    """Read a Dataset written by :func:`write` (``.nc``, or a ``.zarr`` store), complex values decoded, into memory.
+
+    The arrays the file declares are sized first (:func:`declared_bytes`); beyond
+    the available memory the read is refused in one line before anything is
+    loaded. Raises :class:`HarmonicError` naming the path if it is missing, a
+    directory, not a regular file or not a NetCDF file.
+
+    Examples
+    --------
+    >>> read("no-such-file.nc")
+    Traceback (most recent call last):
+    ...
+    harmonic.errors.HarmonicError: file 'no-such-file.nc' not found
+    """
+    path = Path(path)
+    _check_readable(path, (".nc", ".zarr"))
+    if path.suffix.lower() == ".zarr":
+        _require("zarr", "Zarr stores need the zarr package (pip install zarr)")
+        try:
+            with xr.open_zarr(path) as ds:
+                check_memory(sum(v.nbytes for v in ds.variables.values()), what=f"reading {str(path)!r}",
+                             hint="the store declares arrays larger than the memory; open it lazily with "
+                                  "xarray.open_zarr")
+                return decode(ds.load())
+        except (OSError, ValueError, KeyError) as e:
+            raise HarmonicError(f"file {str(path)!r} is not a readable Zarr store ({type(e).__name__})") from None
+    _require_h5py()
+    try:
+        nbytes = declared_bytes(path)
+    except (OSError, ValueError, TypeError) as e:
+        raise HarmonicError(f"file {str(path)!r} is not a readable NetCDF file ({type(e).__name__})") from None
+    check_memory(nbytes, what=f"reading {str(path)!r}",
+                 hint="the file declares arrays larger than the memory; open it lazily with xarray.open_dataset")
+    try:
+        with xr.open_dataset(path, engine="h5netcdf") as ds:
+            ds = ds.load()
+    except (OSError, ValueError, TypeError, KeyError, AttributeError, IndexError) as e:
+        raise HarmonicError(f"file {str(path)!r} is not a readable NetCDF file ({type(e).__name__})") from None
+    try:
+        return decode(ds)
+    except HarmonicError as e:
+        raise HarmonicError(f"file {str(path)!r}: {e}") from None
+
+
+#: Alias of :func:`read`.
+open_sweep = read
