@@ -1,7 +1,7 @@
 """Start-up stays light: which modules ``import harmonic``, ``harmonic --help`` and a small sweep load.
 
 Each check runs in a fresh interpreter and asserts the modules, not the time
-(the times are measured by ``harmonic bench``, ``validation/bench_start.py``).
+(the times are measured by ``harmonic bench``, ``validation/bench/start.py``).
 """
 
 from __future__ import annotations

@@ -320,7 +320,7 @@ def test_committed_impact_report_matches_the_code():
 
 
 def test_benchmark_section_runs_quick():
-    from validation.bench_excitations import render, run
+    from validation.bench.excitations import render, run
 
     r = run(quick=True)
     assert set(r["items"]) == {"pulses", "pulses-sweep-baseline", "random", "random-quad_vec-baseline"}

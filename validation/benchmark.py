@@ -1,6 +1,6 @@
 """Performance benchmark (``harmonic bench``): runs the benchmark sections and assembles ``reports/performance.md``.
 
-Each section is a module ``validation/bench_*.py`` that measures one thing and
+Each section is a module ``validation/bench/*.py`` that measures one thing and
 has the same interface: ``run(*, quick: bool) -> dict`` (the measurements;
 progress lines on stdout) and ``render(result: dict) -> str`` (a Markdown
 section, ``## Title`` first). :data:`SECTIONS` lists them in report order; a
@@ -37,22 +37,22 @@ from pathlib import Path
 
 import numpy as np
 
-from . import benchtools
-from .benchtools import ROOT, load, release_memory
+from .bench import tools as benchtools
+from .bench.tools import ROOT, load, release_memory
 
 __all__ = ["main", "SECTIONS", "run_sections", "assemble", "write_report", "machine", "first_touch", "DEFAULT_OUT"]
 
 #: The sections, in report order: modules with ``run(*, quick)`` and ``render(result)``.
 SECTIONS = [
-    "validation.bench_steady",         # sweeps small and large vs np.linalg.solve, python-control, scipy
-    "validation.bench_start",          # import harmonic, harmonic --help, a small sweep, fresh processes
-    "validation.bench_window_items",   # the window measure on the paper's 20 cases, vs time stepping
-    "validation.bench_window",         # the window measure against n (3 to 40) and F, vs a batched solve
-    "validation.bench_study",          # study / montecarlo in memory, chunked, on a LocalCluster
-    "validation.bench_excitations",    # respond: a 100-harmonic pulse train, a 3-band random spectrum
-    "validation.bench_csv",            # the tidy CSV of a sweep: polars' writer vs the row-by-row writer
-    "validation.bench_accuracy",       # kernels and libraries against np.linalg.solve
-    "validation.bench_memory",         # peak memory of 5 x 10^6 frequencies
+    "validation.bench.steady",         # sweeps small and large vs np.linalg.solve, python-control, scipy
+    "validation.bench.start",          # import harmonic, harmonic --help, a small sweep, fresh processes
+    "validation.bench.window_items",   # the window measure on the paper's 20 cases, vs time stepping
+    "validation.bench.window",         # the window measure against n (3 to 40) and F, vs a batched solve
+    "validation.bench.study",          # study / montecarlo in memory, chunked, on a LocalCluster
+    "validation.bench.excitations",    # respond: a 100-harmonic pulse train, a 3-band random spectrum
+    "validation.bench.csv",            # the tidy CSV of a sweep: polars' writer vs the row-by-row writer
+    "validation.bench.accuracy",       # kernels and libraries against np.linalg.solve
+    "validation.bench.memory",         # peak memory of 5 x 10^6 frequencies
 ]
 
 #: The committed report, written by a full run without ``--out``.
@@ -184,7 +184,7 @@ def assemble(results: list[tuple[str, dict]], *, mach: dict, quick: bool, loads:
         "",
         f"Written by `harmonic bench{' --quick' if quick else ''}` (`python -m validation.benchmark`; "
         f"{'quick' if quick else 'full'} run, {date}, {seconds / 60:.1f} min). Each section measures one thing "
-        "(`validation/bench_*.py`); every figure is a ratio to a baseline timed in the same run, each time the "
+        "(`validation/bench/*.py`); every figure is a ratio to a baseline timed in the same run, each time the "
         "median of repeats (see each section). Regenerate: `harmonic bench --out reports/performance.md`.",
         "",
         "## Machine",

@@ -1,6 +1,6 @@
 """When does a dask cluster pay for a Monte Carlo study? In-process vs a 2-worker LocalCluster.
 
-``python -m validation.bench_cluster [--samples N] [--frequencies F] [--repeats R]`` runs
+``python -m validation.bench.cluster [--samples N] [--frequencies F] [--repeats R]`` runs
 :func:`harmonic.montecarlo.montecarlo_stats` (dong2007-v2, all body masses, k and c
 log-normal with cv 0.15, steady state, F log-spaced frequencies 1-1000 Hz; the
 quantiles, mean and std of the total and the segment shares) on the same draws:
@@ -36,7 +36,7 @@ def _timed(fn, repeats):
 
 
 def main(argv=None) -> int:
-    p = argparse.ArgumentParser(prog="python -m validation.bench_cluster", description=__doc__.splitlines()[0])
+    p = argparse.ArgumentParser(prog="python -m validation.bench.cluster", description=__doc__.splitlines()[0])
     p.add_argument("--samples", type=int, default=100_000)
     p.add_argument("--frequencies", type=int, default=1000)
     p.add_argument("--repeats", type=int, default=3)

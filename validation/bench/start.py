@@ -17,7 +17,7 @@ Examples
 ``run(quick=True, sizes=TINY)`` takes a few seconds (``tests/test_bench.py``); the
 report from given times:
 
->>> from validation.benchtools import Timing
+>>> from validation.bench.tools import Timing
 >>> times = [("python -c pass", Timing("`python -c pass`", "", 1, wall=[0.03])),
 ...          ("import harmonic", Timing("`import harmonic`", "", 1, wall=[0.05]))]
 >>> text = render({"load": [0.5, 0.7], "repeats": 1, "modules": {"import harmonic": []}, "timings": times})
@@ -32,7 +32,7 @@ import sys
 import tempfile
 from pathlib import Path
 
-from .benchtools import Timing, interleaved, load, measure, ms, run_python
+from .tools import Timing, interleaved, load, measure, ms, run_python
 
 __all__ = ["run", "render", "SIZES", "TINY", "TITLE", "WATCHED", "TARGETS"]
 
@@ -67,7 +67,7 @@ def _commands(out: Path) -> dict[str, str]:
 
 def run(*, quick: bool, sizes: dict | None = None, log=print) -> dict:
     """Time the start-up items (see the module docstring); ``sizes`` overrides :data:`SIZES`."""
-    from .benchtools import repeats
+    from .tools import repeats
 
     s = dict(sizes or SIZES["quick" if quick else "full"])
     reps = repeats(s["repeats"], quick=quick)

@@ -1,6 +1,6 @@
 """Measure the constants of the steady kernels' cost model (:mod:`harmonic.engine.cost`).
 
-``python -m validation.bench_cost [--quick]`` times the three kernels of
+``python -m validation.bench.cost [--quick]`` times the three kernels of
 :func:`harmonic.engine.steady.steady_batch` (``engine="lapack"``, ``"numpy"``,
 ``"compiled"``, one thread, the compiled kernel loaded) on chain and dense models
 of n = 3 to 80 points over 10^3 to 10^5 lanes (median of repeats, round-robin),
@@ -189,7 +189,7 @@ def ratios(cases, *, repeats: int = 5):
 
 def main(argv=None) -> int:
     """Run the measurement and print the fitted constants (JSON) and a table of measured vs modelled times."""
-    p = argparse.ArgumentParser(prog="python -m validation.bench_cost", description=__doc__.splitlines()[0])
+    p = argparse.ArgumentParser(prog="python -m validation.bench.cost", description=__doc__.splitlines()[0])
     p.add_argument("--quick", action="store_true", help="fewer sizes and repeats")
     p.add_argument("--ratios", action="store_true",
                    help="instead: harmonic.sweep vs the batched LAPACK baseline, n = 3 to 80, F = 1e3 to 1e5")

@@ -1,6 +1,6 @@
 """Benchmark section: the window measure on the paper's 20 cases, against the time-domain module.
 
-(``validation/bench_window.py`` measures it against n and F.)
+(``validation/bench/window.py`` measures it against n and F.)
 Times ``harmonic.engine.window.window_powers`` for the paper's 20 cases (5
 systems x 16/30/60/90 Hz, T = 300 s), ``harmonic.sweep(..., window=300)`` on
 them (whole Dataset), and ``validation.simulate`` (the paper's LSODA protocol)
@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .benchtools import load, measure, ms, profile, repeats, systems
+from .tools import load, measure, ms, profile, repeats, systems
 
 __all__ = ["run", "render", "SIZES", "TINY", "TITLE"]
 

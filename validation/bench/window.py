@@ -179,7 +179,7 @@ def run(*, quick: bool, sizes: dict | None = None) -> dict:
         µs per point, recomputed elements, peak memory [bytes]; ``simulate`` (full
         mode only) or None; ``load_before``, ``load_after``, ``quick``, ``cpus``.
     """
-    from .benchtools import repeats as repeat_count
+    from .tools import repeats as repeat_count
 
     s = dict(sizes or SIZES["quick" if quick else "full"])
     load0 = _load()

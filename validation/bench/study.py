@@ -23,7 +23,7 @@ Examples
 ``run(quick=True, sizes=TINY)`` takes a few seconds (``tests/test_bench.py``); the
 report from given times:
 
->>> from validation.benchtools import Timing
+>>> from validation.bench.tools import Timing
 >>> times = [("s0", Timing("sweep", "", 10**6, wall=[0.1])), ("s2", Timing("montecarlo", "", 10**6, wall=[0.4]))]
 >>> print(render({"sizes": TINY, "load": [1.0, 1.0], "timings": times, "notes": []}).splitlines()[-2])
 | s2 | montecarlo |  | 0.400 | 2.5e+06 | 0.25x |  |
@@ -36,7 +36,7 @@ import time
 
 import numpy as np
 
-from .benchtools import Timing, interleaved, load, repeats
+from .tools import Timing, interleaved, load, repeats
 
 __all__ = ["run", "render", "SIZES", "TINY", "TITLE"]
 

@@ -38,7 +38,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .benchtools import (Timing, baseline, chain_model, control_route, env, interleaved, kernel, load, measure, ms,
+from .tools import (Timing, baseline, chain_model, control_route, env, interleaved, kernel, load, measure, ms,
                          model_systems, profile, rate, repeats, scipy_tf, solve_only, systems)
 
 __all__ = ["run", "render", "SIZES", "TINY", "TITLE"]
@@ -286,7 +286,7 @@ def render(result: dict) -> str:
         f"`np.linalg.solve` of the displacements, {BLOCK} frequencies per batch) on the same systems, round-robin, "
         "medians; python-control and scipy's "
         "transfer-function route where they are usable. `chain-n`: a grounded chain of n points driven at its "
-        "free end; `dense-n`: the same with every pair of points coupled (`validation.benchtools.chain_model`). "
+        "free end; `dense-n`: the same with every pair of points coupled (`validation.bench.tools.chain_model`). "
         "Ratio = baseline time / item time.",
         "",
         "| case | n | frequencies | engine | repeats | sweep [ms] | baseline [ms] | sweep vs baseline | "

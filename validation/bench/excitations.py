@@ -89,7 +89,7 @@ def run(*, quick: bool, sizes: dict | None = None) -> dict:
     from harmonic.excitation import PulseTrain, RandomBands
     from harmonic.respond import respond
 
-    from .benchtools import repeats as repeat_count
+    from .tools import repeats as repeat_count
 
     s = dict(sizes or SIZES["quick" if quick else "full"])
     repeats = repeat_count(s["repeats"], quick=quick)
@@ -104,7 +104,7 @@ def run(*, quick: bool, sizes: dict | None = None) -> dict:
         "random-quad_vec-baseline": _median(_quad_vec_random, max(1, repeats // 2)),
     }
     if s["time_domain"]:
-        from .forced import simulate_periodic
+        from ..forced import simulate_periodic
 
         t = time.perf_counter()
         simulate_periodic("dong2007-v2", pulse, rtol=1e-9)

@@ -1,6 +1,6 @@
 """Tools shared by the benchmark sections: timings, round-robin repeats, subprocesses, the systems, the baselines.
 
-Every section of :mod:`validation.benchmark` (``validation/bench_*.py``) times its
+Every section of :mod:`validation.benchmark` (``validation/bench/*.py``) times its
 items with :func:`measure` or :func:`interleaved` (median of the repeats, wall
 and CPU time) and states each figure as a ratio to a baseline timed in the same
 run. :data:`REPEATS` is set by ``harmonic bench --repeats``; :func:`repeats`

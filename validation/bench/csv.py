@@ -112,7 +112,7 @@ def run(*, quick: bool, sizes: dict | None = None) -> dict:
     import harmonic
     from harmonic import io
 
-    from .benchtools import load, repeats as repeat_count
+    from .tools import load, repeats as repeat_count
 
     s = dict(sizes or SIZES["quick" if quick else "full"])
     reps = repeat_count(s["repeats"], quick=quick)

@@ -27,7 +27,7 @@ import sys
 
 import numpy as np
 
-from .benchtools import env, load, run_python, systems
+from .tools import env, load, run_python, systems
 
 __all__ = ["run", "render", "SIZES", "TINY", "TITLE", "peak_rss", "child"]
 
@@ -96,7 +96,7 @@ def run(*, quick: bool, sizes: dict | None = None, log=print) -> dict:
     log(f"  memory: 5 variants x {npoints:,} frequencies, in child processes", flush=True)
     rows = []
     for what in ("kernel", "sweep"):
-        done = run_python(["-c", f"from validation.bench_memory import child; child({what!r}, {npoints})"])
+        done = run_python(["-c", f"from validation.bench.memory import child; child({what!r}, {npoints})"])
         if done.returncode == 0:
             rows.append(json.loads(done.stdout.strip().splitlines()[-1]))
         else:

@@ -26,7 +26,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .benchtools import baseline, control_route, env, kernel, load, scipy_tf, systems
+from .tools import baseline, control_route, env, kernel, load, scipy_tf, systems
 
 __all__ = ["run", "render", "SIZES", "TINY", "TITLE", "refined"]
 
