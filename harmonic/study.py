@@ -495,7 +495,7 @@ def study(variants="all", frequency: Iterable[float] | float = PAPER_FREQUENCIES
     >>> study("dong2007-v2", [30.0], vary=case).total.shape
     (1, 2, 2, 1)
     """
-    from .responses import DEFAULT_FORCE, at_acceleration, excitation
+    from .sweep import DEFAULT_FORCE, at_acceleration, excitation
 
     f = check_frequency(frequency)
     if acceleration is not None:

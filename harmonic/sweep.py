@@ -30,7 +30,8 @@ from .engine.steady import all_clean, check_finite, steady_response, steady_resp
 from .engine.window import window_powers
 
 __all__ = ["sweep", "check_sweep", "SWEEP_VARIABLES", "resolve_variants", "check_frequency", "check_size",
-           "sweep_bytes", "PAPER_FREQUENCIES", "model_arrays", "dataset"]
+           "sweep_bytes", "PAPER_FREQUENCIES", "model_arrays", "dataset", "excitation", "at_acceleration",
+           "DEFAULT_FORCE"]
 
 #: The four excitation frequencies of the paper's study [Hz] (section 4).
 PAPER_FREQUENCIES = (16.0, 30.0, 60.0, 90.0)
@@ -142,6 +143,82 @@ def _check_scalar(value, name: str, *, allow_zero: bool) -> float:
     if not ok:
         raise HarmonicError(f"{name} must be {'>= 0' if allow_zero else '> 0'} and finite, got {_plain(x)}")
     return x
+
+
+#: The force amplitude when neither ``force`` nor ``acceleration`` is given [N] (the paper's).
+DEFAULT_FORCE = 200.0
+
+
+def excitation(force, acceleration) -> tuple[float | None, float | None]:
+    """Check the excitation options: ``(force, acceleration)``, exactly one of them a number.
+
+    ``force=None`` and ``acceleration=None`` give the default force
+    :data:`DEFAULT_FORCE`. Raises a one-line :class:`HarmonicError` for both given,
+    or a value that is not > 0 and finite.
+
+    Examples
+    --------
+    >>> excitation(None, None)
+    (200.0, None)
+    >>> excitation(None, 9.81)
+    (None, 9.81)
+    >>> excitation(100.0, 9.81)
+    Traceback (most recent call last):
+    ...
+    harmonic.errors.HarmonicError: give either force or acceleration, not both (force 100, acceleration 9.81)
+    """
+    if force is not None and acceleration is not None:
+        raise HarmonicError(f"give either force or acceleration, not both (force {force:g}, "
+                            f"acceleration {acceleration:g})" if _is_number(force) and _is_number(acceleration)
+                            else "give either force or acceleration, not both")
+    if acceleration is not None:
+        return None, _check_scalar(acceleration, "acceleration", allow_zero=False)
+    return _check_scalar(DEFAULT_FORCE if force is None else force, "force", allow_zero=False), None
+
+
+def _is_number(x) -> bool:
+    return isinstance(x, (int, float, np.integer, np.floating)) and not isinstance(x, bool)
+
+
+def at_acceleration(ds: xr.Dataset, acceleration: float) -> xr.Dataset:
+    """A unit-force sweep or study (``force=1``) rescaled to a prescribed drive-point acceleration amplitude.
+
+    At each frequency (and parameter value) ``F0 = A / |w^2 H_d|`` (DESIGN section
+    7, :func:`harmonic.quantities.force_for_acceleration`), ``H_d`` the unit-force
+    displacement of the drive point, the Dataset's ``displacement`` at
+    ``drive_point``; the displacement scales with ``F0`` and every power (RMS
+    powers, total; steady or window from rest, both linear responses to the force)
+    with ``F0^2``; the shares do not change. Adds the variable ``force_amplitude``
+    [N] and the attrs ``excitation = "acceleration"`` and ``acceleration``; drops the
+    attr ``force_amplitude``. Works on dask-backed studies (lazy).
+
+    Examples
+    --------
+    >>> import harmonic
+    >>> ds = at_acceleration(harmonic.sweep("iso10068-z", [16.0, 90.0], force=1.0), 10.0)
+    >>> a = ds.displacement.sel(point=3) * (2 * np.pi * ds.frequency) ** 2
+    >>> np.abs(a).values.round(12)
+    array([[10., 10.]])
+    """
+    drive = ds["drive_point"] - 1
+    H = ds["displacement"].isel(point=drive.astype(int))
+    H = H.drop_vars([c for c in H.coords if c not in H.dims])
+    omega = 2.0 * np.pi * ds["frequency"]
+    F0 = acceleration / abs(np.square(omega) * H)   # force_for_acceleration, on (lazy) DataArrays
+    F0 = F0.transpose(*(d for d in ds["displacement"].dims if d != "point"))
+    out = ds.copy()
+    out["displacement"] = (ds["displacement"] * F0).assign_attrs(ds["displacement"].attrs)
+    for name in ("inertia", "loss", "elasticity", "total"):
+        if name in ds:
+            out[name] = (ds[name] * np.square(F0)).assign_attrs(ds[name].attrs)
+    out["force_amplitude"] = F0.assign_attrs(
+        long_name="Force amplitude that gives the drive point the prescribed acceleration amplitude", units="N")
+    out.attrs.pop("force_amplitude", None)
+    out.attrs.pop("force_amplitude_units", None)
+    out.attrs.update(excitation="acceleration", acceleration=float(acceleration), acceleration_units="m/s^2",
+                     excitation_description=f"prescribed drive-point acceleration amplitude {acceleration:g} m/s^2: "
+                                            "force amplitude A / |w^2 H_d| per frequency")
+    return out
 
 
 def sweep_bytes(nvariants: int, nfrequencies: int, npoints: int, *, window: float | None = None) -> float:
@@ -419,8 +496,6 @@ def sweep(variants="all", frequency: Iterable[float] | float = PAPER_FREQUENCIES
     >>> ds.share.sel(variant="iso10068-z", frequency=16.0).values.round(1)
     array([39.9, 34.9, 25.2,  nan])
     """
-    from .responses import at_acceleration, excitation
-
     f = check_frequency(frequency)
     force, acceleration = excitation(force, acceleration)
     if acceleration is not None:          # the unit-force sweep, rescaled per frequency at the end

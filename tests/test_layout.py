@@ -34,17 +34,21 @@ LAYERS = {
     # design studies, parallel at their bottom; the paper's comparison
     "harmonic.parallel": 5,
     "harmonic.study": 6, "harmonic.montecarlo": 6, "harmonic.sensitivity": 6, "harmonic.compare": 6,
-    # files, figures, reports
+    # files
     "harmonic.io": 7, "harmonic.io.netcdf": 7, "harmonic.io.csv": 7, "harmonic.io.target": 7, "harmonic.io.signals": 7,
-    "harmonic.io.writer": 7, "harmonic.io.atomic": 7, "harmonic.io.reading": 7, "harmonic.reports": 7, "harmonic.reports.paper": 7, "harmonic.reports.study": 7,
-    "harmonic.reports.biodynamics": 7, "harmonic.reports.impact": 7,
-    "harmonic.plot": 7, "harmonic.plot.common": 7, "harmonic.plot.sweep": 7, "harmonic.plot.responses": 7,
-    "harmonic.plot.respond": 7,
-    # command lines
-    "harmonic.cli": 8, "harmonic.__main__": 8, "harmonic.cli.__main__": 8, "harmonic.cli.options": 8,
-    "harmonic.cli.signals": 8, "harmonic.cli.models": 8, "harmonic.cli.sweep": 8, "harmonic.cli.compare": 8,
-    "harmonic.cli.plot": 8, "harmonic.cli.reproduce": 8, "harmonic.cli.validate": 8, "harmonic.cli.study": 8,
-    "harmonic.cli.bench": 8, "harmonic.cli.responses": 8, "harmonic.cli.impedance": 8, "harmonic.cli.respond": 8,
+    "harmonic.io.writer": 7, "harmonic.io.atomic": 7, "harmonic.io.reading": 7,
+    # figures
+    "harmonic.plot": 8, "harmonic.plot.common": 8, "harmonic.plot.sweep": 8, "harmonic.plot.responses": 8,
+    "harmonic.plot.respond": 8,
+    # reports (files and figures)
+    "harmonic.reports": 9, "harmonic.reports.paper": 9, "harmonic.reports.study": 9,
+    "harmonic.reports.biodynamics": 9, "harmonic.reports.impact": 9,
+    # command lines: what the commands share, then one module per command and the dispatcher
+    "harmonic.cli.options": 10, "harmonic.cli.signals": 10,
+    "harmonic.cli": 11, "harmonic.__main__": 11, "harmonic.cli.__main__": 11, "harmonic.cli.models": 11,
+    "harmonic.cli.sweep": 11, "harmonic.cli.compare": 11, "harmonic.cli.plot": 11, "harmonic.cli.reproduce": 11,
+    "harmonic.cli.validate": 11, "harmonic.cli.study": 11, "harmonic.cli.bench": 11, "harmonic.cli.responses": 11,
+    "harmonic.cli.impedance": 11, "harmonic.cli.respond": 11,
 }
 
 
@@ -144,6 +148,11 @@ def test_the_reader_sees_relative_and_absolute_imports():
 
 def test_no_import_cycle_at_module_level():
     assert find_cycle({m: top for m, (top, _) in GRAPH.items()}) is None
+
+
+def test_no_import_cycle_at_any_level():
+    """Imports inside functions included: no two modules need each other (the shared piece lives below both)."""
+    assert find_cycle({m: top | inner for m, (top, inner) in GRAPH.items()}) is None
 
 
 def test_every_module_has_a_layer():

@@ -309,7 +309,7 @@ def _check(args):
         raise HarmonicError(f"--workers must be >= 1, got {args.workers}")
     _check_scalar(args.force, "force", allow_zero=False)
     if args.acceleration is not None:
-        from ..responses import excitation
+        from ..sweep import excitation
 
         excitation(None, args.acceleration)
         if args.monte_carlo is not None:

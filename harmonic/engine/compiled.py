@@ -397,7 +397,11 @@ def _kernel():
     """The jitted loop (numba imported here, on first use)."""
     import numba
 
-    return numba.njit(cache=True, nogil=True, error_model="numpy", boundscheck=False)(_steady_block_loop)
+    from .cost import kernel_loaded
+
+    kernel = numba.njit(cache=True, nogil=True, error_model="numpy", boundscheck=False)(_steady_block_loop)
+    kernel_loaded()                       # the choice of kernel counts no load cost from now on
+    return kernel
 
 
 def threads() -> int:

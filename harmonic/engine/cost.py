@@ -107,12 +107,19 @@ def plan_counts(plan) -> tuple[int, int, int, int]:
     return n, len(plan.stored), L, U
 
 
+#: Whether :mod:`harmonic.engine.compiled` has loaded its kernel (it calls :func:`kernel_loaded`).
+_LOADED = [False]
+
+
+def kernel_loaded() -> None:
+    """Record that the compiled kernel is loaded (called by :mod:`harmonic.engine.compiled`): no load cost is left."""
+    _LOADED[0] = True
+
+
 def _load_cost(c: dict) -> float:
     if "numba" not in sys.modules:
         return c["LOAD_IMPORT"]
-    from . import compiled
-
-    return 0.0 if compiled._kernel.cache_info().currsize else c["LOAD_KERNEL"]
+    return 0.0 if _LOADED[0] else c["LOAD_KERNEL"]
 
 
 def estimate(plan, lanes: int, *, chunk: int | None = None) -> dict[str, float]:
