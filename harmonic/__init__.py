@@ -10,20 +10,27 @@ imports its module the first time it is used, so ``import harmonic`` and
 scipy.integrate, dask and numba are imported only by the functions that use
 them.
 
+The modules named after the function they define (``sweep``, ``compare``,
+``study``, ``montecarlo``, ``sensitivity``, ``responses``, ``respond``) are
+callable: ``harmonic.sweep(...)`` calls :func:`harmonic.sweep.sweep`, while
+``import harmonic.sweep as m`` gives the module and ``help(harmonic.sweep)``
+its documentation, the function's included.
+
 Examples
 --------
 >>> import harmonic
 >>> harmonic.load("iso10068-z").n
 3
->>> callable(harmonic.sweep), harmonic.io.__name__
-(True, 'harmonic.io')
+>>> callable(harmonic.sweep), harmonic.sweep.__name__, harmonic.io.__name__
+(True, 'harmonic.sweep', 'harmonic.io')
+>>> float(harmonic.sweep("iso10068-z", [16.0]).total.squeeze()) > 0
+True
 """
 
 from __future__ import annotations
 
 import importlib
 import importlib.util
-import pkgutil
 import sys
 import types
 
@@ -60,7 +67,9 @@ def __getattr__(name: str):
     """Import a public name's module, or a submodule, on first access (PEP 562)."""
     module = _EXPORTS.get(name)
     if module is not None:
-        value = getattr(importlib.import_module(f"{__name__}.{module}"), name)
+        value = importlib.import_module(f"{__name__}.{module}")
+        if name != module:                                    # a name defined in a module (not the module itself)
+            value = getattr(value, name)
         globals()[name] = value                       # later accesses do not come here
         return value
     if not name.startswith("_") and name.isidentifier() and importlib.util.find_spec(f"{__name__}.{name}"):
@@ -68,26 +77,56 @@ def __getattr__(name: str):
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
+#: Submodules that are part of the public API (listed by ``dir(harmonic)``); the others (the command line,
+#: the report generators, helpers) are reached by their full name, e.g. ``harmonic.cli``.
+_PUBLIC_MODULES = ("assemble", "catalog", "engine", "errors", "excitation", "io", "model", "plot", "quantities",
+                   "weighting")
+
+#: The modules named after the function they define: callable (:class:`_CallableModule`).
+_CALLABLE = tuple(name for name, module in _EXPORTS.items() if name == module)
+
+
 def __dir__() -> list[str]:
     """The public names and the public submodules (without importing them)."""
-    submodules = {m.name for m in pkgutil.iter_modules(__path__) if not m.name.startswith("_")}
-    return sorted({n for n in globals() if n.startswith("__")} | set(__all__) | submodules)
+    return sorted({n for n in globals() if n.startswith("__")} | set(__all__) | set(_PUBLIC_MODULES))
+
+
+class _CallableModule(types.ModuleType):
+    """A module named after the function it defines, callable as that function.
+
+    ``harmonic.sweep(...)`` is ``harmonic.sweep.sweep(...)``; the module keeps its
+    own documentation (``help(harmonic.sweep)`` shows the module docstring and the
+    function's), :func:`inspect.signature` gives the function's signature, and it
+    pickles by name (dask ships it to workers as the module).
+    """
+
+    def __call__(self, *args, **kwargs):
+        return getattr(self, self.__name__.rpartition(".")[2])(*args, **kwargs)
+
+    @property
+    def __signature__(self):
+        import inspect
+
+        return inspect.signature(getattr(self, self.__name__.rpartition(".")[2]))
+
+    def __reduce__(self):
+        return importlib.import_module, (self.__name__,)
 
 
 class _Package(types.ModuleType):
-    """The package's module type: a submodule named like the function it exports stays behind the function.
+    """The package's module type: a submodule named like the function it defines becomes callable when imported.
 
-    ``harmonic.sweep``, ``harmonic.compare``, ``harmonic.study``,
-    ``harmonic.montecarlo``, ``harmonic.sensitivity``, ``harmonic.responses`` and ``harmonic.respond`` are functions, defined in
-    modules of the same names. When such a module is first imported (by any
-    code, e.g. ``harmonic.compare`` importing :mod:`harmonic.sweep`), the import
-    system sets it as an attribute of the package; this keeps the function there
-    instead, as the eager ``from .sweep import sweep`` used to.
+    ``harmonic.sweep``, ``harmonic.compare``, ``harmonic.study``, ``harmonic.montecarlo``,
+    ``harmonic.sensitivity``, ``harmonic.responses`` and ``harmonic.respond`` are
+    modules that define a function of the same name. When such a module is first
+    imported (by any code, e.g. ``harmonic.compare`` importing :mod:`harmonic.sweep`),
+    the import system sets it as an attribute of the package; its type then
+    becomes :class:`_CallableModule`, so that ``harmonic.sweep(...)`` calls the function.
     """
 
     def __setattr__(self, name: str, value) -> None:
-        if isinstance(value, types.ModuleType) and _EXPORTS.get(name) == name and hasattr(value, name):
-            value = getattr(value, name)
+        if name in _CALLABLE and type(value) is types.ModuleType:
+            value.__class__ = _CallableModule
         super().__setattr__(name, value)
 
 

@@ -84,14 +84,14 @@ def test_dask_backed_data_still_work_after_the_lazy_checks(tmp_path):
     assert "dask.array" in loaded_after(statement, ("dask",))
 
 
-def test_public_submodules_are_attributes_and_functions_stay_functions():
+def test_public_submodules_are_attributes_and_callable_modules_stay_callable():
     statement = (
         "import types, harmonic\n"
         "for name in ('io', 'plot', 'engine', 'catalog', 'model', 'cli'):\n"
         "    assert isinstance(getattr(harmonic, name), types.ModuleType), name\n"
         "import harmonic.sweep, harmonic.study, harmonic.compare, harmonic.montecarlo, harmonic.sensitivity\n"
         "for name in ('sweep', 'study', 'compare', 'montecarlo', 'sensitivity'):\n"
-        "    assert getattr(harmonic, name) is getattr(sys.modules['harmonic.' + name], name), name\n"
+        "    assert getattr(harmonic, name) is sys.modules['harmonic.' + name] and callable(getattr(harmonic, name))\n"
         "assert {'io', 'plot', 'sweep', 'HarmonicError', '__version__'} <= set(dir(harmonic))\n"
         "assert set(harmonic.__all__) <= set(dir(harmonic))\n"
         "try:\n    harmonic.no_such_name\nexcept AttributeError as e:\n    assert 'no_such_name' in str(e)\n"
