@@ -2,7 +2,7 @@
 
 Every excitation is a frozen dataclass, validated when it is made, with
 ``quantity="force"`` (a force on the drive point [N]) or ``"acceleration"`` (a
-prescribed drive-point acceleration [m/s^2], DESIGN section 7). The convention is
+prescribed drive-point acceleration [m/s^2], :doc:`/guide/excitations`). The convention is
 that of the displacement: a harmonic is ``Im(X e^{i w t})``.
 
 - :class:`Sine`: ``F(t) = A sin(2 pi f t)``, today's case.

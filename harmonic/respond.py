@@ -4,7 +4,8 @@
 point, their total and shares, eq. 4.2-4.9) under an excitation of
 :mod:`harmonic.excitation`, with the time-mean input power, the power absorbed
 by each element's damper and by each body segment, and the unweighted and
-ISO 5349-1 Wh-weighted RMS acceleration of the drive point (DESIGN section 7).
+ISO 5349-1 Wh-weighted RMS acceleration of the drive point (:doc:`/guide/biodynamics`,
+:doc:`/guide/weighting`).
 All in closed form; no time stepping.
 
 Periodic excitations (``Sine``, ``Periodic``, ``PulseTrain``), force
@@ -14,7 +15,8 @@ response (eq. 3.1, 3.2). Then
 
 - the paper's powers: RMS over one period, exact from N > 4H samples
   (:func:`harmonic.engine.products.periodic_powers`); for a :class:`Sine`, the
-  closed form of DESIGN section 2 (:func:`harmonic.engine.products.steady_powers`);
+  closed form ``RMS(xy)^2 = mean(xy)^2 + |X|^2 |Y|^2 / 8`` of two same-frequency harmonics
+  (:doc:`/guide/steady`, :func:`harmonic.engine.products.steady_powers`);
 - input power ``sum_k Re(F_k conj(i w_k Z_dk)) / 2`` and absorbed power of element e
   ``sum_k c_e w_k^2 |Z_ak - Z_bk|^2 / 2`` (products of different harmonics average
   to zero); their balance is exact;
@@ -28,7 +30,7 @@ nothing periodic) and reported in the coordinate ``static_force``; with
 displacement, which changes the elasticity term ``K_jj z_j z'_j`` only.
 
 Prescribed acceleration (``quantity="acceleration"``): for a :class:`Sine`, the
-force amplitude ``A / |w^2 H_dd|`` (DESIGN section 7); for a periodic waveform,
+force amplitude ``A / |w^2 H_dd|`` (:doc:`/guide/excitations`); for a periodic waveform,
 each harmonic's complex force ``F_k = -A_k / (w_k^2 H_dd(w_k))``, so that the
 drive-point acceleration harmonic is exactly ``A_k`` (for one harmonic the two
 differ by a phase only, and every power is the same).
@@ -129,7 +131,7 @@ def _periodic(model: Model, exc, static: bool) -> dict:
     Hd = H[:, d]
     if exc.quantity == "acceleration":
         if isinstance(exc, Sine):
-            F = np.abs(F) / np.abs(wk**2 * Hd)                  # F0 = A / |w^2 H_dd| (DESIGN 7)
+            F = np.abs(F) / np.abs(wk**2 * Hd)                  # F0 = A / |w^2 H_dd|: |A_d| = A
         else:
             F = -F / (wk**2 * Hd)                               # A_dk = -w_k^2 H_dd F_k = prescribed A_k
         F = F.astype(complex)

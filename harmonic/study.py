@@ -461,7 +461,7 @@ def study(variants="all", frequency: Iterable[float] | float = PAPER_FREQUENCIES
         ``force`` (and of a varied ``"force"``): the force amplitude at each
         frequency and parameter value is ``A / |w^2 H_d|``, the variable
         ``force_amplitude`` [N]; every power scales with its square
-        (:func:`harmonic.responses.at_acceleration`).
+        (:func:`harmonic.sweep.at_acceleration`).
 
     Returns
     -------

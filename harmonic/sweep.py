@@ -1,6 +1,6 @@
 """Frequency sweeps over model variants: the only place arrays become a Dataset.
 
-:func:`sweep` returns the Dataset of the data contract (DESIGN section 3):
+:func:`sweep` returns the Dataset of the sweep's data contract:
 dims ``variant``, ``frequency`` [Hz] and ``point`` (1-based), data variables
 ``inertia``, ``loss``, ``elasticity`` [W] (RMS power at each point),
 ``total`` [W] (their sum over the points), ``share`` [%] (eq. 4.9) and
@@ -183,8 +183,8 @@ def _is_number(x) -> bool:
 def at_acceleration(ds: xr.Dataset, acceleration: float) -> xr.Dataset:
     """A unit-force sweep or study (``force=1``) rescaled to a prescribed drive-point acceleration amplitude.
 
-    At each frequency (and parameter value) ``F0 = A / |w^2 H_d|`` (DESIGN section
-    7, :func:`harmonic.quantities.force_for_acceleration`), ``H_d`` the unit-force
+    At each frequency (and parameter value) ``F0 = A / |w^2 H_d|`` (:doc:`/guide/excitations`,
+    :func:`harmonic.quantities.force_for_acceleration`), ``H_d`` the unit-force
     displacement of the drive point, the Dataset's ``displacement`` at
     ``drive_point``; the displacement scales with ``F0`` and every power (RMS
     powers, total; steady or window from rest, both linear responses to the force)
@@ -477,9 +477,9 @@ def sweep(variants="all", frequency: Iterable[float] | float = PAPER_FREQUENCIES
     acceleration : float or None, keyword-only
         Prescribed peak acceleration amplitude of the drive point [m/s^2], instead
         of ``force``: at each frequency the force amplitude is ``A / |w^2 H_d|``
-        (steady-state unit-force response ``H_d``; DESIGN section 7), recorded in the
+        (steady-state unit-force response ``H_d``; :doc:`/guide/excitations`), recorded in the
         variable ``force_amplitude`` (variant, frequency) [N]; every power scales
-        with its square (:func:`harmonic.responses.at_acceleration`).
+        with its square (:func:`at_acceleration`).
 
     Returns
     -------

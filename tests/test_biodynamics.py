@@ -1,4 +1,4 @@
-"""Biodynamic responses (DESIGN section 7): closed forms by hand, limits, properties on random networks."""
+"""Biodynamic responses (impedance, input and absorbed power): closed forms by hand, limits, random networks."""
 
 from __future__ import annotations
 

@@ -2,9 +2,10 @@
 
 The imports of every ``harmonic/**/*.py`` are read with :mod:`ast` (nothing is
 imported): those at module level, and those inside functions and classes.
-``../shared/DESIGN.md`` section 8 draws the layers; :data:`LAYERS` is that
-drawing for the modules that exist (a module imports only from its own layer
-or below, at any level; a new module needs a line here).
+:data:`LAYERS` draws the layers, data flowing down: command lines, reports, figures, files,
+studies, the Datasets (sweep, responses, respond), quantities and excitations, the model, the engine
+room and the assembly (a module imports only from its own layer or below, at any level; a new module
+needs a line here).
 """
 
 from __future__ import annotations
@@ -157,7 +158,7 @@ def test_no_import_cycle_at_any_level():
 
 def test_every_module_has_a_layer():
     missing = sorted(set(MODULES) - set(LAYERS))
-    assert not missing, f"add {missing} to LAYERS in tests/test_layout.py (see ../shared/DESIGN.md section 8)"
+    assert not missing, f"add {missing} to LAYERS in tests/test_layout.py (bottom 0 to top; data flow down)"
 
 
 @pytest.mark.parametrize("module", sorted(MODULES))

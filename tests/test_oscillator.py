@@ -5,7 +5,8 @@ F0 sin(wt). By hand:
 
     Z = F0 / (k - w^2 (m + mN) + i w c),   z(t) = Im(Z e^{iwt})
 
-steady RMS powers (DESIGN section 2, with |V| = w|Z|, |A| = w^2|Z|):
+steady RMS powers (RMS(xy)^2 = mean(xy)^2 + |X|^2 |Y|^2 / 8 of two same-frequency harmonics, with |V| = w|Z|,
+|A| = w^2|Z|):
 
     inertia    = M w^3 |Z|^2 / sqrt(8)
     loss       = c w^2 |Z|^2 sqrt(3/8)
