@@ -8,7 +8,7 @@ by the drive-point acceleration, e.g. the Wh weighting), started at rest,
     x(t) = x_s(t) + e^{A t} x_t0,      x_s(t) = x_0 + sum_k Im(X_k e^{i k w0 t}),   x_t0 = -x_s(0),
 
 with ``X_k = (i k w0 I - A)^{-1} b F_k`` and ``x_0 = -A^{-1} b F_mean``: the periodic
-response plus the free decay that cancels it at t = 0 (DESIGN section 7: a finite
+response plus the free decay that cancels it at t = 0 (:doc:`/guide/window`: a finite
 sum of exponentials). On period p, ``t = p P + tau``, ``e^{A t} x_t0 = e^{A tau}
 Phi^p x_t0`` with ``Phi = e^{A P}``. Every integrand (a power's square, the
 input power, an element's dissipation, an acceleration's square) is a finite sum

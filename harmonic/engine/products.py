@@ -15,7 +15,7 @@ For two harmonics of the same frequency, ``x = Re(X e^{iwt})`` and
 so over any whole number of periods
 
     mean(xy)   = Re(X conj(Y)) / 2
-    mean(xy^2) = mean(xy)^2 + |X|^2 |Y|^2 / 8                    (DESIGN section 2)
+    mean(xy^2) = mean(xy)^2 + |X|^2 |Y|^2 / 8                    (:doc:`/guide/steady`)
 
 (the same holds for ``Im(. e^{iwt})``, the convention of the displacement). With
 ``V = iwZ`` and ``A = -w^2 Z`` the inertia and elasticity products are in
@@ -281,7 +281,7 @@ def periodic_mean(X, Y):
 
 
 def gaussian_powers(Ezz, Evv, Eaa, m, Cd, Kd):
-    """RMS of the paper's three powers under stationary zero-mean Gaussian motion (DESIGN section 7).
+    """RMS of the paper's three powers under stationary zero-mean Gaussian motion (:doc:`/guide/excitations`).
 
     For jointly Gaussian zero-mean x, y: ``E[(xy)^2] = E[x^2] E[y^2] + 2 E[xy]^2``
     (Isserlis). Stationarity gives ``E[z v] = E[a v] = 0`` (``d/dt E[z^2] = 2 E[z v]``),

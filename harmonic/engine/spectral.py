@@ -1,8 +1,8 @@
 """Spectral integrals over frequency bands, adaptive, with an error estimate.
 
 The moments of a linear system's stationary response to a band-limited random
-force are integrals over each band of ``S |H(f)|^2``-type functions (DESIGN
-section 7): rational functions of ``w`` that are smooth but sharply peaked at
+force are integrals over each band of ``S |H(f)|^2``-type functions
+(:doc:`/guide/excitations`): rational functions of ``w`` that are smooth but sharply peaked at
 the lightly damped modes. :func:`band_integrals` integrates a vector of such
 non-negative functions over many bands at once:
 

@@ -1,6 +1,6 @@
 """RMS powers over a window [0, T] of the response from rest, in closed form.
 
-This is the paper's protocol (section 4, DESIGN section 2): the equations of
+This is the paper's protocol (section 4; :doc:`/guide/window`): the equations of
 motion are started from rest, ``z(0) = z'(0) = 0``, and the RMS of each power
 product is taken over ``[0, T]`` (T = 300 s in the paper).
 
