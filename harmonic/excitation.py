@@ -442,8 +442,8 @@ class RandomBands:
     Examples
     --------
     >>> r = RandomBands([(20.0, 100.0, 2.0), (100.0, 400.0, 0.5)])
-    >>> r.rms, r.label
-    (17.60681686165901, 'random 2 bands 20-400 Hz, 17.61 N rms')
+    >>> round(r.rms, 9), r.label
+    (17.606816862, 'random 2 bands 20-400 Hz, 17.61 N rms')
     >>> RandomBands([(20.0, 100.0, 2.0), (90.0, 400.0, 0.5)])
     Traceback (most recent call last):
     ...

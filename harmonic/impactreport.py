@@ -146,7 +146,7 @@ def render(r: dict) -> str:
         cc = c.sel(variant=v).isel(excitation=0, frequency=0)
         L.append(f"| {v} | {float(one.total):.4g} | {float(one.input_power):.4g} | {float(one.a_hw):.3g} | "
                  f"{float(daily_exposure(float(one.a_hw), HOURS)):.3g} | {float(cc.ig):.1f} | "
-                 f"{float(cc.relative_error):.1f} | {float(one.integration_error):.0e} |")
+                 f"{float(cc.relative_error):.1f} | {_below(float(one.integration_error))} |")
     L += ["", "Segment shares [%]:", ""]
     L.append(_md(["variant", *[str(s) for s in c.segment.values]],
                  [[str(v), *(f"{x:.1f}" for x in c.segment_share.sel(variant=v).values.ravel())]
@@ -162,6 +162,15 @@ def render(r: dict) -> str:
     L.append(_md(["excitation", "closest variant", "mean abs(IG - 100) [%]"], rows))
     L.append("")
     return "\n".join(L)
+
+
+#: Estimated errors below this are printed as ``< 1e-12``: their digits are round-off and differ between CPUs.
+ERROR_FLOOR = 1e-12
+
+
+def _below(error: float) -> str:
+    """An error estimate as a cell: ``< 1e-12`` under :data:`ERROR_FLOOR`, else one digit (``3e-09``)."""
+    return f"< {ERROR_FLOOR:.0e}" if error < ERROR_FLOOR else f"{error:.0e}"
 
 
 def _grinder_table():

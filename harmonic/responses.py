@@ -398,8 +398,8 @@ def csv_rows(ds: xr.Dataset):
     Examples
     --------
     >>> rows = list(csv_rows(responses("iso10068-z", [16.0])))
-    >>> rows[3]
-    ('iso10068-z', '16.0', 'impedance_phase', '', '', '74.24659213124474', 'deg')
+    >>> rows[3][:5], round(float(rows[3][5]), 6), rows[3][6]
+    (('iso10068-z', '16.0', 'impedance_phase', '', ''), 74.246592, 'deg')
     """
     deg = lambda z: np.degrees(np.angle(z))  # noqa: E731
     scalar = [("force_amplitude", ds.force_amplitude.values, "N"), ("input_power", ds.input_power.values, "W"),

@@ -8,6 +8,8 @@ import os
 
 from hypothesis import settings
 
-settings.register_profile("ci", derandomize=True, deadline=None, print_blob=True)
+# ci: the same examples on every run and machine (derandomized, no example database carried over), no deadline
+# (a loaded or slower machine must not fail a property by its speed). .ci/run sets CI.
+settings.register_profile("ci", derandomize=True, database=None, deadline=None, print_blob=True)
 settings.register_profile("dev", deadline=None)
 settings.load_profile("ci" if os.environ.get("CI") else "dev")

@@ -322,13 +322,19 @@ def test_time_domain_flows_agree_with_the_closed_forms():
     assert r.absorbed.notnull().sum() >= 15                       # every element of every case compared
 
 
+@pytest.mark.portable
 def test_committed_biodynamics_report_matches_the_code():
+    """Number by number: each cell to one unit of its last printed digit (tests/reportcheck.py says why)."""
     from pathlib import Path
+
+    from reportcheck import assert_numbers_match, committed_block
 
     from harmonic.biodynamicsreport import tables
 
     text = (Path(__file__).resolve().parents[1] / "reports" / "biodynamics.md").read_text(encoding="utf-8")
-    assert tables() in text, "reports/biodynamics.md is stale: run python -m harmonic.biodynamicsreport"
+    fresh = tables()
+    assert_numbers_match(committed_block(text, fresh), fresh,
+                         name="reports/biodynamics.md (python -m harmonic.biodynamicsreport)")
 
 
 def test_compare_of_an_acceleration_sweep_sweeps_the_reference_at_the_same_acceleration():

@@ -196,7 +196,9 @@ def test_window_works_at_every_length_and_agrees_with_the_eigenvector_free_metho
     T = min(1e6, 3.0 / freq * 10.0**decades)
     got = window_powers(m, C, K, w, f, T, return_mean=True)
     try:
-        slow, rtol, atol = quadrature_window(m, C, K, w, f, T, max_panels=50_000), 1e-10, 1e-12
+        # up to 2e5 panels (about 1 s): stiff, lightly damped networks over a few hundred periods stay on the
+        # exact reference; the Lyapunov form lost 2e-4 (AVX-512) to 3e-3 (x86-64-v2) there (tests/test_window.py)
+        slow, rtol, atol = quadrature_window(m, C, K, w, f, T, max_panels=200_000), 1e-10, 1e-12
     except HarmonicError:
         slow, rtol, atol = lyapunov_window(m, C, K, w, f, T), 1e-5, 1e-7
     for kind in KINDS:

@@ -5,6 +5,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from reportcheck import assert_numbers_match, committed_block
 
 import harmonic
 from harmonic import report
@@ -25,9 +26,12 @@ def text():
     return COMMITTED.read_text(encoding="utf-8")
 
 
+@pytest.mark.portable
 @pytest.mark.parametrize("name", ["table4", "table5", "ranges", "iso_shares"])
 def test_committed_tables_match_the_code(tables, text, name):
-    assert tables[name] in text, f"{name} in {COMMITTED.name} is stale: run 'harmonic reproduce --out reports/'"
+    """Number by number: each cell to one unit of its last printed digit (tests/reportcheck.py says why)."""
+    assert_numbers_match(committed_block(text, tables[name]), tables[name],
+                         name=f"{name} in {COMMITTED.name} ('harmonic reproduce --out reports/')")
 
 
 def test_committed_figures_exist(text):

@@ -42,7 +42,13 @@ def test_one_harmonic_periodic_equals_sine(quantity):
         x, y = _v(a, k), _v(b, k)
         ok = np.isfinite(x)
         np.testing.assert_array_equal(ok, np.isfinite(y))
-        np.testing.assert_allclose(y[ok], x[ok], rtol=1e-14, atol=0)
+        # Two routes to the same steady solve (Sine: one frequency; Periodic: a sum of one harmonic), so the
+        # velocities agree to a few eps (d). The powers of the dampers, c |V_a - V_b|^2 / 2, lose digits where
+        # the two ends move nearly alike: relative error 2 d (|V_a| + |V_b|) / |V_a - V_b|, and that ratio
+        # reaches 106 at 16 Hz (Dong V4's z3-z4), so 2 * 4 eps * 106 = 2e-13 (measured 1.2e-14 on x86-64-v2,
+        # 1e-14 on AVX-512). Every other power: a few eps (measured 9e-16), held to 1e-14.
+        rtol = 2e-13 if k in ("absorbed", "absorbed_segment") else 1e-14
+        np.testing.assert_allclose(y[ok], x[ok], rtol=rtol, atol=0, err_msg=k)
 
 
 def _brute_force(model, freqs, F, samples=6000):
@@ -310,13 +316,17 @@ def test_time_stepping_agrees_with_the_closed_form(static):
                                    rtol=1e-6)
 
 
+@pytest.mark.portable
 def test_committed_impact_report_matches_the_code():
+    """Number by number: each cell to one unit of its last printed digit (tests/reportcheck.py says why)."""
     from pathlib import Path
+
+    from reportcheck import assert_numbers_match
 
     from harmonic.impactreport import compute, render
 
-    committed = (Path(__file__).resolve().parents[1] / "reports" / "impact-tools.md").read_text()
-    assert committed == render(compute()), "regenerate with: python -m harmonic.impactreport"
+    committed = (Path(__file__).resolve().parents[1] / "reports" / "impact-tools.md").read_text(encoding="utf-8")
+    assert_numbers_match(committed, render(compute()), name="reports/impact-tools.md (python -m harmonic.impactreport)")
 
 
 def test_benchmark_section_runs_quick():

@@ -17,6 +17,7 @@ from hypothesis import given, settings, strategies as st
 import harmonic
 from harmonic import HarmonicError, io
 from harmonic.cli import main
+from harmonic.engine.window import TOLERANCE
 
 
 @pytest.fixture()
@@ -246,7 +247,13 @@ def test_long_sweeps_show_a_bar_on_a_terminal_only(cwd, capsys, monkeypatch):
     assert err.startswith("\rsweep:") and "Hz/s" in err             # the bar over the frequencies, on stderr
     assert "writing" not in err                                     # a write of < 2 s shows none
     one = harmonic.sweep(["iso10068-z", "dong2007-v2"], np.geomspace(10, 100, 30), window=300.0)
-    xr.testing.assert_identical(io.read("bar.nc"), one)             # pieces joined = one sweep, bit for bit
+    # Pieces joined = one sweep: the same variables, coordinates and attributes, and the same numbers to the
+    # window measure's guaranteed accuracy. Not bit for bit: a piece is a smaller batch, which takes other
+    # SIMD/BLAS paths (on an AVX2 or older CPU the last bits differ, measured 3e-15). Each result is within
+    # window.TOLERANCE (1e-11, its rounding-error guard) of the exact value, so the two within twice that.
+    got = io.read("bar.nc")
+    xr.testing.assert_allclose(got, one, rtol=2 * TOLERANCE, atol=0)
+    assert got.attrs == one.attrs and all(got[k].attrs == one[k].attrs for k in one.variables)
 
 
 def test_csv_write_shows_progress_over_the_bytes(tmp_path, monkeypatch):

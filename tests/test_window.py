@@ -225,10 +225,29 @@ def test_nearly_repeated_modes_of_a_network_go_to_an_exact_method(T):
     ref = quadrature_window(m, C, K, w, f, T, return_mean=True)
     lyap = lyapunov_window(m, C, K, w, f, T, return_mean=True)
     for kind in KINDS:
-        # relative 1e-12; the weakly coupled point (1e-24 of the largest power, below FLOOR) to TOLERANCE * FLOOR
+        # the weakly coupled point (1e-24 of the largest power, below FLOOR) to TOLERANCE * FLOOR; the others to
+        # relative TOLERANCE (1e-11: the rounding-error bound the window measure's guard enforces; the quadrature
+        # reference is exact to rounding, 1e-14); was 1e-12, which the third point missed by 1.5e-12 on x86-64-v2
         floor = FLOOR * ref[kind].max()
-        assert np.all(np.abs(got[kind] - ref[kind]) <= 1e-12 * np.maximum(ref[kind], TOLERANCE * floor / 1e-12)), kind
+        assert np.all(np.abs(got[kind] - ref[kind]) <= TOLERANCE * np.maximum(ref[kind], floor)), kind
         np.testing.assert_allclose(lyap[kind], ref[kind], rtol=1e-9, atol=1e-12 * ref[kind].max())
+
+
+@pytest.mark.xfail(strict=True, reason="lyapunov_window loses accuracy on a stiff, lightly damped network: 2e-4 "
+                                       "relative (3e-5 of the largest power) on AVX-512, 3e-3 on x86-64-v2")
+def test_lyapunov_method_on_a_stiff_lightly_damped_network():
+    """Found by the window property test: 1 Hz, T = 300 s, a 1e5 N/m spring to a 100 kg mass; the exact
+    quadrature and the window measure agree to 1e-14, the Lyapunov form should to its documented 1e-8."""
+    m = np.array([1.0, 1.0, 100.0])
+    C = np.array([[2.0, 0.0, -1.0], [0.0, 1.0, 0.0], [-1.0, 0.0, 1.0]])
+    K = np.array([[1e5 + 100.0, 0.0, -1e5], [0.0, 100.0, 0.0], [-1e5, 0.0, 1e5]])
+    f, w, T = np.array([1.0, 0.0, 0.0]), 2 * np.pi, 300.0
+    ref = quadrature_window(m, C, K, w, f, T, max_panels=200_000)
+    for kind in KINDS:
+        np.testing.assert_allclose(window_powers(m, C, K, w, f, T)[kind], ref[kind], rtol=1e-11, atol=0)
+    lyap = lyapunov_window(m, C, K, w, f, T)
+    for kind in KINDS:
+        np.testing.assert_allclose(lyap[kind], ref[kind], rtol=0, atol=1e-8 * ref[kind].max())
 
 
 def test_lyapunov_method_on_the_critically_damped_oscillator_at_long_windows():

@@ -44,7 +44,12 @@ def test_half_of_the_quadruples_by_conjugate_symmetry(monkeypatch, name, T):
     fast = _powers(m, C, K, f, T)
     monkeypatch.setattr(window, "_conjugate_half", lambda lam, quad: None)
     assert window.prepare_window(m, C, K, T).parts[0][1].q0.size == pr.quad.shape[1]
-    _close(fast, _powers(m, C, K, f, T), 1e-13)
+    # Both sides are exponential sums over the quadruples, in another order and grouping (pairs summed as twice
+    # one): their rounding errors differ. Each is within window.TOLERANCE (1e-11, the rounding-error bound
+    # eps * S^2 its guard enforces; above it the element is recomputed exactly) of the exact value, so they
+    # agree within twice that. The bound is reached where the window is short: at T = 0.3 s on dong2007-v1
+    # the two differ by 1e-13 here and by 4.9e-13 on an AVX2 CPU. A wrong weight or a lost quadruple is O(1).
+    _close(fast, _powers(m, C, K, f, T), 2 * window.TOLERANCE)
 
 
 def test_real_eigenvalues_keep_every_quadruple_once():
