@@ -131,18 +131,30 @@ def test_window_tends_to_steady_state_like_one_over_T(model, freq):
         assert np.all(np.abs(p2[kind] ** 2 - ss) <= np.abs(p1[kind] ** 2 - ss) + 1e-12 * ss)
 
 
-def _signal_by_expm(m, C, K, f, w, t):
-    """z, v, a of the response from rest at times t, by the matrix exponential (no eigenvectors)."""
+def _signal_by_expm(m, C, K, f, w, T, panels, x):
+    """z, v, a of the response from rest at the Gauss nodes ``x`` of ``panels`` equal panels of [0, T].
+
+    The transient state by the matrix exponential (no eigenvectors): ``e^{A tau_i}`` at the nodes of
+    one panel, carried from panel to panel by ``e^{A h}`` (``panels`` products, rounding ~ panels * eps,
+    far below the test's 1e-8). Rows of the result: panel by panel, node by node (times ``t``).
+    """
     n = m.size
     Z = np.linalg.solve(K - w * w * np.diag(m) + 1j * w * C, f.astype(complex))
     A = np.block([[np.zeros((n, n)), np.eye(n)], [-K / m[:, None], -C / m[:, None]]])
-    x0 = -np.concatenate([Z.imag, w * Z.real])
-    x = scipy.linalg.expm(A * t[:, None, None]) @ x0                     # transient state (t, 2n)
+    h = T / panels
+    tau = h * (x + 1) / 2
+    step, inside = scipy.linalg.expm(A * h), scipy.linalg.expm(A * tau[:, None, None])
+    starts = np.empty((panels, 2 * n))
+    starts[0] = -np.concatenate([Z.imag, w * Z.real])
+    for p in range(1, panels):
+        starts[p] = step @ starts[p - 1]
+    xs = np.einsum("iab,pb->pia", inside, starts).reshape(-1, 2 * n)     # transient state (t, 2n)
+    t = (h * np.arange(panels)[:, None] + tau).ravel()
     e = np.exp(1j * w * t)[:, None]
-    z = (Z * e).imag + x[:, :n]
-    v = (1j * w * Z * e).imag + x[:, n:]
+    z = (Z * e).imag + xs[:, :n]
+    v = (1j * w * Z * e).imag + xs[:, n:]
     a = (f * np.sin(w * t)[:, None] - v @ C.T - z @ K.T) / m
-    return z, v, a
+    return t, z, v, a
 
 
 @settings(max_examples=15, deadline=None)
@@ -157,11 +169,8 @@ def test_window_matches_quadrature_of_the_time_signal(model, periods, freq):
     T = periods / freq
     panels = int(np.clip(np.ceil(T * fastest / 2.0), 4, 2000))
     x, wq = np.polynomial.legendre.leggauss(20)
-    edges = np.linspace(0.0, T, panels + 1)
-    h = np.diff(edges)[:, None]
-    t = (edges[:-1, None] + h * (x + 1) / 2).ravel()
-    weights = (h * wq / 2).ravel()
-    z, v, a = _signal_by_expm(m, C, K, f, w, t)
+    weights = np.tile(T / panels * wq / 2, panels)
+    t, z, v, a = _signal_by_expm(m, C, K, f, w, T, panels, x)
     expected = {"inertia": m * a * v, "loss": Cd * v * v, "elasticity": Kd * z * v}
     got = window_powers(m, C, K, w, f, T)
     for kind, p in expected.items():
