@@ -2,9 +2,10 @@
 
 The imports of every ``harmonic/**/*.py`` are read with :mod:`ast` (nothing is
 imported): those at module level, and those inside functions and classes.
-``../shared/DESIGN.md`` section 8 draws the layers; :data:`LAYERS` is that
-drawing for the modules that exist (a module imports only from its own layer
-or below, at any level; a new module needs a line here).
+:data:`LAYERS` draws the layers, data flowing down: command lines, reports, figures, files,
+studies, the Datasets (sweep, responses, respond), quantities and excitations, the model, the engine
+room and the assembly (a module imports only from its own layer or below, at any level; a new module
+needs a line here).
 """
 
 from __future__ import annotations
@@ -34,13 +35,21 @@ LAYERS = {
     # design studies, parallel at their bottom; the paper's comparison
     "harmonic.parallel": 5,
     "harmonic.study": 6, "harmonic.montecarlo": 6, "harmonic.sensitivity": 6, "harmonic.compare": 6,
-    # files, figures, reports
-    "harmonic.io": 7, "harmonic.plot": 7, "harmonic.report": 7, "harmonic.studyreport": 7,
-    "harmonic.responseplot": 7, "harmonic.biodynamicsreport": 7, "harmonic.respondplot": 7,
-    "harmonic.impactreport": 7,
-    # command lines
-    "harmonic.cli": 8, "harmonic.__main__": 8, "harmonic.studycli": 8, "harmonic.responsescli": 8, "harmonic.impedancecli": 8,
-    "harmonic.respondcli": 8,
+    # files
+    "harmonic.io": 7, "harmonic.io.netcdf": 7, "harmonic.io.csv": 7, "harmonic.io.target": 7, "harmonic.io.signals": 7,
+    "harmonic.io.writer": 7, "harmonic.io.atomic": 7, "harmonic.io.reading": 7,
+    # figures
+    "harmonic.plot": 8, "harmonic.plot.common": 8, "harmonic.plot.sweep": 8, "harmonic.plot.responses": 8,
+    "harmonic.plot.respond": 8,
+    # reports (files and figures)
+    "harmonic.reports": 9, "harmonic.reports.paper": 9, "harmonic.reports.study": 9,
+    "harmonic.reports.biodynamics": 9, "harmonic.reports.impact": 9,
+    # command lines: what the commands share, then one module per command and the dispatcher
+    "harmonic.cli.options": 10, "harmonic.cli.signals": 10,
+    "harmonic.cli": 11, "harmonic.__main__": 11, "harmonic.cli.__main__": 11, "harmonic.cli.models": 11,
+    "harmonic.cli.sweep": 11, "harmonic.cli.compare": 11, "harmonic.cli.plot": 11, "harmonic.cli.reproduce": 11,
+    "harmonic.cli.validate": 11, "harmonic.cli.study": 11, "harmonic.cli.bench": 11, "harmonic.cli.responses": 11,
+    "harmonic.cli.impedance": 11, "harmonic.cli.respond": 11,
 }
 
 
@@ -133,7 +142,7 @@ def find_cycle(graph: dict[str, set[str]]) -> list[str] | None:
 def test_the_reader_sees_relative_and_absolute_imports():
     top, inner = GRAPH["harmonic.sweep"]
     assert {"harmonic.errors", "harmonic.engine.steady", "harmonic.catalog"} <= top
-    top, inner = GRAPH["harmonic.cli"]
+    top, inner = GRAPH["harmonic.cli.sweep"]
     assert "harmonic.sweep" in inner and "harmonic.sweep" not in top
     assert GRAPH["harmonic"][0] <= {"harmonic._version", "harmonic.errors"}
 
@@ -142,9 +151,14 @@ def test_no_import_cycle_at_module_level():
     assert find_cycle({m: top for m, (top, _) in GRAPH.items()}) is None
 
 
+def test_no_import_cycle_at_any_level():
+    """Imports inside functions included: no two modules need each other (the shared piece lives below both)."""
+    assert find_cycle({m: top | inner for m, (top, inner) in GRAPH.items()}) is None
+
+
 def test_every_module_has_a_layer():
     missing = sorted(set(MODULES) - set(LAYERS))
-    assert not missing, f"add {missing} to LAYERS in tests/test_layout.py (see ../shared/DESIGN.md section 8)"
+    assert not missing, f"add {missing} to LAYERS in tests/test_layout.py (bottom 0 to top; data flow down)"
 
 
 @pytest.mark.parametrize("module", sorted(MODULES))

@@ -26,7 +26,7 @@ with ``calls = 5 + 6 n + L + 2 U + 2 L + 20`` (the numpy operations per chunk of
 :func:`choose` takes the cheapest. ``load`` is :data:`LOAD_IMPORT` while numba is
 not imported, :data:`LOAD_KERNEL` while the kernel is not loaded, else 0.
 
-The constants were measured with ``python -m validation.bench_cost --quick`` (which
+The constants were measured with ``python -m validation.bench.cost --quick`` (which
 fits them by non-negative least squares, in relative error, to timings of random chain
 and dense models, n = 3, 4, 20, 80, P = 10^3 and 10^4 lanes, and dense n = 120, 160,
 200 at 10^3 lanes, median of 3 round-robin repeats, one thread and one BLAS thread;
@@ -112,12 +112,19 @@ def plan_counts(plan) -> tuple[int, int, int, int]:
     return n, len(plan.stored), L, U
 
 
+#: Whether :mod:`harmonic.engine.compiled` has loaded its kernel (it calls :func:`kernel_loaded`).
+_LOADED = [False]
+
+
+def kernel_loaded() -> None:
+    """Record that the compiled kernel is loaded (called by :mod:`harmonic.engine.compiled`): no load cost is left."""
+    _LOADED[0] = True
+
+
 def _load_cost(c: dict) -> float:
     if "numba" not in sys.modules:
         return c["LOAD_IMPORT"]
-    from . import compiled
-
-    return 0.0 if compiled._kernel.cache_info().currsize else c["LOAD_KERNEL"]
+    return 0.0 if _LOADED[0] else c["LOAD_KERNEL"]
 
 
 def estimate(plan, lanes: int, *, chunk: int | None = None) -> dict[str, float]:
