@@ -34,7 +34,7 @@ __all__ = ["ROOT", "F0", "REPEATS", "repeats", "Timing", "measure", "interleaved
            "run_python", "subprocess_env", "profile", "ms", "rate", "load", "systems", "chain_model",
            "model_systems", "state_space", "baseline", "control_route", "scipy_tf", "solve_only", "kernel"]
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]     # the repository (validation/bench/tools.py)
 
 #: Force amplitude of the benchmark's systems [N] (the paper's F0).
 F0 = 200.0
