@@ -13,6 +13,7 @@
 
 from __future__ import annotations
 
+import functools
 import importlib
 import importlib.util
 import inspect
@@ -25,7 +26,7 @@ from pathlib import Path
 from docutils import nodes
 from docutils.parsers.rst import Directive, directives
 
-__all__ = ["GROUPS", "write_api_pages", "command_help", "commands", "escape_moduli", "setup"]
+__all__ = ["GROUPS", "write_api_pages", "command_help", "commands", "escape_moduli", "dataset_tables", "resolve_alias", "rewrite_aliases", "setup"]
 
 #: The public modules of the reference, by group; a module this version lacks is left out.
 GROUPS = {
@@ -250,7 +251,7 @@ class CommandsDirective(Directive):
             title = f"``harmonic {cmd}``"
             lines += [f".. _command-{cmd}:", "", title, "-" * len(title), ""]
             if summary:
-                lines += [summary[0].upper() + summary[1:].replace("*", "\\*") + ".", ""]
+                lines += [summary[0].upper() + summary[1:].replace("*", "\\*").replace("|", "\\|") + ".", ""]
             lines += [".. code-block:: text", ""]
             lines += [f"   {line}".rstrip() for line in command_help([cmd]).splitlines()]
             lines.append("")
@@ -258,8 +259,96 @@ class CommandsDirective(Directive):
         return []
 
 
+def _cell(text) -> str:
+    text = " ".join(str(text).split())
+    return text.replace("|", "\\|").replace("*", "\\*") if text else "\\-"
+
+
+def dataset_tables(ds) -> list[str]:
+    """reST lines describing a Dataset: its dims, data variables, coordinates and attributes."""
+    lines = ["**Dimensions**: " + ", ".join(f"``{d}``" for d in ds.dims) + "", ""]
+    for title, items in (("Data variables", ds.data_vars), ("Coordinates", ds.coords)):
+        lines += [f"**{title}**", "", ".. list-table::", "   :header-rows: 1", "   :widths: 22 30 12 36", "",
+                  "   * - name", "     - dims", "     - units", "     - long_name"]
+        for name, var in items.items():
+            kind = " (complex)" if var.dtype.kind == "c" else ""
+            lines += [f"   * - ``{name}``", f"     - {_cell(', '.join(var.dims))}",
+                      f"     - {_cell(var.attrs.get('units', ''))}",
+                      f"     - {_cell(var.attrs.get('long_name', ''))}{kind}"]
+        lines.append("")
+    lines += ["**Attributes**", "", ".. list-table::", "   :header-rows: 1", "   :widths: 30 70", "",
+              "   * - name", "     - value in this example"]
+    for name, value in ds.attrs.items():
+        lines += [f"   * - ``{name}``", f"     - {_cell(repr(value))}"]
+    lines.append("")
+    return lines
+
+
+class DatasetDirective(Directive):
+    """``.. harmonic-dataset::`` with a Python expression as content: tables of the Dataset it gives.
+
+    The expression is evaluated at build time with ``harmonic`` imported, so the
+    tables are those of the code that is documented.
+    """
+
+    has_content = True
+
+    def run(self):
+        import harmonic
+
+        source = "\n".join(self.content)
+        ds = eval(compile(source, "<harmonic-dataset>", "eval"), {"harmonic": harmonic})   # noqa: S307 (our docs)
+        lines = [".. code-block:: python", "", *(f"   {line}" for line in self.content), "", *dataset_tables(ds)]
+        self.state_machine.insert_input(lines, self.state.document.current_source or "harmonic-dataset")
+        return []
+
+
+@functools.lru_cache(maxsize=None)
+def _alias(target: str) -> str | None:
+    """The documented name of ``harmonic.X[.Y]``, a top-level alias (``harmonic.sweep``, ``harmonic.Model.parameters``)."""
+    import harmonic
+
+    parts = target.split(".")
+    if len(parts) < 2 or parts[0] != "harmonic" or parts[1] not in getattr(harmonic, "__all__", ()):
+        return None
+    obj = getattr(harmonic, parts[1])
+    if inspect.ismodule(obj):
+        return None
+    head = _canonical(parts[1], [f"harmonic.{m}" for group in GROUPS.values() for m in group
+                                 if _exists(f"harmonic.{m}")])
+    return None if head is None else ".".join([head, *parts[2:]])
+
+
+def resolve_alias(app, env, node, contnode):
+    """missing-reference: link ``harmonic.sweep`` (the name users type) to the page of the object it is."""
+    if node.get("refdomain") != "py":
+        return None
+    target = node.get("reftarget", "")
+    canonical = _alias(target)
+    if canonical is None or canonical == target:
+        return None
+    domain = env.get_domain("py")
+    new = node.deepcopy()
+    new["reftarget"] = canonical
+    return domain.resolve_xref(env, node["refdoc"], app.builder, node["reftype"], canonical, new, contnode)
+
+
+def rewrite_aliases(app, doctree) -> None:
+    """doctree-read: point ``:func:`harmonic.sweep``` at the function, not at the module of the same name."""
+    from sphinx.addnodes import pending_xref
+
+    for node in doctree.findall(pending_xref):
+        if node.get("refdomain") == "py" and node.get("reftype") != "mod":
+            canonical = _alias(node.get("reftarget", ""))
+            if canonical is not None:
+                node["reftarget"] = canonical
+
+
 def setup(app):
     app.add_directive("harmonic-help", HelpDirective)
     app.add_directive("harmonic-commands", CommandsDirective)
+    app.add_directive("harmonic-dataset", DatasetDirective)
     app.connect("autodoc-process-docstring", escape_moduli)
+    app.connect("missing-reference", resolve_alias)
+    app.connect("doctree-read", rewrite_aliases)
     return {"parallel_read_safe": True, "parallel_write_safe": True}
