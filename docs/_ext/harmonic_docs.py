@@ -96,7 +96,7 @@ def _module_page(name: str) -> str:
     for kind, names in _members(module).items():
         if not names:
             continue
-        template = "   :template: class.rst\n" if kind in ("Classes", "Exceptions") else ""
+        template = "   :template: autosummary/class.rst\n" if kind in ("Classes", "Exceptions") else ""
         out.append(f".. rubric:: {kind}\n\n.. autosummary::\n   :toctree: ../generated\n{template}"
                    + ("   :nosignatures:\n" if kind != "Constants" else "") + "\n")
         out.extend(f"   {n}\n" for n in names)
