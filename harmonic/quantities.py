@@ -1,6 +1,6 @@
 """Biodynamic quantities from the complex amplitudes: arrays in, arrays out.
 
-Conventions (user guide: docs/guide/steady.rst, docs/guide/biodynamics.rst): a sine force ``F0 sin(wt) = Im(F0 e^{iwt})``
+Conventions (DESIGN sections 2 and 7): a sine force ``F0 sin(wt) = Im(F0 e^{iwt})``
 acts on the drive point d; every signal is ``x(t) = Im(X e^{iwt})``. ``H`` is the
 displacement response to a unit force amplitude on d, ``(K - w^2 M + i w C) H = e_d``
 (eq. 3.1, 3.2), so ``Z = F0 H``, ``V = i w Z`` and ``A = -w^2 Z``.
@@ -17,7 +17,7 @@ displacement response to a unit force amplitude on d, ``(K - w^2 M + i w C) H = 
 - prescribed drive-point acceleration amplitude A: the force amplitude that makes
   ``|A_d| = A`` is ``F0(w) = A / |w^2 H_d|`` (linear, single input), and every power
   scales with ``F0^2``;
-- the terms of row j of the energy equation (eq. 3.3, 3.4; docs/guide/steady.rst),
+- the terms of row j of the energy equation (eq. 3.3, 3.4; DESIGN sections 2 and 7),
   :func:`row_terms`: row j of ``M z'' + C z' + K z = F`` times ``z'_j``,
 
       m_j z''_j z'_j + C_jj z'_j^2 + K_jj z_j z'_j

@@ -1,4 +1,4 @@
-"""Biodynamic responses and the true power flow, as one Dataset (user guide: docs/guide/biodynamics.rst).
+"""Biodynamic responses and the true power flow, as one Dataset (DESIGN section 7).
 
 :func:`responses` returns, for a sine force ``F0 sin(wt)`` on the drive point d
 (or the force amplitude per frequency that gives d a prescribed acceleration
@@ -45,7 +45,7 @@ points as ``point_segment``, ``model_name``, ``drive_point``) and ``element_id``
 ``acceleration`` [m/s^2] (acceleration only), ``tool_mass`` [kg], ``measure``
 (``"steady"``) and ``harmonic_version``.
 
-The formulas are those of :mod:`harmonic.quantities` (docs/guide/biodynamics.rst); this
+The formulas are those of :mod:`harmonic.quantities` (DESIGN section 7); this
 module only lays them out.
 """
 
@@ -104,8 +104,8 @@ def _is_number(x) -> bool:
 def at_acceleration(ds: xr.Dataset, acceleration: float) -> xr.Dataset:
     """A unit-force sweep or study (``force=1``) rescaled to a prescribed drive-point acceleration amplitude.
 
-    At each frequency (and parameter value) ``F0 = A / |w^2 H_d|`` (docs/guide/biodynamics.rst,
-    :func:`harmonic.quantities.force_for_acceleration`), ``H_d`` the unit-force
+    At each frequency (and parameter value) ``F0 = A / |w^2 H_d|`` (DESIGN section
+    7, :func:`harmonic.quantities.force_for_acceleration`), ``H_d`` the unit-force
     displacement of the drive point, the Dataset's ``displacement`` at
     ``drive_point``; the displacement scales with ``F0`` and every power (RMS
     powers, total; steady or window from rest, both linear responses to the force)
@@ -232,7 +232,7 @@ def responses(variants="all", frequency: Iterable[float] | float = PAPER_FREQUEN
         paper's) unless ``acceleration`` is given.
     acceleration : float or None, keyword-only
         Prescribed peak acceleration amplitude of the drive point [m/s^2]: at each
-        frequency F0 = A / |w^2 H_d| (docs/guide/biodynamics.rst). Excludes ``force``.
+        frequency F0 = A / |w^2 H_d| (DESIGN section 7). Excludes ``force``.
         With ``tool_mass=0`` this is the ISO 10068 measurement set-up.
     tool_mass : float or None, keyword-only
         Tool mass on the drive point [kg] of every variant. None (the default): a

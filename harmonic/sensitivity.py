@@ -22,7 +22,7 @@ with, for the signed incidence row ``b_e`` of element e (``K = sum_e k_e b_e b_e
 All right-hand sides ``(dD/dp) Z`` are stacked and solved in one batched solve.
 In steady state the RMS powers of :mod:`harmonic.engine.products` reduce to (``|V| = w|Z|``,
 ``|A| = w^2 |Z|``; inertia and elasticity products are in quadrature, the loss
-product has mean ``C_jj w^2 |Z|^2 / 2``; docs/guide/steady.rst)
+product has mean ``C_jj w^2 |Z|^2 / 2``; DESIGN section 2)
 
     P_I,j = M_jj w^3 |Z_j|^2 / sqrt(8),
     P_L,j = C_jj w^2 |Z_j|^2 sqrt(3/8),

@@ -2,7 +2,7 @@
 
 The hand-arm weighting Wh of ISO 5349-1 is defined, as every weighting of
 ISO 8041, as a product of analogue filters in the Laplace variable ``s = i w``
-(user guide: docs/guide/weighting.rst):
+(DESIGN section 7):
 
 - band limiting, high-pass (f1 = 10^0.8 Hz) and low-pass (f2 = 10^3.1 Hz), both
   second-order Butterworth (Q1 = Q2 = 1/sqrt(2)):

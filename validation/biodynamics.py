@@ -5,8 +5,8 @@ series, the input power ``F z'_d`` and the power dissipated in every element's
 damper ``c_e (z'_a - z'_b)^2``; :func:`flows_crosscheck` compares
 
 - their means over the late window (whole periods after settling) with
-  :func:`harmonic.responses.responses` (``input_power``, ``absorbed``:
-  docs/guide/biodynamics.rst), as ``numeric / closed - 1``;
+  :func:`harmonic.responses.responses` (``input_power``, ``absorbed``: DESIGN
+  section 7), as ``numeric / closed - 1``;
 - over the window from rest ``[0, T]``, the simulation's own energy balance,
   ``T (mean input - sum mean absorbed)`` against the energy ``E(T)`` stored at
   ``T`` (relative to ``T`` times the mean input), a check of the time series that

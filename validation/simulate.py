@@ -10,7 +10,7 @@ Equations
 ---------
 ``M z'' + C z' + K z = F0 sin(2 pi f t) e_d`` (eq. 3.1, 3.2) from rest,
 ``z(0) = z'(0) = 0``, with the tool mass on the drive point d. The powers at
-point j (eq. 4.2-4.7, docs/guide/steady.rst) use the diagonal coefficients:
+point j (eq. 4.2-4.7, DESIGN section 2) use the diagonal coefficients:
 
 - inertia     ``p_I,j = m_j z''_j z'_j``
 - loss        ``p_L,j = C_jj z'_j^2``
@@ -19,7 +19,7 @@ point j (eq. 4.2-4.7, docs/guide/steady.rst) use the diagonal coefficients:
 and the paper reports ``RMS_[a,b] p = sqrt( (1/(b-a)) int_a^b p(t)^2 dt )``.
 
 With ``flows=True`` the simulation also integrates the true power flows
-(docs/guide/biodynamics.rst) from its own time series: the input power ``F(t) z'_d(t)`` and
+(DESIGN section 7) from its own time series: the input power ``F(t) z'_d(t)`` and
 the power dissipated in each element's damper, ``c_e (z'_a - z'_b)^2`` (b the
 ground: ``z'_b = 0``), whose time means over the late window (whole periods after
 settling) are the steady values, and whose means over ``[0, T]`` satisfy the energy
