@@ -31,11 +31,11 @@ __all__ = ["GROUPS", "write_api_pages", "command_help", "commands", "escape_modu
 #: The public modules of the reference, by group; a module this version lacks is left out.
 GROUPS = {
     "Models": ["model", "modelfile", "catalog", "assemble"],
-    "Excitations, weighting, recordings": ["excitation", "weighting", "recording", "exposure"],
+    "Excitations, weighting, recordings": ["excitation", "weighting", "recording", "digital", "spectrum", "exposure"],
     "Quantities and results": ["quantities", "sweep", "responses", "respond"],
-    "Studies and comparisons": ["study", "montecarlo", "sensitivity", "parallel", "compare", "fit", "glove"],
+    "Studies and comparisons": ["study", "montecarlo", "sensitivity", "compare", "fit", "fitdata", "glove"],
     "Files and figures": ["io", "plot"],
-    "Errors and limits": ["errors", "limits"],
+    "Errors": ["errors"],
     "The engine (arrays in, arrays out)": ["engine", "engine.steady", "engine.products", "engine.window",
                                            "engine.forcedwindow", "engine.spectral", "engine.elimination",
                                            "engine.cost"],
@@ -62,6 +62,8 @@ def _canonical(name: str, documented: list[str]) -> str | None:
     import harmonic
 
     obj = getattr(harmonic, name)
+    if inspect.ismodule(obj):                       # a callable module named after its function
+        return f"{obj.__name__}.{name}" if name in getattr(obj, "__all__", ()) else None
     module, qualname = getattr(obj, "__module__", None), getattr(obj, "__qualname__", None)
     if isinstance(module, str) and isinstance(qualname, str) and module.startswith("harmonic."):
         return f"{module}.{qualname}"
@@ -109,6 +111,18 @@ def _summary(name: str) -> str:
     return doc.strip().splitlines()[0] if doc.strip() else ""
 
 
+def _remove_stale(folder: Path, documented: list[str]) -> None:
+    """Remove the pages of modules and names that are gone (a moved module would leave orphan pages)."""
+    pages = {f"{m}.rst" for m in documented}
+    stubs = {f"{m}.{n}.rst" for m in documented
+             for names in _members(importlib.import_module(m)).values() for n in names}
+    for sub, keep in (("mod", pages), ("generated", stubs)):
+        if (folder / sub).is_dir():
+            for path in (folder / sub).glob("*.rst"):
+                if path.name not in keep:
+                    path.unlink()
+
+
 def write_api_pages(folder: Path) -> None:
     """Write ``modules.rst``, ``namespace.rst`` and ``mod/<module>.rst`` into ``folder`` from the package.
 
@@ -136,6 +150,7 @@ def write_api_pages(folder: Path) -> None:
         out.append("\n")
     out.append(".. toctree::\n   :hidden:\n\n" + "".join(toc) + "\n")
     _write(folder / "modules.rst", "".join(out))
+    _remove_stale(folder, documented)
 
     rows = []
     for name in harmonic.__all__:
@@ -153,7 +168,11 @@ def write_api_pages(folder: Path) -> None:
 
 def command_help(args: list[str]) -> str:
     """The text ``harmonic ARGS --help`` prints (80 columns, no colour)."""
-    env = dict(os.environ, COLUMNS="80", NO_COLOR="1", MPLBACKEND="Agg")
+    import harmonic
+
+    root = str(Path(harmonic.__file__).resolve().parents[1])      # the package these docs document
+    path = os.pathsep.join(p for p in (root, os.environ.get("PYTHONPATH", "")) if p)
+    env = dict(os.environ, COLUMNS="80", NO_COLOR="1", MPLBACKEND="Agg", PYTHONPATH=path)
     run = subprocess.run([sys.executable, "-m", "harmonic", *args, "--help"], capture_output=True,
                          text=True, env=env, timeout=120)
     if run.returncode != 0:
@@ -312,8 +331,8 @@ def _alias(target: str) -> str | None:
     if len(parts) < 2 or parts[0] != "harmonic" or parts[1] not in getattr(harmonic, "__all__", ()):
         return None
     obj = getattr(harmonic, parts[1])
-    if inspect.ismodule(obj):
-        return None
+    if inspect.ismodule(obj) and (len(parts) > 2 or parts[1] not in getattr(obj, "__all__", ())):
+        return None                                 # a name inside a module: documented as written
     head = _canonical(parts[1], [f"harmonic.{m}" for group in GROUPS.values() for m in group
                                  if _exists(f"harmonic.{m}")])
     return None if head is None else ".".join([head, *parts[2:]])
