@@ -2,7 +2,7 @@
 
 Every excitation is a frozen dataclass, validated when it is made, with
 ``quantity="force"`` (a force on the drive point [N]) or ``"acceleration"`` (a
-prescribed drive-point acceleration [m/s^2], DESIGN section 7). The convention is
+prescribed drive-point acceleration [m/s^2], :doc:`/guide/excitations`). The convention is
 that of the displacement: a harmonic is ``Im(X e^{i w t})``.
 
 - :class:`Sine`: ``F(t) = A sin(2 pi f t)``, today's case.
@@ -442,8 +442,8 @@ class RandomBands:
     Examples
     --------
     >>> r = RandomBands([(20.0, 100.0, 2.0), (100.0, 400.0, 0.5)])
-    >>> r.rms, r.label
-    (17.60681686165901, 'random 2 bands 20-400 Hz, 17.61 N rms')
+    >>> round(r.rms, 9), r.label
+    (17.606816862, 'random 2 bands 20-400 Hz, 17.61 N rms')
     >>> RandomBands([(20.0, 100.0, 2.0), (90.0, 400.0, 0.5)])
     Traceback (most recent call last):
     ...

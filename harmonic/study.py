@@ -461,7 +461,7 @@ def study(variants="all", frequency: Iterable[float] | float = PAPER_FREQUENCIES
         ``force`` (and of a varied ``"force"``): the force amplitude at each
         frequency and parameter value is ``A / |w^2 H_d|``, the variable
         ``force_amplitude`` [N]; every power scales with its square
-        (:func:`harmonic.responses.at_acceleration`).
+        (:func:`harmonic.sweep.at_acceleration`).
 
     Returns
     -------
@@ -495,7 +495,7 @@ def study(variants="all", frequency: Iterable[float] | float = PAPER_FREQUENCIES
     >>> study("dong2007-v2", [30.0], vary=case).total.shape
     (1, 2, 2, 1)
     """
-    from .responses import DEFAULT_FORCE, at_acceleration, excitation
+    from .sweep import DEFAULT_FORCE, at_acceleration, excitation
 
     f = check_frequency(frequency)
     if acceleration is not None:
