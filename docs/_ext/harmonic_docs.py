@@ -262,17 +262,20 @@ class CommandsDirective(Directive):
     option_spec = {"skip": directives.unchanged}
 
     def run(self):
+        from concurrent.futures import ThreadPoolExecutor
+
         skip = set((self.options.get("skip") or "").split())
+        wanted = [(cmd, summary) for cmd, summary in commands() if cmd not in skip]
+        with ThreadPoolExecutor(max_workers=4) as pool:       # each --help is its own process
+            helps = list(pool.map(lambda item: command_help([item[0]]), wanted))
         lines: list[str] = []
-        for cmd, summary in commands():
-            if cmd in skip:
-                continue
+        for (cmd, summary), help_text in zip(wanted, helps):
             title = f"``harmonic {cmd}``"
             lines += [f".. _command-{cmd}:", "", title, "-" * len(title), ""]
             if summary:
                 lines += [summary[0].upper() + summary[1:].replace("*", "\\*").replace("|", "\\|") + ".", ""]
             lines += [".. code-block:: text", ""]
-            lines += [f"   {line}".rstrip() for line in command_help([cmd]).splitlines()]
+            lines += [f"   {line}".rstrip() for line in help_text.splitlines()]
             lines.append("")
         self.state_machine.insert_input(lines, self.state.document.current_source or "harmonic-commands")
         return []
