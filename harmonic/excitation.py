@@ -324,7 +324,7 @@ class PulseTrain:
     Examples
     --------
     >>> PulseTrain(500.0, 30.0, 4e-3).label
-    'half-sine pulses 500 N, 30 Hz, 4 ms, H=60'
+    'half-sine pulses 500 N, 30 Hz, 4 ms'
     >>> PulseTrain(500.0, 30.0, 0.04)
     Traceback (most recent call last):
     ...
@@ -413,6 +413,43 @@ class PulseTrain:
             y = y - self.peak * self.width * self.rate * _SHAPE_MEAN[self.shape]
         return y
 
+    def forcing(self, *, dynamic: bool = True):
+        """The pulse train exactly, piece by piece over one period (:class:`harmonic.engine.periodic.Forcing`).
+
+        ``dynamic``: less its mean (the vibration; always for an acceleration). Pieces, with
+        ``w`` the width, ``T = 1 / rate`` and ``m`` the mean taken off:
+
+        - rectangular: ``P - m`` on ``[0, w)``, ``-m`` on ``[w, T)``;
+        - half-sine: ``Re(-i P e^{i pi t / w}) - m`` on ``[0, w)``, ``-m`` after;
+        - triangular: ``2 P t / w - m`` on ``[0, w/2)``, ``P (1 - 2 t' / w) - m`` on the second half
+          (``t'`` from its start), ``-m`` after.
+
+        Examples
+        --------
+        >>> f = PulseTrain(500.0, 30.0, 4e-3).forcing(dynamic=False)
+        >>> [round(p.length, 6) for p in f.pieces], float(f.force(np.array([2e-3]))[0])
+        ([0.004, 0.029333], 500.0)
+        """
+        from .engine.periodic import Forcing, Piece
+
+        P, w, T = float(self.peak), float(self.width), 1.0 / float(self.rate)
+        m = P * w / T * _SHAPE_MEAN[self.shape] if (dynamic or self.quantity == "acceleration") else 0.0
+
+        def piece(length, terms):
+            terms = [(a, p, mu) for a, p, mu in terms if a != 0]
+            a = np.array([t[0] for t in terms], dtype=complex)
+            return Piece(length, a, np.array([t[1] for t in terms], dtype=int),
+                         np.array([t[2] for t in terms], dtype=complex))
+
+        if self.shape == "rectangular":
+            pulse = [piece(w, [(P - m, 0, 0.0)])]
+        elif self.shape == "half-sine":
+            pulse = [piece(w, [(-1j * P, 0, 1j * math.pi / w), (-m, 0, 0.0)])]
+        else:
+            pulse = [piece(w / 2, [(2 * P / w, 1, 0.0), (-m, 0, 0.0)]),
+                     piece(w / 2, [(P - m, 0, 0.0), (-2 * P / w, 1, 0.0)])]
+        return Forcing((*pulse, piece(T - w, [(-m, 0, 0.0)])))
+
     def to_periodic(self) -> Periodic:
         """The same excitation as a :class:`Periodic` (H harmonics, the mean)."""
         _, F = self.coefficients()
@@ -421,7 +458,7 @@ class PulseTrain:
     @property
     def label(self) -> str:
         return (f"{self.shape} pulses {_fmt(self.peak)} {UNITS[self.quantity]}, {_fmt(self.rate)} Hz, "
-                f"{_fmt(self.width * 1e3)} ms, H={self.harmonics}")
+                f"{_fmt(self.width * 1e3)} ms")
 
 
 @dataclass(frozen=True)

@@ -96,6 +96,16 @@ def static_deflection(K, drive: int, mean: float) -> np.ndarray:
     return np.linalg.solve(K, e)
 
 
+def _eigenvalues(m, C, K) -> np.ndarray:
+    """Eigenvalues (2n,) of the first-order system ``[[0, I], [-M^-1 K, -M^-1 C]]``."""
+    n = m.size
+    A = np.zeros((2 * n, 2 * n))
+    A[:n, n:] = np.eye(n)
+    A[n:, :n] = -K / m[:, None]
+    A[n:, n:] = -C / m[:, None]
+    return np.linalg.eigvals(A)
+
+
 def _modes(m, C, K, drive: int, *, clamped: bool) -> np.ndarray:
     """Breakpoints [Hz]: damped natural frequencies and half-power points (and of the clamped system)."""
     out = []
@@ -104,12 +114,7 @@ def _modes(m, C, K, drive: int, *, clamped: bool) -> np.ndarray:
         keep = [i for i in range(m.size) if i != drive]
         systems.append((m[keep], C[np.ix_(keep, keep)], K[np.ix_(keep, keep)]))
     for mm, CC, KK in systems:
-        n = mm.size
-        A = np.zeros((2 * n, 2 * n))
-        A[:n, n:] = np.eye(n)
-        A[n:, :n] = -KK / mm[:, None]
-        A[n:, n:] = -CC / mm[:, None]
-        lam = np.linalg.eigvals(A)
+        lam = _eigenvalues(mm, CC, KK)
         fr, bw = np.abs(lam.imag) / (2 * np.pi), np.abs(lam.real) / (2 * np.pi)
         for s in (0.0, 1.0, -1.0, 3.0, -3.0):
             out.append(fr + s * bw)
@@ -125,6 +130,7 @@ def _periodic(model: Model, exc, static: bool) -> dict:
     f0 = float(exc.fundamental)
     w0 = 2.0 * np.pi * f0
     wk = w0 * k
+    _check_resonance(model, wk, k, exc.quantity)
     H = unit_response(m, C, K, wk, d)                           # (H, n)
     Hd = H[:, d]
     if exc.quantity == "acceleration":
@@ -259,31 +265,143 @@ def _augmented(model: Model):
     return A, b, (m, C, K, Cw[0])
 
 
-def _periodic_window(model: Model, exc, static: bool, T: float) -> dict:
-    """Window [0, T] from rest (:func:`harmonic.engine.forcedwindow.window_integrals`)."""
-    from .engine.forcedwindow import window_integrals
+def _forcing(exc, static: bool):
+    """The force from rest or over a period as :class:`harmonic.engine.periodic.Forcing` (dynamic part unless static)."""
+    from .engine.periodic import Forcing
 
-    A, b, (m, C, K, Cw) = _augmented(model)
-    Cd, Kd = diagonals(C, K)
-    n, d = model.n, model.drive_index
-    B, c = model.incidence(), model.dampings
+    if isinstance(exc, PulseTrain):
+        return exc.forcing(dynamic=not static)
     k, F = exc.coefficients()
+    return Forcing.harmonic(2.0 * np.pi * float(exc.fundamental), k, F, float(exc.mean) if static else 0.0)
+
+
+def _batch_integrand(models, static_mean):
+    """``(A, b, integrand)`` of a batch of models with the same numbers of points and elements.
+
+    The integrand columns (the window measure's algebra): the squares of the paper's three
+    powers (n each), the input power ``F z'_d``, each element's dissipation ``c_e (z'_a - z'_b)^2``,
+    ``z''_d^2``, ``a_w^2`` (Wh filter output) and ``(F - F_mean)^2`` (the dynamic force).
+    """
+    aug = [_augmented(m) for m in models]
+    A = np.stack([x[0] for x in aug])
+    b = np.stack([x[1] for x in aug])
+    m = np.stack([x[2][0] for x in aug])
+    Cd, Kd = (np.stack(v) for v in zip(*[diagonals(x[2][1], x[2][2]) for x in aug]))
+    Cw = aug[0][2][3]
+    n = models[0].n
+    inc = np.stack([mm.incidence() for mm in models]).astype(float)       # (B, e, n)
+    c = np.stack([mm.dampings for mm in models])                            # (B, e)
+    d = np.array([mm.drive_index for mm in models])
+    rows = A[:, n:2 * n]                                                    # (B, n, s)
+    bv = b[:, n:2 * n]
+    Fm = np.asarray(static_mean, dtype=float)[:, None]                       # (B, 1)
+    sel = np.arange(len(models))
 
     def integrand(x, f):
-        z, v = x[:, :n], x[:, n:2 * n]
-        a = (x @ A[n:2 * n].T) + f[:, None] * b[n:2 * n]
-        dv = v @ B.T
-        return np.concatenate([(m * a * v) ** 2, (Cd * v * v) ** 2, (Kd * z * v) ** 2, (f * v[:, d])[:, None],
-                               c * dv * dv, (a[:, d] ** 2)[:, None], ((x[:, 2 * n:] @ Cw) ** 2)[:, None],
-                               (f * f)[:, None]], axis=1)
+        z, v = x[..., :n], x[..., n:2 * n]
+        acc = np.einsum("bns,bjs->bnj", x, rows) + f[..., None] * bv[:, None, :]
+        vd = v[sel, :, d]
+        ad = acc[sel, :, d]
+        dv = np.einsum("bnj,bej->bne", v, inc)
+        aw = x[..., 2 * n:] @ Cw
+        return np.concatenate([(m[:, None] * acc * v) ** 2, (Cd[:, None] * v * v) ** 2, (Kd[:, None] * z * v) ** 2,
+                               (f * vd)[..., None], c[:, None] * dv * dv, (ad * ad)[..., None],
+                               (aw * aw)[..., None], ((f - Fm) ** 2)[..., None]], axis=-1)
 
-    I = window_integrals(A, b, integrand, 2.0 * np.pi * float(exc.fundamental), k, F,
-                         float(exc.mean) if static else 0.0, T) / T
-    e = c.size
-    return {"inertia": np.sqrt(I[:n]), "loss": np.sqrt(I[n:2 * n]), "elasticity": np.sqrt(I[2 * n:3 * n]),
-            "input_power": float(I[3 * n]), "absorbed": I[3 * n + 1:3 * n + 1 + e], "a_rms": math.sqrt(I[-3]),
-            "a_hw": math.sqrt(I[-2]), "force_rms": math.sqrt(I[-1]), "line_input": np.full(k.size, np.nan),
-            "error": float("nan")}
+    return A, b, integrand
+
+
+def _exact_results(models, exc, static: bool, window) -> list[dict]:
+    """Exact periodic state (pulse trains) or window from rest (every periodic force) of a batch of models.
+
+    Pieces of the force over a period (:meth:`PulseTrain.forcing`, or one piece of harmonics), modal closed
+    forms and Gauss-Legendre to rounding (:mod:`harmonic.engine.periodic`); every mean divided by the span.
+    """
+    from .engine import periodic as engine
+
+    forcing = _forcing(exc, static)
+    mean = float(exc.mean) if exc.quantity == "force" else 0.0
+    A, b, integrand = _batch_integrand(models, [mean] * len(models))
+    name = (lambda i: repr(models[i].id or models[i].name))                # noqa: E731
+    if window is None:
+        span = forcing.period
+        I = engine.periodic_integrals(A, b, integrand, forcing, name=name) / span
+    else:
+        span = float(window)
+        I = engine.window_integrals(A, b, integrand, forcing, span, name=name) / span
+    n, e = models[0].n, len(models[0].elements)
+    out = []
+    for i, model in enumerate(models):
+        row = I[i]
+        r = {"inertia": np.sqrt(row[:n]), "loss": np.sqrt(row[n:2 * n]), "elasticity": np.sqrt(row[2 * n:3 * n]),
+             "input_power": float(row[3 * n]), "absorbed": row[3 * n + 1:3 * n + 1 + e],
+             "a_rms": math.sqrt(row[-3]), "a_hw": math.sqrt(row[-2]), "force_rms": math.sqrt(row[-1]),
+             "error": float("nan")}
+        if window is None:
+            r["line_input"] = _line_input(model, exc)
+        else:
+            r["line_input"] = np.full(_lines(exc)[0].size, np.nan)
+        out.append(r)
+    return out
+
+
+def _line_input(model: Model, exc) -> np.ndarray:
+    """Time-mean input power of each harmonic kept in the spectrum (H,) [W]: ``Re(F_k conj(i w_k Z_dk)) / 2``."""
+    m, C, K = model_arrays(model)
+    d = model.drive_index
+    k, F = exc.coefficients()
+    wk = 2.0 * np.pi * float(exc.fundamental) * k
+    Zd = F * unit_response(m, C, K, wk, d)[:, d]
+    return product_mean(F, 1j * wk * Zd)
+
+
+def _exact_pairs(models, items, static: bool, window) -> dict:
+    """``{(variant, excitation): result}`` of the pairs computed exactly in batches of same-shape models.
+
+    Pulse-train forces in the steady state, and every window from rest.
+    """
+    groups: dict = {}
+    for i, mm in enumerate(models):
+        groups.setdefault((mm.n, len(mm.elements)), []).append(i)
+    out = {}
+    for j, exc in enumerate(items):
+        if window is None and not (isinstance(exc, PulseTrain) and exc.quantity == "force"):
+            continue
+        if isinstance(exc, RandomBands):
+            continue
+        for idx in groups.values():
+            with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+                res = _exact_results([models[i] for i in idx], exc, static, window)
+            for i, r in zip(idx, res):
+                out[(i, j)] = r
+    return out
+
+
+def _check_resonance(model: Model, wk, k, quantity: str) -> None:
+    """Refuse a steady state at a resonance: a mode with ``|i w_k - lambda| < RESONANCE |lambda|``.
+
+    For a force, the modes of the model; for a prescribed acceleration, those with the drive point held
+    (the zeros of ``H_dd``). There the steady amplitude is not determined to 1e-10 by double-precision
+    inputs (undamped: it does not exist).
+    """
+    from .engine.periodic import RESONANCE, Resonance
+
+    m, C, K = model_arrays(model)
+    keep = np.arange(model.n)
+    if quantity == "acceleration":
+        keep = keep[keep != model.drive_index]
+        if keep.size == 0:
+            return
+    lam = _eigenvalues(m[keep], C[np.ix_(keep, keep)], K[np.ix_(keep, keep)])
+    wk = np.atleast_1d(np.asarray(wk, dtype=float))
+    gap = np.abs(1j * wk[:, None] - lam[None, :])
+    bad = np.argwhere(gap < RESONANCE * np.abs(lam)[None, :])
+    if bad.size:
+        h, j = bad[0]
+        msg = Resonance(0, complex(lam[j]), int(np.atleast_1d(k)[h])).message(repr(model.id or model.name))
+        if quantity == "acceleration":
+            msg = msg.replace("the mode at", "the mode (drive point held) at")
+        raise HarmonicError(msg)
 
 
 def respond(variants, excitation, *, tool_mass: float | None = None, window: float | None = None,
@@ -352,13 +470,14 @@ def respond(variants, excitation, *, tool_mass: float | None = None, window: flo
     by_segment = np.full((V, X, 1, len(SEGMENTS)), nan)
     line_input = np.full((V, X, L), nan)
     seg_of = []
+    exact = _exact_pairs(models, items, static, window)
     for i, model in enumerate(models):
         seg = element_segments(model)
         seg_of.append(seg)
         for j, exc in enumerate(items):
             with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
-                r = _random(model, exc) if isinstance(exc, RandomBands) else \
-                    _periodic(model, exc, static) if window is None else _periodic_window(model, exc, static, window)
+                r = exact[(i, j)] if (i, j) in exact else \
+                    _random(model, exc) if isinstance(exc, RandomBands) else _periodic(model, exc, static)
                 total_and_share(r)
             n, ne = model.n, len(model.elements)
             for k in (*KINDS, "share"):

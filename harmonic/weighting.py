@@ -97,26 +97,41 @@ def wh_polynomials():
 
 
 def wh_state_space():
-    """``(A, B, C)`` of Wh in controllable canonical form: ``x' = A x + B u``, ``y = C x`` (strictly proper).
+    """``(A, B, C)`` of Wh as a cascade of its three sections, every state scaled to the input: ``x' = A x + B u``, ``y = C x``.
+
+    Each second-order section ``s^2 + a1 s + w0^2`` carries the states ``q`` and ``q' / w0``
+    of the unit-gain low-pass ``q = w0^2 / (s^2 + a1 s + w0^2) v`` (so ``x1' = w0 x2``,
+    ``x2' = -w0 x1 - a1 x2 + w0 v``): the a-v transition's output is
+    ``q + q' / w3`` (``(s / w3 + 1)`` times its low-pass), it drives the band-limiting
+    low-pass (output ``q``), which drives the high-pass (output
+    ``s^2 / w1^2 q = v - q - q' / (Q1 w1)``). All states are of the size of the
+    input, so the weighted output keeps full relative accuracy: the controllable
+    canonical form of the product polynomial (states ``u / s^k``, coefficients up to
+    ~1e20) loses about 1e-8 of it in the output ``C x``.
 
     Examples
     --------
     >>> A, B, C = wh_state_space()
     >>> s = 2j * np.pi * 16.0
-    >>> bool(np.isclose((C @ np.linalg.solve(s * np.eye(6) - A, B))[0, 0], wh(16.0), rtol=1e-12))
+    >>> bool(np.isclose((C @ np.linalg.solve(s * np.eye(6) - A, B))[0, 0], wh(16.0), rtol=1e-14))
     True
     """
-    num, den = wh_polynomials()
-    den = den / den[0]
-    num = num / wh_polynomials()[1][0]
-    n = den.size - 1
-    A = np.zeros((n, n))
-    A[0, :] = -den[1:]
-    A[1:, :-1] = np.eye(n - 1)
-    B = np.zeros((n, 1))
-    B[0, 0] = 1.0
-    C = np.zeros((1, n))
-    C[0, n - num.size:] = num
+    w1, w2, w3, w4 = (2.0 * np.pi * x for x in (F1, F2, F3, F4))
+    A = np.zeros((6, 6))
+    B = np.zeros((6, 1))
+    C = np.zeros((1, 6))
+
+    def section(i, w0, a1):
+        A[i, i + 1], A[i + 1, i], A[i + 1, i + 1] = w0, -w0, -a1
+
+    section(0, w4, w4 / Q4)                              # a-v transition, driven by u
+    B[1, 0] = w4
+    section(2, w2, w2 / Q2)                              # low-pass, driven by x0 + (w4 / w3) x1
+    A[3, 0] += w2
+    A[3, 1] += w2 * w4 / w3
+    section(4, w1, w1 / Q1)                              # high-pass section, driven by x2
+    A[5, 2] += w1
+    C[0, 2], C[0, 4], C[0, 5] = 1.0, -1.0, -1.0 / Q1     # v - q - q' / (Q1 w1)
     return A, B, C
 
 

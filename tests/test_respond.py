@@ -63,7 +63,7 @@ def _brute_force(model, freqs, F, samples=6000):
 @pytest.mark.parametrize("shape", ["half-sine", "rectangular", "triangular"])
 def test_pulse_train_powers_against_explicit_time_sampling(shape):
     p = PulseTrain(500.0, 25.0, 6e-3, shape=shape, harmonics=40)
-    ds = respond("dong2007-v2", p)
+    ds = respond("dong2007-v2", p.to_periodic())                # the harmonic sum of H = 40 (exact pulses: test_pulses_exact)
     k, F = p.coefficients()
     ref = _brute_force(harmonic.load("dong2007-v2"), 25.0 * k, F)
     for kind in KINDS:
@@ -178,12 +178,14 @@ def test_powers_scale_with_the_square_of_the_excitation(s, kind):
     np.testing.assert_allclose(_v(y, "share"), _v(x, "share"), rtol=1e-11)
 
 
-def test_convergence_in_harmonics():
-    """Half-sine pulses: the total converges in H (|F_k| ~ 1/k^2); successive differences shrink."""
-    totals = [float(respond("dong2007-v2", PulseTrain(500.0, 30.0, 4e-3, harmonics=h)).total.squeeze())
-              for h in (25, 50, 100, 200)]
-    d = np.abs(np.diff(totals)) / totals[-1]
-    assert d[2] < d[1] < d[0] and d[2] < 1e-3
+def test_harmonic_sums_converge_to_the_exact_pulse_train():
+    """Half-sine pulses as harmonic sums (|F_k| ~ 1/k^2): the error against the exact train falls as H^-3."""
+    p = PulseTrain(500.0, 30.0, 4e-3)
+    exact = float(respond("dong2007-v2", p).total.squeeze())
+    errors = [abs(float(respond("dong2007-v2", PulseTrain(500.0, 30.0, 4e-3, harmonics=h).to_periodic())
+                        .total.squeeze()) / exact - 1) for h in (50, 100, 200)]
+    assert errors[2] < errors[1] < errors[0] < 1e-3
+    assert 5 < errors[0] / errors[1] < 12 and 5 < errors[1] / errors[2] < 12         # ~2^3
 
 
 def test_array_parameter_and_list_become_the_excitation_dimension():

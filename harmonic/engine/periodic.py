@@ -1,0 +1,656 @@
+"""Exact periodic states and windows from rest under a piecewise exponential-polynomial force.
+
+The system is written in first order, ``x' = A x + b F(t)`` (``x = [z, v, x_w]``:
+displacements, velocities and the states of an output filter such as the Wh
+weighting), and the force is periodic with period ``P``, analytic on each piece
+of a period: on the piece that starts at ``s_i`` and lasts ``L_i``,
+
+    F(s_i + t) = Re sum_m a_m t^{p_m} e^{mu_m t},     0 <= t < L_i,   p_m in {0, 1}.
+
+That covers every built-in pulse shape exactly (rectangular: a constant;
+triangular: two linear pieces; half-sine: ``P sin(pi t / w) = Re(-i P e^{i pi t / w})``;
+the gap between pulses: no term) and a harmonic sum on one piece
+(``Im(F_k e^{i k w0 t}) = Re(-i F_k e^{i k w0 t})``, with ``mu = i k w0``).
+
+Derivation
+----------
+With ``A = V diag(lambda) V^{-1}`` and modal coordinates ``u = V^{-1} x``, each mode
+obeys ``u_j' = lambda_j u_j + r_j F(t)``, ``r = V^{-1} b``, and over a piece, from the
+state ``u_i`` at its start,
+
+    u_j(s_i + t) = e^{lambda_j t} u_ij + r_j sum_m a_m G(lambda_j, mu_m, p_m, t),
+    G(lambda, mu, p, t) = int_0^t e^{lambda (t - s)} s^p e^{mu s} ds
+                        = t e^{lambda t} phi1(z)                          (p = 0)
+                        = t^2 e^{lambda t} psi(z),  psi(z) = int_0^1 u e^{z u} du   (p = 1),
+
+``z = (mu - lambda) t``, ``phi1(z) = (e^z - 1) / z``. These are the secular terms in
+closed form: at an exact resonance ``mu = lambda``, ``G = t e^{lambda t}`` (``t^2/2 e^{lambda t}``),
+and near one nothing cancels (the functions are evaluated in the form whose
+exponent has a non-positive real part, :func:`convolution`; where ``|z| >= 1`` on the
+whole piece the split ``(e^{mu t} - e^{lambda t}) / (mu - lambda)`` is used, which then
+loses nothing either, and costs a matrix product instead of a transcendental per
+mode and term).
+
+Chaining the pieces from ``u = 0`` at the period start gives the response from
+rest over one period, ``q(t)``, and its end ``c = q(P)``; then
+
+- periodic state (``x(P) = x(0)``): ``u*_j = c_j / (1 - e^{lambda_j P})``, with
+  ``1 - e^{lambda P} = -expm1(lambda P)`` (no cancellation), and
+  ``x(t) = Re V (e^{lambda t} u* + q(t))``;
+- from rest: period ``p`` starts at ``u_p`` with ``u_0 = 0``, ``u_{p+1} = e^{lambda P} u_p + c``
+  (a recursion, exact at a resonance where ``u*`` does not exist), and
+  ``x(pP + t) = Re V (e^{lambda t} u_p + q(t))``.
+
+Every integrand (a power product, its square, a filter output's square) is then a
+finite sum of terms ``t^a e^{(mu + lambda + ...) t}`` on each piece: an entire
+function there. The composite Gauss-Legendre rule with :data:`NODES` nodes on
+panels of at most :data:`CYCLES` oscillations (or e-foldings) of the fastest term
+of the square, ``4 max(|mu|, |lambda|)`` (the modes decayed below ``e^{-40}`` are
+left out once they have, :func:`panels`), integrates each piece to rounding.
+Periods of a window after the transient has decayed below 1e-17 of the periodic
+state contribute exactly the periodic integral (counted, not computed).
+
+Where the eigenvectors are ill-conditioned (nearly repeated eigenvalues,
+``cond(V) > 1e4`` after balancing) the same quantities come from matrix
+exponentials of the system augmented with the force's own generator (Van Loan:
+``[[A, b h^T], [0, S]]``, ``F = h^T w``, ``w' = S w``), no eigenvectors needed.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import HarmonicError
+from .window import phi as _phi1
+
+__all__ = ["Piece", "Forcing", "convolution", "panels", "periodic_integrals", "window_integrals",
+           "Resonance", "NODES", "CYCLES", "RESONANCE", "MAX_NODE_PERIODS"]
+
+#: Gauss-Legendre nodes per panel.
+NODES = 48
+#: Largest number of oscillations (or e-foldings / 2 pi) of the fastest term of an integrand on one panel.
+CYCLES = 8.0
+#: A periodic state is refused where ``|1 - e^{lambda P}| < RESONANCE |lambda| P`` for a mode: a resonance so
+#: sharp that the double-precision inputs do not determine the periodic response to 1e-10 (undamped, or
+#: damped below ~1e-6 of critical exactly on a harmonic).
+RESONANCE = 1e-6
+#: Largest (periods with a live transient) x (nodes per period) of a window; beyond it, refused.
+MAX_NODE_PERIODS = 4e8
+_TINY = 1e-17
+_DEAD = 40.0                          # a mode has decayed below e^-40 after t = _DEAD / decay
+_GX, _GW = np.polynomial.legendre.leggauss(NODES)
+_WELL = 1e4
+_CHUNK = 4096                         # nodes per evaluation chunk
+
+
+@dataclass(frozen=True)
+class Piece:
+    """One analytic piece of a period: ``F(s + t) = Re sum_m a_m t^{p_m} e^{mu_m t}`` for ``0 <= t < length``.
+
+    Parameters
+    ----------
+    length : float
+        L [s], > 0.
+    a : ndarray, shape (M,), complex
+        Coefficients [N].
+    p : ndarray, shape (M,), int
+        Powers of t, 0 or 1.
+    mu : ndarray, shape (M,), complex
+        Exponents [1/s] (purely imaginary or 0 for the built-in forces).
+
+    Examples
+    --------
+    >>> half = Piece(0.004, np.array([-500j]), np.array([0]), np.array([1j * np.pi / 0.004]))
+    >>> float(half.force(np.array([0.002]))[0])
+    500.0
+    """
+
+    length: float
+    a: np.ndarray
+    p: np.ndarray
+    mu: np.ndarray
+
+    def force(self, t) -> np.ndarray:
+        """F at local times ``t`` (N,) [s] -> (N,)."""
+        t = np.asarray(t, dtype=float)[:, None]
+        if self.a.size == 0:
+            return np.zeros(t.shape[0])
+        return np.real((self.a * t ** self.p * np.exp(self.mu * t)).sum(axis=1))
+
+    @property
+    def rate(self) -> float:
+        """``max |mu|`` [1/s] (0 without terms)."""
+        return float(np.abs(self.mu).max()) if self.mu.size else 0.0
+
+
+@dataclass(frozen=True)
+class Forcing:
+    """A periodic force: the pieces of one period, in order; the period is the sum of their lengths.
+
+    Examples
+    --------
+    >>> f = Forcing.harmonic(2 * np.pi, np.array([1]), np.array([3.0 + 0j]), 1.0)
+    >>> f.period, float(f.force(np.array([0.25]))[0])
+    (1.0, 4.0)
+    """
+
+    pieces: tuple
+
+    @property
+    def period(self) -> float:
+        return float(sum(p.length for p in self.pieces))
+
+    @property
+    def starts(self) -> np.ndarray:
+        return np.concatenate([[0.0], np.cumsum([p.length for p in self.pieces])[:-1]])
+
+    def force(self, tau) -> np.ndarray:
+        """F at times ``tau`` (N,) within one period [s]."""
+        tau = np.asarray(tau, dtype=float)
+        out = np.zeros(tau.shape)
+        for s, piece in zip(self.starts, self.pieces):
+            inside = (tau >= s) & (tau < s + piece.length)
+            if inside.any():
+                out[inside] = piece.force(tau[inside] - s)
+        return out
+
+    @classmethod
+    def harmonic(cls, w0: float, k, F, mean: float = 0.0) -> "Forcing":
+        """``mean + sum_k Im(F_k e^{i k w0 t})`` on one piece of length ``2 pi / w0``."""
+        k = np.asarray(k, dtype=float)
+        F = np.asarray(F, dtype=complex)
+        a = np.concatenate([-1j * F, [mean] if mean else []]).astype(complex)
+        mu = np.concatenate([1j * w0 * k, [0.0] if mean else []]).astype(complex)
+        return cls((Piece(2.0 * math.pi / w0, a, np.zeros(a.size, dtype=int), mu),))
+
+
+# ------------------------------------------------------------------------------------------ closed forms
+def _psi(z):
+    """``psi(z) = int_0^1 u e^{z u} du = ((z - 1) e^z + 1) / z^2``, accurate for Re z <= 0 (Taylor for |z| < 1)."""
+    z = np.asarray(z, dtype=complex)
+    small = np.abs(z) < 1.0
+    out = np.empty_like(z)
+    zs = z[small]
+    acc, term = np.zeros_like(zs), np.ones_like(zs)
+    for k in range(25):                             # sum_k z^k / (k! (k + 2)), |z| < 1: 1 / 25! left out
+        acc += term / (k + 2)
+        term = term * zs / (k + 1)
+    out[small] = acc
+    zb = z[~small]
+    out[~small] = ((zb - 1.0) * np.exp(zb) + 1.0) / (zb * zb)
+    return out
+
+
+def _phi2(z):
+    """``phi2(z) = int_0^1 (1 - u) e^{z u} du = (e^z - 1 - z) / z^2``, accurate for Re z <= 0."""
+    z = np.asarray(z, dtype=complex)
+    small = np.abs(z) < 1.0
+    out = np.empty_like(z)
+    zs = z[small]
+    acc, term = np.zeros_like(zs), np.full_like(zs, 0.5)
+    for k in range(25):                             # sum_k z^k / (k + 2)!
+        acc += term
+        term = term * zs / (k + 3)
+    out[small] = acc
+    zb = z[~small]
+    out[~small] = (_phi1(zb) - 1.0) / zb
+    return out
+
+
+def convolution(lam, mu, p, t):
+    """``G = int_0^t e^{lam (t - s)} s^p e^{mu s} ds``, p in {0, 1}, exact at and near ``mu = lam`` (broadcast).
+
+    Evaluated as ``t e^{lam t} phi1(z)`` / ``t^2 e^{lam t} psi(z)`` with ``z = (mu - lam) t`` where
+    ``Re z <= 0``, else as ``t e^{mu t} phi1(-z)`` / ``t^2 e^{mu t} phi2(-z)`` (``s -> t - s``):
+    the exponentials and the phi functions stay bounded, nothing cancels.
+
+    Examples
+    --------
+    At resonance the secular term ``t e^{lam t}``; off it ``(e^{mu t} - e^{lam t}) / (mu - lam)``:
+
+    >>> bool(complex(convolution(2j, 2j, 0, 1.5)) == 1.5 * np.exp(3j))
+    True
+    >>> lam, mu = -0.3 + 2j, 5j
+    >>> bool(abs(convolution(lam, mu, 0, 1.5) - (np.exp(mu * 1.5) - np.exp(lam * 1.5)) / (mu - lam)) < 1e-15)
+    True
+    """
+    lam, mu, p, t = np.broadcast_arrays(np.asarray(lam, complex), np.asarray(mu, complex), np.asarray(p),
+                                        np.asarray(t, float))
+    z = (mu - lam) * t
+    left = z.real <= 0
+    zz = np.where(left, z, -z)
+    base = np.exp(np.where(left, lam, mu) * t)
+    one = p == 0
+    out = np.empty(z.shape, dtype=complex)
+    if one.any():
+        out[one] = t[one] * base[one] * _phi1(zz[one])
+    two = ~one
+    if two.any():
+        f = np.where(left[two], _psi(zz[two]), _phi2(zz[two]))
+        out[two] = t[two] ** 2 * base[two] * f
+    return out
+
+
+# ------------------------------------------------------------------------------------------ quadrature rule
+def panels(lam, rate: float, length: float) -> np.ndarray:
+    """Panel edges on ``[0, length]``: each panel at most :data:`CYCLES` oscillations of ``4 max(rate, |lam|)``.
+
+    ``lam`` (..., s): the eigenvalues of every model of the batch; a mode counts until it has decayed below
+    ``e^-40`` (``t > 40 / (-Re lam)``), so the fast poles of a filter shorten only the first panels.
+
+    Examples
+    --------
+    >>> panels(np.array([-1.0 + 10j]), 0.0, 1.0).size - 1
+    1
+    """
+    lam = np.asarray(lam, dtype=complex).ravel()
+    size = np.abs(lam)
+    decay = -lam.real
+    with np.errstate(divide="ignore"):
+        dies = np.where(decay > 0, _DEAD / np.where(decay > 0, decay, 1.0), np.inf)
+    order = np.argsort(dies)
+    dies, size = dies[order], size[order]
+    # fastest rate still alive after each death time: suffix maxima
+    alive_max = np.maximum.accumulate(size[::-1])[::-1]
+    edges = [0.0]
+    t, i = 0.0, 0
+    span = 2.0 * math.pi * CYCLES
+    while t < length:
+        while i < dies.size and dies[i] <= t:
+            i += 1
+        rho = 4.0 * max(rate, alive_max[i] if i < dies.size else 0.0)
+        nxt = dies[i] if i < dies.size else np.inf
+        stop = min(length, nxt)
+        if rho <= 0:
+            edges.append(stop)
+            t = stop
+            continue
+        count = max(1, int(math.ceil((stop - t) * rho / span * (1 - 1e-12))))
+        if stop < length and count > 1:                 # fill up to the next death, then re-evaluate
+            edges.extend((t + (stop - t) * np.arange(1, count + 1) / count).tolist())
+            t = stop
+        else:
+            edges.extend((t + (stop - t) * np.arange(1, count + 1) / count).tolist())
+            t = stop
+    e = np.array(edges)
+    e[-1] = length
+    return e
+
+
+def _rule(edges):
+    """Gauss-Legendre nodes and weights on the panels ``edges``: (N,), (N,)."""
+    lo, hi = edges[:-1, None], edges[1:, None]
+    h = 0.5 * (hi - lo)
+    return (lo + h * (_GX + 1.0)).ravel(), (h * _GW).ravel()
+
+
+# ------------------------------------------------------------------------------------------ representations
+class _Modal:
+    """Diagonal form of a batch of state matrices (balanced first); ``well`` per model."""
+
+    def __init__(self, A):
+        from scipy.linalg import matrix_balance
+
+        B, s = A.shape[0], A.shape[-1]
+        Ab, Tb = np.empty_like(A), np.empty_like(A)
+        for i in range(B):
+            Ab[i], Tb[i] = matrix_balance(A[i])
+        lam, V = np.linalg.eig(Ab)
+        self.well = np.linalg.cond(V) < _WELL
+        self.lam = lam                                              # (B, s)
+        self.V = Tb @ V                                             # (B, s, s)
+        self.Vi = np.linalg.solve(V, np.linalg.inv(Tb).astype(complex))
+
+
+def _modal_response(lam, r, piece: Piece, t):
+    """``q_j(t) = r_j sum_m a_m G(lam_j, mu_m, p_m, t)`` (B, N, s) from u = 0 at the piece start."""
+    B, s = lam.shape
+    out = np.zeros((B, t.size, s), dtype=complex)
+    if piece.a.size == 0:
+        return out
+    L = piece.length
+    mu, a, p = piece.mu, piece.a, piece.p
+    z = np.abs(mu[None, :, None] - lam[:, None, :]) * L             # (B, M, s)
+    split = (p[None, :, None] == 0) & (z >= 1.0)
+    coef = np.where(split, a[None, :, None] / np.where(split, mu[None, :, None] - lam[:, None, :], 1.0), 0.0)
+    if split.any():
+        em = np.exp(np.outer(t, mu))                                 # (N, M)
+        out += np.einsum("nm,bms->bns", em, coef) - np.exp(lam[:, None, :] * t[None, :, None]) * coef.sum(1)[:, None]
+    bi, mi, si = np.nonzero(~split)
+    if bi.size:
+        G = convolution(lam[bi, si][None, :], mu[mi][None, :], p[mi][None, :], t[:, None])   # (N, cnt)
+        G *= a[mi][None, :]
+        view = out.transpose(0, 2, 1)                                # (B, s, N)
+        np.add.at(view, (bi, si), G.T)
+    return out * r[:, None, :]
+
+
+def _piece_end(lam, r, piece: Piece):
+    return _modal_response(lam, r, piece, np.array([piece.length]))[:, 0]
+
+
+class _Nodes:
+    """The nodes of a rule on ``[0, length]`` of the period (pieces clipped) with q(t) and e^{lam t} there."""
+
+    def __init__(self, forcing: Forcing, lam, r, length: float):
+        taus, wts, qs, fs = [], [], [], []
+        B, s = lam.shape
+        u = np.zeros((B, s), dtype=complex)                           # q at the piece start
+        for start, piece in zip(forcing.starts, forcing.pieces):
+            if start >= length:
+                break
+            L = min(piece.length, length - start)
+            t, w = _rule(panels(lam, piece.rate, L))
+            q = np.exp(lam[:, None, :] * t[None, :, None]) * u[:, None, :] + _modal_response(lam, r, piece, t)
+            taus.append(start + t), wts.append(w), qs.append(q), fs.append(piece.force(t))
+            u = np.exp(lam * piece.length) * u + _piece_end(lam, r, piece)
+        self.tau = np.concatenate(taus)
+        self.w = np.concatenate(wts)
+        self.q = np.concatenate(qs, axis=1)                           # (B, N, s) modal
+        self.f = np.concatenate(fs)
+        self.end = u                                                  # q(P) if length covers the period
+
+
+def _resonance(lam, P, which="steady"):
+    """Indices (model, mode) where ``|1 - e^{lam P}| < RESONANCE |lam| P`` (see :data:`RESONANCE`)."""
+    d = np.abs(np.expm1(lam * P))
+    bad = d < RESONANCE * np.maximum(np.abs(lam) * P, 1e-300)
+    return np.argwhere(bad)
+
+
+@dataclass(frozen=True)
+class Resonance:
+    """The mode that makes a periodic state undetermined: model index, eigenvalue, harmonic number."""
+
+    model: int
+    eigenvalue: complex
+    harmonic: int
+
+    @property
+    def frequency(self) -> float:
+        """Undamped natural frequency |lambda| / 2 pi [Hz]."""
+        return abs(self.eigenvalue) / (2 * math.pi)
+
+    @property
+    def damping_ratio(self) -> float:
+        return -self.eigenvalue.real / abs(self.eigenvalue)
+
+    def message(self, name: str = "") -> str:
+        who = f"{name}: " if name else ""
+        return (f"{who}no periodic steady state: the mode at {self.frequency:.6g} Hz (damping ratio "
+                f"{self.damping_ratio:.3g}) is resonant with harmonic {self.harmonic} of the excitation "
+                f"(undamped, or too lightly damped to be determined in double precision); add damping, or use "
+                f"window=T")
+
+
+def _dense_nodes(A, b, forcing, length):
+    """The ill-conditioned fallback: real states from rest and e^{A t} at the nodes by matrix exponentials."""
+    from scipy.linalg import expm
+
+    s = A.shape[0]
+    lam = np.linalg.eigvals(A)[None]
+    taus, wts, xs, Es, fs = [], [], [], [], []
+    x = np.zeros(s)
+    Eacc = np.eye(s)
+    for start, piece in zip(forcing.starts, forcing.pieces):
+        if start >= length:
+            break
+        L = min(piece.length, length - start)
+        t, w = _rule(panels(lam, piece.rate, L))
+        M = piece.a.size
+        # generator: w_m' = mu_m w_m (+ w_{m'} for a t e^{mu t} term), F = Re(sum of the value states)
+        r = M + int(np.sum(piece.p == 1))
+        G = np.zeros((s + r, s + r), dtype=complex)
+        G[:s, :s] = A
+        w0 = np.zeros(s + r, dtype=complex)
+        j = s
+        for a, p, mu in zip(piece.a, piece.p, piece.mu):
+            G[j, j] = mu
+            G[:s, j] = b * 0.5            # Re(a e) = (a e + conj) / 2: the conjugate adds the rest
+            if p == 0:
+                w0[j] = a
+                j += 1
+            else:
+                G[j + 1, j + 1] = mu
+                G[j, j + 1] = 1.0
+                w0[j + 1] = a
+                j += 2
+        Gc = G.copy()
+        # value states of conj terms are the conjugates: x' = A x + b Re(sum) -> use 2 Re of half
+        out_x, out_E = [], []
+        for lo in range(0, t.size, _CHUNK):
+            Et = expm(Gc[None] * t[lo:lo + _CHUNK, None, None])
+            xx = Et[:, :s, s:] @ w0[s:]
+            out_x.append(2.0 * xx.real)
+            out_E.append(Et[:, :s, :s].real)
+        xq = np.concatenate(out_x)
+        E = np.concatenate(out_E)
+        xs.append(np.einsum("nij,j->ni", E, x) + xq)
+        Es.append(np.einsum("nij,jk->nik", E, Eacc))
+        taus.append(start + t), wts.append(w), fs.append(piece.force(t))
+        Eend = expm(Gc * piece.length)
+        x = Eend[:s, :s].real @ x + 2.0 * (Eend[:s, s:] @ w0[s:]).real
+        Eacc = Eend[:s, :s].real @ Eacc
+    return (np.concatenate(taus), np.concatenate(wts), np.concatenate(xs), np.concatenate(Es),
+            np.concatenate(fs), x, Eacc)
+
+
+# ------------------------------------------------------------------------------------------ integrals
+def _integrate(integrand, x, f, w, B):
+    """``sum_n w_n g(x_n, f_n)`` -> (B, q); x (B, N, s) real."""
+    g = integrand(x, np.broadcast_to(f, x.shape[:2]))
+    return np.einsum("n,bnq->bq", w, g)
+
+
+def periodic_integrals(A, b, integrand, forcing: Forcing, *, name=None):
+    """``int_0^P g(x(t), F(t)) dt`` over one period of the periodic state, (B, q).
+
+    Parameters
+    ----------
+    A : ndarray, shape (B, s, s)
+        State matrices (stable) of a batch of models.
+    b : ndarray, shape (B, s)
+        Input vectors of the force.
+    integrand : callable
+        ``integrand(x, f)`` with states ``x`` (B, N, s) and force ``f`` (B, N) returns (B, N, q).
+    forcing : Forcing
+    name : callable, optional
+        ``name(i)``: the model's name for the one-line error at a resonance.
+
+    Returns
+    -------
+    ndarray, shape (B, q)
+
+    Raises
+    ------
+    HarmonicError
+        At a resonance (:data:`RESONANCE`), naming the mode and its damping.
+
+    Examples
+    --------
+    One mass on a spring and damper under a rectangular pulse train; the mean of ``F v`` is the
+    damper's mean ``c v^2``:
+
+    >>> m, c, k = 1.0, 3.0, 900.0
+    >>> A = np.array([[[0.0, 1.0], [-k / m, -c / m]]]); b = np.array([[0.0, 1.0 / m]])
+    >>> pulse = Forcing((Piece(0.01, np.array([100.0 + 0j]), np.array([0]), np.array([0j])),
+    ...                  Piece(0.04, np.zeros(0, complex), np.zeros(0, int), np.zeros(0, complex))))
+    >>> I = periodic_integrals(A, b, lambda x, f: np.stack([f * x[..., 1], c * x[..., 1] ** 2], -1), pulse)
+    >>> bool(abs(I[0, 0] / I[0, 1] - 1) < 1e-12)
+    True
+    """
+    A, b = np.asarray(A, dtype=float), np.asarray(b, dtype=float)
+    P = forcing.period
+    mod = _Modal(A)
+    _check_resonance(mod.lam, forcing, name)
+    out = [None] * A.shape[0]
+    good = np.flatnonzero(mod.well)
+    if good.size:
+        lam, V, r = mod.lam[good], mod.V[good], np.einsum("bij,bj->bi", mod.Vi[good], b[good])
+        nodes = _Nodes(forcing, lam, r, P)
+        ustar = nodes.end / -np.expm1(lam * P)                        # (B, s)
+        total = 0.0
+        for lo in range(0, nodes.tau.size, _CHUNK):
+            sl = slice(lo, lo + _CHUNK)
+            u = np.exp(lam[:, None, :] * nodes.tau[None, sl, None]) * ustar[:, None, :] + nodes.q[:, sl]
+            x = np.einsum("bij,bnj->bni", V, u).real
+            total = total + _integrate(integrand, x, nodes.f[sl], nodes.w[sl], good.size)
+        for i, g in enumerate(good):
+            out[g] = total[i]
+    for g in np.flatnonzero(~mod.well):
+        tau, w, xq, E, f, end, Phi = _dense_nodes(A[g], b[g], forcing, P)
+        xstar = np.linalg.solve(np.eye(A.shape[-1]) - Phi, end)
+        x = xq + np.einsum("nij,j->ni", E, xstar)
+        out[g] = _integrate(integrand, x[None], f, w, 1)[0]
+    return np.stack(out)
+
+
+def _check_resonance(lam, forcing: Forcing, name):
+    P = forcing.period
+    bad = _resonance(lam, P)
+    if bad.size:
+        i, j = bad[0]
+        lj = complex(lam[i, j])
+        k = int(round(abs(lj.imag) * P / (2 * math.pi)))
+        raise HarmonicError(Resonance(int(i), lj, k).message(name(int(i)) if name else ""))
+
+
+def window_integrals(A, b, integrand, forcing: Forcing, T: float, *, name=None):
+    """``int_0^T g(x(t), F(t)) dt`` of the response from rest, ``x(0) = 0``, (B, q).
+
+    Arguments as :func:`periodic_integrals`; ``T`` [s] > 0. Exact at and near resonances (the secular
+    terms are in the closed forms; nothing is split into a large periodic part and a large transient).
+    A window whose transient never decays (an undamped mode) is stepped period by period: refused beyond
+    :data:`MAX_NODE_PERIODS` nodes.
+
+    Examples
+    --------
+    One mass under a sine from rest, the integral of ``z^2`` against time stepping:
+
+    >>> m, c, k_ = 2.0, 3.0, 800.0
+    >>> A = np.array([[[0.0, 1.0], [-k_ / m, -c / m]]]); b = np.array([[0.0, 1.0 / m]])
+    >>> I = window_integrals(A, b, lambda x, f: x[..., :1] ** 2, Forcing.harmonic(30.0, [1], [5.0]), 1.3)
+    >>> from scipy.integrate import solve_ivp
+    >>> s = solve_ivp(lambda t, y: [y[1], (5 * np.sin(30 * t) - c * y[1] - k_ * y[0]) / m, y[0] ** 2],
+    ...               (0, 1.3), [0, 0, 0], rtol=1e-12, atol=1e-16, method="DOP853")
+    >>> bool(abs(I[0, 0] / s.y[2, -1] - 1) < 1e-8)
+    True
+    """
+    A, b = np.asarray(A, dtype=float), np.asarray(b, dtype=float)
+    P = forcing.period
+    full = int(math.floor(T / P * (1 + 1e-14)))
+    rest = T - full * P
+    if rest <= 1e-15 * P:
+        rest = 0.0
+    mod = _Modal(A)
+    out = [None] * A.shape[0]
+    good = np.flatnonzero(mod.well)
+    if good.size:
+        res = _window_modal(mod.lam[good], mod.V[good], np.einsum("bij,bj->bi", mod.Vi[good], b[good]),
+                            integrand, forcing, full, rest, name, good)
+        for i, g in enumerate(good):
+            out[g] = res[i]
+    for g in np.flatnonzero(~mod.well):
+        out[g] = _window_dense(A[g], b[g], integrand, forcing, full, rest)
+    return np.stack(out)
+
+
+def _guard(live, N, lam, name, index):
+    """Refuse a window whose live transient would take more than :data:`MAX_NODE_PERIODS` node-periods."""
+    if live * N <= MAX_NODE_PERIODS:
+        return
+    zeta = -lam.real / np.abs(lam)
+    i, j = np.unravel_index(np.argmin(zeta), lam.shape)
+    lj = complex(lam[i, j])
+    who = f"{name(int(index[i]))}: " if name else ""
+    raise HarmonicError(f"{who}window: the transient of the mode at {abs(lj) / (2 * math.pi):.6g} Hz (damping "
+                        f"ratio {zeta[i, j]:.3g}) lives through {live} periods of {N} quadrature nodes, above the "
+                        f"limit of {MAX_NODE_PERIODS:.0e} node-periods; choose a shorter window or add damping")
+
+
+def _live_periods(lam, ustar, bound, scale, P, full):
+    """Periods until every mode's transient ``|e^{lam p P} u*_j| max_i |V_ij|`` is below 1e-17 of the state scale."""
+    dev0 = np.abs(ustar) * bound                                      # (B, s), u_0 = 0
+    target = _TINY * scale.min(axis=1, keepdims=True)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        need = np.where(dev0 > target, np.log(target / dev0) / (lam.real * P), 0.0)
+    need = np.where(np.isfinite(need), need, full)
+    return int(min(full, math.ceil(float(need.max())) + 1)) if need.size else 0
+
+
+def _window_modal(lam, V, r, integrand, forcing, full, rest, name, index):
+    B, s = lam.shape
+    P = forcing.period
+    nodes = _Nodes(forcing, lam, r, P)
+    c = nodes.end
+    eP = np.exp(lam * P)
+    periodic = None
+    scale = None
+    steady = _resonance(lam, P).size == 0
+    if steady and full > 0:
+        ustar = c / -np.expm1(lam * P)
+        per, xmax = 0.0, 0.0
+        for lo in range(0, nodes.tau.size, _CHUNK):
+            sl = slice(lo, lo + _CHUNK)
+            u = np.exp(lam[:, None, :] * nodes.tau[None, sl, None]) * ustar[:, None, :] + nodes.q[:, sl]
+            x = np.einsum("bij,bnj->bni", V, u).real
+            per = per + _integrate(integrand, x, nodes.f[sl], nodes.w[sl], B)
+            xmax = np.maximum(xmax, np.abs(x).max(axis=1))
+        periodic = per
+        scale = xmax + 1e-300                                        # (B, s)
+    u = np.zeros((B, s), dtype=complex)
+    bound = np.abs(V).max(axis=1)                                     # (B, s): size of each mode in the states
+    live = full if periodic is None else _live_periods(lam, ustar, bound, scale, P, full)
+    _guard(live, nodes.tau.size, lam, name, index)
+    p = 0
+    acc = None
+    while p < live:
+        block = min(64, live - p)
+        us = np.empty((B, block, s), dtype=complex)
+        for j in range(block):
+            us[:, j] = u
+            u = eP * u + c
+        part = 0.0
+        chunk = max(NODES, 4 * _CHUNK // block)                       # (B, block, chunk, s) stays ~15 MB a model
+        for lo in range(0, nodes.tau.size, chunk):
+            sl = slice(lo, lo + chunk)
+            E = np.exp(lam[:, None, :] * nodes.tau[None, sl, None])      # (B, n, s)
+            uu = E[:, None] * us[:, :, None, :] + nodes.q[:, None, sl]   # (B, block, n, s)
+            x = np.einsum("bij,bpnj->bpni", V, uu).real.reshape(B, -1, s)
+            g = integrand(x, np.broadcast_to(np.tile(nodes.f[sl], block), x.shape[:2]))
+            part = part + np.einsum("n,bpnq->bq", nodes.w[sl], g.reshape(B, block, -1, g.shape[-1]))
+        acc = part if acc is None else acc + part
+        p += block
+    if p < full:
+        rest_periods = full - p
+        acc = periodic * rest_periods if acc is None else acc + periodic * rest_periods
+        u = ustar.copy()                                              # transient gone
+    if rest > 0:
+        tail = _Nodes(forcing, lam, r, rest)
+        part = 0.0
+        for lo in range(0, tail.tau.size, _CHUNK):
+            sl = slice(lo, lo + _CHUNK)
+            uu = np.exp(lam[:, None, :] * tail.tau[None, sl, None]) * u[:, None, :] + tail.q[:, sl]
+            x = np.einsum("bij,bnj->bni", V, uu).real
+            part = part + _integrate(integrand, x, tail.f[sl], tail.w[sl], B)
+        acc = part if acc is None else acc + part
+    return acc
+
+
+def _window_dense(A, b, integrand, forcing, full, rest):
+    P = forcing.period
+    s = A.shape[0]
+    tau, w, xq, E, f, c, Phi = _dense_nodes(A, b, forcing, P)
+    x = np.zeros(s)
+    acc = 0.0
+    for _ in range(full):                                            # the fallback steps every period
+        xx = xq + E @ x
+        acc = acc + _integrate(integrand, xx[None], f, w, 1)[0]
+        x = Phi @ x + c
+    if rest > 0:
+        tau, w, xq, E, f, _, _ = _dense_nodes(A, b, forcing, rest)
+        acc = acc + _integrate(integrand, (xq + E @ x)[None], f, w, 1)[0]
+    return acc
