@@ -67,7 +67,7 @@ from .errors import HarmonicError
 from .excitation import UNITS, PulseTrain, RandomBands, Sine, expand
 from .model import SEGMENTS, Model
 from .quantities import absorbed_power, element_segments, unit_response
-from .engine.spectral import band_integrals
+from .engine.spectral import RTOL, band_integrals
 from .engine.products import KINDS, gaussian_powers, periodic_powers, product_mean, steady_powers, total_and_share
 from .sweep import _check_scalar, model_arrays, resolve_variants
 from .weighting import wh
@@ -177,12 +177,28 @@ def _random(model: Model, exc: RandomBands) -> dict:
         return out
 
     t = exc.table
-    I, err = band_integrals(integrand, t[:, :2], breakpoints=_modes(m, C, K, d, clamped=acc))
+    _check_band_modes(model, t, acc)
+    exact = None if acc else _band_closed_form(model, t[:, :2])
     S = t[:, 2:3]
+    if exact is not None:
+        I, err = exact
+    if exact is None or np.any((err * S).sum(axis=0) > RTOL * np.abs((I * S).sum(axis=0))):
+        Iq, eq = band_integrals(integrand, t[:, :2], breakpoints=_modes(m, C, K, d, clamped=acc))
+        if exact is None:
+            I, err = Iq, eq
+        else:                                  # per moment, the method with the smaller error estimate
+            better = (eq * S).sum(axis=0) < (err * S).sum(axis=0)
+            I, err = np.where(better, Iq, I), np.where(better, eq, err)
     mom = (I * S).sum(axis=0)
     e_abs = (err * S).sum(axis=0)
     with np.errstate(invalid="ignore", divide="ignore"):
         rel = np.where(mom > 0, e_abs / mom, 0.0)
+    if float(rel.max()) > RTOL:
+        worst = _lightest_mode(model, acc)
+        raise HarmonicError(f"{model.id or model.name!r}: the spectral integrals of {exc.label!r} reach only "
+                            f"{float(rel.max()):.1e} relative (documented {RTOL:g}); the lightest-damped mode"
+                            f"{' (drive point held)' if acc else ''} is at {worst[0]:.6g} Hz, damping ratio "
+                            f"{worst[1]:.3g}")
     Ezz, Evv, Eaa = mom[:n], mom[n:2 * n], mom[2 * n:3 * n]
     p = gaussian_powers(Ezz, Evv, Eaa, m, Cd, Kd)
     ne = c.size
@@ -190,6 +206,77 @@ def _random(model: Model, exc: RandomBands) -> dict:
             "a_rms": math.sqrt(float(Eaa[d])), "a_hw": math.sqrt(float(mom[3 * n + 1 + ne])),
             "force_rms": math.sqrt(float(mom[-1])), "line_input": I[:, 3 * n] * t[:, 2],
             "error": float(rel.max())}
+
+
+def _system_modes(model: Model, clamped: bool) -> np.ndarray:
+    """Eigenvalues of the model (``clamped``: with the drive point held, the zeros of ``H_dd``)."""
+    m, C, K = model_arrays(model)
+    keep = np.arange(model.n)
+    if clamped:
+        keep = keep[keep != model.drive_index]
+        if keep.size == 0:
+            return np.zeros(0, dtype=complex)
+    return _eigenvalues(m[keep], C[np.ix_(keep, keep)], K[np.ix_(keep, keep)])
+
+
+def _lightest_mode(model: Model, clamped: bool) -> tuple[float, float]:
+    """(undamped natural frequency [Hz], damping ratio) of the lightest-damped oscillating mode."""
+    lam = _system_modes(model, clamped)
+    lam = lam[lam.imag > 0] if np.any(lam.imag > 0) else lam
+    if lam.size == 0:
+        return float("nan"), float("nan")
+    zeta = -lam.real / np.abs(lam)
+    i = int(np.argmin(zeta))
+    return float(abs(lam[i]) / (2 * np.pi)), float(zeta[i])
+
+
+def _check_band_modes(model: Model, table, clamped: bool) -> None:
+    """Refuse a band with PSD > 0 across an undamped mode (the variance of the response is infinite)."""
+    lam = _system_modes(model, clamped)
+    for lj in lam[lam.imag > 0]:
+        if -lj.real <= 1e-14 * abs(lj):
+            f = lj.imag / (2 * np.pi)
+            hit = (table[:, 0] <= f) & (f <= table[:, 1]) & (table[:, 2] > 0)
+            if hit.any():
+                lo, hi = table[np.flatnonzero(hit)[0], :2]
+                raise HarmonicError(f"{model.id or model.name!r}: the random band {lo:g}-{hi:g} Hz covers the "
+                                    f"undamped mode{' (drive point held)' if clamped else ''} at {f:.6g} Hz "
+                                    f"(damping ratio 0 to rounding): the variance of the response is "
+                                    "infinite; add damping")
+
+
+def _band_closed_form(model: Model, bands):
+    """The moments of :func:`_random` per unit PSD in partial fractions (:func:`harmonic.engine.spectral.modal_band_moments`).
+
+    Outputs of the system with the Wh filter: ``z_j``, ``z'_j``, ``z''_j``, the force, each element's
+    relative velocity and the weighted acceleration; None where the closed form declines (ill-conditioned
+    eigenvectors, nearly coinciding modes): then adaptive quadrature.
+    """
+    from .engine.spectral import modal_band_moments
+
+    A, b, (m, C, K, Cw) = _augmented(model)
+    n, d, s = model.n, model.drive_index, A.shape[0]
+    inc = model.incidence().astype(float)
+    e = inc.shape[0]
+    rows = np.zeros((3 * n + 1 + e + 1, s))
+    D = np.zeros(rows.shape[0])
+    rows[:n, :n] = np.eye(n)
+    rows[n:2 * n, n:2 * n] = np.eye(n)
+    rows[2 * n:3 * n] = A[n:2 * n]
+    D[2 * n:3 * n] = b[n:2 * n]
+    D[3 * n] = 1.0                                                  # the force
+    rows[3 * n + 1:3 * n + 1 + e, n:2 * n] = inc
+    rows[-1, 2 * n:] = Cw
+    F = 3 * n
+    pairs = [(i, i) for i in range(3 * n)] + [(F, n + d)] + [(F + 1 + j, F + 1 + j) for j in range(e)] + \
+        [(rows.shape[0] - 1, rows.shape[0] - 1), (F, F)]
+    got = modal_band_moments(A, b, rows, D, np.array(pairs), bands, second_order=(m, C, K))
+    if got is None:
+        return None
+    I, bound = got
+    I[:, 3 * n + 1:3 * n + 1 + e] *= model.dampings
+    bound[:, 3 * n + 1:3 * n + 1 + e] *= model.dampings
+    return I, bound
 
 
 def _lines(exc):

@@ -64,7 +64,6 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import HarmonicError
-from .window import phi as _phi1
 
 __all__ = ["Piece", "Forcing", "convolution", "panels", "periodic_integrals", "window_integrals",
            "Resonance", "NODES", "CYCLES", "RESONANCE", "MAX_NODE_PERIODS"]
@@ -168,6 +167,27 @@ class Forcing:
 
 
 # ------------------------------------------------------------------------------------------ closed forms
+def _phi1(z):
+    """``phi1(z) = (e^z - 1) / z`` (complex), accurate near 0: ``e^{z/2} sinh(z/2) / (z/2)`` for |z| < 1.
+
+    Examples
+    --------
+    >>> bool(abs(_phi1(np.array([1e-9j]))[0] - (1 + 0.5e-9j)) < 1e-15), complex(_phi1(np.array([0j]))[0])
+    (True, (1+0j))
+    """
+    z = np.asarray(z, dtype=complex)
+    out = np.empty_like(z)
+    small = np.abs(z) < 1.0
+    w = 0.5 * z[small]
+    nz = w != 0
+    val = np.ones_like(w)
+    val[nz] = np.sinh(w[nz]) / w[nz]
+    out[small] = np.exp(w) * val
+    zb = z[~small]
+    out[~small] = (np.exp(zb) - 1.0) / zb
+    return out
+
+
 def _psi(z):
     """``psi(z) = int_0^1 u e^{z u} du = ((z - 1) e^z + 1) / z^2``, accurate for Re z <= 0 (Taylor for |z| < 1)."""
     z = np.asarray(z, dtype=complex)

@@ -1202,6 +1202,7 @@ def window_powers(m, C, K, omega, force, T, *, return_mean: bool = False):
         got = _assemble(mm, CC, KK, TT, om, fo, Z, parts, group, return_mean=return_mean, budget=MEMORY_BUDGET)
         for k in res:
             res[k][group] = got[k][group]
+    _resonant(mm, CC, KK, TT, om, fo, res, return_mean)
     res["displacement"] = Z
     out = {}
     for k, v in res.items():
@@ -1209,6 +1210,41 @@ def window_powers(m, C, K, omega, force, T, *, return_mean: bool = False):
         flat[order] = v.reshape((size,) + v.shape[2:])
         out[k] = flat.reshape(shape + v.shape[2:])
     return out
+
+
+#: Where a mode has ``|i w - lambda| T < RESONANT`` the modal sums (a large periodic part and a large
+#: transient that cancel) give way to :func:`harmonic.engine.periodic.window_integrals`: closed forms with
+#: the secular terms, nothing cancels (a lightly damped or undamped mode driven at its frequency).
+RESONANT = 1e-2
+
+
+def _resonant(mm, CC, KK, TT, om, fo, res, return_mean):
+    """Recompute in place, exactly, the (model, frequency) elements within :data:`RESONANT` of a mode."""
+    from .periodic import Forcing, window_integrals
+
+    n = mm.shape[-1]
+    for i in range(mm.shape[0]):
+        A = _state_matrix(mm[i], CC[i], KK[i])
+        lam = np.linalg.eigvals(A)
+        gap = np.min(np.abs(1j * om[i][:, None] - lam[None, :]), axis=1) * TT[i]
+        for f in np.flatnonzero(gap < RESONANT):
+            load = fo[i, f] / mm[i]
+            b = np.concatenate([np.zeros(n), load])[None]
+            Cd, Kd = np.diag(CC[i]), np.diag(KK[i])
+
+            def integrand(x, force, i=i, load=load, Cd=Cd, Kd=Kd):
+                z, v = x[..., :n], x[..., n:]
+                a = x @ A[n:].T + force[..., None] * load
+                p = np.concatenate([mm[i] * a * v, Cd * v * v, Kd * z * v], axis=-1)
+                return np.concatenate([p * p, p], axis=-1)
+
+            I = window_integrals(A[None], b, integrand, Forcing.harmonic(float(om[i, f]), [1], [1.0]),
+                                 float(TT[i]))[0] / TT[i]
+            for j, kind in enumerate(KINDS):
+                res[kind][i, f] = np.sqrt(np.maximum(I[j * n:(j + 1) * n], 0.0))
+                if return_mean:
+                    res[f"{kind}_mean"][i, f] = I[(3 + j) * n:(4 + j) * n]
+            res["recomputed"][i, f] = True
 
 
 def quadrature_window(m, C, K, omega, force, T, *, return_mean: bool = False, nodes: int = 16,
