@@ -230,9 +230,25 @@ def _lightest_mode(model: Model, clamped: bool) -> tuple[float, float]:
     return float(abs(lam[i]) / (2 * np.pi)), float(zeta[i])
 
 
+#: Damping ratio below which a mode inside a band of a prescribed acceleration (integrated adaptively, the
+#: drive point held) is refused at once: the peak is narrower than the adaptive rule resolves.
+ZETA_ADAPTIVE = 1e-7
+
+
 def _check_band_modes(model: Model, table, clamped: bool) -> None:
-    """Refuse a band with PSD > 0 across an undamped mode (the variance of the response is infinite)."""
+    """Refuse a band with PSD > 0 across an undamped mode (the variance of the response is infinite), or, for a
+    prescribed acceleration, across a mode with the drive point held damped below :data:`ZETA_ADAPTIVE`."""
     lam = _system_modes(model, clamped)
+    if clamped:
+        for lj in lam[lam.imag > 0]:
+            zeta, f = -lj.real / abs(lj), lj.imag / (2 * np.pi)
+            hit = (table[:, 0] <= f) & (f <= table[:, 1]) & (table[:, 2] > 0)
+            if 1e-14 < zeta < ZETA_ADAPTIVE and hit.any():
+                lo, hi = table[np.flatnonzero(hit)[0], :2]
+                raise HarmonicError(f"{model.id or model.name!r}: the random band {lo:g}-{hi:g} Hz of a prescribed "
+                                    f"acceleration covers the mode (drive point held) at {f:.6g} Hz, damping ratio "
+                                    f"{zeta:.3g}, below {ZETA_ADAPTIVE:g}: its peak is too narrow to integrate; "
+                                    "add damping, or prescribe a force")
     for lj in lam[lam.imag > 0]:
         if -lj.real <= 1e-14 * abs(lj):
             f = lj.imag / (2 * np.pi)

@@ -19,11 +19,7 @@ import mpmath as mp
 
 
 def _Phi(s, T):
-    if s == 0:
-        return T
-    if abs(s * T) < mp.mpf("1e-8"):
-        return T * (1 + s * T / 2 + (s * T) ** 2 / 6 + (s * T) ** 3 / 24)
-    return mp.expm1(s * T) / s
+    return T if s == 0 else mp.expm1(s * T) / s
 
 
 def _wh():
