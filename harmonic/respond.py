@@ -423,7 +423,7 @@ def _exact_results(models, exc, static: bool, window) -> list[dict]:
     from .engine import periodic as engine
 
     forcing = _forcing(exc, static)
-    mean = float(exc.mean) if exc.quantity == "force" else 0.0
+    mean = float(exc.mean) if (exc.quantity == "force" and static) else 0.0      # applied with the force
     A, b, integrand = _batch_integrand(models, [mean] * len(models))
     name = (lambda i: repr(models[i].id or models[i].name))                # noqa: E731
     if window is None:

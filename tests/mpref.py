@@ -1,4 +1,4 @@
-"""An independent high-precision reference (mpmath): responses from rest as exponential sums.
+"""An independent high-precision reference (mpmath): responses from rest and periodic states as exponential sums.
 
 Nothing of harmonic's engine is used: the state matrix ``[[0, I], [-M^-1 K, -M^-1 C]]`` (plus, for
 a_hw, the ISO 8041 Wh filter in controllable canonical form from its own polynomials, harmless at
@@ -7,7 +7,9 @@ terms) gives, from rest,
 
     x(t) = sum_j V_j r_j sum_m a_m (e^{mu_m t} - e^{lam_j t}) / (mu_m - lam_j),    r = V^-1 b,
 
-so every state is a coefficient vector on the exponents ``e = (mu_1.., lam_1..)``. The integral of a
+so every state is a coefficient vector on the exponents ``e = (mu_1.., lam_1..)``; a force given piece by
+piece chains the pieces, and the periodic state starts at ``u_0 = c / (1 - e^{lam P})`` (``c``: one period
+chained from 0). The integral of a
 product of two such signals over ``[0, T]`` is ``sum_ij x_i y_j Phi(e_i + e_j)`` and of the square of a
 product ``sum_{ij,kl} x_i y_j x_k y_l Phi(e_i + e_j + e_k + e_l)``, ``Phi(s) = (e^{sT} - 1) / s``. At a
 resonance the terms carry ~1/(mu - lam) and cancel: with 60+ digits 20+ stay right.
@@ -71,18 +73,50 @@ def _system(m, C, K, drive, wh):
     return A, b, Cw
 
 
-def _from_rest(A, b, terms):
-    """(exponents (K,), states: list of s coefficient lists (K,)) of the response from rest."""
+def _modal(A, b):
     E, V = mp.eig(A)
-    s = A.rows
-    r = mp.lu_solve(V, mp.matrix(b))
+    return E, V, mp.lu_solve(V, mp.matrix(b))
+
+
+def _piece(E, V, r, u, terms):
+    """(exponents, states, end modal state) on a piece from the modal state u under ``F = sum a e^{mu t}``.
+
+    ``u_j(t) = e^{lam_j t} u_j + r_j sum_m a_m (e^{mu_m t} - e^{lam_j t}) / (mu_m - lam_j)``.
+    """
+    s = len(E)
     exps = [mu for _, mu in terms] + list(E)
+    cm = [[r[j] * a / (mu - E[j]) for j in range(s)] for a, mu in terms]          # (M, s)
+    cl = [u[j] - sum(cm[k][j] for k in range(len(terms))) for j in range(s)]      # (s,)
     states = []
     for i in range(s):
-        row = [sum(V[i, j] * r[j] * a / (mu - E[j]) for j in range(s)) for a, mu in terms]
-        row += [-V[i, j] * r[j] * sum(a / (mu - E[j]) for a, mu in terms) for j in range(s)]
+        row = [sum(V[i, j] * cm[k][j] for j in range(s)) for k in range(len(terms))]
+        row += [V[i, j] * cl[j] for j in range(s)]
         states.append(row)
-    return exps, states
+    return exps, states, cm, cl
+
+
+def _end(E, cm, cl, terms, L):
+    return [cl[j] * mp.exp(E[j] * L) + sum(cm[k][j] * mp.exp(mu * L) for k, (_, mu) in enumerate(terms))
+            for j in range(len(E))]
+
+
+def _pieces(A, b, pieces, periodic):
+    """[(L, exps, states, force coefficients)] over the pieces, from rest or in the periodic state."""
+    E, V, r = _modal(A, b)
+    s = len(E)
+    u = [mp.mpc(0)] * s
+    if periodic:                                # chain from 0, then u0 = c / (1 - e^{lam P})
+        for L, terms in pieces:
+            _, _, cm, cl = _piece(E, V, r, u, terms)
+            u = _end(E, cm, cl, terms, L)
+        P = sum(L for L, _ in pieces)
+        u = [u[j] / (1 - mp.exp(E[j] * P)) for j in range(s)]
+    out = []
+    for L, terms in pieces:
+        exps, states, cm, cl = _piece(E, V, r, u, terms)
+        out.append((L, exps, states, [a for a, _ in terms] + [0] * s))
+        u = _end(E, cm, cl, terms, L)
+    return out
 
 
 def _lin(states, w, force=None, wf=0):
@@ -92,45 +126,59 @@ def _lin(states, w, force=None, wf=0):
     return out
 
 
-def sine_window(model_arrays, drive, F0, omega, T, *, dps=60):
-    """Means over [0, T] from rest under ``F0 sin(omega t)`` (mp numbers): a_rms, a_hw, input_power, and the
-    RMS of inertia, loss, elasticity per point (lists)."""
+def response_means(model_arrays, drive, pieces, *, periodic, dps=60):
+    """Means over the span of ``pieces`` (a list of ``(L, [(a, mu), ...])``, ``F = sum a e^{mu t}`` on each,
+    real in sum): from rest (``periodic=False``) or over one period of the periodic state.
+
+    Returns mp numbers: ``a_rms``, ``a_hw``, ``input_power``, and per point ``inertia``, ``loss``,
+    ``elasticity`` (RMS).
+    """
     m, C, K = model_arrays
     n = len(m)
     with mp.workdps(dps):
-        T = mp.mpf(T)
-        om = mp.mpf(omega)
-        terms = [(mp.mpf(F0) / mp.mpc(0, 2), mp.mpc(0, om)), (-mp.mpf(F0) / mp.mpc(0, 2), mp.mpc(0, -om))]
-        # a_hw: the filter's output, a product of two signals
-        A, b, Cw = _system(m, C, K, drive, True)
-        e, x = _from_rest(A, b, terms)
-        aw = _lin(x[2 * n:], Cw)
-        Kn = len(e)
-        a_hw2 = sum(aw[i] * aw[j] * _Phi(e[i] + e[j], T) for i in range(Kn) for j in range(Kn)).real / T
-        # the body
-        A, b, _ = _system(m, C, K, drive, False)
-        e, x = _from_rest(A, b, terms)
-        Kn, s = len(e), A.rows
-        force = [a for a, _ in terms] + [0] * s
-        acc = [_lin(x, [A[n + i, j] for j in range(s)], force, b[n + i]) for i in range(n)]
-        z, v = x[:n], x[n:2 * n]
-        pairs = [(i, j) for i in range(Kn) for j in range(Kn)]
-        S = [e[i] + e[j] for i, j in pairs]
-        P1 = [_Phi(x_, T) for x_ in S]
-        P2 = [[_Phi(a + b_, T) for b_ in S] for a in S]
+        pieces = [(mp.mpf(L), [(mp.mpc(a), mp.mpc(mu)) for a, mu in terms]) for L, terms in pieces]
+        span = sum(L for L, _ in pieces)
+        A, b, Cw = _system(m, C, K, drive, True)           # a_hw: the filter's output
+        a_hw2 = 0
+        for L, e, x, _ in _pieces(A, b, pieces, periodic):
+            aw = _lin(x[2 * n:], Cw)
+            a_hw2 += sum(aw[i] * aw[j] * _Phi(e[i] + e[j], L) for i in range(len(e)) for j in range(len(e)))
+        A, b, _ = _system(m, C, K, drive, False)           # the body: fewer terms in the squares
+        s = A.rows
+        sums = {"a_rms": 0, "input_power": 0, "inertia": [0] * n, "loss": [0] * n, "elasticity": [0] * n}
+        for L, e, x, force in _pieces(A, b, pieces, periodic):
+            Kn = len(e)
+            acc = [_lin(x, [A[n + i, j] for j in range(s)], force, b[n + i]) for i in range(n)]
+            z, v = x[:n], x[n:2 * n]
+            pairs = [(i, j) for i in range(Kn) for j in range(Kn)]
+            S = [e[i] + e[j] for i, j in pairs]
+            P1 = [_Phi(x_, L) for x_ in S]
+            P2 = [[_Phi(a + b_, L) for b_ in S] for a in S]
 
-        def mean(p, q):
-            return sum(p[i] * q[j] * P1[k] for k, (i, j) in enumerate(pairs)).real / T
+            def integral(p, q):
+                return sum(p[i] * q[j] * P1[k] for k, (i, j) in enumerate(pairs))
 
-        def mean_square(p, q):
-            prod = [p[i] * q[j] for i, j in pairs]
-            return sum(prod[a] * sum(prod[c] * P2[a][c] for c in range(len(pairs)))
-                       for a in range(len(pairs))).real / T
+            def integral_square(p, q):
+                prod = [p[i] * q[j] for i, j in pairs]
+                return sum(prod[a] * sum(prod[c] * P2[a][c] for c in range(len(pairs))) for a in range(len(pairs)))
 
-        out = {"a_rms": mp.sqrt(mean(acc[drive], acc[drive])), "a_hw": mp.sqrt(a_hw2),
-               "input_power": mean(force, v[drive]), "inertia": [], "loss": [], "elasticity": []}
-        for j in range(n):
-            out["inertia"].append(mp.mpf(m[j]) * mp.sqrt(mean_square(acc[j], v[j])))
-            out["loss"].append(mp.mpf(C[j][j]) * mp.sqrt(mean_square(v[j], v[j])))
-            out["elasticity"].append(mp.mpf(K[j][j]) * mp.sqrt(mean_square(z[j], v[j])))
-        return out
+            sums["a_rms"] += integral(acc[drive], acc[drive])
+            sums["input_power"] += integral(force, v[drive])
+            for j in range(n):
+                sums["inertia"][j] += integral_square(acc[j], v[j])
+                sums["loss"][j] += integral_square(v[j], v[j])
+                sums["elasticity"][j] += integral_square(z[j], v[j])
+        mean = lambda x: mp.re(x) / span  # noqa: E731
+        return {"a_rms": mp.sqrt(mean(sums["a_rms"])), "a_hw": mp.sqrt(mean(a_hw2)),
+                "input_power": mean(sums["input_power"]),
+                "inertia": [mp.mpf(m[j]) * mp.sqrt(mean(x)) for j, x in enumerate(sums["inertia"])],
+                "loss": [mp.mpf(C[j][j]) * mp.sqrt(mean(x)) for j, x in enumerate(sums["loss"])],
+                "elasticity": [mp.mpf(K[j][j]) * mp.sqrt(mean(x)) for j, x in enumerate(sums["elasticity"])]}
+
+
+def sine_window(model_arrays, drive, F0, omega, T, *, dps=60):
+    """Means over [0, T] from rest under ``F0 sin(omega t)`` (see :func:`response_means`)."""
+    with mp.workdps(dps):
+        F0, om = mp.mpf(F0), mp.mpf(omega)
+        terms = [(F0 / mp.mpc(0, 2), mp.mpc(0, om)), (-F0 / mp.mpc(0, 2), mp.mpc(0, -om))]
+        return response_means(model_arrays, drive, [(T, terms)], periodic=False, dps=dps)

@@ -148,7 +148,21 @@ def _step(system: _System, force, R: int, y0: np.ndarray, t0: float, t1: float, 
     return y, sol.nfev
 
 
-def _steady(system: _System, force, R: int, period: float, *, steady: str, periods: int, rtol: float) -> tuple:
+def _pieces(system, force, R, y0, t0, t1, rtol, atol, breaks, period):
+    """:func:`_step` over [t0, t1] restarted at every ``p period + b``, ``b`` in ``breaks`` (kinks of the force)."""
+    if not breaks:
+        return _step(system, force, R, y0, t0, t1, rtol, atol)
+    cuts = [p * period + b for p in range(int(t0 // period), int(math.ceil(t1 / period)) + 1) for b in breaks]
+    edges = [t0, *sorted(c for c in cuts if t0 < c < t1), t1]
+    y, nfev = y0, 0
+    for a, b in zip(edges[:-1], edges[1:]):
+        y, k = _step(system, force, R, y, a, b, rtol, atol)
+        nfev += k
+    return y, nfev
+
+
+def _steady(system: _System, force, R: int, period: float, *, steady: str, periods: int, rtol: float,
+            breaks=()) -> tuple:
     """Quadratures (R, Q) over ``periods`` whole periods of the steady state; (q, nfev, late start).
 
     The absolute tolerances come from a loose first period from rest (rtol 1e-5):
@@ -160,16 +174,16 @@ def _steady(system: _System, force, R: int, period: float, *, steady: str, perio
     _, nfev, big = _step(system, force, R, y0, 0.0, period, 1e-5, np.full(s + Q, 1e-20), scales=True)
     atol = 1e-2 * rtol * np.maximum(big, 1e-300)
     if steady == "window":                                          # from rest over [0, periods * period]
-        y, k = _step(system, force, R, y0, 0.0, periods * period, rtol, atol)
+        y, k = _pieces(system, force, R, y0, 0.0, periods * period, rtol, atol, breaks, period)
         return y[:, s:], nfev + k, 0.0
     if steady == "settle":
         start = math.ceil(SETTLE / system.sigma / period) * period
-        y, k = _step(system, force, R, y0, 0.0, start, rtol, atol)
+        y, k = _pieces(system, force, R, y0, 0.0, start, rtol, atol, breaks, period)
         nfev += k
     elif steady == "shooting":
         from scipy.linalg import expm
 
-        y, k = _step(system, force, R, y0, 0.0, period, rtol, atol)            # from rest, one period
+        y, k = _pieces(system, force, R, y0, 0.0, period, rtol, atol, breaks, period)   # from rest, one period
         nfev += k
         Phi = expm(system.A * period)
         y[:, :s] = np.linalg.solve(np.eye(s) - Phi, y[:, :s].T).T           # periodic state x*
@@ -177,19 +191,23 @@ def _steady(system: _System, force, R: int, period: float, *, steady: str, perio
     else:
         raise HarmonicError(f"steady must be 'settle' or 'shooting', got {steady!r}")
     y[:, s:] = 0.0
-    y, k = _step(system, force, R, y, start, start + periods * period, rtol, atol)
+    y, k = _pieces(system, force, R, y, start, start + periods * period, rtol, atol, breaks, period)
     return y[:, s:], nfev + k, start
 
 
 def simulate_periodic(variant, excitation, *, tool_mass: float = 6.0, steady: str = "shooting", periods: int = 1,
-                      static: bool = False, rtol: float = 1e-11, window: float | None = None) -> dict:
+                      static: bool = False, rtol: float = 1e-11, window: float | None = None,
+                      waveform: bool = False) -> dict:
     """Steady response to a periodic force (``Sine``, ``Periodic``, ``PulseTrain`` with ``quantity="force"``).
 
     ``window=T``: instead, the RMS and means over [0, T] of the response from rest
     (the Wh filter from rest too), for :func:`harmonic.respond` with ``window=T``.
 
     The force history is ``F(t) = sum_k Im(F_k e^{i k w0 t})`` from the excitation's
-    coefficients (plus its mean if ``static``), stepped with DOP853.
+    coefficients (plus its mean if ``static``), stepped with DOP853; with ``waveform=True``
+    (a :class:`~harmonic.excitation.PulseTrain`) the pulses themselves,
+    ``PulseTrain.waveform(t)`` less the mean unless ``static``, stepped piece by piece
+    (restarted at every pulse start, end and, for a triangle, its apex).
 
     Returns
     -------
@@ -216,11 +234,20 @@ def simulate_periodic(variant, excitation, *, tool_mass: float = 6.0, steady: st
     def force(t):
         return np.array([mean + np.imag(np.exp(1j * w * t) @ F)])
 
+    breaks = ()
+    if waveform:
+        shift = 0.0 if static else float(excitation.mean)
+        width = float(excitation.width)
+        breaks = (0.0, width / 2, width) if excitation.shape == "triangular" else (0.0, width)
+
+        def force(t):  # noqa: F811
+            return np.array([float(excitation.waveform(t)) - shift])
+
     start = time.perf_counter()
     P = 1.0 / float(excitation.fundamental)
     if window is not None:
         steady, periods = "window", window / P
-    q, nfev, late = _steady(system, force, 1, P, steady=steady, periods=periods, rtol=rtol)
+    q, nfev, late = _steady(system, force, 1, P, steady=steady, periods=periods, rtol=rtol, breaks=breaks)
     out = {key: v[0] for key, v in system.results(q, periods * P).items()}
     out.update(nfev=nfev, seconds=time.perf_counter() - start, late_start=late)
     return out
