@@ -8,7 +8,7 @@ into a one-line message on stderr and exit status 2.
 
 from __future__ import annotations
 
-__all__ = ["HarmonicError", "ModelError"]
+__all__ = ["HarmonicError", "ModelError", "HarmonicWarning"]
 
 
 class HarmonicError(ValueError):
@@ -17,3 +17,7 @@ class HarmonicError(ValueError):
 
 class ModelError(HarmonicError):
     """A model (file or object) that is malformed or physically invalid."""
+
+
+class HarmonicWarning(UserWarning):
+    """A result below the stated tolerance (e.g. a harmonic sum whose truncation estimate exceeds it): one line."""

@@ -55,7 +55,7 @@ import numpy as np
 from .errors import HarmonicError
 
 __all__ = ["Sine", "Periodic", "PulseTrain", "RandomBands", "QUANTITIES", "SHAPES", "UNITS", "expand",
-           "MAX_HARMONICS_BYTES"]
+           "MAX_HARMONICS_BYTES", "TRUNCATION", "MAX_AUTO_HARMONICS"]
 
 #: What an excitation prescribes on the drive point.
 QUANTITIES = ("force", "acceleration")
@@ -65,6 +65,19 @@ UNITS = {"force": "N", "acceleration": "m/s^2"}
 SHAPES = ("half-sine", "rectangular", "triangular")
 #: Working memory per harmonic and point assumed by the size check of :class:`PulseTrain` and :class:`Periodic` [bytes].
 MAX_HARMONICS_BYTES = 512
+#: Stated tolerance of a harmonic sum chosen automatically: the mean square of the harmonics left out, relative
+#: to the waveform's (dynamic) mean square. Above it, a one-line :class:`~harmonic.errors.HarmonicWarning`.
+TRUNCATION = 1e-10
+#: Most harmonics an automatic harmonic sum takes (a prescribed-acceleration pulse train, ``from_samples``).
+MAX_AUTO_HARMONICS = 2 ** 14
+
+
+def _warn(message: str) -> None:
+    import warnings
+
+    from .errors import HarmonicWarning
+
+    warnings.warn(message, HarmonicWarning, stacklevel=3)
 
 
 def _fmt(x: float) -> str:
@@ -258,13 +271,19 @@ class Periodic:
         return f"periodic {_fmt(f0)} Hz, H={len(self.harmonics)}, {rms:.4g} {UNITS[self.quantity]} rms"
 
     @classmethod
-    def from_samples(cls, samples, fundamental: float, *, harmonics: int, quantity: str = "force") -> "Periodic":
+    def from_samples(cls, samples, fundamental: float, *, harmonics: int | None = None,
+                     quantity: str = "force") -> "Periodic":
         """The Periodic of one period of a sampled waveform, ``x_n = x(n T / N)``, n = 0 .. N-1.
 
         ``F_k = 2 i c_k / N`` and ``mean = c_0 / N`` with ``c = rfft(x)`` (the
         discrete form of the module's Fourier integral; exact for a trigonometric
-        polynomial of degree < N/2). ``harmonics`` must be < N/2. For an
-        acceleration the mean (a sensor offset; a steady motion has none) is dropped.
+        polynomial of degree < N/2). ``harmonics`` must be < N/2; None (the default):
+        the fewest that leave out at most :data:`TRUNCATION` of the dynamic mean
+        square, and a one-line :class:`~harmonic.errors.HarmonicWarning` where even
+        all of them below N/2 leave more (the truncation estimate: the mean square of
+        the upper half of the harmonics kept, a spectrum that has not decayed by
+        N/2). For an acceleration the mean (a sensor offset; a steady motion has none)
+        is dropped.
 
         Examples
         --------
@@ -276,6 +295,8 @@ class Periodic:
         x = np.asarray(samples, dtype=float)
         if x.ndim != 1 or x.size < 3 or not np.all(np.isfinite(x)):
             raise HarmonicError(f"samples must be a 1-D array of at least 3 finite values, got shape {x.shape}")
+        if harmonics is None:
+            harmonics = _auto_harmonics(np.abs(np.fft.rfft(x)[1:(x.size + 1) // 2]) ** 2, "Periodic.from_samples")
         if isinstance(harmonics, (bool, np.bool_)) or not isinstance(harmonics, (int, np.integer)) \
                 or not 1 <= harmonics < x.size / 2:
             raise HarmonicError(f"harmonics must be a whole number from 1 to below half the number of samples "
@@ -285,6 +306,34 @@ class Periodic:
         mean = float(c[0].real / x.size)
         return cls(fundamental, tuple(F.tolist()), mean=0.0 if quantity == "acceleration" else mean,
                    quantity=quantity)
+
+
+def _auto_harmonics(power, what: str, *, total=None) -> int:
+    """Fewest harmonics H with ``sum_{k > H} |F_k|^2 <= TRUNCATION sum |F_k|^2``; warns where none suffice.
+
+    ``power``: ``|F_k|^2`` (K,) for k = 1..K; ``total``: the exact ``sum_k |F_k|^2`` when known (else the sum
+    of ``power``, and the estimate of the truncation at K is the upper half's share).
+    """
+    power = np.asarray(power, dtype=float)
+    if power.size == 0:
+        return 1
+    whole = float(power.sum()) if total is None else float(total)
+    if whole <= 0:
+        return 1
+    tail = whole - np.cumsum(power)                                   # left out after k = 1..K
+    ok = np.flatnonzero(tail <= TRUNCATION * whole)
+    if total is None:
+        estimate = float(power[power.size // 2:].sum()) / whole
+        if estimate > TRUNCATION:
+            _warn(f"{what}: the harmonic sum of {power.size} harmonics leaves an estimated {estimate:.1e} of the "
+                  f"mean square (tolerance {TRUNCATION:g}); sample the waveform finer")
+            return int(power.size)
+        return int(ok[0]) + 1 if ok.size else int(power.size)
+    if ok.size:
+        return int(ok[0]) + 1
+    _warn(f"{what}: the harmonic sum of {power.size} harmonics leaves {float(tail[-1]) / whole:.1e} of the mean "
+          f"square (tolerance {TRUNCATION:g})")
+    return int(power.size)
 
 
 def _pulse_shape(phi: np.ndarray, shape: str) -> np.ndarray:
@@ -298,6 +347,7 @@ def _pulse_shape(phi: np.ndarray, shape: str) -> np.ndarray:
 
 
 _SHAPE_MEAN = {"rectangular": 1.0, "half-sine": 2.0 / math.pi, "triangular": 0.5}
+_SHAPE_SQUARE = {"rectangular": 1.0, "half-sine": 0.5, "triangular": 1.0 / 3.0}     # mean of shape^2 over a pulse
 
 
 @dataclass(frozen=True)
@@ -390,6 +440,35 @@ class PulseTrain:
         phi = 2.0 * np.pi * k * d
         F = 2j * self.peak * d * np.exp(-0.5j * phi) * _pulse_shape(phi, self.shape)
         return k, F
+
+    @property
+    def dynamic_mean_square(self) -> float:
+        """Mean square of the pulses less their mean, ``P^2 d kappa - (P d S(0))^2`` (kappa: 1, 1/2, 1/3) [N^2]."""
+        d = self.width * self.rate
+        return float(self.peak ** 2 * (d * _SHAPE_SQUARE[self.shape] - (d * _SHAPE_MEAN[self.shape]) ** 2))
+
+    def harmonic_sum(self) -> Periodic:
+        """The train as a harmonic sum to :data:`TRUNCATION` of its dynamic mean square (H automatic, at most
+        :data:`MAX_AUTO_HARMONICS`; a one-line warning where that is not enough). Used for a prescribed
+        acceleration, whose response :func:`harmonic.respond` sums over harmonics.
+
+        Examples
+        --------
+        >>> p = PulseTrain(5.0, 30.0, 4e-3, quantity="acceleration")
+        >>> q = p.harmonic_sum()
+        >>> bool(1 - sum(abs(c) ** 2 for c in q.harmonics) / 2 / p.dynamic_mean_square <= 1e-10), len(q.harmonics) > 60
+        (True, True)
+        """
+        H = min(MAX_AUTO_HARMONICS, max(self.harmonics, 1))
+        while True:
+            k, F = dataclasses.replace(self, harmonics=H).coefficients()
+            power = np.abs(F) ** 2 / 2.0
+            tail = self.dynamic_mean_square - float(power.sum())
+            if tail <= TRUNCATION * self.dynamic_mean_square or H >= MAX_AUTO_HARMONICS:
+                break
+            H = min(MAX_AUTO_HARMONICS, 2 * H)
+        H = _auto_harmonics(power, f"{self.label} (acceleration)", total=self.dynamic_mean_square)
+        return dataclasses.replace(self, harmonics=H).to_periodic()
 
     def waveform(self, t):
         """The pulse train ``F(t)`` itself (all harmonics; mean included) at times ``t`` [s], shape of ``t``.

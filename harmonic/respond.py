@@ -55,6 +55,7 @@ motion).
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Sequence
 
@@ -126,6 +127,9 @@ def _periodic(model: Model, exc, static: bool) -> dict:
     m, C, K = model_arrays(model)
     Cd, Kd = diagonals(C, K)
     d = model.drive_index
+    shown = _lines(exc)[0].size                                 # lines of the spectrum outputs
+    if isinstance(exc, PulseTrain):                             # a prescribed acceleration: H automatic
+        exc = exc.harmonic_sum()
     k, F = exc.coefficients()
     f0 = float(exc.fundamental)
     w0 = 2.0 * np.pi * f0
@@ -152,7 +156,7 @@ def _periodic(model: Model, exc, static: bool) -> dict:
             "a_rms": math.sqrt(float(A2.sum())),
             "a_hw": math.sqrt(float(np.sum(np.abs(wh(k * f0)) ** 2 * A2))),
             "force_rms": math.sqrt(float(np.sum(np.abs(F) ** 2) / 2.0)),
-            "line_input": line_input, "error": float("nan")}
+            "line_input": line_input[:shown], "error": float("nan")}
 
 
 def _random(model: Model, exc: RandomBands) -> dict:
@@ -348,13 +352,24 @@ def check_window(window, excitations=()) -> float | None:
     return T
 
 
-def _augmented(model: Model):
-    """``(A, b, parts)``: first-order system x = [z, v, x_w] with the Wh filter on the drive acceleration."""
+@functools.lru_cache(maxsize=1)
+def _wh_cached():
     from .weighting import wh_state_space
 
+    return tuple(x.tobytes() for x in wh_state_space()), tuple(x.shape for x in wh_state_space())
+
+
+def _wh():
+    """The Wh state space (A_w, B_w, C_w), fresh arrays from a cached copy."""
+    data, shapes = _wh_cached()
+    return tuple(np.frombuffer(b, dtype=float).reshape(sh).copy() for b, sh in zip(data, shapes))
+
+
+def _augmented(model: Model):
+    """``(A, b, parts)``: first-order system x = [z, v, x_w] with the Wh filter on the drive acceleration."""
     m, C, K = model_arrays(model)
     n, d = model.n, model.drive_index
-    Aw, Bw, Cw = wh_state_space()
+    Aw, Bw, Cw = _wh()
     q = Aw.shape[0]
     A = np.zeros((2 * n + q, 2 * n + q))
     A[:n, n:2 * n] = np.eye(n)
@@ -402,10 +417,10 @@ def _batch_integrand(models, static_mean):
 
     def integrand(x, f):
         z, v = x[..., :n], x[..., n:2 * n]
-        acc = np.einsum("bns,bjs->bnj", x, rows) + f[..., None] * bv[:, None, :]
+        acc = x @ np.swapaxes(rows, 1, 2) + f[..., None] * bv[:, None, :]
         vd = v[sel, :, d]
         ad = acc[sel, :, d]
-        dv = np.einsum("bnj,bej->bne", v, inc)
+        dv = v @ np.swapaxes(inc, 1, 2)
         aw = x[..., 2 * n:] @ Cw
         return np.concatenate([(m[:, None] * acc * v) ** 2, (Cd[:, None] * v * v) ** 2, (Kd[:, None] * z * v) ** 2,
                                (f * vd)[..., None], c[:, None] * dv * dv, (ad * ad)[..., None],

@@ -70,14 +70,16 @@ def build_parser() -> argparse.ArgumentParser:
                             "band spectrum or an excitation file: the paper's RMS powers (inertia, loss, "
                             "elasticity per point, total, shares), input and absorbed power per element and "
                             "segment, and the unweighted and ISO 5349-1 Wh-weighted RMS acceleration of the "
-                            "handle. Closed form, exact in the harmonics kept (periodic) or to 1e-9 (random).",
+                            "handle. Closed form: exact for sines, pulse trains of a force and given harmonics, to 1e-11 "
+                            "(random).",
                 epilog=_EXAMPLES)
     p.add_argument("--variants", default="all", metavar="LIST",
                    help="'all' (iso10068-z, dong2007-v1..v4) or a comma list of catalog names and .toml model "
                         "files (default: all)")
     g = p.add_mutually_exclusive_group(required=True)
     g.add_argument("--pulses", metavar="SPEC", help="peak=P,rate=HZ,width=W[,shape=half-sine|rectangular|"
-                                                    "triangular,harmonics=H] (default shape half-sine, H 60)")
+                                                    "triangular,harmonics=H] (default shape half-sine; the response is exact, H (default 60) "
+                                                    "only sizes the spectrum outputs)")
     g.add_argument("--sine", metavar="SPEC", help="frequency=HZ,amplitude=A")
     g.add_argument("--random", metavar="FILE.csv", help="band table: f_lo,f_hi,psd or centre,rms columns")
     g.add_argument("--excitation", metavar="FILE.toml", help="excitation file (see 'harmonic respond --help')")
@@ -145,8 +147,9 @@ def parse_pulses(text: str, *, quantity: str = "force"):
 
     Examples
     --------
-    >>> parse_pulses("peak=500,rate=30,width=4ms,harmonics=100").label
-    'half-sine pulses 500 N, 30 Hz, 4 ms, H=100'
+    >>> p = parse_pulses("peak=500,rate=30,width=4ms,harmonics=100")
+    >>> p.label, p.harmonics
+    ('half-sine pulses 500 N, 30 Hz, 4 ms', 100)
     >>> parse_pulses("peak=500,rate=30")
     Traceback (most recent call last):
     ...

@@ -69,7 +69,7 @@ __all__ = ["Piece", "Forcing", "convolution", "panels", "periodic_integrals", "w
            "Resonance", "NODES", "CYCLES", "RESONANCE", "MAX_NODE_PERIODS"]
 
 #: Gauss-Legendre nodes per panel.
-NODES = 48
+NODES = 32
 #: Largest number of oscillations (or e-foldings / 2 pi) of the fastest term of an integrand on one panel.
 CYCLES = 8.0
 #: A periodic state is refused where ``|1 - e^{lambda P}| < RESONANCE |lambda| P`` for a mode: a resonance so
@@ -255,16 +255,17 @@ def convolution(lam, mu, p, t):
 
 
 # ------------------------------------------------------------------------------------------ quadrature rule
-def panels(lam, rate: float, length: float) -> np.ndarray:
-    """Panel edges on ``[0, length]``: each panel at most :data:`CYCLES` oscillations of ``4 max(rate, |lam|)``.
+def panels(lam, rate: float, length: float) -> list:
+    """Segments ``(start, panel length, count)`` covering ``[0, length]`` with panels of at most :data:`CYCLES`
+    oscillations (or e-foldings / 2 pi) of ``4 max(rate, |lam|)``, the fastest term of a squared product.
 
     ``lam`` (..., s): the eigenvalues of every model of the batch; a mode counts until it has decayed below
     ``e^-40`` (``t > 40 / (-Re lam)``), so the fast poles of a filter shorten only the first panels.
 
     Examples
     --------
-    >>> panels(np.array([-1.0 + 10j]), 0.0, 1.0).size - 1
-    1
+    >>> panels(np.array([-1.0 + 10j]), 0.0, 1.0)
+    [(0.0, 1.0, 1)]
     """
     lam = np.asarray(lam, dtype=complex).ravel()
     size = np.abs(lam)
@@ -273,38 +274,37 @@ def panels(lam, rate: float, length: float) -> np.ndarray:
         dies = np.where(decay > 0, _DEAD / np.where(decay > 0, decay, 1.0), np.inf)
     order = np.argsort(dies)
     dies, size = dies[order], size[order]
-    # fastest rate still alive after each death time: suffix maxima
-    alive_max = np.maximum.accumulate(size[::-1])[::-1]
-    edges = [0.0]
+    alive_max = np.maximum.accumulate(size[::-1])[::-1]            # fastest rate alive after each death
+    out = []
     t, i = 0.0, 0
     span = 2.0 * math.pi * CYCLES
     while t < length:
         while i < dies.size and dies[i] <= t:
             i += 1
         rho = 4.0 * max(rate, alive_max[i] if i < dies.size else 0.0)
-        nxt = dies[i] if i < dies.size else np.inf
-        stop = min(length, nxt)
-        if rho <= 0:
-            edges.append(stop)
-            t = stop
-            continue
+        stop = min(length, dies[i] if i < dies.size else np.inf)
         count = max(1, int(math.ceil((stop - t) * rho / span * (1 - 1e-12))))
-        if stop < length and count > 1:                 # fill up to the next death, then re-evaluate
-            edges.extend((t + (stop - t) * np.arange(1, count + 1) / count).tolist())
-            t = stop
-        else:
-            edges.extend((t + (stop - t) * np.arange(1, count + 1) / count).tolist())
-            t = stop
-    e = np.array(edges)
-    e[-1] = length
-    return e
+        out.append((t, (stop - t) / count, count))
+        t = stop
+    return out
 
 
-def _rule(edges):
-    """Gauss-Legendre nodes and weights on the panels ``edges``: (N,), (N,)."""
-    lo, hi = edges[:-1, None], edges[1:, None]
-    h = 0.5 * (hi - lo)
-    return (lo + h * (_GX + 1.0)).ravel(), (h * _GW).ravel()
+def _rule(segments, lam):
+    """Gauss-Legendre nodes (N,), weights (N,) on the segments' panels, and ``e^{lam t}`` there (B, N, s).
+
+    ``e^{lam (t_p + h y_i)} = e^{lam t_p} e^{lam h y_i}``: one exponential per panel and per node offset of
+    a segment, not per node.
+    """
+    y = 0.5 * (_GX + 1.0)
+    ts, ws, Es = [], [], []
+    for start, h, count in segments:
+        tp = start + h * np.arange(count)                              # (P,)
+        ts.append((tp[:, None] + h * y).ravel())
+        ws.append(np.tile(0.5 * h * _GW, count))
+        inner = np.exp(lam[:, None, :] * (h * y)[None, :, None])       # (B, NODES, s)
+        Ep = np.exp(lam[:, None, :] * tp[None, :, None])               # (B, P, s)
+        Es.append((Ep[:, :, None, :] * inner[:, None]).reshape(lam.shape[0], -1, lam.shape[1]))
+    return np.concatenate(ts), np.concatenate(ws), np.concatenate(Es, axis=1)
 
 
 # ------------------------------------------------------------------------------------------ representations
@@ -315,61 +315,66 @@ class _Modal:
         from scipy.linalg import matrix_balance
 
         B, s = A.shape[0], A.shape[-1]
-        Ab, Tb = np.empty_like(A), np.empty_like(A)
-        for i in range(B):
-            Ab[i], Tb[i] = matrix_balance(A[i])
+        Ab, d = np.empty_like(A), np.empty(A.shape[:2])
+        for i in range(B):                                          # A = D Ab D^-1, D = diag(d) (powers of 2)
+            Ab[i], (d[i], _) = matrix_balance(A[i], permute=False, separate=True)
         lam, V = np.linalg.eig(Ab)
-        self.well = np.linalg.cond(V) < _WELL
+        Vinv = np.linalg.inv(V)
+        norm1 = lambda X: np.abs(X).sum(axis=-2).max(axis=-1)      # noqa: E731
+        self.well = norm1(V) * norm1(Vinv) < _WELL                   # cond_1(V)
         self.lam = lam                                              # (B, s)
-        self.V = Tb @ V                                             # (B, s, s)
-        self.Vi = np.linalg.solve(V, np.linalg.inv(Tb).astype(complex))
+        self.V = d[:, :, None] * V                                  # (B, s, s)
+        self.Vi = Vinv / d[:, None, :]
 
 
-def _modal_response(lam, r, piece: Piece, t):
-    """``q_j(t) = r_j sum_m a_m G(lam_j, mu_m, p_m, t)`` (B, N, s) from u = 0 at the piece start."""
+def _modal_response(lam, r, piece: Piece, t, E):
+    """``q_j(t) = r_j sum_m a_m G(lam_j, mu_m, p_m, t)`` (B, N, s) from u = 0 at the piece start; E = e^{lam t}."""
     B, s = lam.shape
-    out = np.zeros((B, t.size, s), dtype=complex)
     if piece.a.size == 0:
-        return out
+        return np.zeros((B, t.size, s), dtype=complex)
     L = piece.length
     mu, a, p = piece.mu, piece.a, piece.p
-    z = np.abs(mu[None, :, None] - lam[:, None, :]) * L             # (B, M, s)
-    split = (p[None, :, None] == 0) & (z >= 1.0)
-    coef = np.where(split, a[None, :, None] / np.where(split, mu[None, :, None] - lam[:, None, :], 1.0), 0.0)
-    if split.any():
-        em = np.exp(np.outer(t, mu))                                 # (N, M)
-        out += np.einsum("nm,bms->bns", em, coef) - np.exp(lam[:, None, :] * t[None, :, None]) * coef.sum(1)[:, None]
-    bi, mi, si = np.nonzero(~split)
-    if bi.size:
+    diff = mu[None, :, None] - lam[:, None, :]                       # (B, M, s)
+    split = (p[None, :, None] == 0) & (np.abs(diff) * L >= 0.25)
+    coef = np.divide(a[None, :, None], diff, out=np.zeros(diff.shape, dtype=complex), where=split)
+    em = np.exp(np.outer(t, mu))                                     # (N, M)
+    out = em @ coef                                                  # (B, N, s)
+    out -= E * coef.sum(1)[:, None]
+    if not split.all():
+        bi, mi, si = np.nonzero(~split)
         G = convolution(lam[bi, si][None, :], mu[mi][None, :], p[mi][None, :], t[:, None])   # (N, cnt)
         G *= a[mi][None, :]
         view = out.transpose(0, 2, 1)                                # (B, s, N)
         np.add.at(view, (bi, si), G.T)
-    return out * r[:, None, :]
-
-
-def _piece_end(lam, r, piece: Piece):
-    return _modal_response(lam, r, piece, np.array([piece.length]))[:, 0]
+    out *= r[:, None, :]
+    return out
 
 
 class _Nodes:
-    """The nodes of a rule on ``[0, length]`` of the period (pieces clipped) with q(t) and e^{lam t} there."""
+    """The nodes of a rule on ``[0, length]`` of the period (pieces clipped): q(t), e^{lam t}, F(t) there."""
 
     def __init__(self, forcing: Forcing, lam, r, length: float):
-        taus, wts, qs, fs = [], [], [], []
+        taus, wts, qs, fs, Es = [], [], [], [], []
         B, s = lam.shape
         u = np.zeros((B, s), dtype=complex)                           # q at the piece start
+        at = np.ones((B, s), dtype=complex)                           # e^{lam start}
         for start, piece in zip(forcing.starts, forcing.pieces):
             if start >= length:
                 break
             L = min(piece.length, length - start)
-            t, w = _rule(panels(lam, piece.rate, L))
-            q = np.exp(lam[:, None, :] * t[None, :, None]) * u[:, None, :] + _modal_response(lam, r, piece, t)
-            taus.append(start + t), wts.append(w), qs.append(q), fs.append(piece.force(t))
-            u = np.exp(lam * piece.length) * u + _piece_end(lam, r, piece)
+            t, w, E = _rule(panels(lam, piece.rate, L), lam)
+            tt = np.append(t, piece.length)                           # the nodes and the piece's end
+            E = np.concatenate([E, np.exp(lam * piece.length)[:, None]], axis=1)   # (B, N + 1, s)
+            q = E * u[:, None, :]
+            q += _modal_response(lam, r, piece, tt, E)
+            taus.append(start + t), wts.append(w), qs.append(q[:, :-1]), fs.append(piece.force(t))
+            Es.append(E[:, :-1] * at[:, None, :])
+            u = q[:, -1]
+            at = at * E[:, -1]
         self.tau = np.concatenate(taus)
         self.w = np.concatenate(wts)
         self.q = np.concatenate(qs, axis=1)                           # (B, N, s) modal
+        self.E = np.concatenate(Es, axis=1)                           # (B, N, s): e^{lam tau}
         self.f = np.concatenate(fs)
         self.end = u                                                  # q(P) if length covers the period
 
@@ -419,7 +424,7 @@ def _dense_nodes(A, b, forcing, length):
         if start >= length:
             break
         L = min(piece.length, length - start)
-        t, w = _rule(panels(lam, piece.rate, L))
+        t, w, _ = _rule(panels(lam, piece.rate, L), np.zeros((1, 1)))
         M = piece.a.size
         # generator: w_m' = mu_m w_m (+ w_{m'} for a t e^{mu t} term), F = Re(sum of the value states)
         r = M + int(np.sum(piece.p == 1))
@@ -462,7 +467,7 @@ def _dense_nodes(A, b, forcing, length):
 def _integrate(integrand, x, f, w, B):
     """``sum_n w_n g(x_n, f_n)`` -> (B, q); x (B, N, s) real."""
     g = integrand(x, np.broadcast_to(f, x.shape[:2]))
-    return np.einsum("n,bnq->bq", w, g)
+    return w @ g
 
 
 def periodic_integrals(A, b, integrand, forcing: Forcing, *, name=None):
@@ -509,14 +514,14 @@ def periodic_integrals(A, b, integrand, forcing: Forcing, *, name=None):
     out = [None] * A.shape[0]
     good = np.flatnonzero(mod.well)
     if good.size:
-        lam, V, r = mod.lam[good], mod.V[good], np.einsum("bij,bj->bi", mod.Vi[good], b[good])
+        lam, V, r = mod.lam[good], mod.V[good], (mod.Vi[good] @ b[good][..., None])[..., 0]
         nodes = _Nodes(forcing, lam, r, P)
         ustar = nodes.end / -np.expm1(lam * P)                        # (B, s)
         total = 0.0
         for lo in range(0, nodes.tau.size, _CHUNK):
             sl = slice(lo, lo + _CHUNK)
-            u = np.exp(lam[:, None, :] * nodes.tau[None, sl, None]) * ustar[:, None, :] + nodes.q[:, sl]
-            x = np.einsum("bij,bnj->bni", V, u).real
+            u = nodes.E[:, sl] * ustar[:, None, :] + nodes.q[:, sl]
+            x = (u @ np.swapaxes(V, 1, 2)).real
             total = total + _integrate(integrand, x, nodes.f[sl], nodes.w[sl], good.size)
         for i, g in enumerate(good):
             out[g] = total[i]
@@ -569,7 +574,7 @@ def window_integrals(A, b, integrand, forcing: Forcing, T: float, *, name=None):
     out = [None] * A.shape[0]
     good = np.flatnonzero(mod.well)
     if good.size:
-        res = _window_modal(mod.lam[good], mod.V[good], np.einsum("bij,bj->bi", mod.Vi[good], b[good]),
+        res = _window_modal(mod.lam[good], mod.V[good], (mod.Vi[good] @ b[good][..., None])[..., 0],
                             integrand, forcing, full, rest, name, good)
         for i, g in enumerate(good):
             out[g] = res[i]
@@ -615,8 +620,8 @@ def _window_modal(lam, V, r, integrand, forcing, full, rest, name, index):
         per, xmax = 0.0, 0.0
         for lo in range(0, nodes.tau.size, _CHUNK):
             sl = slice(lo, lo + _CHUNK)
-            u = np.exp(lam[:, None, :] * nodes.tau[None, sl, None]) * ustar[:, None, :] + nodes.q[:, sl]
-            x = np.einsum("bij,bnj->bni", V, u).real
+            u = nodes.E[:, sl] * ustar[:, None, :] + nodes.q[:, sl]
+            x = (u @ np.swapaxes(V, 1, 2)).real
             per = per + _integrate(integrand, x, nodes.f[sl], nodes.w[sl], B)
             xmax = np.maximum(xmax, np.abs(x).max(axis=1))
         periodic = per
@@ -637,11 +642,10 @@ def _window_modal(lam, V, r, integrand, forcing, full, rest, name, index):
         chunk = max(NODES, 4 * _CHUNK // block)                       # (B, block, chunk, s) stays ~15 MB a model
         for lo in range(0, nodes.tau.size, chunk):
             sl = slice(lo, lo + chunk)
-            E = np.exp(lam[:, None, :] * nodes.tau[None, sl, None])      # (B, n, s)
-            uu = E[:, None] * us[:, :, None, :] + nodes.q[:, None, sl]   # (B, block, n, s)
-            x = np.einsum("bij,bpnj->bpni", V, uu).real.reshape(B, -1, s)
+            uu = nodes.E[:, None, sl] * us[:, :, None, :] + nodes.q[:, None, sl]   # (B, block, n, s)
+            x = (uu.reshape(B, -1, s) @ np.swapaxes(V, 1, 2)).real
             g = integrand(x, np.broadcast_to(np.tile(nodes.f[sl], block), x.shape[:2]))
-            part = part + np.einsum("n,bpnq->bq", nodes.w[sl], g.reshape(B, block, -1, g.shape[-1]))
+            part = part + np.tile(nodes.w[sl], block) @ g
         acc = part if acc is None else acc + part
         p += block
     if p < full:
@@ -653,8 +657,8 @@ def _window_modal(lam, V, r, integrand, forcing, full, rest, name, index):
         part = 0.0
         for lo in range(0, tail.tau.size, _CHUNK):
             sl = slice(lo, lo + _CHUNK)
-            uu = np.exp(lam[:, None, :] * tail.tau[None, sl, None]) * u[:, None, :] + tail.q[:, sl]
-            x = np.einsum("bij,bnj->bni", V, uu).real
+            uu = tail.E[:, sl] * u[:, None, :] + tail.q[:, sl]
+            x = (uu @ np.swapaxes(V, 1, 2)).real
             part = part + _integrate(integrand, x, tail.f[sl], tail.w[sl], B)
         acc = part if acc is None else acc + part
     return acc
