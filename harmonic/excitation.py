@@ -9,8 +9,9 @@ that of the displacement: a harmonic is ``Im(X e^{i w t})``.
 - :class:`Periodic`: ``F(t) = mean + sum_k Im(F_k e^{i k w0 t})``, ``w0 = 2 pi f0``;
   :meth:`Periodic.from_samples` takes one period of a measured waveform.
 - :class:`PulseTrain`: pulses of one shape starting at ``t = 0`` and every
-  ``1 / rate`` after; as a :class:`Periodic` its harmonics are the analytic Fourier
-  series (see :meth:`PulseTrain.coefficients`).
+  ``1 / rate`` after; :func:`harmonic.respond` solves it exactly piece by piece
+  (:meth:`PulseTrain.forcing`); its harmonics, the analytic Fourier series
+  (:meth:`PulseTrain.coefficients`), make its spectrum and :meth:`PulseTrain.to_periodic`.
 - :class:`RandomBands`: a stationary zero-mean Gaussian force (or acceleration)
   whose one-sided PSD is constant on each band ``(f_lo, f_hi, S)``.
 
@@ -366,7 +367,9 @@ class PulseTrain:
         ``P sin(pi t / w)``, ``P``, or ``P (1 - |2 t / w - 1|)`` on ``[0, w)``; zero
         to ``1 / rate``.
     harmonics : int
-        H, the number of harmonics kept (the only truncation), >= 1.
+        H, the harmonics of the spectrum outputs and of :meth:`to_periodic`, >= 1. Not a
+        truncation: the response to a force pulse train is exact; for an acceleration the
+        harmonic sum takes as many as :data:`TRUNCATION` needs (:meth:`harmonic_sum`).
     quantity : {"force", "acceleration"}
         An acceleration pulse train has its mean removed (a steady motion has no
         mean acceleration): the prescribed waveform is the pulses less their mean.

@@ -7,21 +7,39 @@ by each element's damper and by each body segment, and the unweighted and
 ISO 5349-1 Wh-weighted RMS acceleration of the drive point (DESIGN section 7).
 All in closed form; no time stepping.
 
-Periodic excitations (``Sine``, ``Periodic``, ``PulseTrain``), force
+Periodic excitations (``Sine``, ``Periodic``), force
 ``F(t) = F_mean + sum_k Im(F_k e^{i k w0 t})``: the response is the sum of the
 harmonic responses, ``Z_k = F_k H(k w0)`` with ``H`` the unit-force displacement
 response (eq. 3.1, 3.2). Then
 
 - the paper's powers: RMS over one period, exact from N > 4H samples
   (:func:`harmonic.engine.products.periodic_powers`); for a :class:`Sine`, the
-  closed form of DESIGN section 2 (:func:`harmonic.engine.products.steady_powers`);
+  closed form of the power products of two harmonics (:func:`harmonic.engine.products.steady_powers`);
 - input power ``sum_k Re(F_k conj(i w_k Z_dk)) / 2`` and absorbed power of element e
   ``sum_k c_e w_k^2 |Z_ak - Z_bk|^2 / 2`` (products of different harmonics average
   to zero); their balance is exact;
 - ``a_rms^2 = sum_k |A_dk|^2 / 2`` and ``a_hw^2 = sum_k |Wh(k f0)|^2 |A_dk|^2 / 2``
   with ``A_dk = -w_k^2 Z_dk``.
 
-H (the number of harmonics) is the only truncation. The mean ``F_mean`` is the
+The harmonics given are the whole force: nothing is truncated.
+
+Pulse trains of a force (:class:`PulseTrain`) are exact, not harmonic sums: the
+pulse is analytic on each piece of a period (the pulse, the gap; the triangle's two
+halves), so the periodic state is the modal exponentials of each piece chained
+with the periodicity condition ``x(P) = x(0)``, and every mean and RMS over the
+period (the paper's powers, input and absorbed power, ``a_rms``, and ``a_hw`` with
+the Wh filter's states in the state vector) is integrated to rounding
+(:mod:`harmonic.engine.periodic`), batched over models of the same size. The
+``harmonics`` of a PulseTrain only sizes the spectrum outputs (``line_input_power``,
+``excitation_amplitude``). At a resonance so sharp that the periodic state is not
+determined in double precision (an undamped mode on a harmonic), a one-line error
+names the mode and its damping; the same for a :class:`Sine` or :class:`Periodic`
+within ``1e-6`` of an undamped mode.
+
+``force_rms`` is the RMS of the dynamic force ``F(t) - F_mean`` in every measure (steady
+or window, with or without ``static``): the static feed force is reported apart.
+
+The mean ``F_mean`` is the
 static feed force: by default it is excluded from the vibration (it moves
 nothing periodic) and reported in the coordinate ``static_force``; with
 ``static=True`` the static deflection ``z0 = K^{-1} e_d F_mean`` is added to the
@@ -31,26 +49,36 @@ Prescribed acceleration (``quantity="acceleration"``): for a :class:`Sine`, the
 force amplitude ``A / |w^2 H_dd|`` (DESIGN section 7); for a periodic waveform,
 each harmonic's complex force ``F_k = -A_k / (w_k^2 H_dd(w_k))``, so that the
 drive-point acceleration harmonic is exactly ``A_k`` (for one harmonic the two
-differ by a phase only, and every power is the same).
+differ by a phase only, and every power is the same). A pulse train of an
+acceleration is summed over harmonics, as many as leave out at most 1e-10 of its
+mean square (:meth:`PulseTrain.harmonic_sum`; a one-line warning where 16384 do not,
+as for rectangular pulses, whose harmonics fall as 1/k).
 
 Random excitation (:class:`RandomBands`), stationary zero-mean Gaussian with the
 one-sided force PSD ``S`` (for an acceleration, ``S / |w^2 H_dd|^2``):
-``E[x y] = int S Re(H_x conj(H_y)) df`` per band, to <= 1e-9 relative with an
-error estimate (:func:`harmonic.engine.spectral.band_integrals`, cut at the
-modes and, for an acceleration, at the zeros of ``H_dd``), and the Gaussian
-moment identities of :func:`harmonic.engine.products.gaussian_powers`. The
+``E[x y] = int S Re(H_x conj(H_y)) df`` per band. For a force, in partial fractions
+over the modes (:func:`harmonic.engine.spectral.modal_band_moments`: exact for any
+damping, the pole of a nearly undamped mode included, with the poles from their
+Hermitian forms so that light damping keeps its relative accuracy), else, and where
+that estimates worse, adaptively to an error estimate of 1e-11
+(:func:`harmonic.engine.spectral.band_integrals`, cut at the modes and, for an
+acceleration, at the zeros of ``H_dd``). An ``integration_error`` above 1e-11 is an
+error naming the lightest-damped mode; a band over an undamped mode is refused (its
+variance is infinite). Then the Gaussian moment identities of
+:func:`harmonic.engine.products.gaussian_powers`. The
 means (input, absorbed) equal those of a sine of the same variance; the RMS of a
 power product is sqrt(2) times the sine's.
 
 The finite window from rest (``window=T``, periodic forces): the response from
-rest is the periodic response plus the free decay that cancels it at t = 0, a
-finite sum of exponentials; every integrand over [0, T] is then integrated to
-rounding period by period (:mod:`harmonic.engine.forcedwindow`), the Wh filter
-started at rest too; with ``static=True`` the mean force is applied from t = 0.
-Not offered for a random excitation (a response started from rest is not
-stationary: the steady statistics are the ones offered) nor for a prescribed
-acceleration (from rest, the steady-state force does not give the prescribed
-motion).
+rest, chained period by period from ``x(0) = 0`` in the same closed forms (the
+secular terms ``t e^{i w t}`` of an undamped resonance included, nothing split into
+a large periodic part and a large transient), the Wh filter started at rest too;
+every integrand over [0, T] is integrated to rounding
+(:func:`harmonic.engine.periodic.window_integrals`); with ``static=True`` the mean
+force is applied from t = 0. Not offered for a random excitation (a response
+started from rest is not stationary: the steady statistics are the ones offered)
+nor for a prescribed acceleration (from rest, the steady-state force does not give
+the prescribed motion).
 """
 
 from __future__ import annotations
@@ -652,7 +680,8 @@ def _dataset(models, items, param, values, lines, L, power, scalars, absorbed, b
                                            "units": "m/s^2"})
     data["a_hw"] = (S, scalars["a_hw"], {"long_name": "Wh-weighted RMS acceleration of the drive point "
                                                       "(ISO 5349-1)", "units": "m/s^2"})
-    data["force_rms"] = (S, scalars["force_rms"], {"long_name": "RMS of the dynamic force on the drive point",
+    data["force_rms"] = (S, scalars["force_rms"], {"long_name": "RMS of the dynamic force F - F_mean on the drive "
+                                                                "point (static feed force excluded, every measure)",
                                                    "units": "N"})
     data["integration_error"] = (S, scalars["integration_error"],
                                  {"long_name": "Estimated relative error of the spectral integrals (random "
@@ -696,7 +725,8 @@ def _dataset(models, items, param, values, lines, L, power, scalars, absorbed, b
         "fundamental": ("excitation", f0, {"long_name": "Fundamental frequency (NaN: random)", "units": "Hz"}),
         "harmonics": ("excitation", [0 if isinstance(e, RandomBands) else int(e.coefficients()[0].size)
                                      for e in items],
-                      {"long_name": "Harmonics kept, H (the only truncation; 0: random)"}),
+                      {"long_name": "Harmonics of the spectrum outputs (exact pulse trains of a force: not a "
+                                    "truncation; 0: random)"}),
         "static_force": ("excitation", [float(e.mean) if e.quantity == "force" else 0.0 for e in items],
                          {"long_name": "Mean of the force: static feed force "
                                        f"({'included' if static else 'excluded from the vibration'})",
@@ -710,7 +740,7 @@ def _dataset(models, items, param, values, lines, L, power, scalars, absorbed, b
         coords[name] = ("excitation", values, {"long_name": f"{type(items[0]).__name__}.{param}", "units": unit_p})
     measure = {"measure": "steady",
                "measure_description": ("steady state: RMS over one period of the periodic response (periodic "
-                                       "excitation, exact in H harmonics) or stationary statistics (random)")}
+                                       "excitation; pulse trains of a force exact) or stationary statistics (random)")}
     if window is not None:
         measure = {"measure": "window", "window": window, "window_units": "s",
                    "measure_description": f"window from rest: RMS and means over [0, {window:g}] s of the response "

@@ -325,7 +325,8 @@ def test_benchmark_section_runs_quick():
     from validation.bench_excitations import render, run
 
     r = run(quick=True)
-    assert set(r["items"]) == {"pulses", "pulses-sweep-baseline", "random", "random-quad_vec-baseline"}
+    assert set(r["items"]) == {"pulses", "pulses-h100-baseline", "pulses-one", "pulses-one-h100-baseline",
+                               "pulses-sweep-baseline", "random", "random-quad_vec-baseline"}
     assert all(t > 0 for t in r["items"].values()) and r["integration_error"] < 1e-9
     assert render(r).startswith("## Excitations")
 

@@ -1,12 +1,13 @@
-"""Benchmark section: :func:`harmonic.respond` under a 100-harmonic pulse train and a 3-band random spectrum.
+"""Benchmark section: :func:`harmonic.respond` under an exact pulse train and a 3-band random spectrum.
 
-``run(quick=...)`` times, in one run (medians of repeats, the machine load recorded):
+``run(quick=...)`` times, in one run (medians of interleaved repeats, the machine load recorded):
 
-- ``respond("all", PulseTrain(500 N, 30 Hz, 4 ms, harmonics=100))`` on the five
-  paper models, against the plain sine sweep of the same 100 frequencies
-  (``harmonic.sweep``: the cost floor of solving them) and, not in quick mode,
-  against time stepping one model to its steady state (``validation.forced``,
-  shooting, DOP853 rtol 1e-9: what a simulation would cost);
+- ``respond("all", PulseTrain(500 N, 30 Hz, 4 ms))`` on the five paper models (one call, batched over
+  models of the same size) and ``respond("dong2007-v2", ...)`` (one model), exact, against the same
+  train as a harmonic sum of H = 100 (``PulseTrain(..., harmonics=100).to_periodic()``: the method
+  before exact pulses, truncated), against the plain sine sweep of the same 100 frequencies
+  (``harmonic.sweep``) and, not in quick mode, against time stepping one model's pulses to the
+  steady state (``validation.forced``, shooting, DOP853 rtol 1e-9);
 - ``respond("all", RandomBands(3 bands))``, against ``scipy.integrate.quad_vec``
   on the same integrands (epsrel 1e-10, the modes as breakpoints), the
   straightforward adaptive route.
@@ -15,8 +16,9 @@
 
 Examples
 --------
->>> r = {"items": {"pulses": 0.02, "pulses-sweep-baseline": 0.01, "random": 0.04,
-...                  "random-quad_vec-baseline": 0.6}, "repeats": 3, "load": 1.0, "integration_error": 1e-15}
+>>> r = {"items": {"pulses": 0.02, "pulses-h100-baseline": 0.02, "pulses-one": 0.004,
+...                "pulses-one-h100-baseline": 0.004, "pulses-sweep-baseline": 0.01, "random": 0.04,
+...                "random-quad_vec-baseline": 0.6}, "repeats": 3, "load": 1.0, "integration_error": 1e-15}
 >>> print(render(r).splitlines()[-1])
 |   baseline: scipy.integrate.quad_vec, epsrel 1e-10, same integrands | 600.0 | 15.0x |
 """
@@ -29,7 +31,7 @@ import time
 
 import numpy as np
 
-__all__ = ["run", "render", "PULSES", "BANDS", "SIZES", "TINY", "TITLE"]
+__all__ = ["run", "render", "PULSES", "BANDS", "SIZES", "TINY", "TITLE", "BASELINE_HARMONICS"]
 
 TITLE = "Excitations: respond under pulse trains and random bands"
 
@@ -39,7 +41,9 @@ SIZES = {"full": {"repeats": 7, "time_domain": True}, "quick": {"repeats": 3, "t
 #: For tests: one repeat, no time stepping.
 TINY = {"repeats": 1, "time_domain": False}
 
-PULSES = dict(peak=500.0, rate=30.0, width=4e-3, harmonics=100)
+PULSES = dict(peak=500.0, rate=30.0, width=4e-3)
+#: Harmonics of the truncated baseline (the method before exact pulse trains).
+BASELINE_HARMONICS = 100
 BANDS = ((10.0, 100.0, 4.0), (100.0, 300.0, 1.0), (300.0, 1000.0, 0.1))
 
 
@@ -51,6 +55,19 @@ def _median(fn, repeats: int) -> float:
         fn()
         times.append(time.perf_counter() - t)
     return statistics.median(times)
+
+
+def _interleaved(fns: dict, repeats: int) -> dict:
+    """Medians of ``repeats`` rounds, each calling every function once in turn (after one warm-up round)."""
+    for fn in fns.values():
+        fn()
+    times = {k: [] for k in fns}
+    for _ in range(repeats):
+        for k, fn in fns.items():
+            t = time.perf_counter()
+            fn()
+            times[k].append(time.perf_counter() - t)
+    return {k: statistics.median(v) for k, v in times.items()}
 
 
 def _quad_vec_random():
@@ -94,20 +111,24 @@ def run(*, quick: bool, sizes: dict | None = None) -> dict:
     s = dict(sizes or SIZES["quick" if quick else "full"])
     repeats = repeat_count(s["repeats"], quick=quick)
     pulse = PulseTrain(**PULSES)
+    truncated = PulseTrain(**PULSES, harmonics=BASELINE_HARMONICS).to_periodic()
     bands = RandomBands(BANDS)
-    freqs = PULSES["rate"] * np.arange(1, PULSES["harmonics"] + 1)
+    freqs = PULSES["rate"] * np.arange(1, BASELINE_HARMONICS + 1)
     load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
-    items = {
-        "pulses": _median(lambda: respond("all", pulse), repeats),
+    items = _interleaved({"pulses": lambda: respond("all", pulse),
+                          "pulses-h100-baseline": lambda: respond("all", truncated),
+                          "pulses-one": lambda: respond("dong2007-v2", pulse),
+                          "pulses-one-h100-baseline": lambda: respond("dong2007-v2", truncated)}, repeats)
+    items.update({
         "pulses-sweep-baseline": _median(lambda: harmonic.sweep("all", freqs), repeats),
         "random": _median(lambda: respond("all", bands), repeats),
         "random-quad_vec-baseline": _median(_quad_vec_random, max(1, repeats // 2)),
-    }
+    })
     if s["time_domain"]:
         from .forced import simulate_periodic
 
         t = time.perf_counter()
-        simulate_periodic("dong2007-v2", pulse, rtol=1e-9)
+        simulate_periodic("dong2007-v2", pulse, rtol=1e-9, waveform=True)
         items["pulses-timestep-baseline-one-model"] = time.perf_counter() - t
     check = respond("all", bands)
     return {"items": items, "repeats": repeats, "load": load, "quick": quick,
@@ -117,19 +138,24 @@ def run(*, quick: bool, sizes: dict | None = None) -> dict:
 def render(result: dict) -> str:
     """The benchmark section as markdown."""
     it = result["items"]
-    rows = [("respond, half-sine pulse train, 100 harmonics, 5 paper models", it["pulses"], None),
+    rows = [("respond, exact half-sine pulse train, 5 paper models (one call)", it["pulses"], None),
+            (f"  baseline: the same train as {BASELINE_HARMONICS} harmonics (truncated, the previous method)",
+             it["pulses-h100-baseline"], it["pulses-h100-baseline"] / it["pulses"]),
             ("  baseline: harmonic.sweep of a sine at the same 100 frequencies", it["pulses-sweep-baseline"],
-             it["pulses-sweep-baseline"] / it["pulses"])]
+             it["pulses-sweep-baseline"] / it["pulses"]),
+            ("respond, exact half-sine pulse train, one model (dong2007-v2)", it["pulses-one"], None),
+            (f"  baseline: the same train as {BASELINE_HARMONICS} harmonics", it["pulses-one-h100-baseline"],
+             it["pulses-one-h100-baseline"] / it["pulses-one"])]
     if "pulses-timestep-baseline-one-model" in it:
         b = it["pulses-timestep-baseline-one-model"]
-        rows.append(("  baseline: time stepping one model to its steady state (validation.forced, shooting)", b,
-                     b / (it["pulses"] / 5)))
+        rows.append(("  baseline: time stepping the pulses to the steady state (validation.forced, shooting)", b,
+                     b / it["pulses-one"]))
     rows += [("respond, 3-band random force (10-1000 Hz), 5 paper models", it["random"], None),
              ("  baseline: scipy.integrate.quad_vec, epsrel 1e-10, same integrands", it["random-quad_vec-baseline"],
               it["random-quad_vec-baseline"] / it["random"])]
     lines = [f"## {TITLE}", "",
              f"Medians of {result['repeats']} repeats in one run (load average {result['load']:.2f}); the ratio "
-             "is baseline time / respond time (per model for the time-stepping baseline). Random: largest "
+             "is baseline time / respond time (above 1: respond is faster). Random: largest "
              f"estimated relative error of the spectral integrals {result['integration_error']:.1e}.", "",
              "| item | time [ms] | ratio |", "|:---|---:|---:|"]
     for name, t, ratio in rows:
