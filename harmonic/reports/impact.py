@@ -3,9 +3,10 @@
 Regenerates ``reports/impact-tools.md`` (issue 12, item 6) from :func:`harmonic.respond`:
 
 - half-sine pulse trains of 500 N peak, blow rates 20-60 Hz, widths 1-10 ms
-  (:data:`RATES`, :data:`WIDTHS`, :data:`HARMONICS` harmonics): Table-5-like
-  ``|IG - 100|`` of Dong V1-V4 against ISO 10068 z, the segment shares, the
-  convergence in H;
+  (:data:`RATES`, :data:`WIDTHS`), exact (solved piece by piece, no harmonics):
+  Table-5-like ``|IG - 100|`` of Dong V1-V4 against ISO 10068 z, the segment shares,
+  and the error of harmonic sums against the exact trains (the earlier report kept
+  :data:`HARMONICS` harmonics);
 - a broadband grinder-like random force (:data:`GRINDER`, one-third-octave RMS
   values, the band table printed in the report);
 - the paper's sines (16, 30, 60, 90 Hz, 200 N, steady state) for comparison;
@@ -35,6 +36,7 @@ __all__ = ["compute", "render", "write", "main", "RATES", "WIDTHS", "HARMONICS",
 PEAK = 500.0
 RATES = (20.0, 30.0, 40.0, 50.0, 60.0)
 WIDTHS = (1e-3, 2e-3, 4e-3, 7e-3, 10e-3)
+#: Harmonics of the truncated sums the report compares with the exact trains (the earlier report's H).
 HARMONICS = 200
 #: One-third-octave centres [Hz] and force RMS per band [N] of the grinder-like spectrum.
 GRINDER = ((31.5, 2.0), (40, 3.0), (50, 4.0), (63, 5.0), (80, 6.0), (100, 8.0), (125, 10.0), (160, 10.0),
@@ -53,12 +55,16 @@ def compute(*, quick: bool = False) -> dict:
     widths = WIDTHS[::2] if quick else WIDTHS
     H = 30 if quick else HARMONICS
     out = {"rates": rates, "widths": widths, "H": H}
-    out["by_rate"] = respond("all", PulseTrain(PEAK, list(rates), 4e-3, harmonics=H))
-    out["by_width"] = respond("all", PulseTrain(PEAK, 30.0, list(widths), harmonics=H))
+    out["by_rate"] = respond("all", PulseTrain(PEAK, list(rates), 4e-3))
+    out["by_width"] = respond("all", PulseTrain(PEAK, 30.0, list(widths)))
     out["c_rate"], out["c_width"] = compare(out["by_rate"]), compare(out["by_width"])
+    out["by_rate_H"] = respond("all", [PulseTrain(PEAK, r, 4e-3, harmonics=H).to_periodic() for r in rates])
+    out["by_width_H"] = respond("all", [PulseTrain(PEAK, 30.0, w, harmonics=H).to_periodic() for w in widths])
+    extremes = ((20.0, 10e-3), (60.0, 1e-3))
+    out["extreme"] = respond("all", [PulseTrain(PEAK, r, w) for r, w in extremes])
     conv = {}
     for h in ((25, 50) if quick else (25, 50, 100, 200, 400)):
-        conv[h] = respond("all", [PulseTrain(PEAK, r, w, harmonics=h) for r, w in ((20.0, 10e-3), (60.0, 1e-3))])
+        conv[h] = respond("all", [PulseTrain(PEAK, r, w, harmonics=h).to_periodic() for r, w in extremes])
     out["convergence"] = conv
     grinder = RandomBands.third_octave([c for c, _ in GRINDER], [r for _, r in GRINDER])
     out["grinder"] = respond("all", grinder)
@@ -91,9 +97,9 @@ def render(r: dict) -> str:
     rates, widths, H = r["rates"], r["widths"], r["H"]
     L = ["# Impact tools and grinders: the power distribution under pulses and noise", "",
          "Regenerate with `python -m harmonic.reports.impact`. Steady state, tool mass 6 kg, reference "
-         f"{REFERENCE}; all numbers from `harmonic.respond` (closed form: exact in the {H} harmonics kept for "
-         "pulses, spectral integrals to 1e-11 for noise). The static feed force (the pulses' mean) is excluded "
-         "from the vibration.", ""]
+         f"{REFERENCE}; all numbers from `harmonic.respond` (closed form: the pulse trains exact, solved piece "
+         "by piece over a period with no harmonic truncation; spectral integrals to 1e-11 for noise). The static "
+         "feed force (the pulses' mean) is excluded from the vibration.", ""]
     L += ["## Half-sine pulse trains, 500 N peak", "",
           f"### abs(IG - 100) [%] against {REFERENCE} (as Table 5), width 4 ms, by blow rate", ""]
     c = r["c_rate"]
@@ -122,15 +128,21 @@ def render(r: dict) -> str:
                          f"{float(one.a_rms):.3g}", f"{float(one.a_hw):.3g}",
                          f"{float(daily_exposure(float(one.a_hw), HOURS)):.3g}"])
     L.append(_md(["rate", "variant", "total [W]", "input [W]", "a_rms [m/s²]", "a_hw [m/s²]", "A(8) [m/s²]"], rows))
-    L += ["", "### Convergence in H (the only truncation)", "",
-          f"Relative change of the total power when H is doubled, worst over the variants, for the extreme cases "
-          f"(20 Hz with 10 ms pulses, 60 Hz with 1 ms pulses, the slowest); the tables above use H = {H}:", ""]
-    conv = r["convergence"]
-    hs = sorted(conv)
+    L += ["", "### From truncated to exact", "",
+          f"The earlier version of this report summed the pulse trains over H = {H} harmonics; they are now "
+          "exact. Largest relative change that makes in the tables above (worst over variants, rates and widths):",
+          ""]
     rows = []
-    for a, b in zip(hs[:-1], hs[1:]):
-        ta, tb = conv[a].total.values, conv[b].total.values
-        rows.append([f"{a} -> {b}", *(f"{float(np.max(np.abs(tb[:, j] / ta[:, j] - 1))):.1e}" for j in range(2))])
+    for key in ("total", "input_power", "a_rms", "a_hw"):
+        worst = max(float(np.max(np.abs(r[f"{t}_H"][key].values / r[t][key].values - 1))) for t in ("by_rate", "by_width"))
+        rows.append([key, _rel(worst)])
+    L.append(_md(["quantity", f"abs(H = {H} / exact - 1)"], rows))
+    L += ["", "Relative error of the total power of a harmonic sum of H harmonics against the exact train, worst "
+              "over the variants, for the extreme cases (20 Hz with 10 ms pulses; 60 Hz with 1 ms pulses, the "
+              "slowest to converge, |F_k| ~ 1/k^2 up to k ~ 1 / (rate width)):", ""]
+    conv, ex = r["convergence"], r["extreme"].total.values
+    rows = [[f"{h}", *(_rel(float(np.max(np.abs(conv[h].total.values[:, j] / ex[:, j] - 1)))) for j in range(2))]
+            for h in sorted(conv)]
     L.append(_md(["H", "20 Hz, 10 ms", "60 Hz, 1 ms"], rows))
     L += ["", "## Grinder-like broadband random force", "",
           "Stationary Gaussian force, one-third-octave RMS values (band edges 10^((n +- 0.5)/10) Hz):", ""]
@@ -166,6 +178,15 @@ def render(r: dict) -> str:
 
 #: Estimated errors below this are printed as ``< 1e-12``: their digits are round-off and differ between CPUs.
 ERROR_FLOOR = 1e-12
+
+
+#: Relative differences below this are printed as ``< 1e-10``: the accuracy standard of both methods compared.
+DIFFERENCE_FLOOR = 1e-10
+
+
+def _rel(x: float) -> str:
+    """A relative difference as a cell: ``< 1e-10`` under :data:`DIFFERENCE_FLOOR`, else two digits."""
+    return f"< {DIFFERENCE_FLOOR:.0e}" if x < DIFFERENCE_FLOOR else f"{x:.1e}"
 
 
 def _below(error: float) -> str:
