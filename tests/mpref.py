@@ -126,12 +126,12 @@ def _lin(states, w, force=None, wf=0):
     return out
 
 
-def response_means(model_arrays, drive, pieces, *, periodic, dps=60):
+def response_means(model_arrays, drive, pieces, *, periodic, dps=60, powers=True):
     """Means over the span of ``pieces`` (a list of ``(L, [(a, mu), ...])``, ``F = sum a e^{mu t}`` on each,
     real in sum): from rest (``periodic=False``) or over one period of the periodic state.
 
     Returns mp numbers: ``a_rms``, ``a_hw``, ``input_power``, and per point ``inertia``, ``loss``,
-    ``elasticity`` (RMS).
+    ``elasticity`` (RMS); ``powers=False``: the power products (4 factors, the slow part) are left out.
     """
     m, C, K = model_arrays
     n = len(m)
@@ -153,7 +153,7 @@ def response_means(model_arrays, drive, pieces, *, periodic, dps=60):
             pairs = [(i, j) for i in range(Kn) for j in range(Kn)]
             S = [e[i] + e[j] for i, j in pairs]
             P1 = [_Phi(x_, L) for x_ in S]
-            P2 = [[_Phi(a + b_, L) for b_ in S] for a in S]
+            P2 = [[_Phi(a + b_, L) for b_ in S] for a in S] if powers else None
 
             def integral(p, q):
                 return sum(p[i] * q[j] * P1[k] for k, (i, j) in enumerate(pairs))
@@ -164,21 +164,24 @@ def response_means(model_arrays, drive, pieces, *, periodic, dps=60):
 
             sums["a_rms"] += integral(acc[drive], acc[drive])
             sums["input_power"] += integral(force, v[drive])
-            for j in range(n):
+            for j in range(n if powers else 0):
                 sums["inertia"][j] += integral_square(acc[j], v[j])
                 sums["loss"][j] += integral_square(v[j], v[j])
                 sums["elasticity"][j] += integral_square(z[j], v[j])
         mean = lambda x: mp.re(x) / span  # noqa: E731
-        return {"a_rms": mp.sqrt(mean(sums["a_rms"])), "a_hw": mp.sqrt(mean(a_hw2)),
-                "input_power": mean(sums["input_power"]),
+        out = {"a_rms": mp.sqrt(mean(sums["a_rms"])), "a_hw": mp.sqrt(mean(a_hw2)),
+               "input_power": mean(sums["input_power"])}
+        if not powers:
+            return out
+        return {**out,
                 "inertia": [mp.mpf(m[j]) * mp.sqrt(mean(x)) for j, x in enumerate(sums["inertia"])],
                 "loss": [mp.mpf(C[j][j]) * mp.sqrt(mean(x)) for j, x in enumerate(sums["loss"])],
                 "elasticity": [mp.mpf(K[j][j]) * mp.sqrt(mean(x)) for j, x in enumerate(sums["elasticity"])]}
 
 
-def sine_window(model_arrays, drive, F0, omega, T, *, dps=60):
+def sine_window(model_arrays, drive, F0, omega, T, *, dps=60, powers=True):
     """Means over [0, T] from rest under ``F0 sin(omega t)`` (see :func:`response_means`)."""
     with mp.workdps(dps):
         F0, om = mp.mpf(F0), mp.mpf(omega)
         terms = [(F0 / mp.mpc(0, 2), mp.mpc(0, om)), (-F0 / mp.mpc(0, 2), mp.mpc(0, -om))]
-        return response_means(model_arrays, drive, [(T, terms)], periodic=False, dps=dps)
+        return response_means(model_arrays, drive, [(T, terms)], periodic=False, dps=dps, powers=powers)

@@ -149,3 +149,27 @@ def test_an_integration_error_above_the_tolerance_is_an_error(monkeypatch):
     with pytest.raises(HarmonicError, match=r"covers the mode \(drive point held\) at 7\.95\d* Hz, damping ratio "
                                             r"1e-08, below 1e-07"):
         harmonic.respond(two(1e-6), band)
+
+
+def test_a_hw_over_a_window_and_force_rms():
+    """Issue 21.3: a_hw over a window to 1e-10 (the Wh filter's states kept at the input's scale), and
+    force_rms the dynamic force in every measure."""
+    from harmonic.sweep import resolve_variants
+
+    model = resolve_variants("dong2007-v2", tool_mass=6.0)[0]
+    m, C, K = model_arrays(model)
+    ref = mpref.sine_window((m.tolist(), C.tolist(), K.tolist()), model.drive_index, F0, 2 * math.pi * 16.0, 0.2,
+                            dps=40, powers=False)
+    ds = harmonic.respond(model, Sine(16.0, F0), window=0.2)
+    for k in ("a_hw", "a_rms", "input_power"):
+        assert _rel(float(ds[k].squeeze()), ref[k]) < 1e-10, k
+    w = 2 * math.pi * 16.0                            # mean of F0^2 sin^2(w t) over [0, T]
+    exact = F0 * math.sqrt(0.5 * (1 - math.sin(2 * w * 0.2) / (2 * w * 0.2)))
+    assert abs(float(ds.force_rms.squeeze()) / exact - 1) < 1e-13
+    from harmonic.excitation import Periodic
+
+    e = Periodic(25.0, {1: 80.0}, mean=60.0)
+    for static in (False, True):
+        for window in (None, 0.4):                                                    # whole periods
+            got = float(harmonic.respond(model, e, static=static, window=window).force_rms.squeeze())
+            assert abs(got / (80.0 / math.sqrt(2)) - 1) < 1e-12, (static, window)
