@@ -296,7 +296,7 @@ def _check_band_modes(model: Model, table, clamped: bool) -> None:
 
 
 def _band_closed_form(model: Model, bands):
-    """The moments of :func:`_random` per unit PSD in partial fractions (:func:`harmonic.engine.spectral.modal_band_moments`).
+    """The moments of :func:`_random` per unit PSD in partial fractions (:func:`~harmonic.engine.spectral.modal_band_moments`).
 
     Outputs of the system with the Wh filter: ``z_j``, ``z'_j``, ``z''_j``, the force, each element's
     relative velocity and the weighted acceleration; None where the closed form declines (ill-conditioned
@@ -414,7 +414,7 @@ def _augmented(model: Model):
 
 
 def _forcing(exc, static: bool):
-    """The force from rest or over a period as :class:`harmonic.engine.periodic.Forcing` (dynamic part unless static)."""
+    """The force as :class:`harmonic.engine.periodic.Forcing` (its dynamic part unless ``static``)."""
     from .engine.periodic import Forcing
 
     if isinstance(exc, PulseTrain):

@@ -237,7 +237,8 @@ def modal_band_moments(A, b, C, D, pairs, bands, *, second_order=None):
 
     >>> m, c, k = 1.0, 1e-3, 400.0
     >>> A = np.array([[0.0, 1.0], [-k / m, -c / m]]); b = np.array([0.0, 1.0 / m])
-    >>> I, bound = modal_band_moments(A, b, np.array([[1.0, 0.0]]), np.zeros(1), np.array([[0, 0]]), np.array([[2.0, 5.0]]))
+    >>> I, bound = modal_band_moments(A, b, np.array([[1.0, 0.0]]), np.zeros(1), np.array([[0, 0]]),
+    ...                               np.array([[2.0, 5.0]]))
     >>> g = lambda f: (1.0 / np.abs(k - m * (2 * np.pi * f) ** 2 + 2j * np.pi * f * c) ** 2)[:, None]
     >>> ref, err = band_integrals(g, [[2.0, 5.0]], breakpoints=[np.sqrt(k / m) / (2 * np.pi)])
     >>> bool(abs(I[0, 0] / ref[0, 0] - 1) < 1e-10), bool(bound[0, 0] < 1e-12 * I[0, 0])

@@ -1212,8 +1212,8 @@ def window_powers(m, C, K, omega, force, T, *, return_mean: bool = False):
     return out
 
 
-#: Where a mode has ``|i w - lambda| T < RESONANT`` the modal sums (a large periodic part and a large
-#: transient that cancel) give way to :func:`harmonic.engine.periodic.window_integrals`: closed forms with
+#: Where a mode has ``|i w - lambda| T < RESONANT`` (T at least a period) the modal sums (a large periodic
+#: part and a large transient that cancel) give way to :func:`harmonic.engine.periodic.window_integrals`: closed forms with
 #: the secular terms, nothing cancels (a lightly damped or undamped mode driven at its frequency).
 RESONANT = 1e-2
 
@@ -1227,7 +1227,7 @@ def _resonant(mm, CC, KK, TT, om, fo, res, return_mean):
         A = _state_matrix(mm[i], CC[i], KK[i])
         lam = np.linalg.eigvals(A)
         gap = np.min(np.abs(1j * om[i][:, None] - lam[None, :]), axis=1) * TT[i]
-        for f in np.flatnonzero(gap < RESONANT):
+        for f in np.flatnonzero((gap < RESONANT) & (om[i] * TT[i] >= 2 * np.pi)):     # a period or more
             load = fo[i, f] / mm[i]
             b = np.concatenate([np.zeros(n), load])[None]
             Cd, Kd = np.diag(CC[i]), np.diag(KK[i])

@@ -134,7 +134,8 @@ def render(r: dict) -> str:
           ""]
     rows = []
     for key in ("total", "input_power", "a_rms", "a_hw"):
-        worst = max(float(np.max(np.abs(r[f"{t}_H"][key].values / r[t][key].values - 1))) for t in ("by_rate", "by_width"))
+        worst = max(float(np.max(np.abs(r[f"{t}_H"][key].values / r[t][key].values - 1)))
+                    for t in ("by_rate", "by_width"))
         rows.append([key, _rel(worst)])
     L.append(_md(["quantity", f"abs(H = {H} / exact - 1)"], rows))
     L += ["", "Relative error of the total power of a harmonic sum of H harmonics against the exact train, worst "
