@@ -77,7 +77,8 @@ class Point:
     label : str
         Anatomical name (``"Upper arm-shoulder"``).
     mass : float
-        Body mass lumped on the point [kg], without the tool mass.
+        Body mass lumped on the point [kg], without the tool mass; > 0, except on
+        a drive point that carries a tool mass > 0 (a glove's handle), where it may be 0.
     segment : str, optional
         Body segment for the comparison of shares, one of :data:`SEGMENTS`.
     """
@@ -92,7 +93,10 @@ class Point:
             raise ModelError(f"point id must be a non-empty string other than 'ground', got {self.id!r}")
         _check_text(self.id, f"points.{self.id!r} id")
         _check_text(self.label, f"points.{self.id}.label")
-        object.__setattr__(self, "mass", _check_number(self.mass, f"points.{self.id}.mass", positive=True))
+        where = f"points.{self.id}.mass"
+        zero = (isinstance(self.mass, (int, float, np.integer, np.floating)) and not isinstance(self.mass, bool)
+                and self.mass == 0)       # zero is allowed here; the Model allows it on the drive point only
+        object.__setattr__(self, "mass", 0.0 if zero else _check_number(self.mass, where, positive=True))
         if self.segment is not None and (not isinstance(self.segment, str) or self.segment not in SEGMENTS):
             raise ModelError(
                 f"points.{self.id}.segment must be one of {', '.join(SEGMENTS)}, got {self.segment!r}"
@@ -206,6 +210,10 @@ class Model:
             if e.name in names:
                 raise ModelError(f"elements.{e.name}: duplicate element id {e.name!r}; give it a distinct 'name'")
             names.add(e.name)
+        for p in self.points:          # a point of zero body mass only as the drive point, carrying the tool mass
+            if p.mass == 0 and (p.id != self.drive or self.tool_mass == 0):
+                raise ModelError(f"points.{p.id}.mass must be > 0 and finite, got 0.0 (only the drive point may have "
+                                 "no mass of its own, when a tool mass > 0 sits on it)")
         self._check_grounded()
 
     def _check_grounded(self) -> None:

@@ -25,12 +25,24 @@ Schema::
                                                 #   harmonic.quantities.element_segments)
     source = "Table 2, k1, c1"                  # optional
 
-Unknown keys are errors, so a typo never passes silently.
+    [glove]                                     # optional: the hand holds the handle
+    k = 2.0e5                                   #   through a glove (harmonic.with_glove):
+    c = 80.0                                    #   N/m, N s/m; point "handle" is added
+    mass = 0.0                                  #   last, the drive moves to it; kg
+
+Unknown keys are errors, so a typo never passes silently. :func:`to_toml` writes a
+Model in this schema (every number as its shortest exact decimal, so
+:func:`read_model` gives back the identical parameters); :func:`save_model` writes
+it to a file atomically. The tool mass is not part of a model file: it is the
+``tool_mass`` of :func:`harmonic.load` (the file records it in a comment).
 """
 
 from __future__ import annotations
 
+import dataclasses
+import json
 import os
+import re
 import stat
 from pathlib import Path
 
@@ -39,12 +51,14 @@ try:  # Python >= 3.11
 except ModuleNotFoundError:  # pragma: no cover
     import tomli as tomllib
 
+from ._version import __version__
 from .errors import ModelError
 from .model import Element, Model, Point
 
-__all__ = ["read_model", "parse_model", "MAX_BYTES"]
+__all__ = ["read_model", "parse_model", "to_toml", "save_model", "MAX_BYTES"]
 
-_TOP = {"name", "source", "drive", "points", "elements", "description"}
+_TOP = {"name", "source", "drive", "points", "elements", "description", "glove"}
+_GLOVE = {"k", "c", "mass", "source"}
 _POINT = {"label", "mass", "segment", "source"}
 _ELEMENT = {"between", "k", "c", "name", "segment", "source"}
 
@@ -108,8 +122,125 @@ def parse_model(data: dict, *, tool_mass: float = 6.0, id: str = "", path: str |
             raise ModelError(f"{where}.between must be two point ids, got {between!r}")
         elements.append(Element(tuple(between), _require(e, "k", where), _require(e, "c", where),
                                 e.get("name", ""), e.get("segment")))
-    return Model(name=name, drive=drive, points=tuple(points), elements=tuple(elements),
-                 tool_mass=tool_mass, source=str(data.get("source", "")), id=id, path=path)
+    model = Model(name=name, drive=drive, points=tuple(points), elements=tuple(elements),
+                  tool_mass=tool_mass, source=str(data.get("source", "")), id=id, path=path)
+    if "glove" not in data:
+        return model
+    glove = data["glove"]
+    if not isinstance(glove, dict):
+        raise ModelError(f"glove must be a table [glove] with k, c and mass, got {glove!r}")
+    _unknown(glove, _GLOVE, "glove")
+    from .glove import with_glove
+
+    gloved = with_glove(model, k=_require(glove, "k", "glove"), c=_require(glove, "c", "glove"),
+                        mass=glove.get("mass", 0.0))
+    return dataclasses.replace(gloved, id=id, path=path)
+
+
+def _string(text: str) -> str:
+    """A TOML basic string (JSON's escapes are TOML's)."""
+    return json.dumps(text, ensure_ascii=False)
+
+
+def _key(text: str) -> str:
+    """A TOML key: bare when it may be, else quoted."""
+    return text if _BARE.fullmatch(text) else _string(text)
+
+
+def _number(x: float) -> str:
+    """The shortest decimal that reads back to the same double (Python's repr is a valid TOML float)."""
+    return repr(float(x))
+
+
+_BARE = re.compile(r"[A-Za-z0-9_-]+")
+
+
+def to_toml(model: Model) -> str:
+    """The model file of a Model: ``read_model`` of it gives the identical parameters.
+
+    A model made by :func:`harmonic.with_glove` is written as its hand and a
+    ``[glove]`` table. Point and element ``source`` notes are not kept by a Model
+    and are not written.
+
+    Examples
+    --------
+    >>> import harmonic, tomllib
+    >>> text = to_toml(harmonic.load("iso10068-z"))
+    >>> print(text.splitlines()[3])
+    drive = "z3"
+    >>> parse_model(tomllib.loads(text)).parameters() == harmonic.load("iso10068-z").parameters()
+    True
+    """
+    from .glove import glove_of
+
+    split = glove_of(model)
+    hand, glove = split if split is not None else (model, None)
+    lines = [f"# harmonic model file (written by harmonic {__version__}); tool mass when written: "
+             f"{_number(model.tool_mass)} kg (pass tool_mass= to harmonic.load)",
+             f"name = {_string(hand.name)}"]
+    if hand.source:
+        lines.append(f"source = {_string(hand.source)}")
+    lines += [f"drive = {_string(hand.drive)}", ""]
+    for p in hand.points:
+        lines.append(f"[points.{_key(p.id)}]")
+        lines += [f"label = {_string(p.label)}", f"mass = {_number(p.mass)}"]
+        if p.segment is not None:
+            lines.append(f"segment = {_string(p.segment)}")
+        lines.append("")
+    for e in hand.elements:
+        lines += ["[[elements]]", f"between = [{_string(e.between[0])}, {_string(e.between[1])}]",
+                  f"k = {_number(e.k)}", f"c = {_number(e.c)}"]
+        if e.name != f"{e.between[0]}-{e.between[1]}":
+            lines.append(f"name = {_string(e.name)}")
+        if e.segment is not None:
+            lines.append(f"segment = {_string(e.segment)}")
+        lines.append("")
+    if glove is not None:
+        lines += ["[glove]", f"k = {_number(glove['k'])}", f"c = {_number(glove['c'])}",
+                  f"mass = {_number(glove['mass'])}", ""]
+    return "\n".join(lines)
+
+
+def save_model(model: Model, path: str | os.PathLike) -> Path:
+    """Write a Model as a model file (:func:`to_toml`), atomically: the file is whole or unchanged.
+
+    Returns the path. The file reads back with :func:`harmonic.load` to the
+    identical parameters (with the same ``tool_mass``).
+
+    Examples
+    --------
+    >>> import harmonic, tempfile, os
+    >>> m = harmonic.load("iso10068-z", tool_mass=0.0).with_parameters(**{"z1-z2.k": 1.0 / 3.0})
+    >>> p = save_model(m, os.path.join(tempfile.mkdtemp(), "fitted.toml"))
+    >>> harmonic.load(p, tool_mass=0.0).parameters() == m.parameters()
+    True
+    """
+    import tempfile
+
+    from .io import publish
+
+    if not isinstance(model, Model):
+        raise ModelError(f"save_model needs a Model, got {type(model).__name__}")
+    path = Path(path)
+    if path.suffix != ".toml":
+        raise ModelError(f"model file {str(path)!r} must end in .toml")
+    if not path.parent.is_dir():
+        raise ModelError(f"model file {str(path)!r}: the directory {str(path.parent)!r} does not exist")
+    text = to_toml(model)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as handle:
+            handle.write(text)
+            handle.flush()
+            os.fsync(handle.fileno())
+        publish(tmp, path)
+    except BaseException:
+        try:
+            os.unlink(tmp)
+        except OSError:
+            pass
+        raise
+    return path
 
 
 #: Largest model file read [bytes]; the built-in models are about 2 kB.
