@@ -43,6 +43,8 @@ _EXPORTS = {
     "respond": "respond", "Sine": "excitation", "Periodic": "excitation", "PulseTrain": "excitation",
     "RandomBands": "excitation", "wh": "weighting", "daily_exposure": "weighting",
     "prepare_window": "engine.window", "WindowModel": "engine.window",
+    "fit": "fit", "FitResult": "fit", "FitWarning": "fit", "save_model": "modelfile",
+    "with_glove": "glove", "glove_transmissibility": "glove",
 }
 
 __all__ = [
@@ -53,6 +55,7 @@ __all__ = [
     "responses", "balance", "element_segments",
     "respond", "Sine", "Periodic", "PulseTrain", "RandomBands", "wh", "daily_exposure",
     "prepare_window", "WindowModel",
+    "fit", "FitResult", "FitWarning", "save_model", "with_glove", "glove_transmissibility",
 ]
 
 

@@ -322,6 +322,12 @@ class Model:
                            drive=self.drive_index, tool_mass=self.tool_mass)
         return np.diag(m), C, K
 
+    def to_toml(self) -> str:
+        """The model file of this model (:func:`harmonic.modelfile.to_toml`): ``load`` reads it back identically."""
+        from .modelfile import to_toml
+
+        return to_toml(self)
+
     # ----------------------------------------------------------------- parameters
     def parameters(self) -> dict[str, float]:
         """All parameters by name: ``"<point>.mass"``, ``"<element>.k"``, ``"<element>.c"``, ``"tool_mass"``."""

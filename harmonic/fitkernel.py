@@ -1,0 +1,372 @@
+"""Residual and analytic Jacobian of a fit, batched over parameter vectors; a batched Levenberg-Marquardt.
+
+Arrays in, arrays out (no xarray). A model's dynamic stiffness is *linear* in
+every parameter (masses, k, c and the tool mass):
+
+    D(w; p) = K - w^2 M + i w C = sum_i p_i G_i(w),
+
+with ``G_i = dD/dp_i`` (the sensitivity matrices of :mod:`harmonic.sensitivity`):
+``-w^2 e_j e_j^T`` for the mass of point j, ``-w^2 e_d e_d^T`` for the tool mass
+(drive d), ``b_e b_e^T`` for the stiffness and ``i w b_e b_e^T`` for the damping
+of element e (``b_e`` its signed incidence row). So ``D`` of S parameter vectors
+is one contraction, and the unit-force response ``H = D^{-1} e_d`` one batched
+solve. Its derivatives are the direct differentiation of the sensitivity module,
+``dH/dp_i = -D^{-1} G_i H``, read through the symmetry of ``D`` (``D^T = D``):
+the component j is
+
+    dH_j / dp_i = -(D^{-1} e_j)^T G_i H = -Y_j^T G_i H,     Y_j = D^{-1} e_j,
+
+so one extra right-hand side per transmissibility point gives every column
+(``Y_d = H`` for the drive point).
+
+Quantities and their logarithmic derivatives (``w`` the angular frequency):
+
+- impedance ``Z_m = 1 / (i w H_d)``, apparent mass ``-1 / (w^2 H_d)``:
+  ``d ln q / dp_i = -(dH_d/dp_i) / H_d``;
+- transmissibility of point j, ``H_j / H_d`` (= V_j / V_d = A_j / A_d):
+  ``d ln q / dp_i = (dH_j/dp_i) / H_j - (dH_d/dp_i) / H_d``.
+
+Residual. Parameters are fitted as ``theta = ln p``. For a measured ``q_data`` the
+complex log-ratio ``rho = ln(q_model / q_data)`` (principal branch) has the
+log-modulus error as real part and the phase error in (-pi, pi] as imaginary part;
+the residual is ``r = [w_m Re rho, w_p Im rho]`` over all frequencies of all data
+sets, and ``dr/dtheta_i = p_i [w_m Re, w_p Im](d ln q / dp_i)``. The cost is
+``|r|^2 / 2``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+__all__ = ["Target", "Problem", "levenberg_marquardt", "model_curve", "QUANTITIES"]
+
+#: Quantities a fit compares.
+QUANTITIES = ("impedance", "apparent_mass", "transmissibility")
+
+
+@dataclass(frozen=True)
+class Target:
+    """One measured curve, as the kernel needs it.
+
+    Parameters
+    ----------
+    quantity : str
+        One of :data:`QUANTITIES`.
+    point : int or None
+        0-based point of a transmissibility (None otherwise).
+    frequency : ndarray, shape (F,)
+        Frequencies [Hz].
+    values : ndarray, shape (F,), complex
+        The measured quantity (SI: N s/m, kg or 1).
+    modulus_weight, phase_weight : ndarray, shape (F,)
+        Weights of the log-modulus and of the phase [rad] residuals.
+    """
+
+    quantity: str
+    point: int | None
+    frequency: np.ndarray
+    values: np.ndarray
+    modulus_weight: np.ndarray
+    phase_weight: np.ndarray
+
+
+def model_curve(model, quantity: str, frequency, *, point: int | None = None) -> np.ndarray:
+    """A model's impedance [N s/m], apparent mass [kg] or transmissibility of point ``point`` (0-based) [1]: (F,).
+
+    From :mod:`harmonic.quantities` (not from this module's kernel), for data and checks.
+
+    Examples
+    --------
+    >>> import harmonic
+    >>> z = model_curve(harmonic.load("iso10068-z", tool_mass=0.0), "impedance", [16.0])
+    >>> round(abs(complex(z[0])), 1)
+    208.6
+    """
+    from .quantities import apparent_mass, impedance, transmissibility, unit_response
+    from .sweep import model_arrays
+
+    f = np.asarray(frequency, dtype=float)
+    w = 2.0 * np.pi * f
+    m, C, K = model_arrays(model)
+    d = model.drive_index
+    H = unit_response(m, C, K, w, d)
+    if quantity == "impedance":
+        return impedance(H[:, d], w)
+    if quantity == "apparent_mass":
+        return apparent_mass(H[:, d], w)
+    return transmissibility(H, d)[:, point]
+
+
+class Problem:
+    """The fit of some parameters of one model to some targets: residuals and Jacobians of ``theta = ln p``.
+
+    Parameters
+    ----------
+    model : harmonic.Model
+        The model; the parameters not in ``free`` keep its values.
+    free : sequence of str
+        Free parameter names (:meth:`harmonic.Model.parameters`).
+    targets : sequence of Target
+
+    Examples
+    --------
+    The residual of a model against its own impedance is 0:
+
+    >>> import harmonic
+    >>> from harmonic.fitkernel import Problem, Target, model_curve
+    >>> m = harmonic.load("iso10068-z", tool_mass=0.0)
+    >>> f = np.array([10.0, 50.0, 200.0])
+    >>> t = Target("impedance", None, f, model_curve(m, "impedance", f), np.ones(3), np.ones(3))
+    >>> p = Problem(m, ["z1.mass", "z2-z3.k"], [t])
+    >>> r, J = p.residual_jacobian(p.theta0[None])
+    >>> float(np.abs(r).max()) < 1e-12, J.shape
+    (True, (1, 6, 2))
+    """
+
+    def __init__(self, model, free, targets):
+        params = model.parameters()
+        self.names = tuple(params)
+        self.values = np.array([params[k] for k in self.names], dtype=float)
+        index = {k: i for i, k in enumerate(self.names)}
+        self.free = tuple(free)
+        self.free_index = np.array([index[k] for k in self.free], dtype=int)
+        self.theta0 = np.log(self.values[self.free_index]) if self.free else np.zeros(0)
+        self.model = model
+        self.targets = tuple(targets)
+        n, d = model.n, model.drive_index
+        self.n, self.drive = n, d
+        freqs = [t.frequency for t in self.targets]
+        self.frequency = np.unique(np.concatenate(freqs)) if freqs else np.zeros(0)
+        self.where = [np.searchsorted(self.frequency, t.frequency) for t in self.targets]
+        points = sorted({t.point for t in self.targets if t.quantity == "transmissibility"} - {d})
+        self.columns = [d, *points]                       # right-hand sides e_d, e_j
+        self.column_of = {j: c for c, j in enumerate(self.columns)}
+        self._setup()
+
+    def _setup(self) -> None:
+        """The sensitivity matrices G_i(w) (F, Np, n, n) and the fixed part of D."""
+        self.G = self.sensitivity_matrices(self.frequency)
+        fixed = np.ones(len(self.names), bool)
+        fixed[self.free_index] = False
+        self.D0 = np.einsum("i,fiab->fab", self.values[fixed], self.G[:, fixed])
+        self.Gf = np.ascontiguousarray(self.G[:, self.free_index])
+        self.E = np.zeros((self.n, len(self.columns)), dtype=complex)
+        self.E[self.columns, np.arange(len(self.columns))] = 1.0
+        self.data_log = [np.log(t.values) for t in self.targets]
+        self.log_scale = [self._log_scale(t) for t in self.targets]
+
+    def sensitivity_matrices(self, frequency) -> np.ndarray:
+        """``G_i = dD/dp_i`` at the frequencies: (F, Np, n, n) complex, in :attr:`names` order."""
+        model, n, d = self.model, self.n, self.drive
+        w = 2.0 * np.pi * np.asarray(frequency, dtype=float)
+        G = np.zeros((w.size, len(self.names), n, n), dtype=complex)
+        col = {k: i for i, k in enumerate(self.names)}
+        for j, point in enumerate(model.points):
+            G[:, col[f"{point.id}.mass"], j, j] = -(w**2)
+        G[:, col["tool_mass"], d, d] = -(w**2)
+        B = model.incidence()
+        for r, element in enumerate(model.elements):
+            bb = np.outer(B[r], B[r])
+            G[:, col[f"{element.name}.k"]] = bb
+            G[:, col[f"{element.name}.c"]] = 1j * w[:, None, None] * bb
+        return G
+
+    def _log_scale(self, t: Target) -> np.ndarray:
+        """``ln`` of the factor between the quantity and ``1 / H_d`` (impedance, apparent mass) or 1."""
+        w = 2.0 * np.pi * t.frequency
+        if t.quantity == "impedance":
+            return -np.log(1j * w)
+        if t.quantity == "apparent_mass":
+            return -np.log(-(w**2) + 0j)
+        return np.zeros(w.shape, dtype=complex)
+
+    def parameters(self, theta) -> np.ndarray:
+        """All parameter values for ``theta`` (..., P): (..., Np)."""
+        theta = np.asarray(theta, dtype=float)
+        p = np.broadcast_to(self.values, theta.shape[:-1] + self.values.shape).copy()
+        p[..., self.free_index] = np.exp(theta)
+        return p
+
+    def _solve(self, theta):
+        p = np.exp(np.asarray(theta, dtype=float))                        # (S, P)
+        D = self.D0 + np.einsum("sp,fpab->sfab", p, self.Gf)             # (S, F, n, n)
+        with np.errstate(all="ignore"):
+            try:
+                X = np.linalg.solve(D, np.broadcast_to(self.E, D.shape[:-2] + self.E.shape))   # (S, F, n, Q)
+            except np.linalg.LinAlgError:                                 # an exactly singular D somewhere
+                X = np.full(D.shape[:-2] + self.E.shape, np.nan + 0j)
+        return p, X
+
+    def _log_model(self, X, t: Target, where):
+        """``ln q_model`` (S, F_t) and the pieces of its derivative."""
+        H = X[..., 0][:, where]                                           # (S, F_t, n)
+        Hd = H[..., self.drive]
+        if t.quantity == "transmissibility":
+            return np.log(H[..., t.point] / Hd)
+        return self.log_scale[self.targets.index(t)] - np.log(Hd)
+
+    def model_values(self, theta=None) -> list:
+        """The model's quantity of every target at ``theta`` (default: the model's own values): list of (F_t,)."""
+        theta = self.theta0 if theta is None else np.asarray(theta, dtype=float)
+        _, X = self._solve(theta[None])
+        return [np.exp(self._log_model(X, t, where))[0] for t, where in zip(self.targets, self.where)]
+
+    def residual(self, theta) -> np.ndarray:
+        """Residuals ``r`` (S, N) for ``theta`` (S, P) (NaN where the response is not finite)."""
+        _, X = self._solve(theta)
+        parts = []
+        for t, where, data in zip(self.targets, self.where, self.data_log):
+            rho = self._rho(self._log_model(X, t, where), data)
+            parts += [t.modulus_weight * rho.real, t.phase_weight * rho.imag]
+        return np.concatenate(parts, axis=-1)
+
+    @staticmethod
+    def _rho(log_model, data_log):
+        """``ln(q_model / q_data)`` on the principal branch: phase difference wrapped to (-pi, pi]."""
+        rho = log_model - data_log
+        return rho.real + 1j * np.angle(np.exp(1j * rho.imag))
+
+    def residual_jacobian(self, theta):
+        """Residuals (S, N) and their analytic Jacobian ``dr / dtheta`` (S, N, P) for ``theta`` (S, P)."""
+        p, X = self._solve(theta)
+        H = X[..., 0]                                                      # (S, F, n)
+        GH = np.einsum("fpab,sfb->sfpa", self.Gf, H)                      # (S, F, P, n): G_i H
+        dX = -np.einsum("sfaq,sfpa->sfqp", X, GH)                         # (S, F, Q, P): -Y_q^T G_i H
+        Hd = H[..., self.drive]
+        dlogHd = dX[:, :, 0] / Hd[..., None]                              # (S, F, P)
+        r_parts, j_parts = [], []
+        for t, where, data in zip(self.targets, self.where, self.data_log):
+            rho = self._rho(self._log_model(X, t, where), data)
+            if t.quantity == "transmissibility":
+                Hj = H[:, where, t.point]
+                dHj = dX[:, where, self.column_of[t.point]] if t.point != self.drive else dX[:, where, 0]
+                dlog = dHj / Hj[..., None] - dlogHd[:, where]
+            else:
+                dlog = -dlogHd[:, where]
+            dlog = dlog * p[:, None, :]                                   # d/d theta = p d/dp
+            r_parts += [t.modulus_weight * rho.real, t.phase_weight * rho.imag]
+            j_parts += [t.modulus_weight[:, None] * dlog.real, t.phase_weight[:, None] * dlog.imag]
+        return np.concatenate(r_parts, axis=-1), np.concatenate(j_parts, axis=-2)
+
+
+def levenberg_marquardt(fun, theta0, lower, upper, *, residual=None, max_iter: int = 200, xtol: float = 1e-10,
+                        ftol: float = 1e-14, gtol: float = 1e-12):
+    """Minimise ``|r(theta)|^2 / 2`` from S starts at once, within box bounds (Levenberg-Marquardt, Marquardt scaling).
+
+    Each iteration solves ``(J^T J + lam diag(J^T J)) step = -J^T r`` for every
+    unfinished start (as the least-squares problem ``[J D^-1; sqrt(lam) I] D step =
+    [-r; 0]``, ``D = diag(|J_i|)``, by batched QR, so the condition number is not
+    squared) and evaluates all trial points in one call
+    of ``fun``; a step that lowers the cost is taken and ``lam`` shrinks by
+    ``max(1/3, 1 - (2 rho - 1)^3)``, rho the actual over the predicted decrease,
+    otherwise ``lam`` grows by nu (2, doubled at each failure in a row; Nielsen,
+    1999, IMM-REP-1999-05). Trial points are clipped to the box; a
+    parameter on a bound whose gradient pushes outward is held there for the step.
+
+    Parameters
+    ----------
+    fun : callable
+        ``fun(theta (s, P)) -> (r (s, N), J (s, N, P))``.
+    theta0 : ndarray, shape (S, P)
+    lower, upper : ndarray, shape (P,)
+    residual : callable, optional, keyword-only
+        ``residual(theta (s, P)) -> r (s, N)``: with it each step gets the geodesic
+        acceleration ``a = -(J^T J + lam D^2)^{-1} J^T r_vv``, ``r_vv`` the second
+        directional derivative of r along the step v (by one finite difference),
+        and moves by ``v + a / 2`` when ``2 |a| / |v| <= 3/4`` (Transtrum & Sethna,
+        2012, arXiv:1201.5885): it follows the curved valleys of sloppy models.
+    max_iter, xtol, ftol, gtol : keyword-only
+        Stop a start after ``max_iter`` iterations; converged when a taken step is
+        below ``xtol`` (max-norm, in theta: relative in p), or lowers the cost by
+        less than ``ftol`` of it, or the projected scaled gradient is below ``gtol``.
+
+    Returns
+    -------
+    theta : ndarray, (S, P)
+    cost : ndarray, (S,)
+    status : ndarray of int, (S,)
+        1 step below xtol, 2 cost change below ftol, 3 gradient below gtol,
+        4 no step lowers the cost any more, 0 iteration limit, -1 the cost is not finite.
+    iterations : ndarray of int, (S,)
+    nfev : int
+        Calls of ``fun`` (each for all unfinished starts).
+
+    Examples
+    --------
+    A straight line through three points:
+
+    >>> x = np.array([0.0, 1.0, 2.0]); y = 1.0 + 2.0 * x
+    >>> def fun(t):
+    ...     r = t[:, :1] + t[:, 1:] * x - y
+    ...     return r, np.stack([np.ones_like(r), np.broadcast_to(x, r.shape)], axis=-1)
+    >>> theta, cost, status, it, nfev = levenberg_marquardt(fun, np.zeros((2, 2)), np.full(2, -9.0), np.full(2, 9.0))
+    >>> np.round(theta, 9).tolist(), bool(cost.max() < 1e-20)
+    ([[1.0, 2.0], [1.0, 2.0]], True)
+    """
+    lower, upper = np.asarray(lower, float), np.asarray(upper, float)
+    theta = np.clip(np.array(theta0, dtype=float, ndmin=2), lower, upper)
+    S, P = theta.shape
+    r, J = fun(theta)
+    nfev = 1
+    cost = 0.5 * np.einsum("sn,sn->s", r, r)
+    status = np.where(np.isfinite(cost), -2, -1)                        # -2: running
+    lam = np.full(S, 1e-3)
+    nu = np.full(S, 2.0)
+    iterations = np.zeros(S, int)
+    eye = np.eye(P)
+    for _ in range(max_iter):
+        act = np.nonzero(status == -2)[0]
+        if act.size == 0:
+            break
+        iterations[act] += 1
+        Ja, ra, th = J[act], r[act], theta[act]
+        g = np.einsum("snp,sn->sp", Ja, ra)
+        scale = np.maximum(np.linalg.norm(Ja, axis=-2), 1e-300)           # column norms: sqrt(diag(J^T J))
+        blocked = ((th <= lower + 1e-12) & (g > 0)) | ((th >= upper - 1e-12) & (g < 0))
+        g = np.where(blocked, 0.0, g)
+        small = np.max(np.abs(g) / scale, axis=-1) <= gtol * np.sqrt(np.maximum(2.0 * cost[act], 1e-300))
+        Js = np.where(blocked[:, None, :], 0.0, Ja / scale[:, None, :])
+        aug = np.concatenate([Js, np.sqrt(lam[act])[:, None, None] * eye], axis=-2)   # [J D^-1; sqrt(lam) I]
+        rhs = np.concatenate([-ra, np.zeros((act.size, P))], axis=-1)
+        Q, R = np.linalg.qr(aug)                                             # no squared condition number
+        try:
+            step = np.linalg.solve(R, np.einsum("snp,sn->sp", Q, rhs)[..., None])[..., 0] / scale
+            if residual is not None:                   # geodesic acceleration (Transtrum & Sethna, 2012)
+                h = 0.1
+                rh = residual(th + h * step)
+                nfev += 1
+                rvv = (2.0 / h) * ((rh - ra) / h - np.einsum("snp,sp->sn", Ja, step))
+                rhs[:, : ra.shape[1]] = -np.where(np.isfinite(rvv), rvv, 0.0)
+                acc = np.linalg.solve(R, np.einsum("snp,sn->sp", Q, rhs)[..., None])[..., 0] / scale
+                ratio = np.linalg.norm(acc * scale, axis=-1) / np.maximum(np.linalg.norm(step * scale, axis=-1),
+                                                                          1e-300)
+                step = step + np.where((2.0 * ratio <= 0.75)[:, None], 0.5 * acc, 0.0)
+        except np.linalg.LinAlgError:
+            step = -g / (lam[act, None] * scale**2)
+        trial = np.clip(th + step, lower, upper)
+        lin = ra + np.einsum("snp,sp->sn", Ja, trial - th)                 # the linear model's residual
+        predicted = cost[act] - 0.5 * np.einsum("sn,sn->s", lin, lin)
+        rt, Jt = fun(trial)
+        nfev += 1
+        ct = 0.5 * np.einsum("sn,sn->s", rt, rt)
+        better = np.isfinite(ct) & (ct < cost[act])
+        moved = np.max(np.abs(trial - th), axis=-1)
+        drop = cost[act] - ct
+        take = act[better]
+        theta[take], r[take], J[take] = trial[better], rt[better], Jt[better]
+        with np.errstate(invalid="ignore", divide="ignore"):
+            gain = np.where(predicted > 0, drop / predicted, 0.0)        # Nielsen's update of lam
+        shrink = np.maximum(1.0 / 3.0, 1.0 - (2.0 * np.clip(gain, 0.0, 1.0) - 1.0) ** 3)
+        lam[act] = np.where(better, np.maximum(lam[act] * shrink, 1e-16), lam[act] * nu[act])
+        nu[act] = np.where(better, 2.0, nu[act] * 2.0)
+        new = np.full(act.size, -2)
+        new[better & (drop <= ftol * cost[act])] = 2
+        new[better & (moved <= xtol)] = 1
+        new[small] = 3
+        new[~better & ((lam[act] > 1e15) | (moved <= xtol))] = 4
+        cost[take] = ct[better]
+        status[act] = new
+    status[status == -2] = 0
+    return theta, cost, status, iterations, nfev
