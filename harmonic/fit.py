@@ -323,12 +323,12 @@ def _covariance(J: np.ndarray, cost: float):
     inv = (Vt[ok].T / sv[ok] ** 2) @ Vt[ok]
     cov = s2 * inv / np.outer(np.where(norms > 0, norms, 1.0), np.where(norms > 0, norms, 1.0))
     null = np.abs(Vt[~ok]).max(axis=0) > 1e-6 if (~ok).any() else np.zeros(P, bool)
-    null |= norms == 0
+    null |= norms <= 1e-10 * norms.max()               # a parameter the fitted curves do not depend on
     return cov, cond, null, Vt[-1]
 
 
 def _result(problem: Problem, items, theta, cost, status, costs, lo, hi, best, iterations, nfev) -> FitResult:
-    import xarray as xr
+    from ._xarray import xr
 
     free = problem.free
     r, J = problem.residual_jacobian(theta[None])
@@ -379,7 +379,7 @@ _UNITS = {"impedance": "N s/m", "apparent_mass": "kg", "transmissibility": "1"}
 
 def _residual_dataset(problem: Problem, items, theta):
     """Per curve and frequency: measured, fitted, modulus error [dB], phase error [deg] (NaN off its frequencies)."""
-    import xarray as xr
+    from ._xarray import xr
 
     fitted = problem.model_values(theta)
     f = problem.frequency

@@ -158,15 +158,15 @@ def read_csv(path: str | os.PathLike, quantity: str = "impedance", *, name: str 
     bad = ~np.isfinite(a)
     if bad.any():
         r, c = np.argwhere(bad)[0]
-        raise HarmonicError(f"{where}: {names[c]} in data row {r + 1} is {a[r, c]!r} (NaN or infinite)")
+        raise HarmonicError(f"{where}: {names[c]} in data row {r + 1} is {float(a[r, c])!r} (NaN or infinite)")
     if names[1] == "modulus":
         if (a[:, 1] <= 0).any():
             r = int(np.nonzero(a[:, 1] <= 0)[0][0])
-            raise HarmonicError(f"{where}: modulus in data row {r + 1} must be > 0, got {a[r, 1]!r}")
+            raise HarmonicError(f"{where}: modulus in data row {r + 1} must be > 0, got {float(a[r, 1])!r}")
         phase = a[:, 2]
         if phase_unit in _RAD and (np.abs(phase) > 2.0 * math.pi).any():
             r = int(np.nonzero(np.abs(phase) > 2.0 * math.pi)[0][0])
-            raise HarmonicError(f"{where}: phase in data row {r + 1} is {phase[r]!r}, more than 2 pi in modulus, "
+            raise HarmonicError(f"{where}: phase in data row {r + 1} is {float(phase[r])!r}, more than 2 pi in modulus, "
                                 "but the header declares radians (degrees? write 'phase [deg]')")
         z = a[:, 1] * np.exp(1j * (phase if phase_unit in _RAD else np.radians(phase)))
     else:
@@ -187,15 +187,15 @@ def _checked(c: Curve, where: str) -> Curve:
         raise HarmonicError(f"{where}: {v.size} values for {f.size} frequencies")
     bad = ~np.isfinite(v)
     if bad.any():
-        raise HarmonicError(f"{where}: the value at {f[bad][0]!r} Hz is {v[bad][0]!r} (NaN or infinite)")
+        raise HarmonicError(f"{where}: the value at {float(f[bad][0])!r} Hz is {complex(v[bad][0])!r} (NaN or infinite)")
     if (v == 0).any():
-        raise HarmonicError(f"{where}: the value at {f[v == 0][0]!r} Hz is 0 (its logarithm is fitted)")
+        raise HarmonicError(f"{where}: the value at {float(f[v == 0][0])!r} Hz is 0 (its logarithm is fitted)")
     order = np.argsort(f)
     return Curve(c.name, c.quantity, c.point, f[order], v[order])
 
 
 def _from_array(da, name: str, quantity) -> Curve:
-    import xarray as xr
+    from ._xarray import xr
 
     if not isinstance(da, xr.DataArray):
         raise HarmonicError(f"data {name!r} must be a DataArray, a Dataset or a CSV path, got {type(da).__name__}")
@@ -236,7 +236,7 @@ def curves(data, quantity="impedance") -> list[Curve]:
     ...
     harmonic.errors.HarmonicError: data 'z': frequency must be finite and > 0 Hz, got -1.0
     """
-    import xarray as xr
+    from ._xarray import xr
 
     if isinstance(data, (str, os.PathLike)):
         return [read_csv(data, quantity if isinstance(quantity, str) else _quantity_for(Path(data).stem, None,

@@ -132,7 +132,8 @@ class Problem:
         index = {k: i for i, k in enumerate(self.names)}
         self.free = tuple(free)
         self.free_index = np.array([index[k] for k in self.free], dtype=int)
-        self.theta0 = np.log(self.values[self.free_index]) if self.free else np.zeros(0)
+        with np.errstate(divide="ignore"):                                # a zero start is clipped into its bounds
+            self.theta0 = np.log(self.values[self.free_index]) if self.free else np.zeros(0)
         self.model = model
         self.targets = tuple(targets)
         n, d = model.n, model.drive_index
@@ -190,9 +191,9 @@ class Problem:
         return p
 
     def _solve(self, theta):
-        p = np.exp(np.asarray(theta, dtype=float))                        # (S, P)
-        D = self.D0 + np.einsum("sp,fpab->sfab", p, self.Gf)             # (S, F, n, n)
-        with np.errstate(all="ignore"):
+        with np.errstate(all="ignore"):                                    # a wild trial step: checked by the caller
+            p = np.exp(np.asarray(theta, dtype=float))                    # (S, P)
+            D = self.D0 + np.einsum("sp,fpab->sfab", p, self.Gf)         # (S, F, n, n)
             try:
                 X = np.linalg.solve(D, np.broadcast_to(self.E, D.shape[:-2] + self.E.shape))   # (S, F, n, Q)
             except np.linalg.LinAlgError:                                 # an exactly singular D somewhere
@@ -216,6 +217,10 @@ class Problem:
     def residual(self, theta) -> np.ndarray:
         """Residuals ``r`` (S, N) for ``theta`` (S, P) (NaN where the response is not finite)."""
         _, X = self._solve(theta)
+        with np.errstate(all="ignore"):
+            return self._residual(X)
+
+    def _residual(self, X) -> np.ndarray:
         parts = []
         for t, where, data in zip(self.targets, self.where, self.data_log):
             rho = self._rho(self._log_model(X, t, where), data)
@@ -230,6 +235,10 @@ class Problem:
 
     def residual_jacobian(self, theta):
         """Residuals (S, N) and their analytic Jacobian ``dr / dtheta`` (S, N, P) for ``theta`` (S, P)."""
+        with np.errstate(all="ignore"):                                    # non-finite trials are rejected
+            return self._residual_jacobian(theta)
+
+    def _residual_jacobian(self, theta):
         p, X = self._solve(theta)
         H = X[..., 0]                                                      # (S, F, n)
         GH = np.einsum("fpab,sfb->sfpa", self.Gf, H)                      # (S, F, P, n): G_i H
