@@ -43,8 +43,8 @@ _EXPORTS = {
     "respond": "respond", "Sine": "excitation", "Periodic": "excitation", "PulseTrain": "excitation",
     "RandomBands": "excitation", "wh": "weighting", "daily_exposure": "weighting",
     "prepare_window": "engine.window", "WindowModel": "engine.window",
-    "fit": "fit", "FitResult": "fit", "FitWarning": "fit", "save_model": "modelfile",
-    "with_glove": "glove", "glove_transmissibility": "glove",
+    "fit": "fit", "FitResult": "fit", "FitWarning": "fit", "save_model": "savemodel",
+    "with_glove": "glove", "glove_transmissibility": "glovetr",
 }
 
 __all__ = [

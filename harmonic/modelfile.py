@@ -32,8 +32,8 @@ Schema::
 
 Unknown keys are errors, so a typo never passes silently. :func:`to_toml` writes a
 Model in this schema (every number as its shortest exact decimal, so
-:func:`read_model` gives back the identical parameters); :func:`save_model` writes
-it to a file atomically. The tool mass is not part of a model file: it is the
+:func:`read_model` gives back the identical parameters); :func:`harmonic.save_model`
+writes it to a file atomically. The tool mass is not part of a model file: it is the
 ``tool_mass`` of :func:`harmonic.load` (the file records it in a comment).
 """
 
@@ -55,7 +55,7 @@ from ._version import __version__
 from .errors import ModelError
 from .model import Element, Model, Point
 
-__all__ = ["read_model", "parse_model", "to_toml", "save_model", "MAX_BYTES"]
+__all__ = ["read_model", "parse_model", "to_toml", "MAX_BYTES"]
 
 _TOP = {"name", "source", "drive", "points", "elements", "description", "glove"}
 _GLOVE = {"k", "c", "mass", "source"}
@@ -199,48 +199,6 @@ def to_toml(model: Model) -> str:
         lines += ["[glove]", f"k = {_number(glove['k'])}", f"c = {_number(glove['c'])}",
                   f"mass = {_number(glove['mass'])}", ""]
     return "\n".join(lines)
-
-
-def save_model(model: Model, path: str | os.PathLike) -> Path:
-    """Write a Model as a model file (:func:`to_toml`), atomically: the file is whole or unchanged.
-
-    Returns the path. The file reads back with :func:`harmonic.load` to the
-    identical parameters (with the same ``tool_mass``).
-
-    Examples
-    --------
-    >>> import harmonic, tempfile, os
-    >>> m = harmonic.load("iso10068-z", tool_mass=0.0).with_parameters(**{"z1-z2.k": 1.0 / 3.0})
-    >>> p = save_model(m, os.path.join(tempfile.mkdtemp(), "fitted.toml"))
-    >>> harmonic.load(p, tool_mass=0.0).parameters() == m.parameters()
-    True
-    """
-    import tempfile
-
-    from .io import publish
-
-    if not isinstance(model, Model):
-        raise ModelError(f"save_model needs a Model, got {type(model).__name__}")
-    path = Path(path)
-    if path.suffix != ".toml":
-        raise ModelError(f"model file {str(path)!r} must end in .toml")
-    if not path.parent.is_dir():
-        raise ModelError(f"model file {str(path)!r}: the directory {str(path.parent)!r} does not exist")
-    text = to_toml(model)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as handle:
-            handle.write(text)
-            handle.flush()
-            os.fsync(handle.fileno())
-        publish(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except OSError:
-            pass
-        raise
-    return path
 
 
 #: Largest model file read [bytes]; the built-in models are about 2 kB.

@@ -221,7 +221,7 @@ def test_glove_fit_recovers_k_and_c_from_transmissibility():
     hand = harmonic.load("iso10068-z", tool_mass=0.0)
     truth = harmonic.with_glove(hand, k=1.5e5, c=60.0, mass=0.02)
     start = harmonic.with_glove(hand, k=4e5, c=25.0, mass=0.02)
-    f = np.array(harmonic.glove.THIRD_OCTAVE_CENTRES)
+    f = np.array(harmonic.glovetr.THIRD_OCTAVE_CENTRES)
     res = fit(start, curve(truth, "transmissibility", f=f, point=2), free=["glove.k", "glove.c"],
               quantity="transmissibility:z3")
     assert res.parameters["glove.k"] == pytest.approx(1.5e5, rel=1e-9)

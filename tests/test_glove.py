@@ -12,7 +12,8 @@ from hypothesis import strategies as st
 import harmonic
 from harmonic import Element, HarmonicError, Model, ModelError, Point
 from harmonic.fitkernel import model_curve
-from harmonic.glove import FLAT_H, FLAT_M, Spectrum, glove_of, glove_transmissibility, with_glove
+from harmonic.glove import glove_of, with_glove
+from harmonic.glovetr import FLAT_H, FLAT_M, Spectrum, glove_transmissibility
 from harmonic.modelfile import parse_model, to_toml
 from harmonic.weighting import wh
 

@@ -26,18 +26,20 @@ LAYERS = {
     "harmonic.engine.spectral": 1, "harmonic.engine.forcedwindow": 1, "harmonic.engine.cost": 1,
     "harmonic.assemble": 1,
     # what a model is: file -> Model
-    "harmonic.model": 2, "harmonic.modelfile": 2, "harmonic.catalog": 2, "harmonic.models": 2,
+    "harmonic.model": 2, "harmonic.modelfile": 2, "harmonic.catalog": 2, "harmonic.models": 2, "harmonic.glove": 2,
     # quantities and excitations over the engine; xarray with lazy dask checks
     "harmonic.quantities": 3, "harmonic.excitation": 3, "harmonic.weighting": 3, "harmonic._xarray": 3,
     # the only place arrays become a Dataset
     "harmonic.sweep": 4, "harmonic.responses": 4, "harmonic.respond": 4,
+    "harmonic.glovetr": 4, "harmonic.fitkernel": 4, "harmonic.fitdata": 4,
     # design studies, parallel at their bottom; the paper's comparison
     "harmonic.parallel": 5,
     "harmonic.study": 6, "harmonic.montecarlo": 6, "harmonic.sensitivity": 6, "harmonic.compare": 6,
+    "harmonic.fit": 6,
     # files, figures, reports
     "harmonic.io": 7, "harmonic.plot": 7, "harmonic.report": 7, "harmonic.studyreport": 7,
     "harmonic.responseplot": 7, "harmonic.biodynamicsreport": 7, "harmonic.respondplot": 7,
-    "harmonic.impactreport": 7,
+    "harmonic.impactreport": 7, "harmonic.savemodel": 7,
     # command lines
     "harmonic.cli": 8, "harmonic.__main__": 8, "harmonic.studycli": 8, "harmonic.responsescli": 8, "harmonic.impedancecli": 8,
     "harmonic.respondcli": 8,

@@ -49,12 +49,12 @@ def test_any_model_round_trips_to_identical_parameters(model, scale, label, name
 def test_save_model_is_atomic_and_checks_its_target(tmp_path, monkeypatch):
     path = tmp_path / "fitted.toml"
     path.write_text("old")
-    import harmonic.io
+    import harmonic.savemodel
 
     def broken(tmp, target):
         raise OSError("disk full")
 
-    monkeypatch.setattr(harmonic.io, "publish", broken)
+    monkeypatch.setattr(harmonic.savemodel, "publish", broken)
     with pytest.raises(OSError):
         harmonic.save_model(harmonic.load("iso10068-z"), path)
     assert path.read_text() == "old" and sorted(os.listdir(tmp_path)) == ["fitted.toml"]
