@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import warnings
-
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -65,21 +63,13 @@ def test_transmissibility_does_not_depend_on_the_handle_mass(model, k, c, mass, 
 
 def test_time_domain_transmissibility():
     """validation.simulate (DOP853 from rest) of the gloved one-mass hand: the late window's sine amplitudes."""
-    from validation import simulate
+    from validation.fitting import glove_time_domain
 
     g = with_glove(hand(), k=1e5, c=50.0, mass=0.05)
     f = np.array([40.0, 160.0])
-    times = np.linspace(2.25, 2.5, 2001)
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        ds = simulate(g, f, 2.5, force=10.0, tool_mass=1.0, series=times)
-    assert float(ds.transient_left.max()) < 1e-12
-    z = ds.displacement_t.isel(variant=0)
-    for i, fi in enumerate(f):
-        w = 2 * np.pi * fi
-        basis = np.stack([np.sin(w * times), np.cos(w * times)], -1)     # Im(Z e^{iwt}) = Re Z sin + Im Z cos
-        amp = [complex(*np.linalg.lstsq(basis, z.isel(frequency=i, point=p).values, rcond=None)[0]) for p in (0, 1)]
-        assert amp[0] / amp[1] == pytest.approx(complex(closed_form(fi, 1e5, 50.0)), rel=1e-9)
+    tr, left = glove_time_domain(g, f)
+    assert left.max() < 1e-12
+    assert np.allclose(tr, closed_form(f, 1e5, 50.0), rtol=1e-9, atol=0)
 
 
 def test_weighted_transmissibility_closed_form():
