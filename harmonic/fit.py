@@ -387,7 +387,7 @@ def _residual_dataset(problem: Problem, items, theta):
     for c, model_q, where in zip(items, fitted, problem.where):
         def full(x, dtype):
             out = np.full(f.size, np.nan, dtype=dtype)
-            out[where] = x
+            out[slice(None) if where is None else where] = x
             return out
         ratio = model_q / c.values
         db = 20.0 * np.log10(np.abs(ratio))

@@ -40,7 +40,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["Target", "Problem", "levenberg_marquardt", "model_curve", "QUANTITIES"]
+__all__ = ["Target", "Problem", "levenberg_marquardt", "model_curve", "QUANTITIES", "GEODESIC_AFTER"]
+
+#: Iterations of a start after which every step gets the geodesic acceleration (before: only after a failed step).
+GEODESIC_AFTER = 20
 
 #: Quantities a fit compares.
 QUANTITIES = ("impedance", "apparent_mass", "transmissibility")
@@ -140,39 +143,44 @@ class Problem:
         self.n, self.drive = n, d
         freqs = [t.frequency for t in self.targets]
         self.frequency = np.unique(np.concatenate(freqs)) if freqs else np.zeros(0)
-        self.where = [np.searchsorted(self.frequency, t.frequency) for t in self.targets]
+        where = [np.searchsorted(self.frequency, t.frequency) for t in self.targets]
+        #: Indices of each target's frequencies in :attr:`frequency` (None: all of them, in order).
+        self.where = [None if w.size == self.frequency.size else w for w in where]
         points = sorted({t.point for t in self.targets if t.quantity == "transmissibility"} - {d})
         self.columns = [d, *points]                       # right-hand sides e_d, e_j
         self.column_of = {j: c for c, j in enumerate(self.columns)}
         self._setup()
 
     def _setup(self) -> None:
-        """The sensitivity matrices G_i(w) (F, Np, n, n) and the fixed part of D."""
-        self.G = self.sensitivity_matrices(self.frequency)
-        fixed = np.ones(len(self.names), bool)
+        """Every ``G_i = s_i(w) u_i u_i^T`` (rank one): ``u`` (Np, n), ``s`` (F, Np); the fixed part of D."""
+        model, n, d = self.model, self.n, self.drive
+        w = 2.0 * np.pi * self.frequency
+        Np = len(self.names)
+        col = {k: i for i, k in enumerate(self.names)}
+        U = np.zeros((Np, n))
+        kind = np.zeros(Np, int)                          # 0: a mass (-w^2), 1: a stiffness (1), 2: a damping (i w)
+        for j, point in enumerate(model.points):
+            U[col[f"{point.id}.mass"], j] = 1.0
+        U[col["tool_mass"], d] = 1.0
+        B = model.incidence()
+        for r, element in enumerate(model.elements):
+            U[col[f"{element.name}.k"]] = U[col[f"{element.name}.c"]] = B[r]
+            kind[col[f"{element.name}.k"]], kind[col[f"{element.name}.c"]] = 1, 2
+        factor = np.stack([-(w**2) + 0j, np.ones_like(w) + 0j, 1j * w], axis=-1)   # (F, 3)
+        self.U, self.s = U, factor[:, kind]                                      # (Np, n), (F, Np)
+        fixed = np.ones(Np, bool)
         fixed[self.free_index] = False
-        self.D0 = np.einsum("i,fiab->fab", self.values[fixed], self.G[:, fixed])
-        self.Gf = np.ascontiguousarray(self.G[:, self.free_index])
+        self.D0 = np.einsum("fi,ia,ib->fab", self.s[:, fixed] * self.values[fixed], U[fixed], U[fixed])
+        self.Uf = np.ascontiguousarray(U[self.free_index])                      # (P, n)
+        self.sf = np.ascontiguousarray(self.s[:, self.free_index])              # (F, P)
         self.E = np.zeros((self.n, len(self.columns)), dtype=complex)
         self.E[self.columns, np.arange(len(self.columns))] = 1.0
         self.data_log = [np.log(t.values) for t in self.targets]
         self.log_scale = [self._log_scale(t) for t in self.targets]
 
-    def sensitivity_matrices(self, frequency) -> np.ndarray:
-        """``G_i = dD/dp_i`` at the frequencies: (F, Np, n, n) complex, in :attr:`names` order."""
-        model, n, d = self.model, self.n, self.drive
-        w = 2.0 * np.pi * np.asarray(frequency, dtype=float)
-        G = np.zeros((w.size, len(self.names), n, n), dtype=complex)
-        col = {k: i for i, k in enumerate(self.names)}
-        for j, point in enumerate(model.points):
-            G[:, col[f"{point.id}.mass"], j, j] = -(w**2)
-        G[:, col["tool_mass"], d, d] = -(w**2)
-        B = model.incidence()
-        for r, element in enumerate(model.elements):
-            bb = np.outer(B[r], B[r])
-            G[:, col[f"{element.name}.k"]] = bb
-            G[:, col[f"{element.name}.c"]] = 1j * w[:, None, None] * bb
-        return G
+    def sensitivity_matrices(self, frequency=None) -> np.ndarray:
+        """``G_i = dD/dp_i`` at the problem's frequencies: (F, Np, n, n) complex, in :attr:`names` order."""
+        return self.s[:, :, None, None] * (self.U[:, :, None] * self.U[:, None, :])
 
     def _log_scale(self, t: Target) -> np.ndarray:
         """``ln`` of the factor between the quantity and ``1 / H_d`` (impedance, apparent mass) or 1."""
@@ -193,26 +201,27 @@ class Problem:
     def _solve(self, theta):
         with np.errstate(all="ignore"):                                    # a wild trial step: checked by the caller
             p = np.exp(np.asarray(theta, dtype=float))                    # (S, P)
-            D = self.D0 + np.einsum("sp,fpab->sfab", p, self.Gf)         # (S, F, n, n)
+            ps = p[:, None, :] * self.sf                                  # (S, F, P)
+            D = self.D0 + (self.Uf.T * ps[..., None, :]) @ self.Uf       # sum_i p_i s_i u_i u_i^T: (S, F, n, n)
             try:
                 X = np.linalg.solve(D, np.broadcast_to(self.E, D.shape[:-2] + self.E.shape))   # (S, F, n, Q)
             except np.linalg.LinAlgError:                                 # an exactly singular D somewhere
                 X = np.full(D.shape[:-2] + self.E.shape, np.nan + 0j)
         return p, X
 
-    def _log_model(self, X, t: Target, where):
-        """``ln q_model`` (S, F_t) and the pieces of its derivative."""
-        H = X[..., 0][:, where]                                           # (S, F_t, n)
-        Hd = H[..., self.drive]
+    def _log_model(self, X, k: int):
+        """``ln q_model`` (S, F_k) of target k."""
+        t, where = self.targets[k], self.where[k]
+        H = X[:, where, :, 0] if where is not None else X[..., 0]        # (S, F_k, n)
         if t.quantity == "transmissibility":
-            return np.log(H[..., t.point] / Hd)
-        return self.log_scale[self.targets.index(t)] - np.log(Hd)
+            return np.log(H[..., t.point] / H[..., self.drive])
+        return self.log_scale[k] - np.log(H[..., self.drive])
 
     def model_values(self, theta=None) -> list:
         """The model's quantity of every target at ``theta`` (default: the model's own values): list of (F_t,)."""
         theta = self.theta0 if theta is None else np.asarray(theta, dtype=float)
         _, X = self._solve(theta[None])
-        return [np.exp(self._log_model(X, t, where))[0] for t, where in zip(self.targets, self.where)]
+        return [np.exp(self._log_model(X, k))[0] for k in range(len(self.targets))]
 
     def residual(self, theta) -> np.ndarray:
         """Residuals ``r`` (S, N) for ``theta`` (S, P) (NaN where the response is not finite)."""
@@ -222,8 +231,8 @@ class Problem:
 
     def _residual(self, X) -> np.ndarray:
         parts = []
-        for t, where, data in zip(self.targets, self.where, self.data_log):
-            rho = self._rho(self._log_model(X, t, where), data)
+        for k, (t, data) in enumerate(zip(self.targets, self.data_log)):
+            rho = self._rho(self._log_model(X, k), data)
             parts += [t.modulus_weight * rho.real, t.phase_weight * rho.imag]
         return np.concatenate(parts, axis=-1)
 
@@ -231,7 +240,7 @@ class Problem:
     def _rho(log_model, data_log):
         """``ln(q_model / q_data)`` on the principal branch: phase difference wrapped to (-pi, pi]."""
         rho = log_model - data_log
-        return rho.real + 1j * np.angle(np.exp(1j * rho.imag))
+        return rho.real + 1j * (np.pi - (np.pi - rho.imag) % (2.0 * np.pi))
 
     def residual_jacobian(self, theta):
         """Residuals (S, N) and their analytic Jacobian ``dr / dtheta`` (S, N, P) for ``theta`` (S, P)."""
@@ -241,20 +250,20 @@ class Problem:
     def _residual_jacobian(self, theta):
         p, X = self._solve(theta)
         H = X[..., 0]                                                      # (S, F, n)
-        GH = np.einsum("fpab,sfb->sfpa", self.Gf, H)                      # (S, F, P, n): G_i H
-        dX = -np.einsum("sfaq,sfpa->sfqp", X, GH)                         # (S, F, Q, P): -Y_q^T G_i H
+        UX = X.swapaxes(-1, -2) @ self.Uf.T                               # (S, F, Q, P): u_i . Y_q
+        dX = -(self.sf * p[:, None, :])[:, :, None, :] * UX * UX[:, :, :1]   # -p_i s_i (u_i.Y_q)(u_i.H): p dH_q/dp_i
         Hd = H[..., self.drive]
-        dlogHd = dX[:, :, 0] / Hd[..., None]                              # (S, F, P)
+        dlogHd = dX[:, :, 0] / Hd[..., None]                              # (S, F, P): d ln H_d / d theta
         r_parts, j_parts = [], []
-        for t, where, data in zip(self.targets, self.where, self.data_log):
-            rho = self._rho(self._log_model(X, t, where), data)
+        for k, (t, where, data) in enumerate(zip(self.targets, self.where, self.data_log)):
+            rho = self._rho(self._log_model(X, k), data)
+            sel = slice(None) if where is None else where
             if t.quantity == "transmissibility":
-                Hj = H[:, where, t.point]
-                dHj = dX[:, where, self.column_of[t.point]] if t.point != self.drive else dX[:, where, 0]
-                dlog = dHj / Hj[..., None] - dlogHd[:, where]
+                Hj = H[:, sel, t.point]
+                dHj = dX[:, sel, self.column_of[t.point]] if t.point != self.drive else dX[:, sel, 0]
+                dlog = dHj / Hj[..., None] - dlogHd[:, sel]
             else:
-                dlog = -dlogHd[:, where]
-            dlog = dlog * p[:, None, :]                                   # d/d theta = p d/dp
+                dlog = -dlogHd[:, sel]
             r_parts += [t.modulus_weight * rho.real, t.phase_weight * rho.imag]
             j_parts += [t.modulus_weight[:, None] * dlog.real, t.phase_weight[:, None] * dlog.imag]
         return np.concatenate(r_parts, axis=-1), np.concatenate(j_parts, axis=-2)
@@ -265,9 +274,11 @@ def levenberg_marquardt(fun, theta0, lower, upper, *, residual=None, max_iter: i
     """Minimise ``|r(theta)|^2 / 2`` from S starts at once, within box bounds (Levenberg-Marquardt, Marquardt scaling).
 
     Each iteration solves ``(J^T J + lam diag(J^T J)) step = -J^T r`` for every
-    unfinished start (as the least-squares problem ``[J D^-1; sqrt(lam) I] D step =
-    [-r; 0]``, ``D = diag(|J_i|)``, by batched QR, so the condition number is not
-    squared) and evaluates all trial points in one call
+    unfinished start, in the column-scaled form ``(S^T S + lam I) D step = -S^T r``,
+    ``S = J D^-1``, ``D = diag(|J_i|)`` (unit columns: the scaled normal matrix has
+    condition number cond(S)^2, below 1e16 for the cond(S) <= 1e8 that
+    :func:`harmonic.fit` accepts without a warning), in one batched solve, and
+    evaluates all trial points in one call
     of ``fun``; a step that lowers the cost is taken and ``lam`` shrinks by
     ``max(1/3, 1 - (2 rho - 1)^3)``, rho the actual over the predicted decrease,
     otherwise ``lam`` grows by nu (2, doubled at each failure in a row; Nielsen,
@@ -285,7 +296,9 @@ def levenberg_marquardt(fun, theta0, lower, upper, *, residual=None, max_iter: i
         acceleration ``a = -(J^T J + lam D^2)^{-1} J^T r_vv``, ``r_vv`` the second
         directional derivative of r along the step v (by one finite difference),
         and moves by ``v + a / 2`` when ``2 |a| / |v| <= 3/4`` (Transtrum & Sethna,
-        2012, arXiv:1201.5885): it follows the curved valleys of sloppy models.
+        2012, arXiv:1201.5885): it follows the curved valleys of sloppy models. It
+        is applied to a start whose last step failed or after
+        :data:`GEODESIC_AFTER` iterations (it costs one residual evaluation).
     max_iter, xtol, ftol, gtol : keyword-only
         Stop a start after ``max_iter`` iterations; converged when a taken step is
         below ``xtol`` (max-norm, in theta: relative in p), or lowers the cost by
@@ -324,7 +337,7 @@ def levenberg_marquardt(fun, theta0, lower, upper, *, residual=None, max_iter: i
     lam = np.full(S, 1e-3)
     nu = np.full(S, 2.0)
     iterations = np.zeros(S, int)
-    eye = np.eye(P)
+    diag = np.arange(P)
     for _ in range(max_iter):
         act = np.nonzero(status == -2)[0]
         if act.size == 0:
@@ -337,21 +350,22 @@ def levenberg_marquardt(fun, theta0, lower, upper, *, residual=None, max_iter: i
         g = np.where(blocked, 0.0, g)
         small = np.max(np.abs(g) / scale, axis=-1) <= gtol * np.sqrt(np.maximum(2.0 * cost[act], 1e-300))
         Js = np.where(blocked[:, None, :], 0.0, Ja / scale[:, None, :])
-        aug = np.concatenate([Js, np.sqrt(lam[act])[:, None, None] * eye], axis=-2)   # [J D^-1; sqrt(lam) I]
-        rhs = np.concatenate([-ra, np.zeros((act.size, P))], axis=-1)
-        Q, R = np.linalg.qr(aug)                                             # no squared condition number
+        A = Js.swapaxes(-1, -2) @ Js                                         # unit diagonal: cond(J D^-1)^2
+        A[:, diag, diag] += lam[act, None]
+        gs = (ra[:, None, :] @ Js)[:, 0]                                     # (J D^-1)^T r
         try:
-            step = np.linalg.solve(R, np.einsum("snp,sn->sp", Q, rhs)[..., None])[..., 0] / scale
-            if residual is not None:                   # geodesic acceleration (Transtrum & Sethna, 2012)
+            step = -np.linalg.solve(A, gs[..., None])[..., 0] / scale
+            geo = np.flatnonzero((nu[act] > 2.0) | (iterations[act] > GEODESIC_AFTER)) if residual is not None else ()
+            if len(geo):                               # geodesic acceleration (Transtrum & Sethna, 2012)
                 h = 0.1
-                rh = residual(th + h * step)
+                rh = residual(th[geo] + h * step[geo])
                 nfev += 1
-                rvv = (2.0 / h) * ((rh - ra) / h - np.einsum("snp,sp->sn", Ja, step))
-                rhs[:, : ra.shape[1]] = -np.where(np.isfinite(rvv), rvv, 0.0)
-                acc = np.linalg.solve(R, np.einsum("snp,sn->sp", Q, rhs)[..., None])[..., 0] / scale
-                ratio = np.linalg.norm(acc * scale, axis=-1) / np.maximum(np.linalg.norm(step * scale, axis=-1),
-                                                                          1e-300)
-                step = step + np.where((2.0 * ratio <= 0.75)[:, None], 0.5 * acc, 0.0)
+                rvv = (2.0 / h) * ((rh - ra[geo]) / h - np.einsum("snp,sp->sn", Ja[geo], step[geo]))
+                gv = (np.where(np.isfinite(rvv), rvv, 0.0)[:, None, :] @ Js[geo])[:, 0]
+                acc = -np.linalg.solve(A[geo], gv[..., None])[..., 0] / scale[geo]
+                ratio = np.linalg.norm(acc * scale[geo], axis=-1) / np.maximum(
+                    np.linalg.norm(step[geo] * scale[geo], axis=-1), 1e-300)
+                step[geo] += np.where((2.0 * ratio <= 0.75)[:, None], 0.5 * acc, 0.0)
         except np.linalg.LinAlgError:
             step = -g / (lam[act, None] * scale**2)
         trial = np.clip(th + step, lower, upper)
