@@ -54,18 +54,25 @@ def _targets(model, f):
 @settings(max_examples=25)
 @given(networks(max_points=4), st.lists(st.floats(1.0, 800.0), min_size=2, max_size=4, unique=True))
 def test_jacobian_is_the_derivative_of_the_residual(model, freqs):
-    """Fourth-order central differences in theta = ln p (h = 1e-3: truncation ~h^4, rounding ~1e-13 / h) agree
-    with the analytic Jacobian."""
+    """Fourth-order central differences in theta = ln p agree with the analytic Jacobian within their own error.
+
+    The error of the h/2 differences is estimated by their distance to the h ones (a
+    sharp resonance near a frequency makes the truncation error large, not the
+    analytic derivative wrong); rounding adds ~1e-13 / h of the scale.
+    """
     free = [k for k, v in model.parameters().items() if v > 0]
     P = Problem(model, free, _targets(model, np.array(sorted(freqs))))
     th = P.theta0
     r, J = P.residual_jacobian(th[None])
-    h = 1e-3
-    E = np.eye(th.size) * h
-    R = lambda k: P.residual(th[None] + k * E)                                    # noqa: E731
-    fd = ((R(-2) - R(2)) + 8 * (R(1) - R(-1))).T / (12 * h)                       # (N, P)
+
+    def fd(h):
+        E = np.eye(th.size) * h
+        R = lambda k: P.residual(th[None] + k * E)                                # noqa: E731
+        return ((R(-2) - R(2)) + 8 * (R(1) - R(-1))).T / (12 * h)                 # (N, P)
+
+    coarse, fine = fd(2e-3), fd(1e-3)
     scale = max(1.0, np.abs(J).max())
-    assert np.abs(J[0] - fd).max() <= 1e-7 * scale
+    assert (np.abs(J[0] - fine) <= 2.0 * np.abs(fine - coarse) + 1e-8 * scale).all()
 
 
 @settings(max_examples=20)
