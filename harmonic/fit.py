@@ -34,7 +34,6 @@ parameter that does not change the fitted curves, a near-singular Jacobian
 from __future__ import annotations
 
 import math
-import os
 import warnings
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
@@ -215,6 +214,22 @@ def _global(problem: Problem, lo, hi, seed, progress) -> np.ndarray:
     return np.vstack([out.x[None], pop[order]])
 
 
+class _bar:
+    """A tqdm bar on stderr of the starts finished (updated after every iteration of the batched search)."""
+
+    def __init__(self, starts: int):
+        from tqdm import tqdm
+
+        self.starts = starts
+        self.bar = tqdm(total=starts, desc="fit", unit="start", leave=False)
+
+    def __call__(self, active: int) -> None:
+        self.bar.update(self.starts - active - self.bar.n)
+
+    def close(self) -> None:
+        self.bar.close()
+
+
 def fit(model, data, *, free, quantity="impedance", weights=None, bounds=None, starts=None,
         progress: bool = False, seed: int = 0, tool_mass: float | None = None) -> FitResult:
     """Fit the free parameters of a model to measured curves.
@@ -244,7 +259,8 @@ def fit(model, data, *, free, quantity="impedance", weights=None, bounds=None, s
         model's values); ``"global"``: differential evolution, then local fits from
         its best points; an array: the start values (S, P) in ``free`` order.
     progress : bool, keyword-only
-        Print the differential-evolution generations (``starts="global"``).
+        A progress bar of the starts finished (stderr); with ``starts="global"`` also
+        the differential-evolution generations.
     seed : int, keyword-only
         Seed of the random starts (reproducible by default).
     tool_mass : float or None, keyword-only
@@ -302,9 +318,14 @@ def fit(model, data, *, free, quantity="impedance", weights=None, bounds=None, s
     if nres < len(free):
         raise HarmonicError(f"data: {nres} residuals (2 per frequency) for {len(free)} free parameters; "
                             "a fit needs at least as many")
-    theta, cost, status, iterations, nfev = levenberg_marquardt(problem.residual_jacobian, theta0, np.log(lo),
-                                                                np.log(hi), residual=problem.residual,
-                                                                max_iter=MAX_ITERATIONS)
+    bar = _bar(theta0.shape[0]) if progress else None
+    try:
+        theta, cost, status, iterations, nfev = levenberg_marquardt(
+            problem.residual_jacobian, theta0, np.log(lo), np.log(hi), residual=problem.residual,
+            max_iter=MAX_ITERATIONS, callback=None if bar is None else bar)
+    finally:
+        if bar is not None:
+            bar.close()
     cost = np.where(np.isfinite(cost), cost, np.inf)
     best = int(np.argmin(cost))
     return _result(problem, items, theta[best], float(cost[best]), int(status[best]), cost, lo, hi, best,

@@ -270,7 +270,7 @@ class Problem:
 
 
 def levenberg_marquardt(fun, theta0, lower, upper, *, residual=None, max_iter: int = 200, xtol: float = 1e-10,
-                        ftol: float = 1e-14, gtol: float = 1e-12):
+                        ftol: float = 1e-14, gtol: float = 1e-12, callback=None):
     """Minimise ``|r(theta)|^2 / 2`` from S starts at once, within box bounds (Levenberg-Marquardt, Marquardt scaling).
 
     Each iteration solves ``(J^T J + lam diag(J^T J)) step = -J^T r`` for every
@@ -299,6 +299,8 @@ def levenberg_marquardt(fun, theta0, lower, upper, *, residual=None, max_iter: i
         2012, arXiv:1201.5885): it follows the curved valleys of sloppy models. It
         is applied to a start whose last step failed or after
         :data:`GEODESIC_AFTER` iterations (it costs one residual evaluation).
+    callback : callable, optional, keyword-only
+        ``callback(active)`` after every iteration, with the number of unfinished starts.
     max_iter, xtol, ftol, gtol : keyword-only
         Stop a start after ``max_iter`` iterations; converged when a taken step is
         below ``xtol`` (max-norm, in theta: relative in p), or lowers the cost by
@@ -391,5 +393,7 @@ def levenberg_marquardt(fun, theta0, lower, upper, *, residual=None, max_iter: i
         new[~better & ((lam[act] > 1e15) | (moved <= xtol))] = 4
         cost[take] = ct[better]
         status[act] = new
+        if callback is not None:
+            callback(int(np.sum(status == -2)))
     status[status == -2] = 0
     return theta, cost, status, iterations, nfev
