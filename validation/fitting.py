@@ -4,7 +4,8 @@
   driving-point impedance; Dong et al.: impedance and the transmissibilities of
   z1-z3 jointly, as Dong fitted them), every body parameter free, starts 40 % off
   (each parameter x 0.6 or x 1.4 at random): the largest relative error of a local
-  fit from that start and of the default multi-start fit.
+  fit from that start, of the default multi-start fit, and how often a plain
+  ``scipy.optimize.least_squares`` (its defaults) from the same start gets there.
 - :func:`coverage`: 3 % noise (log-normal on the modulus, normal on the phase in
   radians) on ISO z's impedance, refitted from the truth; the fraction of
   replicas whose reported 1-sigma interval holds the true value.
@@ -73,12 +74,13 @@ def recovery(models=None, *, trials: int = 5, seed: int = 19) -> list[dict]:
         free = _body(truth)
         values = truth.parameters()
         rng = np.random.default_rng(seed)
-        local, multi, seconds = [], [], []
+        local, multi, seconds, plain = [], [], [], []
         for _ in range(trials):
             start = truth.with_parameters(**{k: values[k] * s for k, s in
                                              zip(free, rng.choice([0.6, 1.4], size=len(free)))})
             err = lambda res: max(abs(res.parameters[k] / values[k] - 1) for k in free)   # noqa: E731
             local.append(err(_quiet_fit(start, data, free=free, quantity=quantity, starts=1)))
+            plain.append(_scipy_local(start, data, free, quantity, values))
             t0 = time.perf_counter()
             res = _quiet_fit(start, data, free=free, quantity=quantity)
             seconds.append(time.perf_counter() - t0)
@@ -86,8 +88,24 @@ def recovery(models=None, *, trials: int = 5, seed: int = 19) -> list[dict]:
         rows.append({"model": name, "free": len(free), "curves": len(data.data_vars),
                      "local_ok": int(np.sum(np.array(local) <= 1e-6)), "trials": trials,
                      "local_worst": float(np.max(local)), "multi_worst": float(np.max(multi)),
+                     "scipy_ok": int(np.sum(np.array(plain) <= 1e-6)),
                      "seconds": float(np.median(seconds))})
     return rows
+
+
+def _scipy_local(start, data, free, quantity, values) -> float:
+    """A plain local least-squares (``scipy.optimize.least_squares``, its defaults: trf, finite differences) on
+    the same residual, from the same start within the same bounds: the largest relative parameter error."""
+    from scipy.optimize import least_squares
+
+    from harmonic.fit import default_bounds
+    from harmonic.fitdata import curves, targets
+    from harmonic.fitkernel import Problem
+
+    P = Problem(start, free, targets(start, curves(data, quantity), None))
+    lo, hi = default_bounds(start, free)
+    out = least_squares(lambda t: P.residual(t[None])[0], P.theta0, bounds=(np.log(lo), np.log(hi)))
+    return float(max(abs(np.exp(x) / values[k] - 1) for x, k in zip(out.x, free)))
 
 
 def noisy(values, level: float, rng):
