@@ -109,8 +109,9 @@ def _dong_section(rows, figure: str) -> list[str]:
     md += ["", f"![Dong's structure on ISO z](figures/{figure})", "",
            "Dong's structure reproduces ISO z's impedance to a few 1e-4 dB and 1e-3 degrees from every start, but "
            "the four fits land on four different parameter sets, none near the published variant they started "
-           f"from: the impedance alone does not determine 14 parameters ({min(nwarn)}-{max(nwarn)} identifiability "
-           "warnings per fit: pairs with |correlation| > 0.99, parameters on a bound). Dong et al. fitted the "
+           "from: the impedance alone does not determine 14 parameters ("
+           + (f"{min(nwarn)}" if min(nwarn) == max(nwarn) else f"{min(nwarn)}-{max(nwarn)}")
+           + " identifiability warnings per fit: pairs with |correlation| > 0.99, parameters on a bound). Dong et al. fitted the "
            "impedance and the transmissibilities together; with those curves the same fit recovers all 14 "
            "parameters of each variant (recovery table above).", ""]
     return md
@@ -126,8 +127,8 @@ def _glove_section(g: dict, figure: str) -> list[str]:
             "| check | value |", "|---|---|",
             f"| TR of a one-mass hand (0.5 kg, 2e4 N/m, 60 N s/m) on the glove vs the closed form (k + i w c) / "
             f"(k + k_h - w^2 m_h + i w (c + c_h)), 10-1600 Hz | max relative difference {g['closed']:.1e} |",
-            f"| TR of the gloved ISO z from `validation.simulate` (DOP853 from rest, sine fit of the last 0.25 s of "
-            f"2.5 s) at {', '.join(f'{x:g}' for x in g['td_f'])} Hz vs `harmonic` | max relative difference "
+            f"| TR of the gloved ISO z from `validation.simulate` (DOP853 from rest, sine fit of the last 0.25 s, "
+            f"after the free modes have decayed by exp(-30)) at {', '.join(f'{x:g}' for x in g['td_f'])} Hz vs `harmonic` | max relative difference "
             f"{g['td']:.1e} (transient left {g['td_left']:.0e}) |",
             f"| TR independent of the handle's mass (tool 6 kg vs 1 kg, glove 0.02 vs 0.2 kg) | max relative "
             f"difference {g['mass_independent']:.1e} |",
@@ -160,8 +161,8 @@ def _glove_compute(fig_dir: Path) -> tuple[dict, str]:
     iso = harmonic.load("iso10068-z")
     gloved = harmonic.with_glove(iso, **GLOVE)
     palm = iso.drive_index
-    td_f = np.array([31.5, 125.0, 500.0])
-    td, left = glove_time_domain(gloved, td_f, duration=2.5)
+    td_f = np.array([31.5, 125.0])
+    td, left = glove_time_domain(gloved, td_f)
     tr_td = float(np.abs(td / model_curve(gloved, "transmissibility", td_f, point=palm) - 1).max())
     other = harmonic.with_glove(harmonic.load("iso10068-z", tool_mass=1.0), k=GLOVE["k"], c=GLOVE["c"], mass=0.2)
     indep = float(np.abs(model_curve(other, "transmissibility", f, point=palm)

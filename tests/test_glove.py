@@ -67,7 +67,7 @@ def test_time_domain_transmissibility():
 
     g = with_glove(hand(), k=1e5, c=50.0, mass=0.05)
     f = np.array([40.0, 160.0])
-    tr, left = glove_time_domain(g, f)
+    tr, left = glove_time_domain(g, f, duration=2.5)
     assert left.max() < 1e-12
     assert np.allclose(tr, closed_form(f, 1e5, 50.0), rtol=1e-9, atol=0)
 

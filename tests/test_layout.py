@@ -40,6 +40,7 @@ LAYERS = {
     "harmonic.io": 7, "harmonic.plot": 7, "harmonic.report": 7, "harmonic.studyreport": 7,
     "harmonic.responseplot": 7, "harmonic.biodynamicsreport": 7, "harmonic.respondplot": 7,
     "harmonic.impactreport": 7, "harmonic.savemodel": 7, "harmonic.fitplot": 7, "harmonic.fitreport": 7,
+    "harmonic.fitcli": 8,
     # command lines
     "harmonic.cli": 8, "harmonic.__main__": 8, "harmonic.studycli": 8, "harmonic.responsescli": 8, "harmonic.impedancecli": 8,
     "harmonic.respondcli": 8,

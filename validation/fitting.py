@@ -18,6 +18,7 @@
 
 from __future__ import annotations
 
+import math
 import time
 import warnings
 
@@ -29,7 +30,7 @@ from harmonic.fit import FitWarning
 from harmonic.fitkernel import model_curve
 from harmonic.quantities import THIRD_OCTAVES
 
-__all__ = ["recovery", "coverage", "dong_on_iso", "glove_time_domain", "catalog_curves", "noisy", "FREQUENCIES",
+__all__ = ["recovery", "coverage", "dong_on_iso", "glove_time_domain", "catalog_curves", "noisy", "settle_time", "FREQUENCIES",
            "DONG"]
 
 #: The fits' frequencies: one-third-octave centres 10-500 Hz [Hz] (ISO 10068's range).
@@ -149,17 +150,29 @@ def dong_on_iso(*, starts: int = 32) -> list[dict]:
     return out
 
 
-def glove_time_domain(gloved, frequency, *, force: float = 10.0, duration: float = 2.5, window: float = 0.25):
+def settle_time(model, *, decay: float = 30.0) -> float:
+    """``decay / sigma`` [s], sigma the slowest decay rate of the free modes (eigenvalues of the state matrix)."""
+    M, C, K = model.matrices()
+    n = model.n
+    A = np.block([[np.zeros((n, n)), np.eye(n)], [-np.linalg.solve(M, K), -np.linalg.solve(M, C)]])
+    return decay / float(np.min(-np.linalg.eigvals(A).real))
+
+
+def glove_time_domain(gloved, frequency, *, force: float = 10.0, duration: float | None = None,
+                      window: float = 0.25):
     """Palm/handle transmissibility from the time-domain module: (F,) complex, and the transient left (F,) at the
     start of the sine fit's window, ``exp(-sigma (duration - window))``.
 
-    The last ``window`` seconds of a run of ``duration`` from rest, each
+    The last ``window`` seconds of a run of ``duration`` from rest (default: the
+    settling time :func:`settle_time` plus the window), each
     displacement fitted by ``a sin(wt) + b cos(wt)`` (least squares), so
     ``Z = a + i b`` (``z = Im(Z e^{iwt})``) and ``TR = Z_palm / Z_handle``.
     """
     from validation import simulate
 
     f = np.atleast_1d(np.asarray(frequency, dtype=float))
+    if duration is None:                         # the free modes decayed by exp(-30) before the window
+        duration = math.ceil(10.0 * (settle_time(gloved) + window)) / 10.0
     times = np.linspace(duration - window, duration, 2001)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")          # a short run's UnsettledWarning: the transient left is returned
