@@ -42,6 +42,7 @@ DELEGATES = {
     "responses": ("harmonic.responsescli", "impedance, apparent mass, transmissibility, absorbed power (to .nc/.csv)"),
     "impedance": ("harmonic.impedancecli", "driving-point impedance per variant, 10-500 Hz third octaves"),
     "respond": ("harmonic.respondcli", "response to pulse trains, random bands, excitation files"),
+    "fit": ("harmonic.fitcli", "fit model parameters to measured impedance/transmissibility (CSV) -> model file"),
 }
 
 _PAPER_F = (16.0, 30.0, 60.0, 90.0)
