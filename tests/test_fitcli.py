@@ -74,12 +74,12 @@ def test_warnings_go_to_stderr(cwd, capsys):
 
 def test_interrupted_fit_keeps_the_previous_file(cwd, capsys, monkeypatch):
     (cwd / "fitted.toml").write_text("old")
-    import harmonic.fit
+    import importlib
 
     def interrupted(*args, **kwargs):
         raise KeyboardInterrupt
 
-    monkeypatch.setattr(harmonic.fit, "fit", interrupted)
+    monkeypatch.setattr(importlib.import_module("harmonic.fit"), "fit", interrupted)
     assert run(["z.csv", "--model", "iso10068-z", "--free", "z1.mass", "--out", "fitted.toml"]) == 130
     assert (cwd / "fitted.toml").read_text() == "old"
     assert "interrupted" in capsys.readouterr().err
