@@ -269,8 +269,12 @@ def _example_figure(fig_dir: Path) -> tuple[str, list[str]]:
     return name, lines
 
 
-def build_report(out_dir: str | Path = "reports", *, replicas: int = 200, trials: int = 5) -> Path:
-    """Write ``<out_dir>/fitting.md`` and its figures in ``<out_dir>/figures``; return the path."""
+def build_report(out_dir: str | Path = "reports", *, replicas: int = 200, trials: int = 5,
+                 bench: bool = True) -> Path:
+    """Write ``<out_dir>/fitting.md`` and its figures in ``<out_dir>/figures``; return the path.
+
+    ``bench``: also run the benchmark section (:mod:`validation.bench_fit`, full size).
+    """
     from validation.benchtools import load
     from validation.fitting import coverage, dong_on_iso, recovery
 
@@ -299,6 +303,11 @@ def build_report(out_dir: str | Path = "reports", *, replicas: int = 200, trials
     md += _coverage_section(cov)
     md += _dong_section(dong, dong_fig)
     md += _glove_section(glove, glove_fig)
+    if bench:
+        from validation import bench_fit
+
+        md += [bench_fit.render(bench_fit.run(quick=False)).replace(
+            f"## {bench_fit.TITLE}", "## Performance (`validation.bench_fit`, also a section of `harmonic bench`)", 1)]
     return _write(out / REPORT_NAME, "\n".join(md) + "\n")
 
 
@@ -309,8 +318,9 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--out", default="reports", help="output directory (default: reports)")
     p.add_argument("--replicas", type=int, default=200, help="Monte Carlo replicas of the coverage (default 200)")
     p.add_argument("--trials", type=int, default=5, help="starts 40 %% off per catalog model (default 5)")
+    p.add_argument("--no-bench", action="store_true", help="leave out the benchmark section")
     args = p.parse_args(argv)
-    print(f"wrote {build_report(args.out, replicas=args.replicas, trials=args.trials)}")
+    print(f"wrote {build_report(args.out, replicas=args.replicas, trials=args.trials, bench=not args.no_bench)}")
     return 0
 
 

@@ -51,6 +51,7 @@ SECTIONS = [
     "validation.bench_study",          # study / montecarlo in memory, chunked, on a LocalCluster
     "validation.bench_excitations",    # respond: a 100-harmonic pulse train, a 3-band random spectrum
     "validation.bench_csv",            # the tidy CSV of a sweep: polars' writer vs the row-by-row writer
+    "validation.bench_fit",            # harmonic.fit: ISO z, 9 parameters, one start vs least_squares + FD, 100 starts
     "validation.bench_accuracy",       # kernels and libraries against np.linalg.solve
     "validation.bench_memory",         # peak memory of 5 x 10^6 frequencies
 ]
