@@ -172,6 +172,8 @@ class Problem:
         fixed[self.free_index] = False
         self.D0 = np.einsum("fi,ia,ib->fab", self.s[:, fixed] * self.values[fixed], U[fixed], U[fixed])
         self.Uf = np.ascontiguousarray(U[self.free_index])                      # (P, n)
+        self._UU = (self.Uf[:, :, None] * self.Uf[:, None, :]).reshape(len(self.free), -1).astype(complex)
+        self._D0 = self.D0.reshape(self.D0.shape[0], -1)                         # (F, n * n)
         self.sf = np.ascontiguousarray(self.s[:, self.free_index])              # (F, P)
         self.E = np.zeros((self.n, len(self.columns)), dtype=complex)
         self.E[self.columns, np.arange(len(self.columns))] = 1.0
@@ -202,7 +204,7 @@ class Problem:
         with np.errstate(all="ignore"):                                    # a wild trial step: checked by the caller
             p = np.exp(np.asarray(theta, dtype=float))                    # (S, P)
             ps = p[:, None, :] * self.sf                                  # (S, F, P)
-            D = self.D0 + (self.Uf.T * ps[..., None, :]) @ self.Uf       # sum_i p_i s_i u_i u_i^T: (S, F, n, n)
+            D = (self._D0 + ps @ self._UU).reshape(ps.shape[:2] + (self.n, self.n))   # sum_i p_i s_i u_i u_i^T
             try:
                 X = np.linalg.solve(D, np.broadcast_to(self.E, D.shape[:-2] + self.E.shape))   # (S, F, n, Q)
             except np.linalg.LinAlgError:                                 # an exactly singular D somewhere
