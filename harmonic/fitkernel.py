@@ -343,53 +343,57 @@ def levenberg_marquardt(fun, theta0, lower, upper, *, residual=None, max_iter: i
     iterations = np.zeros(S, int)
     diag = np.arange(P)
     for _ in range(max_iter):
-        act = np.nonzero(status == -2)[0]
+        act = np.flatnonzero(status == -2)
         if act.size == 0:
             break
+        whole = act.size == S
         iterations[act] += 1
-        Ja, ra, th = J[act], r[act], theta[act]
-        g = np.einsum("snp,sn->sp", Ja, ra)
-        scale = np.maximum(np.linalg.norm(Ja, axis=-2), 1e-300)           # column norms: sqrt(diag(J^T J))
+        Ja, ra, th, ca, la = (J, r, theta, cost, lam) if whole else (J[act], r[act], theta[act], cost[act], lam[act])
+        JT = Ja.swapaxes(-1, -2)
+        g = (JT @ ra[..., None])[..., 0]                                   # J^T r: the gradient of the cost
+        A = JT @ Ja
+        scale = np.sqrt(np.maximum(np.diagonal(A, axis1=-2, axis2=-1), 1e-300))   # column norms |J_i|
         blocked = ((th <= lower + 1e-12) & (g > 0)) | ((th >= upper - 1e-12) & (g < 0))
-        g = np.where(blocked, 0.0, g)
-        small = np.max(np.abs(g) / scale, axis=-1) <= gtol * np.sqrt(np.maximum(2.0 * cost[act], 1e-300))
-        Js = np.where(blocked[:, None, :], 0.0, Ja / scale[:, None, :])
-        A = Js.swapaxes(-1, -2) @ Js                                         # unit diagonal: cond(J D^-1)^2
-        A[:, diag, diag] += lam[act, None]
-        gs = (ra[:, None, :] @ Js)[:, 0]                                     # (J D^-1)^T r
+        gs = np.where(blocked, 0.0, g) / scale                              # S^T r, S = J D^-1
+        small = np.max(np.abs(gs), axis=-1) <= gtol * np.sqrt(np.maximum(2.0 * ca, 1e-300))
+        As = A / (scale[:, :, None] * scale[:, None, :])                     # S^T S: unit diagonal
+        if blocked.any():
+            As = np.where(blocked[:, :, None] | blocked[:, None, :], 0.0, As)
+        As[:, diag, diag] += la[:, None]
         try:
-            step = -np.linalg.solve(A, gs[..., None])[..., 0] / scale
+            step = -np.linalg.solve(As, gs[..., None])[..., 0] / scale
             geo = np.flatnonzero((nu[act] > 2.0) | (iterations[act] > GEODESIC_AFTER)) if residual is not None else ()
             if len(geo):                               # geodesic acceleration (Transtrum & Sethna, 2012)
                 h = 0.1
-                rh = residual(th[geo] + h * step[geo])
+                v = step[geo]
+                rh = residual(th[geo] + h * v)
                 nfev += 1
-                rvv = (2.0 / h) * ((rh - ra[geo]) / h - np.einsum("snp,sp->sn", Ja[geo], step[geo]))
-                gv = (np.where(np.isfinite(rvv), rvv, 0.0)[:, None, :] @ Js[geo])[:, 0]
-                acc = -np.linalg.solve(A[geo], gv[..., None])[..., 0] / scale[geo]
-                ratio = np.linalg.norm(acc * scale[geo], axis=-1) / np.maximum(
-                    np.linalg.norm(step[geo] * scale[geo], axis=-1), 1e-300)
+                rvv = (2.0 / h) * ((rh - ra[geo]) / h - (Ja[geo] @ v[..., None])[..., 0])
+                gv = (JT[geo] @ np.where(np.isfinite(rvv), rvv, 0.0)[..., None])[..., 0] / scale[geo]
+                acc = -np.linalg.solve(As[geo], np.where(blocked[geo], 0.0, gv)[..., None])[..., 0] / scale[geo]
+                ratio = np.linalg.norm(acc * scale[geo], axis=-1) / np.maximum(np.linalg.norm(v * scale[geo], axis=-1),
+                                                                               1e-300)
                 step[geo] += np.where((2.0 * ratio <= 0.75)[:, None], 0.5 * acc, 0.0)
         except np.linalg.LinAlgError:
-            step = -g / (lam[act, None] * scale**2)
+            step = -np.where(blocked, 0.0, g) / (la[:, None] * scale**2)
         trial = np.clip(th + step, lower, upper)
-        lin = ra + np.einsum("snp,sp->sn", Ja, trial - th)                 # the linear model's residual
-        predicted = cost[act] - 0.5 * np.einsum("sn,sn->s", lin, lin)
+        d = trial - th
+        predicted = -np.einsum("sp,sp->s", g, d) - 0.5 * np.einsum("sp,spq,sq->s", d, A, d)   # the linear model's
         rt, Jt = fun(trial)
         nfev += 1
         ct = 0.5 * np.einsum("sn,sn->s", rt, rt)
-        better = np.isfinite(ct) & (ct < cost[act])
-        moved = np.max(np.abs(trial - th), axis=-1)
-        drop = cost[act] - ct
+        better = np.isfinite(ct) & (ct < ca)
+        moved = np.max(np.abs(d), axis=-1)
+        drop = ca - ct
         take = act[better]
         theta[take], r[take], J[take] = trial[better], rt[better], Jt[better]
         with np.errstate(invalid="ignore", divide="ignore"):
             gain = np.where(predicted > 0, drop / predicted, 0.0)        # Nielsen's update of lam
         shrink = np.maximum(1.0 / 3.0, 1.0 - (2.0 * np.clip(gain, 0.0, 1.0) - 1.0) ** 3)
-        lam[act] = np.where(better, np.maximum(lam[act] * shrink, 1e-16), lam[act] * nu[act])
+        lam[act] = np.where(better, np.maximum(la * shrink, 1e-16), la * nu[act])
         nu[act] = np.where(better, 2.0, nu[act] * 2.0)
         new = np.full(act.size, -2)
-        new[better & (drop <= ftol * cost[act])] = 2
+        new[better & (drop <= ftol * ca)] = 2
         new[better & (moved <= xtol)] = 1
         new[small] = 3
         new[~better & ((lam[act] > 1e15) | (moved <= xtol))] = 4
