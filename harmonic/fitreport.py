@@ -85,8 +85,8 @@ def _coverage_section(runs) -> list[str]:
                ""]
     md += ["Reading: with every parameter free at 3 % noise, several of ISO z's parameters are determined only to "
            "tens of percent (ground-z1.k to a factor of several): the linearisation behind s^2 (J^T J)^-1 does not "
-           "hold over such ranges and the bounds (x 10 either way) cut the spread, so those parameters are covered "
-           "more often than 68 %. At 0.3 % noise (the same fit, every parameter free), or at 3 % with the four "
+           "hold over such ranges and the bounds (x 10 either way) cut the spread, so the parameters are covered "
+           "more often than 68 % (the well-determined ones too, through their correlations with the others). At 0.3 % noise (the same fit, every parameter free), or at 3 % with the four "
            "parameters the impedance determines to a few percent, the coverage is the 68 % of the theory.", ""]
     return md
 
