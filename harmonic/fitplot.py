@@ -58,7 +58,7 @@ def plot_fit(residual, *, ax=None, curves=None, model_curve=None):
         ok = np.isfinite(meas.values)
         f = residual.frequency.values[ok]
         color = f"C{i}"
-        label = f"{name} ({q})"
+        label = name if name == q else f"{name} ({q})"
         mod.loglog(f, np.abs(meas.values[ok]), "o", color=color, label=f"{label}, measured")
         ph.semilogx(f, np.degrees(np.angle(meas.values[ok])), "o", color=color)
         if model_curve and name in model_curve:
