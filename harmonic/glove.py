@@ -37,13 +37,9 @@ import numpy as np
 
 from .errors import HarmonicError
 from .model import Element, Model, Point
+from .modelwriter import GLOVE, HANDLE, glove_of   # the glove's structure (re-exported)
 
 __all__ = ["with_glove", "glove_of", "HANDLE", "GLOVE"]
-
-#: Id of the handle point a glove adds (point n + 1).
-HANDLE = "handle"
-#: Name of the glove's element (spring and damper between the handle and the palm).
-GLOVE = "glove"
 
 
 def with_glove(model: Model, *, k: float, c: float, mass: float = 0.0) -> Model:
@@ -99,31 +95,3 @@ def with_glove(model: Model, *, k: float, c: float, mass: float = 0.0) -> Model:
     return dataclasses.replace(model, points=(*model.points, handle), elements=(*model.elements, glove),
                                drive=HANDLE, name=f"{model.name} with a glove", id=f"{model.id}+glove"
                                if model.id else "")
-
-
-def glove_of(model: Model) -> tuple[Model, dict] | None:
-    """Split a model made by :func:`with_glove` into the hand and the glove's ``{"k", "c", "mass"}``; else None.
-
-    A model wears a glove when its drive point is the last point ``handle``, joined
-    by the one element ``glove`` to another point and by nothing else.
-
-    Examples
-    --------
-    >>> import harmonic
-    >>> hand, glove = glove_of(with_glove(harmonic.load("iso10068-z"), k=2e5, c=80.0))
-    >>> hand == harmonic.load("iso10068-z"), glove
-    (True, {'k': 200000.0, 'c': 80.0, 'mass': 0.0})
-    """
-    if model.drive != HANDLE or model.point_ids[-1] != HANDLE:
-        return None
-    attached = [e for e in model.elements if HANDLE in e.between]
-    if len(attached) != 1 or attached[0].name != GLOVE or model.elements[-1] is not attached[0]:
-        return None
-    glove = attached[0]
-    palm = glove.between[1] if glove.between[0] == HANDLE else glove.between[0]
-    if palm == "ground":
-        return None
-    name = model.name.removesuffix(" with a glove")
-    hand = dataclasses.replace(model, points=model.points[:-1], elements=model.elements[:-1], drive=palm, name=name,
-                               id=model.id.removesuffix("+glove"))
-    return hand, {"k": glove.k, "c": glove.c, "mass": model.points[-1].mass}

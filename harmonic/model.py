@@ -323,8 +323,8 @@ class Model:
         return np.diag(m), C, K
 
     def to_toml(self) -> str:
-        """The model file of this model (:func:`harmonic.modelfile.to_toml`): ``load`` reads it back identically."""
-        from .modelfile import to_toml
+        """The model file of this model (:func:`harmonic.modelwriter.to_toml`): ``load`` reads it back identically."""
+        from .modelwriter import to_toml
 
         return to_toml(self)
 

@@ -40,9 +40,7 @@ writes it to a file atomically. The tool mass is not part of a model file: it is
 from __future__ import annotations
 
 import dataclasses
-import json
 import os
-import re
 import stat
 from pathlib import Path
 
@@ -51,9 +49,9 @@ try:  # Python >= 3.11
 except ModuleNotFoundError:  # pragma: no cover
     import tomli as tomllib
 
-from ._version import __version__
 from .errors import ModelError
 from .model import Element, Model, Point
+from .modelwriter import to_toml   # the writer of this schema (re-exported)
 
 __all__ = ["read_model", "parse_model", "to_toml", "MAX_BYTES"]
 
@@ -135,70 +133,6 @@ def parse_model(data: dict, *, tool_mass: float = 6.0, id: str = "", path: str |
     gloved = with_glove(model, k=_require(glove, "k", "glove"), c=_require(glove, "c", "glove"),
                         mass=glove.get("mass", 0.0))
     return dataclasses.replace(gloved, id=id, path=path)
-
-
-def _string(text: str) -> str:
-    """A TOML basic string (JSON's escapes are TOML's)."""
-    return json.dumps(text, ensure_ascii=False)
-
-
-def _key(text: str) -> str:
-    """A TOML key: bare when it may be, else quoted."""
-    return text if _BARE.fullmatch(text) else _string(text)
-
-
-def _number(x: float) -> str:
-    """The shortest decimal that reads back to the same double (Python's repr is a valid TOML float)."""
-    return repr(float(x))
-
-
-_BARE = re.compile(r"[A-Za-z0-9_-]+")
-
-
-def to_toml(model: Model) -> str:
-    """The model file of a Model: ``read_model`` of it gives the identical parameters.
-
-    A model made by :func:`harmonic.with_glove` is written as its hand and a
-    ``[glove]`` table. Point and element ``source`` notes are not kept by a Model
-    and are not written.
-
-    Examples
-    --------
-    >>> import harmonic, tomllib
-    >>> text = to_toml(harmonic.load("iso10068-z"))
-    >>> print(text.splitlines()[3])
-    drive = "z3"
-    >>> parse_model(tomllib.loads(text)).parameters() == harmonic.load("iso10068-z").parameters()
-    True
-    """
-    from .glove import glove_of
-
-    split = glove_of(model)
-    hand, glove = split if split is not None else (model, None)
-    lines = [f"# harmonic model file (written by harmonic {__version__}); tool mass when written: "
-             f"{_number(model.tool_mass)} kg (pass tool_mass= to harmonic.load)",
-             f"name = {_string(hand.name)}"]
-    if hand.source:
-        lines.append(f"source = {_string(hand.source)}")
-    lines += [f"drive = {_string(hand.drive)}", ""]
-    for p in hand.points:
-        lines.append(f"[points.{_key(p.id)}]")
-        lines += [f"label = {_string(p.label)}", f"mass = {_number(p.mass)}"]
-        if p.segment is not None:
-            lines.append(f"segment = {_string(p.segment)}")
-        lines.append("")
-    for e in hand.elements:
-        lines += ["[[elements]]", f"between = [{_string(e.between[0])}, {_string(e.between[1])}]",
-                  f"k = {_number(e.k)}", f"c = {_number(e.c)}"]
-        if e.name != f"{e.between[0]}-{e.between[1]}":
-            lines.append(f"name = {_string(e.name)}")
-        if e.segment is not None:
-            lines.append(f"segment = {_string(e.segment)}")
-        lines.append("")
-    if glove is not None:
-        lines += ["[glove]", f"k = {_number(glove['k'])}", f"c = {_number(glove['c'])}",
-                  f"mass = {_number(glove['mass'])}", ""]
-    return "\n".join(lines)
 
 
 #: Largest model file read [bytes]; the built-in models are about 2 kB.

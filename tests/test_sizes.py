@@ -90,7 +90,7 @@ def test_csv_is_the_tidy_table_exactly(tmp_path):
     ds = ds.assign_coords(point_name=ds.point_name.copy(data=np.where(ds.point_name == "Fingers", "50% grip",
                                                                      ds.point_name)))
     header, rows = _parsed(io.write(ds, tmp_path / "s.csv"))
-    assert header == list(io._CSV_COLUMNS)
+    assert header == list(io.csv._CSV_COLUMNS)
     assert rows == list(_reference_rows(ds))          # every number the identical double
     assert any(r[3] == "50% grip" for r in rows)
 
@@ -123,8 +123,8 @@ def test_csv_in_pieces_equals_one_piece():
     import polars as pl
 
     ds = harmonic.sweep("all", np.geomspace(1, 1000, 37))
-    whole = pl.concat(list(io._csv_frames(ds)))
-    pieces = list(io._csv_frames(ds, rows_per_chunk=100))
+    whole = pl.concat(list(io.csv._csv_frames(ds)))
+    pieces = list(io.csv._csv_frames(ds, rows_per_chunk=100))
     assert len(pieces) > 5 and pl.concat(pieces).equals(whole)
     assert sum(p.height for p in pieces) == whole.height == 37 * 19 * 3
 
@@ -196,7 +196,9 @@ def test_a_models_own_tool_mass_stands_unless_given():
     assert harmonic.load("iso10068-z").tool_mass == 6.0
     mixed = harmonic.sweep(["iso10068-x", own], [16.0])
     assert list(mixed.attrs["tool_mass"]) == [6.0, 0.5]
-    assert "tool mass 6/0.5 kg" in harmonic.cli.compare_text(harmonic.compare(mixed, reference="iso10068-x"))
+    from harmonic.cli.compare import compare_text
+
+    assert "tool mass 6/0.5 kg" in compare_text(harmonic.compare(mixed, reference="iso10068-x"))
 
 
 @pytest.mark.parametrize("kwargs, fragment", [
@@ -231,7 +233,7 @@ def test_validation_says_when_the_late_window_has_not_settled():
 def test_long_sweeps_show_a_bar_on_a_terminal_only(cwd, capsys, monkeypatch):
     import sys
 
-    from harmonic import cli
+    from harmonic.cli import sweep as cli
 
     monkeypatch.setitem(cli._COST, "window", 0.05)                 # pretend each frequency takes long
     argv = ["sweep", "--variants", "iso10068-z,dong2007-v2", "--fmin", "10", "--fmax", "100", "--points", "30",
@@ -253,8 +255,8 @@ def test_csv_write_shows_progress_over_the_bytes(tmp_path, monkeypatch):
     import functools
 
     seen = []
-    monkeypatch.setattr(io, "_bar", lambda total, path: seen.append)
-    monkeypatch.setattr(io, "_csv_frames", functools.partial(io._csv_frames, rows_per_chunk=3000))
+    monkeypatch.setattr(io.atomic, "_bar", lambda total, path: seen.append)
+    monkeypatch.setattr(io.csv, "_csv_frames", functools.partial(io.csv._csv_frames, rows_per_chunk=3000))
     path = io.write(harmonic.sweep("all", np.geomspace(1, 1000, 400)), tmp_path / "s.csv", progress=True)
     sizes = seen[:-1]
     assert seen[-1] is None and len(sizes) > 5                  # one update a piece, then closed
