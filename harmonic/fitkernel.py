@@ -36,6 +36,7 @@ sets, and ``dr/dtheta_i = p_i [w_m Re, w_p Im](d ln q / dp_i)``. The cost is
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -206,7 +207,7 @@ class Problem:
             ps = p[:, None, :] * self.sf                                  # (S, F, P)
             D = (self._D0 + ps @ self._UU).reshape(ps.shape[:2] + (self.n, self.n))   # sum_i p_i s_i u_i u_i^T
             try:
-                X = np.linalg.solve(D, np.broadcast_to(self.E, D.shape[:-2] + self.E.shape))   # (S, F, n, Q)
+                X = np.linalg.solve(D, self.E)                                  # (S, F, n, Q)
             except np.linalg.LinAlgError:                                 # an exactly singular D somewhere
                 X = np.full(D.shape[:-2] + self.E.shape, np.nan + 0j)
         return p, X
@@ -334,6 +335,8 @@ def levenberg_marquardt(fun, theta0, lower, upper, *, residual=None, max_iter: i
     lower, upper = np.asarray(lower, float), np.asarray(upper, float)
     theta = np.clip(np.array(theta0, dtype=float, ndmin=2), lower, upper)
     S, P = theta.shape
+    if S == 1:                                   # one start: the same steps with the bookkeeping in Python floats
+        return _one_start(fun, theta, lower, upper, residual, max_iter, xtol, ftol, gtol, callback)
     r, J = fun(theta)
     nfev = 1
     cost = 0.5 * np.einsum("sn,sn->s", r, r)
@@ -378,7 +381,8 @@ def levenberg_marquardt(fun, theta0, lower, upper, *, residual=None, max_iter: i
             step = -np.where(blocked, 0.0, g) / (la[:, None] * scale**2)
         trial = np.clip(th + step, lower, upper)
         d = trial - th
-        predicted = -np.einsum("sp,sp->s", g, d) - 0.5 * np.einsum("sp,spq,sq->s", d, A, d)   # the linear model's
+        Jd = (Ja @ d[..., None])[..., 0]
+        predicted = -np.einsum("sp,sp->s", g, d) - 0.5 * np.einsum("sn,sn->s", Jd, Jd)   # by the linear model
         rt, Jt = fun(trial)
         nfev += 1
         ct = 0.5 * np.einsum("sn,sn->s", rt, rt)
@@ -403,3 +407,78 @@ def levenberg_marquardt(fun, theta0, lower, upper, *, residual=None, max_iter: i
             callback(int(np.sum(status == -2)))
     status[status == -2] = 0
     return theta, cost, status, iterations, nfev
+
+
+def _one_start(fun, theta, lower, upper, residual, max_iter, xtol, ftol, gtol, callback):
+    """:func:`levenberg_marquardt` for one start (theta (1, P)): the same formulas, scalars as Python floats."""
+    r, J = fun(theta)
+    nfev = 1
+    cost = 0.5 * float(r[0] @ r[0])
+    status = -2 if math.isfinite(cost) else -1
+    lam, nu, iterations = 1e-3, 2.0, 0
+    P = theta.shape[1]
+    diag = np.arange(P)
+    th = theta[0]
+    while status == -2 and iterations < max_iter:
+        iterations += 1
+        Jm, rv = J[0], r[0]
+        g = Jm.T @ rv
+        A = Jm.T @ Jm
+        scale = np.sqrt(np.maximum(A[diag, diag], 1e-300))
+        blocked = ((th <= lower + 1e-12) & (g > 0)) | ((th >= upper - 1e-12) & (g < 0))
+        some = bool(blocked.any())
+        gs = (np.where(blocked, 0.0, g) if some else g) / scale
+        small = float(np.abs(gs).max()) <= gtol * math.sqrt(max(2.0 * cost, 1e-300))
+        As = A / np.outer(scale, scale)
+        if some:
+            As[blocked, :] = 0.0
+            As[:, blocked] = 0.0
+        As[diag, diag] += lam
+        try:
+            step = -np.linalg.solve(As, gs) / scale
+            if residual is not None and (nu > 2.0 or iterations > GEODESIC_AFTER):
+                h = 0.1
+                rh = residual((th + h * step)[None])[0]
+                nfev += 1
+                rvv = (2.0 / h) * ((rh - rv) / h - Jm @ step)
+                gv = (Jm.T @ np.where(np.isfinite(rvv), rvv, 0.0)) / scale
+                acc = -np.linalg.solve(As, np.where(blocked, 0.0, gv) if some else gv) / scale
+                if 2.0 * float(np.linalg.norm(acc * scale)) <= 0.75 * max(float(np.linalg.norm(step * scale)), 1e-300):
+                    step = step + 0.5 * acc
+        except np.linalg.LinAlgError:
+            step = -np.where(blocked, 0.0, g) / (lam * scale**2)
+        trial = np.minimum(np.maximum(th + step, lower), upper)
+        d = trial - th
+        Jd = Jm @ d
+        predicted = -float(g @ d) - 0.5 * float(Jd @ Jd)
+        rt, Jt = fun(trial[None])
+        nfev += 1
+        ct = 0.5 * float(rt[0] @ rt[0])
+        better = math.isfinite(ct) and ct < cost
+        moved = float(np.abs(d).max())
+        drop = cost - ct if better else 0.0
+        if better:
+            gain = drop / predicted if predicted > 0 else 0.0
+            lam = max(lam * max(1.0 / 3.0, 1.0 - (2.0 * min(max(gain, 0.0), 1.0) - 1.0) ** 3), 1e-16)
+            nu = 2.0
+            th, r, J = trial, rt, Jt
+        else:
+            lam *= nu
+            nu *= 2.0
+        new = -2
+        if better and drop <= ftol * cost:
+            new = 2
+        if better and moved <= xtol:
+            new = 1
+        if small:
+            new = 3
+        if not better and (lam > 1e15 or moved <= xtol):
+            new = 4
+        if better:
+            cost = ct
+        status = new
+        if callback is not None:
+            callback(int(status == -2))
+    if status == -2:
+        status = 0
+    return th[None], np.array([cost]), np.array([status]), np.array([iterations]), nfev
