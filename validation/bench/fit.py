@@ -140,7 +140,7 @@ def render(result: dict) -> str:
         "",
         "| item | median | min | vs least_squares + finite differences | largest parameter error |",
         "|---|---:|---:|---:|---:|",
-        row("harmonic, one start (batched Levenberg-Marquardt, analytic Jacobian)", "harmonic"),
+        row("harmonic, one start (Levenberg-Marquardt, analytic Jacobian)", "harmonic"),
         row("`least_squares`, finite-difference Jacobian", "scipy_fd"),
         row("`least_squares`, harmonic's analytic Jacobian", "scipy_analytic"),
         row(f"harmonic, {r['batch']} log-uniform starts in one batch", "batch", "in all", "looped"),
