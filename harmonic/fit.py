@@ -15,10 +15,10 @@ Method
   ``ln(q_model / q_data)``; the cost is half the sum of squares.
 - Jacobian: analytic, by direct differentiation of the steady solve
   (``dH/dp = -D^{-1} (dD/dp) H``, :mod:`harmonic.fitkernel`).
-- Search: the cost surface has local minima (from starts 40 % off ISO 10068 z's
-  parameters about one local fit in six ends in one), so by default several
-  starts -- the model's own values and log-uniform draws within the bounds -- are
-  run together by a batched Levenberg-Marquardt, and the best is kept;
+- Search: the cost surface has local minima (ISO 10068 x's own impedance, every
+  parameter free: most local fits from 40 % off stop in a nearby one), so by
+  default several starts -- the model's own values and log-uniform draws within
+  the bounds -- are run together by a batched Levenberg-Marquardt, and the best is kept;
   ``starts="global"`` runs scipy's ``differential_evolution`` in log space first.
 - Standard errors: with ``J`` the Jacobian of the residual in ``theta`` at the
   optimum, N residuals and P free parameters, ``cov(theta) = s^2 (J^T J)^{-1}``,
