@@ -178,8 +178,10 @@ class Problem:
         self.sf = np.ascontiguousarray(self.s[:, self.free_index])              # (F, P)
         self.E = np.zeros((self.n, len(self.columns)), dtype=complex)
         self.E[self.columns, np.arange(len(self.columns))] = 1.0
-        self.data_log = [np.log(t.values) for t in self.targets]
         self.log_scale = [self._log_scale(t) for t in self.targets]
+        #: ``ln(q_model / q_data) = -ln(H_d c)`` (impedance ``c = i w q_data``, apparent mass ``-w^2 q_data``), or
+        #: ``-ln(H_d q_data / H_j)`` (transmissibility): one complex log on the principal branch per target.
+        self.data_factor = [t.values * np.exp(-ls) for t, ls in zip(self.targets, self.log_scale)]
 
     def sensitivity_matrices(self, frequency=None) -> np.ndarray:
         """``G_i = dD/dp_i`` at the problem's frequencies: (F, Np, n, n) complex, in :attr:`names` order."""
@@ -234,16 +236,18 @@ class Problem:
 
     def _residual(self, X) -> np.ndarray:
         parts = []
-        for k, (t, data) in enumerate(zip(self.targets, self.data_log)):
-            rho = self._rho(self._log_model(X, k), data)
+        for k, t in enumerate(self.targets):
+            rho = self._rho(X, k)
             parts += [t.modulus_weight * rho.real, t.phase_weight * rho.imag]
         return np.concatenate(parts, axis=-1)
 
-    @staticmethod
-    def _rho(log_model, data_log):
-        """``ln(q_model / q_data)`` on the principal branch: phase difference wrapped to (-pi, pi]."""
-        rho = log_model - data_log
-        return rho.real + 1j * (np.pi - (np.pi - rho.imag) % (2.0 * np.pi))
+    def _rho(self, X, k: int):
+        """``ln(q_model / q_data)`` (S, F_k), principal branch: the phase difference in (-pi, pi]."""
+        t, where = self.targets[k], self.where[k]
+        H = X[:, where, :, 0] if where is not None else X[..., 0]        # (S, F_k, n)
+        if t.quantity == "transmissibility":
+            return -np.log(H[..., self.drive] * self.data_factor[k] / H[..., t.point])
+        return -np.log(H[..., self.drive] * self.data_factor[k])
 
     def residual_jacobian(self, theta):
         """Residuals (S, N) and their analytic Jacobian ``dr / dtheta`` (S, N, P) for ``theta`` (S, P)."""
@@ -258,8 +262,8 @@ class Problem:
         Hd = H[..., self.drive]
         dlogHd = dX[:, :, 0] / Hd[..., None]                              # (S, F, P): d ln H_d / d theta
         r_parts, j_parts = [], []
-        for k, (t, where, data) in enumerate(zip(self.targets, self.where, self.data_log)):
-            rho = self._rho(self._log_model(X, k), data)
+        for k, (t, where) in enumerate(zip(self.targets, self.where)):
+            rho = self._rho(X, k)
             sel = slice(None) if where is None else where
             if t.quantity == "transmissibility":
                 Hj = H[:, sel, t.point]
