@@ -50,6 +50,8 @@ _EXPORTS = {
     "respond": "respond", "Sine": "excitation", "Periodic": "excitation", "PulseTrain": "excitation",
     "RandomBands": "excitation", "wh": "weighting", "daily_exposure": "weighting",
     "prepare_window": "engine.window", "WindowModel": "engine.window",
+    "fit": "fit", "FitResult": "fit", "FitWarning": "fit", "save_model": "io.model",
+    "with_glove": "glove", "glove_transmissibility": "glovetr",
 }
 
 __all__ = [
@@ -60,6 +62,7 @@ __all__ = [
     "responses", "balance", "element_segments",
     "respond", "Sine", "Periodic", "PulseTrain", "RandomBands", "wh", "daily_exposure",
     "prepare_window", "WindowModel",
+    "fit", "FitResult", "FitWarning", "save_model", "with_glove", "glove_transmissibility",
 ]
 
 

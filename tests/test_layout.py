@@ -28,29 +28,31 @@ LAYERS = {
     "harmonic.engine.periodic": 1,
     "harmonic.assemble": 1,
     # what a model is: file -> Model
-    "harmonic.model": 2, "harmonic.modelfile": 2, "harmonic.catalog": 2, "harmonic.models": 2,
+    "harmonic.model": 2, "harmonic.modelfile": 2, "harmonic.catalog": 2, "harmonic.models": 2, "harmonic.glove": 2, "harmonic.modelwriter": 2,
     # quantities and excitations over the engine; xarray with lazy dask checks
     "harmonic.quantities": 3, "harmonic.excitation": 3, "harmonic.weighting": 3, "harmonic._xarray": 3,
     # the only place arrays become a Dataset
     "harmonic.sweep": 4, "harmonic.responses": 4, "harmonic.respond": 4,
+    "harmonic.glovetr": 4, "harmonic.fitkernel": 4, "harmonic.fitdata": 4,
     # design studies, parallel at their bottom; the paper's comparison
     "harmonic.parallel": 5,
     "harmonic.study": 6, "harmonic.montecarlo": 6, "harmonic.sensitivity": 6, "harmonic.compare": 6,
+    "harmonic.fit": 6,
     # files
-    "harmonic.io": 7, "harmonic.io.netcdf": 7, "harmonic.io.csv": 7, "harmonic.io.target": 7, "harmonic.io.signals": 7,
+    "harmonic.io.model": 7, "harmonic.io": 7, "harmonic.io.netcdf": 7, "harmonic.io.csv": 7, "harmonic.io.target": 7, "harmonic.io.signals": 7,
     "harmonic.io.writer": 7, "harmonic.io.atomic": 7, "harmonic.io.reading": 7,
     # figures
     "harmonic.plot": 8, "harmonic.plot.common": 8, "harmonic.plot.sweep": 8, "harmonic.plot.responses": 8,
-    "harmonic.plot.respond": 8,
+    "harmonic.plot.respond": 8, "harmonic.plot.fit": 8,
     # reports (files and figures)
     "harmonic.reports": 9, "harmonic.reports.paper": 9, "harmonic.reports.study": 9,
-    "harmonic.reports.biodynamics": 9, "harmonic.reports.impact": 9,
+    "harmonic.reports.biodynamics": 9, "harmonic.reports.impact": 9, "harmonic.reports.fitting": 9,
     # command lines: what the commands share, then one module per command and the dispatcher
     "harmonic.cli.options": 10, "harmonic.cli.signals": 10,
     "harmonic.cli": 11, "harmonic.__main__": 11, "harmonic.cli.__main__": 11, "harmonic.cli.models": 11,
     "harmonic.cli.sweep": 11, "harmonic.cli.compare": 11, "harmonic.cli.plot": 11, "harmonic.cli.reproduce": 11,
     "harmonic.cli.validate": 11, "harmonic.cli.study": 11, "harmonic.cli.bench": 11, "harmonic.cli.responses": 11,
-    "harmonic.cli.impedance": 11, "harmonic.cli.respond": 11,
+    "harmonic.cli.impedance": 11, "harmonic.cli.respond": 11, "harmonic.cli.fit": 11,
 }
 
 

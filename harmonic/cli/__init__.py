@@ -53,6 +53,7 @@ DELEGATES = {
     "responses": ("harmonic.cli.responses", "impedance, apparent mass, transmissibility, absorbed power (to .nc/.csv)"),
     "impedance": ("harmonic.cli.impedance", "driving-point impedance per variant, 10-500 Hz third octaves"),
     "respond": ("harmonic.cli.respond", "response to pulse trains, random bands, excitation files"),
+    "fit": ("harmonic.cli.fit", "fit model parameters to measured impedance/transmissibility (CSV) -> model file"),
 }
 
 

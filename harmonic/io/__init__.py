@@ -26,7 +26,8 @@ no file is left behind.
 One module per concern: :mod:`~harmonic.io.netcdf` (the complex encoding of
 NetCDF and Zarr), :mod:`~harmonic.io.csv` (the tidy CSV), :mod:`~harmonic.io.target`
 (checks before a write: suffix, directory, size, free space), :mod:`~harmonic.io.atomic`
-(the write and its rename), :mod:`~harmonic.io.writer` (serialising, in a forked
+(the write and its rename), :mod:`~harmonic.io.model` (model files, :func:`save_model`),
+:mod:`~harmonic.io.writer` (serialising, in a forked
 process or here), :mod:`~harmonic.io.signals` (SIGINT and SIGTERM during a write),
 :mod:`~harmonic.io.reading` (reading back).
 """
@@ -34,11 +35,12 @@ process or here), :mod:`~harmonic.io.signals` (SIGINT and SIGTERM during a write
 from __future__ import annotations
 
 from ..sweep import SWEEP_VARIABLES, check_sweep   # the sweep's data contract (re-exported)
-from .atomic import publish, remove_stale, write
+from .atomic import publish, publish_file, remove_stale, write
+from .model import save_model
 from .netcdf import COMPLEX_DIM, declared_bytes, decode, encode
 from .reading import open_sweep, read
 from .target import NO_SPACE, SUFFIXES, TOO_LARGE, check_target, estimate_bytes
 
 __all__ = ["write", "read", "open_sweep", "encode", "decode", "check_target", "check_sweep", "publish",
-           "remove_stale", "SWEEP_VARIABLES",
+           "remove_stale", "save_model", "publish_file", "SWEEP_VARIABLES",
            "estimate_bytes", "declared_bytes", "SUFFIXES", "COMPLEX_DIM", "NO_SPACE", "TOO_LARGE"]

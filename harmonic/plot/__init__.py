@@ -13,6 +13,7 @@ used. One module per kind of result, all their functions here as well:
   :func:`plot_apparent_mass`, :func:`plot_absorbed_segment`, :func:`figures_of_responses`);
 - :mod:`harmonic.plot.respond`: the response to an excitation (:func:`plot_distribution`,
   :func:`plot_excitation_spectrum`, :func:`plot_input_spectrum`, :func:`figures_of_respond`);
+- :mod:`harmonic.plot.fit`: a fit's data against the fitted model (:func:`plot_fit`, :func:`save_fit_figure`);
 - :mod:`harmonic.plot.common`: :func:`pyplot` (Agg without a display), new axes,
   :func:`write_figures` (all the files of a figure set, or none), :func:`mark_iso_range`.
 
@@ -26,6 +27,7 @@ Examples
 from __future__ import annotations
 
 from .common import DENSE, ISO_RANGE, is_iso, mark_iso_range, pyplot, write_figures
+from .fit import plot_fit, save_fit_figure
 from .respond import (check_respond, figures_of_respond, is_respond, plot_distribution, plot_excitation_spectrum,
                       plot_input_spectrum)
 from .responses import (PARTS, check_responses, figures_of_responses, is_responses, plot_absorbed_segment,
@@ -43,6 +45,8 @@ __all__ = [
     # the response to an excitation
     "plot_distribution", "plot_excitation_spectrum", "plot_input_spectrum", "figures_of_respond", "check_respond",
     "is_respond",
+    # a fit
+    "plot_fit", "save_fit_figure",
     # shared
     "pyplot", "write_figures", "mark_iso_range", "is_iso", "ISO_RANGE", "DENSE",
 ]

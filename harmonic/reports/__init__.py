@@ -9,7 +9,9 @@ Each module is runnable, ``python -m harmonic.reports.NAME``:
 - :mod:`harmonic.reports.impact`: the paper's comparison under impact-tool pulses and
   grinder noise, ``reports/impact-tools.md``;
 - :mod:`harmonic.reports.study`: the design study (grids, Monte Carlo, sensitivity),
-  ``reports/design-study.md``.
+  ``reports/design-study.md``;
+- :mod:`harmonic.reports.fitting`: fitting models to measurements and gloves (recovery,
+  coverage, Dong's structure on ISO z, a glove, the benchmark), ``reports/fitting.md``.
 
 Nothing is imported here: a report's module loads when it is used.
 """
