@@ -43,6 +43,7 @@ _EXPORTS = {
     "respond": "respond", "Sine": "excitation", "Periodic": "excitation", "PulseTrain": "excitation",
     "RandomBands": "excitation", "wh": "weighting", "daily_exposure": "weighting",
     "prepare_window": "engine.window", "WindowModel": "engine.window",
+    "Recording": "recording", "weight": "digital", "exposure": "exposure", "spectrum": "spectrum",
 }
 
 __all__ = [
@@ -53,6 +54,7 @@ __all__ = [
     "responses", "balance", "element_segments",
     "respond", "Sine", "Periodic", "PulseTrain", "RandomBands", "wh", "daily_exposure",
     "prepare_window", "WindowModel",
+    "Recording", "weight", "exposure", "spectrum",
 ]
 
 
@@ -78,7 +80,8 @@ class _Package(types.ModuleType):
     """The package's module type: a submodule named like the function it exports stays behind the function.
 
     ``harmonic.sweep``, ``harmonic.compare``, ``harmonic.study``,
-    ``harmonic.montecarlo``, ``harmonic.sensitivity``, ``harmonic.responses`` and ``harmonic.respond`` are functions, defined in
+    ``harmonic.montecarlo``, ``harmonic.sensitivity``, ``harmonic.responses``, ``harmonic.respond``,
+    ``harmonic.exposure`` and ``harmonic.spectrum`` are functions, defined in
     modules of the same names. When such a module is first imported (by any
     code, e.g. ``harmonic.compare`` importing :mod:`harmonic.sweep`), the import
     system sets it as an attribute of the package; this keeps the function there

@@ -56,7 +56,7 @@ motion).
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 
 import numpy as np
 import xarray as xr
@@ -287,7 +287,7 @@ def _periodic_window(model: Model, exc, static: bool, T: float) -> dict:
 
 
 def respond(variants, excitation, *, tool_mass: float | None = None, window: float | None = None,
-            static: bool = False) -> xr.Dataset:
+            static: bool = False, as_: str | None = None, fmax: float | None = None) -> xr.Dataset:
     """Steady response of the variants to an excitation: the paper's powers, input, absorbed, a_rms, a_hw.
 
     Parameters
@@ -306,6 +306,11 @@ def respond(variants, excitation, *, tool_mass: float | None = None, window: flo
         rest, for periodic forces only (see the module docstring).
     static : bool, keyword-only
         Add the static deflection of a periodic force's mean (see the module docstring).
+    as_, fmax : keyword-only
+        For a :class:`~harmonic.Recording` excitation (and ``variants`` a mapping
+        ``{axis: model}`` for a tri-axial one): its reading, ``"periodic"`` or
+        ``"random"`` (default), and the highest frequency used [Hz] (default 1412.5,
+        the top of the 1250 Hz band); see :mod:`harmonic.recorded`.
 
     Returns
     -------
@@ -334,6 +339,15 @@ def respond(variants, excitation, *, tool_mass: float | None = None, window: flo
     """
     if not isinstance(static, (bool, np.bool_)):
         raise HarmonicError(f"static must be True or False, got {static!r}")
+    from .recording import Recording
+
+    if isinstance(excitation, Recording) or isinstance(variants, Mapping):
+        from .recorded import respond_recording
+
+        return respond_recording(variants, excitation, as_=as_, fmax=fmax, tool_mass=tool_mass, window=window,
+                                 static=static)
+    if as_ is not None or fmax is not None:
+        raise HarmonicError("as_ and fmax apply to a Recording excitation only")
     items, param, values = _excitations(excitation)
     window = check_window(window, items)
     models = resolve_variants(variants, tool_mass=tool_mass)

@@ -1,0 +1,215 @@
+"""The ISO 8041 hand-arm weighting Wh as a digital filter, and the weighting of a recording.
+
+Discretisation (:func:`wh_sos`): impulse invariance with a two-tap correction.
+The analogue ``Wh(s) = N(s) / D(s)`` of :mod:`harmonic.weighting` (degrees 3 and 6,
+six simple poles ``p_i``, residues ``r_i``; strictly proper with relative degree 3,
+so its impulse response is continuous at t = 0) is sampled exactly:
+
+    H_ii(z) = sum_i T r_i / (1 - e^{p_i T} z^-1),        T = 1 / rate,
+
+whose response is ``sum_k Wh(i (w + k ws))`` (Poisson summation: the analogue
+response plus its aliases). The aliases are smooth over the band, and two FIR
+taps ``c_0 + c_1 z^-1``, chosen by least squares to cancel them relative to
+``|Wh|`` at 400 log-spaced frequencies from the lower edge of the 6.3 Hz band to
+``min(rate / 8, upper edge of the 1250 Hz band)``, remove them:
+``H(z) = H_ii(z) + c_0 + c_1 z^-1``. The sum is one rational function of degree 7
+(poles ``e^{p_i T}`` and one at 0), factored into four second-order sections
+(:func:`scipy.signal.zpk2sos`) for :func:`scipy.signal.sosfilt`. Measured
+(:func:`wh_digital_error`, tests): at most about 0.004 dB from ``|Wh|`` over
+6.3-1250 Hz up to rate/8 at every rate from 2825 Hz up (plain impulse
+invariance: 0.2 dB at 3 kHz, 0.08 dB at 5 kHz; bilinear with pre-warping at each
+corner: 0.5-0.9 dB at rate/8). The factored form agrees with the sum it comes
+from to 5e-9 relative up to 10 kHz, 1e-6 at 20 kHz and 1e-3 at 96 kHz (poles
+crowd z = 1; still 0.012 dB from Wh), and its DC gain is 4e-6 at 10 kHz (1e-3 at
+96 kHz) where Wh has 0. The filter starts in the steady state of its first
+input sample (:func:`scipy.signal.sosfilt_zi`), so a sensor offset does not ring.
+
+For a record of whole periods, weighting by FFT bins is exact
+(:func:`weight` with ``method="fft"``): ``Y_k = X_k Wh(i w_k)`` with
+``X = rfft(x - mean(x))``, ``y = irfft(Y)``.
+
+Examples
+--------
+>>> sos = wh_sos(10_000.0)
+>>> sos.shape
+(4, 6)
+>>> wh_digital_error(10_000.0) < 0.01
+True
+"""
+
+from __future__ import annotations
+
+import functools
+
+import numpy as np
+
+from .errors import HarmonicError
+from .recording import _HI, _LO, Recording
+from .weighting import wh, wh_polynomials
+
+__all__ = ["wh_sos", "wh_digital_response", "wh_digital_error", "weight", "weighted_pieces", "fft_weighted", "WEIGHTINGS",
+           "DISCRETISATION"]
+
+#: Weightings offered by :func:`weight`.
+WEIGHTINGS = ("Wh",)
+#: One-line statement of the discretisation (written into results).
+DISCRETISATION = ("ISO 8041 Wh: impulse invariance + 2-tap least-squares alias correction, 4 second-order sections "
+                  "(scipy.signal.sosfilt), started in the steady state of the first sample")
+
+
+def _fit_band(rate: float) -> np.ndarray:
+    return np.geomspace(float(_LO[0]), min(rate / 8.0, float(_HI[-1])), 400)
+
+
+@functools.lru_cache(maxsize=32)
+def _design(rate: float):
+    from scipy.signal import residue, zpk2sos
+
+    num, den = wh_polynomials()
+    r, p, _ = residue(num, den)
+    T = 1.0 / rate
+    a = np.exp(p * T)
+
+    def parallel(f):
+        z1 = np.exp(-2j * np.pi * np.asarray(f, dtype=float) / rate)
+        return (r[None, :] * T / (1.0 - a[None, :] * z1[..., None])).sum(axis=-1)
+
+    f = _fit_band(rate)
+    z1 = np.exp(-2j * np.pi * f / rate)
+    w = 1.0 / np.abs(wh(f))
+    E = (wh(f) - parallel(f)) * w
+    A = np.stack([w, w * z1], axis=1)
+    c = np.linalg.lstsq(np.vstack([A.real, A.imag]), np.concatenate([E.real, E.imag]), rcond=None)[0]
+    D = np.poly(a)                                           # prod (1 - a_i z^-1), coefficients of z^-k
+    N = np.zeros(8, dtype=complex)
+    for i in range(a.size):
+        N[:6] += r[i] * T * np.poly(np.delete(a, i))         # z^0 .. z^-5
+    N[:7] += c[0] * D                                        # z^0 .. z^-7 with the correction taps
+    N[1:] += c[1] * D
+    N = N.real
+    zeros = np.roots(N)                                      # times z^7: zeros of N, poles e^{p_i T} and 0
+    poles = np.concatenate([a, [0.0]])
+    sos = zpk2sos(zeros, poles, N[0])
+    return sos, parallel, c
+
+
+def wh_sos(rate: float) -> np.ndarray:
+    """Second-order sections (4, 6) of the digital Wh at ``rate`` [Hz] (see the module docstring).
+
+    Examples
+    --------
+    >>> from scipy.signal import sosfreqz
+    >>> _, h = sosfreqz(wh_sos(5000.0), worN=[16.0], fs=5000.0)
+    >>> round(float(abs(h[0])), 3), round(float(abs(wh(16.0))), 3)
+    (0.892, 0.892)
+    """
+    if isinstance(rate, (bool, str)) or not np.isfinite(rate) or rate <= 0:
+        raise HarmonicError(f"rate must be > 0 and finite Hz, got {rate!r}")
+    sos = _design(float(rate))[0].copy()
+    sos.setflags(write=False)
+    return sos
+
+
+def wh_digital_response(frequency, rate: float) -> np.ndarray:
+    """Complex response ``H(e^{i w / rate})`` of :func:`wh_sos` at ``frequency`` [Hz], shape of ``frequency``.
+
+    Examples
+    --------
+    >>> bool(abs(abs(wh_digital_response(100.0, 10_000.0)) / abs(wh(100.0)) - 1) < 1e-3)
+    True
+    """
+    from scipy.signal import sosfreqz
+
+    f = np.asarray(frequency, dtype=float)
+    _, h = sosfreqz(wh_sos(rate), worN=np.atleast_1d(f).ravel(), fs=float(rate))
+    return h.reshape(f.shape)
+
+
+def wh_digital_error(rate: float, *, upper: float | None = None) -> float:
+    """Largest ``|20 log10(|H| / |Wh|)|`` [dB] over the 6.3-1250 Hz bands up to ``min(rate / 8, upper)``.
+
+    The grid: 2000 log-spaced frequencies from the lower edge of the 6.3 Hz band
+    (5.62 Hz) to the upper edge of the 1250 Hz band (1412.5 Hz) or rate/8.
+
+    Examples
+    --------
+    >>> wh_digital_error(3000.0) < 0.01
+    True
+    """
+    top = min(rate / 8.0, float(_HI[-1]) if upper is None else upper)
+    f = np.geomspace(float(_LO[0]), top, 2000)
+    return float(np.max(np.abs(20.0 * np.log10(np.abs(wh_digital_response(f, rate)) / np.abs(wh(f))))))
+
+
+def weighted_pieces(recording: Recording, *, size: int | None = None):
+    """``(x, y)`` pieces (axis, m) [m/s^2]: the samples and their Wh-filtered values, the filter state carried.
+
+    Examples
+    --------
+    A constant (a sensor offset) leaves only the filter's small DC gain:
+
+    >>> r = Recording(np.ones((1, 10)), 5000.0)
+    >>> [float(abs(y).max()) < 1e-4 for _, y in weighted_pieces(r, size=4)]
+    [True, True, True]
+    """
+    from scipy.signal import sosfilt, sosfilt_zi
+
+    from .recording import PIECE
+
+    sos = np.array(wh_sos(recording.rate))            # writable: sosfilt's buffers refuse read-only ones
+    zi = None
+    for x in recording.pieces(size or PIECE):
+        if zi is None:
+            zi = sosfilt_zi(sos)[:, None, :] * x[None, :, 0, None]     # (sections, axis, 2): at rest at x[0]
+        y, zi = sosfilt(sos, x, axis=-1, zi=zi)
+        yield x, y
+
+
+def weight(recording: Recording, weighting: str = "Wh", *, method: str = "filter") -> Recording:
+    """The Wh-weighted recording (in memory, m/s^2).
+
+    Parameters
+    ----------
+    recording : Recording
+    weighting : {"Wh"}
+    method : {"filter", "fft"}, keyword-only
+        ``"filter"``: the digital filter :func:`wh_sos` (any record; read in
+        pieces). ``"fft"``: exact weighting by FFT bins, for a record of whole
+        periods (the record less its mean; needs it in memory).
+
+    Examples
+    --------
+    A sine on an FFT bin: weighted by ``|Wh(f)|`` exactly.
+
+    >>> t = np.arange(10_000) / 10_000.0
+    >>> r = Recording(np.sin(2 * np.pi * 80.0 * t), 10_000.0)
+    >>> y = weight(r, method="fft").samples[0]
+    >>> bool(abs(np.sqrt(np.mean(y**2)) - abs(wh(80.0)) / np.sqrt(2)) < 1e-12)
+    True
+    """
+    if weighting not in WEIGHTINGS:
+        raise HarmonicError(f"weighting must be one of {', '.join(WEIGHTINGS)}, got {weighting!r}")
+    if not isinstance(recording, Recording):
+        raise HarmonicError(f"weight takes a Recording, got {type(recording).__name__}")
+    name = f"{recording.name or 'recording'} (Wh)"
+    if method == "fft":
+        y = fft_weighted(recording.values(), recording.rate)
+    elif method == "filter":
+        y = np.concatenate([y for _, y in weighted_pieces(recording)], axis=1)
+    else:
+        raise HarmonicError(f"method must be 'filter' or 'fft', got {method!r}")
+    return Recording(y, recording.rate, axes=recording.axes, name=name)
+
+
+def fft_weighted(x: np.ndarray, rate: float) -> np.ndarray:
+    """Exact Wh weighting by FFT bins of (axis, N) samples (their mean removed), (axis, N).
+
+    Examples
+    --------
+    >>> fft_weighted(np.ones((1, 8)), 100.0).tolist()
+    [[0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]]
+    """
+    n = x.shape[-1]
+    X = np.fft.rfft(x - x.mean(axis=-1, keepdims=True), axis=-1)
+    f = np.fft.rfftfreq(n, 1.0 / rate)
+    return np.fft.irfft(X * wh(f), n=n, axis=-1)

@@ -1,0 +1,382 @@
+"""Readers of recordings: CSV/TSV (polars), WAV (scipy.io.wavfile, memory-mapped), NetCDF/zarr (xarray).
+
+:func:`read` is :meth:`harmonic.Recording.read`. A file whose samples as
+float64 fit in ``memory`` bytes is read (in pieces) into a :class:`Recording`
+held in memory, every check done then. A larger one stays on disk: the returned
+Recording carries a source object that yields pieces of :data:`PIECE` samples
+per axis on every pass (WAV: slices of a read-only memory map; CSV: the file
+parsed again in batches by polars' streaming engine; NetCDF/zarr: lazy slices),
+each checked as it is read (a gap, an uneven time step), so an error in the body
+of a large CSV is raised when a pass reaches it. WAV clipping is checked when
+the file is opened, in pieces of the map.
+
+Every error is one line naming the file and the column, channel or value.
+
+Examples
+--------
+>>> import tempfile, os, numpy as np
+>>> p = os.path.join(tempfile.mkdtemp(), "r.tsv")
+>>> _ = open(p, "w").write("t\\tx\\n0\\t1\\n0.001\\t2\\n0.002\\t2\\n0.0035\\t3\\n0.0045\\t1\\n")
+>>> read(Recording, p)
+Traceback (most recent call last):
+...
+harmonic.errors.HarmonicError: r.tsv: uneven sampling: column 't' steps 0.0015 s at row 3 (t = 0.0035 s), the usual (median) step is 0.001 s
+"""
+
+from __future__ import annotations
+
+import os
+import re
+from pathlib import Path
+
+import numpy as np
+
+from .errors import HarmonicError
+from .recording import PIECE, UNITS, Recording, check_gaps
+
+__all__ = ["read", "TIME_NAMES", "STEP_TOLERANCE", "CLIP_RUN"]
+
+#: A time column is named ``t`` or ``time``, optionally followed by a unit (``time_s``, ``t [s]``, ``time(s)``).
+TIME_NAMES = re.compile(r"^(t|time)([\s_\[(].*)?$", re.IGNORECASE)
+#: Largest departure of a time step from the mean step, relative.
+STEP_TOLERANCE = 0.01
+#: Consecutive samples at the integer full scale of a WAV that count as clipping.
+CLIP_RUN = 2
+
+
+def _where(path: Path) -> str:
+    return path.name
+
+
+def _units(units, where: str, default="m/s^2") -> str:
+    u = default if units is None else units
+    if u not in UNITS:
+        raise HarmonicError(f"{where}: units must be one of {', '.join(UNITS)}, got {u!r}")
+    return u
+
+
+def _scale(scale, where: str, default=1.0) -> float:
+    if scale is None:
+        return default
+    try:
+        s = float(scale)
+    except (TypeError, ValueError):
+        raise HarmonicError(f"{where}: scale must be a number, got {scale!r}") from None
+    if not (np.isfinite(s) and s > 0):
+        raise HarmonicError(f"{where}: scale must be > 0 and finite, got {scale!r}")
+    return s
+
+
+def read(cls, path, *, rate=None, columns=None, units=None, scale=None, memory=None, allow_clipped=False):
+    """The :class:`Recording` of a file (see :meth:`Recording.read`)."""
+    from .recording import MEMORY
+
+    memory = MEMORY if memory is None else memory
+    path = Path(path)
+    where = _where(path)
+    if not path.exists():
+        raise HarmonicError(f"{path}: no such file")
+    if rate is not None:
+        if isinstance(rate, (bool, str)) or not isinstance(rate, (int, float, np.integer, np.floating)) \
+                or not (np.isfinite(rate) and rate > 0):
+            raise HarmonicError(f"{where}: rate must be > 0 and finite Hz, got {rate!r}")
+        rate = float(rate)
+    suffix = path.suffix.lower()
+    if suffix in (".csv", ".tsv", ".tab", ".txt"):
+        return _csv(cls, path, rate, columns, _units(units, where), _scale(scale, where), memory)
+    if suffix == ".wav":
+        return _wav(cls, path, rate, columns, _units(units, where), scale, memory, allow_clipped)
+    if suffix in (".nc", ".zarr", ".h5", ".nc4"):
+        return _netcdf(cls, path, rate, columns, units, _scale(scale, where), memory)
+    raise HarmonicError(f"{path}: unknown recording format {suffix or '(no suffix)'!r}; give .csv, .tsv, .wav, "
+                        ".nc or .zarr")
+
+
+# --------------------------------------------------------------------------------------------------- CSV / TSV
+def _count_rows(path: Path) -> int:
+    """Data rows of a text file with a header (newlines counted in 16 MiB blocks; blank last lines ignored)."""
+    n, last = 0, b"\n"
+    with open(path, "rb") as fh:
+        while True:
+            block = fh.read(1 << 24)
+            if not block:
+                break
+            n += block.count(b"\n")
+            last = block[-1:]
+    lines = n + (0 if last == b"\n" else 1)             # the header included
+    with open(path, "rb") as fh:                          # blank lines at the end
+        fh.seek(0, os.SEEK_END)
+        fh.seek(max(0, fh.tell() - 4096))
+        tail = fh.read()
+    trail = tail[len(tail.rstrip(b"\r\n")):].count(b"\n")
+    return lines - max(0, trail - 1) - 1
+
+
+class _Csv:
+    """A CSV/TSV on disk: pieces parsed by polars' streaming engine, each checked (gaps, time steps)."""
+
+    def __init__(self, path: Path, sep: str, time: str | None, axes: list[str], n: int, rate: float, scale: float):
+        self.path, self.sep, self.time, self.columns = path, sep, time, axes
+        self.shape = (len(axes), n)
+        self.rate, self.scale = rate, scale
+        self.dt = None                               # mean step of the time column (set by the first pass)
+
+    def frames(self, size: int):
+        import polars as pl
+
+        cols = ([self.time] if self.time else []) + self.columns
+        lf = pl.scan_csv(self.path, separator=self.sep, schema_overrides={c: pl.Float64 for c in cols},
+                         infer_schema=False).select(cols)
+        try:
+            for df in lf.collect_batches(chunk_size=size):
+                yield df.to_numpy()
+        except pl.exceptions.PolarsError as e:
+            msg = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
+            raise HarmonicError(f"{_where(self.path)}: cannot read the values ({msg})") from None
+
+    def pieces(self, size: int):
+        """(axis, m) float64 pieces (scaled), checked; also fixes the time column's rate on the way."""
+        start, t_prev = 0, None
+        where = _where(self.path)
+        for block in self.frames(size):
+            if block.shape[0] == 0:
+                continue
+            if self.time:
+                t = block[:, 0]
+                self.check_time(t, t_prev, start, where)
+                t_prev = t[-1]
+                x = block[:, 1:].T
+            else:
+                x = block.T
+            check_gaps(x, self.columns, self.rate, start, where)
+            yield x * self.scale if self.scale != 1.0 else np.ascontiguousarray(x)
+            start += block.shape[0]
+
+    def check_time(self, t, t_prev, start: int, where: str) -> None:
+        col = self.time
+        if not np.all(np.isfinite(t)):
+            i = int(np.flatnonzero(~np.isfinite(t))[0])
+            raise HarmonicError(f"{where}: column {col!r} has a gap (empty or NaN) at row {start + i}")
+        tt = t if t_prev is None else np.concatenate([[t_prev], t])
+        if self.dt is None:
+            if t.size < 2:
+                raise HarmonicError(f"{where}: needs at least 2 rows, got {t.size}")
+            self.dt = float(np.median(np.diff(t)))
+            if not self.dt > 0:
+                raise HarmonicError(f"{where}: column {col!r} must increase, got {t[0]:g} then {t[-1]:g} s")
+        steps = np.diff(tt)
+        bad = np.abs(steps - self.dt) > STEP_TOLERANCE * self.dt
+        if bad.any():
+            i = int(np.flatnonzero(bad)[0])
+            row = start + i + (0 if t_prev is not None else 1)
+            raise HarmonicError(f"{where}: uneven sampling: column {col!r} steps {steps[i]:.6g} s at row {row} "
+                                f"(t = {tt[i + 1]:.6g} s), the usual (median) step is {self.dt:.6g} s")
+
+
+def _csv(cls, path: Path, rate, columns, units, scale, memory):
+    where = _where(path)
+    with open(path, "rb") as fh:
+        head = fh.readline().decode("utf-8", errors="replace").rstrip("\r\n")
+    sep = "\t" if path.suffix.lower() in (".tsv", ".tab") or ("\t" in head and "," not in head) else ","
+    names = [c.strip() for c in head.split(sep)]
+    if not head or len(names) < 1:
+        raise HarmonicError(f"{where}: the first line must name the columns (time and axes), got {head!r}")
+    times = [c for c in names if TIME_NAMES.match(c)]
+    time = times[0] if times else None
+    if columns is not None:
+        columns = [columns] if isinstance(columns, str) else list(columns)
+        for c in columns:
+            if c not in names:
+                raise HarmonicError(f"{where}: no column {c!r} (columns: {', '.join(names)})")
+        axes = columns
+    else:
+        xyz = [c for c in names if c.lower() in ("x", "y", "z")]
+        axes = xyz or [c for c in names if c != time]
+    if not axes:
+        raise HarmonicError(f"{where}: no axis column (columns: {', '.join(names)})")
+    if time is None and rate is None:
+        raise HarmonicError(f"{where}: no time column ('t' or 'time') and no rate given (rate=...)")
+    if rate is not None:
+        time = None                                        # a given rate: the time column is not used
+    n = _count_rows(path)
+    if n < 2:
+        raise HarmonicError(f"{where}: needs at least 2 rows of samples, got {n}")
+    src = _Csv(path, sep, time, axes, n, rate if rate is not None else 1.0, scale)
+    if time is not None:                                   # the rate from the first piece's time steps
+        first = next(src.frames(min(n, PIECE)))
+        t = first[:, 0]
+        if t.size < 2 or not np.all(np.isfinite(t[:2])):
+            raise HarmonicError(f"{where}: column {time!r} needs at least 2 finite times")
+        src.check_time(t, None, 0, where)
+        src.rate = 1.0 / src.dt
+    if 8.0 * len(axes) * n > memory:
+        return cls(None, src.rate, axes=tuple(axes), units=units, name=path.name, source=src)
+    out = np.empty((len(axes), n))
+    i = 0
+    t0 = t1 = None
+    for p in src.pieces(PIECE):
+        out[:, i:i + p.shape[1]] = p
+        i += p.shape[1]
+    if i != n:
+        raise HarmonicError(f"{where}: read {i} rows, counted {n} (a malformed line?)")
+    if time is not None:                                   # the rate from the whole span
+        import polars as pl
+
+        ends = pl.scan_csv(path, separator=sep, schema_overrides={time: pl.Float64}, infer_schema=False) \
+            .select(pl.col(time).first().alias("a"), pl.col(time).last().alias("b")).collect()
+        t0, t1 = float(ends["a"][0]), float(ends["b"][0])
+        src.rate = (n - 1) / (t1 - t0)
+    return cls(out, src.rate, axes=tuple(axes), units=units, name=path.name)
+
+
+# --------------------------------------------------------------------------------------------------------- WAV
+class _Wav:
+    """A WAV's PCM data, memory-mapped read-only: (time, channel) -> scaled float64 pieces (axis, m)."""
+
+    def __init__(self, data, scale: float, path: Path):
+        self.data, self.scale, self.path = data, scale, path
+        self.shape = (data.shape[1], data.shape[0])
+
+    def pieces(self, size: int):
+        for i in range(0, self.shape[1], size):
+            x = np.asarray(self.data[i:i + size], dtype=float).T * self.scale
+            yield x
+
+
+def _check_clipping(data, path: Path, axes, rate: float) -> None:
+    """One-line error at the first run of CLIP_RUN samples at the integer full scale of any channel."""
+    info = np.iinfo(data.dtype)
+    first, count = None, 0
+    step = PIECE
+    for i in range(0, data.shape[0], step):
+        x = data[max(0, i - CLIP_RUN + 1):i + step]
+        full = (x == info.max) | (x == info.min)
+        run = full[CLIP_RUN - 1:].copy()
+        for j in range(1, CLIP_RUN):
+            run &= full[CLIP_RUN - 1 - j:full.shape[0] - j]
+        if run.any():
+            count += int(run.sum())
+            if first is None:
+                r, c = np.nonzero(run)
+                k = int(np.argmin(r))
+                first = (int(r[k]) + max(0, i - CLIP_RUN + 1), int(c[k]))
+    if first is not None:
+        n, ch = first
+        raise HarmonicError(f"{path.name}: channel {axes[ch]!r} is clipped: {count} runs of {CLIP_RUN} samples at "
+                            f"the integer full scale ({info.min}/{info.max}), first at sample {n} (t = {n / rate:g} s); "
+                            "allow_clipped=True accepts it")
+
+
+def _wav(cls, path: Path, rate, columns, units, scale, memory, allow_clipped):
+    import scipy.io.wavfile as wavfile
+
+    where = _where(path)
+    try:
+        try:
+            fs, data = wavfile.read(path, mmap=True)
+        except ValueError:                                  # 24-bit PCM cannot be mapped
+            fs, data = wavfile.read(path)
+    except (ValueError, OSError, EOFError) as e:
+        raise HarmonicError(f"{where}: not a readable WAV file ({str(e).splitlines()[0] if str(e) else e!r})") \
+            from None
+    if data.ndim == 1:
+        data = data[:, None]
+    integer = np.issubdtype(data.dtype, np.integer)
+    if integer and scale is None:
+        raise HarmonicError(f"{where}: integer PCM needs the calibration scale (scale=, m/s^2 per count)")
+    s = _scale(scale, where)
+    if rate is not None and abs(rate - fs) > 1e-9 * fs:
+        raise HarmonicError(f"{where}: rate {rate:g} Hz differs from the file's {fs} Hz")
+    axes = columns if columns is None or not isinstance(columns, str) else [columns]
+    from .recording import _axes
+
+    axes = _axes(axes, data.shape[1], where)
+    if data.shape[0] < 2:
+        raise HarmonicError(f"{where}: needs at least 2 samples, got {data.shape[0]}")
+    if integer and not allow_clipped:
+        _check_clipping(data, path, axes, float(fs))
+    src = _Wav(data, s, path)
+    if not integer:
+        for i, p in enumerate(src.pieces(PIECE)):
+            check_gaps(p, axes, float(fs), i * PIECE, where)
+    if 8.0 * data.shape[0] * data.shape[1] > memory:
+        return cls(None, float(fs), axes=axes, units=units, name=path.name, source=src)
+    return cls(np.concatenate(list(src.pieces(PIECE)), axis=1), float(fs), axes=axes, units=units, name=path.name)
+
+
+# -------------------------------------------------------------------------------------------------- NetCDF/zarr
+class _Array:
+    """A lazy DataArray (axis, time): scaled float64 pieces, checked for gaps."""
+
+    def __init__(self, da, scale: float, axes, rate: float, path: Path):
+        self.da, self.scale, self.axes, self.rate, self.path = da, scale, axes, rate, path
+        self.shape = (da.shape[0], da.shape[1])
+
+    def pieces(self, size: int):
+        for i in range(0, self.shape[1], size):
+            x = np.asarray(self.da.isel(time=slice(i, i + size)).values, dtype=float) * self.scale
+            check_gaps(x, self.axes, self.rate, i, _where(self.path))
+            yield x
+
+
+def _netcdf(cls, path: Path, rate, columns, units, scale, memory):
+    import xarray as xr
+
+    where = _where(path)
+    try:
+        ds = xr.open_zarr(path) if path.suffix.lower() == ".zarr" else xr.open_dataset(path)
+    except Exception as e:  # noqa: BLE001 - any reader failure is a bad file
+        raise HarmonicError(f"{where}: not a readable NetCDF/zarr file ({str(e).splitlines()[0] if str(e) else e!r})") \
+            from None
+    names = list(ds.data_vars)
+    if columns is not None:
+        name = columns if isinstance(columns, str) else (list(columns) + [None])[0]
+        if name not in names:
+            raise HarmonicError(f"{where}: no variable {name!r} (variables: {', '.join(names)})")
+    elif "acceleration" in names:
+        name = "acceleration"
+    elif len(names) == 1:
+        name = names[0]
+    else:
+        raise HarmonicError(f"{where}: {len(names)} variables; choose one with columns= ({', '.join(names)})")
+    da = ds[name]
+    if "time" not in da.dims or da.ndim > 2:
+        raise HarmonicError(f"{where}: variable {name!r} must have a 'time' dimension and at most one other, "
+                            f"got dims {da.dims}")
+    if da.ndim == 1:
+        da = da.expand_dims("axis")
+    other = [d for d in da.dims if d != "time"][0]
+    da = da.transpose(other, "time")
+    labels = [str(v) for v in da[other].values] if other in da.coords else None
+    from .recording import _axes
+
+    axes = _axes(labels, da.shape[0], where)
+    n = da.shape[1]
+    if n < 2:
+        raise HarmonicError(f"{where}: needs at least 2 samples, got {n}")
+    u = _units(units if units is not None else da.attrs.get("units"), where)
+    if "time" in da.coords:
+        fs = None
+        t = da["time"]
+        dt = float(t[-1] - t[0]) / (n - 1)
+        for i in range(0, n, PIECE):
+            tt = np.asarray(t.isel(time=slice(max(0, i - 1), i + PIECE)).values, dtype=float)
+            steps = np.diff(tt)
+            bad = ~(np.abs(steps - dt) <= STEP_TOLERANCE * dt)
+            if bad.any():
+                j = int(np.flatnonzero(bad)[0])
+                raise HarmonicError(f"{where}: uneven sampling: 'time' steps {steps[j]:.6g} s at sample "
+                                    f"{max(0, i - 1) + j + 1}, the mean step is {dt:.6g} s")
+        fs = 1.0 / dt
+        if rate is not None and abs(rate - fs) > STEP_TOLERANCE * fs:
+            raise HarmonicError(f"{where}: rate {rate:g} Hz differs from the time coordinate's {fs:g} Hz")
+    elif rate is not None:
+        fs = rate
+    elif "sampling_rate" in da.attrs:
+        fs = float(da.attrs["sampling_rate"])
+    else:
+        raise HarmonicError(f"{where}: no 'time' coordinate and no rate given (rate=...)")
+    src = _Array(da, scale, axes, fs, path)
+    if 8.0 * n * da.shape[0] > memory:
+        return cls(None, fs, axes=axes, units=u, name=path.name, source=src)
+    return cls(np.concatenate(list(src.pieces(PIECE)), axis=1), fs, axes=axes, units=u, name=path.name)
