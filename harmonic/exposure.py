@@ -37,7 +37,7 @@ Examples
 >>> r = Recording(np.stack([4.0 * np.sin(2 * np.pi * 16.0 * t), 0 * t, 0 * t]), 10_000.0)
 >>> ds = exposure(r, durations=2.0, method="fft")
 >>> round(ds.a_hw.sel(axis="x").item(), 4), round(float(ds.A8), 4), str(ds.attrs["verdict"])
-(2.5231, 1.2616, 'below the action value')
+(2.5229, 1.2614, 'below the action value')
 """
 
 from __future__ import annotations

@@ -38,7 +38,7 @@ __all__ = ["read", "TIME_NAMES", "STEP_TOLERANCE", "CLIP_RUN"]
 
 #: A time column is named ``t`` or ``time``, optionally followed by a unit (``time_s``, ``t [s]``, ``time(s)``).
 TIME_NAMES = re.compile(r"^(t|time)([\s_\[(].*)?$", re.IGNORECASE)
-#: Largest departure of a time step from the mean step, relative.
+#: Largest departure of a time step from the median step, relative.
 STEP_TOLERANCE = 0.01
 #: Consecutive samples at the integer full scale of a WAV that count as clipping.
 CLIP_RUN = 2
@@ -119,7 +119,7 @@ class _Csv:
         self.path, self.sep, self.time, self.columns = path, sep, time, axes
         self.shape = (len(axes), n)
         self.rate, self.scale = rate, scale
-        self.dt = None                               # mean step of the time column (set by the first pass)
+        self.dt = None                               # median step of the time column (set by the first piece)
 
     def frames(self, size: int):
         import polars as pl

@@ -19,7 +19,7 @@ times the number of temporaries of the consumer (about 10 for
 What the Wh weighting needs of a recording (:func:`check_for_wh`): a rate above
 twice the upper edge of the 1250 Hz one-third-octave band (:data:`MIN_RATE`,
 2825 Hz) and a duration of at least one over the width of the 6.3 Hz band
-(:data:`MIN_DURATION`, 0.685 s: one FFT line falls in that band).
+(:data:`MIN_DURATION`, 0.687 s: one FFT line falls in that band).
 
 Examples
 --------
@@ -272,7 +272,7 @@ class Recording:
             Sampling rate [Hz]. CSV: needed when there is no time column (a column
             named ``t`` or ``time``, optionally with a unit such as ``time_s``);
             with one, the rate comes from it (checked to be evenly spaced: every step
-            within 1 % of the mean step). WAV and NetCDF carry their own.
+            within 1 % of the median step). WAV and NetCDF carry their own.
         columns : sequence of str or None, keyword-only
             CSV: the axis columns (default: the columns named ``x``, ``y``, ``z``,
             case-insensitive, else every column but the time); their names become the
