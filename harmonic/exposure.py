@@ -141,9 +141,13 @@ class _Moments:
         self.s = None
 
     def feed(self, x: np.ndarray) -> None:
-        x2 = x * x
-        s = np.stack([np.full(x.shape[0], float(x.shape[1])), x.sum(axis=1), x2.sum(axis=1),
-                      np.einsum("ij,ij->i", x2, x), np.einsum("ij,ij->i", x2, x2), x.max(axis=1), x.min(axis=1)])
+        from .engine.whpass import power_sums
+
+        self.add(power_sums(x))
+
+    def add(self, sums: np.ndarray) -> None:
+        """Add the power sums (axis, 7) of a piece (:func:`harmonic.engine.whpass.power_sums`)."""
+        s = sums.T.copy()
         if self.s is None:
             self.s = s
         else:
@@ -183,7 +187,8 @@ class _Blocks:
 
 def _assess(recording: Recording, method: str, block: float, spectra: bool) -> dict:
     """One pass: moments unweighted and weighted, 1-s blocks, Welch (or exact FFT) band spectrum."""
-    from .digital import fft_weighted, weighted_pieces
+    from .digital import fft_weighted, wh_sos
+    from .engine.whpass import filter_moments
     from .spectrum import Welch, fft_lines, segment_length
 
     check_for_wh(recording)
@@ -202,9 +207,15 @@ def _assess(recording: Recording, method: str, block: float, spectra: bool) -> d
             out["spectrum"] = (f, p, None)
     elif method == "filter":
         welch = Welch(recording.rate, segment_length(recording.rate, recording.shape[1])) if spectra else None
-        for x, y in weighted_pieces(recording):
-            mu.feed(x)
-            mw.feed(y)
+        from scipy.signal import sosfilt_zi
+
+        sos, zi = np.array(wh_sos(recording.rate)), None
+        for x in recording.pieces():
+            if zi is None:                            # at rest at the first sample (as weighted_pieces)
+                zi = sosfilt_zi(sos)[:, None, :] * x[None, :, 0, None]
+            y, zi, sx, sy = filter_moments(sos, x, zi)
+            mu.add(sx)
+            mw.add(sy)
             run.feed(y)
             if welch is not None:
                 welch.feed(x)

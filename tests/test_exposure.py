@@ -149,3 +149,16 @@ def test_bad_exposure_input():
         exposure("file.csv", durations=1.0)
     assert parse_duration("1 h 30 min") == 1.5
     assert float(years_to_blanching(0.0)) == math.inf
+
+
+def test_compiled_pass_equals_scipy_sosfilt_and_numpy_sums(monkeypatch):
+    from harmonic.engine.whpass import compiled
+
+    r, _ = _sines(rate=5000.0, seconds=2.0)
+    noisy = Recording(r.samples + np.random.default_rng(2).standard_normal(r.shape), r.rate)
+    a = exposure(noisy, durations=1.0, spectra=False)
+    monkeypatch.setenv("HARMONIC_ENGINE", "numpy")
+    assert not compiled()
+    b = exposure(noisy, durations=1.0, spectra=False)
+    for v in ("a_hw", "a_rms", "peak", "kurtosis", "rmq", "running_a_hw"):
+        np.testing.assert_allclose(a[v].values, b[v].values, rtol=1e-11, atol=0)
