@@ -171,15 +171,29 @@ class _Blocks:
     """Mean squares of consecutive blocks of ``size`` samples (the running RMS), carried across pieces."""
 
     def __init__(self, size: int):
-        self.size, self.out, self.tail = size, [], None
+        self.size, self.out = size, []
+        self.part, self.filled = None, 0               # sum of squares and count of the open block
 
     def feed(self, y: np.ndarray) -> None:
-        buf = y if self.tail is None else np.concatenate([self.tail, y], axis=1)
-        k = buf.shape[1] // self.size
+        if self.part is None:
+            self.part = np.zeros(y.shape[0])
+        i = 0
+        if self.filled:                                # complete the open block
+            i = min(self.size - self.filled, y.shape[1])
+            self.part += np.einsum("ij,ij->i", y[:, :i], y[:, :i])
+            self.filled += i
+            if self.filled < self.size:
+                return
+            self.out.append((self.part / self.size)[:, None])
+            self.part, self.filled = np.zeros(y.shape[0]), 0
+        k = (y.shape[1] - i) // self.size
         if k:
-            b = buf[:, :k * self.size].reshape(buf.shape[0], k, self.size)
+            b = y[:, i:i + k * self.size].reshape(y.shape[0], k, self.size)
             self.out.append(np.einsum("ijk,ijk->ij", b, b) / self.size)
-        self.tail = buf[:, k * self.size:]
+        rest = y[:, i + k * self.size:]
+        if rest.shape[1]:
+            self.part = np.einsum("ij,ij->i", rest, rest)
+            self.filled = rest.shape[1]
 
     def result(self, axes: int) -> np.ndarray:
         return np.sqrt(np.concatenate(self.out, axis=1)) if self.out else np.zeros((axes, 0))

@@ -200,7 +200,7 @@ class Recording:
         return self.source is None
 
     def pieces(self, size: int = PIECE):
-        """The samples in m/s^2 as float64 pieces (axis, <= size), in time order (a new array each).
+        """The samples in m/s^2 as float64 pieces (axis, <= size), in time order (read-only views or new arrays).
 
         Examples
         --------
@@ -213,7 +213,7 @@ class Recording:
                 yield p * f if f != 1.0 else p
             return
         for i in range(0, self.shape[1], size):
-            yield self.samples[:, i:i + size] * f
+            yield self.samples[:, i:i + size] * f if f != 1.0 else self.samples[:, i:i + size]
 
     def values(self) -> np.ndarray:
         """All samples in m/s^2, (axis, time) float64 (loads a file-backed recording whole: sized first)."""

@@ -162,3 +162,14 @@ def test_compiled_pass_equals_scipy_sosfilt_and_numpy_sums(monkeypatch):
     b = exposure(noisy, durations=1.0, spectra=False)
     for v in ("a_hw", "a_rms", "peak", "kurtosis", "rmq", "running_a_hw"):
         np.testing.assert_allclose(a[v].values, b[v].values, rtol=1e-11, atol=0)
+
+
+def test_running_blocks_across_pieces_equal_one_reshape():
+    from harmonic.exposure import _Blocks
+
+    y = np.random.default_rng(5).standard_normal((2, 1003))
+    b = _Blocks(10)
+    for lo, hi in ((0, 7), (7, 8), (8, 333), (333, 1003)):
+        b.feed(y[:, lo:hi])
+    ref = np.sqrt(np.mean(y[:, :1000].reshape(2, 100, 10) ** 2, axis=2))
+    np.testing.assert_allclose(b.result(2), ref, rtol=1e-13)

@@ -47,14 +47,18 @@ def power_sums(x: np.ndarray) -> np.ndarray:
 def _kernel():
     from numba import njit
 
+    @njit(inline="always")
+    def step(v, s1, s2, s3, s4, hi, lo):      # pragma: no cover - compiled
+        v2 = v * v
+        return s1 + v, s2 + v2, s3 + v2 * v, s4 + v2 * v2, max(hi, v), min(lo, v)
+
     @njit(cache=True, nogil=True)
     def run(sos, x, zi, y, mx, my):           # pragma: no cover - compiled
         A, n = x.shape
         S = sos.shape[0]
         for a in range(A):
             z = zi[:, a, :].copy()
-            s1 = s2 = s3 = s4 = 0.0
-            t1 = t2 = t3 = t4 = 0.0
+            s1 = s2 = s3 = s4 = t1 = t2 = t3 = t4 = 0.0
             hx = hy = -np.inf
             lx = ly = np.inf
             for i in range(n):
@@ -66,28 +70,11 @@ def _kernel():
                     z[s, 1] = sos[s, 2] * u - sos[s, 5] * w
                     u = w
                 y[a, i] = u
-                v2 = v * v
-                s1 += v
-                s2 += v2
-                s3 += v2 * v
-                s4 += v2 * v2
-                if v > hx:
-                    hx = v
-                if v < lx:
-                    lx = v
-                u2 = u * u
-                t1 += u
-                t2 += u2
-                t3 += u2 * u
-                t4 += u2 * u2
-                if u > hy:
-                    hy = u
-                if u < ly:
-                    ly = u
+                s1, s2, s3, s4, hx, lx = step(v, s1, s2, s3, s4, hx, lx)
+                t1, t2, t3, t4, hy, ly = step(u, t1, t2, t3, t4, hy, ly)
             zi[:, a, :] = z
-            mx[a, 0] = n
+            mx[a, 0] = my[a, 0] = n
             mx[a, 1], mx[a, 2], mx[a, 3], mx[a, 4], mx[a, 5], mx[a, 6] = s1, s2, s3, s4, hx, lx
-            my[a, 0] = n
             my[a, 1], my[a, 2], my[a, 3], my[a, 4], my[a, 5], my[a, 6] = t1, t2, t3, t4, hy, ly
 
     return run
@@ -112,8 +99,8 @@ def filter_moments(sos: np.ndarray, x: np.ndarray, zi: np.ndarray):
     ``zi`` is updated in place by the compiled kernel and returned.
     """
     if compiled():
-        x = np.ascontiguousarray(x, dtype=float)
-        y = np.empty_like(x)
+        x = np.asarray(x, dtype=float)
+        y = np.empty(x.shape)
         mx = np.empty((x.shape[0], 7))
         my = np.empty((x.shape[0], 7))
         _kernel()(np.ascontiguousarray(sos, dtype=float), x, zi, y, mx, my)
