@@ -21,8 +21,13 @@ invariance: 0.2 dB at 3 kHz, 0.08 dB at 5 kHz; bilinear with pre-warping at each
 corner: 0.5-0.9 dB at rate/8). The factored form agrees with the sum it comes
 from to 5e-9 relative up to 10 kHz, 1e-6 at 20 kHz and 1e-3 at 96 kHz (poles
 crowd z = 1; still 0.012 dB from Wh), and its DC gain is 4e-6 at 10 kHz (1e-3 at
-96 kHz) where Wh has 0. The filter starts in the steady state of its first
-input sample (:func:`scipy.signal.sosfilt_zi`), so a sensor offset does not ring.
+96 kHz) where Wh has 0. The filter starts primed (:func:`prime`): in the state
+that the record's own last :data:`PRIME` seconds leave it in (started in the
+steady state of their first sample, :func:`scipy.signal.sosfilt_zi`), i.e. the
+record's periodic continuation. For a record of whole periods that is the steady
+state, so the filter then agrees with the exact FFT weighting to its own
+accuracy; for any record it avoids the ringing of a start from rest (the
+high-pass at 6.3 Hz would ring for about 0.2 s and inflate peak and crest factor).
 
 For a record of whole periods, weighting by FFT bins is exact
 (:func:`weight` with ``method="fft"``): ``Y_k = X_k Wh(i w_k)`` with
@@ -47,7 +52,7 @@ from .errors import HarmonicError
 from .recording import _HI, _LO, Recording
 from .weighting import wh, wh_polynomials
 
-__all__ = ["wh_sos", "wh_digital_response", "wh_digital_error", "weight", "weighted_pieces", "fft_weighted", "WEIGHTINGS",
+__all__ = ["prime", "primed", "PRIME", "wh_sos", "wh_digital_response", "wh_digital_error", "weight", "weighted_pieces", "fft_weighted", "WEIGHTINGS",
            "DISCRETISATION"]
 
 #: Weightings offered by :func:`weight`.
@@ -55,6 +60,31 @@ WEIGHTINGS = ("Wh",)
 #: One-line statement of the discretisation (written into results).
 DISCRETISATION = ("ISO 8041 Wh: impulse invariance + 2-tap least-squares alias correction, 4 second-order sections "
                   "(scipy.signal.sosfilt), started in the steady state of the first sample")
+
+
+#: Length of the record's end that primes the filter [s] (the high-pass at 6.3 Hz settles in about 0.2 s).
+PRIME = 0.5
+
+
+def prime(sos: np.ndarray, tail: np.ndarray) -> np.ndarray:
+    """Filter state (sections, axis, 2) after the record's last samples ``tail`` (axis, m) (module docstring).
+
+    Examples
+    --------
+    >>> sos = np.array(wh_sos(5000.0))
+    >>> prime(sos, np.ones((2, 100))).shape
+    (4, 2, 2)
+    """
+    from scipy.signal import sosfilt, sosfilt_zi
+
+    zi = sosfilt_zi(sos)[:, None, :] * tail[None, :, :1]
+    _, zi = sosfilt(sos, tail, axis=-1, zi=zi)
+    return np.ascontiguousarray(zi)
+
+
+def primed(recording: Recording, sos: np.ndarray) -> np.ndarray:
+    """:func:`prime` on the last :data:`PRIME` seconds of ``recording`` (all of it if shorter)."""
+    return prime(sos, recording.tail(min(recording.shape[1], int(round(PRIME * recording.rate)))))
 
 
 def _fit_band(rate: float) -> np.ndarray:
@@ -152,7 +182,7 @@ def weighted_pieces(recording: Recording, *, size: int | None = None):
     >>> [float(abs(y).max()) < 1e-4 for _, y in weighted_pieces(r, size=4)]
     [True, True, True]
     """
-    from scipy.signal import sosfilt, sosfilt_zi
+    from scipy.signal import sosfilt
 
     from .recording import PIECE
 
@@ -160,7 +190,7 @@ def weighted_pieces(recording: Recording, *, size: int | None = None):
     zi = None
     for x in recording.pieces(size or PIECE):
         if zi is None:
-            zi = sosfilt_zi(sos)[:, None, :] * x[None, :, 0, None]     # (sections, axis, 2): at rest at x[0]
+            zi = primed(recording, sos)                                # (sections, axis, 2)
         y, zi = sosfilt(sos, x, axis=-1, zi=zi)
         yield x, y
 

@@ -201,7 +201,7 @@ class _Blocks:
 
 def _assess(recording: Recording, method: str, block: float, spectra: bool) -> dict:
     """One pass: moments unweighted and weighted, 1-s blocks, Welch (or exact FFT) band spectrum."""
-    from .digital import fft_weighted, wh_sos
+    from .digital import fft_weighted, primed, wh_sos
     from .engine.whpass import filter_moments
     from .spectrum import Welch, fft_lines, segment_length
 
@@ -221,12 +221,10 @@ def _assess(recording: Recording, method: str, block: float, spectra: bool) -> d
             out["spectrum"] = (f, p, None)
     elif method == "filter":
         welch = Welch(recording.rate, segment_length(recording.rate, recording.shape[1])) if spectra else None
-        from scipy.signal import sosfilt_zi
-
         sos, zi = np.array(wh_sos(recording.rate)), None
         for x in recording.pieces():
-            if zi is None:                            # at rest at the first sample (as weighted_pieces)
-                zi = sosfilt_zi(sos)[:, None, :] * x[None, :, 0, None]
+            if zi is None:                            # primed as weighted_pieces
+                zi = primed(recording, sos)
             y, zi, sx, sy = filter_moments(sos, x, zi)
             mu.add(sx)
             mw.add(sy)

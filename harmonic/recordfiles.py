@@ -152,6 +152,32 @@ class _Csv:
             yield x * self.scale if self.scale != 1.0 else np.ascontiguousarray(x)
             start += block.shape[0]
 
+    def tail(self, m: int) -> np.ndarray:
+        """The last ``m`` rows (axis, m), scaled: parsed from the end of the file only."""
+        import io
+
+        import polars as pl
+
+        size = self.path.stat().st_size
+        take = min(size, int(2 * m * size / max(1, self.shape[1])) + 65536)
+        while True:
+            with open(self.path, "rb") as fh:
+                fh.seek(size - take)
+                block = fh.read()
+            lines = block.rstrip(b"\r\n").split(b"\n")
+            lines = lines[1:] if take < size else lines[1:]                 # a partial first line, or the header
+            if len(lines) >= m or take >= size:
+                break
+            take = min(size, 2 * take)
+        names = [c.strip() for c in open(self.path, encoding="utf-8", errors="replace").readline()
+                 .rstrip("\r\n").split(self.sep)]
+        df = pl.read_csv(io.BytesIO(b"\n".join(lines[-m:])), separator=self.sep, has_header=False,
+                         new_columns=names, schema_overrides={c: pl.Float64 for c in self.columns},
+                         infer_schema=False)
+        x = df.select(self.columns).to_numpy().T
+        check_gaps(x, self.columns, self.rate, self.shape[1] - x.shape[1], _where(self.path))
+        return x * self.scale
+
     def check_time(self, t, t_prev, start: int, where: str) -> None:
         col = self.time
         if not np.all(np.isfinite(t)):
@@ -239,8 +265,13 @@ class _Wav:
 
     def pieces(self, size: int):
         for i in range(0, self.shape[1], size):
-            x = np.asarray(self.data[i:i + size], dtype=float).T * self.scale
-            yield x
+            yield self.slice(i, i + size)
+
+    def tail(self, m: int) -> np.ndarray:
+        return self.slice(self.shape[1] - m, self.shape[1])
+
+    def slice(self, i: int, j: int) -> np.ndarray:
+        return np.asarray(self.data[i:j], dtype=float).T * self.scale
 
 
 def _check_clipping(data, path: Path, axes, rate: float) -> None:
@@ -314,9 +345,15 @@ class _Array:
 
     def pieces(self, size: int):
         for i in range(0, self.shape[1], size):
-            x = np.asarray(self.da.isel(time=slice(i, i + size)).values, dtype=float) * self.scale
-            check_gaps(x, self.axes, self.rate, i, _where(self.path))
-            yield x
+            yield self.slice(i, i + size)
+
+    def tail(self, m: int) -> np.ndarray:
+        return self.slice(self.shape[1] - m, self.shape[1])
+
+    def slice(self, i: int, j: int) -> np.ndarray:
+        x = np.asarray(self.da.isel(time=slice(i, j)).values, dtype=float) * self.scale
+        check_gaps(x, self.axes, self.rate, i, _where(self.path))
+        return x
 
 
 def _netcdf(cls, path: Path, rate, columns, units, scale, memory):

@@ -215,6 +215,19 @@ class Recording:
         for i in range(0, self.shape[1], size):
             yield self.samples[:, i:i + size] * f if f != 1.0 else self.samples[:, i:i + size]
 
+    def tail(self, m: int) -> np.ndarray:
+        """The last ``m`` samples in m/s^2, (axis, m) float64 (a file-backed recording reads only its end).
+
+        Examples
+        --------
+        >>> Recording(np.arange(6.0), 10.0).tail(2).tolist()
+        [[4.0, 5.0]]
+        """
+        m = max(1, min(int(m), self.shape[1]))
+        if self.source is not None:
+            return self.source.tail(m) * self.factor
+        return self.samples[:, self.shape[1] - m:] * self.factor
+
     def values(self) -> np.ndarray:
         """All samples in m/s^2, (axis, time) float64 (loads a file-backed recording whole: sized first)."""
         if self.source is None:

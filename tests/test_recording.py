@@ -170,3 +170,19 @@ def test_rate_and_length_for_the_hand_arm_bands():
 def test_bad_recordings(kwargs, match):
     with pytest.raises(HarmonicError, match=match):
         Recording(**kwargs)
+
+
+def test_exposure_of_a_file_backed_csv_equals_in_memory(tmp_path):
+    from harmonic.synthetic import grinder
+
+    r = grinder(seconds=2.0, rate=4096.0)
+    p = tmp_path / "g.csv"
+    _write_csv(p, np.arange(r.shape[1]) / r.rate, r.samples)
+    mem, lazy = Recording.read(p), Recording.read(p, memory=1000)
+    np.testing.assert_array_equal(lazy.tail(100), mem.tail(100))
+    a = harmonic.exposure(mem, durations=1.0)
+    b = harmonic.exposure(lazy, durations=1.0)
+    for v in ("a_hw", "peak", "kurtosis", "running_a_hw", "band_rms"):
+        np.testing.assert_allclose(a[v].values, b[v].values, rtol=1e-12)
+    fft = harmonic.exposure(r, durations=1.0, method="fft", spectra=False)    # periodic record: filter ~ exact
+    assert np.all(np.abs(20 * np.log10(a.a_hw.values / fft.a_hw.values)) < 0.01)
