@@ -110,10 +110,8 @@ def as_excitation(recording: Recording, *, as_: str = "random", axis: str | None
         "segments": int(sp.attrs.get("segments", 0))}
 
 
-def _one(variants, recording: Recording, axis: str, as_: str, fmax, fmin, **kw):
+def _one(respond, variants, recording: Recording, axis: str, as_: str, fmax, fmin, **kw):
     import xarray as xr
-
-    from .respond import respond
 
     exc, info = as_excitation(recording, as_=as_, axis=axis, fmax=fmax, fmin=fmin)
     ds = respond(variants, exc, **kw)
@@ -133,9 +131,13 @@ def _one(variants, recording: Recording, axis: str, as_: str, fmax, fmin, **kw):
     return ds
 
 
-def respond_recording(variants, recording: Recording, *, as_: str | None = None, fmax: float | None = None,
+def respond_recording(respond, variants, recording: Recording, *, as_: str | None = None, fmax: float | None = None,
                       fmin: float | None = None, tool_mass=None, window=None, static: bool = False):
-    """:func:`harmonic.respond` of a recording (see the module docstring)."""
+    """:func:`harmonic.respond` of a recording (see the module docstring).
+
+    ``respond`` is :func:`harmonic.respond` itself (passed in by it, so that this
+    module does not import the one that calls it).
+    """
     import xarray as xr
 
     as_ = _reading("random" if as_ is None else as_)
@@ -151,7 +153,7 @@ def respond_recording(variants, recording: Recording, *, as_: str | None = None,
         if len(recording.axes) != 1:
             raise HarmonicError(f"variants: a {len(recording.axes)}-axis recording needs a model per axis, e.g. "
                                 "{'x': 'iso10068-x', 'y': 'iso10068-y', 'z': 'iso10068-z'}")
-        return _one(variants, recording, recording.axes[0], as_, fmax, fmin, **kw)
+        return _one(respond, variants, recording, recording.axes[0], as_, fmax, fmin, **kw)
     if not variants:
         raise HarmonicError("variants: the mapping {axis: model} is empty")
     parts = []
@@ -160,7 +162,7 @@ def respond_recording(variants, recording: Recording, *, as_: str | None = None,
             raise HarmonicError(f"variants: axis {axis!r} is not in the recording (axes: {', '.join(recording.axes)})")
         if isinstance(model, (list, tuple)) or model == "all":
             raise HarmonicError(f"variants[{axis!r}]: one model per axis, got {model!r}")
-        ds = _one(model, recording, axis, as_, fmax, fmin, **kw)
+        ds = _one(respond, model, recording, axis, as_, fmax, fmin, **kw)
         label = f"recording {recording.name or ''} ({as_})".replace("  ", " ")
         ds = ds.assign_coords(excitation=("excitation", [label], ds.excitation.attrs)).isel(variant=0)
         parts.append(ds.expand_dims({"axis": [axis]}))

@@ -344,7 +344,7 @@ def respond(variants, excitation, *, tool_mass: float | None = None, window: flo
     if isinstance(excitation, Recording) or isinstance(variants, Mapping):
         from .recorded import respond_recording
 
-        return respond_recording(variants, excitation, as_=as_, fmax=fmax, tool_mass=tool_mass, window=window,
+        return respond_recording(respond, variants, excitation, as_=as_, fmax=fmax, tool_mass=tool_mass, window=window,
                                  static=static)
     if as_ is not None or fmax is not None:
         raise HarmonicError("as_ and fmax apply to a Recording excitation only")
