@@ -134,8 +134,21 @@ class _Csv:
             msg = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
             raise HarmonicError(f"{_where(self.path)}: cannot read the values ({msg})") from None
 
+    def read_all(self) -> np.ndarray:
+        """All rows (rows, columns) float64 in one multithreaded polars read (time first if any)."""
+        import polars as pl
+
+        cols = ([self.time] if self.time else []) + self.columns
+        try:
+            df = pl.read_csv(self.path, separator=self.sep, columns=cols,
+                             schema_overrides={c: pl.Float64 for c in cols}, infer_schema=False)
+        except pl.exceptions.PolarsError as e:
+            msg = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
+            raise HarmonicError(f"{_where(self.path)}: cannot read the values ({msg})") from None
+        return df.select(cols).to_numpy()
+
     def pieces(self, size: int):
-        """(axis, m) float64 pieces (scaled), checked; also fixes the time column's rate on the way."""
+        """(axis, m) float64 pieces (scaled), checked, in time order."""
         start, t_prev = 0, None
         where = _where(self.path)
         for block in self.frames(size):
@@ -224,6 +237,20 @@ def _csv(cls, path: Path, rate, columns, units, scale, memory):
         raise HarmonicError(f"{where}: no time column ('t' or 'time') and no rate given (rate=...)")
     if rate is not None:
         time = None                                        # a given rate: the time column is not used
+    if path.stat().st_size <= memory:                      # in memory: one multithreaded read, then the checks
+        src = _Csv(path, sep, time, axes, 0, rate if rate is not None else 1.0, scale)
+        block = src.read_all()
+        n = block.shape[0]
+        if n < 2:
+            raise HarmonicError(f"{where}: needs at least 2 rows of samples, got {n}")
+        if time is not None:
+            src.check_time(block[:, 0], None, 0, where)
+            src.rate = (n - 1) / (block[-1, 0] - block[0, 0])
+        out = np.ascontiguousarray(block[:, 1:].T if time else block.T)     # gaps: checked by the Recording
+        if scale != 1.0:
+            out *= scale
+        out.setflags(write=False)                          # ours alone: the Recording keeps it without a copy
+        return cls(out, src.rate, axes=tuple(axes), units=units, name=path.name)
     n = _count_rows(path)
     if n < 2:
         raise HarmonicError(f"{where}: needs at least 2 rows of samples, got {n}")
@@ -235,24 +262,7 @@ def _csv(cls, path: Path, rate, columns, units, scale, memory):
             raise HarmonicError(f"{where}: column {time!r} needs at least 2 finite times")
         src.check_time(t, None, 0, where)
         src.rate = 1.0 / src.dt
-    if 8.0 * len(axes) * n > memory:
-        return cls(None, src.rate, axes=tuple(axes), units=units, name=path.name, source=src)
-    out = np.empty((len(axes), n))
-    i = 0
-    t0 = t1 = None
-    for p in src.pieces(PIECE):
-        out[:, i:i + p.shape[1]] = p
-        i += p.shape[1]
-    if i != n:
-        raise HarmonicError(f"{where}: read {i} rows, counted {n} (a malformed line?)")
-    if time is not None:                                   # the rate from the whole span
-        import polars as pl
-
-        ends = pl.scan_csv(path, separator=sep, schema_overrides={time: pl.Float64}, infer_schema=False) \
-            .select(pl.col(time).first().alias("a"), pl.col(time).last().alias("b")).collect()
-        t0, t1 = float(ends["a"][0]), float(ends["b"][0])
-        src.rate = (n - 1) / (t1 - t0)
-    return cls(out, src.rate, axes=tuple(axes), units=units, name=path.name)
+    return cls(None, src.rate, axes=tuple(axes), units=units, name=path.name, source=src)
 
 
 # --------------------------------------------------------------------------------------------------------- WAV

@@ -163,8 +163,11 @@ class Recording:
         if self.source is not None:                                   # file-backed (Recording.read)
             object.__setattr__(self, "axes", _axes(self.axes, self.source.shape[0], "Recording"))
             return
+        given = self.samples
         try:
-            x = np.array(self.samples, dtype=float)
+            own = isinstance(given, np.ndarray) and given.dtype == np.float64 and given.flags.owndata \
+                and not given.flags.writeable                 # nobody can write it: kept without a copy
+            x = given if own else np.array(given, dtype=float)
         except (TypeError, ValueError):
             raise HarmonicError(f"Recording.samples must be an array of numbers, got {type(self.samples).__name__}") \
                 from None
@@ -174,8 +177,9 @@ class Recording:
             raise HarmonicError(f"Recording.samples must be shaped (axis, time) with at least 2 samples, "
                                 f"got shape {x.shape}")
         axes = _axes(self.axes, x.shape[0], "Recording")
-        check_gaps(x, axes, self.rate, 0, f"Recording{f' {self.name!r}' if self.name else ''}")
-        x.setflags(write=False)
+        check_gaps(x, axes, self.rate, 0, self.name or "Recording")
+        if x.flags.writeable:
+            x.setflags(write=False)
         object.__setattr__(self, "samples", x)
         object.__setattr__(self, "axes", axes)
 
