@@ -17,6 +17,7 @@ Examples
 >>> import tempfile, os, numpy as np
 >>> p = os.path.join(tempfile.mkdtemp(), "r.tsv")
 >>> _ = open(p, "w").write("t\\tx\\n0\\t1\\n0.001\\t2\\n0.002\\t2\\n0.0035\\t3\\n0.0045\\t1\\n")
+>>> from harmonic.recording import Recording
 >>> read(Recording, p)
 Traceback (most recent call last):
 ...
@@ -32,7 +33,7 @@ from pathlib import Path
 import numpy as np
 
 from .errors import HarmonicError
-from .recording import PIECE, UNITS, Recording, check_gaps
+from .samples import PIECE, UNITS, check_axes, check_gaps
 
 __all__ = ["read", "TIME_NAMES", "STEP_TOLERANCE", "CLIP_RUN"]
 
@@ -69,7 +70,7 @@ def _scale(scale, where: str, default=1.0) -> float:
 
 def read(cls, path, *, rate=None, columns=None, units=None, scale=None, memory=None, allow_clipped=False):
     """The :class:`Recording` of a file (see :meth:`Recording.read`)."""
-    from .recording import MEMORY
+    from .samples import MEMORY
 
     memory = MEMORY if memory is None else memory
     path = Path(path)
@@ -329,9 +330,7 @@ def _wav(cls, path: Path, rate, columns, units, scale, memory, allow_clipped):
     if rate is not None and abs(rate - fs) > 1e-9 * fs:
         raise HarmonicError(f"{where}: rate {rate:g} Hz differs from the file's {fs} Hz")
     axes = columns if columns is None or not isinstance(columns, str) else [columns]
-    from .recording import _axes
-
-    axes = _axes(axes, data.shape[1], where)
+    axes = check_axes(axes, data.shape[1], where)
     if data.shape[0] < 2:
         raise HarmonicError(f"{where}: needs at least 2 samples, got {data.shape[0]}")
     if integer and not allow_clipped:
@@ -395,9 +394,7 @@ def _netcdf(cls, path: Path, rate, columns, units, scale, memory):
     other = [d for d in da.dims if d != "time"][0]
     da = da.transpose(other, "time")
     labels = [str(v) for v in da[other].values] if other in da.coords else None
-    from .recording import _axes
-
-    axes = _axes(labels, da.shape[0], where)
+    axes = check_axes(labels, da.shape[0], where)
     n = da.shape[1]
     if n < 2:
         raise HarmonicError(f"{where}: needs at least 2 samples, got {n}")

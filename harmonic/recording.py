@@ -42,18 +42,11 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .errors import HarmonicError
+from .samples import G, MEMORY, PIECE, UNITS, check_gaps, check_axes
 
 __all__ = ["Recording", "check_for_wh", "band_edges", "G", "UNITS", "MEMORY", "PIECE", "MIN_RATE", "MIN_DURATION",
            "NOMINAL"]
 
-#: Standard gravity [m/s^2] (the unit ``g``).
-G = 9.80665
-#: Units a recording may be in, with their factor to m/s^2.
-UNITS = {"m/s^2": 1.0, "g": G}
-#: Files whose samples as float64 exceed this many bytes are read in pieces on every pass [bytes].
-MEMORY = 256 * 2**20
-#: Samples per axis in one piece of a pass.
-PIECE = 2**18
 #: Nominal one-third-octave centres of the hand-arm range 6.3-1250 Hz (ISO 266), band numbers 8..31.
 NOMINAL = (6.3, 8.0, 10.0, 12.5, 16.0, 20.0, 25.0, 31.5, 40.0, 50.0, 63.0, 80.0, 100.0, 125.0, 160.0, 200.0,
            250.0, 315.0, 400.0, 500.0, 630.0, 800.0, 1000.0, 1250.0)
@@ -82,38 +75,6 @@ _LO, _MID, _HI = band_edges()
 MIN_RATE = 2.0 * float(_HI[-1])
 #: Shortest record that resolves the 6.3 Hz band: one over its width [s].
 MIN_DURATION = 1.0 / float(_HI[0] - _LO[0])
-
-
-def _axes(axes, count: int, where: str) -> tuple:
-    if axes is None:
-        if count > 3:
-            raise HarmonicError(f"{where}: {count} axes need names (axes=...), got none")
-        return ("x", "y", "z")[:count]
-    if isinstance(axes, str):
-        axes = (axes,)
-    axes = tuple(axes)
-    if len(axes) != count or not all(isinstance(a, str) and a for a in axes) or len(set(axes)) != count:
-        raise HarmonicError(f"{where}: axes must be {count} distinct non-empty names, got {axes!r}")
-    return axes
-
-
-def _first_gap(x: np.ndarray):
-    """``(axis row, sample)`` of the first non-finite value of (axis, time) ``x``, or None."""
-    bad = ~np.isfinite(x)
-    if not bad.any():
-        return None
-    rows, cols = np.nonzero(bad)
-    i = int(np.argmin(cols))
-    return int(rows[i]), int(cols[i])
-
-
-def check_gaps(x: np.ndarray, axes, rate: float, start: int, where: str) -> None:
-    """One-line HarmonicError at the first NaN/inf of the piece ``x`` (axis, m) that starts at sample ``start``."""
-    gap = _first_gap(x)
-    if gap is not None:
-        a, n = gap
-        n += start
-        raise HarmonicError(f"{where}: axis {axes[a]!r} has a gap (NaN or inf) at sample {n} (t = {n / rate:g} s)")
 
 
 @dataclass(frozen=True)
@@ -161,7 +122,7 @@ class Recording:
         if self.units not in UNITS:
             raise HarmonicError(f"Recording.units must be one of {', '.join(UNITS)}, got {self.units!r}")
         if self.source is not None:                                   # file-backed (Recording.read)
-            object.__setattr__(self, "axes", _axes(self.axes, self.source.shape[0], "Recording"))
+            object.__setattr__(self, "axes", check_axes(self.axes, self.source.shape[0], "Recording"))
             return
         given = self.samples
         try:
@@ -176,7 +137,7 @@ class Recording:
         if x.ndim != 2 or x.shape[1] < 2 or x.shape[0] < 1:
             raise HarmonicError(f"Recording.samples must be shaped (axis, time) with at least 2 samples, "
                                 f"got shape {x.shape}")
-        axes = _axes(self.axes, x.shape[0], "Recording")
+        axes = check_axes(self.axes, x.shape[0], "Recording")
         check_gaps(x, axes, self.rate, 0, self.name or "Recording")
         if x.flags.writeable:
             x.setflags(write=False)

@@ -1,0 +1,136 @@
+"""Benchmark: assessing a recording, from a CSV file and from memory, against polars + sosfilt.
+
+A 3-axis recording (full: 10 min at 10 kHz, 18 M samples; quick: 30 s) written
+as CSV (time and x, y, z). Three items, round-robin, medians of repeats:
+
+- *assess from the CSV*: :meth:`harmonic.Recording.read` and
+  :func:`harmonic.exposure` (a_hw per axis, a_hv, A(8), impulsiveness, running
+  a_hw; no spectra), every check included;
+- *the floor*: ``polars.read_csv`` of the same file plus
+  :func:`scipy.signal.sosfilt` of the same four sections over the three axes;
+- *file-backed*: the same assessment with the file read in pieces on every pass
+  (``memory=0``), and its peak memory in a fresh process against the floor's;
+- *from memory*: :func:`harmonic.exposure` of the array, in samples per second
+  of one core (the pass is single-threaded; CPU time is quoted).
+"""
+
+from __future__ import annotations
+
+import os
+import statistics
+import tempfile
+import time
+
+import numpy as np
+
+__all__ = ["run", "render", "SIZES", "TITLE"]
+
+TITLE = "Exposure from a recording"
+SIZES = {"full": {"seconds": 600.0, "rate": 10_000.0, "repeats": 3},
+         "quick": {"seconds": 30.0, "rate": 10_000.0, "repeats": 2}}
+
+_PEAK = """
+import resource, sys, numpy as np
+path, what = sys.argv[1], sys.argv[2]
+if what == "floor":
+    import polars as pl
+    from scipy.signal import sosfilt
+    from harmonic.digital import wh_sos
+    x = pl.read_csv(path).select(["x", "y", "z"]).to_numpy().T
+    y = sosfilt(np.array(wh_sos(10000.0)), x, axis=-1)
+else:
+    import harmonic
+    r = harmonic.Recording.read(path, memory=0 if what == "pieces" else harmonic.recording.MEMORY)
+    harmonic.exposure(r, durations=1.0, spectra=False)
+print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024)
+"""
+
+
+def _write(path: str, seconds: float, rate: float) -> int:
+    import polars as pl
+
+    from harmonic.synthetic import grinder
+
+    r = grinder(seconds=seconds, rate=rate)
+    t = np.arange(r.shape[1]) / rate
+    pl.DataFrame({"time": t, "x": r.samples[0], "y": r.samples[1], "z": r.samples[2]}).write_csv(path)
+    return r.shape[0] * r.shape[1]
+
+
+def run(*, quick: bool, sizes: dict | None = None) -> dict:
+    """Time the items (see the module docstring); ``sizes`` overrides :data:`SIZES`."""
+    import harmonic
+    import polars as pl
+    from scipy.signal import sosfilt
+
+    from harmonic.digital import wh_sos
+
+    from .tools import load, repeats as repeat_count, run_python
+
+    s = dict(sizes or SIZES["quick" if quick else "full"])
+    reps = repeat_count(s["repeats"], quick=quick)
+    loads = [load()]
+    sos = np.array(wh_sos(s["rate"]))
+    times = {k: [] for k in ("csv", "floor", "pieces", "memory", "memory_cpu")}
+    with tempfile.TemporaryDirectory() as d:
+        path = os.path.join(d, "recording.csv")
+        n = _write(path, s["seconds"], s["rate"])
+        size = os.path.getsize(path)
+
+        def ours():
+            return harmonic.exposure(harmonic.Recording.read(path), durations=1.0, spectra=False)
+
+        def floor():
+            x = pl.read_csv(path).select(["x", "y", "z"]).to_numpy().T
+            return sosfilt(sos, x, axis=-1)
+
+        def pieces():
+            return harmonic.exposure(harmonic.Recording.read(path, memory=0), durations=1.0, spectra=False)
+
+        rec = harmonic.Recording.read(path)
+        ours(), floor(), pieces()                                   # warm-up: imports, compiled pass
+        for _ in range(reps):
+            for key, fn in (("csv", ours), ("floor", floor), ("pieces", pieces)):
+                t = time.perf_counter()
+                fn()
+                times[key].append(time.perf_counter() - t)
+            c, t = time.process_time(), time.perf_counter()
+            harmonic.exposure(rec, durations=1.0, spectra=False)
+            times["memory"].append(time.perf_counter() - t)
+            times["memory_cpu"].append(time.process_time() - c)
+        peaks = {}
+        for what in ("floor", "memory", "pieces"):
+            out = run_python(["-c", _PEAK, path, what])
+            peaks[what] = int(out.stdout.strip().splitlines()[-1]) if out.returncode == 0 else float("nan")
+    loads.append(load())
+    med = {k: statistics.median(v) for k, v in times.items()}
+    return {"samples": n, "bytes": size, "seconds": s["seconds"], "rate": s["rate"], "repeats": reps,
+            "load": loads, "median": med, "peaks": peaks}
+
+
+def render(result: dict) -> str:
+    """The section as markdown (heading ``## Exposure from a recording``)."""
+    r = result
+    m, p = r["median"], r["peaks"]
+    n = r["samples"]
+    return "\n".join([
+        f"## {TITLE}",
+        "",
+        f"A 3-axis recording, {r['seconds'] / 60:g} min at {r['rate']:g} Hz ({n / 1e6:.0f} M samples; the synthetic "
+        f"grinder), as a {r['bytes'] / 1e6:.0f} MB CSV. Medians of {r['repeats']} round-robin repeats, load "
+        f"{r['load'][0]:.2f} to {r['load'][-1]:.2f} (2 cores). Assessment: `Recording.read` + `harmonic.exposure` "
+        "(a_hw, a_hv, A(8), impulsiveness weighted and unweighted, running a_hw; spectra off). Floor: "
+        "`polars.read_csv` + `scipy.signal.sosfilt` of the same four sections.",
+        "",
+        "| item | time [s] | vs the floor | peak memory of a fresh process [MB] |",
+        "|---|---:|---:|---:|",
+        f"| assess from the CSV (in memory) | {m['csv']:.2f} | {m['csv'] / m['floor']:.2f}x | {p['memory'] / 1e6:.0f} |",
+        f"| assess from the CSV, read in pieces | {m['pieces']:.2f} | {m['pieces'] / m['floor']:.2f}x | "
+        f"{p['pieces'] / 1e6:.0f} |",
+        f"| floor: polars read + sosfilt | {m['floor']:.2f} | 1x | {p['floor'] / 1e6:.0f} |",
+        f"| assess from an in-memory array | {m['memory']:.3f} | | |",
+        "",
+        f"From memory: {n / m['memory'] / 1e6:.0f} M samples/s wall, {n / m['memory_cpu'] / 1e6:.0f} M samples/s "
+        "per core of CPU time (the pass is one thread).",
+        "",
+    ])
