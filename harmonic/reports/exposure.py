@@ -163,16 +163,25 @@ def render(res: dict, figures: str = "figures") -> str:
     gp = res["body"]["grinder (synthetic)"]["periodic"]
     hs = hp.absorbed_segment_total.values.ravel()
     gs = gp.absorbed_segment_total.values.ravel()
+    def most(r, what):
+        v = r.absorbed_segment.isel(segment=0) if what == "shoulder" else r.input_power
+        v = v.squeeze()
+        a = str(v.axis.values[int(np.argmax(v.values))])
+        return a, 100 * float(v.max()) / float(v.sum())
+
     L += ["", "What the models say: under the hammer, "
           f"{100 * hs[-1] / hs.sum():.0f} % of the absorbed power is in the hand-tool segment and "
-          f"{100 * hs[0] / hs.sum():.0f} % reaches the shoulder and upper arm, most of it from the z axis "
-          f"({100 * hp.input_power.sel(axis='z').item() / hp.input_power_total.item():.0f} % of the input); under the "
-          f"grinder {100 * gs[-1] / gs.sum():.0f} % stays in the hand and {100 * gs[0] / gs.sum():.0f} % reaches the "
-          "shoulder, carried by the in-plane x and y axes. The hand-arm weighting ranks the hammer worse "
-          f"(a_hv {float(ds.a_hv[0]):.1f} vs {float(ds.a_hv[1]):.1f} m/s^2) and the body absorbs more of it "
-          f"({hp.input_power_total.item():.2f} vs {gp.input_power_total.item():.2f} W). The random reading of the "
-          "grinder overstates its tonal 140 Hz line (spread over the 125 Hz band, where Wh is larger) and drops its "
-          "sub-band sway, hence its smaller upper-arm share: for tonal records the periodic reading is the exact one.",
+          f"{100 * hs[0] / hs.sum():.0f} % reaches the shoulder and upper arm; the {most(hp, 'input')[0]} axis "
+          f"carries {most(hp, 'input')[1]:.0f} % of the input. Under the grinder {100 * gs[-1] / gs.sum():.0f} % "
+          f"stays in the hand and {100 * gs[0] / gs.sum():.0f} % reaches the shoulder; the in-plane "
+          f"{most(gp, 'input')[0]} axis carries the most input ({most(gp, 'input')[1]:.0f} %), but the shoulder's "
+          f"share comes from the {most(gp, 'shoulder')[0]} axis ({most(gp, 'shoulder')[1]:.0f} %: the slow hand "
+          "sway, below the Wh band, which the weighting ignores and the arm's low modes absorb). The hand-arm "
+          f"weighting ranks the hammer worse (a_hv {float(ds.a_hv[0]):.1f} vs {float(ds.a_hv[1]):.1f} m/s^2) and "
+          f"the body absorbs more of it ({hp.input_power_total.item():.2f} vs {gp.input_power_total.item():.2f} W). "
+          "The random reading of the grinder overstates its tonal 140 Hz line (spread over the 125 Hz band, where "
+          "Wh is larger) and drops the sub-band sway, hence its near-zero shoulder share: for tonal records the "
+          "periodic reading is the exact one.",
           "", f"![absorbed power, hammer]({figures}/exposure-hammer-absorbed.png)",
           f"![absorbed power, grinder]({figures}/exposure-grinder-absorbed.png)", "",
           "## Accuracy", "",

@@ -9,7 +9,9 @@ as CSV (time and x, y, z). Three items, round-robin, medians of repeats:
 - *the floor*: ``polars.read_csv`` of the same file plus
   :func:`scipy.signal.sosfilt` of the same four sections over the three axes;
 - *file-backed*: the same assessment with the file read in pieces on every pass
-  (``memory=0``), and its peak memory in a fresh process against the floor's;
+  (``memory=0``); and, in fresh processes, the peak memory of each way above
+  that of its imports (the resident set's high-water mark after the work less
+  the one before it);
 - *from memory*: :func:`harmonic.exposure` of the array, in samples per second
   of one core (the pass is single-threaded; CPU time is quoted).
 """
@@ -23,28 +25,33 @@ import time
 
 import numpy as np
 
-__all__ = ["run", "render", "SIZES", "TITLE"]
+__all__ = ["run", "render", "SIZES", "TINY", "TITLE"]
 
 TITLE = "Exposure from a recording"
 SIZES = {"full": {"seconds": 600.0, "rate": 10_000.0, "repeats": 3},
          "quick": {"seconds": 30.0, "rate": 10_000.0, "repeats": 2}}
+#: The test suite's size (no fresh processes for the peak memory).
+TINY = {"seconds": 2.0, "rate": 10_000.0, "repeats": 1, "peaks": False}
 
 _PEAK = """
 import resource, sys, numpy as np
 path, what = sys.argv[1], sys.argv[2]
+peak = lambda: resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
+import polars as pl
+from scipy.signal import sosfilt
+import harmonic
+from harmonic.digital import wh_sos
+if what != "floor":                  # imports and the compiled pass loaded before the baseline
+    harmonic.exposure(harmonic.Recording(np.zeros((3, 20000)), 10000.0), durations=1.0, spectra=False)
+base = peak()
 if what == "floor":
-    import polars as pl
-    from scipy.signal import sosfilt
-    from harmonic.digital import wh_sos
     x = pl.read_csv(path).select(["x", "y", "z"]).to_numpy().T
     y = sosfilt(np.array(wh_sos(10000.0)), x, axis=-1)
 else:
-    import harmonic
     r = harmonic.Recording.read(path, memory=0 if what == "pieces" else harmonic.recording.MEMORY)
     harmonic.exposure(r, durations=1.0, spectra=False)
-print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024)
+print(base, peak())
 """
-
 
 def _write(path: str, seconds: float, rate: float) -> int:
     import polars as pl
@@ -99,9 +106,10 @@ def run(*, quick: bool, sizes: dict | None = None) -> dict:
             times["memory"].append(time.perf_counter() - t)
             times["memory_cpu"].append(time.process_time() - c)
         peaks = {}
-        for what in ("floor", "memory", "pieces"):
+        for what in ("floor", "memory", "pieces") if s.get("peaks", True) else ():
             out = run_python(["-c", _PEAK, path, what])
-            peaks[what] = int(out.stdout.strip().splitlines()[-1]) if out.returncode == 0 else float("nan")
+            base, top = (int(v) for v in out.stdout.split()[-2:]) if out.returncode == 0 else (0, float("nan"))
+            peaks[what] = top - base
     loads.append(load())
     med = {k: statistics.median(v) for k, v in times.items()}
     return {"samples": n, "bytes": size, "seconds": s["seconds"], "rate": s["rate"], "repeats": reps,
@@ -111,7 +119,8 @@ def run(*, quick: bool, sizes: dict | None = None) -> dict:
 def render(result: dict) -> str:
     """The section as markdown (heading ``## Exposure from a recording``)."""
     r = result
-    m, p = r["median"], r["peaks"]
+    m = r["median"]
+    p = {k: r["peaks"].get(k, float("nan")) for k in ("floor", "memory", "pieces")}
     n = r["samples"]
     return "\n".join([
         f"## {TITLE}",
@@ -122,7 +131,7 @@ def render(result: dict) -> str:
         "(a_hw, a_hv, A(8), impulsiveness weighted and unweighted, running a_hw; spectra off). Floor: "
         "`polars.read_csv` + `scipy.signal.sosfilt` of the same four sections.",
         "",
-        "| item | time [s] | vs the floor | peak memory of a fresh process [MB] |",
+        "| item | time [s] | vs the floor | peak memory above the imports, fresh process [MB] |",
         "|---|---:|---:|---:|",
         f"| assess from the CSV (in memory) | {m['csv']:.2f} | {m['csv'] / m['floor']:.2f}x | {p['memory'] / 1e6:.0f} |",
         f"| assess from the CSV, read in pieces | {m['pieces']:.2f} | {m['pieces'] / m['floor']:.2f}x | "
