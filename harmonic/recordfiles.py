@@ -123,17 +123,49 @@ class _Csv:
         self.dt = None                               # median step of the time column (set by the first piece)
 
     def frames(self, size: int):
+        """(rows, columns) float64 blocks of at most ``size`` rows, parsed by polars from byte blocks of about
+        four pieces cut at a newline.
+
+        Only one block of text and its values are held at a time (polars' streaming
+        engine reads its batches ahead without bound: 380 MB above the imports for
+        a 393 MB CSV, against 170 MB this way).
+        """
+        import io
+
         import polars as pl
 
         cols = ([self.time] if self.time else []) + self.columns
-        lf = pl.scan_csv(self.path, separator=self.sep, schema_overrides={c: pl.Float64 for c in cols},
-                         infer_schema=False).select(cols)
-        try:
-            for df in lf.collect_batches(chunk_size=size):
-                yield df.to_numpy()
-        except pl.exceptions.PolarsError as e:
-            msg = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
-            raise HarmonicError(f"{_where(self.path)}: cannot read the values ({msg})") from None
+        with open(self.path, "rb") as fh:
+            header = fh.readline()                  # parsed with every block: the columns by name
+            rows = max(1, self.shape[1])
+            step = max(1 << 20, int(4 * size * (self.path.stat().st_size / rows)))   # about 4 pieces of text
+            rest = b""
+            while True:
+                block = fh.read(step)
+                text = rest + block
+                if not block:
+                    if not text.strip():
+                        return
+                    rest = b""
+                else:
+                    cut = text.rfind(b"\n")
+                    if cut < 0:
+                        rest = text
+                        continue
+                    text, rest = text[:cut + 1], text[cut + 1:]
+                if not text.strip():
+                    continue
+                try:
+                    df = pl.read_csv(io.BytesIO(header + text), separator=self.sep, columns=cols,
+                                     schema_overrides={c: pl.Float64 for c in cols}, infer_schema=False)
+                except pl.exceptions.PolarsError as e:
+                    msg = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
+                    raise HarmonicError(f"{_where(self.path)}: cannot read the values ({msg})") from None
+                values = df.select(cols).to_numpy()
+                for j in range(0, values.shape[0], size):
+                    yield values[j:j + size]
+                if not block:
+                    return
 
     def read_all(self) -> np.ndarray:
         """All rows (rows, columns) float64 in one multithreaded polars read (time first if any)."""

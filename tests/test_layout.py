@@ -33,7 +33,7 @@ LAYERS = {
     # the only place arrays become a Dataset
     "harmonic.sweep": 4, "harmonic.responses": 4, "harmonic.respond": 4,
     "harmonic.samples": 3, "harmonic.recording": 3, "harmonic.recordfiles": 3, "harmonic.digital": 3, "harmonic.spectrum": 3,
-    "harmonic.synthetic": 3, "harmonic.engine.whpass": 1, "harmonic.exposure": 4, "harmonic.recorded": 4,
+    "harmonic.synthetic": 3, "harmonic.engine.whpass": 1, "harmonic.engine.whkernel": 1, "harmonic.exposure": 4, "harmonic.recorded": 4,
     # design studies, parallel at their bottom; the paper's comparison
     "harmonic.parallel": 5,
     "harmonic.study": 6, "harmonic.montecarlo": 6, "harmonic.sensitivity": 6, "harmonic.compare": 6,

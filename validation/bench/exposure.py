@@ -8,8 +8,8 @@ as CSV (time and x, y, z). Three items, round-robin, medians of repeats:
   a_hw; no spectra), every check included;
 - *the floor*: ``polars.read_csv`` of the same file plus
   :func:`scipy.signal.sosfilt` of the same four sections over the three axes;
-- *file-backed*: the same assessment with the file read in pieces on every pass
-  (``memory=0``); and, in fresh processes, the peak memory of each way above
+- *loaded whole*: the same with the whole file read into memory (``memory=2**31``;
+  by default a file over 256 MiB is read in pieces on every pass); and, in fresh processes, the peak memory of each way above
   that of its imports (the resident set's high-water mark after the work less
   the one before it);
 - *from memory*: :func:`harmonic.exposure` of the array, in samples per second
@@ -34,9 +34,12 @@ SIZES = {"full": {"seconds": 600.0, "rate": 10_000.0, "repeats": 3},
 TINY = {"seconds": 2.0, "rate": 10_000.0, "repeats": 1, "peaks": False}
 
 _PEAK = """
-import resource, sys, numpy as np
+import sys, numpy as np
 path, what = sys.argv[1], sys.argv[2]
-peak = lambda: resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
+def peak():                          # VmHWM: this address space's high-water mark (ru_maxrss survives exec)
+    for line in open("/proc/self/status"):
+        if line.startswith("VmHWM:"):
+            return int(line.split()[1]) * 1024
 import polars as pl
 from scipy.signal import sosfilt
 import harmonic
@@ -48,7 +51,7 @@ if what == "floor":
     x = pl.read_csv(path).select(["x", "y", "z"]).to_numpy().T
     y = sosfilt(np.array(wh_sos(10000.0)), x, axis=-1)
 else:
-    r = harmonic.Recording.read(path, memory=0 if what == "pieces" else harmonic.recording.MEMORY)
+    r = harmonic.Recording.read(path, memory=2**31 if what == "pieces" else harmonic.recording.MEMORY)
     harmonic.exposure(r, durations=1.0, spectra=False)
 print(base, peak())
 """
@@ -92,9 +95,10 @@ def run(*, quick: bool, sizes: dict | None = None) -> dict:
             return sosfilt(sos, x, axis=-1)
 
         def pieces():
-            return harmonic.exposure(harmonic.Recording.read(path, memory=0), durations=1.0, spectra=False)
+            return harmonic.exposure(harmonic.Recording.read(path, memory=2**31), durations=1.0, spectra=False)
 
-        rec = harmonic.Recording.read(path)
+        rec = harmonic.Recording(harmonic.Recording.read(path, memory=2**31).values(), s["rate"])
+        lazy = not harmonic.Recording.read(path).in_memory
         ours(), floor(), pieces()                                   # warm-up: imports, compiled pass
         for _ in range(reps):
             for key, fn in (("csv", ours), ("floor", floor), ("pieces", pieces)):
@@ -112,7 +116,7 @@ def run(*, quick: bool, sizes: dict | None = None) -> dict:
             peaks[what] = top - base
     loads.append(load())
     med = {k: statistics.median(v) for k, v in times.items()}
-    return {"samples": n, "bytes": size, "seconds": s["seconds"], "rate": s["rate"], "repeats": reps,
+    return {"lazy": lazy, "samples": n, "bytes": size, "seconds": s["seconds"], "rate": s["rate"], "repeats": reps,
             "load": loads, "median": med, "peaks": peaks}
 
 
@@ -133,8 +137,9 @@ def render(result: dict) -> str:
         "",
         "| item | time [s] | vs the floor | peak memory above the imports, fresh process [MB] |",
         "|---|---:|---:|---:|",
-        f"| assess from the CSV (in memory) | {m['csv']:.2f} | {m['csv'] / m['floor']:.2f}x | {p['memory'] / 1e6:.0f} |",
-        f"| assess from the CSV, read in pieces | {m['pieces']:.2f} | {m['pieces'] / m['floor']:.2f}x | "
+        f"| assess from the CSV ({'read in pieces: the file is over 256 MiB' if r['lazy'] else 'in memory'}) | "
+        f"{m['csv']:.2f} | {m['csv'] / m['floor']:.2f}x | {p['memory'] / 1e6:.0f} |",
+        f"| assess from the CSV, loaded whole (memory=2 GiB) | {m['pieces']:.2f} | {m['pieces'] / m['floor']:.2f}x | "
         f"{p['pieces'] / 1e6:.0f} |",
         f"| floor: polars read + sosfilt | {m['floor']:.2f} | 1x | {p['floor'] / 1e6:.0f} |",
         f"| assess from an in-memory array | {m['memory']:.3f} | | |",
