@@ -124,11 +124,11 @@ class _Csv:
 
     def frames(self, size: int):
         """(rows, columns) float64 blocks of at most ``size`` rows, parsed by polars from byte blocks of about
-        four pieces cut at a newline.
+        one piece cut at a newline.
 
         Only one block of text and its values are held at a time (polars' streaming
         engine reads its batches ahead without bound: 380 MB above the imports for
-        a 393 MB CSV, against 170 MB this way).
+        a 393 MB CSV).
         """
         import io
 
@@ -138,7 +138,7 @@ class _Csv:
         with open(self.path, "rb") as fh:
             header = fh.readline()                  # parsed with every block: the columns by name
             rows = max(1, self.shape[1])
-            step = max(1 << 20, int(4 * size * (self.path.stat().st_size / rows)))   # about 4 pieces of text
+            step = max(1 << 20, int(size * (self.path.stat().st_size / rows)))   # about one piece of text
             rest = b""
             while True:
                 block = fh.read(step)

@@ -188,7 +188,7 @@ def render(res: dict, figures: str = "figures") -> str:
           "Digital Wh (impulse invariance + 2-tap alias correction, 4 second-order sections) against the analogue "
           "ISO 8041 Wh, largest |20 log10(|H| / |Wh|)| over 5.62-1412.5 Hz up to rate/8:", ""]
     L.append(_md(["rate [Hz]"] + [f"{r:g}" for r, _ in res["wh"]],
-                 [["error [dB]"] + [f"{e:.4f}" for _, e in res["wh"]]]))
+                 [["error [dB]"] + [f"{e:.2g}" for _, e in res["wh"]]]))
     inside, total = res["coverage"]
     L += ["", f"- Recording path against `respond` of the same `Periodic` acceleration (grinder z, "
           f"{int(gp.harmonics.values.ravel()[-1])} lines): largest difference {res['path_diff']:.1e} relative "

@@ -28,8 +28,8 @@ import numpy as np
 __all__ = ["run", "render", "SIZES", "TINY", "TITLE"]
 
 TITLE = "Exposure from a recording"
-SIZES = {"full": {"seconds": 600.0, "rate": 10_000.0, "repeats": 3},
-         "quick": {"seconds": 30.0, "rate": 10_000.0, "repeats": 2}}
+SIZES = {"full": {"seconds": 600.0, "rate": 10_000.0, "repeats": 3, "peaks": True},
+         "quick": {"seconds": 30.0, "rate": 10_000.0, "repeats": 2, "peaks": True}}
 #: The test suite's size (no fresh processes for the peak memory).
 TINY = {"seconds": 2.0, "rate": 10_000.0, "repeats": 1, "peaks": False}
 
@@ -124,12 +124,13 @@ def render(result: dict) -> str:
     """The section as markdown (heading ``## Exposure from a recording``)."""
     r = result
     m = r["median"]
-    p = {k: r["peaks"].get(k, float("nan")) for k in ("floor", "memory", "pieces")}
+    p = {k: "-" if r["peaks"].get(k) is None or r["peaks"][k] != r["peaks"][k] else f"{r['peaks'][k] / 1e6:.0f}"
+         for k in ("floor", "memory", "pieces")}
     n = r["samples"]
     return "\n".join([
         f"## {TITLE}",
         "",
-        f"A 3-axis recording, {r['seconds'] / 60:g} min at {r['rate']:g} Hz ({n / 1e6:.0f} M samples; the synthetic "
+        f"A 3-axis recording, {r['seconds'] / 60:.3g} min at {r['rate']:g} Hz ({n / 1e6:.3g} M samples; the synthetic "
         f"grinder), as a {r['bytes'] / 1e6:.0f} MB CSV. Medians of {r['repeats']} round-robin repeats, load "
         f"{r['load'][0]:.2f} to {r['load'][-1]:.2f} (2 cores). Assessment: `Recording.read` + `harmonic.exposure` "
         "(a_hw, a_hv, A(8), impulsiveness weighted and unweighted, running a_hw; spectra off). Floor: "
@@ -138,10 +139,10 @@ def render(result: dict) -> str:
         "| item | time [s] | vs the floor | peak memory above the imports, fresh process [MB] |",
         "|---|---:|---:|---:|",
         f"| assess from the CSV ({'read in pieces: the file is over 256 MiB' if r['lazy'] else 'in memory'}) | "
-        f"{m['csv']:.2f} | {m['csv'] / m['floor']:.2f}x | {p['memory'] / 1e6:.0f} |",
+        f"{m['csv']:.2f} | {m['csv'] / m['floor']:.2f}x | {p['memory']} |",
         f"| assess from the CSV, loaded whole (memory=2 GiB) | {m['pieces']:.2f} | {m['pieces'] / m['floor']:.2f}x | "
-        f"{p['pieces'] / 1e6:.0f} |",
-        f"| floor: polars read + sosfilt | {m['floor']:.2f} | 1x | {p['floor'] / 1e6:.0f} |",
+        f"{p['pieces']} |",
+        f"| floor: polars read + sosfilt | {m['floor']:.2f} | 1x | {p['floor']} |",
         f"| assess from an in-memory array | {m['memory']:.3f} | | |",
         "",
         f"From memory: {n / m['memory'] / 1e6:.0f} M samples/s wall, {n / m['memory_cpu'] / 1e6:.0f} M samples/s "
