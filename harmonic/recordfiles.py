@@ -167,8 +167,11 @@ class _Csv:
                 if not block:
                     return
 
-    def read_all(self) -> np.ndarray:
-        """All rows (rows, columns) float64 in one multithreaded polars read (time first if any)."""
+    def read_all(self):
+        """``(time (n,) or None, values (axis, n))`` float64 in one multithreaded polars read.
+
+        Each column is taken as it is (no interleaving copy) and the axes stacked once.
+        """
         import polars as pl
 
         cols = ([self.time] if self.time else []) + self.columns
@@ -178,7 +181,8 @@ class _Csv:
         except pl.exceptions.PolarsError as e:
             msg = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
             raise HarmonicError(f"{_where(self.path)}: cannot read the values ({msg})") from None
-        return df.select(cols).to_numpy()
+        t = df[self.time].to_numpy() if self.time else None
+        return t, np.stack([df[c].to_numpy() for c in self.columns])
 
     def pieces(self, size: int):
         """(axis, m) float64 pieces (scaled), checked, in time order."""
@@ -226,20 +230,26 @@ class _Csv:
 
     def check_time(self, t, t_prev, start: int, where: str) -> None:
         col = self.time
-        if not np.all(np.isfinite(t)):
-            i = int(np.flatnonzero(~np.isfinite(t))[0])
-            raise HarmonicError(f"{where}: column {col!r} has a gap (empty or NaN) at row {start + i}")
         tt = t if t_prev is None else np.concatenate([[t_prev], t])
         if self.dt is None:
             if t.size < 2:
                 raise HarmonicError(f"{where}: needs at least 2 rows, got {t.size}")
-            self.dt = float(np.median(np.diff(t)))
+            head = t[:65537]
+            if not np.all(np.isfinite(head)):
+                i = int(np.flatnonzero(~np.isfinite(head))[0])
+                raise HarmonicError(f"{where}: column {col!r} has a gap (empty or NaN) at row {start + i}")
+            self.dt = float(np.median(np.diff(head)))         # the usual step, from the first rows
             if not self.dt > 0:
                 raise HarmonicError(f"{where}: column {col!r} must increase, got {t[0]:g} then {t[-1]:g} s")
-        steps = np.diff(tt)
-        bad = np.abs(steps - self.dt) > STEP_TOLERANCE * self.dt
-        if bad.any():
-            i = int(np.flatnonzero(bad)[0])
+        dev = np.diff(tt)                                  # in place: the step's departure from the usual one
+        dev -= self.dt
+        np.abs(dev, out=dev)
+        if not dev.max() <= STEP_TOLERANCE * self.dt:      # NaN too
+            if not np.all(np.isfinite(t)):
+                i = int(np.flatnonzero(~np.isfinite(t))[0])
+                raise HarmonicError(f"{where}: column {col!r} has a gap (empty or NaN) at row {start + i}")
+            steps = np.diff(tt)
+            i = int(np.flatnonzero(np.abs(steps - self.dt) > STEP_TOLERANCE * self.dt)[0])
             row = start + i + (0 if t_prev is not None else 1)
             raise HarmonicError(f"{where}: uneven sampling: column {col!r} steps {steps[i]:.6g} s at row {row} "
                                 f"(t = {tt[i + 1]:.6g} s), the usual (median) step is {self.dt:.6g} s")
@@ -272,14 +282,13 @@ def _csv(cls, path: Path, rate, columns, units, scale, memory):
         time = None                                        # a given rate: the time column is not used
     if path.stat().st_size <= memory:                      # in memory: one multithreaded read, then the checks
         src = _Csv(path, sep, time, axes, 0, rate if rate is not None else 1.0, scale)
-        block = src.read_all()
-        n = block.shape[0]
+        t, out = src.read_all()                              # gaps: checked by the Recording
+        n = out.shape[1]
         if n < 2:
             raise HarmonicError(f"{where}: needs at least 2 rows of samples, got {n}")
         if time is not None:
-            src.check_time(block[:, 0], None, 0, where)
-            src.rate = (n - 1) / (block[-1, 0] - block[0, 0])
-        out = np.ascontiguousarray(block[:, 1:].T if time else block.T)     # gaps: checked by the Recording
+            src.check_time(t, None, 0, where)
+            src.rate = (n - 1) / (t[-1] - t[0])
         if scale != 1.0:
             out *= scale
         out.setflags(write=False)                          # ours alone: the Recording keeps it without a copy

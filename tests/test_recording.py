@@ -186,3 +186,10 @@ def test_exposure_of_a_file_backed_csv_equals_in_memory(tmp_path):
         np.testing.assert_allclose(a[v].values, b[v].values, rtol=1e-12)
     fft = harmonic.exposure(r, durations=1.0, method="fft", spectra=False)    # periodic record: filter ~ exact
     assert np.all(np.abs(20 * np.log10(a.a_hw.values / fft.a_hw.values)) < 0.01)
+
+
+def test_time_gap_is_named(tmp_path):
+    p = tmp_path / "tgap.csv"
+    p.write_text("time,x\n0,1\n0.001,2\n,3\n0.003,1\n")
+    with pytest.raises(HarmonicError, match=r"tgap.csv: column 'time' has a gap \(empty or NaN\) at row 2"):
+        Recording.read(p)
