@@ -52,6 +52,7 @@ _EXPORTS = {
     "prepare_window": "engine.window", "WindowModel": "engine.window",
     "fit": "fit", "FitResult": "fit", "FitWarning": "fit", "save_model": "io.model",
     "with_glove": "glove", "glove_transmissibility": "glovetr",
+    "Recording": "recording", "weight": "digital", "exposure": "exposure", "spectrum": "spectrum",
 }
 
 __all__ = [
@@ -63,6 +64,7 @@ __all__ = [
     "respond", "Sine", "Periodic", "PulseTrain", "RandomBands", "wh", "daily_exposure",
     "prepare_window", "WindowModel",
     "fit", "FitResult", "FitWarning", "save_model", "with_glove", "glove_transmissibility",
+    "Recording", "weight", "exposure", "spectrum",
 ]
 
 
@@ -120,7 +122,8 @@ class _Package(types.ModuleType):
     """The package's module type: a submodule named like the function it defines becomes callable when imported.
 
     ``harmonic.sweep``, ``harmonic.compare``, ``harmonic.study``, ``harmonic.montecarlo``,
-    ``harmonic.sensitivity``, ``harmonic.responses`` and ``harmonic.respond`` are
+    ``harmonic.sensitivity``, ``harmonic.responses``, ``harmonic.respond``, ``harmonic.exposure`` and
+    ``harmonic.spectrum`` are
     modules that define a function of the same name. When such a module is first
     imported (by any code, e.g. ``harmonic.compare`` importing :mod:`harmonic.sweep`),
     the import system sets it as an attribute of the package; its type then

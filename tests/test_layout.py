@@ -34,6 +34,8 @@ LAYERS = {
     # the only place arrays become a Dataset
     "harmonic.sweep": 4, "harmonic.responses": 4, "harmonic.respond": 4,
     "harmonic.glovetr": 4, "harmonic.fitkernel": 4, "harmonic.fitdata": 4,
+    "harmonic.samples": 3, "harmonic.recording": 3, "harmonic.recordfiles": 3, "harmonic.digital": 3, "harmonic.spectrum": 3,
+    "harmonic.synthetic": 3, "harmonic.engine.whpass": 1, "harmonic.engine.whkernel": 1, "harmonic.exposure": 4, "harmonic.recorded": 4,
     # design studies, parallel at their bottom; the paper's comparison
     "harmonic.parallel": 5,
     "harmonic.study": 6, "harmonic.montecarlo": 6, "harmonic.sensitivity": 6, "harmonic.compare": 6,
@@ -43,16 +45,17 @@ LAYERS = {
     "harmonic.io.writer": 7, "harmonic.io.atomic": 7, "harmonic.io.reading": 7,
     # figures
     "harmonic.plot": 8, "harmonic.plot.common": 8, "harmonic.plot.sweep": 8, "harmonic.plot.responses": 8,
-    "harmonic.plot.respond": 8, "harmonic.plot.fit": 8,
+    "harmonic.plot.respond": 8, "harmonic.plot.fit": 8, "harmonic.plot.exposure": 8,
     # reports (files and figures)
     "harmonic.reports": 9, "harmonic.reports.paper": 9, "harmonic.reports.study": 9,
     "harmonic.reports.biodynamics": 9, "harmonic.reports.impact": 9, "harmonic.reports.fitting": 9,
+    "harmonic.reports.exposure": 9, "harmonic.reports.common": 9,
     # command lines: what the commands share, then one module per command and the dispatcher
     "harmonic.cli.options": 10, "harmonic.cli.signals": 10,
     "harmonic.cli": 11, "harmonic.__main__": 11, "harmonic.cli.__main__": 11, "harmonic.cli.models": 11,
     "harmonic.cli.sweep": 11, "harmonic.cli.compare": 11, "harmonic.cli.plot": 11, "harmonic.cli.reproduce": 11,
     "harmonic.cli.validate": 11, "harmonic.cli.study": 11, "harmonic.cli.bench": 11, "harmonic.cli.responses": 11,
-    "harmonic.cli.impedance": 11, "harmonic.cli.respond": 11, "harmonic.cli.fit": 11,
+    "harmonic.cli.impedance": 11, "harmonic.cli.respond": 11, "harmonic.cli.fit": 11, "harmonic.cli.exposure": 11,
 }
 
 

@@ -9,11 +9,12 @@ returns its exit status, so it can be called in process (tests) as well as by th
 - ``compare`` (:mod:`harmonic.cli.compare`): the paper's comparison (IP, IG, Table 5, segment shares);
 - ``plot`` (:mod:`harmonic.cli.plot`): PNG figures of a saved sweep, responses or respond file;
 - ``reproduce`` (:mod:`harmonic.cli.reproduce`): the paper reproduction report;
-- ``validate``, ``study``, ``bench``, ``responses``, ``impedance``, ``respond``
+- ``validate``, ``study``, ``bench``, ``responses``, ``impedance``, ``respond``, ``exposure``
   (:data:`DELEGATES`): their arguments are handed unchanged to the ``main(argv)``
   of :mod:`harmonic.cli.validate` (:mod:`validation.cli`), :mod:`harmonic.cli.study`,
   :mod:`harmonic.cli.bench` (:mod:`validation.benchmark`), :mod:`harmonic.cli.responses`,
-  :mod:`harmonic.cli.impedance` and :mod:`harmonic.cli.respond`.
+  :mod:`harmonic.cli.impedance`, :mod:`harmonic.cli.respond` and
+  :mod:`harmonic.cli.exposure`.
 
 The options several commands share (the one-line-error parser, number types,
 frequency options, ``--out``/``--quiet``/``--tool-mass``) are in
@@ -52,8 +53,9 @@ DELEGATES = {
     "bench": ("harmonic.cli.bench", "performance benchmarks (delegates to validation.benchmark)"),
     "responses": ("harmonic.cli.responses", "impedance, apparent mass, transmissibility, absorbed power (to .nc/.csv)"),
     "impedance": ("harmonic.cli.impedance", "driving-point impedance per variant, 10-500 Hz third octaves"),
-    "respond": ("harmonic.cli.respond", "response to pulse trains, random bands, excitation files"),
+    "respond": ("harmonic.cli.respond", "response to pulse trains, random bands, excitation files, recordings"),
     "fit": ("harmonic.cli.fit", "fit model parameters to measured impedance/transmissibility (CSV) -> model file"),
+    "exposure": ("harmonic.cli.exposure", "daily vibration exposure A(8) of recordings (ISO 5349-1, EU 2002/44/EC)"),
 }
 
 

@@ -23,6 +23,11 @@ Excitation options (one of them):
       kind = "periodic"      # fundamental, harmonics = [[k, re, im], ...], mean, quantity
       kind = "random"        # bands = [[f_lo, f_hi, psd], ...]  or  centres = [...] with rms = [...]; quantity, scale
 
+- ``--recording FILE``: a recorded handle acceleration (:meth:`harmonic.Recording.read`),
+  read ``--as periodic`` or ``random`` up to ``--fmax``; a tri-axial one drives
+  ``iso10068-x/y/z`` per axis (or ``--variants x=MODEL,y=MODEL,z=MODEL``); see
+  :func:`harmonic.cli.exposure.respond_recording`.
+
 ``--acceleration`` makes the values a prescribed drive-point acceleration
 [m/s^2] (for options without a ``quantity``). Errors: one line
 ``harmonic: error: ...``, exit status 2, nothing written.
@@ -50,6 +55,7 @@ examples:
   harmonic respond --pulses peak=50,rate=30,width=4ms --acceleration       # 50 m/s^2 pulses at the handle
   harmonic respond --random grinder.csv --out grinder.csv                 # f_lo,f_hi,psd or centre,rms
   harmonic respond --excitation tools.toml --static                       # mean force: static deflection
+  harmonic respond --recording grinder.csv --as periodic --out grinder.nc   # x/y/z -> iso10068-x/y/z
   harmonic plot respond.nc
 """
 
@@ -83,6 +89,14 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--sine", metavar="SPEC", help="frequency=HZ,amplitude=A")
     g.add_argument("--random", metavar="FILE.csv", help="band table: f_lo,f_hi,psd or centre,rms columns")
     g.add_argument("--excitation", metavar="FILE.toml", help="excitation file (see 'harmonic respond --help')")
+    g.add_argument("--recording", metavar="FILE", help="a recorded handle acceleration (.csv/.tsv, .wav, .nc, "
+                                                       ".zarr), prescribed at the drive point; a tri-axial one "
+                                                       "drives iso10068-x/y/z (or --variants x=MODEL,y=...,z=...)")
+    p.add_argument("--as", dest="as_", choices=("periodic", "random"), default=None,
+                   help="--recording: read it as one period (its FFT lines) or as stationary (Welch band PSD; "
+                        "default)")
+    p.add_argument("--fmax", type=float, default=None, metavar="HZ",
+                   help="--recording: highest frequency used (default 1412.5 Hz, the top of the 1250 Hz band)")
     p.add_argument("--acceleration", action="store_true",
                    help="the values are a prescribed drive-point acceleration [m/s^2], not a force [N]")
     p.add_argument("--static", action="store_true",
@@ -303,6 +317,12 @@ def _run(argv) -> int:
     args = build_parser().parse_args(argv)
     quantity = "acceleration" if args.acceleration else "force"
     target = io.check_target(args.out)
+    if args.recording is not None:
+        from .exposure import respond_recording
+
+        return respond_recording(args, target)
+    if args.as_ is not None or args.fmax is not None:
+        raise HarmonicError("--as and --fmax go with --recording")
     if args.pulses is not None:
         exc = parse_pulses(args.pulses, quantity=quantity)
     elif args.sine is not None:

@@ -12,6 +12,8 @@ Each module is runnable, ``python -m harmonic.reports.NAME``:
   ``reports/design-study.md``;
 - :mod:`harmonic.reports.fitting`: fitting models to measurements and gloves (recovery,
   coverage, Dong's structure on ISO z, a glove, the benchmark), ``reports/fitting.md``.
+- :mod:`harmonic.reports.exposure`: ISO 5349-1 exposure of two synthetic tool recordings and
+  the power the ISO 10068 x/y/z models absorb under them, ``reports/exposure.md``.
 
 Nothing is imported here: a report's module loads when it is used.
 """
