@@ -43,7 +43,7 @@ extensions = [
 ]
 
 templates_path = ["_templates"]
-exclude_patterns = ["_build", "examples_pending", "**/README.rst", "Thumbs.db", ".DS_Store"]
+exclude_patterns = ["_build", "**/README.rst", "Thumbs.db", ".DS_Store"]
 root_doc = "index"
 
 # --- the API reference ---------------------------------------------------------------------------
