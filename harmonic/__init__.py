@@ -50,6 +50,9 @@ _EXPORTS = {
     "respond": "respond", "Sine": "excitation", "Periodic": "excitation", "PulseTrain": "excitation",
     "RandomBands": "excitation", "wh": "weighting", "daily_exposure": "weighting",
     "prepare_window": "engine.window", "WindowModel": "engine.window",
+    "fit": "fit", "FitResult": "fit", "FitWarning": "fit", "save_model": "io.model",
+    "with_glove": "glove", "glove_transmissibility": "glovetr",
+    "Recording": "recording", "weight": "digital", "exposure": "exposure", "spectrum": "spectrum",
 }
 
 __all__ = [
@@ -60,6 +63,8 @@ __all__ = [
     "responses", "balance", "element_segments",
     "respond", "Sine", "Periodic", "PulseTrain", "RandomBands", "wh", "daily_exposure",
     "prepare_window", "WindowModel",
+    "fit", "FitResult", "FitWarning", "save_model", "with_glove", "glove_transmissibility",
+    "Recording", "weight", "exposure", "spectrum",
 ]
 
 
@@ -117,7 +122,8 @@ class _Package(types.ModuleType):
     """The package's module type: a submodule named like the function it defines becomes callable when imported.
 
     ``harmonic.sweep``, ``harmonic.compare``, ``harmonic.study``, ``harmonic.montecarlo``,
-    ``harmonic.sensitivity``, ``harmonic.responses`` and ``harmonic.respond`` are
+    ``harmonic.sensitivity``, ``harmonic.responses``, ``harmonic.respond``, ``harmonic.exposure`` and
+    ``harmonic.spectrum`` are
     modules that define a function of the same name. When such a module is first
     imported (by any code, e.g. ``harmonic.compare`` importing :mod:`harmonic.sweep`),
     the import system sets it as an attribute of the package; its type then

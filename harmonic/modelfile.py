@@ -25,11 +25,21 @@ Schema::
                                                 #   harmonic.quantities.element_segments)
     source = "Table 2, k1, c1"                  # optional
 
-Unknown keys are errors, so a typo never passes silently.
+    [glove]                                     # optional: the hand holds the handle
+    k = 2.0e5                                   #   through a glove (harmonic.with_glove):
+    c = 80.0                                    #   N/m, N s/m; point "handle" is added
+    mass = 0.0                                  #   last, the drive moves to it; kg
+
+Unknown keys are errors, so a typo never passes silently. :func:`to_toml` writes a
+Model in this schema (every number as its shortest exact decimal, so
+:func:`read_model` gives back the identical parameters); :func:`harmonic.save_model`
+writes it to a file atomically. The tool mass is not part of a model file: it is the
+``tool_mass`` of :func:`harmonic.load` (the file records it in a comment).
 """
 
 from __future__ import annotations
 
+import dataclasses
 import os
 import stat
 from pathlib import Path
@@ -41,10 +51,12 @@ except ModuleNotFoundError:  # pragma: no cover
 
 from .errors import ModelError
 from .model import Element, Model, Point
+from .modelwriter import to_toml   # the writer of this schema (re-exported)
 
-__all__ = ["read_model", "parse_model", "MAX_BYTES"]
+__all__ = ["read_model", "parse_model", "to_toml", "MAX_BYTES"]
 
-_TOP = {"name", "source", "drive", "points", "elements", "description"}
+_TOP = {"name", "source", "drive", "points", "elements", "description", "glove"}
+_GLOVE = {"k", "c", "mass", "source"}
 _POINT = {"label", "mass", "segment", "source"}
 _ELEMENT = {"between", "k", "c", "name", "segment", "source"}
 
@@ -108,8 +120,19 @@ def parse_model(data: dict, *, tool_mass: float = 6.0, id: str = "", path: str |
             raise ModelError(f"{where}.between must be two point ids, got {between!r}")
         elements.append(Element(tuple(between), _require(e, "k", where), _require(e, "c", where),
                                 e.get("name", ""), e.get("segment")))
-    return Model(name=name, drive=drive, points=tuple(points), elements=tuple(elements),
-                 tool_mass=tool_mass, source=str(data.get("source", "")), id=id, path=path)
+    model = Model(name=name, drive=drive, points=tuple(points), elements=tuple(elements),
+                  tool_mass=tool_mass, source=str(data.get("source", "")), id=id, path=path)
+    if "glove" not in data:
+        return model
+    glove = data["glove"]
+    if not isinstance(glove, dict):
+        raise ModelError(f"glove must be a table [glove] with k, c and mass, got {glove!r}")
+    _unknown(glove, _GLOVE, "glove")
+    from .glove import with_glove
+
+    gloved = with_glove(model, k=_require(glove, "k", "glove"), c=_require(glove, "c", "glove"),
+                        mass=glove.get("mass", 0.0))
+    return dataclasses.replace(gloved, id=id, path=path)
 
 
 #: Largest model file read [bytes]; the built-in models are about 2 kB.

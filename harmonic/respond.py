@@ -8,7 +8,7 @@ ISO 5349-1 Wh-weighted RMS acceleration of the drive point (:doc:`/guide/biodyna
 :doc:`/guide/weighting`).
 All in closed form; no time stepping.
 
-Periodic excitations (``Sine``, ``Periodic``, ``PulseTrain``), force
+Periodic excitations (``Sine``, ``Periodic``), force
 ``F(t) = F_mean + sum_k Im(F_k e^{i k w0 t})``: the response is the sum of the
 harmonic responses, ``Z_k = F_k H(k w0)`` with ``H`` the unit-force displacement
 response (eq. 3.1, 3.2). Then
@@ -23,7 +23,25 @@ response (eq. 3.1, 3.2). Then
 - ``a_rms^2 = sum_k |A_dk|^2 / 2`` and ``a_hw^2 = sum_k |Wh(k f0)|^2 |A_dk|^2 / 2``
   with ``A_dk = -w_k^2 Z_dk``.
 
-H (the number of harmonics) is the only truncation. The mean ``F_mean`` is the
+The harmonics given are the whole force: nothing is truncated.
+
+Pulse trains of a force (:class:`PulseTrain`) are exact, not harmonic sums: the
+pulse is analytic on each piece of a period (the pulse, the gap; the triangle's two
+halves), so the periodic state is the modal exponentials of each piece chained
+with the periodicity condition ``x(P) = x(0)``, and every mean and RMS over the
+period (the paper's powers, input and absorbed power, ``a_rms``, and ``a_hw`` with
+the Wh filter's states in the state vector) is integrated to rounding
+(:mod:`harmonic.engine.periodic`), batched over models of the same size. The
+``harmonics`` of a PulseTrain only sizes the spectrum outputs (``line_input_power``,
+``excitation_amplitude``). At a resonance so sharp that the periodic state is not
+determined in double precision (an undamped mode on a harmonic), a one-line error
+names the mode and its damping; the same for a :class:`Sine` or :class:`Periodic`
+within ``1e-6`` of an undamped mode.
+
+``force_rms`` is the RMS of the dynamic force ``F(t) - F_mean`` in every measure (steady
+or window, with or without ``static``): the static feed force is reported apart.
+
+The mean ``F_mean`` is the
 static feed force: by default it is excluded from the vibration (it moves
 nothing periodic) and reported in the coordinate ``static_force``; with
 ``static=True`` the static deflection ``z0 = K^{-1} e_d F_mean`` is added to the
@@ -33,32 +51,43 @@ Prescribed acceleration (``quantity="acceleration"``): for a :class:`Sine`, the
 force amplitude ``A / |w^2 H_dd|`` (:doc:`/guide/excitations`); for a periodic waveform,
 each harmonic's complex force ``F_k = -A_k / (w_k^2 H_dd(w_k))``, so that the
 drive-point acceleration harmonic is exactly ``A_k`` (for one harmonic the two
-differ by a phase only, and every power is the same).
+differ by a phase only, and every power is the same). A pulse train of an
+acceleration is summed over harmonics, as many as leave out at most 1e-10 of its
+mean square (:meth:`PulseTrain.harmonic_sum`; a one-line warning where 16384 do not,
+as for rectangular pulses, whose harmonics fall as 1/k).
 
 Random excitation (:class:`RandomBands`), stationary zero-mean Gaussian with the
 one-sided force PSD ``S`` (for an acceleration, ``S / |w^2 H_dd|^2``):
-``E[x y] = int S Re(H_x conj(H_y)) df`` per band, to <= 1e-9 relative with an
-error estimate (:func:`harmonic.engine.spectral.band_integrals`, cut at the
-modes and, for an acceleration, at the zeros of ``H_dd``), and the Gaussian
-moment identities of :func:`harmonic.engine.products.gaussian_powers`. The
+``E[x y] = int S Re(H_x conj(H_y)) df`` per band. For a force, in partial fractions
+over the modes (:func:`harmonic.engine.spectral.modal_band_moments`: exact for any
+damping, the pole of a nearly undamped mode included, with the poles from their
+Hermitian forms so that light damping keeps its relative accuracy), else, and where
+that estimates worse, adaptively to an error estimate of 1e-11
+(:func:`harmonic.engine.spectral.band_integrals`, cut at the modes and, for an
+acceleration, at the zeros of ``H_dd``). An ``integration_error`` above 1e-11 is an
+error naming the lightest-damped mode; a band over an undamped mode is refused (its
+variance is infinite). Then the Gaussian moment identities of
+:func:`harmonic.engine.products.gaussian_powers`. The
 means (input, absorbed) equal those of a sine of the same variance; the RMS of a
 power product is sqrt(2) times the sine's.
 
 The finite window from rest (``window=T``, periodic forces): the response from
-rest is the periodic response plus the free decay that cancels it at t = 0, a
-finite sum of exponentials; every integrand over [0, T] is then integrated to
-rounding period by period (:mod:`harmonic.engine.forcedwindow`), the Wh filter
-started at rest too; with ``static=True`` the mean force is applied from t = 0.
-Not offered for a random excitation (a response started from rest is not
-stationary: the steady statistics are the ones offered) nor for a prescribed
-acceleration (from rest, the steady-state force does not give the prescribed
-motion).
+rest, chained period by period from ``x(0) = 0`` in the same closed forms (the
+secular terms ``t e^{i w t}`` of an undamped resonance included, nothing split into
+a large periodic part and a large transient), the Wh filter started at rest too;
+every integrand over [0, T] is integrated to rounding
+(:func:`harmonic.engine.periodic.window_integrals`); with ``static=True`` the mean
+force is applied from t = 0. Not offered for a random excitation (a response
+started from rest is not stationary: the steady statistics are the ones offered)
+nor for a prescribed acceleration (from rest, the steady-state force does not give
+the prescribed motion).
 """
 
 from __future__ import annotations
 
+import functools
 import math
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 
 import numpy as np
 import xarray as xr
@@ -69,7 +98,7 @@ from .errors import HarmonicError
 from .excitation import UNITS, PulseTrain, RandomBands, Sine, expand
 from .model import SEGMENTS, Model
 from .quantities import absorbed_power, element_segments, unit_response
-from .engine.spectral import band_integrals
+from .engine.spectral import RTOL, band_integrals
 from .engine.products import KINDS, gaussian_powers, periodic_powers, product_mean, steady_powers, total_and_share
 from .sweep import _check_scalar, model_arrays, resolve_variants
 from .weighting import wh
@@ -98,6 +127,16 @@ def static_deflection(K, drive: int, mean: float) -> np.ndarray:
     return np.linalg.solve(K, e)
 
 
+def _eigenvalues(m, C, K) -> np.ndarray:
+    """Eigenvalues (2n,) of the first-order system ``[[0, I], [-M^-1 K, -M^-1 C]]``."""
+    n = m.size
+    A = np.zeros((2 * n, 2 * n))
+    A[:n, n:] = np.eye(n)
+    A[n:, :n] = -K / m[:, None]
+    A[n:, n:] = -C / m[:, None]
+    return np.linalg.eigvals(A)
+
+
 def _modes(m, C, K, drive: int, *, clamped: bool) -> np.ndarray:
     """Breakpoints [Hz]: damped natural frequencies and half-power points (and of the clamped system)."""
     out = []
@@ -106,12 +145,7 @@ def _modes(m, C, K, drive: int, *, clamped: bool) -> np.ndarray:
         keep = [i for i in range(m.size) if i != drive]
         systems.append((m[keep], C[np.ix_(keep, keep)], K[np.ix_(keep, keep)]))
     for mm, CC, KK in systems:
-        n = mm.size
-        A = np.zeros((2 * n, 2 * n))
-        A[:n, n:] = np.eye(n)
-        A[n:, :n] = -KK / mm[:, None]
-        A[n:, n:] = -CC / mm[:, None]
-        lam = np.linalg.eigvals(A)
+        lam = _eigenvalues(mm, CC, KK)
         fr, bw = np.abs(lam.imag) / (2 * np.pi), np.abs(lam.real) / (2 * np.pi)
         for s in (0.0, 1.0, -1.0, 3.0, -3.0):
             out.append(fr + s * bw)
@@ -123,10 +157,14 @@ def _periodic(model: Model, exc, static: bool) -> dict:
     m, C, K = model_arrays(model)
     Cd, Kd = diagonals(C, K)
     d = model.drive_index
+    shown = _lines(exc)[0].size                                 # lines of the spectrum outputs
+    if isinstance(exc, PulseTrain):                             # a prescribed acceleration: H automatic
+        exc = exc.harmonic_sum()
     k, F = exc.coefficients()
     f0 = float(exc.fundamental)
     w0 = 2.0 * np.pi * f0
     wk = w0 * k
+    _check_resonance(model, wk, k, exc.quantity)
     H = unit_response(m, C, K, wk, d)                           # (H, n)
     Hd = H[:, d]
     if exc.quantity == "acceleration":
@@ -148,7 +186,7 @@ def _periodic(model: Model, exc, static: bool) -> dict:
             "a_rms": math.sqrt(float(A2.sum())),
             "a_hw": math.sqrt(float(np.sum(np.abs(wh(k * f0)) ** 2 * A2))),
             "force_rms": math.sqrt(float(np.sum(np.abs(F) ** 2) / 2.0)),
-            "line_input": line_input, "error": float("nan")}
+            "line_input": line_input[:shown], "error": float("nan")}
 
 
 def _random(model: Model, exc: RandomBands) -> dict:
@@ -173,12 +211,28 @@ def _random(model: Model, exc: RandomBands) -> dict:
         return out
 
     t = exc.table
-    I, err = band_integrals(integrand, t[:, :2], breakpoints=_modes(m, C, K, d, clamped=acc))
+    _check_band_modes(model, t, acc)
+    exact = None if acc else _band_closed_form(model, t[:, :2])
     S = t[:, 2:3]
+    if exact is not None:
+        I, err = exact
+    if exact is None or np.any((err * S).sum(axis=0) > RTOL * np.abs((I * S).sum(axis=0))):
+        Iq, eq = band_integrals(integrand, t[:, :2], breakpoints=_modes(m, C, K, d, clamped=acc))
+        if exact is None:
+            I, err = Iq, eq
+        else:                                  # per moment, the method with the smaller error estimate
+            better = (eq * S).sum(axis=0) < (err * S).sum(axis=0)
+            I, err = np.where(better, Iq, I), np.where(better, eq, err)
     mom = (I * S).sum(axis=0)
     e_abs = (err * S).sum(axis=0)
     with np.errstate(invalid="ignore", divide="ignore"):
         rel = np.where(mom > 0, e_abs / mom, 0.0)
+    if float(rel.max()) > RTOL:
+        worst = _lightest_mode(model, acc)
+        raise HarmonicError(f"{model.id or model.name!r}: the spectral integrals of {exc.label!r} reach only "
+                            f"{float(rel.max()):.1e} relative (documented {RTOL:g}); the lightest-damped mode"
+                            f"{' (drive point held)' if acc else ''} is at {worst[0]:.6g} Hz, damping ratio "
+                            f"{worst[1]:.3g}")
     Ezz, Evv, Eaa = mom[:n], mom[n:2 * n], mom[2 * n:3 * n]
     p = gaussian_powers(Ezz, Evv, Eaa, m, Cd, Kd)
     ne = c.size
@@ -186,6 +240,93 @@ def _random(model: Model, exc: RandomBands) -> dict:
             "a_rms": math.sqrt(float(Eaa[d])), "a_hw": math.sqrt(float(mom[3 * n + 1 + ne])),
             "force_rms": math.sqrt(float(mom[-1])), "line_input": I[:, 3 * n] * t[:, 2],
             "error": float(rel.max())}
+
+
+def _system_modes(model: Model, clamped: bool) -> np.ndarray:
+    """Eigenvalues of the model (``clamped``: with the drive point held, the zeros of ``H_dd``)."""
+    m, C, K = model_arrays(model)
+    keep = np.arange(model.n)
+    if clamped:
+        keep = keep[keep != model.drive_index]
+        if keep.size == 0:
+            return np.zeros(0, dtype=complex)
+    return _eigenvalues(m[keep], C[np.ix_(keep, keep)], K[np.ix_(keep, keep)])
+
+
+def _lightest_mode(model: Model, clamped: bool) -> tuple[float, float]:
+    """(undamped natural frequency [Hz], damping ratio) of the lightest-damped oscillating mode."""
+    lam = _system_modes(model, clamped)
+    lam = lam[lam.imag > 0] if np.any(lam.imag > 0) else lam
+    if lam.size == 0:
+        return float("nan"), float("nan")
+    zeta = -lam.real / np.abs(lam)
+    i = int(np.argmin(zeta))
+    return float(abs(lam[i]) / (2 * np.pi)), float(zeta[i])
+
+
+#: Damping ratio below which a mode inside a band of a prescribed acceleration (integrated adaptively, the
+#: drive point held) is refused at once: the peak is narrower than the adaptive rule resolves.
+ZETA_ADAPTIVE = 1e-7
+
+
+def _check_band_modes(model: Model, table, clamped: bool) -> None:
+    """Refuse a band with PSD > 0 across an undamped mode (the variance of the response is infinite), or, for a
+    prescribed acceleration, across a mode with the drive point held damped below :data:`ZETA_ADAPTIVE`."""
+    lam = _system_modes(model, clamped)
+    if clamped:
+        for lj in lam[lam.imag > 0]:
+            zeta, f = -lj.real / abs(lj), lj.imag / (2 * np.pi)
+            hit = (table[:, 0] <= f) & (f <= table[:, 1]) & (table[:, 2] > 0)
+            if 1e-14 < zeta < ZETA_ADAPTIVE and hit.any():
+                lo, hi = table[np.flatnonzero(hit)[0], :2]
+                raise HarmonicError(f"{model.id or model.name!r}: the random band {lo:g}-{hi:g} Hz of a prescribed "
+                                    f"acceleration covers the mode (drive point held) at {f:.6g} Hz, damping ratio "
+                                    f"{zeta:.3g}, below {ZETA_ADAPTIVE:g}: its peak is too narrow to integrate; "
+                                    "add damping, or prescribe a force")
+    for lj in lam[lam.imag > 0]:
+        if -lj.real <= 1e-14 * abs(lj):
+            f = lj.imag / (2 * np.pi)
+            hit = (table[:, 0] <= f) & (f <= table[:, 1]) & (table[:, 2] > 0)
+            if hit.any():
+                lo, hi = table[np.flatnonzero(hit)[0], :2]
+                raise HarmonicError(f"{model.id or model.name!r}: the random band {lo:g}-{hi:g} Hz covers the "
+                                    f"undamped mode{' (drive point held)' if clamped else ''} at {f:.6g} Hz "
+                                    f"(damping ratio 0 to rounding): the variance of the response is "
+                                    "infinite; add damping")
+
+
+def _band_closed_form(model: Model, bands):
+    """The moments of :func:`_random` per unit PSD in partial fractions (:func:`~harmonic.engine.spectral.modal_band_moments`).
+
+    Outputs of the system with the Wh filter: ``z_j``, ``z'_j``, ``z''_j``, the force, each element's
+    relative velocity and the weighted acceleration; None where the closed form declines (ill-conditioned
+    eigenvectors, nearly coinciding modes): then adaptive quadrature.
+    """
+    from .engine.spectral import modal_band_moments
+
+    A, b, (m, C, K, Cw) = _augmented(model)
+    n, d, s = model.n, model.drive_index, A.shape[0]
+    inc = model.incidence().astype(float)
+    e = inc.shape[0]
+    rows = np.zeros((3 * n + 1 + e + 1, s))
+    D = np.zeros(rows.shape[0])
+    rows[:n, :n] = np.eye(n)
+    rows[n:2 * n, n:2 * n] = np.eye(n)
+    rows[2 * n:3 * n] = A[n:2 * n]
+    D[2 * n:3 * n] = b[n:2 * n]
+    D[3 * n] = 1.0                                                  # the force
+    rows[3 * n + 1:3 * n + 1 + e, n:2 * n] = inc
+    rows[-1, 2 * n:] = Cw
+    F = 3 * n
+    pairs = [(i, i) for i in range(3 * n)] + [(F, n + d)] + [(F + 1 + j, F + 1 + j) for j in range(e)] + \
+        [(rows.shape[0] - 1, rows.shape[0] - 1), (F, F)]
+    got = modal_band_moments(A, b, rows, D, np.array(pairs), bands, second_order=(m, C, K))
+    if got is None:
+        return None
+    I, bound = got
+    I[:, 3 * n + 1:3 * n + 1 + e] *= model.dampings
+    bound[:, 3 * n + 1:3 * n + 1 + e] *= model.dampings
+    return I, bound
 
 
 def _lines(exc):
@@ -241,13 +382,24 @@ def check_window(window, excitations=()) -> float | None:
     return T
 
 
-def _augmented(model: Model):
-    """``(A, b, parts)``: first-order system x = [z, v, x_w] with the Wh filter on the drive acceleration."""
+@functools.lru_cache(maxsize=1)
+def _wh_cached():
     from .weighting import wh_state_space
 
+    return tuple(x.tobytes() for x in wh_state_space()), tuple(x.shape for x in wh_state_space())
+
+
+def _wh():
+    """The Wh state space (A_w, B_w, C_w), fresh arrays from a cached copy."""
+    data, shapes = _wh_cached()
+    return tuple(np.frombuffer(b, dtype=float).reshape(sh).copy() for b, sh in zip(data, shapes))
+
+
+def _augmented(model: Model):
+    """``(A, b, parts)``: first-order system x = [z, v, x_w] with the Wh filter on the drive acceleration."""
     m, C, K = model_arrays(model)
     n, d = model.n, model.drive_index
-    Aw, Bw, Cw = wh_state_space()
+    Aw, Bw, Cw = _wh()
     q = Aw.shape[0]
     A = np.zeros((2 * n + q, 2 * n + q))
     A[:n, n:2 * n] = np.eye(n)
@@ -261,35 +413,147 @@ def _augmented(model: Model):
     return A, b, (m, C, K, Cw[0])
 
 
-def _periodic_window(model: Model, exc, static: bool, T: float) -> dict:
-    """Window [0, T] from rest (:func:`harmonic.engine.forcedwindow.window_integrals`)."""
-    from .engine.forcedwindow import window_integrals
+def _forcing(exc, static: bool):
+    """The force as :class:`harmonic.engine.periodic.Forcing` (its dynamic part unless ``static``)."""
+    from .engine.periodic import Forcing
 
-    A, b, (m, C, K, Cw) = _augmented(model)
-    Cd, Kd = diagonals(C, K)
-    n, d = model.n, model.drive_index
-    B, c = model.incidence(), model.dampings
+    if isinstance(exc, PulseTrain):
+        return exc.forcing(dynamic=not static)
     k, F = exc.coefficients()
+    return Forcing.harmonic(2.0 * np.pi * float(exc.fundamental), k, F, float(exc.mean) if static else 0.0)
+
+
+def _batch_integrand(models, static_mean):
+    """``(A, b, integrand)`` of a batch of models with the same numbers of points and elements.
+
+    The integrand columns (the window measure's algebra): the squares of the paper's three
+    powers (n each), the input power ``F z'_d``, each element's dissipation ``c_e (z'_a - z'_b)^2``,
+    ``z''_d^2``, ``a_w^2`` (Wh filter output) and ``(F - F_mean)^2`` (the dynamic force).
+    """
+    aug = [_augmented(m) for m in models]
+    A = np.stack([x[0] for x in aug])
+    b = np.stack([x[1] for x in aug])
+    m = np.stack([x[2][0] for x in aug])
+    Cd, Kd = (np.stack(v) for v in zip(*[diagonals(x[2][1], x[2][2]) for x in aug]))
+    Cw = aug[0][2][3]
+    n = models[0].n
+    inc = np.stack([mm.incidence() for mm in models]).astype(float)       # (B, e, n)
+    c = np.stack([mm.dampings for mm in models])                            # (B, e)
+    d = np.array([mm.drive_index for mm in models])
+    rows = A[:, n:2 * n]                                                    # (B, n, s)
+    bv = b[:, n:2 * n]
+    Fm = np.asarray(static_mean, dtype=float)[:, None]                       # (B, 1)
+    sel = np.arange(len(models))
 
     def integrand(x, f):
-        z, v = x[:, :n], x[:, n:2 * n]
-        a = (x @ A[n:2 * n].T) + f[:, None] * b[n:2 * n]
-        dv = v @ B.T
-        return np.concatenate([(m * a * v) ** 2, (Cd * v * v) ** 2, (Kd * z * v) ** 2, (f * v[:, d])[:, None],
-                               c * dv * dv, (a[:, d] ** 2)[:, None], ((x[:, 2 * n:] @ Cw) ** 2)[:, None],
-                               (f * f)[:, None]], axis=1)
+        z, v = x[..., :n], x[..., n:2 * n]
+        acc = x @ np.swapaxes(rows, 1, 2) + f[..., None] * bv[:, None, :]
+        vd = v[sel, :, d]
+        ad = acc[sel, :, d]
+        dv = v @ np.swapaxes(inc, 1, 2)
+        aw = x[..., 2 * n:] @ Cw
+        return np.concatenate([(m[:, None] * acc * v) ** 2, (Cd[:, None] * v * v) ** 2, (Kd[:, None] * z * v) ** 2,
+                               (f * vd)[..., None], c[:, None] * dv * dv, (ad * ad)[..., None],
+                               (aw * aw)[..., None], ((f - Fm) ** 2)[..., None]], axis=-1)
 
-    I = window_integrals(A, b, integrand, 2.0 * np.pi * float(exc.fundamental), k, F,
-                         float(exc.mean) if static else 0.0, T) / T
-    e = c.size
-    return {"inertia": np.sqrt(I[:n]), "loss": np.sqrt(I[n:2 * n]), "elasticity": np.sqrt(I[2 * n:3 * n]),
-            "input_power": float(I[3 * n]), "absorbed": I[3 * n + 1:3 * n + 1 + e], "a_rms": math.sqrt(I[-3]),
-            "a_hw": math.sqrt(I[-2]), "force_rms": math.sqrt(I[-1]), "line_input": np.full(k.size, np.nan),
-            "error": float("nan")}
+    return A, b, integrand
+
+
+def _exact_results(models, exc, static: bool, window) -> list[dict]:
+    """Exact periodic state (pulse trains) or window from rest (every periodic force) of a batch of models.
+
+    Pieces of the force over a period (:meth:`PulseTrain.forcing`, or one piece of harmonics), modal closed
+    forms and Gauss-Legendre to rounding (:mod:`harmonic.engine.periodic`); every mean divided by the span.
+    """
+    from .engine import periodic as engine
+
+    forcing = _forcing(exc, static)
+    mean = float(exc.mean) if (exc.quantity == "force" and static) else 0.0      # applied with the force
+    A, b, integrand = _batch_integrand(models, [mean] * len(models))
+    name = (lambda i: repr(models[i].id or models[i].name))                # noqa: E731
+    if window is None:
+        span = forcing.period
+        I = engine.periodic_integrals(A, b, integrand, forcing, name=name) / span
+    else:
+        span = float(window)
+        I = engine.window_integrals(A, b, integrand, forcing, span, name=name) / span
+    n, e = models[0].n, len(models[0].elements)
+    out = []
+    for i, model in enumerate(models):
+        row = I[i]
+        r = {"inertia": np.sqrt(row[:n]), "loss": np.sqrt(row[n:2 * n]), "elasticity": np.sqrt(row[2 * n:3 * n]),
+             "input_power": float(row[3 * n]), "absorbed": row[3 * n + 1:3 * n + 1 + e],
+             "a_rms": math.sqrt(row[-3]), "a_hw": math.sqrt(row[-2]), "force_rms": math.sqrt(row[-1]),
+             "error": float("nan")}
+        if window is None:
+            r["line_input"] = _line_input(model, exc)
+        else:
+            r["line_input"] = np.full(_lines(exc)[0].size, np.nan)
+        out.append(r)
+    return out
+
+
+def _line_input(model: Model, exc) -> np.ndarray:
+    """Time-mean input power of each harmonic kept in the spectrum (H,) [W]: ``Re(F_k conj(i w_k Z_dk)) / 2``."""
+    m, C, K = model_arrays(model)
+    d = model.drive_index
+    k, F = exc.coefficients()
+    wk = 2.0 * np.pi * float(exc.fundamental) * k
+    Zd = F * unit_response(m, C, K, wk, d)[:, d]
+    return product_mean(F, 1j * wk * Zd)
+
+
+def _exact_pairs(models, items, static: bool, window) -> dict:
+    """``{(variant, excitation): result}`` of the pairs computed exactly in batches of same-shape models.
+
+    Pulse-train forces in the steady state, and every window from rest.
+    """
+    groups: dict = {}
+    for i, mm in enumerate(models):
+        groups.setdefault((mm.n, len(mm.elements)), []).append(i)
+    out = {}
+    for j, exc in enumerate(items):
+        if window is None and not (isinstance(exc, PulseTrain) and exc.quantity == "force"):
+            continue
+        if isinstance(exc, RandomBands):
+            continue
+        for idx in groups.values():
+            with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+                res = _exact_results([models[i] for i in idx], exc, static, window)
+            for i, r in zip(idx, res):
+                out[(i, j)] = r
+    return out
+
+
+def _check_resonance(model: Model, wk, k, quantity: str) -> None:
+    """Refuse a steady state at a resonance: a mode with ``|i w_k - lambda| < RESONANCE |lambda|``.
+
+    For a force, the modes of the model; for a prescribed acceleration, those with the drive point held
+    (the zeros of ``H_dd``). There the steady amplitude is not determined to 1e-10 by double-precision
+    inputs (undamped: it does not exist).
+    """
+    from .engine.periodic import RESONANCE, Resonance
+
+    m, C, K = model_arrays(model)
+    keep = np.arange(model.n)
+    if quantity == "acceleration":
+        keep = keep[keep != model.drive_index]
+        if keep.size == 0:
+            return
+    lam = _eigenvalues(m[keep], C[np.ix_(keep, keep)], K[np.ix_(keep, keep)])
+    wk = np.atleast_1d(np.asarray(wk, dtype=float))
+    gap = np.abs(1j * wk[:, None] - lam[None, :])
+    bad = np.argwhere(gap < RESONANCE * np.abs(lam)[None, :])
+    if bad.size:
+        h, j = bad[0]
+        msg = Resonance(0, complex(lam[j]), int(np.atleast_1d(k)[h])).message(repr(model.id or model.name))
+        if quantity == "acceleration":
+            msg = msg.replace("the mode at", "the mode (drive point held) at")
+        raise HarmonicError(msg)
 
 
 def respond(variants, excitation, *, tool_mass: float | None = None, window: float | None = None,
-            static: bool = False) -> xr.Dataset:
+            static: bool = False, as_: str | None = None, fmax: float | None = None) -> xr.Dataset:
     """Steady response of the variants to an excitation: the paper's powers, input, absorbed, a_rms, a_hw.
 
     Parameters
@@ -308,6 +572,11 @@ def respond(variants, excitation, *, tool_mass: float | None = None, window: flo
         rest, for periodic forces only (see the module docstring).
     static : bool, keyword-only
         Add the static deflection of a periodic force's mean (see the module docstring).
+    as_, fmax : keyword-only
+        For a :class:`~harmonic.Recording` excitation (and ``variants`` a mapping
+        ``{axis: model}`` for a tri-axial one): its reading, ``"periodic"`` or
+        ``"random"`` (default), and the highest frequency used [Hz] (default 1412.5,
+        the top of the 1250 Hz band); see :mod:`harmonic.recorded`.
 
     Returns
     -------
@@ -336,6 +605,15 @@ def respond(variants, excitation, *, tool_mass: float | None = None, window: flo
     """
     if not isinstance(static, (bool, np.bool_)):
         raise HarmonicError(f"static must be True or False, got {static!r}")
+    from .recording import Recording
+
+    if isinstance(excitation, Recording) or isinstance(variants, Mapping):
+        from .recorded import respond_recording
+
+        return respond_recording(respond, variants, excitation, as_=as_, fmax=fmax, tool_mass=tool_mass, window=window,
+                                 static=static)
+    if as_ is not None or fmax is not None:
+        raise HarmonicError("as_ and fmax apply to a Recording excitation only")
     items, param, values = _excitations(excitation)
     window = check_window(window, items)
     models = resolve_variants(variants, tool_mass=tool_mass)
@@ -354,13 +632,14 @@ def respond(variants, excitation, *, tool_mass: float | None = None, window: flo
     by_segment = np.full((V, X, 1, len(SEGMENTS)), nan)
     line_input = np.full((V, X, L), nan)
     seg_of = []
+    exact = _exact_pairs(models, items, static, window)
     for i, model in enumerate(models):
         seg = element_segments(model)
         seg_of.append(seg)
         for j, exc in enumerate(items):
             with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
-                r = _random(model, exc) if isinstance(exc, RandomBands) else \
-                    _periodic(model, exc, static) if window is None else _periodic_window(model, exc, static, window)
+                r = exact[(i, j)] if (i, j) in exact else \
+                    _random(model, exc) if isinstance(exc, RandomBands) else _periodic(model, exc, static)
                 total_and_share(r)
             n, ne = model.n, len(model.elements)
             for k in (*KINDS, "share"):
@@ -417,7 +696,8 @@ def _dataset(models, items, param, values, lines, L, power, scalars, absorbed, b
                                            "units": "m/s^2"})
     data["a_hw"] = (S, scalars["a_hw"], {"long_name": "Wh-weighted RMS acceleration of the drive point "
                                                       "(ISO 5349-1)", "units": "m/s^2"})
-    data["force_rms"] = (S, scalars["force_rms"], {"long_name": "RMS of the dynamic force on the drive point",
+    data["force_rms"] = (S, scalars["force_rms"], {"long_name": "RMS of the dynamic force F - F_mean on the drive "
+                                                                "point (static feed force excluded, every measure)",
                                                    "units": "N"})
     data["integration_error"] = (S, scalars["integration_error"],
                                  {"long_name": "Estimated relative error of the spectral integrals (random "
@@ -461,7 +741,8 @@ def _dataset(models, items, param, values, lines, L, power, scalars, absorbed, b
         "fundamental": ("excitation", f0, {"long_name": "Fundamental frequency (NaN: random)", "units": "Hz"}),
         "harmonics": ("excitation", [0 if isinstance(e, RandomBands) else int(e.coefficients()[0].size)
                                      for e in items],
-                      {"long_name": "Harmonics kept, H (the only truncation; 0: random)"}),
+                      {"long_name": "Harmonics of the spectrum outputs (exact pulse trains of a force: not a "
+                                    "truncation; 0: random)"}),
         "static_force": ("excitation", [float(e.mean) if e.quantity == "force" else 0.0 for e in items],
                          {"long_name": "Mean of the force: static feed force "
                                        f"({'included' if static else 'excluded from the vibration'})",
@@ -475,7 +756,7 @@ def _dataset(models, items, param, values, lines, L, power, scalars, absorbed, b
         coords[name] = ("excitation", values, {"long_name": f"{type(items[0]).__name__}.{param}", "units": unit_p})
     measure = {"measure": "steady",
                "measure_description": ("steady state: RMS over one period of the periodic response (periodic "
-                                       "excitation, exact in H harmonics) or stationary statistics (random)")}
+                                       "excitation; pulse trains of a force exact) or stationary statistics (random)")}
     if window is not None:
         measure = {"measure": "window", "window": window, "window_units": "s",
                    "measure_description": f"window from rest: RMS and means over [0, {window:g}] s of the response "

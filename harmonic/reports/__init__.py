@@ -9,7 +9,11 @@ Each module is runnable, ``python -m harmonic.reports.NAME``:
 - :mod:`harmonic.reports.impact`: the paper's comparison under impact-tool pulses and
   grinder noise, ``reports/impact-tools.md``;
 - :mod:`harmonic.reports.study`: the design study (grids, Monte Carlo, sensitivity),
-  ``reports/design-study.md``.
+  ``reports/design-study.md``;
+- :mod:`harmonic.reports.fitting`: fitting models to measurements and gloves (recovery,
+  coverage, Dong's structure on ISO z, a glove, the benchmark), ``reports/fitting.md``.
+- :mod:`harmonic.reports.exposure`: ISO 5349-1 exposure of two synthetic tool recordings and
+  the power the ISO 10068 x/y/z models absorb under them, ``reports/exposure.md``.
 
 Nothing is imported here: a report's module loads when it is used.
 """
