@@ -24,7 +24,7 @@ LAYERS = {
     # arrays in, arrays out: the engine room and the matrix assembly
     "harmonic.engine": 1, "harmonic.engine.steady": 1, "harmonic.engine.elimination": 1,
     "harmonic.engine.compiled": 1, "harmonic.engine.products": 1, "harmonic.engine.window": 1,
-    "harmonic.engine.spectral": 1, "harmonic.engine.cost": 1,
+    "harmonic.engine.spectral": 1, "harmonic.engine.cost": 1, "harmonic.engine.blas": 1,
     "harmonic.engine.periodic": 1,
     "harmonic.assemble": 1,
     # what a model is: file -> Model
