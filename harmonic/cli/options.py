@@ -180,7 +180,7 @@ def mass_text(ds) -> str:
     return f"tool mass {float(mass):g} kg"
 
 
-#: Below this T * f the window measure loses relative accuracy (README, "What it computes").
+#: Below this T * f the window measure loses relative accuracy (user guide: The window from rest, docs/guide/window.rst).
 WINDOW_ACCURACY = 1e-3
 
 
