@@ -66,6 +66,7 @@ import xarray as xr
 from ._version import __version__
 from .assemble import diagonals
 from .errors import HarmonicError
+from .finite import check_result
 from .excitation import UNITS, PulseTrain, RandomBands, Sine, expand
 from .model import SEGMENTS, Model
 from .quantities import absorbed_power, element_segments, unit_response
@@ -358,10 +359,16 @@ def respond(variants, excitation, *, tool_mass: float | None = None, window: flo
         seg = element_segments(model)
         seg_of.append(seg)
         for j, exc in enumerate(items):
-            with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
-                r = _random(model, exc) if isinstance(exc, RandomBands) else \
-                    _periodic(model, exc, static) if window is None else _periodic_window(model, exc, static, window)
-                total_and_share(r)
+            try:
+                with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+                    r = _random(model, exc) if isinstance(exc, RandomBands) else \
+                        _periodic(model, exc, static) if window is None else \
+                        _periodic_window(model, exc, static, window)
+                    total_and_share(r)
+            except np.linalg.LinAlgError:
+                raise HarmonicError(f"{model.id or model.name!r}: the dynamic stiffness is singular for "
+                                    f"{exc.label!r} (an undamped mode exactly at a frequency of the excitation: "
+                                    "give its dampers c > 0)") from None
             n, ne = model.n, len(model.elements)
             for k in (*KINDS, "share"):
                 power[k][i, j, 0, :n] = r[k]
@@ -376,9 +383,11 @@ def respond(variants, excitation, *, tool_mass: float | None = None, window: flo
             line_input[i, j, :r["line_input"].size] = r["line_input"]
             if not math.isfinite(float(r["total"])):
                 raise HarmonicError(f"{model.id or model.name!r}: the response to {exc.label!r} is not finite "
-                                    "(an undamped resonance, or a frequency too high for double precision)")
-    return _dataset(models, items, param, values, lines, L, power, scalars, absorbed, by_segment, line_input,
-                    seg_of, tool_mass, static, window)
+                                    "(an undamped resonance, or a force, mass or frequency beyond double precision)")
+    ds = _dataset(models, items, param, values, lines, L, power, scalars, absorbed, by_segment, line_input,
+                  seg_of, tool_mass, static, window)
+    check_result(ds)                 # no inf, no stray NaN (an overflow or a 0/0 past double precision)
+    return ds
 
 
 def _dataset(models, items, param, values, lines, L, power, scalars, absorbed, by_segment, line_input, seg_of,

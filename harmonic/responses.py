@@ -58,6 +58,7 @@ import xarray as xr
 
 from ._version import __version__
 from .errors import HarmonicError
+from .finite import check_result
 from .model import SEGMENTS, Model
 from .quantities import (EXCHANGES, ROW_TERMS, absorbed_power, apparent_mass, element_ends, element_segments,
                          force_for_acceleration, impedance, input_power, row_terms, term_rms, transmissibility,
@@ -71,7 +72,7 @@ def _attrs(name: str, units: str) -> dict:
     return {"long_name": name, "units": units}
 
 
-def _one(model: Model, omega: np.ndarray, force: float | None, acceleration: float | None) -> dict:
+def _one(model: Model, omega: np.ndarray, force: float | None, acceleration: float | None, f=None) -> dict:
     """All arrays of one variant (unpadded): (F,), (F, n), (F, e), ... see the module docstring."""
     m, C, K = model_arrays(model)
     d = model.drive_index
@@ -84,9 +85,9 @@ def _one(model: Model, omega: np.ndarray, force: float | None, acceleration: flo
     Hd = H[:, d]
     bad = ~(np.isfinite(H).all(axis=-1) & (Hd != 0))
     if bad.any():
-        raise HarmonicError(f"frequency {float(omega[bad][0] / (2 * np.pi))!r} Hz: the response of "
-                            f"{model.id or model.name!r} is not finite (an undamped resonance, or a frequency too "
-                            "high for double precision)")
+        hz = float(omega[bad][0] / (2 * np.pi)) if f is None else float(np.asarray(f)[bad][0])
+        raise HarmonicError(f"frequency {hz!r} Hz: the response of {model.id or model.name!r} is not finite "
+                            "(an undamped resonance, or a force, mass or frequency beyond double precision)")
     F0 = (np.full(omega.shape, force) if acceleration is None
           else force_for_acceleration(Hd, omega, acceleration))                      # (F,) [N]
     Z = F0[:, None] * H
@@ -190,7 +191,8 @@ def responses(variants="all", frequency: Iterable[float] | float = PAPER_FREQUEN
     masses = sorted({m.tool_mass for m in models})
     tool_mass = masses[0] if len(masses) == 1 else [m.tool_mass for m in models]
     omega = 2.0 * np.pi * f
-    parts = [_one(model, omega, force, acceleration) for model in models]
+    with np.errstate(over="ignore", invalid="ignore", divide="ignore"):   # the result is checked (check_result)
+        parts = [_one(model, omega, force, acceleration, f) for model in models]
     V, F = len(models), f.size
     nmax = max(m.n for m in models)
     emax = max(len(m.elements) for m in models)
@@ -244,7 +246,9 @@ def responses(variants="all", frequency: Iterable[float] | float = PAPER_FREQUEN
     attrs |= {"tool_mass": tool_mass, "tool_mass_units": "kg", "measure": "steady",
               "measure_description": "steady state: means and RMS over one period of the periodic response",
               "kind": "responses", "harmonic_version": __version__}
-    return xr.Dataset(data, coords=coords, attrs=attrs)
+    ds = xr.Dataset(data, coords=coords, attrs=attrs)
+    check_result(ds)                 # no inf, no stray NaN (an overflow or a 0/0 past double precision)
+    return ds
 
 
 def balance(ds: xr.Dataset) -> xr.Dataset:

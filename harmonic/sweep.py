@@ -23,6 +23,7 @@ from ._version import __version__
 from .assemble import assemble
 from .catalog import DEFAULT_TOOL_MASS, PAPER, load
 from .errors import HarmonicError
+from .finite import check_result
 from .limits import check_memory
 from .model import Model
 from .engine.products import KINDS, total_and_share
@@ -218,6 +219,7 @@ def at_acceleration(ds: xr.Dataset, acceleration: float) -> xr.Dataset:
     out.attrs.update(excitation="acceleration", acceleration=float(acceleration), acceleration_units="m/s^2",
                      excitation_description=f"prescribed drive-point acceleration amplitude {acceleration:g} m/s^2: "
                                             "force amplitude A / |w^2 H_d| per frequency")
+    check_result(out)                # an acceleration too large for double precision: one line, no inf
     return out
 
 
@@ -575,6 +577,7 @@ def sweep(variants="all", frequency: Iterable[float] | float = PAPER_FREQUENCIES
     if window is not None:
         ds.attrs["window"] = window
         ds.attrs["window_units"] = "s"
+    check_result(ds)                 # no inf, no stray NaN (an overflow or a 0/0 past double precision)
     return ds
 
 

@@ -30,6 +30,7 @@ LAYERS = {
     "harmonic.model": 2, "harmonic.modelfile": 2, "harmonic.catalog": 2, "harmonic.models": 2,
     # quantities and excitations over the engine; xarray with lazy dask checks
     "harmonic.quantities": 3, "harmonic.excitation": 3, "harmonic.weighting": 3, "harmonic._xarray": 3,
+    "harmonic.finite": 3,
     # the only place arrays become a Dataset
     "harmonic.sweep": 4, "harmonic.responses": 4, "harmonic.respond": 4,
     # design studies, parallel at their bottom; the paper's comparison
@@ -37,7 +38,7 @@ LAYERS = {
     "harmonic.study": 6, "harmonic.montecarlo": 6, "harmonic.sensitivity": 6, "harmonic.compare": 6,
     # files
     "harmonic.io": 7, "harmonic.io.netcdf": 7, "harmonic.io.csv": 7, "harmonic.io.target": 7, "harmonic.io.signals": 7,
-    "harmonic.io.writer": 7, "harmonic.io.atomic": 7, "harmonic.io.reading": 7,
+    "harmonic.io.writer": 7, "harmonic.io.atomic": 7, "harmonic.io.reading": 7, "harmonic.io.inputs": 7,
     # figures
     "harmonic.plot": 8, "harmonic.plot.common": 8, "harmonic.plot.sweep": 8, "harmonic.plot.responses": 8,
     "harmonic.plot.respond": 8,

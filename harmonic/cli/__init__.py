@@ -144,6 +144,7 @@ def main(argv: list[str] | None = None) -> int:
     0
     """
     import signal
+    import warnings
 
     console = argv is None
     argv = list(sys.argv[1:] if argv is None else argv)
@@ -151,6 +152,11 @@ def main(argv: list[str] | None = None) -> int:
     if is_main_thread():
         for sig in (signal.SIGINT, signal.SIGTERM):
             handlers[sig] = signal.signal(sig, on_signal)
+    warned = warnings.catch_warnings()
+    warned.__enter__()
+    # a numpy RuntimeWarning (overflow, 0/0) never adds lines to a run: every result is checked for inf and
+    # stray NaN (harmonic.finite.check_result) and a bad one is refused in one line
+    warnings.simplefilter("ignore", RuntimeWarning)
     try:
         if argv and argv[0] in DELEGATES:
             _lazy_dask_checks()
@@ -178,6 +184,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"harmonic: interrupted ({name})", file=sys.stderr)
         return code
     finally:
+        warned.__exit__(None, None, None)
         for sig, old in handlers.items():
             signal.signal(sig, old)
         if not console:

@@ -35,7 +35,7 @@ from ..errors import HarmonicError
 
 __all__ = ["Parser", "ErrorParser", "FORMAT", "number", "count", "add_frequency_options", "frequency_grid",
            "add_model_options", "add_excitation_options", "add_quiet", "bar_wanted", "measure_text", "mass_text",
-           "WINDOW_ACCURACY", "warn_window", "error_line", "oserror_line", "guard", "run_module", "forward"]
+           "WINDOW_ACCURACY", "WINDOW_MAX", "inputs_of", "window_seconds", "warn_window", "error_line", "oserror_line", "guard", "run_module", "forward"]
 
 FORMAT = argparse.RawDescriptionHelpFormatter
 
@@ -63,12 +63,38 @@ def number(name: str, *, allow_zero: bool = False):
             x = float(text)
         except ValueError:
             raise argparse.ArgumentTypeError(f"must be a number, got {text!r}") from None
-        if not math.isfinite(x) or x < 0 or (x == 0 and not allow_zero):
+        if not math.isfinite(x) or math.copysign(1.0, x) < 0 or (x == 0 and not allow_zero):   # -0 too
             raise argparse.ArgumentTypeError(f"must be {'>= 0' if allow_zero else '> 0'} and finite, got {text!r}")
         return x
 
     convert.__name__ = name
     return convert
+
+
+#: Longest window [s] the window measure is documented to (its accuracy is stated up to 10^6 s).
+WINDOW_MAX = 1e6
+
+
+def window_seconds(text: str) -> float:
+    """argparse type of ``--window``: a time T [s], 0 < T <= :data:`WINDOW_MAX`.
+
+    Examples
+    --------
+    >>> window_seconds("300")
+    300.0
+    >>> window_seconds("1e300")
+    Traceback (most recent call last):
+    ...
+    argparse.ArgumentTypeError: must be at most 1e+06 s (the window measure's documented accuracy), got '1e300'
+    """
+    x = number("--window")(text)
+    if x > WINDOW_MAX:
+        raise argparse.ArgumentTypeError(f"must be at most {WINDOW_MAX:g} s (the window measure's documented "
+                                         f"accuracy), got {text!r}")
+    return x
+
+
+window_seconds.__name__ = "--window"
 
 
 def count(text: str) -> int:
@@ -141,7 +167,7 @@ def add_model_options(p, *, variants_default: str = "all", acceleration: bool = 
     p.add_argument("--variants", default=variants_default, metavar="LIST",
                    help="'all' (the paper's study: iso10068-z, dong2007-v1..v4) or a comma list of catalog "
                         f"names and .toml model files (default: {variants_default})")
-    p.add_argument("--window", type=number("--window"), default=None, metavar="T",
+    p.add_argument("--window", type=window_seconds, default=None, metavar="T",
                    help="RMS over [0, T] s of the response from rest (the paper: 300); "
                         "default: steady state")
     if acceleration:                 # --force or --acceleration
@@ -193,6 +219,23 @@ def warn_window(window, f) -> None:
         print(f"harmonic: warning: --window {window:g} s is {low:.3g} periods at {float(min(f)):g} Hz, below "
               f"the {WINDOW_ACCURACY:g} periods where the window measure keeps its relative accuracy",
               file=sys.stderr)
+
+
+def inputs_of(args) -> list[str]:
+    """The files a command reads: its model files (``--variants a.toml,...``), ``--random``, ``--excitation``, ``file``.
+
+    Given to :func:`harmonic.io.check_target` so that ``--out`` never names one of
+    them (also through a symlink or a hard link).
+    """
+    files = []
+    variants = getattr(args, "variants", None)
+    if isinstance(variants, str):
+        files += [v.strip() for v in variants.split(",") if v.strip().lower().endswith(".toml")]
+    for name in ("random", "excitation", "file", "path", "input"):
+        value = getattr(args, name, None)
+        if isinstance(value, str):
+            files.append(value)
+    return files
 
 
 def error_line(e: BaseException) -> str:

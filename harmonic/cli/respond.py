@@ -39,7 +39,8 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import HarmonicError
-from .options import ErrorParser, guard   # argument errors as one-line HarmonicErrors
+from ..io.inputs import short
+from .options import ErrorParser, guard, inputs_of, number, window_seconds   # argument errors as one-line HarmonicErrors
 
 __all__ = ["main", "build_parser", "parse_pulses", "parse_sine", "read_bands", "read_excitation"]
 
@@ -52,6 +53,9 @@ examples:
   harmonic respond --excitation tools.toml --static                       # mean force: static deflection
   harmonic plot respond.nc
 """
+
+#: Largest band table (rows), harmonic list and number of excitations of one file: sized before any work.
+MAX_BANDS, MAX_HARMONICS, MAX_EXCITATIONS = 10_000, 100_000, 1_000
 
 _UNITS = {"": 1.0, "n": 1.0, "hz": 1.0, "s": 1.0, "ms": 1e-3, "us": 1e-6, "m/s^2": 1.0, "m/s2": 1.0}
 
@@ -85,8 +89,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="the values are a prescribed drive-point acceleration [m/s^2], not a force [N]")
     p.add_argument("--static", action="store_true",
                    help="add the static deflection of the mean force (the feed force) to the displacement")
-    p.add_argument("--tool-mass", type=float, default=6.0, metavar="KG", help="tool mass [kg] (default: 6)")
-    p.add_argument("--window", type=float, default=None, metavar="T",
+    p.add_argument("--tool-mass", type=number("--tool-mass", allow_zero=True), default=6.0, metavar="KG",
+                   help="tool mass [kg] (default: 6)")
+    p.add_argument("--window", type=window_seconds, default=None, metavar="T",
                    help="RMS and means over [0, T] s of the response from rest (periodic forces only); "
                         "default: steady state")
     p.add_argument("--out", default="respond.nc", metavar="PATH",
@@ -193,11 +198,18 @@ def read_bands(path, *, quantity: str = "force"):
     """
     from ..excitation import RandomBands
 
+    from ..io.inputs import read_text
+
     path = Path(path)
-    if not path.is_file():
-        raise HarmonicError(f"--random: file {str(path)!r} not found")
-    rows = [r for r in csv.reader(line for line in path.read_text().splitlines()
-                                  if line.strip() and not line.lstrip().startswith("#"))]
+    text = read_text(path, option="--random")
+    lines = [line for line in text.splitlines() if line.strip() and not line.lstrip().startswith("#")]
+    if len(lines) > MAX_BANDS + 1:
+        raise HarmonicError(f"--random: {str(path)!r} has {len(lines) - 1} bands, more than the {MAX_BANDS} "
+                            "a band table may have (merge neighbouring bands)")
+    try:
+        rows = list(csv.reader(lines))
+    except csv.Error as e:
+        raise HarmonicError(f"--random: {str(path)!r}: {e}") from None
     if not rows:
         raise HarmonicError(f"--random: {str(path)!r} is empty")
     header = [re.sub(r"[_ ]?\[?(hz|n\^?2/hz|.*/hz)\]?$", "", h.strip().lower()) for h in rows[0]]
@@ -210,16 +222,20 @@ def read_bands(path, *, quantity: str = "force"):
             try:
                 out.append(float(r[i]))
             except (ValueError, IndexError):
-                raise HarmonicError(f"--random: {str(path)!r} line {n}: {name} is not a number "
-                                    f"({','.join(r)!r})") from None
+                raise HarmonicError(f"--random: {str(path)!r} row {n}: {name} is not a number, got "
+                                    f"{short(r[i]) if i < len(r) else 'nothing'}") from None
         return out
 
     if header[:3] == ["f_lo", "f_hi", "psd"] and len(header) == 3:
         return RandomBands(list(zip(column("f_lo"), column("f_hi"), column("psd"))), quantity=quantity)
     if header[:2] == ["centre", "rms"] and len(header) == 2:
         return RandomBands.third_octave(column("centre"), column("rms"), quantity=quantity)
-    raise HarmonicError(f"--random: {str(path)!r} needs the header f_lo,f_hi,psd or centre,rms, got "
-                        f"{','.join(rows[0])!r}")
+    raise HarmonicError(f"--random: {str(path)!r} needs the header f_lo,f_hi,psd or centre,rms; its first "
+                        f"line ({len(rows[0])} fields) is not one of them")
+
+
+def _bad_table(path, i):
+    raise HarmonicError(f"{path.name}: excitation {i + 1} must be a table [[excitation]]")
 
 
 _KEYS = {"pulses": ("kind", "peak", "rate", "width", "shape", "harmonics", "quantity"),
@@ -232,8 +248,8 @@ def _one(table: dict, where: str, quantity: str):
     from ..excitation import Periodic, PulseTrain, RandomBands, Sine
 
     kind = table.get("kind")
-    if kind not in _KEYS:
-        raise HarmonicError(f"{where}kind must be one of {', '.join(_KEYS)}, got {kind!r}")
+    if not isinstance(kind, str) or kind not in _KEYS:
+        raise HarmonicError(f"{where}kind must be one of {', '.join(_KEYS)}, got {short(kind)}")
     unknown = [k for k in table if k not in _KEYS[kind]]
     if unknown:
         raise HarmonicError(f"{where}unknown key {unknown[0]!r} for kind {kind!r} (known: "
@@ -246,20 +262,40 @@ def _one(table: dict, where: str, quantity: str):
         if kind == "sine":
             return Sine(**kw)
         if kind == "periodic":
-            h = kw.pop("harmonics", None)
-            if not isinstance(h, list) or not all(isinstance(r, list) and len(r) in (2, 3) for r in h):
-                raise HarmonicError(f"{where}harmonics must be a list of [k, re] or [k, re, im], got {h!r}")
-            return Periodic(harmonics={int(r[0]): complex(r[1], r[2] if len(r) == 3 else 0.0) for r in h}, **kw)
+            return Periodic(harmonics=_harmonics(kw.pop("harmonics", None), where), **kw)
         if "centres" in kw or "rms" in kw:
             if "bands" in kw:
                 raise HarmonicError(f"{where}give bands or centres with rms, not both")
             r = RandomBands.third_octave(kw.pop("centres", []), kw.pop("rms", []), quantity=kw.pop("quantity"))
             return RandomBands(r.bands, quantity=r.quantity, **kw)
         return RandomBands(kw.pop("bands", []), **kw)
-    except TypeError as e:
-        raise HarmonicError(f"{where}{e}") from None
     except HarmonicError as e:
-        raise HarmonicError(f"{where}{e}") from None
+        raise HarmonicError(str(e) if str(e).startswith(where) else f"{where}{e}") from None
+    except (TypeError, ValueError, OverflowError) as e:       # a value of the wrong type: one line, cut short
+        raise HarmonicError(f"{where}{str(e)[:120]}") from None
+
+
+def _number_of(x) -> bool:
+    return isinstance(x, (int, float)) and not isinstance(x, bool)
+
+
+def _harmonics(h, where: str) -> dict:
+    """``[[k, re], [k, re, im], ...]`` -> ``{k: re + i im}``: k a whole number >= 1, each k once, numbers."""
+    if not isinstance(h, list) or not all(isinstance(r, list) and len(r) in (2, 3) for r in h):
+        raise HarmonicError(f"{where}harmonics must be a list of [k, re] or [k, re, im], got {short(h)}")
+    if len(h) > MAX_HARMONICS:
+        raise HarmonicError(f"{where}{len(h)} harmonics, more than the {MAX_HARMONICS} an excitation may have")
+    out = {}
+    for n, r in enumerate(h, start=1):
+        k = r[0]
+        if not _number_of(k) or k != int(k) or k < 1:
+            raise HarmonicError(f"{where}harmonics row {n}: k must be a whole number >= 1, got {short(k)}")
+        if not all(_number_of(x) for x in r[1:]):
+            raise HarmonicError(f"{where}harmonics row {n}: re and im must be numbers, got {short(r[1:])}")
+        if int(k) in out:
+            raise HarmonicError(f"{where}harmonics row {n}: harmonic k = {int(k)} given twice")
+        out[int(k)] = complex(r[1], r[2] if len(r) == 3 else 0.0)
+    return out
 
 
 def read_excitation(path, *, quantity: str = "force"):
@@ -277,19 +313,26 @@ def read_excitation(path, *, quantity: str = "force"):
     """
     from ..modelfile import tomllib
 
+    from ..io.inputs import read_text
+
     path = Path(path)
-    if not path.is_file():
-        raise HarmonicError(f"--excitation: file {str(path)!r} not found")
+    text = read_text(path, option="--excitation")
     try:
-        data = tomllib.loads(path.read_text())
+        data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as e:
-        raise HarmonicError(f"{path.name}: {e}") from None
+        raise HarmonicError(f"{path.name}: {str(e).splitlines()[0]}") from None
+    except RecursionError:
+        raise HarmonicError(f"{path.name}: nested too deeply (an excitation file is a few flat tables)") from None
     if "excitation" in data:
         extra = [k for k in data if k != "excitation"]
         if extra or not isinstance(data["excitation"], list):
             raise HarmonicError(f"{path.name}: with [[excitation]] tables nothing else may be at the top level "
                                 f"(got {extra[0] if extra else 'excitation = ...'!r})")
-        return [_one(t, f"{path.name}: excitation {i + 1}: ", quantity) for i, t in enumerate(data["excitation"])]
+        if len(data["excitation"]) > MAX_EXCITATIONS:
+            raise HarmonicError(f"{path.name}: {len(data['excitation'])} excitations, more than the "
+                                f"{MAX_EXCITATIONS} one file may have")
+        return [_one(t, f"{path.name}: excitation {i + 1}: ", quantity) if isinstance(t, dict) else
+                _bad_table(path, i) for i, t in enumerate(data["excitation"])]
     return _one(data, f"{path.name}: ", quantity)
 
 
@@ -299,7 +342,7 @@ def _run(argv) -> int:
 
     args = build_parser().parse_args(argv)
     quantity = "acceleration" if args.acceleration else "force"
-    target = io.check_target(args.out)
+    target = io.check_target(args.out, inputs=inputs_of(args))
     if args.pulses is not None:
         exc = parse_pulses(args.pulses, quantity=quantity)
     elif args.sine is not None:

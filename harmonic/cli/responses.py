@@ -19,7 +19,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from .options import FORMAT, Parser, add_excitation_options, add_frequency_options, frequency_grid, guard, number
+from .options import FORMAT, Parser, add_excitation_options, add_frequency_options, frequency_grid, guard, inputs_of, number
 
 __all__ = ["main", "build_parser", "run"]
 
@@ -70,7 +70,7 @@ def run(args) -> int:
     from .. import io
     from ..responses import responses
 
-    target = io.check_target(args.out)
+    target = io.check_target(args.out, inputs=inputs_of(args))
     f, how = frequency_grid(args)
     ds = responses(args.variants, f, force=args.force, acceleration=args.acceleration, tool_mass=args.tool_mass)
     io.write(ds, target)

@@ -28,7 +28,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import HarmonicError
-from .options import ErrorParser, error_line
+from .options import ErrorParser, error_line, inputs_of, number, window_seconds
 
 __all__ = ["main", "parse_vary", "build_parser"]
 
@@ -84,12 +84,12 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--cv", type=float, default=0.15, help="coefficient of variation of the draws (default 0.15)")
     s.add_argument("--seed", type=int, help="seed of the draws (default: fresh, recorded in the file)")
     s.add_argument("--distribution", default="lognormal", help="lognormal (default), normal or uniform")
-    s.add_argument("--window", type=float, metavar="T", help="RMS over [0, T] s from rest (default: steady state)")
+    s.add_argument("--window", type=window_seconds, metavar="T", help="RMS over [0, T] s from rest (default: steady state)")
     x = s.add_mutually_exclusive_group()
     x.add_argument("--force", type=float, default=200.0, help="force amplitude F0 [N] (default 200)")
     x.add_argument("--acceleration", type=float, metavar="A",
                    help="prescribed peak drive-point acceleration amplitude [m/s^2] instead of --force")
-    s.add_argument("--tool-mass", type=float, default=6.0, help="tool mass [kg] (default 6)")
+    s.add_argument("--tool-mass", type=number("--tool-mass", allow_zero=True), default=6.0, help="tool mass [kg] (default 6)")
     d = p.add_argument_group("dask (optional extra: pip install \"harmonic[dask]\")")
     d.add_argument("--workers", type=int, metavar="N", help="run on a local dask cluster of N worker processes")
     d.add_argument("--scheduler", metavar="ADDRESS", help="run on a running dask scheduler (tcp://host:8786)")
@@ -156,7 +156,7 @@ def _frequencies(args) -> np.ndarray | tuple:
     return np.linspace(fmin, fmax, points) if args.spacing == "linear" else np.geomspace(fmin, fmax, points)
 
 
-def _check_out(out: str | None) -> Path | None:
+def _check_out(out: str | None, inputs=()) -> Path | None:
     if out is None:
         return None
     path = Path(out)
@@ -174,7 +174,7 @@ def _check_out(out: str | None) -> Path | None:
         raise HarmonicError(f"out: unknown file suffix {path.suffix or '(none)'!r} in {out!r} (use .nc or .zarr)")
     from ..io import check_target
 
-    return check_target(path)
+    return check_target(path, inputs=inputs)
 
 
 def _write(ds, path: Path) -> None:
@@ -300,7 +300,7 @@ def _check(args):
     from ..sweep import _check_scalar, check_frequency, resolve_variants
 
     f = check_frequency(_frequencies(args))
-    out = _check_out(args.out)
+    out = _check_out(args.out, inputs_of(args))
     if args.monte_carlo is not None and args.vary:
         raise HarmonicError("--vary and --monte-carlo cannot be combined")
     if args.chunk is not None and args.chunk < 1:

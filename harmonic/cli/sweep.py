@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import sys
 
-from .options import FORMAT, add_frequency_options, add_model_options, bar_wanted, frequency_grid, mass_text, \
+from .options import FORMAT, inputs_of, add_frequency_options, add_model_options, bar_wanted, frequency_grid, mass_text, \
     measure_text, warn_window
 from .signals import hold_signals
 
@@ -94,7 +94,7 @@ def run(args) -> int:
 
     from .. import io
 
-    target = io.check_target(args.out)
+    target = io.check_target(args.out, inputs=inputs_of(args))
     models = resolve(args)
     f, how = frequency_grid(args, models)
     warn_window(args.window, f)

@@ -18,6 +18,7 @@ from pathlib import Path
 
 import xarray as xr
 from ..errors import HarmonicError
+from ..finite import check_result
 from .csv import _check_csv
 from .netcdf import _require, _require_h5py
 from .signals import _deliver_pending, _main_thread, _mask, _on_term, _Terminate
@@ -162,6 +163,7 @@ def write(ds: xr.Dataset, path: str | os.PathLike, *, progress: bool = False) ->
         raise HarmonicError(f"write takes an xarray.Dataset, got {type(ds).__name__}")
     path = Path(path)
     suffix = _suffix(path)
+    check_result(ds, what=f"out: {path.name}")      # no inf or stray NaN is ever written
     if suffix == ".csv":
         _check_csv(ds)
     elif suffix == ".zarr":

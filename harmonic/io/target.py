@@ -33,10 +33,22 @@ def _suffix(path: Path) -> str:
     return suffix
 
 
-def check_target(path: str | os.PathLike) -> Path:
-    """Check before any work that ``path`` can be written: a known suffix, an existing directory.
+def _same_file(a: Path, b) -> bool:
+    """Whether ``a`` and ``b`` are one file (the same device and inode: through a symlink or a hard link too)."""
+    try:
+        sa, sb = os.stat(a), os.stat(b)
+    except (OSError, ValueError):
+        return False
+    return (sa.st_dev, sa.st_ino) == (sb.st_dev, sb.st_ino)
 
-    Raises :class:`HarmonicError` naming the path; returns it as a Path.
+
+def check_target(path: str | os.PathLike, *, inputs=()) -> Path:
+    """Check before any work that ``path`` can be written: a known suffix, an existing directory, not an input.
+
+    ``inputs``: the files the run reads (paths); a target that is one of them (by
+    ``st_dev``/``st_ino``, so also through a symlink or a hard link) is refused,
+    so that a result never replaces its own input. Raises :class:`HarmonicError`
+    naming the path; returns it as a Path.
 
     Examples
     --------
@@ -47,6 +59,10 @@ def check_target(path: str | os.PathLike) -> Path:
     """
     path = Path(path)
     _suffix(path)
+    for given in inputs:
+        if given is not None and _same_file(path, given):
+            raise HarmonicError(f"out: {str(path)!r} is the input file {str(given)!r}: writing would replace it; "
+                                "give another --out")
     directory = path.parent if str(path.parent) else Path(".")
     if path.is_dir() and path.suffix.lower() != ".zarr":
         raise HarmonicError(f"out: {str(path)!r} is a directory, give a file name ending in {path.suffix}")

@@ -1,0 +1,199 @@
+"""Defects a new user hit (issue 21, items 4 and 5), each refused in one line with exit status 2.
+
+In process through :func:`harmonic.cli.main` (fast); the cases that need a real
+process (signals, ``ulimit -f``, a closed stdout) are in ``tests/test_faults.py``.
+"""
+
+from __future__ import annotations
+
+import os
+
+import numpy as np
+import pytest
+import xarray as xr
+
+import harmonic
+from harmonic.cli import main
+from harmonic.errors import HarmonicError
+from harmonic.finite import check_result
+
+
+def _one_line(capsys, argv, *, where=None):
+    """Run ``harmonic argv``: exit 2, exactly one line on stderr (returned), no output file at ``where``."""
+    code = main(argv)
+    err = capsys.readouterr().err
+    assert code == 2, err
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("harmonic: error: "), err
+    if where is not None:
+        assert not os.path.exists(where)
+    return lines[0]
+
+
+# -- non-finite results are never written or printed (21.5 "Non-finite results written or printed") ---------
+
+@pytest.mark.parametrize("argv, word", [
+    (["sweep", "--frequencies", "16", "90", "--acceleration", "1e308"], "inf"),
+    (["sweep", "--frequencies", "16", "90", "--force", "1e200"], "double precision"),
+    (["responses", "--frequencies", "16", "--force", "1e200"], "inf"),
+    (["respond", "--sine", "frequency=1e300,amplitude=200"], "nan"),
+    (["respond", "--pulses", "peak=1e-320,rate=30,width=4ms"], "nan"),
+    (["respond", "--sine", "frequency=1e-320,amplitude=200"], "inf"),
+    (["respond", "--tool-mass", "1e308", "--sine", "frequency=30,amplitude=200"], "double precision"),
+])
+def test_a_result_beyond_double_precision_is_one_line_and_no_file(capsys, tmp_path, argv, word):
+    out = tmp_path / ("x.csv" if argv[0] != "sweep" else "x.nc")
+    line = _one_line(capsys, [*argv, "--out", str(out)], where=out)
+    assert word in line
+
+
+def test_impedance_at_subnormal_frequencies_is_one_line(capsys):
+    line = _one_line(capsys, ["impedance", "--frequencies", "1e-320", "1e-300"])
+    assert "'impedance' is inf" in line
+
+
+def test_impedance_names_the_frequency_given_not_inf(capsys):
+    line = _one_line(capsys, ["impedance", "--frequencies", "1e308"])
+    assert "1e+308 Hz" in line and "inf Hz" not in line
+
+
+@pytest.mark.parametrize("argv", [["sweep", "--tool-mass", "1e308", "--points", "20"],
+                                  ["study", "--cv", "1e308", "--monte-carlo", "4", "--frequencies", "16"],
+                                  ["study", "--fmax", "inf"]])
+def test_warnings_never_add_lines_to_a_one_line_error(capsys, tmp_path, argv):
+    _one_line(capsys, [*argv, "--out", str(tmp_path / "x.nc")], where=tmp_path / "x.nc")
+
+
+def test_library_responses_refuse_an_overflowing_force():
+    with pytest.raises(HarmonicError, match="'input_power' is inf"):
+        harmonic.responses("iso10068-z", [16.0], force=1e200)
+
+
+def test_library_at_acceleration_refuses_an_overflow():
+    with pytest.raises(HarmonicError, match="is inf"):
+        harmonic.sweep("iso10068-z", [16.0, 90.0], acceleration=1e308)
+
+
+def test_io_write_refuses_a_hand_made_dataset_with_inf(tmp_path):
+    ds = harmonic.sweep("iso10068-z", [16.0, 90.0])
+    ds["total"][0, 1] = np.inf
+    with pytest.raises(HarmonicError, match=r"'total' is inf at variant='iso10068-z', frequency=90 Hz"):
+        harmonic.io.write(ds, tmp_path / "x.nc")
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_padding_nan_is_accepted_a_stray_nan_is_not():
+    ds = harmonic.sweep("all", [16.0])          # iso10068-z has 3 points, the Dong variants 4: NaN padding
+    assert int(np.isnan(ds["inertia"]).sum()) > 0
+    check_result(ds)
+    bad = ds.copy(deep=True)
+    bad["inertia"][1, 0, 0] = np.nan
+    with pytest.raises(HarmonicError, match="'inertia' is nan at variant='dong2007-v1'"):
+        check_result(bad)
+
+
+def test_lazy_variables_are_not_computed_by_the_check():
+    pytest.importorskip("dask")
+    ds = xr.Dataset({"total": ("frequency", [1.0, np.inf])}).chunk()
+    check_result(ds)                           # not computed here: the builder of lazy results checks pieces
+
+
+# -- hostile inputs to harmonic respond: one line, exit 2 (21.5 "Tracebacks in harmonic respond") ------------
+
+def _undamped_one_mass(tmp_path):
+    import math
+
+    p = tmp_path / "one.toml"
+    p.write_text(f'name = "one"\ndrive = "p1"\n[points.p1]\nlabel = "p"\nmass = 1.0\n'
+                 f'[[elements]]\nbetween = ["ground", "p1"]\nk = {(2 * math.pi * 10) ** 2!r}\nc = 0\n')
+    return str(p)
+
+
+@pytest.mark.parametrize("excitation", [["--sine", "frequency=10,amplitude=1"], ["--pulses", "peak=1,rate=5,width=4ms"],
+                                        ["--sine", "frequency=10,amplitude=1", "--window", "10"],
+                                        ["--random", "{band}"]])
+def test_an_undamped_mode_exactly_at_resonance_is_one_line(capsys, tmp_path, excitation):
+    band = tmp_path / "band.csv"
+    band.write_text("f_lo,f_hi,psd\n5,15,1\n")
+    argv = [a.format(band=band) for a in excitation]
+    line = _one_line(capsys, ["respond", "--variants", _undamped_one_mass(tmp_path), "--tool-mass", "0", *argv,
+                              "--out", str(tmp_path / "x.nc")], where=tmp_path / "x.nc")
+    assert "'one'" in line and "singular" in line
+
+
+@pytest.mark.parametrize("option, content, word", [
+    ("--random", b"f_lo,f_hi,psd\n\xff\xfe,1,2\n", "not UTF-8"),
+    ("--excitation", b'kind = "sine"\n\xff\n', "not UTF-8"),
+    ("--excitation", b"a = " + b"[" * 100_000 + b"]" * 100_000 + b"\n", "nested too deeply"),
+    ("--excitation", b'kind = ["pulses"]\n', "kind must be one of"),
+    ("--excitation", b'kind = "periodic"\nfundamental = 10\nharmonics = [["a", 1.0]]\n', "k must be a whole number"),
+    ("--excitation", b'kind = "periodic"\nfundamental = 10\nharmonics = [[1.7, 1.0, 0.0]]\n', "got '1.7'"),
+    ("--excitation", b'kind = "periodic"\nfundamental = 10\nharmonics = [[1, 1.0], [1, 2.0]]\n', "k = 1 given twice"),
+    ("--excitation", b'kind = "periodic"\nfundamental = 10\nharmonics = [[1, "x"]]\n', "re and im must be numbers"),
+    ("--excitation", b'excitation = [1, 2]\n', "must be a table"),
+    ("--random", b"f_lo,f_hi,psd\n" + b"1" * 140_000 + b",2,3\n", "field larger than field limit"),
+    ("--random", b"f_lo,f_hi,psd,x\n10,100,2,5\n", "needs the header"),
+])
+def test_a_hostile_input_file_is_one_line(capsys, tmp_path, option, content, word):
+    p = tmp_path / ("in.csv" if option == "--random" else "in.toml")
+    p.write_bytes(content)
+    line = _one_line(capsys, ["respond", option, str(p), "--out", str(tmp_path / "x.nc")], where=tmp_path / "x.nc")
+    assert word in line and len(line) < 400
+
+
+def test_an_input_file_is_never_echoed_whole(capsys, tmp_path):
+    p = tmp_path / "secret.csv"
+    p.write_text("password=hunter2\n10,100,2\n")
+    assert "hunter2" not in _one_line(capsys, ["respond", "--random", str(p)])
+    p.write_text("f_lo,f_hi,psd\n10,100,the-secret-token-abcdefghijklmnop\n")
+    line = _one_line(capsys, ["respond", "--random", str(p)])
+    assert "psd is not a number" in line and "abcdefghijklmnop" not in line
+
+
+@pytest.mark.parametrize("make, word", [(lambda p: os.mkfifo(p), "FIFO"), (lambda p: p.mkdir(), "directory"),
+                                        (None, "device")])
+def test_a_fifo_device_or_directory_as_input_is_named(capsys, tmp_path, make, word):
+    p = tmp_path / "x.toml"
+    if make is None:
+        p = "/dev/null"
+    else:
+        make(p)
+    assert word in _one_line(capsys, ["respond", "--excitation", str(p)])
+
+
+@pytest.mark.parametrize("argv, word", [
+    (["respond", "--sine", "frequency=30,amplitude=1", "--window", "1e308"], "at most 1e+06 s"),
+    (["sweep", "--frequencies", "16", "--window", "1e300"], "at most 1e+06 s"),
+    (["study", "--frequencies", "16", "--window", "1e300"], "at most 1e+06 s"),
+    (["respond", "--sine", "frequency=30,amplitude=1", "--tool-mass", "-0"], "--tool-mass"),
+    (["sweep", "--frequencies", "16", "--tool-mass", "-0"], "--tool-mass"),
+])
+def test_a_window_past_the_documented_accuracy_or_a_negative_zero_mass_is_refused(capsys, argv, word):
+    assert word in _one_line(capsys, argv)
+
+
+# -- a result never replaces its own input (21.4) -------------------------------------------------------------
+
+@pytest.mark.parametrize("link", ["same", "symlink", "hardlink"])
+def test_out_never_replaces_an_input(capsys, tmp_path, link):
+    spectrum = tmp_path / "grinder.csv"
+    spectrum.write_text("f_lo,f_hi,psd\n10,100,2\n")
+    before = spectrum.read_bytes()
+    out = spectrum if link == "same" else tmp_path / "out.csv"
+    if link == "symlink":
+        out.symlink_to(spectrum)
+    elif link == "hardlink":
+        os.link(spectrum, out)
+    line = _one_line(capsys, ["respond", "--random", str(spectrum), "--acceleration", "--out", str(out)])
+    assert "is the input file" in line
+    assert spectrum.read_bytes() == before
+
+
+def test_out_never_replaces_a_model_file(capsys, tmp_path):
+    toml = tmp_path / "m.toml"
+    toml.write_text(__import__("pathlib").Path(harmonic.__file__).parent.joinpath("models", "iso10068-z.toml")
+                    .read_text())
+    os.link(toml, tmp_path / "out.nc")
+    line = _one_line(capsys, ["sweep", "--variants", str(toml), "--frequencies", "16", "--out",
+                              str(tmp_path / "out.nc")])
+    assert "is the input file" in line
