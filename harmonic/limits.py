@@ -1,8 +1,9 @@
 """Size a request before it runs: refuse what cannot fit in memory, in one line.
 
 A result is estimated from its shape before anything is allocated; beyond the
-memory the machine has available (``MemAvailable`` of ``/proc/meminfo`` on Linux,
-physical pages elsewhere) the caller gets a :class:`~harmonic.errors.HarmonicError`
+memory available to the process (:func:`available_memory`: the machine's
+``MemAvailable``, the ``ulimit -v`` address-space limit and the cgroup's memory
+limit, whichever is least) the caller gets a :class:`~harmonic.errors.HarmonicError`
 naming the size needed, the size available and what to do instead.
 """
 
@@ -20,14 +21,8 @@ __all__ = ["available_memory", "check_memory", "format_bytes"]
 FRACTION = 0.8
 
 
-def available_memory() -> int:
-    """Bytes of memory available to a new allocation now (``MemAvailable``; physical memory if unknown).
-
-    Examples
-    --------
-    >>> available_memory() > 0
-    True
-    """
+def _meminfo() -> int | None:
+    """``MemAvailable`` of ``/proc/meminfo`` [bytes] (Linux), else physical memory; None if neither is known."""
     try:
         with open("/proc/meminfo", encoding="ascii") as fh:
             for line in fh:
@@ -38,7 +33,99 @@ def available_memory() -> int:
     try:
         return int(os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES"))
     except (ValueError, OSError, AttributeError):   # pragma: no cover - non-POSIX
-        return 1 << 62
+        return None
+
+
+def _read_int(path: str) -> int | None:
+    try:
+        with open(path, encoding="ascii") as fh:
+            text = fh.read().strip()
+    except OSError:
+        return None
+    try:
+        return int(text)
+    except ValueError:                 # "max": no limit
+        return None
+
+
+#: Where the cgroup file system and the process's cgroup list are (module constants: tests point them elsewhere).
+CGROUP_ROOT, PROC_CGROUP = "/sys/fs/cgroup", "/proc/self/cgroup"
+
+
+def _cgroup_free() -> int | None:
+    """Bytes the process's memory cgroup still allows (v2 ``memory.max - memory.current``, v1 likewise); None if unlimited.
+
+    The cgroup is found in ``/proc/self/cgroup`` (v2: the ``0::`` line; v1: the
+    ``memory`` controller) under ``/sys/fs/cgroup``; a limit at or above 2^60 is none.
+    """
+    try:
+        with open(PROC_CGROUP, encoding="utf-8") as fh:
+            lines = fh.read().splitlines()
+    except OSError:
+        return None
+    free = None
+    for line in lines:
+        parts = line.split(":", 2)
+        if len(parts) != 3:
+            continue
+        if parts[0] == "0" and parts[1] == "":
+            candidates = [(CGROUP_ROOT + parts[2].rstrip("/"), "memory.max", "memory.current"),
+                          (CGROUP_ROOT, "memory.max", "memory.current")]
+        elif "memory" in parts[1].split(","):
+            candidates = [(CGROUP_ROOT + "/memory" + parts[2].rstrip("/"), "memory.limit_in_bytes",
+                           "memory.usage_in_bytes"),
+                          (CGROUP_ROOT + "/memory", "memory.limit_in_bytes", "memory.usage_in_bytes")]
+        else:
+            continue
+        for directory, limit_name, usage_name in candidates:
+            limit = _read_int(os.path.join(directory, limit_name))
+            if limit is None or limit >= 1 << 60:
+                continue
+            usage = _read_int(os.path.join(directory, usage_name)) or 0
+            left = max(limit - usage, 0)
+            free = left if free is None else min(free, left)
+            break
+    return free
+
+
+def _address_space_free() -> int | None:
+    """Bytes of address space ``ulimit -v`` (RLIMIT_AS) still allows (limit less ``VmSize``); None if unlimited."""
+    try:
+        import resource
+
+        soft = resource.getrlimit(resource.RLIMIT_AS)[0]
+    except (ImportError, OSError, ValueError):     # pragma: no cover - not POSIX
+        return None
+    if soft == resource.RLIM_INFINITY or soft < 0:
+        return None
+    used = 0
+    try:
+        with open("/proc/self/status", encoding="ascii") as fh:
+            for line in fh:
+                if line.startswith("VmSize:"):
+                    used = int(line.split()[1]) * 1024
+                    break
+    except (OSError, ValueError, IndexError):
+        pass
+    return max(int(soft) - used, 0)
+
+
+def available_memory() -> int:
+    """Bytes of memory available to a new allocation now: the least of what the machine, ``ulimit -v`` and the cgroup allow.
+
+    The machine: ``MemAvailable`` of ``/proc/meminfo`` (physical memory if
+    unknown); ``ulimit -v``: the address-space limit ``RLIMIT_AS`` less the
+    process's ``VmSize``; the cgroup (a container): ``memory.max`` less
+    ``memory.current`` (cgroup v2) or ``memory.limit_in_bytes`` less
+    ``memory.usage_in_bytes`` (v1).
+
+    Examples
+    --------
+    >>> available_memory() > 0
+    True
+    """
+    values = [v for v in (_meminfo(), _address_space_free(), _cgroup_free()) if v is not None]
+    return min(values) if values else 1 << 62
 
 
 def format_bytes(n: float) -> str:

@@ -66,7 +66,7 @@ from .quantities import (EXCHANGES, ROW_TERMS, absorbed_power, apparent_mass, el
 from .sweep import (DEFAULT_FORCE, PAPER_FREQUENCIES, at_acceleration, check_frequency, excitation, model_arrays,
                     resolve_variants)
 
-__all__ = ["responses", "balance", "excitation", "at_acceleration", "csv_rows", "CSV_COLUMNS", "DEFAULT_FORCE"]
+__all__ = ["responses", "responses_bytes", "check_responses_size", "balance", "excitation", "at_acceleration", "csv_rows", "CSV_COLUMNS", "DEFAULT_FORCE"]
 
 def _attrs(name: str, units: str) -> dict:
     return {"long_name": name, "units": units}
@@ -143,6 +143,35 @@ _VARS = {
 }
 
 
+def responses_bytes(nvariants: int, nfrequencies: int, npoints: int, nelements: int) -> float:
+    """Peak memory [bytes] of :func:`responses`: 3.5 times its Dataset (measured: 3.1 at 2,000 frequencies, 2.0 at 20,000).
+
+    The Dataset holds per (variant, frequency) the complex displacement,
+    velocity, acceleration, transmissibility and row AC terms (8n values), the
+    complex exchanges (2ne), two complex scalars, and in floats the row means and
+    RMS (8n), exchange means and RMS (4ne), absorbed powers (e) and a few scalars.
+
+    Examples
+    --------
+    >>> round(responses_bytes(5, 1000, 4, 5) / 1e6, 1)     # MB
+    37.7
+    """
+    n, e = npoints, nelements
+    per = 16.0 * (8 * n + 2 + 2 * n * e) + 8.0 * (8 * n + 4 * n * e + e + 4)
+    return 3.5 * per * float(nvariants) * float(nfrequencies)
+
+
+def check_responses_size(models, nfrequencies: int) -> None:
+    """Refuse in one line a :func:`responses` request that would not fit in memory (before allocating)."""
+    from .limits import check_memory
+
+    n = max(m.n for m in models)
+    e = max(len(m.elements) for m in models)
+    check_memory(responses_bytes(len(models), nfrequencies, n, e),
+                 what=f"the responses ({len(models)} variants x {nfrequencies} frequencies x {n} points)",
+                 hint="ask for fewer frequencies (--points) or variants")
+
+
 def responses(variants="all", frequency: Iterable[float] | float = PAPER_FREQUENCIES, *, force: float | None = None,
               acceleration: float | None = None, tool_mass: float | None = None) -> xr.Dataset:
     """Driving-point impedance, apparent mass, transmissibility, input and absorbed power, every row's energy terms.
@@ -188,6 +217,7 @@ def responses(variants="all", frequency: Iterable[float] | float = PAPER_FREQUEN
     f = check_frequency(frequency)
     force, acceleration = excitation(force, acceleration)
     models = resolve_variants(variants, tool_mass=tool_mass)
+    check_responses_size(models, f.size)           # before any array of the result is allocated
     masses = sorted({m.tool_mass for m in models})
     tool_mass = masses[0] if len(masses) == 1 else [m.tool_mass for m in models]
     omega = 2.0 * np.pi * f

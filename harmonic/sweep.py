@@ -228,15 +228,28 @@ def sweep_bytes(nvariants: int, nfrequencies: int, npoints: int, *, window: floa
 
     Per (variant, frequency, point) the result holds four float64 and one
     complex128 value (48 B); measured peaks add about a quarter of the result for
-    the steady state and five times the result for the window measure.
+    the steady state and five times the result for the window measure. The
+    window measure also works on the model's modal products, whatever the
+    number of frequencies: :data:`WINDOW_WORK_BYTES` x n^2.4, a fit of the measured
+    peaks of a chain at 20 frequencies, T = 300 s (19 MB at n = 10, 63 MB at 20,
+    281 MB at 30, 589 MB at 40, 4.85 GB at 100: 75-84 kB x n^2.4, 48 kB at 20).
 
     Examples
     --------
     >>> sweep_bytes(5, 1000, 4) / 1e6
     1.25
+    >>> round(sweep_bytes(1, 20, 100, window=300.0) / 1e9, 1)     # GB (measured: 4.85)
+    5.7
     """
     result = float(nvariants) * float(nfrequencies) * (npoints * 48.0 + 8.0)
-    return result * (1.25 if window is None else 6.0)
+    if window is None:
+        return result * 1.25
+    return result * 6.0 + WINDOW_WORK_BYTES * float(npoints) ** 2.4
+
+
+#: Working memory of the window measure per n^2.4 (n points) [bytes] (see :func:`sweep_bytes`): the
+#: largest measured ratio (84 kB at n = 40) with a margin.
+WINDOW_WORK_BYTES = 90e3
 
 
 def check_size(models: Sequence[Model], nfrequencies: int, *, window: float | None = None,

@@ -125,8 +125,12 @@ def add_frequency_options(p) -> None:
                    help="explicit frequencies [Hz] instead of --fmin/--fmax/--points, e.g. 16 30 60 90")
 
 
-def frequency_grid(args, models=None):
-    """The frequencies of a sweep command and how they were made; sized before they are allocated."""
+def frequency_grid(args, models=None, *, sizer=None):
+    """The frequencies of a sweep command and how they were made; sized before they are allocated.
+
+    ``models``: sized as a sweep (:func:`harmonic.sweep.check_size`); ``sizer(n)``:
+    any other check of ``n`` frequencies (``harmonic responses``), called first.
+    """
     import numpy as np
 
     from ..sweep import check_size
@@ -146,6 +150,8 @@ def frequency_grid(args, models=None):
     log = args.log is not False
     if fmin >= fmax:
         raise HarmonicError(f"--fmin must be below --fmax, got {fmin:g} Hz and {fmax:g} Hz")
+    if sizer is not None:
+        sizer(n)                                                    # before the grid itself is allocated
     if models is not None:
         check_size(models, n, window=args.window, copies=2.0)       # before the grid itself is allocated
     grid = np.geomspace(fmin, fmax, n) if log else np.linspace(fmin, fmax, n)

@@ -42,7 +42,8 @@ from ..errors import HarmonicError
 from ..io.inputs import short
 from .options import ErrorParser, guard, inputs_of, number, window_seconds   # argument errors as one-line HarmonicErrors
 
-__all__ = ["main", "build_parser", "parse_pulses", "parse_sine", "read_bands", "read_excitation"]
+__all__ = ["main", "build_parser", "parse_pulses", "parse_sine", "read_bands", "read_excitation", "check_work",
+           "MAX_BANDS", "MAX_HARMONICS", "MAX_EXCITATIONS", "MAX_LINES"]
 
 _EXAMPLES = """\
 examples:
@@ -54,8 +55,10 @@ examples:
   harmonic plot respond.nc
 """
 
-#: Largest band table (rows), harmonic list and number of excitations of one file: sized before any work.
-MAX_BANDS, MAX_HARMONICS, MAX_EXCITATIONS = 10_000, 100_000, 1_000
+#: Largest band table (rows), harmonic list of one excitation and number of excitations (a file, or a
+#: START:STOP:COUNT range), sized before anything is allocated; and the most harmonic lines of one run (summed
+#: over excitations; about 25 us each and variant, 1e6 lines about 25 s) - what a run of seconds to a minute holds.
+MAX_BANDS, MAX_HARMONICS, MAX_EXCITATIONS, MAX_LINES = 10_000, 1_000_000, 2_000, 1_000_000
 
 _UNITS = {"": 1.0, "n": 1.0, "hz": 1.0, "s": 1.0, "ms": 1e-3, "us": 1e-6, "m/s^2": 1.0, "m/s2": 1.0}
 
@@ -125,6 +128,9 @@ def _value(text: str, key: str):
             raise HarmonicError(f"{key}: COUNT must be a whole number, got {parts[2]!r}") from None
         if count < 2:
             raise HarmonicError(f"{key}: COUNT must be >= 2, got {count}")
+        if count > MAX_EXCITATIONS:
+            raise HarmonicError(f"{key}: COUNT {count} is more than the {MAX_EXCITATIONS} excitations one run "
+                                "may have (split the range over several runs)")
         return np.linspace(start, stop, count)
     return _number(text, key)
 
@@ -168,7 +174,13 @@ def parse_pulses(text: str, *, quantity: str = "force"):
         try:
             kw["harmonics"] = int(d["harmonics"])
         except ValueError:
-            raise HarmonicError(f"--pulses: harmonics must be a whole number, got {d['harmonics']!r}") from None
+            raise HarmonicError(f"--pulses: harmonics must be a whole number, got {short(d['harmonics'])}") from None
+        from ..excitation import _check_size
+
+        _check_size(kw["harmonics"], "--pulses")               # the library's memory check, then the run's bound
+        if kw["harmonics"] > MAX_HARMONICS:
+            raise HarmonicError(f"--pulses: harmonics={kw['harmonics']} is more than the {MAX_HARMONICS} one "
+                                "excitation may have")
     if "shape" in d:
         kw["shape"] = d["shape"]
     return PulseTrain(**kw, quantity=quantity)
@@ -336,6 +348,37 @@ def read_excitation(path, *, quantity: str = "force"):
     return _one(data, f"{path.name}: ", quantity)
 
 
+def _lines(exc) -> int:
+    """Harmonic lines of an excitation (summed over the values of its array parameter; a random band: 1)."""
+    from ..excitation import Periodic, PulseTrain
+
+    values = max([len(getattr(exc, p)) for p in exc.PARAMETERS if isinstance(getattr(exc, p), tuple)] or [1])
+    per = exc.harmonics if isinstance(exc, PulseTrain) else len(exc.harmonics) if isinstance(exc, Periodic) else 1
+    return int(values) * int(per)
+
+
+def check_work(excitations) -> None:
+    """Refuse in one line a run of more than :data:`MAX_EXCITATIONS` excitations or :data:`MAX_LINES` harmonic lines.
+
+    Examples
+    --------
+    >>> from harmonic.excitation import PulseTrain
+    >>> check_work([PulseTrain(peak=500, rate=30, width=0.004, harmonics=600_000)] * 2)
+    Traceback (most recent call last):
+    ...
+    harmonic.errors.HarmonicError: the run has 1200000 harmonic lines (2 excitations), more than the 1000000 one run may have: ask for fewer harmonics or excitations
+    """
+    excitations = list(excitations)
+    count = sum(max([len(getattr(e, p)) for p in e.PARAMETERS if isinstance(getattr(e, p), tuple)] or [1])
+                for e in excitations)
+    if count > MAX_EXCITATIONS:
+        raise HarmonicError(f"the run has {count} excitations, more than the {MAX_EXCITATIONS} one run may have")
+    lines = sum(_lines(e) for e in excitations)
+    if lines > MAX_LINES:
+        raise HarmonicError(f"the run has {lines} harmonic lines ({count} excitations), more than the {MAX_LINES} "
+                            "one run may have: ask for fewer harmonics or excitations")
+
+
 def _run(argv) -> int:
     from .. import io
     from ..respond import respond
@@ -351,6 +394,7 @@ def _run(argv) -> int:
         exc = read_bands(args.random, quantity=quantity)
     else:
         exc = read_excitation(args.excitation, quantity=quantity)
+    check_work(exc if isinstance(exc, list) else [exc])
     ds = respond(args.variants, exc, tool_mass=args.tool_mass, static=args.static, window=args.window)
     if target.suffix.lower() == ".csv":
         io.write(ds, target)

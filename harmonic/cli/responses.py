@@ -68,10 +68,12 @@ def run(args) -> int:
     import numpy as np
 
     from .. import io
-    from ..responses import responses
+    from ..responses import check_responses_size, responses
+    from ..sweep import resolve_variants
 
     target = io.check_target(args.out, inputs=inputs_of(args))
-    f, how = frequency_grid(args)
+    models = resolve_variants(args.variants, tool_mass=args.tool_mass)
+    f, how = frequency_grid(args, sizer=lambda n: check_responses_size(models, n))
     ds = responses(args.variants, f, force=args.force, acceleration=args.acceleration, tool_mass=args.tool_mass)
     io.write(ds, target)
     exc = (f"acceleration {args.acceleration:g} m/s^2" if args.acceleration is not None

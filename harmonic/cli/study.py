@@ -131,6 +131,13 @@ def parse_vary(text: str) -> tuple[str, np.ndarray]:
     if ":" in spec:
         if count < 1:
             raise HarmonicError(f"--vary {text!r}: COUNT must be >= 1, got {count}")
+        from ..limits import check_memory
+        from ..study import study_bytes
+
+        # the least study of COUNT values (1 variant, 1 frequency, 1 point), before the values are allocated;
+        # the whole study is sized again with its variants, frequencies and points
+        check_memory(study_bytes(1, {"vary": count}, 1, 1), what=f"--vary {name.strip()} with {count} values",
+                     hint="ask for fewer values")
         values = np.linspace(start, stop, count)
     return name.strip(), values
 

@@ -18,8 +18,8 @@ from ..limits import format_bytes
 
 __all__ = ["read_text", "short", "INPUT_BYTES"]
 
-#: Largest input text file read [bytes] (an excitation or band table is a few kB).
-INPUT_BYTES = 16 << 20
+#: Largest input text file read [bytes]: an excitation or band table is a few kB (10,000 bands about 0.5 MB).
+INPUT_BYTES = 2 << 20
 
 
 def short(value, width: int = 24) -> str:
