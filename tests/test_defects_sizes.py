@@ -17,8 +17,8 @@ import harmonic
 from harmonic import limits
 from harmonic.cli import main
 from harmonic.errors import HarmonicError
-from harmonic.model import Element, Model, Point
 from harmonic.sweep import check_size, sweep_bytes
+from test_hostile import _chain          # the same n-point chain as the hostile-model tests
 
 
 def _error(capsys, argv) -> str:
@@ -61,13 +61,6 @@ def test_respond_refuses_a_file_of_too_many_excitations_or_bands(capsys, tmp_pat
     assert "10001 bands" in _error(capsys, ["respond", "--random", str(bands)])
     bands.write_text("f_lo,f_hi,psd\n" + "1," * 1_200_000 + "\n")
     assert "over the" in _error(capsys, ["respond", "--random", str(bands)])
-
-
-def _chain(n: int) -> Model:
-    points = tuple(Point(f"p{i}", "x", 1.0 + i % 3) for i in range(n))
-    elements = (Element(("ground", "p0"), k=1e4, c=10.0),) + tuple(
-        Element((f"p{i}", f"p{i + 1}"), k=1e4 + i, c=1.0 + i % 5) for i in range(n - 1))
-    return Model(name="chain", id=f"chain{n}", drive=f"p{n - 1}", points=points, elements=elements)
 
 
 def test_the_window_estimate_covers_the_measured_peak():
