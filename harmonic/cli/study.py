@@ -174,10 +174,7 @@ def _check_out(out: str | None, inputs=()) -> Path | None:
         except ImportError:
             raise HarmonicError(f"out: {out!r}: writing .zarr needs the zarr package (pip install zarr); "
                                 "use .nc") from None
-        if not (path.parent if str(path.parent) else Path(".")).is_dir():
-            raise HarmonicError(f"out: cannot write {out!r}: directory {str(path.parent)!r} does not exist")
-        return path
-    if suffix != ".nc":
+    elif suffix != ".nc":
         raise HarmonicError(f"out: unknown file suffix {path.suffix or '(none)'!r} in {out!r} (use .nc or .zarr)")
     from ..io import check_target
 
@@ -187,10 +184,7 @@ def _check_out(out: str | None, inputs=()) -> Path | None:
 def _write(ds, path: Path) -> None:
     from .. import io
 
-    if path.suffix.lower() == ".zarr":
-        io.encode(ds).to_zarr(path, mode="w")
-    else:
-        io.write(ds, path)
+    io.write(ds, path)              # .nc and .zarr alike: atomic, a completion marker, signal-safe
 
 
 def _compute(ds, client, quiet: bool):
@@ -287,6 +281,9 @@ def main(argv: list[str] | None = None) -> int:
             ds = _run(args, f, vary, chunks, bar.update)
         if use_dask:
             ds = _compute(ds, client, args.quiet)
+    from ..finite import check_result
+
+    check_result(ds)                  # no inf or stray NaN printed or written
     if not args.quiet:
         print(_summary(ds, args.monte_carlo is not None))
     if out is not None:

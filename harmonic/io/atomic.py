@@ -23,9 +23,9 @@ from .csv import _check_csv
 from .netcdf import _require, _require_h5py
 from .signals import _deliver_pending, _main_thread, _mask, _on_term, _Terminate
 from .target import NO_SPACE, TOO_LARGE, _cause, _check_space, _is_lazy, _suffix, estimate_bytes
-from .writer import _fsync, _in_process, _run_writer, _WriterCrashed
+from .writer import COMPLETE, _fsync, _in_process, _run_writer, _WriterCrashed
 
-__all__ = ['write', 'publish', 'remove_stale']
+__all__ = ['write', 'publish', 'remove_stale', 'host_tag', 'STALE_AGE']
 
 def _alive(pid: int) -> bool:
     try:
@@ -37,39 +37,131 @@ def _alive(pid: int) -> bool:
     return True
 
 
+_TAG: list = []
+
+
+def host_tag() -> str:
+    """8 hex digits naming this host, boot and PID namespace: whose process ids a temporary name's pid is.
+
+    A hash of the host name, ``/proc/sys/kernel/random/boot_id`` and the inode
+    of ``/proc/self/ns/pid``. A temporary file of another host (NFS), another
+    boot or another container carries another tag, and :func:`remove_stale`
+    never judges it by a pid that means nothing here.
+
+    Examples
+    --------
+    >>> len(host_tag()), host_tag() == host_tag()
+    (8, True)
+    """
+    if not _TAG:
+        import hashlib
+        import socket
+
+        parts = [socket.gethostname()]
+        try:
+            with open("/proc/sys/kernel/random/boot_id", encoding="ascii") as fh:
+                parts.append(fh.read().strip())
+        except OSError:
+            pass
+        try:
+            parts.append(str(os.stat("/proc/self/ns/pid").st_ino))
+        except OSError:
+            pass
+        _TAG.append(hashlib.sha1("\0".join(parts).encode()).hexdigest()[:8])
+    return _TAG[0]
+
+
+#: A temporary file of another host, boot or container (or of an untagged older version) is removed only when
+#: it has not changed for this long [s]: a write does not take a day.
+STALE_AGE = 86400.0
+
+
+def _temp_name(path: Path, kind: str = "tmp") -> Path:
+    """``.<name>.<pid>.<tag>-<hex>.<kind>`` next to ``path`` (:func:`host_tag`)."""
+    directory = path.parent if str(path.parent) else Path(".")
+    return directory / f".{path.name}.{os.getpid()}.{host_tag()}-{secrets.token_hex(4)}.{kind}"
+
+
+#: Names of the temporary files and versions this process is writing now (any thread).
+_WRITING: set = set()
+
+
+def _stale(entry, pid: int, tag: str | None) -> bool:
+    """Whether a temporary file's writer is gone: by its pid if the tag is ours, else by its age."""
+    if tag == host_tag():
+        return entry.name not in _WRITING if pid == os.getpid() else not _alive(pid)
+    import time
+
+    try:
+        return time.time() - entry.stat(follow_symlinks=False).st_mtime > STALE_AGE
+    except OSError:
+        return False
+
+
 def remove_stale(path: str | os.PathLike) -> list[Path]:
     """Remove the temporary files of writes to ``path`` whose process is gone; return what was removed.
 
-    Temporary files are named ``.<name>.<pid>.<hex>.tmp`` in the target's
-    directory. One whose process no longer exists is a leftover (after a
-    ``SIGKILL`` or a power cut) and is deleted by the next write to the same place.
+    Temporary files are named ``.<name>.<pid>.<tag>-<hex>.tmp`` in the target's
+    directory (Zarr versions ``... .v``, see :func:`write`), ``tag`` naming the
+    host, boot and PID namespace (:func:`host_tag`). One of ours whose process
+    no longer exists is a leftover (after a ``SIGKILL`` or a power cut) and is
+    deleted by the next write to the same place. One of another host, boot or
+    container (or without a tag) is deleted only after :data:`STALE_AGE`
+    without a change: its pid cannot be checked from here. A Zarr version that
+    ``path`` points to, or the newest other complete one (a reader may still be
+    reading it), stays.
 
     Examples
     --------
     >>> import tempfile, os
     >>> d = tempfile.mkdtemp()
-    >>> open(os.path.join(d, ".out.nc.999999999.ab12.tmp"), "w").close()     # a pid that cannot exist
-    >>> [p.name for p in remove_stale(os.path.join(d, "out.nc"))], os.listdir(d)
-    (['.out.nc.999999999.ab12.tmp'], [])
+    >>> gone = f".out.nc.999999999.{host_tag()}-ab12.tmp"                # our host; a pid that cannot exist
+    >>> open(os.path.join(d, gone), "w").close()
+    >>> open(os.path.join(d, ".out.nc.999999999.0badc0de-ab12.tmp"), "w").close()    # another host's
+    >>> [p.name == gone for p in remove_stale(os.path.join(d, "out.nc"))], os.listdir(d)
+    ([True], ['.out.nc.999999999.0badc0de-ab12.tmp'])
     """
     import re
 
     path = Path(path)
     directory = path.parent if str(path.parent) else Path(".")
-    pattern = re.compile(rf"^\.{re.escape(path.name)}\.(\d+)\.[0-9a-f]+\.tmp$")
+    pattern = re.compile(rf"^\.{re.escape(path.name)}\.(\d+)\.(?:([0-9a-f]{{8}})-)?[0-9a-f]+\.(tmp|v|lnk)$")
     removed = []
     try:
         entries = list(os.scandir(directory))
     except OSError:
         return removed
+    keep = _versions_in_use(path, entries, pattern)
     for entry in entries:
         match = pattern.match(entry.name)
-        if match is None or int(match.group(1)) == os.getpid() or _alive(int(match.group(1))):
+        if match is None or entry.name in keep or not _stale(entry, int(match.group(1)), match.group(2)):
             continue
         _remove(Path(entry.path))
         if not os.path.lexists(entry.path):
             removed.append(Path(entry.path))
     return removed
+
+
+def _versions_in_use(path: Path, entries, pattern) -> set:
+    """The Zarr versions to keep: the one ``path`` links to and the newest other complete one."""
+    keep = set()
+    try:
+        if path.is_symlink():
+            keep.add(os.path.basename(os.readlink(path)))
+    except OSError:
+        pass
+    complete = []
+    for entry in entries:
+        match = pattern.match(entry.name)
+        if match and match.group(3) == "v" and entry.name not in keep and \
+                os.path.exists(os.path.join(entry.path, COMPLETE)):
+            try:
+                complete.append((os.stat(os.path.join(entry.path, COMPLETE)).st_mtime_ns, entry.name))
+            except OSError:
+                pass
+    if complete:
+        keep.add(max(complete)[1])
+    return keep
 
 
 def _remove(tmp: Path) -> None:
@@ -171,8 +263,7 @@ def write(ds: xr.Dataset, path: str | os.PathLike, *, progress: bool = False) ->
     else:
         _require_h5py()
     directory = path.parent if str(path.parent) else Path(".")
-    if path.is_dir() and suffix != ".zarr":
-        raise HarmonicError(f"out: {str(path)!r} is a directory, give a file name ending in {suffix}")
+    _check_kind(path, suffix)
     if not directory.is_dir():
         raise HarmonicError(f"out: cannot write {str(path)!r}: directory {str(directory)!r} does not exist")
     remove_stale(path)
@@ -180,7 +271,8 @@ def write(ds: xr.Dataset, path: str | os.PathLike, *, progress: bool = False) ->
     _check_space(path, directory, nbytes)
     bar = _bar(nbytes, path) if progress else None
     old_term = None
-    tmp = directory / f".{path.name}.{os.getpid()}.{secrets.token_hex(4)}.tmp"
+    tmp = _temp_name(path, "v" if suffix == ".zarr" else "tmp")
+    _WRITING.add(tmp.name)
     committed = False
     _mask(signal.SIG_BLOCK)
     try:
@@ -210,6 +302,8 @@ def write(ds: xr.Dataset, path: str | os.PathLike, *, progress: bool = False) ->
         publish(tmp, path)
         committed = True
         _fsync(directory)
+        if suffix == ".zarr":
+            remove_stale(path)          # versions older than the one just replaced
         try:
             _deliver_pending()
             _mask(signal.SIG_UNBLOCK)
@@ -228,11 +322,30 @@ def write(ds: xr.Dataset, path: str | os.PathLike, *, progress: bool = False) ->
             os.kill(os.getpid(), signal.SIGTERM)    # die of SIGTERM, as without us, the old file whole
         raise
     finally:
+        _WRITING.discard(tmp.name)
         if bar is not None:
             bar(None)
         if old_term is not None:
             signal.signal(signal.SIGTERM, old_term)
     return path
+
+
+def _check_kind(path: Path, suffix: str) -> None:
+    """Refuse a target that is not what the suffix says: a directory for a file, a file or device for a store."""
+    try:
+        st = os.stat(path)                                   # through a symlink: what a write would replace
+    except OSError:
+        return
+    if suffix == ".zarr":
+        if not stat.S_ISDIR(st.st_mode):
+            raise HarmonicError(f"out: {str(path)!r} exists and is not a Zarr store (a directory): remove it or "
+                                "give another name")
+        return
+    if stat.S_ISDIR(st.st_mode):
+        raise HarmonicError(f"out: {str(path)!r} is a directory, give a file name ending in {suffix}")
+    if not stat.S_ISREG(st.st_mode):
+        raise HarmonicError(f"out: {str(path)!r} is not a regular file (a device, FIFO or socket, or a link to "
+                            "one): give a file name")
 
 
 def _umask() -> int:
@@ -249,13 +362,43 @@ def _umask() -> int:
     return mask
 
 
+def _publish_store(version: Path, path: Path) -> None:
+    """Point the store ``path`` at the complete ``version`` directory by one atomic rename of a symlink.
+
+    ``path`` becomes (or stays) a symlink to the hidden version directory next
+    to it; a reader that resolves it (:func:`harmonic.io.read` does) sees one
+    version whole. The version gets the permissions of the store it replaces
+    (a new one: ``0777`` less the umask). A store that is still a plain
+    directory (written before versions) is moved aside first: two renames, once.
+    """
+    try:
+        mode = stat.S_IMODE(os.stat(path).st_mode)
+    except OSError:
+        mode = 0o777 & ~_umask()
+    os.chmod(version, mode)
+    link = _temp_name(path, "lnk")
+    os.symlink(version.name, link)
+    try:
+        if path.is_dir() and not path.is_symlink():
+            trash = _temp_name(path, "tmp")
+            os.replace(path, trash)
+            os.replace(link, path)
+            _remove(trash)
+        else:
+            os.replace(link, path)
+    except BaseException:
+        _remove(link)
+        raise
+
+
 def publish(tmp: str | os.PathLike, path: str | os.PathLike) -> Path:
     """Move the finished temporary file ``tmp`` onto ``path`` (atomic), with the mode a new file would get.
 
     A temporary file is created readable by the owner only (0600); the result
     gets the permissions of any file the user creates (``0666`` less the umask),
-    or keeps those of the file it replaces. A directory (a Zarr store) replaces
-    an old one by two renames (the old one is removed after).
+    or keeps those of the file it replaces. A directory (a Zarr store version)
+    is published by one atomic rename of a symlink ``path`` -> version
+    (``_publish_store``); older versions are removed by :func:`remove_stale`.
 
     Examples
     --------
@@ -270,13 +413,7 @@ def publish(tmp: str | os.PathLike, path: str | os.PathLike) -> Path:
     path = Path(path)
     tmp = Path(tmp)
     if tmp.is_dir():
-        if path.is_dir() and not path.is_symlink():
-            trash = path.with_name(f".{path.name}.{os.getpid()}.{secrets.token_hex(4)}.tmp")
-            os.replace(path, trash)
-            os.replace(tmp, path)
-            _remove(trash)
-        else:
-            os.replace(tmp, path)
+        _publish_store(tmp, path)
         return path
     try:
         mode = stat.S_IMODE(os.stat(path).st_mode)

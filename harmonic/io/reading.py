@@ -11,6 +11,7 @@ import xarray as xr
 from ..errors import HarmonicError
 from ..limits import check_memory
 from .netcdf import _require, _require_h5py, declared_bytes, decode
+from .writer import COMPLETE
 
 __all__ = ['read', 'open_sweep']
 
@@ -45,8 +46,12 @@ def read(path: str | os.PathLike) -> xr.Dataset:
     _check_readable(path, (".nc", ".zarr"))
     if path.suffix.lower() == ".zarr":
         _require("zarr", "Zarr stores need the zarr package (pip install zarr)")
+        store = Path(os.path.realpath(path))      # one version, whole, even if a write replaces it meanwhile
+        if not (store / COMPLETE).is_file():
+            raise HarmonicError(f"file {str(path)!r} is an incomplete Zarr store (no completion marker "
+                                f"{COMPLETE}: its write was interrupted or failed, or another program wrote it)")
         try:
-            with xr.open_zarr(path) as ds:
+            with xr.open_zarr(store) as ds:
                 check_memory(sum(v.nbytes for v in ds.variables.values()), what=f"reading {str(path)!r}",
                              hint="the store declares arrays larger than the memory; open it lazily with "
                                   "xarray.open_zarr")

@@ -17,7 +17,11 @@ from .csv import _write_csv
 from .netcdf import encode
 from .signals import _Deferred, _main_thread, _mask
 
-__all__ = []
+__all__ = ["COMPLETE"]
+
+#: The file a Zarr store of :func:`harmonic.io.write` gets last, after every array is written and fsync'ed:
+#: :func:`harmonic.io.read` refuses a store without it (a write that was interrupted or failed).
+COMPLETE = ".harmonic-complete"
 
 def _fsync(path) -> None:
     fd = os.open(path, os.O_RDONLY)
@@ -41,10 +45,22 @@ def _serialise(ds: xr.Dataset, suffix: str, tmp: Path, bar=None, checkpoint=None
             os.fsync(handle.fileno())
         return
     if suffix == ".zarr":
-        encode(ds).to_zarr(tmp, mode="w", zarr_format=2)     # v2: a stable spec for fixed-length strings
-        for root, _, files in os.walk(tmp):
+        import warnings
+
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")                  # zarr's notes on v2 and consolidated metadata
+            encode(ds).to_zarr(tmp, mode="w", zarr_format=2, consolidated=True)   # v2: a stable spec for strings
+        for root, dirs, files in os.walk(tmp):
             for name in files:
                 _fsync(os.path.join(root, name))
+            for name in dirs:
+                _fsync(os.path.join(root, name))
+        marker = os.path.join(tmp, COMPLETE)                 # last: the store is whole
+        with open(marker, "w", encoding="ascii") as fh:
+            fh.write("complete\n")
+            fh.flush()
+            os.fsync(fh.fileno())
+        _fsync(tmp)
         return
     encode(ds).to_netcdf(tmp, engine="h5netcdf")
     _fsync(tmp)

@@ -19,7 +19,7 @@ from typing import TYPE_CHECKING
 if TYPE_CHECKING:
     import xarray as xr
 
-__all__ = ["pyplot", "axes", "write_figures", "mark_iso_range", "is_iso", "ISO_RANGE", "DENSE"]
+__all__ = ["pyplot", "axes", "write_figures", "Staged", "mark_iso_range", "is_iso", "ISO_RANGE", "DENSE"]
 
 #: Frequency range [Hz] in which ISO 10068 defines the hand-arm impedance.
 ISO_RANGE = (10.0, 500.0)
@@ -95,12 +95,69 @@ def is_iso(ds: xr.Dataset, variant=None) -> bool:
     return all(str(v).startswith("iso10068") or "ISO 10068" in names.get(str(v), "") for v in variants)
 
 
+class Staged:
+    """Figures saved under temporary names in their directory and published by rename only when all are complete.
+
+    ``with Staged(out) as stage: fig.savefig(stage("total.png"), format="png")``:
+    each ``stage(name)`` is a temporary path next to ``out/name``; leaving the
+    block normally renames them all onto their final names (the atomic publish
+    of :mod:`harmonic.io`, the mode of a file replaced kept); an error or a
+    signal removes the temporary files and leaves the previous figures as they were.
+    ``stage.paths`` lists the final paths.
+
+    Examples
+    --------
+    >>> import tempfile, os
+    >>> d = tempfile.mkdtemp()
+    >>> with Staged(d) as stage:
+    ...     _ = open(stage("a.png"), "w").write("x")
+    >>> os.listdir(d), [p.name for p in stage.paths]
+    (['a.png'], ['a.png'])
+    """
+
+    def __init__(self, out):
+        from pathlib import Path
+
+        self.out = Path(out)
+        self.paths: list = []
+        self._temps: list = []
+
+    def __call__(self, name: str):
+        from ..io.atomic import _temp_name
+
+        final = self.out / name
+        temp = _temp_name(final, "tmp")
+        self.paths.append(final)
+        self._temps.append(temp)
+        return temp
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, kind, exc, tb):
+        from ..io.atomic import _remove, publish
+
+        if kind is None:
+            try:
+                for temp, final in zip(self._temps, self.paths):
+                    publish(temp, final)
+            except BaseException:
+                for temp in self._temps:
+                    _remove(temp)
+                raise
+            return False
+        for temp in self._temps:
+            _remove(temp)
+        return False
+
+
 def write_figures(out, figures, *, panel: tuple[float, float] = (6.5, 4.5)) -> list:
     """Write figures of one row of panels each to the directory ``out``; return their paths.
 
     ``figures`` is a list of ``(file name, [draw, ...])``: each ``draw(ax)`` fills one
-    panel of size ``panel`` [inches]. If drawing or saving fails, the files written so
-    far are removed and the error is raised.
+    panel of size ``panel`` [inches]. The figures are saved under temporary names
+    and renamed onto their names when all are complete (:class:`Staged`): if drawing
+    or saving fails, or a signal comes, the previous figures stay as they were.
 
     Examples
     --------
@@ -111,21 +168,14 @@ def write_figures(out, figures, *, panel: tuple[float, float] = (6.5, 4.5)) -> l
     from pathlib import Path
 
     plt = pyplot()
-    out = Path(out)
-    paths = []
-    try:
+    with Staged(Path(out)) as stage:           # the previous figures stay until all new ones are complete
         for name, draws in figures:
             fig, axes = plt.subplots(1, len(draws), figsize=(panel[0] * len(draws), panel[1]), squeeze=False)
-            paths.append(out / name)
             try:
                 for ax, draw in zip(axes.ravel(), draws):
                     draw(ax)
                 fig.tight_layout()
-                fig.savefig(out / name, dpi=110)
+                fig.savefig(stage(name), dpi=110, format="png")
             finally:
                 plt.close(fig)
-    except BaseException:
-        for path in paths:
-            path.unlink(missing_ok=True)
-        raise
-    return paths
+    return stage.paths

@@ -369,7 +369,7 @@ def _grid(ds: xr.Dataset, draw, path, *, title: str):
             ax.set_visible(False)
         fig.suptitle(title)
         fig.tight_layout()
-        fig.savefig(path, dpi=110)
+        fig.savefig(path, dpi=110, format="png")
     finally:
         plt.close(fig)
     return path
@@ -420,7 +420,9 @@ def figures_of_sweep(ds: xr.Dataset, out, *, progress=None) -> list:
     per variant). ``progress``, if given, is called with no argument after each figure.
 
     The Dataset is checked first with :func:`check_sweep` (nothing is written if it
-    fails); if drawing fails midway, the figures already written are removed.
+    fails); the figures are published by rename only when all five are complete
+    (:class:`harmonic.plot.common.Staged`): a failure or a signal midway leaves
+    the previous figures as they were.
 
     Examples
     --------
@@ -431,32 +433,25 @@ def figures_of_sweep(ds: xr.Dataset, out, *, progress=None) -> list:
     """
     from pathlib import Path
 
+    from .common import Staged
+
     check_sweep(ds)
     plt = pyplot()
-    out = Path(out)
-    paths = []
     tick = progress or (lambda: None)
-    try:
+    with Staged(Path(out)) as stage:           # the previous figures stay until all new ones are complete
         fig, ax = plt.subplots(figsize=(8, 5))
-        paths.append(out / "total.png")
         try:
             plot_total(ds, ax=ax)
             fig.tight_layout()
-            fig.savefig(out / "total.png", dpi=110)
+            fig.savefig(stage("total.png"), dpi=110, format="png")
         finally:
             plt.close(fig)
         tick()
         for kind in ("inertia", "loss", "elasticity"):
-            paths.append(out / f"{kind}.png")
             _grid(ds, lambda d, v, a, kind=kind: plot_spectrum(d, kind, variant=v, ax=a),
-                  out / f"{kind}.png", title=f"RMS power of {kind} at each point ({_measure(ds)})")
+                  stage(f"{kind}.png"), title=f"RMS power of {kind} at each point ({_measure(ds)})")
             tick()
-        paths.append(out / "shares.png")
-        _grid(ds, lambda d, v, a: plot_shares(d, v, ax=a), out / "shares.png",
+        _grid(ds, lambda d, v, a: plot_shares(d, v, ax=a), stage("shares.png"),
               title=f"Share of each point in the total power, eq. 4.9 ({_measure(ds)})")
         tick()
-    except BaseException:
-        for p in paths:
-            p.unlink(missing_ok=True)
-        raise
-    return paths
+    return stage.paths
