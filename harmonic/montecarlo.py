@@ -242,8 +242,12 @@ def montecarlo(variants="all", frequency: Iterable[float] | float = PAPER_FREQUE
         Names to draw (see :mod:`harmonic.study`); default all body masses, k and c
         of each variant (:func:`body_parameters`). A name a variant lacks is skipped
         for that variant; a name no variant has is an error.
-    window, force, tool_mass, chunks, progress : keyword-only
+    window, force, tool_mass, chunks : keyword-only
         As in :func:`harmonic.study.study`.
+    progress : callable, keyword-only
+        As in :func:`harmonic.study.study`: ``progress(k)`` after each block, ``k``
+        the points just done (samples x frequencies), summing to
+        ``variants x samples x frequencies``.
 
     Returns
     -------

@@ -151,6 +151,10 @@ def _axis(name: str, value) -> xr.DataArray:
 #: memory of one call (the blocks are also the progress bar's steps).
 BLOCK_BYTES = 1 << 25
 
+#: Lanes x frequencies per block of the window measure (about 1 s of work on one core): a progress bar
+#: over a long window study moves every block instead of once per variant.
+WINDOW_BLOCK = 256
+
 #: Kernel outputs: the three RMS powers [W], the shares [%] (..., points), the complex
 #: displacement [m] (..., points) and the total [W] (...).
 _OUTPUTS = (*KINDS, "share", "displacement", "total")
@@ -202,6 +206,8 @@ def _kernel(*args, model: Model, names: tuple[str, ...], force: float, window: f
         flat = [np.broadcast_to(v, shape)[..., 0].reshape(G) for v in values]   # constant over frequency
         m, C, K, f0 = _assemble(model, names, force, flat)
         step = max(1, BLOCK_BYTES // max(1, F * n * 64))
+        if window is not None:       # the window measure costs ~ms a lane: blocks of ~1 s, the progress bar's steps
+            step = min(step, max(1, WINDOW_BLOCK // max(1, F)))
         if window is None and engine is None:
             fall = np.zeros((G, n))
             fall[:, model.drive_index] = f0
@@ -455,7 +461,10 @@ def study(variants="all", frequency: Iterable[float] | float = PAPER_FREQUENCIES
         the result is then lazy: call ``.compute()`` (on a ``distributed.Client``
         to use a cluster). Needs the ``dask`` extra.
     progress : callable, keyword-only
-        Called with no argument after each variant (a progress-bar hook).
+        A progress-bar hook, called as ``progress(k)`` after each block of work
+        with ``k`` the points just done (parameter sets x frequencies); the ``k``
+        sum to the study's points (``tqdm(total=...).update`` fits). In-process
+        runs only: chunked (dask) runs report per chunk through the caller.
     acceleration : float or None, keyword-only
         Prescribed peak acceleration amplitude of the drive point [m/s^2] instead of
         ``force`` (and of a varied ``"force"``): the force amplitude at each

@@ -197,3 +197,139 @@ def test_out_never_replaces_a_model_file(capsys, tmp_path):
     line = _one_line(capsys, ["sweep", "--variants", str(toml), "--frequencies", "16", "--out",
                               str(tmp_path / "out.nc")])
     assert "is the input file" in line
+
+
+# -- the rest of 21.4 ----------------------------------------------------------------------------------------
+
+@pytest.mark.parametrize("argv, word", [
+    (["respond", "--pulses", "peak=500,rate=30,width=4"], "did you mean width=4ms"),
+    (["respond", "--sine", "frequency=30"], "amplitude is missing"),
+])
+def test_a_unitless_long_width_and_a_sine_without_amplitude_are_refused(capsys, argv, word):
+    assert word in _one_line(capsys, argv)
+
+
+@pytest.mark.parametrize("table", ["f_lo,f_hi,psd\n10,100,0\n", "centre,rms\n31.5,0\n63,0\n"])
+def test_a_spectrum_without_power_is_refused(capsys, tmp_path, table):
+    p = tmp_path / "zero.csv"
+    p.write_text(table)
+    assert "is 0: a spectrum without power" in _one_line(capsys, ["respond", "--random", str(p)])
+
+
+def test_harmonics_far_past_the_validity_range_give_one_notice(capsys, tmp_path):
+    assert main(["respond", "--variants", "iso10068-z", "--pulses", "peak=500,rate=30,width=4ms,harmonics=200",
+                 "--out", str(tmp_path / "x.nc")]) == 0
+    err = capsys.readouterr().err
+    assert err.count("harmonic: notice:") == 1 and "10-500 Hz" in err
+    assert main(["respond", "--variants", "iso10068-z", "--sine", "frequency=30,amplitude=1",
+                 "--out", str(tmp_path / "y.nc")]) == 0
+    assert "notice" not in capsys.readouterr().err
+
+
+def test_help_to_a_full_device_fails():
+    import subprocess
+    import sys
+
+    with open("/dev/full", "w") as full:
+        proc = subprocess.run([sys.executable, "-m", "harmonic", "--help"], stdout=full, stderr=subprocess.PIPE,
+                              text=True, timeout=60)
+    assert proc.returncode == 2 and proc.stderr.count("\n") == 1 and "No space left" in proc.stderr
+
+
+def test_respond_to_a_full_stdout_writes_no_file(tmp_path):
+    import subprocess
+    import sys
+
+    with open("/dev/full", "w") as full:
+        proc = subprocess.run([sys.executable, "-m", "harmonic", "respond", "--variants", "iso10068-z", "--sine",
+                               "frequency=30,amplitude=1", "--out", str(tmp_path / "x.nc")], stdout=full,
+                              stderr=subprocess.PIPE, text=True, timeout=120)
+    assert proc.returncode == 2 and proc.stderr.count("\n") == 1
+    assert not (tmp_path / "x.nc").exists()
+
+
+def test_a_closed_stdout_is_no_traceback(tmp_path):
+    import subprocess
+    import sys
+
+    proc = subprocess.run([sys.executable, "-m", "harmonic", "sweep", "--variants", "iso10068-z", "--frequencies",
+                           "16", "--out", str(tmp_path / "x.nc")], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+                          text=True, timeout=120, close_fds=True,
+                          preexec_fn=lambda: __import__("os").close(1))
+    assert proc.returncode == 0, proc.stderr
+    assert "Traceback" not in proc.stderr and (tmp_path / "x.nc").exists()
+
+
+def test_study_progress_is_called_with_counts_that_sum_to_the_points():
+    calls = []
+    harmonic.study("iso10068-z", [16.0, 30.0], vary={"tool_mass": [2.0, 4.0, 6.0]}, progress=calls.append)
+    assert all(isinstance(k, int) for k in calls) and sum(calls) == 3 * 2
+
+
+def test_a_window_study_reports_progress_in_blocks():
+    calls = []
+    harmonic.montecarlo("iso10068-z", [16.0, 30.0], samples=300, seed=1, window=2.0, progress=calls.append)
+    assert sum(calls) == 300 * 2 and len(calls) >= 2
+
+
+@pytest.mark.filterwarnings("ignore::UserWarning")       # 1 s is short of settling: not what is tested here
+def test_simulate_prints_no_bar_to_a_non_terminal(capfd):
+    from validation.simulate import simulate
+
+    simulate("iso10068-z", [16.0], 1.0, progress=True)
+    assert capfd.readouterr().err == ""
+
+
+# -- compare and plot on hand-made files (21.5) ---------------------------------------------------------------
+
+def _edited(tmp_path, name, edit):
+    ds = harmonic.sweep("all", [16.0, 30.0, 60.0, 90.0], window=300.0)
+    ds = edit(ds.copy(deep=True))
+    path = tmp_path / name
+    io_encoded = harmonic.io.encode(ds)
+    io_encoded.to_netcdf(path, engine="h5netcdf")          # as another program would, unchecked
+    return str(path)
+
+
+def _set(**attrs):
+    return lambda ds: ds.assign_attrs(**attrs)
+
+
+def _drop(name):
+    def edit(ds):
+        del ds.attrs[name]
+        return ds
+    return edit
+
+
+def _values(var, value):
+    def edit(ds):
+        ds[var][:] = value
+        return ds
+    return edit
+
+
+@pytest.mark.parametrize("edit, word", [
+    (_set(window="abc"), "attribute window must be a number > 0, got 'abc'"),
+    (_set(force_amplitude="lots"), "attribute force_amplitude must be a number > 0, got 'lots'"),
+    (_drop("tool_mass"), "the attribute tool_mass is missing"),
+    (_values("total", np.nan), "every total power is 0 or NaN"),
+    (_values("total", 0.0), "every total power is 0 or NaN"),
+    (_values("total", np.inf), "holds inf"),
+    (_values("inertia", -1.0), "negative powers"),
+    (_values("share", 1e300), "outside [0, 100] %"),
+    (lambda ds: ds.isel(frequency=[0, 0, 1]), "a frequency appears twice"),
+])
+@pytest.mark.parametrize("command", ["compare", "plot"])
+def test_a_hand_made_file_is_one_line_for_compare_and_plot(capsys, tmp_path, edit, word, command):
+    path = _edited(tmp_path, "x.nc", edit)
+    argv = [command, path] + (["--out", str(tmp_path / "figs")] if command == "plot" else [])
+    assert word in _one_line(capsys, argv)
+
+
+def test_variant_names_with_terminal_escapes_are_printed_escaped(capsys, tmp_path):
+    path = _edited(tmp_path, "x.nc", lambda ds: ds.assign_coords(
+        variant=["iso10068-z", "\x1b[31mred\x1b[0m", "b", "c", "d"]))
+    assert main(["compare", path]) == 0
+    out = capsys.readouterr().out
+    assert "\x1b" not in out and "\\x1b[31mred" in out

@@ -38,7 +38,7 @@ LAYERS = {
     "harmonic.study": 6, "harmonic.montecarlo": 6, "harmonic.sensitivity": 6, "harmonic.compare": 6,
     # files
     "harmonic.io": 7, "harmonic.io.netcdf": 7, "harmonic.io.csv": 7, "harmonic.io.target": 7, "harmonic.io.signals": 7,
-    "harmonic.io.writer": 7, "harmonic.io.atomic": 7, "harmonic.io.reading": 7, "harmonic.io.inputs": 7,
+    "harmonic.io.writer": 7, "harmonic.io.atomic": 7, "harmonic.io.reading": 7, "harmonic.io.inputs": 7, "harmonic.io.contents": 7,
     # figures
     "harmonic.plot": 8, "harmonic.plot.common": 8, "harmonic.plot.sweep": 8, "harmonic.plot.responses": 8,
     "harmonic.plot.respond": 8,

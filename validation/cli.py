@@ -128,7 +128,8 @@ def _run(argv: list[str]) -> int:
     if not (args.no_excitations or args.variants or args.frequencies):
         from .forced import crosscheck_excitations, render
 
-        excitations = crosscheck_excitations(quick=args.quick, progress=None if args.no_progress else
+        excitations = crosscheck_excitations(quick=args.quick, progress=None if args.no_progress or not
+                                             sys.stderr.isatty() else
                                              (lambda text: print(f"excitations: {text}", file=sys.stderr)))
     tab = tables(check)
     for name in check.numeric:

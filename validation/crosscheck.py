@@ -199,7 +199,7 @@ def crosscheck(variants=None, frequency: Iterable[float] | float | None = None, 
     series : bool, keyword-only
         Keep the time series of the first settings (for the report's figure).
     progress : bool, keyword-only
-        tqdm progress bars on stderr.
+        tqdm progress bars on stderr, on a terminal only (never lines in a pipe or a file).
 
     Returns
     -------

@@ -489,7 +489,7 @@ _LONG = {"inertia": "RMS power of inertia", "loss": "RMS power of loss", "elasti
 
 def simulate(variant, frequency: Iterable[float] | float, duration: float, *, force: float = 200.0,
              tool_mass: float = 6.0, settings: str | Settings = "tight", series: bool | Iterable[float] = False,
-             late_start: float | None = None, progress: bool = False, flows: bool = False) -> xr.Dataset:
+             late_start: float | None = None, progress: bool | None = None, flows: bool = False) -> xr.Dataset:
     """Integrate the equations of motion from rest and take the RMS powers from the time series.
 
     Parameters
@@ -513,8 +513,10 @@ def simulate(variant, frequency: Iterable[float] | float, duration: float, *, fo
     late_start : float, keyword-only
         Earliest start of the late window [s] (default: ``30 / sigma``, see the
         module docstring).
-    progress : bool, keyword-only
-        Show a tqdm progress bar (on stderr) in simulated seconds.
+    progress : bool or None, keyword-only
+        A tqdm progress bar (on stderr) in simulated seconds, shown only when
+        stderr is a terminal and the run has taken 2 s: None (the default) or
+        True; False: never. A pipe or a file never gets bar lines.
     flows : bool, keyword-only
         Also integrate the input power and the power absorbed in every element's
         damper (see the module docstring).
@@ -594,7 +596,7 @@ def simulate(variant, frequency: Iterable[float] | float, duration: float, *, fo
     from tqdm.auto import tqdm
 
     bar = tqdm(total=duration * len(groups), unit="s", desc=f"simulate ({settings.name})", file=sys.stderr,
-               disable=not progress, mininterval=0.5,
+               disable=None if progress or progress is None else True, delay=2.0, mininterval=0.5,
                bar_format="{l_bar}{bar}| {n:.0f}/{total:.0f} s simulated [{elapsed}<{remaining}]")
     V, F, nmax = len(models), f.size, max(m.n for m in models)
     dims = ("variant", "frequency", "point")

@@ -148,6 +148,7 @@ def main(argv: list[str] | None = None) -> int:
 
     console = argv is None
     argv = list(sys.argv[1:] if argv is None else argv)
+    _closed_streams()
     handlers = {}
     if is_main_thread():
         for sig in (signal.SIGINT, signal.SIGTERM):
@@ -160,16 +161,16 @@ def main(argv: list[str] | None = None) -> int:
     try:
         if argv and argv[0] in DELEGATES:
             _lazy_dask_checks()
-            return run_module(DELEGATES[argv[0]][0], argv[0], argv[1:])
+            return _flushed(run_module(DELEGATES[argv[0]][0], argv[0], argv[1:]))
         parser = build_parser()
         args = parser.parse_args(argv)
         if args.command is None:
             parser.print_help(sys.stderr)
             return 2
         _lazy_dask_checks()
-        return _command(args.command).run(args)
+        return _flushed(_command(args.command).run(args))
     except SystemExit as e:
-        return _exit_code(e)
+        return _flushed(_exit_code(e))
     except HarmonicError as e:
         print(error_line(e), file=sys.stderr)
         return 2
@@ -189,6 +190,28 @@ def main(argv: list[str] | None = None) -> int:
             signal.signal(sig, old)
         if not console:
             release_signals()
+
+
+def _closed_streams() -> None:
+    """A closed stdout or stderr (``harmonic ... >&-``) becomes /dev/null: the command runs, its messages are lost."""
+    import os
+
+    for name in ("stdout", "stderr"):
+        if getattr(sys, name) is None:
+            setattr(sys, name, open(os.devnull, "w"))
+
+
+def _flushed(code: int) -> int:
+    """``code``, or 2 with one line on stderr if stdout cannot take what was printed (``> /dev/full``)."""
+    try:
+        sys.stdout.flush()
+    except BrokenPipeError:
+        raise
+    except OSError as e:
+        _quiet_stdout()
+        print(f"harmonic: error: cannot write to standard output: {e.strerror or e}", file=sys.stderr)
+        return 2 if code == 0 else code
+    return code
 
 
 def _quiet_stdout() -> None:

@@ -161,7 +161,10 @@ def compare_text(c) -> str:
 
 def run(args) -> int:
     """Run a parsed ``harmonic compare``; return 0."""
+    from ..io.contents import printable
+
     c = _compare(args)
+    c = c.assign_coords(variant=[printable(v) for v in c.variant.values])     # no terminal escapes from a file
     _compared(c)
     if args.json:
         print(json.dumps(_compare_json(c), indent=2))

@@ -41,7 +41,24 @@ FORMAT = argparse.RawDescriptionHelpFormatter
 
 
 class Parser(argparse.ArgumentParser):
-    """ArgumentParser whose errors are one line on stderr, ``harmonic: error: ...``, exit status 2."""
+    """ArgumentParser whose errors are one line on stderr, ``harmonic: error: ...``, exit status 2.
+
+    A help text that cannot be written (``harmonic --help > /dev/full``) is an
+    error too (argparse would drop it silently and exit 0).
+    """
+
+    def _print_message(self, message, file=None):  # noqa: D102 (argparse API)
+        if not message:
+            return
+        file = sys.stdout if file is None else file
+        try:
+            file.write(message)
+            file.flush()
+        except BrokenPipeError:
+            raise
+        except OSError as e:
+            print(f"harmonic: error: cannot write the help: {e.strerror or e}", file=sys.stderr)
+            raise SystemExit(2) from None
 
     def error(self, message):  # noqa: D102 (argparse API)
         print(f"harmonic: error: {message} (see '{self.prog} --help')", file=sys.stderr)

@@ -85,7 +85,7 @@ def build_parser() -> argparse.ArgumentParser:
     g = p.add_mutually_exclusive_group(required=True)
     g.add_argument("--pulses", metavar="SPEC", help="peak=P,rate=HZ,width=W[,shape=half-sine|rectangular|"
                                                     "triangular,harmonics=H] (default shape half-sine, H 60)")
-    g.add_argument("--sine", metavar="SPEC", help="frequency=HZ,amplitude=A")
+    g.add_argument("--sine", metavar="SPEC", help="frequency=HZ,amplitude=A (both required)")
     g.add_argument("--random", metavar="FILE.csv", help="band table: f_lo,f_hi,psd or centre,rms columns")
     g.add_argument("--excitation", metavar="FILE.toml", help="excitation file (see 'harmonic respond --help')")
     p.add_argument("--acceleration", action="store_true",
@@ -151,6 +151,22 @@ def _spec(text: str, allowed: tuple, option: str) -> dict:
     return out
 
 
+#: A pulse width without a unit above this [s] is refused: a tool's pulses last microseconds to milliseconds.
+WIDTH_WITHOUT_UNIT = 0.1
+
+
+def _check_width(text: str, width, rate) -> None:
+    """Refuse a unit-less ``width`` above :data:`WIDTH_WITHOUT_UNIT` (read as seconds), suggesting ``ms``."""
+    if re.search(r"[a-zA-Z]", text.split(":")[0]) or ":" in text:
+        return
+    w = float(np.max(width))
+    period = 1.0 / float(np.max(rate))
+    if w > WIDTH_WITHOUT_UNIT or w >= period:
+        raise HarmonicError(f"--pulses width={text} has no unit and is read as {w:g} s, "
+                            f"{'longer than the period 1/rate = ' + format(period * 1e3, '.3g') + ' ms' if w >= period else 'far longer than a pulse'}"
+                            f": did you mean width={text}ms? (give the unit: s, ms or us)")
+
+
 def parse_pulses(text: str, *, quantity: str = "force"):
     """The PulseTrain of a ``--pulses`` spec.
 
@@ -170,6 +186,7 @@ def parse_pulses(text: str, *, quantity: str = "force"):
         if k not in d:
             raise HarmonicError(f"--pulses: {k} is missing (give peak, rate and width)")
     kw = {k: _value(d[k], f"--pulses {k}") for k in ("peak", "rate", "width")}
+    _check_width(d["width"], kw["width"], kw["rate"])
     if "harmonics" in d:
         try:
             kw["harmonics"] = int(d["harmonics"])
@@ -191,8 +208,9 @@ def parse_sine(text: str, *, quantity: str = "force"):
     from ..excitation import Sine
 
     d = _spec(text, ("frequency", "amplitude"), "--sine")
-    if "frequency" not in d:
-        raise HarmonicError("--sine: frequency is missing")
+    for k in ("frequency", "amplitude"):
+        if k not in d:
+            raise HarmonicError(f"--sine: {k} is missing (give frequency=HZ,amplitude=A)")
     kw = {k: _value(v, f"--sine {k}") for k, v in d.items()}
     return Sine(**kw, quantity=quantity)
 
@@ -238,10 +256,17 @@ def read_bands(path, *, quantity: str = "force"):
                                     f"{short(r[i]) if i < len(r) else 'nothing'}") from None
         return out
 
+    def nonzero(values, name):
+        if values and not any(v != 0 for v in values):
+            raise HarmonicError(f"--random: every {name} of {str(path)!r} is 0: a spectrum without power "
+                                "has nothing to respond to")
+        return values
+
     if header[:3] == ["f_lo", "f_hi", "psd"] and len(header) == 3:
-        return RandomBands(list(zip(column("f_lo"), column("f_hi"), column("psd"))), quantity=quantity)
+        return RandomBands(list(zip(column("f_lo"), column("f_hi"), nonzero(column("psd"), "psd"))),
+                           quantity=quantity)
     if header[:2] == ["centre", "rms"] and len(header) == 2:
-        return RandomBands.third_octave(column("centre"), column("rms"), quantity=quantity)
+        return RandomBands.third_octave(column("centre"), nonzero(column("rms"), "rms"), quantity=quantity)
     raise HarmonicError(f"--random: {str(path)!r} needs the header f_lo,f_hi,psd or centre,rms; its first "
                         f"line ({len(rows[0])} fields) is not one of them")
 
@@ -379,6 +404,22 @@ def check_work(excitations) -> None:
                             "one run may have: ask for fewer harmonics or excitations")
 
 
+#: The frequency range [Hz] in which the catalog's models are valid (ISO 10068: 10-500 Hz).
+VALID_RANGE = (10.0, 500.0)
+
+
+def _notice_validity(ds) -> None:
+    """One notice line on stderr when an excitation's lines reach past :data:`VALID_RANGE` by more than 2x."""
+    lines = np.asarray(ds["line_frequency"].values, dtype=float) if "line_frequency" in ds else np.array([])
+    amp = np.asarray(ds["excitation_amplitude"].values) if "excitation_amplitude" in ds else None
+    if amp is not None and amp.shape == lines.shape:
+        lines = lines[np.abs(amp) > 0]
+    lines = lines[np.isfinite(lines) & (lines > 0)]
+    if lines.size and (lines.max() > 2 * VALID_RANGE[1] or lines.min() < VALID_RANGE[0] / 2):
+        print(f"harmonic: notice: the excitation has lines from {lines.min():.3g} to {lines.max():.3g} Hz; the "
+              f"models are valid over {VALID_RANGE[0]:g}-{VALID_RANGE[1]:g} Hz (ISO 10068)", file=sys.stderr)
+
+
 def _run(argv) -> int:
     from .. import io
     from ..respond import respond
@@ -396,10 +437,7 @@ def _run(argv) -> int:
         exc = read_excitation(args.excitation, quantity=quantity)
     check_work(exc if isinstance(exc, list) else [exc])
     ds = respond(args.variants, exc, tool_mass=args.tool_mass, static=args.static, window=args.window)
-    if target.suffix.lower() == ".csv":
-        io.write(ds, target)
-    else:
-        io.write(ds, target)
+    _notice_validity(ds)
     measure = "steady state" if args.window is None else f"window {args.window:g} s from rest"
     print(f"responded {ds.sizes['variant']} variants x {ds.sizes['excitation']} excitations, {measure}, "
           f"tool mass {args.tool_mass:g} kg, static force {ds.attrs['static']}")
@@ -412,6 +450,8 @@ def _run(argv) -> int:
             one = ds.isel(variant=i, excitation=j, frequency=0)
             print(f"  {str(v):<{width}}  {float(one.total):>10.4g}  {float(one.input_power):>10.4g}  "
                   f"{float(one.a_rms):>13.4g}  {float(one.a_hw):>12.4g}")
+    sys.stdout.flush()               # a full or closed stdout fails here, before the file is published
+    io.write(ds, target)
     kind = "NetCDF; read with harmonic.io.read" if target.suffix.lower() == ".nc" else "CSV, tidy long form"
     print(f"wrote {target} ({kind})")
     return 0

@@ -11,6 +11,7 @@ import xarray as xr
 from ..errors import HarmonicError
 from ..limits import check_memory
 from .netcdf import _require, _require_h5py, declared_bytes, decode
+from .contents import check_contents
 from .writer import COMPLETE
 
 __all__ = ['read', 'open_sweep']
@@ -55,9 +56,11 @@ def read(path: str | os.PathLike) -> xr.Dataset:
                 check_memory(sum(v.nbytes for v in ds.variables.values()), what=f"reading {str(path)!r}",
                              hint="the store declares arrays larger than the memory; open it lazily with "
                                   "xarray.open_zarr")
-                return decode(ds.load())
+                out = decode(ds.load())
         except (OSError, ValueError, KeyError) as e:
             raise HarmonicError(f"file {str(path)!r} is not a readable Zarr store ({type(e).__name__})") from None
+        check_contents(out, where=f"file {str(path)!r}")
+        return out
     _require_h5py()
     try:
         nbytes = declared_bytes(path)
@@ -71,9 +74,11 @@ def read(path: str | os.PathLike) -> xr.Dataset:
     except (OSError, ValueError, TypeError, KeyError, AttributeError, IndexError) as e:
         raise HarmonicError(f"file {str(path)!r} is not a readable NetCDF file ({type(e).__name__})") from None
     try:
-        return decode(ds)
+        out = decode(ds)
     except HarmonicError as e:
         raise HarmonicError(f"file {str(path)!r}: {e}") from None
+    check_contents(out, where=f"file {str(path)!r}")      # numeric attributes are numbers, powers can be
+    return out
 
 
 #: Alias of :func:`read`.
