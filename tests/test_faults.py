@@ -230,3 +230,22 @@ def test_write_figures_publishes_only_complete_sets(tmp_path):
     with pytest.raises(RuntimeError):
         write_figures(tmp_path, [("a.png", [lambda ax: ax.plot([0, 1])]), ("b.png", [boom])])
     assert sorted(p.name for p in tmp_path.iterdir()) == ["a.png"] and (tmp_path / "a.png").read_bytes() == b"old"
+
+
+def test_a_zarr_store_is_sized_against_ulimit_f_per_file(tmp_path, two):
+    """``ulimit -f`` limits each file: a store whose total is over it but whose largest array is not is written."""
+    from harmonic.io.target import estimate_bytes, largest_file_bytes
+
+    ds = harmonic.sweep("all", np.geomspace(1, 1000, 2000))
+    total, largest = estimate_bytes(ds, ".zarr"), largest_file_bytes(ds, ".zarr")
+    assert largest < total
+    limit = (largest + total) // 2 + 4096
+    code = ("import resource, sys, harmonic\n"
+            f"resource.setrlimit(resource.RLIMIT_FSIZE, ({limit}, resource.RLIM_INFINITY))\n"
+            "from harmonic import io\n"
+            "import numpy as np\n"
+            "io.write(harmonic.sweep('all', np.geomspace(1, 1000, 2000)), sys.argv[1])\n")
+    proc = subprocess.run([sys.executable, "-c", code, str(tmp_path / "s.zarr")], capture_output=True, text=True,
+                          timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    xr.testing.assert_identical(io.read(tmp_path / "s.zarr"), ds)

@@ -22,7 +22,7 @@ from ..finite import check_result
 from .csv import _check_csv
 from .netcdf import _require, _require_h5py
 from .signals import _deliver_pending, _main_thread, _mask, _on_term, _Terminate
-from .target import NO_SPACE, TOO_LARGE, _cause, _check_space, _is_lazy, _suffix, estimate_bytes
+from .target import NO_SPACE, TOO_LARGE, _cause, _check_space, _is_lazy, _suffix, estimate_bytes, largest_file_bytes
 from .writer import COMPLETE, _fsync, _in_process, _run_writer, _WriterCrashed
 
 __all__ = ['write', 'publish', 'remove_stale', 'host_tag', 'STALE_AGE']
@@ -268,7 +268,7 @@ def write(ds: xr.Dataset, path: str | os.PathLike, *, progress: bool = False) ->
         raise HarmonicError(f"out: cannot write {str(path)!r}: directory {str(directory)!r} does not exist")
     remove_stale(path)
     nbytes = estimate_bytes(ds, suffix)
-    _check_space(path, directory, nbytes)
+    _check_space(path, directory, nbytes, largest_file_bytes(ds, suffix))
     bar = _bar(nbytes, path) if progress else None
     old_term = None
     tmp = _temp_name(path, "v" if suffix == ".zarr" else "tmp")

@@ -19,7 +19,7 @@ from ..errors import HarmonicError
 from ..limits import format_bytes
 from .csv import _TIDY
 
-__all__ = ['check_target', 'estimate_bytes', 'SUFFIXES', 'NO_SPACE', 'TOO_LARGE']
+__all__ = ['check_target', 'estimate_bytes', 'largest_file_bytes', 'SUFFIXES', 'NO_SPACE', 'TOO_LARGE']
 
 #: Suffixes :func:`write` understands.
 SUFFIXES = (".nc", ".csv", ".zarr")
@@ -126,16 +126,40 @@ def _free_space(directory: Path) -> tuple[float, float]:
 NO_SPACE, TOO_LARGE = "no space left on device", "file size limit exceeded"
 
 
-def _check_space(path: Path, directory: Path, nbytes: int) -> None:
-    """Refuse before writing what cannot fit: the free space on the device, the file size limit."""
+def largest_file_bytes(ds: xr.Dataset, suffix: str) -> int:
+    """The largest single file :func:`harmonic.io.write` makes of ``ds``: the whole file, or a Zarr store's largest array.
+
+    ``ulimit -f`` limits each file, and a Zarr store is a directory of files (at
+    most one array per chunk file; an unchunked array is one file).
+
+    Examples
+    --------
+    >>> import harmonic
+    >>> import numpy as np
+    >>> ds = harmonic.sweep("all", np.geomspace(1, 1000, 2000))
+    >>> largest_file_bytes(ds, ".zarr") < estimate_bytes(ds, ".zarr") / 4
+    True
+    """
+    if suffix != ".zarr":
+        return estimate_bytes(ds, suffix)
+    sizes = [int(np.prod(v.shape, dtype=float)) * (8 if v.dtype.kind == "O" else v.dtype.itemsize)
+             for v in ds.variables.values()]
+    # the consolidated metadata (.zmetadata): every variable's attributes and layout, about 300 B each besides
+    meta = 2 * (1024 + len(repr(ds.attrs)) + sum(300 + len(repr(v.attrs)) for v in ds.variables.values()))
+    return max([*sizes, meta])
+
+
+def _check_space(path: Path, directory: Path, nbytes: int, largest: int | None = None) -> None:
+    """Refuse before writing what cannot fit: the free space on the device, the file size limit (per file)."""
+    largest = nbytes if largest is None else largest
     free, limit = _free_space(directory)
     if nbytes > free:
         raise HarmonicError(f"out: cannot write {str(path)!r}: {NO_SPACE} (the file needs about "
                             f"{format_bytes(nbytes)}, {format_bytes(free)} free): free some space or write "
                             "elsewhere")
-    if nbytes > limit:
-        raise HarmonicError(f"out: cannot write {str(path)!r}: {TOO_LARGE} (the file needs about "
-                            f"{format_bytes(nbytes)}, the limit, ulimit -f, is {format_bytes(limit)})")
+    if largest > limit:
+        raise HarmonicError(f"out: cannot write {str(path)!r}: {TOO_LARGE} (the largest file needs about "
+                            f"{format_bytes(largest)}, the limit, ulimit -f, is {format_bytes(limit)})")
 
 
 def _cause(exc: BaseException | None, tmp: Path, directory: Path) -> str | None:
