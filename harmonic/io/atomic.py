@@ -268,7 +268,7 @@ def write(ds: xr.Dataset, path: str | os.PathLike, *, progress: bool = False) ->
         raise HarmonicError(f"out: cannot write {str(path)!r}: directory {str(directory)!r} does not exist")
     remove_stale(path)
     nbytes = estimate_bytes(ds, suffix)
-    _check_space(path, directory, nbytes, largest_file_bytes(ds, suffix))
+    _check_space(path, directory, nbytes, largest_file_bytes(ds, suffix) if suffix == ".zarr" else nbytes)
     bar = _bar(nbytes, path) if progress else None
     old_term = None
     tmp = _temp_name(path, "v" if suffix == ".zarr" else "tmp")

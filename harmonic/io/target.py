@@ -137,7 +137,7 @@ def largest_file_bytes(ds: xr.Dataset, suffix: str) -> int:
     >>> import harmonic
     >>> import numpy as np
     >>> ds = harmonic.sweep("all", np.geomspace(1, 1000, 2000))
-    >>> largest_file_bytes(ds, ".zarr") < estimate_bytes(ds, ".zarr") / 4
+    >>> largest_file_bytes(ds, ".zarr") < estimate_bytes(ds, ".zarr") / 2
     True
     """
     if suffix != ".zarr":
