@@ -212,5 +212,8 @@ def local_cluster(workers: int, *, threads_per_worker: int = 1):
 
     env = {f"distributed.nanny.pre-spawn-environ.{k}": v for k, v in WORKER_ENVIRON.items()}
     with dask.config.set(env):
+        import logging
+
+        # silence_logs: the workers' warnings (a task cancelled by Ctrl-C, ...) never add lines to a run
         return LocalCluster(n_workers=workers, threads_per_worker=threads_per_worker, processes=True,
-                            dashboard_address=None)
+                            dashboard_address=None, silence_logs=logging.ERROR)

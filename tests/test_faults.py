@@ -249,3 +249,20 @@ def test_a_zarr_store_is_sized_against_ulimit_f_per_file(tmp_path, two):
                           timeout=120)
     assert proc.returncode == 0, proc.stderr
     xr.testing.assert_identical(io.read(tmp_path / "s.zarr"), ds)
+
+
+def test_an_interrupted_study_on_local_workers_prints_one_line(tmp_path):
+    """SIGINT reaches the workers too (one process group): their logs and the cluster's teardown stay silent."""
+    import signal
+    import time
+
+    pytest.importorskip("distributed")
+    proc = subprocess.Popen([sys.executable, "-m", "harmonic", "study", "--workers", "2", "--frequencies", "16", "30",
+                             "--monte-carlo", "20000", "--window", "30", "--quiet", "--out", str(tmp_path / "w.nc")],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    time.sleep(10)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 130, err
+    assert err.strip().splitlines() == ["harmonic: interrupted (SIGINT)"], err
+    assert not (tmp_path / "w.nc").exists()

@@ -158,6 +158,7 @@ def main(argv: list[str] | None = None) -> int:
     # a numpy RuntimeWarning (overflow, 0/0) never adds lines to a run: every result is checked for inf and
     # stray NaN (harmonic.finite.check_result) and a bad one is refused in one line
     warnings.simplefilter("ignore", RuntimeWarning)
+    warnings.filterwarnings("ignore", category=UserWarning, module=r"distributed(\..*)?$")   # "large graph", ports
     try:
         if argv and argv[0] in DELEGATES:
             _lazy_dask_checks()

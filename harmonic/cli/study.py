@@ -263,24 +263,7 @@ def main(argv: list[str] | None = None) -> int:
 
     if use_dask:
         require_dask("--workers/--scheduler/--chunk")
-    with dask_client(workers=args.workers, scheduler=args.scheduler) as client:
-        chunks = None
-        if use_dask:
-            nworkers = len(client.scheduler_info()["workers"]) if client is not None else 2
-            if args.monte_carlo is not None:
-                axis, size = "sample", args.monte_carlo
-            elif vary:
-                axis, size = next(iter(vary)), len(next(iter(vary.values())))
-            else:
-                axis, size = "frequency", len(np.atleast_1d(f))
-            chunks = {axis: args.chunk or max(1, -(-size // (4 * max(nworkers, 1))))}
-        if use_dask:
-            _check_chunks(args, f, vary, chunks, nworkers)
-        with _LazyBar(total=points, desc="study", unit="pt", unit_scale=True, delay=2.0,
-                      disable=True if (args.quiet or use_dask) else None) as bar:
-            ds = _run(args, f, vary, chunks, bar.update)
-        if use_dask:
-            ds = _compute(ds, client, args.quiet)
+    ds = _study(args, f, vary, points, use_dask, dask_client)
     from ..finite import check_result
 
     check_result(ds)                  # no inf or stray NaN printed or written
@@ -291,6 +274,57 @@ def main(argv: list[str] | None = None) -> int:
         if not args.quiet:
             print(f"wrote {out}")
     return 0
+
+
+def _mute_cluster_teardown() -> None:
+    """After an interrupt, the local cluster's teardown (its loggers, warnings, atexit hooks) prints nothing.
+
+    distributed logs "Event loop is closed", worker warnings and an AssertionError
+    of its atexit ``close_clusters`` when its processes die of the same SIGINT; the
+    interrupt is reported in one line by the caller, and nothing else is ours.
+    """
+    import logging
+    import warnings
+
+    for name in ("distributed", "tornado", "asyncio", "bokeh"):
+        logging.getLogger(name).setLevel(logging.CRITICAL + 1)
+    warnings.simplefilter("ignore")
+    try:
+        import atexit
+
+        import distributed.deploy.spec as spec
+
+        atexit.unregister(spec.close_clusters)       # the cluster is closed by its context manager already
+    except (ImportError, AttributeError):
+        pass
+
+
+def _study(args, f, vary, points, use_dask, dask_client):
+    """The computed study or Monte Carlo Dataset, on a dask client if asked."""
+    with dask_client(workers=args.workers, scheduler=args.scheduler) as client:
+        try:
+            chunks = None
+            if use_dask:
+                nworkers = len(client.scheduler_info()["workers"]) if client is not None else 2
+                if args.monte_carlo is not None:
+                    axis, size = "sample", args.monte_carlo
+                elif vary:
+                    axis, size = next(iter(vary)), len(next(iter(vary.values())))
+                else:
+                    axis, size = "frequency", len(np.atleast_1d(f))
+                chunks = {axis: args.chunk or max(1, -(-size // (4 * max(nworkers, 1))))}
+            if use_dask:
+                _check_chunks(args, f, vary, chunks, nworkers)
+            with _LazyBar(total=points, desc="study", unit="pt", unit_scale=True, delay=2.0,
+                          disable=True if (args.quiet or use_dask) else None) as bar:
+                ds = _run(args, f, vary, chunks, bar.update)
+            if use_dask:
+                ds = _compute(ds, client, args.quiet)
+        except KeyboardInterrupt:
+            if args.workers is not None:
+                _mute_cluster_teardown()      # before the cluster's teardown, which the interrupt reaches
+            raise
+    return ds
 
 
 def _check(args):
