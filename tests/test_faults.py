@@ -266,3 +266,21 @@ def test_an_interrupted_study_on_local_workers_prints_one_line(tmp_path):
     assert proc.returncode == 130, err
     assert err.strip().splitlines() == ["harmonic: interrupted (SIGINT)"], err
     assert not (tmp_path / "w.nc").exists()
+
+
+def test_the_responses_csv_writer_checks_for_signals_between_pieces(monkeypatch, tmp_path):
+    """A pending SIGINT is delivered after at most ROWS_PER_CHECK rows, not after the whole file."""
+    from harmonic.io import csv as tidy
+
+    monkeypatch.setattr(tidy, "ROWS_PER_CHECK", 100)
+    ds = harmonic.responses("all", np.geomspace(10, 500, 40))
+    checks = []
+
+    def checkpoint():
+        checks.append(1)
+        if len(checks) == 2:
+            raise KeyboardInterrupt
+
+    with open(tmp_path / "x.csv", "wb") as handle, pytest.raises(KeyboardInterrupt):
+        tidy._write_csv(ds, handle, checkpoint=checkpoint)
+    assert len(checks) == 2

@@ -83,6 +83,9 @@ def _csv_frames(ds: xr.Dataset, *, rows_per_chunk: int = 1_000_000):
             yield frame
 
 
+#: Rows of a responses/respond CSV written between two checks for a pending signal (about 0.1 s of work).
+ROWS_PER_CHECK = 20_000
+
 #: Datasets other than sweeps that have a tidy CSV: ``attrs["kind"]`` -> the module with ``CSV_COLUMNS`` and ``csv_rows``.
 _TIDY = {"responses": "..responses", "respond": "..respond"}
 
@@ -111,7 +114,20 @@ def _write_csv(ds: xr.Dataset, handle, bar=None, checkpoint=None) -> None:
         text = _io.TextIOWrapper(handle, encoding="utf-8", newline="")
         writer = csv.writer(text, lineterminator="\n")
         writer.writerow(module.CSV_COLUMNS)
-        writer.writerows(module.csv_rows(ds))
+        import itertools
+
+        rows = module.csv_rows(ds)
+        while True:                               # in pieces: a pending SIGINT is delivered between them
+            piece = list(itertools.islice(rows, ROWS_PER_CHECK))
+            if not piece:
+                break
+            writer.writerows(piece)
+            if bar is not None or checkpoint is not None:
+                text.flush()
+            if bar is not None:
+                bar(handle.tell())
+            if checkpoint is not None:
+                checkpoint()
         text.flush()
         text.detach()
         return
