@@ -136,7 +136,7 @@ def test_zarr_round_trip(tmp_path):
     xr.testing.assert_identical(io.read(path), ds)
     io.write(ds.isel(frequency=[0]), path)           # replaces the old store whole
     assert io.read(path).sizes["frequency"] == 1
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["s.zarr"]
+    assert sorted(p.name for p in tmp_path.iterdir() if not p.name.startswith(".")) == ["s.zarr"]   # + versions
 
 
 # ----------------------------------------------------------------------------- 11. API and CLI edges

@@ -22,13 +22,14 @@ starts, so an error is the only line on stderr.
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 from pathlib import Path
 
 import numpy as np
 
 from ..errors import HarmonicError
-from .options import ErrorParser, error_line, inputs_of, number, window_seconds
+from .options import WINDOW_MAX, ErrorParser, error_line, inputs_of
 
 __all__ = ["main", "parse_vary", "build_parser"]
 
@@ -84,12 +85,12 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--cv", type=float, default=0.15, help="coefficient of variation of the draws (default 0.15)")
     s.add_argument("--seed", type=int, help="seed of the draws (default: fresh, recorded in the file)")
     s.add_argument("--distribution", default="lognormal", help="lognormal (default), normal or uniform")
-    s.add_argument("--window", type=window_seconds, metavar="T", help="RMS over [0, T] s from rest (default: steady state)")
+    s.add_argument("--window", type=float, metavar="T", help="RMS over [0, T] s from rest (default: steady state)")
     x = s.add_mutually_exclusive_group()
     x.add_argument("--force", type=float, default=200.0, help="force amplitude F0 [N] (default 200)")
     x.add_argument("--acceleration", type=float, metavar="A",
                    help="prescribed peak drive-point acceleration amplitude [m/s^2] instead of --force")
-    s.add_argument("--tool-mass", type=number("--tool-mass", allow_zero=True), default=6.0, help="tool mass [kg] (default 6)")
+    s.add_argument("--tool-mass", type=float, default=6.0, help="tool mass [kg] (default 6)")
     d = p.add_argument_group("dask (optional extra: pip install \"harmonic[dask]\")")
     d.add_argument("--workers", type=int, metavar="N", help="run on a local dask cluster of N worker processes")
     d.add_argument("--scheduler", metavar="ADDRESS", help="run on a running dask scheduler (tcp://host:8786)")
@@ -338,6 +339,11 @@ def _check(args):
     from ..sweep import _check_scalar, check_frequency, resolve_variants
 
     f = check_frequency(_frequencies(args))
+    if args.window is not None and args.window > WINDOW_MAX:        # accuracy is documented to 10^6 s
+        raise HarmonicError(f"window must be at most {WINDOW_MAX:g} s (the window measure's documented accuracy), "
+                            f"got {args.window!r}")
+    if args.tool_mass == 0 and math.copysign(1.0, args.tool_mass) < 0:
+        raise HarmonicError("tool_mass must be >= 0 and finite, got -0.0")
     out = _check_out(args.out, inputs_of(args))
     if args.monte_carlo is not None and args.vary:
         raise HarmonicError("--vary and --monte-carlo cannot be combined")

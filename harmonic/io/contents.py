@@ -89,7 +89,7 @@ def check_contents(ds: xr.Dataset, *, where: str = "file") -> None:
                 raise HarmonicError(f"{where}: variable {name!r} holds negative powers (an RMS power is >= 0)")
     total = np.asarray(ds["total"].values, dtype=float)
     if not (np.nan_to_num(total) > 0).any():
-        raise HarmonicError(f"{where}: every total power is 0 or NaN: nothing to compare or draw")
+        raise HarmonicError(f"{where}: the total power is zero or NaN everywhere: nothing to compare or draw")
     if "share" in ds.data_vars and ds["share"].chunks is None:
         share = np.asarray(ds["share"].values, dtype=float)
         with np.errstate(invalid="ignore"):
