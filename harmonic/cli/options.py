@@ -35,13 +35,30 @@ from ..errors import HarmonicError
 
 __all__ = ["Parser", "ErrorParser", "FORMAT", "number", "count", "add_frequency_options", "frequency_grid",
            "add_model_options", "add_excitation_options", "add_quiet", "bar_wanted", "measure_text", "mass_text",
-           "WINDOW_ACCURACY", "warn_window", "error_line", "oserror_line", "guard", "run_module", "forward"]
+           "WINDOW_ACCURACY", "WINDOW_MAX", "inputs_of", "window_seconds", "warn_window", "error_line", "oserror_line", "guard", "run_module", "forward"]
 
 FORMAT = argparse.RawDescriptionHelpFormatter
 
 
 class Parser(argparse.ArgumentParser):
-    """ArgumentParser whose errors are one line on stderr, ``harmonic: error: ...``, exit status 2."""
+    """ArgumentParser whose errors are one line on stderr, ``harmonic: error: ...``, exit status 2.
+
+    A help text that cannot be written (``harmonic --help > /dev/full``) is an
+    error too (argparse would drop it silently and exit 0).
+    """
+
+    def _print_message(self, message, file=None):  # noqa: D102 (argparse API)
+        if not message:
+            return
+        file = sys.stdout if file is None else file
+        try:
+            file.write(message)
+            file.flush()
+        except BrokenPipeError:
+            raise
+        except OSError as e:
+            print(f"harmonic: error: cannot write the help: {e.strerror or e}", file=sys.stderr)
+            raise SystemExit(2) from None
 
     def error(self, message):  # noqa: D102 (argparse API)
         print(f"harmonic: error: {message} (see '{self.prog} --help')", file=sys.stderr)
@@ -63,12 +80,38 @@ def number(name: str, *, allow_zero: bool = False):
             x = float(text)
         except ValueError:
             raise argparse.ArgumentTypeError(f"must be a number, got {text!r}") from None
-        if not math.isfinite(x) or x < 0 or (x == 0 and not allow_zero):
+        if not math.isfinite(x) or math.copysign(1.0, x) < 0 or (x == 0 and not allow_zero):   # -0 too
             raise argparse.ArgumentTypeError(f"must be {'>= 0' if allow_zero else '> 0'} and finite, got {text!r}")
         return x
 
     convert.__name__ = name
     return convert
+
+
+#: Longest window [s] the window measure is documented to (its accuracy is stated up to 10^6 s).
+WINDOW_MAX = 1e6
+
+
+def window_seconds(text: str) -> float:
+    """argparse type of ``--window``: a time T [s], 0 < T <= :data:`WINDOW_MAX`.
+
+    Examples
+    --------
+    >>> window_seconds("300")
+    300.0
+    >>> window_seconds("1e300")
+    Traceback (most recent call last):
+    ...
+    argparse.ArgumentTypeError: must be at most 1e+06 s (the window measure's documented accuracy), got '1e300'
+    """
+    x = number("--window")(text)
+    if x > WINDOW_MAX:
+        raise argparse.ArgumentTypeError(f"must be at most {WINDOW_MAX:g} s (the window measure's documented "
+                                         f"accuracy), got {text!r}")
+    return x
+
+
+window_seconds.__name__ = "--window"
 
 
 def count(text: str) -> int:
@@ -99,8 +142,12 @@ def add_frequency_options(p) -> None:
                    help="explicit frequencies [Hz] instead of --fmin/--fmax/--points, e.g. 16 30 60 90")
 
 
-def frequency_grid(args, models=None):
-    """The frequencies of a sweep command and how they were made; sized before they are allocated."""
+def frequency_grid(args, models=None, *, sizer=None):
+    """The frequencies of a sweep command and how they were made; sized before they are allocated.
+
+    ``models``: sized as a sweep (:func:`harmonic.sweep.check_size`); ``sizer(n)``:
+    any other check of ``n`` frequencies (``harmonic responses``), called first.
+    """
     import numpy as np
 
     from ..sweep import check_size
@@ -120,6 +167,8 @@ def frequency_grid(args, models=None):
     log = args.log is not False
     if fmin >= fmax:
         raise HarmonicError(f"--fmin must be below --fmax, got {fmin:g} Hz and {fmax:g} Hz")
+    if sizer is not None:
+        sizer(n)                                                    # before the grid itself is allocated
     if models is not None:
         check_size(models, n, window=args.window, copies=2.0)       # before the grid itself is allocated
     grid = np.geomspace(fmin, fmax, n) if log else np.linspace(fmin, fmax, n)
@@ -141,7 +190,7 @@ def add_model_options(p, *, variants_default: str = "all", acceleration: bool = 
     p.add_argument("--variants", default=variants_default, metavar="LIST",
                    help="'all' (the paper's study: iso10068-z, dong2007-v1..v4) or a comma list of catalog "
                         f"names and .toml model files (default: {variants_default})")
-    p.add_argument("--window", type=number("--window"), default=None, metavar="T",
+    p.add_argument("--window", type=window_seconds, default=None, metavar="T",
                    help="RMS over [0, T] s of the response from rest (the paper: 300); "
                         "default: steady state")
     if acceleration:                 # --force or --acceleration
@@ -193,6 +242,25 @@ def warn_window(window, f) -> None:
         print(f"harmonic: warning: --window {window:g} s is {low:.3g} periods at {float(min(f)):g} Hz, below "
               f"the {WINDOW_ACCURACY:g} periods where the window measure keeps its relative accuracy",
               file=sys.stderr)
+
+
+def inputs_of(args) -> list[str]:
+    """The files a command reads: its model files (``--variants a.toml,...``), ``--random``, ``--excitation``, ``--recording``, the positional data files.
+
+    Given to :func:`harmonic.io.check_target` so that ``--out`` never names one of
+    them (also through a symlink or a hard link).
+    """
+    files = []
+    variants = getattr(args, "variants", None)
+    if isinstance(variants, str):
+        files += [v.strip() for v in variants.split(",") if v.strip().lower().endswith(".toml")]
+    for name in ("model", "random", "excitation", "recording", "file", "files", "path", "input", "data"):
+        value = getattr(args, name, None)
+        if isinstance(value, str):
+            files.append(value)
+        elif isinstance(value, (list, tuple)):
+            files += [v for v in value if isinstance(v, str)]
+    return files
 
 
 def error_line(e: BaseException) -> str:

@@ -19,7 +19,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from .options import FORMAT, Parser, add_excitation_options, add_frequency_options, frequency_grid, guard, number
+from .options import FORMAT, Parser, add_excitation_options, add_frequency_options, frequency_grid, guard, inputs_of, number
 
 __all__ = ["main", "build_parser", "run"]
 
@@ -68,10 +68,12 @@ def run(args) -> int:
     import numpy as np
 
     from .. import io
-    from ..responses import responses
+    from ..responses import check_responses_size, responses
+    from ..sweep import resolve_variants
 
-    target = io.check_target(args.out)
-    f, how = frequency_grid(args)
+    target = io.check_target(args.out, inputs=inputs_of(args))
+    models = resolve_variants(args.variants, tool_mass=args.tool_mass)
+    f, how = frequency_grid(args, sizer=lambda n: check_responses_size(models, n))
     ds = responses(args.variants, f, force=args.force, acceleration=args.acceleration, tool_mass=args.tool_mass)
     io.write(ds, target)
     exc = (f"acceleration {args.acceleration:g} m/s^2" if args.acceleration is not None

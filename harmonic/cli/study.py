@@ -22,13 +22,14 @@ starts, so an error is the only line on stderr.
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 from pathlib import Path
 
 import numpy as np
 
 from ..errors import HarmonicError
-from .options import ErrorParser, error_line
+from .options import WINDOW_MAX, ErrorParser, error_line, inputs_of
 
 __all__ = ["main", "parse_vary", "build_parser"]
 
@@ -131,6 +132,13 @@ def parse_vary(text: str) -> tuple[str, np.ndarray]:
     if ":" in spec:
         if count < 1:
             raise HarmonicError(f"--vary {text!r}: COUNT must be >= 1, got {count}")
+        from ..limits import check_memory
+        from ..study import study_bytes
+
+        # the least study of COUNT values (1 variant, 1 frequency, 1 point), before the values are allocated;
+        # the whole study is sized again with its variants, frequencies and points
+        check_memory(study_bytes(1, {"vary": count}, 1, 1), what=f"--vary {name.strip()} with {count} values",
+                     hint="ask for fewer values")
         values = np.linspace(start, stop, count)
     return name.strip(), values
 
@@ -156,7 +164,7 @@ def _frequencies(args) -> np.ndarray | tuple:
     return np.linspace(fmin, fmax, points) if args.spacing == "linear" else np.geomspace(fmin, fmax, points)
 
 
-def _check_out(out: str | None) -> Path | None:
+def _check_out(out: str | None, inputs=()) -> Path | None:
     if out is None:
         return None
     path = Path(out)
@@ -167,23 +175,17 @@ def _check_out(out: str | None) -> Path | None:
         except ImportError:
             raise HarmonicError(f"out: {out!r}: writing .zarr needs the zarr package (pip install zarr); "
                                 "use .nc") from None
-        if not (path.parent if str(path.parent) else Path(".")).is_dir():
-            raise HarmonicError(f"out: cannot write {out!r}: directory {str(path.parent)!r} does not exist")
-        return path
-    if suffix != ".nc":
+    elif suffix != ".nc":
         raise HarmonicError(f"out: unknown file suffix {path.suffix or '(none)'!r} in {out!r} (use .nc or .zarr)")
     from ..io import check_target
 
-    return check_target(path)
+    return check_target(path, inputs=inputs)
 
 
 def _write(ds, path: Path) -> None:
     from .. import io
 
-    if path.suffix.lower() == ".zarr":
-        io.encode(ds).to_zarr(path, mode="w")
-    else:
-        io.write(ds, path)
+    io.write(ds, path)              # .nc and .zarr alike: atomic, a completion marker, signal-safe
 
 
 def _compute(ds, client, quiet: bool):
@@ -262,24 +264,10 @@ def main(argv: list[str] | None = None) -> int:
 
     if use_dask:
         require_dask("--workers/--scheduler/--chunk")
-    with dask_client(workers=args.workers, scheduler=args.scheduler) as client:
-        chunks = None
-        if use_dask:
-            nworkers = len(client.scheduler_info()["workers"]) if client is not None else 2
-            if args.monte_carlo is not None:
-                axis, size = "sample", args.monte_carlo
-            elif vary:
-                axis, size = next(iter(vary)), len(next(iter(vary.values())))
-            else:
-                axis, size = "frequency", len(np.atleast_1d(f))
-            chunks = {axis: args.chunk or max(1, -(-size // (4 * max(nworkers, 1))))}
-        if use_dask:
-            _check_chunks(args, f, vary, chunks, nworkers)
-        with _LazyBar(total=points, desc="study", unit="pt", unit_scale=True, delay=2.0,
-                      disable=True if (args.quiet or use_dask) else None) as bar:
-            ds = _run(args, f, vary, chunks, bar.update)
-        if use_dask:
-            ds = _compute(ds, client, args.quiet)
+    ds = _study(args, f, vary, points, use_dask, dask_client)
+    from ..finite import check_result
+
+    check_result(ds)                  # no inf or stray NaN printed or written
     if not args.quiet:
         print(_summary(ds, args.monte_carlo is not None))
     if out is not None:
@@ -287,6 +275,57 @@ def main(argv: list[str] | None = None) -> int:
         if not args.quiet:
             print(f"wrote {out}")
     return 0
+
+
+def _mute_cluster_teardown() -> None:
+    """After an interrupt, the local cluster's teardown (its loggers, warnings, atexit hooks) prints nothing.
+
+    distributed logs "Event loop is closed", worker warnings and an AssertionError
+    of its atexit ``close_clusters`` when its processes die of the same SIGINT; the
+    interrupt is reported in one line by the caller, and nothing else is ours.
+    """
+    import logging
+    import warnings
+
+    for name in ("distributed", "tornado", "asyncio", "bokeh"):
+        logging.getLogger(name).setLevel(logging.CRITICAL + 1)
+    warnings.simplefilter("ignore")
+    try:
+        import atexit
+
+        import distributed.deploy.spec as spec
+
+        atexit.unregister(spec.close_clusters)       # the cluster is closed by its context manager already
+    except (ImportError, AttributeError):
+        pass
+
+
+def _study(args, f, vary, points, use_dask, dask_client):
+    """The computed study or Monte Carlo Dataset, on a dask client if asked."""
+    with dask_client(workers=args.workers, scheduler=args.scheduler) as client:
+        try:
+            chunks = None
+            if use_dask:
+                nworkers = len(client.scheduler_info()["workers"]) if client is not None else 2
+                if args.monte_carlo is not None:
+                    axis, size = "sample", args.monte_carlo
+                elif vary:
+                    axis, size = next(iter(vary)), len(next(iter(vary.values())))
+                else:
+                    axis, size = "frequency", len(np.atleast_1d(f))
+                chunks = {axis: args.chunk or max(1, -(-size // (4 * max(nworkers, 1))))}
+            if use_dask:
+                _check_chunks(args, f, vary, chunks, nworkers)
+            with _LazyBar(total=points, desc="study", unit="pt", unit_scale=True, delay=2.0,
+                          disable=True if (args.quiet or use_dask) else None) as bar:
+                ds = _run(args, f, vary, chunks, bar.update)
+            if use_dask:
+                ds = _compute(ds, client, args.quiet)
+        except KeyboardInterrupt:
+            if args.workers is not None:
+                _mute_cluster_teardown()      # before the cluster's teardown, which the interrupt reaches
+            raise
+    return ds
 
 
 def _check(args):
@@ -300,7 +339,12 @@ def _check(args):
     from ..sweep import _check_scalar, check_frequency, resolve_variants
 
     f = check_frequency(_frequencies(args))
-    out = _check_out(args.out)
+    if args.window is not None and args.window > WINDOW_MAX:        # accuracy is documented to 10^6 s
+        raise HarmonicError(f"window must be at most {WINDOW_MAX:g} s (the window measure's documented accuracy), "
+                            f"got {args.window!r}")
+    if args.tool_mass == 0 and math.copysign(1.0, args.tool_mass) < 0:
+        raise HarmonicError("tool_mass must be >= 0 and finite, got -0.0")
+    out = _check_out(args.out, inputs_of(args))
     if args.monte_carlo is not None and args.vary:
         raise HarmonicError("--vary and --monte-carlo cannot be combined")
     if args.chunk is not None and args.chunk < 1:
