@@ -58,6 +58,7 @@ import xarray as xr
 
 from ._version import __version__
 from .errors import HarmonicError
+from .finite import check_result
 from .model import SEGMENTS, Model
 from .quantities import (EXCHANGES, ROW_TERMS, absorbed_power, apparent_mass, element_ends, element_segments,
                          force_for_acceleration, impedance, input_power, row_terms, term_rms, transmissibility,
@@ -65,13 +66,13 @@ from .quantities import (EXCHANGES, ROW_TERMS, absorbed_power, apparent_mass, el
 from .sweep import (DEFAULT_FORCE, PAPER_FREQUENCIES, at_acceleration, check_frequency, excitation, model_arrays,
                     resolve_variants)
 
-__all__ = ["responses", "balance", "excitation", "at_acceleration", "csv_rows", "CSV_COLUMNS", "DEFAULT_FORCE"]
+__all__ = ["responses", "responses_bytes", "check_responses_size", "balance", "excitation", "at_acceleration", "csv_rows", "CSV_COLUMNS", "DEFAULT_FORCE"]
 
 def _attrs(name: str, units: str) -> dict:
     return {"long_name": name, "units": units}
 
 
-def _one(model: Model, omega: np.ndarray, force: float | None, acceleration: float | None) -> dict:
+def _one(model: Model, omega: np.ndarray, force: float | None, acceleration: float | None, f=None) -> dict:
     """All arrays of one variant (unpadded): (F,), (F, n), (F, e), ... see the module docstring."""
     m, C, K = model_arrays(model)
     d = model.drive_index
@@ -84,9 +85,9 @@ def _one(model: Model, omega: np.ndarray, force: float | None, acceleration: flo
     Hd = H[:, d]
     bad = ~(np.isfinite(H).all(axis=-1) & (Hd != 0))
     if bad.any():
-        raise HarmonicError(f"frequency {float(omega[bad][0] / (2 * np.pi))!r} Hz: the response of "
-                            f"{model.id or model.name!r} is not finite (an undamped resonance, or a frequency too "
-                            "high for double precision)")
+        hz = float(omega[bad][0] / (2 * np.pi)) if f is None else float(np.asarray(f)[bad][0])
+        raise HarmonicError(f"frequency {hz!r} Hz: the response of {model.id or model.name!r} is not finite "
+                            "(an undamped resonance, or a force, mass or frequency beyond double precision)")
     F0 = (np.full(omega.shape, force) if acceleration is None
           else force_for_acceleration(Hd, omega, acceleration))                      # (F,) [N]
     Z = F0[:, None] * H
@@ -142,6 +143,35 @@ _VARS = {
 }
 
 
+def responses_bytes(nvariants: int, nfrequencies: int, npoints: int, nelements: int) -> float:
+    """Peak memory [bytes] of :func:`responses`: 3.5 times its Dataset (measured: 3.1 at 2,000 frequencies, 2.0 at 20,000).
+
+    The Dataset holds per (variant, frequency) the complex displacement,
+    velocity, acceleration, transmissibility and row AC terms (8n values), the
+    complex exchanges (2ne), two complex scalars, and in floats the row means and
+    RMS (8n), exchange means and RMS (4ne), absorbed powers (e) and a few scalars.
+
+    Examples
+    --------
+    >>> round(responses_bytes(5, 1000, 4, 5) / 1e6, 1)     # MB
+    37.7
+    """
+    n, e = npoints, nelements
+    per = 16.0 * (8 * n + 2 + 2 * n * e) + 8.0 * (8 * n + 4 * n * e + e + 4)
+    return 3.5 * per * float(nvariants) * float(nfrequencies)
+
+
+def check_responses_size(models, nfrequencies: int) -> None:
+    """Refuse in one line a :func:`responses` request that would not fit in memory (before allocating)."""
+    from .limits import check_memory
+
+    n = max(m.n for m in models)
+    e = max(len(m.elements) for m in models)
+    check_memory(responses_bytes(len(models), nfrequencies, n, e),
+                 what=f"the responses ({len(models)} variants x {nfrequencies} frequencies x {n} points)",
+                 hint="ask for fewer frequencies (--points) or variants")
+
+
 def responses(variants="all", frequency: Iterable[float] | float = PAPER_FREQUENCIES, *, force: float | None = None,
               acceleration: float | None = None, tool_mass: float | None = None) -> xr.Dataset:
     """Driving-point impedance, apparent mass, transmissibility, input and absorbed power, every row's energy terms.
@@ -187,10 +217,12 @@ def responses(variants="all", frequency: Iterable[float] | float = PAPER_FREQUEN
     f = check_frequency(frequency)
     force, acceleration = excitation(force, acceleration)
     models = resolve_variants(variants, tool_mass=tool_mass)
+    check_responses_size(models, f.size)           # before any array of the result is allocated
     masses = sorted({m.tool_mass for m in models})
     tool_mass = masses[0] if len(masses) == 1 else [m.tool_mass for m in models]
     omega = 2.0 * np.pi * f
-    parts = [_one(model, omega, force, acceleration) for model in models]
+    with np.errstate(over="ignore", invalid="ignore", divide="ignore"):   # the result is checked (check_result)
+        parts = [_one(model, omega, force, acceleration, f) for model in models]
     V, F = len(models), f.size
     nmax = max(m.n for m in models)
     emax = max(len(m.elements) for m in models)
@@ -244,7 +276,9 @@ def responses(variants="all", frequency: Iterable[float] | float = PAPER_FREQUEN
     attrs |= {"tool_mass": tool_mass, "tool_mass_units": "kg", "measure": "steady",
               "measure_description": "steady state: means and RMS over one period of the periodic response",
               "kind": "responses", "harmonic_version": __version__}
-    return xr.Dataset(data, coords=coords, attrs=attrs)
+    ds = xr.Dataset(data, coords=coords, attrs=attrs)
+    check_result(ds)                 # no inf, no stray NaN (an overflow or a 0/0 past double precision)
+    return ds
 
 
 def balance(ds: xr.Dataset) -> xr.Dataset:

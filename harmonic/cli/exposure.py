@@ -30,7 +30,7 @@ import sys
 from pathlib import Path
 
 from ..errors import HarmonicError
-from .options import FORMAT, ErrorParser, guard
+from .options import FORMAT, ErrorParser, guard, inputs_of
 
 __all__ = ["main", "build_parser", "table", "as_json", "recording_variants", "respond_recording"]
 
@@ -157,7 +157,7 @@ def _run(argv) -> int:
     if len(durations) != len(args.files):
         raise HarmonicError(f"--duration: give one per file ({len(args.files)}), got {len(durations)} "
                             f"({args.duration!r})")
-    target = io.check_target(args.out) if args.out else None
+    target = io.check_target(args.out, inputs=inputs_of(args)) if args.out else None
     plot_dir = Path(args.plot) if args.plot else None
     if plot_dir is not None and plot_dir.exists() and not plot_dir.is_dir():
         raise HarmonicError(f"--plot: {str(plot_dir)!r} is not a directory")

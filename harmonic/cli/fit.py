@@ -127,8 +127,14 @@ def _run(args) -> int:
     from ..catalog import load
     from ..errors import HarmonicError
 
+    from ..io.target import check_not_input
+    from .options import inputs_of
+
     out = _target(args.out, (".toml",), "--out")
     figure = _target(args.plot, (".png", ".pdf", ".svg"), "--plot")
+    for name, target in (("out", out), ("plot", figure)):
+        if target is not None:
+            check_not_input(target, inputs_of(args), option=name)
     starts = args.starts if args.starts == "global" else _int(args.starts)
     model = load(args.model, tool_mass=args.tool_mass)
     free = [k for k in model.parameters() if k != "tool_mass"] if args.free.strip() == "all" else args.free

@@ -44,9 +44,11 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import HarmonicError
-from .options import ErrorParser, guard   # argument errors as one-line HarmonicErrors
+from ..io.inputs import short
+from .options import ErrorParser, guard, inputs_of, number, window_seconds   # argument errors as one-line HarmonicErrors
 
-__all__ = ["main", "build_parser", "parse_pulses", "parse_sine", "read_bands", "read_excitation"]
+__all__ = ["main", "build_parser", "parse_pulses", "parse_sine", "read_bands", "read_excitation", "check_work",
+           "MAX_BANDS", "MAX_HARMONICS", "MAX_EXCITATIONS", "MAX_LINES"]
 
 _EXAMPLES = """\
 examples:
@@ -58,6 +60,11 @@ examples:
   harmonic respond --recording grinder.csv --as periodic --out grinder.nc   # x/y/z -> iso10068-x/y/z
   harmonic plot respond.nc
 """
+
+#: Largest band table (rows), harmonic list of one excitation and number of excitations (a file, or a
+#: START:STOP:COUNT range), sized before anything is allocated; and the most harmonic lines of one run (summed
+#: over excitations; about 25 us each and variant, 1e6 lines about 25 s) - what a run of seconds to a minute holds.
+MAX_BANDS, MAX_HARMONICS, MAX_EXCITATIONS, MAX_LINES = 10_000, 1_000_000, 2_000, 1_000_000
 
 _UNITS = {"": 1.0, "n": 1.0, "hz": 1.0, "s": 1.0, "ms": 1e-3, "us": 1e-6, "m/s^2": 1.0, "m/s2": 1.0}
 
@@ -86,7 +93,7 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--pulses", metavar="SPEC", help="peak=P,rate=HZ,width=W[,shape=half-sine|rectangular|"
                                                     "triangular,harmonics=H] (default shape half-sine; the response is exact, H (default 60) "
                                                     "only sizes the spectrum outputs)")
-    g.add_argument("--sine", metavar="SPEC", help="frequency=HZ,amplitude=A")
+    g.add_argument("--sine", metavar="SPEC", help="frequency=HZ,amplitude=A (both required)")
     g.add_argument("--random", metavar="FILE.csv", help="band table: f_lo,f_hi,psd or centre,rms columns")
     g.add_argument("--excitation", metavar="FILE.toml", help="excitation file (see 'harmonic respond --help')")
     g.add_argument("--recording", metavar="FILE", help="a recorded handle acceleration (.csv/.tsv, .wav, .nc, "
@@ -101,8 +108,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="the values are a prescribed drive-point acceleration [m/s^2], not a force [N]")
     p.add_argument("--static", action="store_true",
                    help="add the static deflection of the mean force (the feed force) to the displacement")
-    p.add_argument("--tool-mass", type=float, default=6.0, metavar="KG", help="tool mass [kg] (default: 6)")
-    p.add_argument("--window", type=float, default=None, metavar="T",
+    p.add_argument("--tool-mass", type=number("--tool-mass", allow_zero=True), default=6.0, metavar="KG",
+                   help="tool mass [kg] (default: 6)")
+    p.add_argument("--window", type=window_seconds, default=None, metavar="T",
                    help="RMS and means over [0, T] s of the response from rest (periodic forces only); "
                         "default: steady state")
     p.add_argument("--out", default="respond.nc", metavar="PATH",
@@ -136,6 +144,9 @@ def _value(text: str, key: str):
             raise HarmonicError(f"{key}: COUNT must be a whole number, got {parts[2]!r}") from None
         if count < 2:
             raise HarmonicError(f"{key}: COUNT must be >= 2, got {count}")
+        if count > MAX_EXCITATIONS:
+            raise HarmonicError(f"{key}: COUNT {count} is more than the {MAX_EXCITATIONS} excitations one run "
+                                "may have (split the range over several runs)")
         return np.linspace(start, stop, count)
     return _number(text, key)
 
@@ -154,6 +165,22 @@ def _spec(text: str, allowed: tuple, option: str) -> dict:
             raise HarmonicError(f"{option}: {k} given twice")
         out[k] = v
     return out
+
+
+#: A pulse width without a unit above this [s] is refused: a tool's pulses last microseconds to milliseconds.
+WIDTH_WITHOUT_UNIT = 0.1
+
+
+def _check_width(text: str, width, rate) -> None:
+    """Refuse a unit-less ``width`` above :data:`WIDTH_WITHOUT_UNIT` (read as seconds), suggesting ``ms``."""
+    if re.search(r"[a-zA-Z]", text.split(":")[0]) or ":" in text:
+        return
+    w = float(np.max(width))
+    period = 1.0 / float(np.max(rate))
+    if w > WIDTH_WITHOUT_UNIT or w >= period:
+        raise HarmonicError(f"--pulses width={text} has no unit and is read as {w:g} s, "
+                            f"{'longer than the period 1/rate = ' + format(period * 1e3, '.3g') + ' ms' if w >= period else 'far longer than a pulse'}"
+                            f": did you mean width={text}ms? (give the unit: s, ms or us)")
 
 
 def parse_pulses(text: str, *, quantity: str = "force"):
@@ -176,11 +203,18 @@ def parse_pulses(text: str, *, quantity: str = "force"):
         if k not in d:
             raise HarmonicError(f"--pulses: {k} is missing (give peak, rate and width)")
     kw = {k: _value(d[k], f"--pulses {k}") for k in ("peak", "rate", "width")}
+    _check_width(d["width"], kw["width"], kw["rate"])
     if "harmonics" in d:
         try:
             kw["harmonics"] = int(d["harmonics"])
         except ValueError:
-            raise HarmonicError(f"--pulses: harmonics must be a whole number, got {d['harmonics']!r}") from None
+            raise HarmonicError(f"--pulses: harmonics must be a whole number, got {short(d['harmonics'])}") from None
+        from ..excitation import _check_size
+
+        _check_size(kw["harmonics"], "--pulses")               # the library's memory check, then the run's bound
+        if kw["harmonics"] > MAX_HARMONICS:
+            raise HarmonicError(f"--pulses: harmonics={kw['harmonics']} is more than the {MAX_HARMONICS} one "
+                                "excitation may have")
     if "shape" in d:
         kw["shape"] = d["shape"]
     return PulseTrain(**kw, quantity=quantity)
@@ -191,8 +225,9 @@ def parse_sine(text: str, *, quantity: str = "force"):
     from ..excitation import Sine
 
     d = _spec(text, ("frequency", "amplitude"), "--sine")
-    if "frequency" not in d:
-        raise HarmonicError("--sine: frequency is missing")
+    for k in ("frequency", "amplitude"):
+        if k not in d:
+            raise HarmonicError(f"--sine: {k} is missing (give frequency=HZ,amplitude=A)")
     kw = {k: _value(v, f"--sine {k}") for k, v in d.items()}
     return Sine(**kw, quantity=quantity)
 
@@ -210,11 +245,18 @@ def read_bands(path, *, quantity: str = "force"):
     """
     from ..excitation import RandomBands
 
+    from ..io.inputs import read_text
+
     path = Path(path)
-    if not path.is_file():
-        raise HarmonicError(f"--random: file {str(path)!r} not found")
-    rows = [r for r in csv.reader(line for line in path.read_text().splitlines()
-                                  if line.strip() and not line.lstrip().startswith("#"))]
+    text = read_text(path, option="--random")
+    lines = [line for line in text.splitlines() if line.strip() and not line.lstrip().startswith("#")]
+    if len(lines) > MAX_BANDS + 1:
+        raise HarmonicError(f"--random: {str(path)!r} has {len(lines) - 1} bands, more than the {MAX_BANDS} "
+                            "a band table may have (merge neighbouring bands)")
+    try:
+        rows = list(csv.reader(lines))
+    except csv.Error as e:
+        raise HarmonicError(f"--random: {str(path)!r}: {e}") from None
     if not rows:
         raise HarmonicError(f"--random: {str(path)!r} is empty")
     header = [re.sub(r"[_ ]?\[?(hz|n\^?2/hz|.*/hz)\]?$", "", h.strip().lower()) for h in rows[0]]
@@ -227,16 +269,27 @@ def read_bands(path, *, quantity: str = "force"):
             try:
                 out.append(float(r[i]))
             except (ValueError, IndexError):
-                raise HarmonicError(f"--random: {str(path)!r} line {n}: {name} is not a number "
-                                    f"({','.join(r)!r})") from None
+                raise HarmonicError(f"--random: {str(path)!r} row {n}: {name} is not a number, got "
+                                    f"{short(r[i]) if i < len(r) else 'nothing'}") from None
         return out
 
+    def nonzero(values, name):
+        if values and not any(v != 0 for v in values):
+            raise HarmonicError(f"--random: every {name} of {str(path)!r} is 0: a spectrum without power "
+                                "has nothing to respond to")
+        return values
+
     if header[:3] == ["f_lo", "f_hi", "psd"] and len(header) == 3:
-        return RandomBands(list(zip(column("f_lo"), column("f_hi"), column("psd"))), quantity=quantity)
+        return RandomBands(list(zip(column("f_lo"), column("f_hi"), nonzero(column("psd"), "psd"))),
+                           quantity=quantity)
     if header[:2] == ["centre", "rms"] and len(header) == 2:
-        return RandomBands.third_octave(column("centre"), column("rms"), quantity=quantity)
-    raise HarmonicError(f"--random: {str(path)!r} needs the header f_lo,f_hi,psd or centre,rms, got "
-                        f"{','.join(rows[0])!r}")
+        return RandomBands.third_octave(column("centre"), nonzero(column("rms"), "rms"), quantity=quantity)
+    raise HarmonicError(f"--random: {str(path)!r} needs the header f_lo,f_hi,psd or centre,rms; its first "
+                        f"line ({len(rows[0])} fields) is not one of them")
+
+
+def _bad_table(path, i):
+    raise HarmonicError(f"{path.name}: excitation {i + 1} must be a table [[excitation]]")
 
 
 _KEYS = {"pulses": ("kind", "peak", "rate", "width", "shape", "harmonics", "quantity"),
@@ -249,8 +302,8 @@ def _one(table: dict, where: str, quantity: str):
     from ..excitation import Periodic, PulseTrain, RandomBands, Sine
 
     kind = table.get("kind")
-    if kind not in _KEYS:
-        raise HarmonicError(f"{where}kind must be one of {', '.join(_KEYS)}, got {kind!r}")
+    if not isinstance(kind, str) or kind not in _KEYS:
+        raise HarmonicError(f"{where}kind must be one of {', '.join(_KEYS)}, got {short(kind)}")
     unknown = [k for k in table if k not in _KEYS[kind]]
     if unknown:
         raise HarmonicError(f"{where}unknown key {unknown[0]!r} for kind {kind!r} (known: "
@@ -263,20 +316,40 @@ def _one(table: dict, where: str, quantity: str):
         if kind == "sine":
             return Sine(**kw)
         if kind == "periodic":
-            h = kw.pop("harmonics", None)
-            if not isinstance(h, list) or not all(isinstance(r, list) and len(r) in (2, 3) for r in h):
-                raise HarmonicError(f"{where}harmonics must be a list of [k, re] or [k, re, im], got {h!r}")
-            return Periodic(harmonics={int(r[0]): complex(r[1], r[2] if len(r) == 3 else 0.0) for r in h}, **kw)
+            return Periodic(harmonics=_harmonics(kw.pop("harmonics", None), where), **kw)
         if "centres" in kw or "rms" in kw:
             if "bands" in kw:
                 raise HarmonicError(f"{where}give bands or centres with rms, not both")
             r = RandomBands.third_octave(kw.pop("centres", []), kw.pop("rms", []), quantity=kw.pop("quantity"))
             return RandomBands(r.bands, quantity=r.quantity, **kw)
         return RandomBands(kw.pop("bands", []), **kw)
-    except TypeError as e:
-        raise HarmonicError(f"{where}{e}") from None
     except HarmonicError as e:
-        raise HarmonicError(f"{where}{e}") from None
+        raise HarmonicError(str(e) if str(e).startswith(where) else f"{where}{e}") from None
+    except (TypeError, ValueError, OverflowError) as e:       # a value of the wrong type: one line, cut short
+        raise HarmonicError(f"{where}{str(e)[:120]}") from None
+
+
+def _number_of(x) -> bool:
+    return isinstance(x, (int, float)) and not isinstance(x, bool)
+
+
+def _harmonics(h, where: str) -> dict:
+    """``[[k, re], [k, re, im], ...]`` -> ``{k: re + i im}``: k a whole number >= 1, each k once, numbers."""
+    if not isinstance(h, list) or not all(isinstance(r, list) and len(r) in (2, 3) for r in h):
+        raise HarmonicError(f"{where}harmonics must be a list of [k, re] or [k, re, im], got {short(h)}")
+    if len(h) > MAX_HARMONICS:
+        raise HarmonicError(f"{where}{len(h)} harmonics, more than the {MAX_HARMONICS} an excitation may have")
+    out = {}
+    for n, r in enumerate(h, start=1):
+        k = r[0]
+        if not _number_of(k) or k != int(k) or k < 1:
+            raise HarmonicError(f"{where}harmonics row {n}: k must be a whole number >= 1, got {short(k)}")
+        if not all(_number_of(x) for x in r[1:]):
+            raise HarmonicError(f"{where}harmonics row {n}: re and im must be numbers, got {short(r[1:])}")
+        if int(k) in out:
+            raise HarmonicError(f"{where}harmonics row {n}: harmonic k = {int(k)} given twice")
+        out[int(k)] = complex(r[1], r[2] if len(r) == 3 else 0.0)
+    return out
 
 
 def read_excitation(path, *, quantity: str = "force"):
@@ -294,20 +367,74 @@ def read_excitation(path, *, quantity: str = "force"):
     """
     from ..modelfile import tomllib
 
+    from ..io.inputs import read_text
+
     path = Path(path)
-    if not path.is_file():
-        raise HarmonicError(f"--excitation: file {str(path)!r} not found")
+    text = read_text(path, option="--excitation")
     try:
-        data = tomllib.loads(path.read_text())
+        data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as e:
-        raise HarmonicError(f"{path.name}: {e}") from None
+        raise HarmonicError(f"{path.name}: {str(e).splitlines()[0]}") from None
+    except RecursionError:
+        raise HarmonicError(f"{path.name}: nested too deeply (an excitation file is a few flat tables)") from None
     if "excitation" in data:
         extra = [k for k in data if k != "excitation"]
         if extra or not isinstance(data["excitation"], list):
             raise HarmonicError(f"{path.name}: with [[excitation]] tables nothing else may be at the top level "
                                 f"(got {extra[0] if extra else 'excitation = ...'!r})")
-        return [_one(t, f"{path.name}: excitation {i + 1}: ", quantity) for i, t in enumerate(data["excitation"])]
+        if len(data["excitation"]) > MAX_EXCITATIONS:
+            raise HarmonicError(f"{path.name}: {len(data['excitation'])} excitations, more than the "
+                                f"{MAX_EXCITATIONS} one file may have")
+        return [_one(t, f"{path.name}: excitation {i + 1}: ", quantity) if isinstance(t, dict) else
+                _bad_table(path, i) for i, t in enumerate(data["excitation"])]
     return _one(data, f"{path.name}: ", quantity)
+
+
+def _lines(exc) -> int:
+    """Harmonic lines of an excitation (summed over the values of its array parameter; a random band: 1)."""
+    from ..excitation import Periodic, PulseTrain
+
+    values = max([len(getattr(exc, p)) for p in exc.PARAMETERS if isinstance(getattr(exc, p), tuple)] or [1])
+    per = exc.harmonics if isinstance(exc, PulseTrain) else len(exc.harmonics) if isinstance(exc, Periodic) else 1
+    return int(values) * int(per)
+
+
+def check_work(excitations) -> None:
+    """Refuse in one line a run of more than :data:`MAX_EXCITATIONS` excitations or :data:`MAX_LINES` harmonic lines.
+
+    Examples
+    --------
+    >>> from harmonic.excitation import PulseTrain
+    >>> check_work([PulseTrain(peak=500, rate=30, width=0.004, harmonics=600_000)] * 2)
+    Traceback (most recent call last):
+    ...
+    harmonic.errors.HarmonicError: the run has 1200000 harmonic lines (2 excitations), more than the 1000000 one run may have: ask for fewer harmonics or excitations
+    """
+    excitations = list(excitations)
+    count = sum(max([len(getattr(e, p)) for p in e.PARAMETERS if isinstance(getattr(e, p), tuple)] or [1])
+                for e in excitations)
+    if count > MAX_EXCITATIONS:
+        raise HarmonicError(f"the run has {count} excitations, more than the {MAX_EXCITATIONS} one run may have")
+    lines = sum(_lines(e) for e in excitations)
+    if lines > MAX_LINES:
+        raise HarmonicError(f"the run has {lines} harmonic lines ({count} excitations), more than the {MAX_LINES} "
+                            "one run may have: ask for fewer harmonics or excitations")
+
+
+#: The frequency range [Hz] in which the catalog's models are valid (ISO 10068: 10-500 Hz).
+VALID_RANGE = (10.0, 500.0)
+
+
+def _notice_validity(ds) -> None:
+    """One notice line on stderr when an excitation's lines reach past :data:`VALID_RANGE` by more than 2x."""
+    lines = np.asarray(ds["line_frequency"].values, dtype=float) if "line_frequency" in ds else np.array([])
+    amp = np.asarray(ds["excitation_amplitude"].values) if "excitation_amplitude" in ds else None
+    if amp is not None and amp.shape == lines.shape:
+        lines = lines[np.abs(amp) > 0]
+    lines = lines[np.isfinite(lines) & (lines > 0)]
+    if lines.size and (lines.max() > 2 * VALID_RANGE[1] or lines.min() < VALID_RANGE[0] / 2):
+        print(f"harmonic: notice: the excitation has lines from {lines.min():.3g} to {lines.max():.3g} Hz; the "
+              f"models are valid over {VALID_RANGE[0]:g}-{VALID_RANGE[1]:g} Hz (ISO 10068)", file=sys.stderr)
 
 
 def _run(argv) -> int:
@@ -316,7 +443,7 @@ def _run(argv) -> int:
 
     args = build_parser().parse_args(argv)
     quantity = "acceleration" if args.acceleration else "force"
-    target = io.check_target(args.out)
+    target = io.check_target(args.out, inputs=inputs_of(args))
     if args.recording is not None:
         from .exposure import respond_recording
 
@@ -331,11 +458,9 @@ def _run(argv) -> int:
         exc = read_bands(args.random, quantity=quantity)
     else:
         exc = read_excitation(args.excitation, quantity=quantity)
+    check_work(exc if isinstance(exc, list) else [exc])
     ds = respond(args.variants, exc, tool_mass=args.tool_mass, static=args.static, window=args.window)
-    if target.suffix.lower() == ".csv":
-        io.write(ds, target)
-    else:
-        io.write(ds, target)
+    _notice_validity(ds)
     measure = "steady state" if args.window is None else f"window {args.window:g} s from rest"
     print(f"responded {ds.sizes['variant']} variants x {ds.sizes['excitation']} excitations, {measure}, "
           f"tool mass {args.tool_mass:g} kg, static force {ds.attrs['static']}")
@@ -348,6 +473,8 @@ def _run(argv) -> int:
             one = ds.isel(variant=i, excitation=j, frequency=0)
             print(f"  {str(v):<{width}}  {float(one.total):>10.4g}  {float(one.input_power):>10.4g}  "
                   f"{float(one.a_rms):>13.4g}  {float(one.a_hw):>12.4g}")
+    sys.stdout.flush()               # a full or closed stdout fails here, before the file is published
+    io.write(ds, target)
     kind = "NetCDF; read with harmonic.io.read" if target.suffix.lower() == ".nc" else "CSV, tidy long form"
     print(f"wrote {target} ({kind})")
     return 0
