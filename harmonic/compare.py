@@ -82,9 +82,9 @@ def compare(ds: xr.Dataset, *, reference: str = REFERENCE) -> xr.Dataset:
     if not isinstance(ds, xr.Dataset) or "variant" not in ds.dims or "inertia" not in ds:
         raise HarmonicError("compare needs a Dataset from harmonic.sweep (with variant and power variables)")
     check_sweep(ds, name="compare: the Dataset", extra_dims=True)
-    if "segment" not in ds.coords:
-        raise HarmonicError("compare: the Dataset has no 'segment' coordinate (variant, point): sweep it again "
-                            "with harmonic.sweep")
+    if "point_segment" not in ds.coords:
+        raise HarmonicError("compare: the Dataset has no 'point_segment' coordinate (variant, point): read it with "
+                            "harmonic.io.read, or sweep it again with harmonic.sweep")
     if not isinstance(reference, str):
         raise HarmonicError(f"compare: reference must be a variant name, got {reference!r}")
     ref = _reference(ds, str(reference))
@@ -94,8 +94,8 @@ def compare(ds: xr.Dataset, *, reference: str = REFERENCE) -> xr.Dataset:
     ip = 100.0 * sums / ref_sums
     ig = 100.0 * ds.total / ref.total
     segment = xr.DataArray(list(SEGMENTS), dims="segment", attrs={"long_name": "Body segment"})
-    seg = xr.concat([ds.share.where(ds.segment == s).sum("point", skipna=True) for s in SEGMENTS], dim=segment)
-    has = xr.concat([(ds.segment == s).any("point") for s in SEGMENTS], dim=segment)
+    seg = xr.concat([ds.share.where(ds.point_segment == s).sum("point", skipna=True) for s in SEGMENTS], dim=segment)
+    has = xr.concat([(ds.point_segment == s).any("point") for s in SEGMENTS], dim=segment)
     seg = seg.where(has)
     out = xr.Dataset(
         {
@@ -110,10 +110,11 @@ def compare(ds: xr.Dataset, *, reference: str = REFERENCE) -> xr.Dataset:
                               {"long_name": "Share of the total power on the body segment (eq. 4.9)",
                                "units": "%"}),
         },
-        coords={**{k: v for k, v in ds.coords.items() if k not in ("point", "point_name", "point_id", "segment")
+        coords={**{k: v for k, v in ds.coords.items() if k not in ("point", "point_name", "point_id", "point_segment")
                    and "point" not in v.dims},
                 "kind": kind, "segment": segment},
-        attrs={**ds.attrs, "reference": str(reference)},
+        attrs={**ds.attrs, "kind": "compare", "compared": str(ds.attrs.get("kind", "sweep")),
+               "reference": str(reference)},
     )
     return out
 

@@ -285,7 +285,7 @@ def montecarlo(variants="all", frequency: Iterable[float] | float = PAPER_FREQUE
                     {"long_name": "Drawn factor p / p0 of the parameter", "units": "1"})
     drop_varied_attrs(ds, set(order))
     ds.attrs.update({
-        "study": "montecarlo", "seed": str(seed), "samples": samples, "distribution": distribution,
+        "study": "montecarlo", "kind": "montecarlo", "seed": str(seed), "samples": samples, "distribution": distribution,
         "spread": repr(dict(spread)) if isinstance(spread, Mapping) else float(spread),
         "correlation": "none" if correlation is None else repr(np.asarray(correlation).tolist()),
         "draws": "independent per variant: SeedSequence(seed, spawn_key=(crc32(variant),))",
@@ -352,7 +352,7 @@ def montecarlo_summary(ds: xr.Dataset, *, quantiles: Sequence[float] = (0.05, 0.
     out = xr.Dataset(coords={"quantile": ("quantile", q, {"long_name": "Quantile level"})})
     out["total"] = total.quantile(q, "sample").assign_attrs(
         long_name="Quantile of the total RMS power", units="W")
-    out["segment_share"] = _segment_shares(share, ds.segment).quantile(q, "sample").transpose(
+    out["segment_share"] = _segment_shares(share, ds.point_segment).quantile(q, "sample").transpose(
         "quantile", "variant", "frequency", "segment").assign_attrs(
         long_name="Quantile of the share of the total power on the body segment (eq. 4.9)", units="%")
     out["ig"] = ig.assign_attrs(long_name="Total power relative to the reference, per sample (eq. 4.8)", units="%")

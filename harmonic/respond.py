@@ -74,7 +74,7 @@ from .engine.products import KINDS, gaussian_powers, periodic_powers, product_me
 from .sweep import _check_scalar, model_arrays, resolve_variants
 from .weighting import wh
 
-__all__ = ["respond", "check_window", "static_deflection", "csv_rows", "CSV_COLUMNS"]
+__all__ = ["respond", "check_window", "static_deflection"]
 
 _EXCITATIONS = (Sine, PulseTrain, RandomBands)
 
@@ -315,14 +315,14 @@ def respond(variants, excitation, *, tool_mass: float | None = None, window: flo
         dims ``variant``, ``excitation``, ``frequency`` (length 1: the common
         fundamental frequency, NaN if the excitations differ or are random, so that
         :func:`harmonic.compare` works unchanged), ``point``, ``element``,
-        ``segment``, ``line``. Variables ``inertia``, ``loss``, ``elasticity``,
+        ``segment`` (labelled by the segment names), ``line``. Variables ``inertia``, ``loss``, ``elasticity``,
         ``share`` (variant, excitation, frequency, point) [W, %], ``total``,
         ``input_power``, ``a_rms``, ``a_hw``, ``force_rms``, ``integration_error``
         (variant, excitation, frequency), ``absorbed`` (..., element) [W],
         ``absorbed_segment`` (..., segment) [W], ``line_input_power`` (variant,
         excitation, line) [W], ``excitation_amplitude`` (excitation, line); coords
         as :func:`harmonic.sweep` plus ``element_id``, ``element_between``,
-        ``element_segment``, ``segment_name``, ``line_frequency``, ``fundamental``,
+        ``element_segment``, ``line_frequency``, ``fundamental``,
         ``harmonics``, ``static_force``, ``quantity``, ``excitation_kind``.
 
     Examples
@@ -439,10 +439,10 @@ def _dataset(models, items, param, values, lines, L, power, scalars, absorbed, b
                        {"long_name": "Point of reduction"}),
         "point_id": (("variant", "point"), np.array([pad(mm.point_ids, nmax) for mm in models], dtype=str),
                      {"long_name": "Point id in the model file"}),
-        "segment": (("variant", "point"),
-                    np.array([pad([p.segment or "" for p in mm.points], nmax) for mm in models], dtype=str),
-                    {"long_name": "Body segment of the point"}),
-        "segment_name": ("segment", list(SEGMENTS), {"long_name": "Body segment (absorbed_segment)"}),
+        "point_segment": (("variant", "point"),
+                          np.array([pad([p.segment or "" for p in mm.points], nmax) for mm in models], dtype=str),
+                          {"long_name": "Body segment of the point"}),
+        "segment": ("segment", list(SEGMENTS), {"long_name": "Body segment"}),
         "element_id": (("variant", "element"), np.array([pad([e.name for e in mm.elements], emax)
                                                          for mm in models], dtype=str),
                        {"long_name": "Element id in the model file"}),
@@ -470,7 +470,8 @@ def _dataset(models, items, param, values, lines, L, power, scalars, absorbed, b
                            {"long_name": "Frequency of the harmonic, or geometric centre of the band", "units": "Hz"}),
     }
     if param is not None:
-        name = param if param not in ("frequency", "line", "point", "element", "segment") else f"excitation_{param}"
+        name = param if param not in ("frequency", "line", "point", "element", "segment", "axis", "variant") \
+            else f"excitation_{param}"
         unit_p = type(items[0]).UNITS_OF.get(param, UNITS[items[0].quantity])
         coords[name] = ("excitation", values, {"long_name": f"{type(items[0]).__name__}.{param}", "units": unit_p})
     measure = {"measure": "steady",
@@ -489,41 +490,6 @@ def _dataset(models, items, param, values, lines, L, power, scalars, absorbed, b
                                ("adds the static deflection K^-1 e_d F_mean to the displacement"
                                 if static else "is excluded from the vibration; see static_force")),
         "kind": "respond",
+        "excitation_description": "; ".join(labels),
         "harmonic_version": __version__,
     })
-
-
-#: Columns of the tidy CSV of a :func:`respond` Dataset.
-CSV_COLUMNS = ("variant", "excitation", "variable", "item", "value", "units")
-
-
-def csv_rows(ds: xr.Dataset):
-    """The tidy CSV rows of a :func:`respond` Dataset (columns :data:`CSV_COLUMNS`; written by :func:`harmonic.io.write`).
-
-    ``item`` is the point id, element id or segment (empty for per-variant values);
-    NaN (padding) is left out.
-
-    Examples
-    --------
-    >>> ds = respond("iso10068-z", Sine(16.0, 200.0))
-    >>> next(csv_rows(ds))[:3]
-    ('iso10068-z', 'sine 16 Hz, 200 N', 'total')
-    """
-    items = {"point": "point_id", "element": "element_id", "segment": "segment_name"}
-    for name in ("total", "input_power", "a_rms", "a_hw", "force_rms", "inertia", "loss", "elasticity", "share",
-                 "absorbed", "absorbed_segment"):
-        var = ds[name].isel(frequency=0)
-        unit = var.attrs.get("units", "")
-        extra = [d for d in var.dims if d in items]
-        for i, v in enumerate(ds.variant.values):
-            for j, x in enumerate(ds.excitation.values):
-                one = var.isel(variant=i, excitation=j)
-                if not extra:
-                    yield (str(v), str(x), name, "", repr(float(one)), unit)
-                    continue
-                dim = extra[0]
-                coord = ds[items[dim]]
-                labels = coord.isel(variant=i).values if "variant" in coord.dims else coord.values
-                for k, value in enumerate(one.values):
-                    if np.isfinite(value):
-                        yield (str(v), str(x), name, str(labels[k]), repr(float(value)), unit)

@@ -37,13 +37,14 @@ are padded with NaN (``""`` in the string coordinates), as :func:`harmonic.sweep
   ``sum_terms(inertia, loss, elasticity) + sum_{element, via} exchange = forcing``,
   in the means and in the 2w amplitudes; :func:`balance` gives the residuals.
 
-Coordinates: those of the sweep (``point_name``, ``point_id``, ``segment`` of the
-points as ``point_segment``, ``model_name``, ``drive_point``) and ``element_id``
+Coordinates: those of the sweep (``point_name``, ``point_id``, ``point_segment``,
+``model_name``, ``drive_point``) and ``element_id``
 (the model file's element name), ``element_between`` (``"a-b"``),
 ``element_segment`` (variant, element). Global attrs: ``excitation``
 (``"force"`` or ``"acceleration"``), ``force_amplitude`` [N] (force only) or
 ``acceleration`` [m/s^2] (acceleration only), ``tool_mass`` [kg], ``measure``
-(``"steady"``) and ``harmonic_version``.
+(``"steady"``), ``kind = "responses"``, ``excitation_description`` and
+``harmonic_version`` (the names of :mod:`harmonic.contract`).
 
 The formulas are those of :mod:`harmonic.quantities` (derived in :doc:`/guide/biodynamics`); this
 module only lays them out.
@@ -62,10 +63,10 @@ from .model import SEGMENTS, Model
 from .quantities import (EXCHANGES, ROW_TERMS, absorbed_power, apparent_mass, element_ends, element_segments,
                          force_for_acceleration, impedance, input_power, row_terms, term_rms, transmissibility,
                          unit_response)
-from .sweep import (DEFAULT_FORCE, PAPER_FREQUENCIES, at_acceleration, check_frequency, excitation, model_arrays,
-                    resolve_variants)
+from .sweep import (DEFAULT_FORCE, PAPER_FREQUENCIES, acceleration_description, at_acceleration, check_frequency,
+                    excitation, force_description, model_arrays, resolve_variants)
 
-__all__ = ["responses", "balance", "excitation", "at_acceleration", "csv_rows", "CSV_COLUMNS", "DEFAULT_FORCE"]
+__all__ = ["responses", "balance", "excitation", "at_acceleration", "DEFAULT_FORCE"]
 
 def _attrs(name: str, units: str) -> dict:
     return {"long_name": name, "units": units}
@@ -236,11 +237,10 @@ def responses(variants="all", frequency: Iterable[float] | float = PAPER_FREQUEN
              "excitation": "force" if acceleration is None else "acceleration"}
     if acceleration is None:
         attrs |= {"force_amplitude": force, "force_amplitude_units": "N",
-                  "excitation_description": f"sine force of amplitude {force:g} N on the drive point"}
+                  "excitation_description": force_description(force)}
     else:
         attrs |= {"acceleration": acceleration, "acceleration_units": "m/s^2",
-                  "excitation_description": f"prescribed drive-point acceleration amplitude {acceleration:g} m/s^2: "
-                                            "force amplitude A / |w^2 H_d| per frequency"}
+                  "excitation_description": acceleration_description(acceleration)}
     attrs |= {"tool_mass": tool_mass, "tool_mass_units": "kg", "measure": "steady",
               "measure_description": "steady state: means and RMS over one period of the periodic response",
               "kind": "responses", "harmonic_version": __version__}
@@ -301,57 +301,3 @@ def balance(ds: xr.Dataset) -> xr.Dataset:
     })
     out.attrs = {k: v for k, v in ds.attrs.items() if k != "title"}
     return out
-
-
-#: Columns of the tidy CSV of a :func:`responses` Dataset (written by :func:`harmonic.io.write`).
-CSV_COLUMNS = ("variant", "frequency_Hz", "quantity", "index", "name", "value", "units")
-
-
-def csv_rows(ds: xr.Dataset):
-    """The tidy CSV rows of a :func:`responses` Dataset (columns :data:`CSV_COLUMNS`); the padding (NaN) is left out.
-
-    One row per variant, frequency and quantity, ``quantity`` one of
-    ``force_amplitude`` [N], ``input_power`` [W], ``impedance_modulus`` [N s/m],
-    ``impedance_phase`` [deg], ``apparent_mass_modulus`` [kg],
-    ``apparent_mass_phase`` [deg] (``index`` and ``name`` empty);
-    ``velocity_modulus`` [m/s], ``acceleration_modulus`` [m/s^2],
-    ``transmissibility_modulus`` [1], ``transmissibility_phase`` [deg] per point
-    (``index`` the point number, ``name`` its id); ``absorbed`` [W] per element
-    (``index``, ``name`` = ``element_id``); ``absorbed_segment`` [W] per segment
-    (``name``). The row energy terms and the complex amplitudes are in the ``.nc``
-    only. :func:`harmonic.io.write` writes them to ``.csv`` (atomically).
-
-    Examples
-    --------
-    >>> rows = list(csv_rows(responses("iso10068-z", [16.0])))
-    >>> rows[3]
-    ('iso10068-z', '16.0', 'impedance_phase', '', '', '74.24659213124474', 'deg')
-    """
-    deg = lambda z: np.degrees(np.angle(z))  # noqa: E731
-    scalar = [("force_amplitude", ds.force_amplitude.values, "N"), ("input_power", ds.input_power.values, "W"),
-              ("impedance_modulus", np.abs(ds.impedance.values), "N s/m"),
-              ("impedance_phase", deg(ds.impedance.values), "deg"),
-              ("apparent_mass_modulus", np.abs(ds.apparent_mass.values), "kg"),
-              ("apparent_mass_phase", deg(ds.apparent_mass.values), "deg")]
-    per_point = [("velocity_modulus", np.abs(ds.velocity.values), "m/s"),
-                 ("acceleration_modulus", np.abs(ds.acceleration.values), "m/s^2"),
-                 ("transmissibility_modulus", np.abs(ds.transmissibility.values), "1"),
-                 ("transmissibility_phase", deg(ds.transmissibility.values), "deg")]
-    absorbed = ds.absorbed.values
-    seg = ds.absorbed_segment.values
-    for i, variant in enumerate(map(str, ds.variant.values)):
-        pids, eids = ds.point_id.values[i], ds.element_id.values[i]
-        for j, f in enumerate(ds.frequency.values):
-            where = (variant, repr(float(f)))
-            for name, values, units in scalar:
-                yield (*where, name, "", "", repr(float(values[i, j])), units)
-            for name, values, units in per_point:
-                for p, pid in enumerate(pids):
-                    if pid:
-                        yield (*where, name, p + 1, pid, repr(float(values[i, j, p])), units)
-            for e, eid in enumerate(eids):
-                if eid:
-                    yield (*where, "absorbed", e + 1, eid, repr(float(absorbed[i, j, e])), "W")
-            for s, name in enumerate(map(str, ds.segment.values)):
-                if not np.isnan(seg[i, j, s]):
-                    yield (*where, "absorbed_segment", "", name, repr(float(seg[i, j, s])), "W")

@@ -46,7 +46,9 @@ from collections.abc import Iterable
 import numpy as np
 import xarray as xr
 
+from ._version import __version__
 from .assemble import diagonals
+from .contract import force_description
 from .errors import HarmonicError
 from .model import Model
 from .engine.products import KINDS
@@ -244,7 +246,8 @@ def sensitivity(variants="all", frequency: Iterable[float] | float = PAPER_FREQU
             "point": ("point", np.arange(1, nmax + 1), {"long_name": "Point of reduction (1-based)"}),
             "value": (("variant", "parameter"), values, {"long_name": "Parameter value (SI: kg, N/m, N s/m)"}),
         },
-        attrs={"measure": "steady", "tool_mass": tool_mass, "tool_mass_units": "kg",
-               "force_amplitude": force, "force_amplitude_units": "N",
+        attrs={"kind": "sensitivity", "measure": "steady", "tool_mass": tool_mass, "tool_mass_units": "kg",
+               "force_amplitude": force, "force_amplitude_units": "N", "excitation": "force",
+               "excitation_description": force_description(force), "harmonic_version": __version__,
                "method": "direct differentiation dZ/dp = -D^-1 (dD/dp) Z of the steady solve"},
     )

@@ -311,10 +311,10 @@ def run_study(models: Sequence[Model], values: Sequence[Mapping[str, xr.DataArra
     for name in ("inertia", "loss", "elasticity", "total", "share", "displacement"):
         data[name] = q[name].assign_attrs(meta[name].attrs)
     ds = xr.Dataset(data)
-    ds = ds.assign_coords({name: meta[name] for name in ("variant", "point", "point_name", "point_id", "segment",
+    ds = ds.assign_coords({name: meta[name] for name in ("variant", "point", "point_name", "point_id", "point_segment",
                                                          "model_name", "drive_point")})
     ds = ds.assign_coords(frequency=("frequency", frequency, meta.frequency.attrs))
-    ds.attrs = dict(meta.attrs)
+    ds.attrs = dict(meta.attrs, kind="study")
     ds.attrs["missing_parameters"] = ", ".join(missing)
     return ds
 

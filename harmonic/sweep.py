@@ -5,7 +5,10 @@ dims ``variant``, ``frequency`` [Hz] and ``point`` (1-based), data variables
 ``inertia``, ``loss``, ``elasticity`` [W] (RMS power at each point),
 ``total`` [W] (their sum over the points), ``share`` [%] (eq. 4.9) and
 ``displacement`` [m] (complex amplitude, ``z(t) = Im(Z e^{i 2 pi f t})``), with
-the coordinate ``point_name``.
+the coordinates ``point_name``, ``point_id``, ``point_segment`` (the body segment
+of the point), ``model_name`` and ``drive_point``, and the attrs of the data
+contract (:mod:`harmonic.contract`: ``kind = "sweep"``, ``tool_mass``,
+``excitation_description``).
 """
 
 from __future__ import annotations
@@ -22,6 +25,7 @@ import xarray as xr
 from ._version import __version__
 from .assemble import assemble
 from .catalog import DEFAULT_TOOL_MASS, PAPER, load
+from .contract import acceleration_description, force_description
 from .errors import HarmonicError
 from .limits import check_memory
 from .model import Model
@@ -31,7 +35,7 @@ from .engine.window import window_powers
 
 __all__ = ["sweep", "check_sweep", "SWEEP_VARIABLES", "resolve_variants", "check_frequency", "check_size",
            "sweep_bytes", "PAPER_FREQUENCIES", "model_arrays", "dataset", "excitation", "at_acceleration",
-           "DEFAULT_FORCE"]
+           "DEFAULT_FORCE", "force_description", "acceleration_description"]
 
 #: The four excitation frequencies of the paper's study [Hz] (section 4).
 PAPER_FREQUENCIES = (16.0, 30.0, 60.0, 90.0)
@@ -216,8 +220,7 @@ def at_acceleration(ds: xr.Dataset, acceleration: float) -> xr.Dataset:
     out.attrs.pop("force_amplitude", None)
     out.attrs.pop("force_amplitude_units", None)
     out.attrs.update(excitation="acceleration", acceleration=float(acceleration), acceleration_units="m/s^2",
-                     excitation_description=f"prescribed drive-point acceleration amplitude {acceleration:g} m/s^2: "
-                                            "force amplitude A / |w^2 H_d| per frequency")
+                     excitation_description=acceleration_description(float(acceleration)))
     return out
 
 
@@ -552,15 +555,18 @@ def sweep(variants="all", frequency: Iterable[float] | float = PAPER_FREQUENCIES
             "point_id": (("variant", "point"),
                          np.array([[*m.point_ids, *[""] * (nmax - m.n)] for m in models], dtype=str),
                          {"long_name": "Point id in the model file"}),
-            "segment": (("variant", "point"),
-                        np.array([[*(p.segment or "" for p in m.points), *[""] * (nmax - m.n)] for m in models],
-                                 dtype=str),
-                        {"long_name": "Body segment of the point"}),
+            "point_segment": (("variant", "point"),
+                              np.array([[*(p.segment or "" for p in m.points), *[""] * (nmax - m.n)] for m in models],
+                                       dtype=str),
+                              {"long_name": "Body segment of the point"}),
             "model_name": ("variant", [m.name for m in models], {"long_name": "Model"}),
             "drive_point": ("variant", [m.drive_index + 1 for m in models], {"long_name": "Drive point (1-based)"}),
         },
         {
             "title": "harmonic: RMS power distribution in hand-arm-tool models",
+            "kind": "sweep",
+            "excitation": "force",
+            "excitation_description": force_description(force),
             "force_amplitude": force,
             "force_amplitude_units": "N",
             "tool_mass": tool_mass,
@@ -594,7 +600,7 @@ def check_sweep(ds, *, name: str = "the Dataset", extra_dims: bool = False) -> N
     Checked without trusting the file: the power variables exist, are real
     numbers (float), have the sweep's dims (``extra_dims`` allows a study's extra
     parameter or sample dims) and the units ``W`` (``%`` for ``share``); the
-    frequency coordinate is finite and > 0 Hz; ``point_name`` and ``segment``, if
+    frequency coordinate is finite and > 0 Hz; ``point_name`` and ``point_segment``, if
     present, are text over (variant, point). ``name`` starts the message.
 
     Examples
@@ -630,7 +636,7 @@ def check_sweep(ds, *, name: str = "the Dataset", extra_dims: bool = False) -> N
         raise HarmonicError(f"{name}: the frequency coordinate must be finite numbers > 0 (Hz)")
     if "units" in f.attrs and str(f.attrs["units"]) != "Hz":
         raise HarmonicError(f"{name}: the frequency has units {f.attrs['units']!r}, expected 'Hz'")
-    for coord in ("point_name", "segment"):
+    for coord in ("point_name", "point_segment"):
         if coord in ds.coords:
             c = ds[coord]
             if c.dtype.kind not in "UO" or set(map(str, c.dims)) != {"variant", "point"}:

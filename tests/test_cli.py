@@ -75,12 +75,13 @@ def test_sweep_options_and_csv(cwd, capsys):
     assert main(args) == 0
     assert "wrote res.csv (CSV" in capsys.readouterr().out
     lines = (cwd / "res.csv").read_text().splitlines()
-    assert lines[0].startswith("variant,frequency_Hz,point,point_name,kind,rms_power_W")
-    assert len(lines) == 1 + 2 * (3 + 2) * 3
-    assert any(line.startswith("two,16.0,2,B,loss,") for line in lines)
+    assert lines[0] == ",".join(harmonic.io.CSV_COLUMNS)
+    assert len(lines) == 1 + 2 * ((3 + 2) * 4 + 2)
+    head = "sweep,two,3.0,sine force 100 N peak,window 300 s,"
+    assert any(line.startswith(head + "16.0,loss,2,B,") for line in lines)
     ref = harmonic.sweep(["iso10068-z", "two.toml"], [16, 30], force=100, tool_mass=3, window=300.0)
-    row = next(line for line in lines if line.startswith("two,30.0,1,A,elasticity,")).split(",")
-    assert float(row[5]) == float(ref.elasticity.sel(variant="two", frequency=30.0, point=1))
+    row = next(line for line in lines if line.startswith(head + "30.0,elasticity,1,A,")).split(",")
+    assert float(row[12]) == float(ref.elasticity.sel(variant="two", frequency=30.0, point=1))
 
 
 def test_sweep_linear_range(cwd):

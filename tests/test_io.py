@@ -57,16 +57,18 @@ def test_csv_is_tidy_long_form(ds, tmp_path):
     path = io.write(ds, tmp_path / "sweep.csv")
     with open(path, newline="") as handle:
         rows = list(csv.DictReader(handle))
-    assert list(rows[0]) == ["variant", "frequency_Hz", "point", "point_name", "kind", "rms_power_W",
-                             "share_percent", "measure"]
-    # 3 frequencies x (3 + 4 points) x 3 kinds; ISO's missing 4th point is left out
-    assert len(rows) == 3 * 7 * 3
+    assert list(rows[0]) == list(io.CSV_COLUMNS)
+    # 3 frequencies x ((3 + 4 points) x 4 quantities + 2 totals); ISO's missing 4th point is left out
+    assert len(rows) == 3 * (7 * 4 + 2)
     row = next(r for r in rows if r["variant"] == "dong2007-v2" and r["frequency_Hz"] == "30.0"
-               and r["point"] == "4" and r["kind"] == "loss")
-    assert row["point_name"] == "Hand-tool"
-    assert float(row["rms_power_W"]) == float(ds.loss.sel(variant="dong2007-v2", frequency=30.0, point=4))
-    assert float(row["share_percent"]) == float(ds.share.sel(variant="dong2007-v2", frequency=30.0, point=4))
-    assert row["measure"] == "window 300 s"
+               and r["point"] == "4" and r["quantity"] == "loss")
+    assert row["point_name"] == "Hand-tool" and row["segment"] == "hand-tool" and row["units"] == "W"
+    assert float(row["value"]) == float(ds.loss.sel(variant="dong2007-v2", frequency=30.0, point=4))
+    share = next(r for r in rows if r["variant"] == "dong2007-v2" and r["frequency_Hz"] == "30.0"
+                 and r["point"] == "4" and r["quantity"] == "share")
+    assert float(share["value"]) == float(ds.share.sel(variant="dong2007-v2", frequency=30.0, point=4))
+    assert share["units"] == "%"
+    assert row["measure"] == "window 300 s" and row["tool_mass_kg"] == "6.0" and row["result"] == "sweep"
     assert not any(r["variant"] == "iso10068-z" and r["point"] == "4" for r in rows)
 
 

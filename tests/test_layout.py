@@ -29,7 +29,7 @@ LAYERS = {
     # what a model is: file -> Model
     "harmonic.model": 2, "harmonic.modelfile": 2, "harmonic.catalog": 2, "harmonic.models": 2,
     # quantities and excitations over the engine; xarray with lazy dask checks
-    "harmonic.quantities": 3, "harmonic.excitation": 3, "harmonic.weighting": 3, "harmonic._xarray": 3,
+    "harmonic.quantities": 3, "harmonic.contract": 3, "harmonic.excitation": 3, "harmonic.weighting": 3, "harmonic._xarray": 3,
     # the only place arrays become a Dataset
     "harmonic.sweep": 4, "harmonic.responses": 4, "harmonic.respond": 4,
     # design studies, parallel at their bottom; the paper's comparison

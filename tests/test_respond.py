@@ -243,7 +243,7 @@ def test_cli_respond_writes_nc_and_csv_and_plots(tmp_path, capsys):
     assert cli(["respond", "--variants", "iso10068-z", "--random", str(bands), "--acceleration",
                 "--out", str(csv)]) == 0
     head = csv.read_text().splitlines()
-    assert head[0] == "variant,excitation,variable,item,value,units"
+    assert head[0] == ",".join(harmonic.io.CSV_COLUMNS)
     a_rms = [r for r in head if ",a_rms," in r][0]
     assert abs(float(a_rms.split(",")[-2]) / math.sqrt(4 + 9 + 4) - 1) < 1e-12
     toml = tmp_path / "e.toml"

@@ -36,7 +36,10 @@ def test_responses_csv_is_tidy(tmp_path, capsys):
     assert run(capsys, "responses", "--variants", "iso10068-z", "--frequencies", "16", "--out", str(path))[0] == 0
     rows = list(csv.DictReader(path.open()))
     ref = responses("iso10068-z", [16.0]).sel(variant="iso10068-z", frequency=16.0)
-    by = {(r["quantity"], r["name"]): float(r["value"]) for r in rows}
+    assert list(rows[0]) == list(io.CSV_COLUMNS) and {r["frequency_Hz"] for r in rows} == {"16.0"}
+    assert {r["tool_mass_kg"] for r in rows} == {"6.0"}
+    by = {(r["quantity"], r["element_id"] or r["segment"] * (r["quantity"] == "absorbed_segment")): float(r["value"])
+          for r in rows}
     assert by[("impedance_modulus", "")] == pytest.approx(abs(complex(ref.impedance)), rel=1e-15)
     assert by[("absorbed", "z2-z3")] == pytest.approx(float(ref.absorbed.sel(element=3)), rel=1e-15)
     assert by[("absorbed_segment", "hand-tool")] == pytest.approx(float(ref.absorbed_segment.sel(segment="hand-tool")))

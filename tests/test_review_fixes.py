@@ -146,7 +146,7 @@ def test_csv_of_a_study_is_a_one_line_error_and_writes_nothing(tmp_path):
     ds = harmonic.study("iso10068-z", [16.0], vary={"tool_mass": [2.0, 6.0]})
     with pytest.raises(HarmonicError) as e:
         io.write(ds, tmp_path / "x.csv")
-    assert str(e.value) == ("CSV is written for sweeps only (dims variant, frequency, point); this Dataset has "
+    assert str(e.value) == ("CSV is written for sweeps, responses and respond results only; this Dataset has "
                             "extra dims (tool_mass): write .nc")
     assert list(tmp_path.iterdir()) == []
     xr.testing.assert_identical(io.read(io.write(ds, tmp_path / "x.nc")), ds)

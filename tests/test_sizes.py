@@ -67,22 +67,24 @@ def test_a_tiny_file_declaring_huge_arrays_is_not_read(cwd, capsys):
 def _reference_rows(ds):
     """The tidy rows one by one, the numbers as doubles: the definition the polars writer must reproduce exactly."""
     measure = "window 300 s" if ds.attrs.get("measure") == "window" else ds.attrs["measure"]
+    head = lambda v: ["sweep", str(v), 6.0, f"sine force {ds.attrs['force_amplitude']:g} N peak", measure]  # noqa: E731
     for v in ds.variant.values:
         for f in ds.frequency.values:
-            for p in ds.point.values:
-                one = ds.sel(variant=v, frequency=f, point=p)
-                if np.isnan(float(one.inertia)):
-                    continue
-                for k in ("inertia", "loss", "elasticity"):
-                    yield [str(v), float(f), str(int(p)), str(one.point_name.item()), k,
-                           float(one[k]), float(one.share), measure]
+            yield [*head(v), float(f), "total", "", "", "", "", "", float(ds.total.sel(variant=v, frequency=f)), "W"]
+            for k in ("inertia", "loss", "elasticity", "share"):
+                for p in ds.point.values:
+                    one = ds.sel(variant=v, frequency=f, point=p)
+                    if np.isnan(float(one[k])):
+                        continue
+                    yield [*head(v), float(f), k, str(int(p)), str(one.point_name.item()), "", "",
+                           str(one.point_segment.item()), float(one[k]), "%" if k == "share" else "W"]
 
 
 def _parsed(path):
     """The rows of a tidy CSV file as read back by :mod:`csv`, numbers parsed to doubles."""
     with open(path, newline="") as handle:
         rows = list(csv.reader(handle))
-    return rows[0], [[float(x) if i in (1, 5, 6) else x for i, x in enumerate(r)] for r in rows[1:]]
+    return rows[0], [[float(x) if i in (2, 5, 12) else x for i, x in enumerate(r)] for r in rows[1:]]
 
 
 def test_csv_is_the_tidy_table_exactly(tmp_path):
@@ -90,9 +92,9 @@ def test_csv_is_the_tidy_table_exactly(tmp_path):
     ds = ds.assign_coords(point_name=ds.point_name.copy(data=np.where(ds.point_name == "Fingers", "50% grip",
                                                                      ds.point_name)))
     header, rows = _parsed(io.write(ds, tmp_path / "s.csv"))
-    assert header == list(io.csv._CSV_COLUMNS)
+    assert header == list(io.csv.CSV_COLUMNS)
     assert rows == list(_reference_rows(ds))          # every number the identical double
-    assert any(r[3] == "50% grip" for r in rows)
+    assert any(r[8] == "50% grip" for r in rows)
 
 
 def test_csv_quotes_names_that_need_it(tmp_path):
@@ -102,8 +104,8 @@ def test_csv_quotes_names_that_need_it(tmp_path):
                                                                      ds.point_name)))
     path = io.write(ds, tmp_path / "s.csv")
     header, rows = _parsed(path)
-    assert rows == list(_reference_rows(ds)) and sum(r[3] == odd for r in rows) == 6
-    assert path.read_text().splitlines()[1].startswith("dong2007-v2,16.0,1,")      # plain fields unquoted
+    assert rows == list(_reference_rows(ds)) and sum(r[8] == odd for r in rows) == 8
+    assert path.read_text().splitlines()[1].startswith("sweep,dong2007-v2,6.0,sine force 200 N peak,steady,16.0,")
 
 
 @settings(max_examples=25, deadline=None)
@@ -126,7 +128,7 @@ def test_csv_in_pieces_equals_one_piece():
     whole = pl.concat(list(io.csv._csv_frames(ds)))
     pieces = list(io.csv._csv_frames(ds, rows_per_chunk=100))
     assert len(pieces) > 5 and pl.concat(pieces).equals(whole)
-    assert sum(p.height for p in pieces) == whole.height == 37 * 19 * 3
+    assert sum(p.height for p in pieces) == whole.height == 37 * (19 * 4 + 5)
 
 
 def test_zarr_round_trip(tmp_path):

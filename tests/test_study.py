@@ -72,7 +72,7 @@ def test_no_vary_equals_sweep_identically_in_values():
     ref = harmonic.sweep("all", F, window=300.0)
     for var in VARS:
         np.testing.assert_allclose(ds[var].values, ref[var].values, rtol=1e-12, equal_nan=True)
-    for c in ("point_name", "point_id", "segment", "model_name", "drive_point"):
+    for c in ("point_name", "point_id", "point_segment", "model_name", "drive_point"):
         assert (ds[c].values == ref[c].values).all()
     for var in VARS:
         assert ds[var].attrs == ref[var].attrs

@@ -707,9 +707,9 @@ def simulate(variant, frequency: Iterable[float] | float, duration: float, *, fo
                        {"long_name": "Point of reduction"}),
         "point_id": (("variant", "point"), np.array([[*m.point_ids, *[""] * (nmax - m.n)] for m in models],
                                                     dtype=str), {"long_name": "Point id in the model file"}),
-        "segment": (("variant", "point"),
-                    np.array([[*(p.segment or "" for p in m.points), *[""] * (nmax - m.n)] for m in models],
-                             dtype=str), {"long_name": "Body segment of the point"}),
+        "point_segment": (("variant", "point"),
+                          np.array([[*(p.segment or "" for p in m.points), *[""] * (nmax - m.n)] for m in models],
+                                   dtype=str), {"long_name": "Body segment of the point"}),
         "model_name": ("variant", [m.name for m in models], {"long_name": "Model"}),
         "drive_point": ("variant", [m.drive_index + 1 for m in models], {"long_name": "Drive point (1-based)"}),
     }

@@ -1,4 +1,4 @@
-"""Sweep results on disk: NetCDF (lossless) and tidy CSV (for spreadsheets), written atomically.
+"""Results on disk: NetCDF (lossless) and tidy CSV (for spreadsheets), written atomically.
 
 Formats, chosen by the suffix of the path:
 
@@ -9,15 +9,13 @@ Formats, chosen by the suffix of the path:
   attribute ``complex_encoding = "real_imag"``; :func:`read` (alias
   :func:`open_sweep`) turns it back into the complex variable. Any NetCDF reader
   opens the file as it is (``xarray.open_dataset(path)`` included).
-- ``.csv``: tidy long form, one row per (variant, frequency, point, kind) with the
-  columns ``variant, frequency_Hz, point, point_name, kind, rms_power_W, share_percent,
-  measure``: ``kind`` is ``inertia``, ``loss`` or ``elasticity``, ``rms_power_W`` the
-  RMS power [W] of that kind at the point, ``share_percent`` the point's share of the
-  total power [%] (eq. 4.9, the same on the three rows of a point) and ``measure``
-  the global ``measure`` attribute (``steady`` or ``window 300 s``). Points a variant
-  does not have are left out. The complex displacement is not written to CSV.
-  Written by polars (every number in the shortest form that reads back to the
-  identical double), in pieces of about 10^6 rows.
+- ``.csv``: tidy long form, one row per value, the same columns for every result
+  kind (:data:`harmonic.io.csv.CSV_COLUMNS`: ``result, variant, tool_mass_kg,
+  excitation, measure, frequency_Hz, quantity, point, point_name, element,
+  element_id, segment, value, units``; see :mod:`harmonic.io.csv`). Padding is
+  left out; complex values are in the ``.nc`` only. Written by polars (every number
+  in the shortest form that reads back to the identical double), in pieces of
+  about 10^6 rows.
 
 Writes are atomic: the data go to a temporary file in the target directory,
 which replaces the target only when complete (:func:`os.replace`); on any error
@@ -35,10 +33,11 @@ from __future__ import annotations
 
 from ..sweep import SWEEP_VARIABLES, check_sweep   # the sweep's data contract (re-exported)
 from .atomic import publish, remove_stale, write
+from .csv import CSV_COLUMNS
 from .netcdf import COMPLEX_DIM, declared_bytes, decode, encode
 from .reading import open_sweep, read
 from .target import NO_SPACE, SUFFIXES, TOO_LARGE, check_target, estimate_bytes
 
 __all__ = ["write", "read", "open_sweep", "encode", "decode", "check_target", "check_sweep", "publish",
            "remove_stale", "SWEEP_VARIABLES",
-           "estimate_bytes", "declared_bytes", "SUFFIXES", "COMPLEX_DIM", "NO_SPACE", "TOO_LARGE"]
+           "estimate_bytes", "declared_bytes", "CSV_COLUMNS", "SUFFIXES", "COMPLEX_DIM", "NO_SPACE", "TOO_LARGE"]

@@ -8,6 +8,7 @@ import stat
 from pathlib import Path
 
 import xarray as xr
+from ..contract import upgrade
 from ..errors import HarmonicError
 from ..limits import check_memory
 from .netcdf import _require, _require_h5py, declared_bytes, decode
@@ -31,7 +32,10 @@ def read(path: str | os.PathLike) -> xr.Dataset:
 
     The arrays the file declares are sized first (:func:`declared_bytes`); beyond
     the available memory the read is refused in one line before anything is
-    loaded. Raises :class:`HarmonicError` naming the path if it is missing, a
+    loaded. A file written before the data contract (:mod:`harmonic.contract`) gets
+    the contract's names (:func:`harmonic.contract.upgrade`: the point's segment as
+    ``point_segment``, the segment dimension labelled ``segment``). Raises
+    :class:`HarmonicError` naming the path if it is missing, a
     directory, not a regular file or not a NetCDF file.
 
     Examples
@@ -50,7 +54,7 @@ def read(path: str | os.PathLike) -> xr.Dataset:
                 check_memory(sum(v.nbytes for v in ds.variables.values()), what=f"reading {str(path)!r}",
                              hint="the store declares arrays larger than the memory; open it lazily with "
                                   "xarray.open_zarr")
-                return decode(ds.load())
+                return upgrade(decode(ds.load()))
         except (OSError, ValueError, KeyError) as e:
             raise HarmonicError(f"file {str(path)!r} is not a readable Zarr store ({type(e).__name__})") from None
     _require_h5py()
@@ -66,7 +70,7 @@ def read(path: str | os.PathLike) -> xr.Dataset:
     except (OSError, ValueError, TypeError, KeyError, AttributeError, IndexError) as e:
         raise HarmonicError(f"file {str(path)!r} is not a readable NetCDF file ({type(e).__name__})") from None
     try:
-        return decode(ds)
+        return upgrade(decode(ds))
     except HarmonicError as e:
         raise HarmonicError(f"file {str(path)!r}: {e}") from None
 

@@ -17,7 +17,7 @@ import numpy as np
 import xarray as xr
 from ..errors import HarmonicError
 from ..limits import format_bytes
-from .csv import _TIDY
+from .csv import csv_rows_estimate
 
 __all__ = ['check_target', 'estimate_bytes', 'SUFFIXES', 'NO_SPACE', 'TOO_LARGE']
 
@@ -65,21 +65,17 @@ def estimate_bytes(ds: xr.Dataset, suffix: str = ".nc") -> int:
     """Estimated size [bytes] of the file :func:`write` makes of ``ds``.
 
     ``.nc`` and ``.zarr``: the arrays (strings counted as 8 bytes each); ``.csv``:
-    110 bytes a row.
+    100 bytes a row.
 
     Examples
     --------
     >>> import harmonic
     >>> ds = harmonic.sweep("iso10068-z", [16.0, 30.0])
     >>> 100 < estimate_bytes(ds) < 5000, estimate_bytes(ds, ".csv")
-    (True, 2080)
+    (True, 2800)
     """
-    if suffix == ".csv":
-        if ds.attrs.get("kind") in _TIDY:           # about 12 rows per point and per variant and frequency/excitation
-            return 80 * 12 * int(np.prod([n for d, n in ds.sizes.items() if d in ("variant", "frequency", "point",
-                                                                                   "excitation")])) + 100
-        rows = 3 * int(np.count_nonzero(~np.isnan(ds["inertia"].values))) if "inertia" in ds else 0
-        return 110 * rows + 100
+    if suffix == ".csv":                          # about 100 bytes a row (the padding counted)
+        return 100 * csv_rows_estimate(ds) + 200
     total = 0
     for var in ds.variables.values():
         itemsize = 8 if var.dtype.kind in "OU" else var.dtype.itemsize

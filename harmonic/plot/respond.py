@@ -50,7 +50,7 @@ def check_respond(ds, *, name: str = "the Dataset") -> None:
 def _segment_totals(ds: xr.Dataset) -> xr.DataArray:
     """Total RMS power on each body segment (variant, excitation, segment) [W]."""
     per_point = (ds.inertia + ds.loss + ds.elasticity).isel(frequency=0)
-    return xr.concat([per_point.where(ds.segment == s).sum("point", skipna=True) for s in SEGMENTS],
+    return xr.concat([per_point.where(ds.point_segment == s).sum("point", skipna=True) for s in SEGMENTS],
                      dim="segment_of_point")
 
 

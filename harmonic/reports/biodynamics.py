@@ -86,7 +86,7 @@ def compute() -> dict:
     absorbed_share = 100.0 * points.absorbed_segment / points.input_power
     absorbed_band = 100.0 * _integral_ln_f(band.absorbed_segment) / _integral_ln_f(band.input_power)
     per_point = diag_band_ds.inertia + diag_band_ds.loss + diag_band_ds.elasticity
-    seg_power = xr.concat([per_point.where(diag_band_ds.segment == s).sum("point") for s in SEGMENTS],
+    seg_power = xr.concat([per_point.where(diag_band_ds.point_segment == s).sum("point") for s in SEGMENTS],
                           dim=xr.DataArray(list(SEGMENTS), dims="segment"))
     diag_band = 100.0 * _integral_ln_f(seg_power) / _integral_ln_f(diag_band_ds.total)
     band_label = f"{BAND[0]:g}-{BAND[1]:g} Hz"

@@ -1,7 +1,7 @@
 """Benchmark section: the tidy CSV of a sweep, polars' writer against the row-by-row writer.
 
 ``run(quick=...)`` writes the five paper models' sweep (``SIZES``: 2 x 10^4
-frequencies, 1.14 x 10^6 rows, about 110 MB) as CSV through :func:`harmonic.io.write`
+frequencies, 1.62 x 10^6 rows, about 190 MB) as CSV through :func:`harmonic.io.write`
 twice per repeat, round-robin, in one run:
 
 - with the writer harmonic uses (:func:`harmonic.io.csv._write_csv`: polars DataFrames
@@ -49,32 +49,34 @@ _KINDS = ("inertia", "loss", "elasticity")
 
 
 def _rows(ds):
-    """The tidy rows one by one, every number by ``repr`` (the former writer's definition)."""
-    from harmonic.io.csv import _csv_measure
+    """The tidy rows one by one, every number by ``repr`` (the row-by-row definition of the same layout)."""
+    from harmonic.io.csv import _csv_measure, _excitation_label
 
-    measure = _csv_measure(ds)
-    names = ds["point_name"].values
-    power = {k: ds[k].transpose("variant", "frequency", "point").values for k in _KINDS}
-    share = ds["share"].transpose("variant", "frequency", "point").values
+    head = ("sweep", None, repr(float(ds.attrs["tool_mass"])), _excitation_label(ds), _csv_measure(ds))
+    names, segs = ds["point_name"].values, ds["point_segment"].values
+    power = {k: ds[k].transpose("variant", "frequency", "point").values for k in (*_KINDS, "share")}
+    total = ds["total"].transpose("variant", "frequency").values
     for i, variant in enumerate(ds.variant.values):
         for j, f in enumerate(ds.frequency.values):
-            for p, point in enumerate(ds.point.values):
-                if np.isnan(power["inertia"][i, j, p]):
-                    continue
-                for k in _KINDS:
-                    yield (str(variant), repr(float(f)), int(point), str(names[i, p]), k,
-                           repr(float(power[k][i, j, p])), repr(float(share[i, j, p])), measure)
+            row = (head[0], str(variant), *head[2:], repr(float(f)))
+            yield (*row, "total", "", "", "", "", "", repr(float(total[i, j])), "W")
+            for k in (*_KINDS, "share"):
+                for p, point in enumerate(ds.point.values):
+                    if np.isnan(power[k][i, j, p]):
+                        continue
+                    yield (*row, k, int(point), str(names[i, p]), "", "", str(segs[i, p]),
+                           repr(float(power[k][i, j, p])), "%" if k == "share" else "W")
 
 
 def row_writer(ds, handle, bar=None, checkpoint=None) -> None:
     """The baseline: the tidy CSV written row by row with :mod:`csv` (same signature as ``io._write_csv``)."""
     import io as _io
 
-    from harmonic.io.csv import _CSV_COLUMNS
+    from harmonic.io.csv import CSV_COLUMNS
 
     text = _io.TextIOWrapper(handle, encoding="utf-8", newline="")
     writer = csv.writer(text, lineterminator="\n")
-    writer.writerow(_CSV_COLUMNS)
+    writer.writerow(CSV_COLUMNS)
     writer.writerows(_rows(ds))
     text.flush()
     text.detach()
@@ -94,7 +96,7 @@ def _baseline_writer():
 
 def compare_files(a, b) -> tuple[int, int]:
     """(rows, mismatches) of two tidy CSV files: numbers compared as doubles, the rest as text."""
-    numeric = (1, 5, 6)
+    numeric = (2, 5, 12)
     rows = bad = 0
     with open(a, newline="") as fa, open(b, newline="") as fb:
         ra, rb = csv.reader(fa), csv.reader(fb)
