@@ -79,7 +79,7 @@ def __getattr__(name: str):
 
 #: Submodules that are part of the public API (listed by ``dir(harmonic)``); the others (the command line,
 #: the report generators, helpers) are reached by their full name, e.g. ``harmonic.cli``.
-_PUBLIC_MODULES = ("assemble", "catalog", "engine", "errors", "excitation", "io", "model", "plot", "quantities",
+_PUBLIC_MODULES = ("assemble", "catalog", "contract", "engine", "errors", "excitation", "io", "model", "plot", "quantities",
                    "weighting")
 
 #: The modules named after the function they define: callable (:class:`_CallableModule`).

@@ -48,7 +48,7 @@ from __future__ import annotations
 import dataclasses
 import math
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -123,21 +123,32 @@ def _check_size(harmonics: int, what: str) -> None:
 
 @dataclass(frozen=True)
 class Sine:
-    """A sine on the drive point: ``A sin(2 pi f t)``.
+    """A sine on the drive point: ``A sin(2 pi f t)``, its amplitude given as a peak or an rms value.
 
     Parameters
     ----------
     frequency : float or 1-D array
         f [Hz], > 0.
-    amplitude : float or 1-D array
-        A: force amplitude [N] or acceleration amplitude [m/s^2], > 0. For an
+    amplitude : float or 1-D array, optional
+        A, the peak amplitude: force [N] or acceleration [m/s^2], > 0. For an
         acceleration the force at each frequency is ``A / |w^2 H_dd|``.
     quantity : {"force", "acceleration"}
+    rms : float or 1-D array, keyword-only, optional
+        The rms value instead, > 0: ``A = sqrt(2) rms`` (ISO 5349 and shaker practice
+        give accelerations as rms). Give ``amplitude`` or ``rms``, not both; neither
+        gives the paper's force, 200 N peak.
 
     Examples
     --------
     >>> Sine(16.0, 200.0).label
-    'sine 16 Hz, 200 N'
+    'sine 16 Hz, 200 N peak'
+    >>> s = Sine(16.0, rms=10.0, quantity="acceleration")
+    >>> s.label, round(s.peak, 4)
+    ('sine 16 Hz, 10 m/s^2 rms', 14.1421)
+    >>> Sine(16.0, 200.0, rms=141.0)
+    Traceback (most recent call last):
+    ...
+    harmonic.errors.HarmonicError: Sine: give amplitude (peak) or rms, not both (amplitude 200, rms 141)
     >>> Sine(0.0, 200.0)
     Traceback (most recent call last):
     ...
@@ -145,17 +156,35 @@ class Sine:
     """
 
     frequency: float
-    amplitude: float = 200.0
+    amplitude: float | None = None
     quantity: str = "force"
+    rms: float | None = field(default=None, kw_only=True)
 
-    PARAMETERS = ("frequency", "amplitude")
+    PARAMETERS = ("frequency", "amplitude", "rms")
     UNITS_OF = {"frequency": "Hz"}
 
     def __post_init__(self):
         object.__setattr__(self, "frequency", _scalar(self.frequency, "Sine.frequency", positive=True))
-        object.__setattr__(self, "amplitude", _scalar(self.amplitude, "Sine.amplitude", positive=True))
+        if self.amplitude is not None and self.rms is not None:
+            given = all(isinstance(x, (int, float)) for x in (self.amplitude, self.rms))
+            raise HarmonicError("Sine: give amplitude (peak) or rms, not both" +
+                                (f" (amplitude {self.amplitude:g}, rms {self.rms:g})" if given else ""))
+        if self.rms is not None:
+            object.__setattr__(self, "rms", _scalar(self.rms, "Sine.rms", positive=True))
+        else:
+            object.__setattr__(self, "amplitude", _scalar(200.0 if self.amplitude is None else self.amplitude,
+                                                          "Sine.amplitude", positive=True))
         _quantity(self.quantity)
         _one_array(self)
+
+    @property
+    def peak(self):
+        """The peak amplitude A [N or m/s^2] (``sqrt(2) rms`` where the rms was given)."""
+        if self.rms is None:
+            return self.amplitude
+        if isinstance(self.rms, tuple):
+            return tuple(math.sqrt(2.0) * x for x in self.rms)
+        return math.sqrt(2.0) * self.rms
 
     @property
     def fundamental(self) -> float:
@@ -167,12 +196,13 @@ class Sine:
         return 0.0
 
     def coefficients(self):
-        """``(k, F_k)``: ``([1], [A])`` (``A sin(wt) = Im(A e^{iwt})``)."""
-        return np.array([1]), np.array([complex(self.amplitude)])
+        """``(k, F_k)``: ``([1], [A])`` (``A sin(wt) = Im(A e^{iwt})``, A the peak)."""
+        return np.array([1]), np.array([complex(self.peak)])
 
     @property
     def label(self) -> str:
-        return f"sine {_fmt(self.frequency)} Hz, {_fmt(self.amplitude)} {UNITS[self.quantity]}"
+        value, basis = (self.amplitude, "peak") if self.rms is None else (self.rms, "rms")
+        return f"sine {_fmt(self.frequency)} Hz, {_fmt(value)} {UNITS[self.quantity]} {basis}"
 
 
 @dataclass(frozen=True)

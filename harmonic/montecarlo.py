@@ -215,8 +215,8 @@ def _draw(variants, frequency, *, samples, spread, seed, distribution, correlati
 def montecarlo(variants="all", frequency: Iterable[float] | float = PAPER_FREQUENCIES, *, samples: int,
                spread: float | Mapping[str, float] = 0.15, seed: int | None = None,
                distribution: str = "lognormal", correlation=None, parameters: Sequence[str] | None = None,
-               window: float | None = None, force: float = 200.0, tool_mass: float = 6.0,
-               chunks=None, progress=None) -> xr.Dataset:
+               window: float | None = None, force: float | None = None, tool_mass: float = 6.0,
+               chunks=None, progress=None, acceleration: float | None = None) -> xr.Dataset:
     """RMS powers over a random sample of body parameters, in one vectorised call.
 
     Parameters
@@ -243,7 +243,12 @@ def montecarlo(variants="all", frequency: Iterable[float] | float = PAPER_FREQUE
         of each variant (:func:`body_parameters`). A name a variant lacks is skipped
         for that variant; a name no variant has is an error.
     window, force, tool_mass, chunks, progress : keyword-only
-        As in :func:`harmonic.study.study`.
+        As in :func:`harmonic.study.study` (``force``: the sine force's peak
+        amplitude [N], None: 200 N unless ``acceleration``).
+    acceleration : float or None, keyword-only
+        Prescribed peak acceleration amplitude of the drive point [m/s^2] instead of
+        ``force``, as in :func:`harmonic.study.study`: every sample's unit-force
+        result is rescaled per frequency (:func:`harmonic.sweep.at_acceleration`).
 
     Returns
     -------
@@ -264,6 +269,11 @@ def montecarlo(variants="all", frequency: Iterable[float] | float = PAPER_FREQUE
     >>> bool((montecarlo("iso10068-z", [16.0], samples=1000, seed=1).total == ds.total).all())
     True
     """
+    from .sweep import at_acceleration, excitation
+
+    force, acceleration = excitation(force, acceleration)
+    if acceleration is not None:
+        force = 1.0                                     # the unit-force samples, rescaled at the end
     models, f, seed, force, tool_mass, draws = _draw(variants, frequency, samples=samples, spread=spread, seed=seed,
                                                      distribution=distribution, correlation=correlation,
                                                      parameters=parameters, force=force, tool_mass=tool_mass,
@@ -290,7 +300,7 @@ def montecarlo(variants="all", frequency: Iterable[float] | float = PAPER_FREQUE
         "correlation": "none" if correlation is None else repr(np.asarray(correlation).tolist()),
         "draws": "independent per variant: SeedSequence(seed, spawn_key=(crc32(variant),))",
     })
-    return ds
+    return ds if acceleration is None else at_acceleration(ds, acceleration)
 
 
 def _segment_shares(share: xr.DataArray, segment: xr.DataArray) -> xr.DataArray:

@@ -25,6 +25,7 @@ import xarray as xr
 from ._version import __version__
 from .assemble import assemble
 from .catalog import DEFAULT_TOOL_MASS, PAPER, load
+from .catalog import names as catalog_names
 from .contract import acceleration_description, force_description
 from .errors import HarmonicError
 from .limits import check_memory
@@ -48,7 +49,7 @@ _LONG = {
 
 
 def resolve_variants(variants, *, tool_mass: float | None = None) -> list[Model]:
-    """Models for ``"all"`` (the paper's five systems), a name, a path, a Model, or a list of them.
+    """Models for ``"all"`` (the paper's five systems), ``"catalog"`` (every catalog model), a name, a path, a Model, or a list of them.
 
     A comma-separated string is split. ``tool_mass`` [kg] is put on every model;
     None keeps a Model's own tool mass and gives catalog models and model files
@@ -76,6 +77,8 @@ def resolve_variants(variants, *, tool_mass: float | None = None) -> list[Model]
     for item in items:
         if isinstance(item, str) and item == "all":
             out.extend(load(name, tool_mass=mass) for name in PAPER)
+        elif isinstance(item, str) and item == "catalog":
+            out.extend(load(name, tool_mass=mass) for name in catalog_names())
         elif isinstance(item, Model):
             out.append(item if tool_mass is None else load(item, tool_mass=tool_mass))
         elif isinstance(item, (str, os.PathLike)):

@@ -194,7 +194,7 @@ def test_plot_and_compare_check_what_they_read(saved, change, fragments, capsys)
 
 def test_library_compare_on_crafted_data_raises_one_line(saved):
     ds, _ = saved
-    for bad in (ds.drop_vars("segment"), ds.assign(total=ds.total.astype(str)),
+    for bad in (ds.drop_vars("point_segment"), ds.assign(total=ds.total.astype(str)),
                 ds.assign_attrs(measure="nonsense").sel(variant=["dong2007-v2"]), ds.isel(point=0)):
         with pytest.raises(HarmonicError) as exc:
             harmonic.compare(bad)

@@ -24,7 +24,7 @@ def run(capsys, *argv):
 def test_responses_writes_netcdf_equal_to_the_api(tmp_path, capsys):
     path = tmp_path / "r.nc"
     code, out, err = run(capsys, "responses", "--variants", "iso10068-z,dong2007-v2", "--frequencies", "16", "90",
-                         "--acceleration", "10", "--tool-mass", "0", "--out", str(path))
+                         "--acceleration", "10peak", "--tool-mass", "0", "--out", str(path))
     assert code == 0 and err == "" and f"wrote {path}" in out
     ds = io.read(path)
     ref = responses("iso10068-z,dong2007-v2", [16.0, 90.0], acceleration=10.0, tool_mass=0.0)
@@ -57,7 +57,7 @@ def test_responses_csv_is_tidy(tmp_path, capsys):
     (["sweep", "--force", "100", "--acceleration", "9.81"], "not allowed with argument --force"),
     (["sweep", "--acceleration", "inf"], "must be > 0 and finite, got 'inf'"),
     (["study", "--force", "100", "--acceleration", "9.81", "--frequencies", "16"], "not allowed with argument --force"),
-    (["study", "--acceleration", "-1", "--frequencies", "16"], "acceleration must be > 0 and finite, got -1.0"),
+    (["study", "--acceleration", "-1", "--frequencies", "16"], "argument --acceleration: must be > 0 and finite, got '-1'"),
     (["study", "--acceleration", "1", "--vary", "force=1,2", "--frequencies", "16"], "'force' cannot be varied"),
     (["impedance", "--frequencies", "0"], "must be > 0 and finite, got '0'"),
     (["responses", "--variants", "nope"], "unknown variant"),
@@ -95,17 +95,35 @@ def test_impedance_table_and_json(capsys):
 
 def test_sweep_and_study_acceleration_from_the_cli(tmp_path, capsys):
     code, out, _ = run(capsys, "sweep", "--variants", "iso10068-z", "--frequencies", "16", "90", "--acceleration",
-                       "10", "--out", str(tmp_path / "s.nc"))
-    assert code == 0 and "prescribed acceleration 10 m/s^2" in out
+                       "10peak", "--out", str(tmp_path / "s.nc"))
+    assert code == 0 and "prescribed acceleration 10 m/s^2 peak (7.071 rms)" in out
     ds = io.read(tmp_path / "s.nc")
     assert ds.attrs["excitation"] == "acceleration" and ds.force_amplitude.dims == ("variant", "frequency")
     w = 2 * np.pi * ds.frequency
     np.testing.assert_allclose(np.abs(ds.displacement.sel(point=3) * w**2), 10.0, rtol=1e-12)
     code, out, _ = run(capsys, "study", "--variants", "iso10068-z", "--frequencies", "16", "--vary",
-                       "tool_mass=0,6", "--acceleration", "10", "--quiet", "--out", str(tmp_path / "t.nc"))
+                       "tool_mass=0,6", "--acceleration", "14.142135623730951peak", "--quiet", "--out",
+                       str(tmp_path / "t.nc"))
     assert code == 0
     st = io.read(tmp_path / "t.nc")
-    np.testing.assert_allclose(st.total.sel(tool_mass=6.0), ds.total.sel(frequency=[16.0]), rtol=1e-12)
+    np.testing.assert_allclose(st.total.sel(tool_mass=6.0), 2 * ds.total.sel(frequency=[16.0]), rtol=1e-12)
+
+
+@pytest.mark.parametrize("command", ["sweep", "responses", "study", "respond"])
+def test_a_bare_acceleration_is_rms_and_says_so(command, capsys):
+    """ISO 5349 states vibration as rms: --acceleration 10 is 10 m/s^2 rms, a peak of 10 sqrt(2); --help says it."""
+    from harmonic.cli.options import amplitude
+
+    assert amplitude("--acceleration", default="rms")("10") == 10 * np.sqrt(2)
+    assert amplitude("--acceleration", default="rms")("10rms") == amplitude("--acceleration", default="rms")(
+        f"{float(10 * np.sqrt(2))!r}peak")
+    assert amplitude("--force", default="peak")("200") == 200.0
+    code, out, _ = run(capsys, command, "--help")
+    text = " ".join(out.split())
+    assert "10rms an rms value" in text or "a bare number or 10rms is an rms value" in text
+    if command != "respond":
+        assert "F0" in text and "peak" in text
+    assert "--tool-mass" in text and "(default: 6, the paper's tool)" in text
 
 
 def test_plot_dispatches_a_responses_file(tmp_path, capsys):

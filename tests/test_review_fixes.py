@@ -109,7 +109,7 @@ def test_a_failing_figure_leaves_no_partial_figures(tmp_path, monkeypatch):
     (["--cv", "abc"], "argument --cv: invalid float value: 'abc'"),
     (["--vary", "tool_mass=1:2:3", "--vary", "tool_mass=4,5"], "parameter 'tool_mass' given twice"),
     (["--tool-mass", "nan"], "tool_mass must be >= 0 and finite, got nan"),
-    (["--force", "-1"], "force must be > 0 and finite, got -1.0"),
+    (["--force", "-1"], "argument --force: must be > 0 and finite, got '-1'"),
     (["--window", "0"], "window must be > 0 and finite, got 0.0"),
     (["--monte-carlo", "0"], "--monte-carlo: samples must be a positive integer, got 0"),
     (["--monte-carlo", "3", "--cv", "-0.1"], "--cv must be >= 0 and finite, got -0.1"),

@@ -106,6 +106,10 @@ def _exit_code(e: SystemExit) -> int:
     return 1
 
 
+#: Commands that never touch xarray: its import (about 1 s with pandas) is not paid for them.
+_NO_XARRAY = ("models",)
+
+
 def _lazy_dask_checks() -> None:
     """In the command's own process, let xarray answer its dask checks without importing dask (:mod:`harmonic._xarray`).
 
@@ -160,7 +164,8 @@ def main(argv: list[str] | None = None) -> int:
         if args.command is None:
             parser.print_help(sys.stderr)
             return 2
-        _lazy_dask_checks()
+        if args.command not in _NO_XARRAY:
+            _lazy_dask_checks()
         return _command(args.command).run(args)
     except SystemExit as e:
         return _exit_code(e)

@@ -17,14 +17,17 @@ import json
 import math
 
 from ..errors import HarmonicError
-from .options import FORMAT, add_model_options, mass_text, measure_text, number, warn_window
+from .options import FORMAT, add_model_options, excitation_text, mass_text, measure_text, number, warn_window
 from .sweep import resolve, swept
 
-__all__ = ["add_parser", "run", "compare_text"]
+__all__ = ["add_parser", "run", "compare_text", "compare_summary", "SUMMARY_ABOVE"]
 
 HELP = "the paper's comparison: IP per kind, IG, |IG - 100| (Table 5), segment shares"
 
 _PAPER_F = (16.0, 30.0, 60.0, 90.0)
+
+#: Above this many frequencies ``harmonic compare`` prints a summary table unless ``--all``.
+SUMMARY_ABOVE = 8
 
 
 def add_parser(sub):
@@ -38,7 +41,8 @@ def add_parser(sub):
                "  harmonic compare                          # steady state at 16 30 60 90 Hz\n"
                "  harmonic compare --window 300             # the paper's 300 s from rest: Table 5\n"
                "  harmonic compare --frequencies 100 250 --json\n"
-               "  harmonic compare sweep.nc                 # a saved sweep, at its own frequencies",
+               "  harmonic compare sweep.nc                 # a saved sweep: a summary table per variant\n"
+               "  harmonic compare sweep.nc --all           # ... every table at every frequency",
         formatter_class=FORMAT)
     p.add_argument("file", nargs="?", default=None, metavar="FILE.nc",
                    help="compare a sweep saved by 'harmonic sweep' instead of computing one (its variants, "
@@ -49,6 +53,9 @@ def add_parser(sub):
     p.add_argument("--reference", default="iso10068-z", metavar="NAME",
                    help="reference model (default: iso10068-z, the paper's)")
     p.add_argument("--json", action="store_true", help="print JSON instead of tables")
+    p.add_argument("--all", action="store_true",
+                   help=f"print every table at every frequency (the default for up to {SUMMARY_ABOVE} "
+                        "frequencies; above, a summary table per variant)")
     return p
 
 
@@ -143,8 +150,7 @@ def compare_text(c) -> str:
     variants = _compared(c)
     fmt = lambda x: ("-" if math.isnan(float(x)) else  # noqa: E731
                      f"{float(x):.2f}" if abs(float(x)) < 1 else f"{float(x):.1f}")
-    parts = [f"Comparison with {ref} ({measure_text(c)}, F0 = {c.attrs['force_amplitude']:g} N, "
-             f"{mass_text(c)}); all values in %"]
+    parts = [_header(c)]
     rows = [[str(k), v, *map(fmt, c.ip.sel(kind=k, variant=v).values)] for k in c.kind.values for v in variants]
     parts.append(_table("IP: power of each kind relative to the reference (eq. 4.1)", ["kind", "variant", *freqs],
                         rows))
@@ -159,12 +165,55 @@ def compare_text(c) -> str:
     return "\n\n".join(parts)
 
 
+def _header(c) -> str:
+    return (f"Comparison with {c.attrs['reference']} ({measure_text(c)}, {excitation_text(c)}, {mass_text(c)}); "
+            "all values in %")
+
+
+def compare_summary(c) -> str:
+    """A summary of the comparison ``c`` over many frequencies: one row per variant, a few columns.
+
+    Per variant: the median and the largest relative error ``|IG - 100|`` (Table 5)
+    and the frequency of the largest, the range of IG (eq. 4.8) and the median share
+    of each body segment over the frequencies (eq. 4.9).
+
+    Examples
+    --------
+    >>> import numpy as np, harmonic
+    >>> text = compare_summary(harmonic.compare(harmonic.sweep("all", np.geomspace(10, 500, 20))))
+    >>> print(text.splitlines()[1])
+    20 frequencies, 10-500 Hz (every table at every frequency: --all, or --json)
+    """
+    import numpy as np
+
+    f = c.frequency.values
+    fmt = lambda x: "-" if math.isnan(float(x)) else f"{float(x):.1f}"  # noqa: E731
+    segs = [str(s) for s in c.segment.values]
+    rows = []
+    for v in _compared(c):
+        err = c.relative_error.sel(variant=v).values
+        ig = c.ig.sel(variant=v).values
+        i = int(np.nanargmax(err)) if np.isfinite(err).any() else 0
+        share = [np.nanmedian(c.segment_share.sel(variant=v, segment=s).values)
+                 if np.isfinite(c.segment_share.sel(variant=v, segment=s).values).any() else float("nan")
+                 for s in segs]
+        rows.append([v, fmt(np.nanmedian(err)), fmt(err[i]), f"{f[i]:.4g}", fmt(np.nanmin(ig)), fmt(np.nanmax(ig)),
+                     " / ".join(map(fmt, share))])
+    table = _table("Per variant over the frequencies",
+                   ["variant", "median |IG-100|", "max |IG-100|", "at [Hz]", "IG min", "IG max",
+                    "median share: " + " / ".join(segs)], rows)
+    return "\n".join([_header(c), f"{f.size} frequencies, {f.min():g}-{f.max():g} Hz (every table at every "
+                                   "frequency: --all, or --json)", "", table])
+
+
 def run(args) -> int:
     """Run a parsed ``harmonic compare``; return 0."""
     c = _compare(args)
     _compared(c)
     if args.json:
         print(json.dumps(_compare_json(c), indent=2))
-    else:
+    elif args.all or c.sizes["frequency"] <= SUMMARY_ABOVE:
         print(compare_text(c))
+    else:
+        print(compare_summary(c))
     return 0

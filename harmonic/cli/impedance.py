@@ -4,7 +4,9 @@ Prints the modulus [N s/m] and phase [deg] of ``F / V_drive`` (steady state,
 :func:`harmonic.responses.responses`) for every variant at the nominal
 one-third-octave centre frequencies 10-500 Hz (ISO 266; the ISO 10068 range) by
 default, the tool mass 0 by default (the hand-arm alone, the ISO 10068
-measurement set-up). ``--json`` prints the same as JSON. The impedance of a linear
+measurement set-up; the other commands default to the paper's 6 kg tool). ``--json``
+prints the same as JSON; ``--out PATH`` writes the responses Dataset (``.nc`` with
+the complex impedance, or the tidy ``.csv``) as well. The impedance of a linear
 model does not depend on the force amplitude. Errors: one line on stderr, exit 2.
 
 Examples
@@ -23,7 +25,7 @@ import json
 import sys
 
 from ..quantities import THIRD_OCTAVES
-from .options import FORMAT, Parser, guard, number
+from .options import FORMAT, Parser, add_quiet, add_tool_mass, guard, number, variants_help
 
 __all__ = ["main", "build_parser"]
 
@@ -34,6 +36,7 @@ examples:
   harmonic impedance --variants iso10068-x,iso10068-y,iso10068-z
   harmonic impedance --variants dong2007-v2 --tool-mass 6 --frequencies 16 30 60 90
   harmonic impedance --json
+  harmonic impedance --variants iso10068-z --out impedance.csv
 """
 
 
@@ -50,23 +53,28 @@ def build_parser() -> argparse.ArgumentParser:
                             "steady state, at the one-third-octave centres 10-500 Hz (the ISO 10068 range) "
                             "unless --frequencies is given.")
     p.add_argument("--variants", default="all", metavar="LIST",
-                   help="'all' (iso10068-z, dong2007-v1..v4) or a comma list of catalog names and .toml model "
-                        "files (default: all)")
-    p.add_argument("--tool-mass", type=number("--tool-mass", allow_zero=True), default=0.0, metavar="KG",
-                   help="tool mass on the drive point [kg] (default: 0, the hand-arm alone as ISO 10068 "
-                        "defines it)")
+                   help=variants_help())
+    add_tool_mass(p, default=0.0)
     p.add_argument("--frequencies", type=number("--frequencies"), nargs="+", default=list(THIRD_OCTAVES),
                    metavar="HZ", help="frequencies [Hz] (default: the third-octave centres 10 ... 500)")
     p.add_argument("--json", action="store_true", help="print JSON instead of a table")
+    p.add_argument("--out", default=None, metavar="PATH",
+                   help="also write the responses Dataset: .nc (NetCDF, the complex impedance) or .csv (tidy "
+                        "table: impedance_modulus, impedance_phase, ...) (default: nothing written)")
+    add_quiet(p)
     return p
 
 
 def _run(args) -> int:
     import numpy as np
 
+    from .. import io
     from ..responses import responses
 
+    target = None if args.out is None else io.check_target(args.out)
     ds = responses(args.variants, args.frequencies, tool_mass=args.tool_mass)
+    if target is not None:
+        io.write(ds, target)
     z = ds.impedance.transpose("variant", "frequency").values
     mod, phase = np.abs(z), np.degrees(np.angle(z))
     variants = [str(v) for v in ds.variant.values]
@@ -85,6 +93,8 @@ def _run(args) -> int:
     for j, fj in enumerate(f):
         print(f"{fj:>8g}" + "".join(f"  {f'{mod[i, j]:.4g} / {phase[i, j]:6.2f}':>{width}}"
                                     for i in range(len(variants))))
+    if target is not None:
+        print(f"wrote {target}")
     return 0
 
 

@@ -29,12 +29,15 @@ from __future__ import annotations
 
 import argparse
 import math
+import re
 import sys
 
 from ..errors import HarmonicError
 
-__all__ = ["Parser", "ErrorParser", "FORMAT", "number", "count", "add_frequency_options", "frequency_grid",
-           "add_model_options", "add_excitation_options", "add_quiet", "bar_wanted", "measure_text", "mass_text",
+__all__ = ["Parser", "ErrorParser", "FORMAT", "number", "count", "parse_amplitude", "amplitude", "FORCE_HELP",
+           "ACCELERATION_HELP", "variants_help", "tool_mass_help", "add_tool_mass", "add_frequency_options",
+           "frequency_grid",
+           "add_model_options", "add_excitation_options", "add_quiet", "excitation_text", "bar_wanted", "measure_text", "mass_text",
            "WINDOW_ACCURACY", "warn_window", "error_line", "oserror_line", "guard", "run_module", "forward"]
 
 FORMAT = argparse.RawDescriptionHelpFormatter
@@ -69,6 +72,66 @@ def number(name: str, *, allow_zero: bool = False):
 
     convert.__name__ = name
     return convert
+
+
+def parse_amplitude(text: str, *, default: str) -> tuple[float, str]:
+    """``(value, "peak" | "rms")`` of ``"10"``, ``"10rms"``, ``"14.1peak"`` (a bare number: ``default``); > 0, finite.
+
+    Examples
+    --------
+    >>> parse_amplitude("10rms", default="peak"), parse_amplitude("14.1 peak", default="rms")
+    ((10.0, 'rms'), (14.1, 'peak'))
+    >>> parse_amplitude("200", default="peak")
+    (200.0, 'peak')
+    """
+    m = re.fullmatch(r"\s*(.*?)\s*(rms|peak)?\s*", str(text), re.IGNORECASE)
+    try:
+        x = float(m.group(1))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a number with an optional rms or peak, e.g. 10rms or 14.1peak, "
+                                         f"got {text!r}") from None
+    if not math.isfinite(x) or x <= 0:
+        raise argparse.ArgumentTypeError(f"must be > 0 and finite, got {text!r}")
+    return x, (m.group(2) or default).lower()
+
+
+def amplitude(name: str, *, default: str):
+    """argparse type: an amplitude (:func:`parse_amplitude`) converted to the peak value, ``sqrt(2) rms``."""
+
+    def convert(text: str) -> float:
+        x, basis = parse_amplitude(text, default=default)
+        return x * math.sqrt(2.0) if basis == "rms" else x
+
+    convert.__name__ = name
+    return convert
+
+
+#: The help of ``--force`` and ``--acceleration``: what a bare number means.
+FORCE_HELP = ("amplitude of the sine force on the drive point [N]: a bare number or 200peak is the peak amplitude "
+              "F0, 141rms an rms value (default: 200 N peak, the paper's F0)")
+ACCELERATION_HELP = ("prescribed sine acceleration of the drive point [m/s^2] instead of a force: a bare number or "
+                     "10rms is an rms value (as ISO 5349 states vibration), 14.1peak a peak amplitude; the force "
+                     "amplitude at each frequency is A_peak / |w^2 H_drive|")
+
+
+def variants_help(default: str = "all") -> str:
+    """The help of ``--variants``, the same in every command."""
+    return ("'all' (the paper's study: iso10068-z, dong2007-v1..v4), 'catalog' (all seven catalog models: "
+            "'harmonic models'), or a comma list of catalog names and .toml model files "
+            f"(default: {default})")
+
+
+def tool_mass_help(default: float) -> str:
+    """The help of ``--tool-mass`` with its default (6 kg: the paper's; 0: ISO 10068's bare hand-arm)."""
+    why = ("ISO 10068 states the impedance of the hand-arm without a tool" if default == 0
+           else "the paper's tool")
+    return f"tool mass on the drive point [kg] (default: {default:g}, {why})"
+
+
+def add_tool_mass(p, *, default: float | None = 6.0) -> None:
+    """``--tool-mass KG`` (>= 0) with its default in the help; None: each model's own, catalog models 6 kg."""
+    p.add_argument("--tool-mass", type=number("--tool-mass", allow_zero=True), default=default, metavar="KG",
+                   help=tool_mass_help(6.0 if default is None else default))
 
 
 def count(text: str) -> int:
@@ -129,28 +192,25 @@ def frequency_grid(args, models=None):
 def add_excitation_options(p) -> None:
     """``--force N`` or ``--acceleration A`` (mutually exclusive; argparse rejects both in one line)."""
     g = p.add_mutually_exclusive_group()
-    g.add_argument("--force", type=number("--force"), default=None, metavar="N",
-                   help="amplitude F0 of the sine force on the drive point [N] (default: 200, the paper's)")
-    g.add_argument("--acceleration", type=number("--acceleration"), default=None, metavar="A",
-                   help="prescribed peak acceleration amplitude of the drive point [m/s^2] instead of a force: "
-                        "the force amplitude at each frequency is A / |w^2 H_drive|")
+    g.add_argument("--force", type=amplitude("--force", default="peak"), default=None, metavar="N",
+                   help=FORCE_HELP)
+    g.add_argument("--acceleration", type=amplitude("--acceleration", default="rms"), default=None, metavar="A",
+                   help=ACCELERATION_HELP)
 
 
 def add_model_options(p, *, variants_default: str = "all", acceleration: bool = False) -> None:
     """``--variants``, ``--window``, ``--force`` (or also ``--acceleration``), ``--tool-mass``, ``--quiet``."""
     p.add_argument("--variants", default=variants_default, metavar="LIST",
-                   help="'all' (the paper's study: iso10068-z, dong2007-v1..v4) or a comma list of catalog "
-                        f"names and .toml model files (default: {variants_default})")
+                   help=variants_help(variants_default))
     p.add_argument("--window", type=number("--window"), default=None, metavar="T",
                    help="RMS over [0, T] s of the response from rest (the paper: 300); "
                         "default: steady state")
     if acceleration:                 # --force or --acceleration
         add_excitation_options(p)
     else:
-        p.add_argument("--force", type=number("--force"), default=200.0, metavar="N",
-                       help="amplitude F0 of the sine force on the drive point [N] (default: 200, the paper's)")
-    p.add_argument("--tool-mass", type=number("--tool-mass", allow_zero=True), default=None, metavar="KG",
-                   help="tool mass on the drive point [kg] (default: 6, the paper's)")
+        p.add_argument("--force", type=amplitude("--force", default="peak"), default=200.0, metavar="N",
+                       help=FORCE_HELP)
+    add_tool_mass(p, default=None)
     add_quiet(p)
 
 
@@ -170,6 +230,14 @@ def measure_text(ds) -> str:
     if ds.attrs.get("measure") == "window":
         return f"RMS over {float(ds.attrs['window']):g} s from rest"
     return "steady state"
+
+
+def excitation_text(ds) -> str:
+    """``"F0 = 200 N peak"`` or ``"prescribed acceleration 14.14 m/s^2 peak (10 rms)"``, from a result's attrs."""
+    if ds.attrs.get("excitation") == "acceleration":
+        a = float(ds.attrs["acceleration"])
+        return f"prescribed acceleration {a:.4g} m/s^2 peak ({a / math.sqrt(2.0):.4g} rms)"
+    return f"F0 = {float(ds.attrs['force_amplitude']):g} N peak"
 
 
 def mass_text(ds) -> str:

@@ -12,19 +12,21 @@ Excitation options (one of them):
   :class:`~harmonic.excitation.PulseTrain`; numbers may carry their unit (``N``,
   ``m/s^2``, ``Hz``, ``s``, ``ms``, ``us``); one of peak, rate, width may be a range
   ``START:STOP:COUNT`` (both ends included), which becomes the ``excitation`` dimension;
-- ``--sine frequency=30,amplitude=200``;
+- ``--sine frequency=30,amplitude=200`` (peak; ``amplitude=141rms`` an rms value);
 - ``--random FILE.csv``: a band table, columns ``f_lo,f_hi,psd`` (Hz, Hz, N^2/Hz or
   (m/s^2)^2/Hz) or ``centre,rms`` (one-third-octave centres [Hz] and RMS values);
 - ``--excitation FILE.toml``: one excitation, or several as ``[[excitation]]``
   tables; keys by kind (unknown keys are errors)::
 
       kind = "pulses"        # peak, rate, width, shape, harmonics, quantity
-      kind = "sine"          # frequency, amplitude, quantity
+      kind = "sine"          # frequency, amplitude (peak) or rms, quantity
       kind = "periodic"      # fundamental, harmonics = [[k, re, im], ...], mean, quantity
       kind = "random"        # bands = [[f_lo, f_hi, psd], ...]  or  centres = [...] with rms = [...]; quantity, scale
 
 ``--acceleration`` makes the values a prescribed drive-point acceleration
-[m/s^2] (for options without a ``quantity``). Errors: one line
+[m/s^2] (for options without a ``quantity``); ``--sine frequency=30
+--acceleration 10`` gives the sine's acceleration amplitude, 10 m/s^2 rms (a bare
+number is rms, as ISO 5349 states vibration; ``14.1peak`` a peak amplitude). Errors: one line
 ``harmonic: error: ...``, exit status 2, nothing written.
 """
 
@@ -39,7 +41,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import HarmonicError
-from .options import ErrorParser, guard   # argument errors as one-line HarmonicErrors
+from .options import ErrorParser, add_quiet, add_tool_mass, guard, parse_amplitude, variants_help
 
 __all__ = ["main", "build_parser", "parse_pulses", "parse_sine", "read_bands", "read_excitation"]
 
@@ -73,25 +75,35 @@ def build_parser() -> argparse.ArgumentParser:
                             "handle. Closed form, exact in the harmonics kept (periodic) or to 1e-9 (random).",
                 epilog=_EXAMPLES)
     p.add_argument("--variants", default="all", metavar="LIST",
-                   help="'all' (iso10068-z, dong2007-v1..v4) or a comma list of catalog names and .toml model "
-                        "files (default: all)")
+                   help=variants_help())
     g = p.add_mutually_exclusive_group(required=True)
     g.add_argument("--pulses", metavar="SPEC", help="peak=P,rate=HZ,width=W[,shape=half-sine|rectangular|"
                                                     "triangular,harmonics=H] (default shape half-sine, H 60)")
-    g.add_argument("--sine", metavar="SPEC", help="frequency=HZ,amplitude=A")
+    g.add_argument("--sine", metavar="SPEC", help="frequency=HZ[,amplitude=A]: A a bare number or 200peak is a peak "
+                                                  "amplitude, 141rms an rms value (default: 200 N peak, or "
+                                                  "--acceleration A)")
     g.add_argument("--random", metavar="FILE.csv", help="band table: f_lo,f_hi,psd or centre,rms columns")
     g.add_argument("--excitation", metavar="FILE.toml", help="excitation file (see 'harmonic respond --help')")
-    p.add_argument("--acceleration", action="store_true",
-                   help="the values are a prescribed drive-point acceleration [m/s^2], not a force [N]")
+    p.add_argument("--acceleration", nargs="?", const=True, default=None, metavar="A",
+                   type=_acceleration,
+                   help="the excitation is a prescribed drive-point acceleration [m/s^2], not a force [N]; with "
+                        "--sine, A is its amplitude: a bare number or 10rms an rms value (as ISO 5349 states "
+                        "vibration), 14.1peak a peak amplitude")
     p.add_argument("--static", action="store_true",
                    help="add the static deflection of the mean force (the feed force) to the displacement")
-    p.add_argument("--tool-mass", type=float, default=6.0, metavar="KG", help="tool mass [kg] (default: 6)")
+    add_tool_mass(p, default=6.0)
     p.add_argument("--window", type=float, default=None, metavar="T",
                    help="RMS and means over [0, T] s of the response from rest (periodic forces only); "
                         "default: steady state")
     p.add_argument("--out", default="respond.nc", metavar="PATH",
                    help="output file: .nc (NetCDF, lossless) or .csv (tidy table) (default: respond.nc)")
+    add_quiet(p)
     return p
+
+
+def _acceleration(text: str) -> tuple[float, str]:
+    """argparse type of ``--acceleration A``: ``(value, "rms" | "peak")``, a bare number rms."""
+    return parse_amplitude(text, default="rms")
 
 
 def _number(text: str, key: str) -> float:
@@ -169,14 +181,33 @@ def parse_pulses(text: str, *, quantity: str = "force"):
     return PulseTrain(**kw, quantity=quantity)
 
 
-def parse_sine(text: str, *, quantity: str = "force"):
-    """The Sine of a ``--sine frequency=HZ,amplitude=A`` spec."""
+def parse_sine(text: str, *, quantity: str = "force", amplitude: tuple[float, str] | None = None):
+    """The Sine of a ``--sine frequency=HZ[,amplitude=A]`` spec; A is peak unless it ends in ``rms``.
+
+    ``amplitude``, ``(value, "rms" | "peak")``, is the ``--acceleration A`` value, used where the spec has none.
+
+    Examples
+    --------
+    >>> parse_sine("frequency=30,amplitude=10rms", quantity="acceleration").label
+    'sine 30 Hz, 10 m/s^2 rms'
+    >>> parse_sine("frequency=30,amplitude=200").label
+    'sine 30 Hz, 200 N peak'
+    """
     from ..excitation import Sine
 
     d = _spec(text, ("frequency", "amplitude"), "--sine")
     if "frequency" not in d:
         raise HarmonicError("--sine: frequency is missing")
-    kw = {k: _value(v, f"--sine {k}") for k, v in d.items()}
+    kw = {"frequency": _value(d["frequency"], "--sine frequency")}
+    if "amplitude" in d:
+        if amplitude is not None:
+            raise HarmonicError("--sine: give the amplitude in --sine or as --acceleration A, not both")
+        text_a = d["amplitude"].strip()
+        basis = "rms" if text_a.lower().endswith("rms") else "amplitude"
+        text_a = re.sub(r"(?i)\s*(rms|peak)$", "", text_a)
+        kw[basis] = _value(text_a, "--sine amplitude")
+    elif amplitude is not None:
+        kw["rms" if amplitude[1] == "rms" else "amplitude"] = amplitude[0]
     return Sine(**kw, quantity=quantity)
 
 
@@ -223,7 +254,7 @@ def read_bands(path, *, quantity: str = "force"):
 
 
 _KEYS = {"pulses": ("kind", "peak", "rate", "width", "shape", "harmonics", "quantity"),
-         "sine": ("kind", "frequency", "amplitude", "quantity"),
+         "sine": ("kind", "frequency", "amplitude", "rms", "quantity"),
          "periodic": ("kind", "fundamental", "harmonics", "mean", "quantity"),
          "random": ("kind", "bands", "centres", "rms", "quantity", "scale")}
 
@@ -298,12 +329,16 @@ def _run(argv) -> int:
     from ..respond import respond
 
     args = build_parser().parse_args(argv)
-    quantity = "acceleration" if args.acceleration else "force"
+    quantity = "acceleration" if args.acceleration is not None else "force"
+    value = None if args.acceleration is None or args.acceleration is True else args.acceleration
+    if value is not None and args.sine is None:
+        raise HarmonicError("--acceleration A: a value is for --sine; with --pulses, --random or --excitation give "
+                            "--acceleration alone (the spec's values are then accelerations)")
     target = io.check_target(args.out)
     if args.pulses is not None:
         exc = parse_pulses(args.pulses, quantity=quantity)
     elif args.sine is not None:
-        exc = parse_sine(args.sine, quantity=quantity)
+        exc = parse_sine(args.sine, quantity=quantity, amplitude=value)
     elif args.random is not None:
         exc = read_bands(args.random, quantity=quantity)
     else:

@@ -19,14 +19,15 @@ from __future__ import annotations
 import argparse
 import sys
 
-from .options import FORMAT, Parser, add_excitation_options, add_frequency_options, frequency_grid, guard, number
+from .options import (FORMAT, Parser, add_excitation_options, add_frequency_options, add_quiet, add_tool_mass,
+                      excitation_text, frequency_grid, guard, variants_help)
 
 __all__ = ["main", "build_parser", "run"]
 
 _EPILOG = """\
 examples:
   harmonic responses                                   # the paper's five systems, 1-1000 Hz, writes responses.nc
-  harmonic responses --variants iso10068-z --tool-mass 0 --acceleration 10 --fmin 10 --fmax 500
+  harmonic responses --variants iso10068-z --tool-mass 0 --acceleration 10rms --fmin 10 --fmax 500
   harmonic responses --frequencies 16 30 60 90 --out paper.csv
   harmonic plot responses.nc                           # impedance, apparent mass, absorbed power per segment
 
@@ -41,7 +42,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     Examples
     --------
-    >>> a = build_parser().parse_args(["--acceleration", "9.81", "--frequencies", "16"])
+    >>> a = build_parser().parse_args(["--acceleration", "9.81peak", "--frequencies", "16"])
     >>> a.acceleration, a.force, a.frequencies, a.out
     (9.81, None, [16.0], 'responses.nc')
     """
@@ -52,14 +53,13 @@ def build_parser() -> argparse.ArgumentParser:
                             "options: the paper's five systems, 200 N, tool mass 6 kg, 1000 log-spaced "
                             "frequencies from 1 to 1000 Hz, written to responses.nc.")
     p.add_argument("--variants", default="all", metavar="LIST",
-                   help="'all' (the paper's study: iso10068-z, dong2007-v1..v4) or a comma list of catalog "
-                        "names and .toml model files (default: all)")
+                   help=variants_help())
     add_excitation_options(p)
-    p.add_argument("--tool-mass", type=number("--tool-mass", allow_zero=True), default=6.0, metavar="KG",
-                   help="tool mass on the drive point [kg] (default: 6, the paper's; 0: the ISO 10068 set-up)")
+    add_tool_mass(p, default=6.0)
     add_frequency_options(p)
     p.add_argument("--out", default="responses.nc", metavar="PATH",
                    help="output file: .nc (NetCDF, everything) or .csv (tidy table) (default: responses.nc)")
+    add_quiet(p)
     return p
 
 
@@ -74,8 +74,7 @@ def run(args) -> int:
     f, how = frequency_grid(args)
     ds = responses(args.variants, f, force=args.force, acceleration=args.acceleration, tool_mass=args.tool_mass)
     io.write(ds, target)
-    exc = (f"acceleration {args.acceleration:g} m/s^2" if args.acceleration is not None
-           else f"F0 = {ds.attrs['force_amplitude']:g} N")
+    exc = excitation_text(ds)
     print(f"responses of {ds.sizes['variant']} variants x {f.size} frequencies ({how}), steady state, {exc}, "
           f"tool mass {args.tool_mass:g} kg")
     width = max(8, *(len(str(v)) for v in ds.variant.values))

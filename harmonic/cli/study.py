@@ -28,7 +28,8 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import HarmonicError
-from .options import ErrorParser, error_line
+from .options import (ACCELERATION_HELP, FORCE_HELP, ErrorParser, amplitude, error_line, tool_mass_help,
+                      variants_help)
 
 __all__ = ["main", "parse_vary", "build_parser"]
 
@@ -65,7 +66,7 @@ def build_parser() -> argparse.ArgumentParser:
         description="Design studies: RMS power over parameter grids or Monte Carlo samples of body parameters.",
         epilog=_EXAMPLES)
     p.add_argument("--variants", default="all",
-                   help="'all' (the paper's five systems), or comma-separated catalog names / model files")
+                   help=variants_help())
     g = p.add_argument_group("frequencies (default: the paper's 16 30 60 90 Hz; a range is spaced as in "
                              "'harmonic sweep': log, 1000 points, 1-1000 Hz)")
     g.add_argument("--frequencies", type=float, nargs="+", metavar="HZ", help="explicit frequencies [Hz]")
@@ -86,10 +87,11 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--distribution", default="lognormal", help="lognormal (default), normal or uniform")
     s.add_argument("--window", type=float, metavar="T", help="RMS over [0, T] s from rest (default: steady state)")
     x = s.add_mutually_exclusive_group()
-    x.add_argument("--force", type=float, default=200.0, help="force amplitude F0 [N] (default 200)")
-    x.add_argument("--acceleration", type=float, metavar="A",
-                   help="prescribed peak drive-point acceleration amplitude [m/s^2] instead of --force")
-    s.add_argument("--tool-mass", type=float, default=6.0, help="tool mass [kg] (default 6)")
+    x.add_argument("--force", type=amplitude("--force", default="peak"), default=200.0, metavar="N",
+                   help=FORCE_HELP)
+    x.add_argument("--acceleration", type=amplitude("--acceleration", default="rms"), metavar="A",
+                   help=ACCELERATION_HELP)
+    s.add_argument("--tool-mass", type=float, default=6.0, metavar="KG", help=tool_mass_help(6.0))
     d = p.add_argument_group("dask (optional extra: pip install \"harmonic[dask]\")")
     d.add_argument("--workers", type=int, metavar="N", help="run on a local dask cluster of N worker processes")
     d.add_argument("--scheduler", metavar="ADDRESS", help="run on a running dask scheduler (tcp://host:8786)")
@@ -286,6 +288,8 @@ def main(argv: list[str] | None = None) -> int:
         _write(ds, out)
         if not args.quiet:
             print(f"wrote {out}")
+    elif not args.quiet:
+        print("nothing saved (give --out PATH.nc to write the Dataset)")
     return 0
 
 
@@ -312,8 +316,6 @@ def _check(args):
         from ..sweep import excitation
 
         excitation(None, args.acceleration)
-        if args.monte_carlo is not None:
-            raise HarmonicError("--acceleration is not available with --monte-carlo")
         if any(parse_vary(text)[0] == "force" for text in args.vary):
             raise HarmonicError("vary: 'force' cannot be varied with a prescribed acceleration")
     tool_mass = _check_scalar(args.tool_mass, "tool_mass", allow_zero=True)
@@ -387,7 +389,8 @@ def _run(args, f, vary, chunks, progress):
         from ..montecarlo import montecarlo
 
         return montecarlo(args.variants, f, samples=args.monte_carlo, spread=args.cv, seed=args.seed,
-                          distribution=args.distribution, window=args.window, force=args.force,
+                          distribution=args.distribution, window=args.window,
+                          force=args.force if args.acceleration is None else None, acceleration=args.acceleration,
                           tool_mass=args.tool_mass, chunks=chunks, progress=progress)
     from ..study import study
 

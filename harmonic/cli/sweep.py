@@ -16,8 +16,8 @@ from __future__ import annotations
 
 import sys
 
-from .options import FORMAT, add_frequency_options, add_model_options, bar_wanted, frequency_grid, mass_text, \
-    measure_text, warn_window
+from .options import (FORMAT, add_frequency_options, add_model_options, bar_wanted, excitation_text, frequency_grid,
+                      mass_text, measure_text, warn_window)
 from .signals import hold_signals
 
 __all__ = ["add_parser", "run", "swept", "resolve"]
@@ -38,7 +38,7 @@ def add_parser(sub):
                "  harmonic sweep --frequencies 16 30 60 90 --window 300 --out paper.csv\n"
                "  harmonic sweep --variants iso10068-z,my-model.toml --fmin 5 --fmax 500 --points 200\n"
                "  harmonic sweep --fmin 10 --fmax 100 --points 91 --linear --out linear.nc\n"
-               "  harmonic sweep --variants iso10068-z --tool-mass 0 --acceleration 10   # prescribed handle motion",
+               "  harmonic sweep --variants iso10068-z --tool-mass 0 --acceleration 10rms   # prescribed handle motion",
         formatter_class=FORMAT)
     add_model_options(p, acceleration=True)
     add_frequency_options(p)
@@ -99,8 +99,7 @@ def run(args) -> int:
     f, how = frequency_grid(args, models)
     warn_window(args.window, f)
     ds = swept(args, models, f)
-    exc = (f"F0 = {ds.attrs['force_amplitude']:g} N" if args.acceleration is None else
-           f"prescribed acceleration {args.acceleration:g} m/s^2")
+    exc = excitation_text(ds)
     print(f"swept {ds.sizes['variant']} variants x {f.size} frequencies ({how}), {measure_text(ds)}, "
           f"{exc}, {mass_text(ds)}")
     width = max(8, *(len(str(v)) for v in ds.variant.values))
