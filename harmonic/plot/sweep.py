@@ -61,7 +61,10 @@ def _frequency_axis(ax, ds: xr.Dataset, *, style: str = "band", iso: bool = Fals
     f = ds.frequency.values
     ax.set_xscale("log")
     if f.size > DENSE:
+        from matplotlib.ticker import LogLocator
+
         ax.set_xlim(f.min(), f.max())
+        ax.xaxis.set_minor_locator(LogLocator(subs=(2.0, 5.0)))    # 2 and 5 of each decade: fewer, faster ticks
     else:                                   # ticks at the frequencies drawn, in plain numbers
         from matplotlib.ticker import FixedLocator, NullLocator
 
@@ -96,6 +99,10 @@ def _useful_range(ax, values) -> None:
     top = float(v.max()) * 2.0
     bottom = max(float(v.min()) / 2.0, top / 10.0 ** DECADES)
     ax.set_ylim(bottom, top)
+    if top / bottom > 1e3:             # minor ticks of many decades: a dense grid, and most of the drawing time
+        from matplotlib.ticker import NullLocator
+
+        ax.yaxis.set_minor_locator(NullLocator())
 
 
 def mark_frequencies(ax, frequencies, *, label: str = "the paper's frequencies"):
@@ -355,8 +362,11 @@ def plot_segment_shares(c: xr.Dataset, frequency: float, *, ax=None, paper: dict
     return ax
 
 
-def _grid(ds: xr.Dataset, draw, path, *, title: str):
-    """One subplot per variant, ``draw(ds, variant, ax)`` on each; saved to ``path``."""
+def _grid(ds: xr.Dataset, draw, path, *, title: str, legend_outside: bool = False):
+    """One subplot per variant, ``draw(ds, variant, ax)`` on each; saved to ``path``.
+
+    The margins are fixed (no tight layout: it draws every figure once more, half the time of ``harmonic plot``).
+    """
     plt = pyplot()
     variants = [str(v) for v in ds.variant.values]
     cols = 1 if len(variants) == 1 else 2
@@ -368,8 +378,11 @@ def _grid(ds: xr.Dataset, draw, path, *, title: str):
         for ax in axes.ravel()[len(variants):]:
             ax.set_visible(False)
         fig.suptitle(title)
-        fig.tight_layout()
-        fig.savefig(path, dpi=110)
+        height = 4.2 * rows                                     # [in]: margins of 0.7 in above, 0.55 in below
+        fig.subplots_adjust(left=0.07 if cols == 2 else 0.12, right=0.85 if legend_outside else 0.98,
+                            bottom=0.55 / height, top=1 - 0.7 / height, wspace=0.75 if legend_outside else 0.22,
+                            hspace=0.5)
+        fig.savefig(path, dpi=110, pil_kwargs={"compress_level": 1})
     finally:
         plt.close(fig)
     return path
@@ -442,7 +455,7 @@ def figures_of_sweep(ds: xr.Dataset, out, *, progress=None) -> list:
         try:
             plot_total(ds, ax=ax)
             fig.tight_layout()
-            fig.savefig(out / "total.png", dpi=110)
+            fig.savefig(out / "total.png", dpi=110, pil_kwargs={"compress_level": 1})
         finally:
             plt.close(fig)
         tick()
@@ -452,7 +465,7 @@ def figures_of_sweep(ds: xr.Dataset, out, *, progress=None) -> list:
                   out / f"{kind}.png", title=f"RMS power of {kind} at each point ({_measure(ds)})")
             tick()
         paths.append(out / "shares.png")
-        _grid(ds, lambda d, v, a: plot_shares(d, v, ax=a), out / "shares.png",
+        _grid(ds, lambda d, v, a: plot_shares(d, v, ax=a), out / "shares.png", legend_outside=True,
               title=f"Share of each point in the total power, eq. 4.9 ({_measure(ds)})")
         tick()
     except BaseException:
