@@ -254,12 +254,13 @@ def test_cli_respond_writes_nc_and_csv_and_plots(tmp_path, capsys):
     np.testing.assert_allclose(ds.total.values[0, 0], ds.total.values[0, 1], rtol=1e-14)
     assert cli(["plot", str(nc), "--out", str(tmp_path / "figs")]) == 0
     assert sorted(p.name for p in (tmp_path / "figs").iterdir()) == [
-        "distribution.png", "excitation-spectrum.png", "input-spectrum-2.png", "input-spectrum.png"]
+        "distribution.png", "excitation-spectrum.png", "input-spectrum-2.png", "input-spectrum.png", "power.png"]
     assert cli(["respond", "--variants", "iso10068-z", "--pulses", "peak=500,rate=30,width=4ms,harmonics=10",
                 "--window", "0.5", "--out", str(nc)]) == 0
     assert harmonic.io.read(nc).attrs["window"] == 0.5
     assert cli(["plot", str(nc), "--out", str(tmp_path / "wfigs")]) == 0
-    assert sorted(p.name for p in (tmp_path / "wfigs").iterdir()) == ["distribution.png", "excitation-spectrum.png"]
+    assert sorted(p.name for p in (tmp_path / "wfigs").iterdir()) == ["distribution.png", "excitation-spectrum.png",
+                                                                          "power.png"]
 
 
 @pytest.mark.parametrize("args,files,message", [

@@ -131,8 +131,8 @@ def test_plot_dispatches_a_responses_file(tmp_path, capsys):
     assert run(capsys, "responses", "--fmin", "5", "--fmax", "800", "--points", "20", "--out", str(path))[0] == 0
     code, out, err = run(capsys, "plot", str(path))
     assert code == 0 and err == ""
-    assert sorted(p.name for p in (tmp_path / "r-figures").iterdir()) == ["absorbed-segments.png",
-                                                                           "apparent-mass.png", "impedance.png"]
+    assert sorted(p.name for p in (tmp_path / "r-figures").iterdir()) == [
+        "absorbed-segments.png", "apparent-mass.png", "impedance.png", "power.png", "transmissibility.png"]
 
 
 @pytest.mark.parametrize("command", ["responses", "impedance"])

@@ -20,7 +20,7 @@ from .options import FORMAT, add_quiet, bar_wanted
 
 __all__ = ["add_parser", "run"]
 
-HELP = "PNG figures of a saved sweep or responses file (.nc)"
+HELP = "PNG figures of any file harmonic writes (.nc: sweep, responses, respond, study, Monte Carlo)"
 
 
 def add_parser(sub):
@@ -34,14 +34,61 @@ def add_parser(sub):
                     "body segment.",
         epilog="examples:\n"
                "  harmonic plot sweep.nc                    # figures in sweep-figures/\n"
-               "  harmonic plot responses.nc                # impedance.png, apparent-mass.png, absorbed-segments.png\n"
+               "  harmonic plot responses.nc                # power.png, transmissibility.png, impedance.png, ...\n"
+               "  harmonic plot respond.nc                  # power.png (absorbed per segment), distribution.png, ...\n"
+               "  harmonic plot study.nc --select tool_mass=2   # a study or Monte Carlo file at one value\n"
                "  harmonic plot sweep.nc --out figs/",
         formatter_class=FORMAT)
-    p.add_argument("file", metavar="FILE.nc", help="a file written by 'harmonic sweep' or 'harmonic responses'")
+    p.add_argument("file", metavar="FILE.nc", help="a file written by harmonic: sweep, responses, respond, study "
+                                                   "or Monte Carlo")
+    p.add_argument("--select", action="append", default=[], metavar="DIM=VALUE",
+                   help="draw a study or Monte Carlo file at one value of its extra dimension (repeatable; "
+                        "default: the first value of each, said on the output)")
     p.add_argument("--out", default=None, metavar="DIR",
                    help="directory for the PNG files (default: <FILE>-figures next to FILE)")
     add_quiet(p)
     return p
+
+
+#: The variables of a sweep drawn from a study or Monte Carlo file.
+_SWEEP_VARS = ("inertia", "loss", "elasticity", "total", "share", "displacement", "force_amplitude")
+
+
+def _selected(ds, select, *, name: str):
+    """``ds`` at the ``--select DIM=VALUE`` values; a study or Monte Carlo file at the first value of the rest."""
+    import numpy as np
+
+    for text in select:
+        dim, sep, value = text.partition("=")
+        dim = dim.strip()
+        if not sep or dim not in ds.dims:
+            raise HarmonicError(f"--select: expected DIM=VALUE with DIM one of {', '.join(map(str, ds.dims))}, "
+                                f"got {text!r}")
+        labels = ds[dim].values if dim in ds.coords else np.arange(ds.sizes[dim])
+        hit = [i for i, x in enumerate(labels) if str(x) == value.strip() or
+               (np.asarray(labels).dtype.kind in "fiu" and _same_number(x, value))]
+        if not hit:
+            shown = ", ".join(f"{x:g}" if isinstance(x, (float, np.floating)) else str(x) for x in labels[:8])
+            raise HarmonicError(f"--select: {dim} has no value {value.strip()!r} (values: {shown}"
+                                f"{', ...' if len(labels) > 8 else ''})")
+        ds = ds.isel({dim: hit[0]})
+    if ds.attrs.get("kind") in ("study", "montecarlo") or ("sample" in ds.dims):
+        ds = ds[[v for v in _SWEEP_VARS if v in ds.data_vars]]
+        for dim in [d for d in ds.dims if d not in ("variant", "frequency", "point")]:
+            first = ds[dim].values[0] if dim in ds.coords else 0
+            print(f"{name}: drawn at {dim} = {first} (first of {ds.sizes[dim]}; choose with --select "
+                  f"{dim}=VALUE)")
+            ds = ds.isel({dim: 0})
+        ds = ds.drop_vars([c for c in ds.coords if c not in ds.dims and not set(ds[c].dims) <=
+                           {"variant", "frequency", "point"}])
+    return ds
+
+
+def _same_number(x, text: str) -> bool:
+    try:
+        return float(x) == float(text)
+    except ValueError:
+        return False
 
 
 def run(args) -> int:
@@ -51,7 +98,7 @@ def run(args) -> int:
     from .. import io
     from ..plot.sweep import check_sweep, figures_of_sweep
 
-    ds = io.read(args.file)
+    ds = _selected(io.read(args.file), args.select, name=f"file {args.file!r}")
     kind = ds.attrs.get("kind")
     if kind == "responses":                               # a file of 'harmonic responses' (harmonic.plot.responses)
         from ..plot.responses import check_responses as check, figures_of_responses as figures

@@ -354,12 +354,16 @@ def _run(argv) -> int:
     width = max(8, *(len(str(v)) for v in ds.variant.values))
     for j, label in enumerate(ds.excitation.values):
         print(f"{label}:")
-        print(f"  {'variant':<{width}}  {'total [W]':>10}  {'input [W]':>10}  {'a_rms [m/s^2]':>13}  "
-              f"{'a_hw [m/s^2]':>12}")
+        print(f"  {'variant':<{width}}  {'input [W]':>10}  {'absorbed: shoulder-arm / elbow-forearm-wrist / hand-tool [%]':>60}"
+              f"  {'a_rms [m/s^2]':>13}  {'a_hw [m/s^2]':>12}  {'paper total [W]':>15}")
         for i, v in enumerate(ds.variant.values):
             one = ds.isel(variant=i, excitation=j, frequency=0)
-            print(f"  {str(v):<{width}}  {float(one.total):>10.4g}  {float(one.input_power):>10.4g}  "
-                  f"{float(one.a_rms):>13.4g}  {float(one.a_hw):>12.4g}")
+            seg = one.absorbed_segment.values
+            share = " / ".join("-" if np.isnan(x) else f"{100 * x / float(one.input_power):.1f}" for x in seg)
+            print(f"  {str(v):<{width}}  {float(one.input_power):>10.4g}  {share:>60}  "
+                  f"{float(one.a_rms):>13.4g}  {float(one.a_hw):>12.4g}  {float(one.total):>15.4g}")
+    print("input: time-mean power the tool puts into the body; absorbed: its share dissipated in each segment; "
+          "paper total: the paper's RMS bookkeeping of inertia, loss and elasticity (eq. 4.2-4.8), not absorbed")
     kind = "NetCDF; read with harmonic.io.read" if target.suffix.lower() == ".nc" else "CSV, tidy long form"
     print(f"wrote {target} ({kind})")
     return 0

@@ -98,7 +98,7 @@ def build_parser() -> argparse.ArgumentParser:
     d.add_argument("--chunk", type=int, metavar="N",
                    help="samples / values of the first parameter axis per dask chunk (default: about 4 per worker)")
     p.add_argument("--out", metavar="PATH", help="write the Dataset (.nc, or .zarr if zarr is installed)")
-    p.add_argument("--quiet", action="store_true", help="no progress bar and no summary")
+    p.add_argument("--quiet", "-q", action="store_true", help="no progress bar and no summary")
     return p
 
 

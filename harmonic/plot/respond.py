@@ -1,7 +1,9 @@
 """Figures of :func:`harmonic.respond` results (matplotlib imported only when a function is called).
 
-- :func:`plot_distribution`: total RMS power per variant and excitation, each bar
-  split by body segment (the shares of eq. 4.9, points of one segment summed);
+- :func:`plot_absorbed`: the power absorbed in each body segment per variant and
+  excitation, with the input power (the body's power, drawn first);
+- :func:`plot_distribution`: the paper's measure, total RMS power per variant and
+  excitation, each bar split by body segment (eq. 4.9, points of one segment summed);
 - :func:`plot_excitation_spectrum`: the harmonic amplitudes ``|F_k|`` (or band
   RMS values) of each excitation;
 - :func:`plot_input_spectrum`: the time-mean input power of each harmonic or
@@ -20,7 +22,7 @@ from ..errors import HarmonicError
 from ..model import SEGMENTS
 from .common import axes as _axes, write_figures
 
-__all__ = ["plot_distribution", "plot_excitation_spectrum", "plot_input_spectrum", "figures_of_respond",
+__all__ = ["plot_absorbed", "plot_distribution", "plot_excitation_spectrum", "plot_input_spectrum", "figures_of_respond",
            "check_respond", "is_respond"]
 
 
@@ -54,20 +56,8 @@ def _segment_totals(ds: xr.Dataset) -> xr.DataArray:
                      dim="segment_of_point")
 
 
-def plot_distribution(ds: xr.Dataset, *, ax=None):
-    """Stacked bars: total RMS power per variant (groups) and excitation (bars), split by body segment.
-
-    Examples
-    --------
-    >>> import harmonic
-    >>> from harmonic.excitation import PulseTrain, Sine
-    >>> from harmonic.respond import respond
-    >>> ax = plot_distribution(respond("all", [PulseTrain(500.0, 30.0, 4e-3), Sine(30.0, 200.0)]))
-    >>> ax.get_ylabel()
-    'Total RMS power [W]'
-    """
-    ax = _axes(ax)
-    seg = _segment_totals(ds).values                            # (segment, variant, excitation)
+def _stacked(ax, ds, seg, *, ylabel: str, title: str, marks=None):
+    """Stacked bars of ``seg`` (segment, variant, excitation) [W]: groups per variant, a bar per excitation."""
     V, X = ds.sizes["variant"], ds.sizes["excitation"]
     width = 0.8 / X
     colors = ["#4c72b0", "#dd8452", "#55a868"]
@@ -80,14 +70,58 @@ def plot_distribution(ds: xr.Dataset, *, ax=None):
             ax.bar(x, h, width, bottom=bottom, color=colors[s % 3], hatch=hatches[j % len(hatches)],
                    edgecolor="black", linewidth=0.4, label=name if j == 0 else None)
             bottom += h
+        if marks is not None:
+            ax.plot(x, marks[:, j], "k_", ms=14, mew=2, label="input power" if j == 0 else None)
     ax.set_xticks(np.arange(V))
     ax.set_xticklabels([str(v) for v in ds.variant.values], rotation=20)
-    ax.set_ylabel("Total RMS power [W]")
+    ax.set_ylabel(ylabel)
     ax.set_xlabel("Variant (bars: " + "; ".join(f"{hatches[j % 6] or 'plain'} = {ds.excitation.values[j]}"
                                              for j in range(X)) + ")", fontsize="small")
     ax.legend(fontsize="small", title="body segment")
-    ax.set_title("Distribution of the RMS power over the body segments (steady state)")
+    ax.set_title(title)
     return ax
+
+
+def plot_absorbed(ds: xr.Dataset, *, ax=None):
+    """Stacked bars: the time-mean power absorbed in each body segment per variant and excitation, input marked.
+
+    The body's power: the segments add up to the input power ``<F z'_d>`` (a black
+    tick on each bar; equal in steady state, First Principle).
+
+    Examples
+    --------
+    >>> from harmonic.excitation import PulseTrain, Sine
+    >>> from harmonic.respond import respond
+    >>> ax = plot_absorbed(respond("all", [PulseTrain(500.0, 30.0, 4e-3), Sine(30.0, 200.0)]))
+    >>> ax.get_ylabel()
+    'Absorbed power, time mean [W]'
+    """
+    ax = _axes(ax)
+    seg = ds.absorbed_segment.isel(frequency=0).transpose("segment", "variant", "excitation").values
+    marks = ds.input_power.isel(frequency=0).transpose("variant", "excitation").values
+    return _stacked(ax, ds, seg, marks=marks, ylabel="Absorbed power, time mean [W]",
+                    title="Power absorbed by the body, per segment (bars), and input power (ticks)")
+
+
+def plot_distribution(ds: xr.Dataset, *, ax=None):
+    """The paper's measure: stacked bars of the total RMS power per variant and excitation, split by body segment.
+
+    The RMS powers of inertia, loss and elasticity (eq. 4.2-4.9) are the paper's
+    bookkeeping of the energy equation's terms, not power the body absorbs
+    (:func:`plot_absorbed`).
+
+    Examples
+    --------
+    >>> import harmonic
+    >>> from harmonic.excitation import PulseTrain, Sine
+    >>> from harmonic.respond import respond
+    >>> ax = plot_distribution(respond("all", [PulseTrain(500.0, 30.0, 4e-3), Sine(30.0, 200.0)]))
+    >>> ax.get_ylabel()
+    'Total RMS power [W]'
+    """
+    ax = _axes(ax)
+    return _stacked(ax, ds, _segment_totals(ds).values, ylabel="Total RMS power [W]",
+                    title="The paper's measure: total RMS power of inertia, loss and elasticity per body segment")
 
 
 def plot_excitation_spectrum(ds: xr.Dataset, *, ax=None):
@@ -150,7 +184,7 @@ def plot_input_spectrum(ds: xr.Dataset, *, excitation: int = 0, ax=None):
 
 
 def figures_of_respond(ds: xr.Dataset, out) -> list:
-    """Write ``distribution.png``, ``excitation-spectrum.png`` and ``input-spectrum.png`` (one per excitation
+    """Write ``power.png`` (the body's absorbed and input power, first), ``distribution.png`` (the paper's measure), ``excitation-spectrum.png`` and ``input-spectrum.png`` (one per excitation
     beyond the first: ``input-spectrum-2.png`` ...; none for a window from rest) to ``out``; return their paths.
 
     Nothing is left behind if drawing fails midway.
@@ -161,10 +195,11 @@ def figures_of_respond(ds: xr.Dataset, out) -> list:
     >>> from harmonic.excitation import PulseTrain
     >>> from harmonic.respond import respond
     >>> [p.name for p in figures_of_respond(respond("iso10068-z", PulseTrain(500.0, 30.0, 4e-3)), tempfile.mkdtemp())]
-    ['distribution.png', 'excitation-spectrum.png', 'input-spectrum.png']
+    ['power.png', 'distribution.png', 'excitation-spectrum.png', 'input-spectrum.png']
     """
     check_respond(ds)
-    jobs = [("distribution.png", lambda ax: plot_distribution(ds, ax=ax)),
+    jobs = [("power.png", lambda ax: plot_absorbed(ds, ax=ax)),
+            ("distribution.png", lambda ax: plot_distribution(ds, ax=ax)),
             ("excitation-spectrum.png", lambda ax: plot_excitation_spectrum(ds, ax=ax))]
     for j in range(ds.sizes["excitation"]):
         p = ds.line_input_power.values[:, j]

@@ -22,13 +22,14 @@ import xarray as xr
 from ..errors import HarmonicError
 from ..model import SEGMENTS
 
-__all__ = ["plot_impedance", "plot_apparent_mass", "plot_absorbed_segment", "figures_of_responses",
+__all__ = ["plot_impedance", "plot_apparent_mass", "plot_absorbed_segment", "plot_input_power",
+           "plot_transmissibility", "figures_of_responses",
            "is_responses", "check_responses", "PARTS"]
 
 #: The parts of a complex response that can be drawn.
 PARTS = ("modulus", "phase")
 
-_NEEDED = ("impedance", "apparent_mass", "absorbed_segment", "input_power")
+_NEEDED = ("impedance", "apparent_mass", "absorbed_segment", "input_power", "transmissibility")
 
 
 def is_responses(ds) -> bool:
@@ -89,8 +90,8 @@ def _lines(ax, ds: xr.Dataset, values: xr.DataArray) -> None:
 
 def _excitation(ds: xr.Dataset) -> str:
     if ds.attrs.get("excitation") == "acceleration":
-        return f"prescribed acceleration {float(ds.attrs['acceleration']):g} m/s^2"
-    return f"F0 = {float(ds.attrs.get('force_amplitude', float('nan'))):g} N"
+        return f"prescribed acceleration {float(ds.attrs['acceleration']):.4g} m/s^2 peak"
+    return f"F0 = {float(ds.attrs.get('force_amplitude', float('nan'))):g} N peak"
 
 
 def _complex(ax, ds, name: str, part: str, label: str, units: str):
@@ -165,10 +166,74 @@ def plot_absorbed_segment(ds: xr.Dataset, segment: str, *, ax=None):
     return ax
 
 
+def plot_input_power(ds: xr.Dataset, *, ax=None):
+    """Time-mean input power ``<F z'_d>`` [W] (solid) and its part absorbed in each body segment (dashed) vs frequency.
+
+    The body's power: what the tool puts in and where it is dissipated (the sum of
+    the segments equals the input, First Principle). One colour per variant.
+
+    Examples
+    --------
+    >>> from harmonic.responses import responses
+    >>> ax = plot_input_power(responses("iso10068-z", np.geomspace(5, 1000, 40)))
+    >>> ax.get_ylabel(), len(ax.get_lines())
+    ('Time-mean power [W]', 4)
+    """
+    from .common import axes as _axes
+
+    ax = _axes(ax)
+    styles = ("--", "-.", ":")
+    for i, v in enumerate(ds.variant.values):
+        one = ds.sel(variant=v)
+        ax.plot(ds.frequency.values, one.input_power.values, color=f"C{i}", lw=1.8, label=f"{v}: input")
+        for k, s in enumerate(SEGMENTS):
+            y = one.absorbed_segment.sel(segment=s).values
+            if np.isfinite(y).any():
+                ax.plot(ds.frequency.values, y, color=f"C{i}", lw=1.0, ls=styles[k % 3],
+                        label=f"{v}: absorbed, {s}")
+    ax.set_yscale("log")
+    ax.set_ylabel("Time-mean power [W]")
+    ax.set_title(f"Input power and the power absorbed per body segment ({_excitation(ds)})")
+    _axis(ax, ds)
+    ax.legend(fontsize="x-small", ncol=max(1, ds.sizes["variant"] // 3))
+    return ax
+
+
+def plot_transmissibility(ds: xr.Dataset, variant: str, *, ax=None):
+    """Transmissibility ``|V_j / V_d|`` [1] of every point of one variant vs frequency (the drive point is 1).
+
+    Examples
+    --------
+    >>> from harmonic.responses import responses
+    >>> ax = plot_transmissibility(responses("iso10068-z", np.geomspace(5, 1000, 40)), "iso10068-z")
+    >>> ax.get_ylabel(), len(ax.get_lines())
+    ('Transmissibility |V_j / V_drive| [1]', 3)
+    """
+    from .common import axes as _axes
+
+    if variant not in ds.variant.values:
+        raise HarmonicError(f"variant {variant!r} is not in the data ({', '.join(map(str, ds.variant.values))})")
+    ax = _axes(ax)
+    one = ds.sel(variant=variant)
+    for i, p in enumerate(one.point.values):
+        t = abs(one.transmissibility.sel(point=p)).values
+        if np.all(np.isnan(t)):
+            continue
+        ax.plot(ds.frequency.values, t, color=f"C{i}", label=f"z{p}: {one.point_name.sel(point=p).item()}")
+    ax.set_yscale("log")
+    ax.set_ylabel("Transmissibility |V_j / V_drive| [1]")
+    ax.set_title(f"{variant}: transmissibility from the drive point (z{int(one.drive_point)})")
+    _axis(ax, ds)
+    ax.legend(fontsize="small")
+    return ax
+
+
 def figures_of_responses(ds: xr.Dataset, out) -> list[Path]:
     """Write the figures of a response Dataset to the directory ``out``; return their paths.
 
-    ``impedance.png`` (modulus and phase), ``apparent-mass.png`` (modulus and
+    ``power.png`` first (input power and the power absorbed per body segment,
+    :func:`plot_input_power`), ``transmissibility.png`` (one panel per variant, up to
+    four), ``impedance.png`` (modulus and phase), ``apparent-mass.png`` (modulus and
     phase) and ``absorbed-segments.png`` (one panel per body segment). Checked
     first (:func:`check_responses`); if drawing fails, the files written are removed.
 
@@ -178,12 +243,15 @@ def figures_of_responses(ds: xr.Dataset, out) -> list[Path]:
     >>> from harmonic.responses import responses
     >>> ds = responses("all", np.geomspace(5, 1000, 30))
     >>> [p.name for p in figures_of_responses(ds, tempfile.mkdtemp())]
-    ['impedance.png', 'apparent-mass.png', 'absorbed-segments.png']
+    ['power.png', 'transmissibility.png', 'impedance.png', 'apparent-mass.png', 'absorbed-segments.png']
     """
     from .common import write_figures
 
     check_responses(ds)
-    panels = [("impedance.png", [lambda a: plot_impedance(ds, ax=a), lambda a: plot_impedance(ds, part="phase", ax=a)]),
+    variants = [str(v) for v in ds.variant.values][:4]
+    panels = [("power.png", [lambda a: plot_input_power(ds, ax=a)]),
+              ("transmissibility.png", [lambda a, v=v: plot_transmissibility(ds, v, ax=a) for v in variants]),
+              ("impedance.png", [lambda a: plot_impedance(ds, ax=a), lambda a: plot_impedance(ds, part="phase", ax=a)]),
               ("apparent-mass.png", [lambda a: plot_apparent_mass(ds, ax=a),
                                      lambda a: plot_apparent_mass(ds, part="phase", ax=a)]),
               ("absorbed-segments.png", [lambda a, s=s: plot_absorbed_segment(ds, s, ax=a) for s in SEGMENTS])]
