@@ -32,6 +32,11 @@ def test_plot_draws_study_and_montecarlo_files(files, tmp_path, capsys, kind, se
     assert ("drawn at tool_mass = 2.0 (first of 2" in said) == (not select)
 
 
+def test_a_montecarlo_file_draws_its_distribution(files, tmp_path, capsys):
+    assert main(["plot", str(files["montecarlo"]), "--out", str(tmp_path / "q"), "-q"]) == 0
+    assert [p.name for p in (tmp_path / "q").iterdir()] == ["total-quantiles.png"]
+
+
 def test_select_names_the_dims_and_values(files, capsys):
     assert main(["plot", str(files["study"]), "--select", "tool_mass=3"]) == 2
     assert "--select: tool_mass has no value '3' (values: 2, 6)" in capsys.readouterr().err

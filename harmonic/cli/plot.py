@@ -84,6 +84,29 @@ def _selected(ds, select, *, name: str):
     return ds
 
 
+def _distribution(ds, args) -> int:
+    """``total-quantiles.png`` of a Monte Carlo file (median and 5-95 % band per variant); ``--select sample=N`` draws one sample."""
+    from pathlib import Path
+
+    from ..plot.common import write_figures
+    from ..plot.sweep import plot_total_quantiles
+
+    if args.select:
+        raise HarmonicError(f"--select: a Monte Carlo file is drawn over its samples, or at one with --select "
+                            f"sample=N; got {args.select[0]!r}")
+    out = Path(args.out) if args.out else Path(args.file).with_name(Path(args.file).stem + "-figures")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        raise HarmonicError(f"--out: cannot create directory {str(out)!r}: {e.strerror or e}") from None
+    paths = write_figures(out, [("total-quantiles.png", [lambda ax: plot_total_quantiles(ds, ax=ax)])],
+                          panel=(9, 5))
+    print(f"wrote {len(paths)} figure to {out}/ (one sample's figures: --select sample=N):")
+    for p in paths:
+        print(f"  {p.name}")
+    return 0
+
+
 def _same_number(x, text: str) -> bool:
     try:
         return float(x) == float(text)
@@ -98,7 +121,10 @@ def run(args) -> int:
     from .. import io
     from ..plot.sweep import check_sweep, figures_of_sweep
 
-    ds = _selected(io.read(args.file), args.select, name=f"file {args.file!r}")
+    raw = io.read(args.file)
+    if "sample" in raw.dims and not any(t.partition("=")[0].strip() == "sample" for t in args.select):
+        return _distribution(raw, args)                   # a Monte Carlo file: the distribution over the samples
+    ds = _selected(raw, args.select, name=f"file {args.file!r}")
     kind = ds.attrs.get("kind")
     if kind == "responses":                               # a file of 'harmonic responses' (harmonic.plot.responses)
         from ..plot.responses import check_responses as check, figures_of_responses as figures

@@ -29,7 +29,7 @@ import xarray as xr
 from ..errors import HarmonicError
 from .common import DENSE, axes as _axes, is_iso, mark_iso_range, pyplot
 
-__all__ = ["plot_spectrum", "plot_total", "plot_shares", "plot_increase", "plot_ig", "plot_segment_shares",
+__all__ = ["plot_spectrum", "plot_total", "plot_total_quantiles", "plot_shares", "plot_increase", "plot_ig", "plot_segment_shares",
            "mark_frequencies", "figures_of_sweep", "check_sweep", "DECADES", "STYLES"]
 
 _KIND_LABEL = {"inertia": "inertia", "loss": "loss", "elasticity": "elasticity", "total": "total"}
@@ -359,6 +359,38 @@ def plot_segment_shares(c: xr.Dataset, frequency: float, *, ax=None, paper: dict
     ax.set_yticks(range(0, 101, 20))
     ax.legend(fontsize="small", loc="upper center", ncol=2)
     ax.set_title(f"Share of the total power per body segment at {float(frequency):g} Hz ({_measure(c)})")
+    return ax
+
+
+def plot_total_quantiles(ds: xr.Dataset, *, quantiles=(0.05, 0.5, 0.95), ax=None):
+    """Monte Carlo distribution of the total RMS power vs frequency: the median and a band between two quantiles.
+
+    ``ds`` is a :func:`harmonic.montecarlo` result (a ``sample`` dim); one colour per
+    variant, the band from ``quantiles[0]`` to ``quantiles[-1]`` over the samples.
+
+    Examples
+    --------
+    >>> import harmonic, numpy as np
+    >>> ax = plot_total_quantiles(harmonic.montecarlo("iso10068-z", np.geomspace(5, 500, 20), samples=20, seed=1))
+    >>> ax.get_ylabel(), len(ax.get_lines())
+    ('Total RMS power [W]', 1)
+    """
+    if "sample" not in ds.dims:
+        raise HarmonicError("plot_total_quantiles needs a Monte Carlo result (a sample dim), e.g. harmonic.montecarlo")
+    ax = _axes(ax)
+    lo, mid, hi = (float(q) for q in (quantiles[0], 0.5, quantiles[-1]))
+    q = ds.total.quantile([lo, mid, hi], "sample")
+    f = ds.frequency.values
+    for i, v in enumerate(ds.variant.values):
+        one = q.sel(variant=v).values
+        ax.fill_between(f, one[0], one[2], color=f"C{i}", alpha=0.25, lw=0)
+        ax.plot(f, one[1], color=f"C{i}", label=f"{v}: median, band {100 * lo:g}-{100 * hi:g} %")
+    ax.set_yscale("log")
+    _useful_range(ax, q.values)
+    ax.set_ylabel("Total RMS power [W]")
+    ax.set_title(f"Total RMS power over {ds.sizes['sample']} Monte Carlo samples ({_measure(ds)})")
+    _frequency_axis(ax, ds, iso=is_iso(ds))
+    ax.legend(fontsize="small")
     return ax
 
 
