@@ -26,22 +26,22 @@ Examples
 from __future__ import annotations
 
 from .common import DENSE, ISO_RANGE, is_iso, mark_iso_range, pyplot, write_figures
-from .respond import (check_respond, figures_of_respond, is_respond, plot_distribution, plot_excitation_spectrum,
-                      plot_input_spectrum)
+from .respond import (check_respond, figures_of_respond, is_respond, plot_absorbed, plot_distribution,
+                      plot_excitation_spectrum, plot_input_spectrum)
 from .responses import (PARTS, check_responses, figures_of_responses, is_responses, plot_absorbed_segment,
-                        plot_apparent_mass, plot_impedance)
+                        plot_apparent_mass, plot_impedance, plot_input_power, plot_transmissibility)
 from .sweep import (DECADES, STYLES, check_sweep, figures_of_sweep, mark_frequencies, plot_increase, plot_ig,
-                    plot_segment_shares, plot_shares, plot_spectrum, plot_total)
+                    plot_segment_shares, plot_shares, plot_spectrum, plot_total, plot_total_quantiles)
 
 __all__ = [
     # sweeps and comparisons
     "plot_spectrum", "plot_total", "plot_shares", "plot_increase", "plot_ig", "plot_segment_shares",
-    "mark_frequencies", "figures_of_sweep", "check_sweep", "DECADES", "STYLES",
+    "mark_frequencies", "figures_of_sweep", "check_sweep", "DECADES", "STYLES", "plot_total_quantiles",
     # biodynamic responses
     "plot_impedance", "plot_apparent_mass", "plot_absorbed_segment", "figures_of_responses", "is_responses",
-    "check_responses", "PARTS",
+    "check_responses", "PARTS", "plot_input_power", "plot_transmissibility",
     # the response to an excitation
-    "plot_distribution", "plot_excitation_spectrum", "plot_input_spectrum", "figures_of_respond", "check_respond",
+    "plot_absorbed", "plot_distribution", "plot_excitation_spectrum", "plot_input_spectrum", "figures_of_respond", "check_respond",
     "is_respond",
     # shared
     "pyplot", "write_figures", "mark_iso_range", "is_iso", "ISO_RANGE", "DENSE",
