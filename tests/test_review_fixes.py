@@ -62,13 +62,14 @@ def study_file(tmp_path_factory):
     return path
 
 
-def test_plot_of_a_study_file_names_the_extra_dims_and_creates_nothing(study_file, capsys):
-    assert main(["plot", str(study_file)]) == 2
-    _one_error_line(capsys.readouterr().err,
-                    "has extra dims (tool_mass): plot a sweep file, or select one value first")
+def test_plot_of_a_study_file_with_a_bad_select_names_the_dims_and_creates_nothing(study_file, capsys):
+    # a study file is drawn at one value of its extra dims (tests/test_plot_every_file.py); a wrong --select is
+    # one line naming the dims, and nothing is created
+    assert main(["plot", str(study_file), "--select", "mass=2"]) == 2
+    _one_error_line(capsys.readouterr().err, "--select: expected DIM=VALUE with DIM one of")
     assert not study_file.with_name("st-figures").exists()
     out = study_file.parent / "figs"
-    assert main(["plot", str(study_file), "--out", str(out)]) == 2
+    assert main(["plot", str(study_file), "--out", str(out), "--select", "tool_mass=99"]) == 2
     assert not out.exists()
 
 
