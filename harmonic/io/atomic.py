@@ -126,8 +126,8 @@ def write(ds: xr.Dataset, path: str | os.PathLike, *, progress: bool = False) ->
     ------
     HarmonicError
         ``ds`` is not a Dataset; unknown suffix; the directory cannot be written (the
-        message names the path); ``.csv`` for a Dataset with dims beyond (variant,
-        frequency, point), e.g. a study (write ``.nc``); the file does not fit on the
+        message names the path); ``.csv`` for a Dataset with dims beyond those of a
+        sweep, responses or respond result, e.g. a study (write ``.nc``); the file does not fit on the
         device or under the file size limit (``ulimit -f``), checked before writing
         and named after a failure ("no space left on device", "file size limit
         exceeded"). No file is created or changed in any of these cases.
@@ -156,7 +156,7 @@ def write(ds: xr.Dataset, path: str | os.PathLike, *, progress: bool = False) ->
     >>> p = write(ds, os.path.join(d, "sweep.nc"))
     >>> xr.testing.assert_identical(harmonic.io.read(p), ds)
     >>> print(open(write(ds, os.path.join(d, "sweep.csv"))).readline().strip())
-    variant,frequency_Hz,point,point_name,kind,rms_power_W,share_percent,measure
+    result,variant,tool_mass_kg,excitation,measure,frequency_Hz,quantity,point,point_name,element,element_id,segment,value,units
     """
     if not isinstance(ds, xr.Dataset):
         raise HarmonicError(f"write takes an xarray.Dataset, got {type(ds).__name__}")
