@@ -9,8 +9,9 @@ that of the displacement: a harmonic is ``Im(X e^{i w t})``.
 - :class:`Periodic`: ``F(t) = mean + sum_k Im(F_k e^{i k w0 t})``, ``w0 = 2 pi f0``;
   :meth:`Periodic.from_samples` takes one period of a measured waveform.
 - :class:`PulseTrain`: pulses of one shape starting at ``t = 0`` and every
-  ``1 / rate`` after; as a :class:`Periodic` its harmonics are the analytic Fourier
-  series (see :meth:`PulseTrain.coefficients`).
+  ``1 / rate`` after; :func:`harmonic.respond` solves it exactly piece by piece
+  (:meth:`PulseTrain.forcing`); its harmonics, the analytic Fourier series
+  (:meth:`PulseTrain.coefficients`), make its spectrum and :meth:`PulseTrain.to_periodic`.
 - :class:`RandomBands`: a stationary zero-mean Gaussian force (or acceleration)
   whose one-sided PSD is constant on each band ``(f_lo, f_hi, S)``.
 
@@ -55,7 +56,7 @@ import numpy as np
 from .errors import HarmonicError
 
 __all__ = ["Sine", "Periodic", "PulseTrain", "RandomBands", "QUANTITIES", "SHAPES", "UNITS", "expand",
-           "MAX_HARMONICS_BYTES"]
+           "MAX_HARMONICS_BYTES", "TRUNCATION", "MAX_AUTO_HARMONICS"]
 
 #: What an excitation prescribes on the drive point.
 QUANTITIES = ("force", "acceleration")
@@ -65,6 +66,19 @@ UNITS = {"force": "N", "acceleration": "m/s^2"}
 SHAPES = ("half-sine", "rectangular", "triangular")
 #: Working memory per harmonic and point assumed by the size check of :class:`PulseTrain` and :class:`Periodic` [bytes].
 MAX_HARMONICS_BYTES = 512
+#: Stated tolerance of a harmonic sum chosen automatically: the mean square of the harmonics left out, relative
+#: to the waveform's (dynamic) mean square. Above it, a one-line :class:`~harmonic.errors.HarmonicWarning`.
+TRUNCATION = 1e-10
+#: Most harmonics an automatic harmonic sum takes (a prescribed-acceleration pulse train, ``from_samples``).
+MAX_AUTO_HARMONICS = 2 ** 14
+
+
+def _warn(message: str) -> None:
+    import warnings
+
+    from .errors import HarmonicWarning
+
+    warnings.warn(message, HarmonicWarning, stacklevel=3)
 
 
 def _fmt(x: float) -> str:
@@ -288,13 +302,19 @@ class Periodic:
         return f"periodic {_fmt(f0)} Hz, H={len(self.harmonics)}, {rms:.4g} {UNITS[self.quantity]} rms"
 
     @classmethod
-    def from_samples(cls, samples, fundamental: float, *, harmonics: int, quantity: str = "force") -> "Periodic":
+    def from_samples(cls, samples, fundamental: float, *, harmonics: int | None = None,
+                     quantity: str = "force") -> "Periodic":
         """The Periodic of one period of a sampled waveform, ``x_n = x(n T / N)``, n = 0 .. N-1.
 
         ``F_k = 2 i c_k / N`` and ``mean = c_0 / N`` with ``c = rfft(x)`` (the
         discrete form of the module's Fourier integral; exact for a trigonometric
-        polynomial of degree < N/2). ``harmonics`` must be < N/2. For an
-        acceleration the mean (a sensor offset; a steady motion has none) is dropped.
+        polynomial of degree < N/2). ``harmonics`` must be < N/2; None (the default):
+        the fewest that leave out at most :data:`TRUNCATION` of the dynamic mean
+        square, and a one-line :class:`~harmonic.errors.HarmonicWarning` where even
+        all of them below N/2 leave more (the truncation estimate: the mean square of
+        the upper half of the harmonics kept, a spectrum that has not decayed by
+        N/2). For an acceleration the mean (a sensor offset; a steady motion has none)
+        is dropped.
 
         Examples
         --------
@@ -306,6 +326,8 @@ class Periodic:
         x = np.asarray(samples, dtype=float)
         if x.ndim != 1 or x.size < 3 or not np.all(np.isfinite(x)):
             raise HarmonicError(f"samples must be a 1-D array of at least 3 finite values, got shape {x.shape}")
+        if harmonics is None:
+            harmonics = _auto_harmonics(np.abs(np.fft.rfft(x)[1:(x.size + 1) // 2]) ** 2, "Periodic.from_samples")
         if isinstance(harmonics, (bool, np.bool_)) or not isinstance(harmonics, (int, np.integer)) \
                 or not 1 <= harmonics < x.size / 2:
             raise HarmonicError(f"harmonics must be a whole number from 1 to below half the number of samples "
@@ -315,6 +337,34 @@ class Periodic:
         mean = float(c[0].real / x.size)
         return cls(fundamental, tuple(F.tolist()), mean=0.0 if quantity == "acceleration" else mean,
                    quantity=quantity)
+
+
+def _auto_harmonics(power, what: str, *, total=None) -> int:
+    """Fewest harmonics H with ``sum_{k > H} |F_k|^2 <= TRUNCATION sum |F_k|^2``; warns where none suffice.
+
+    ``power``: ``|F_k|^2`` (K,) for k = 1..K; ``total``: the exact ``sum_k |F_k|^2`` when known (else the sum
+    of ``power``, and the estimate of the truncation at K is the upper half's share).
+    """
+    power = np.asarray(power, dtype=float)
+    if power.size == 0:
+        return 1
+    whole = float(power.sum()) if total is None else float(total)
+    if whole <= 0:
+        return 1
+    tail = whole - np.cumsum(power)                                   # left out after k = 1..K
+    ok = np.flatnonzero(tail <= TRUNCATION * whole)
+    if total is None:
+        estimate = float(power[power.size // 2:].sum()) / whole
+        if estimate > TRUNCATION:
+            _warn(f"{what}: the harmonic sum of {power.size} harmonics leaves an estimated {estimate:.1e} of the "
+                  f"mean square (tolerance {TRUNCATION:g}); sample the waveform finer")
+            return int(power.size)
+        return int(ok[0]) + 1 if ok.size else int(power.size)
+    if ok.size:
+        return int(ok[0]) + 1
+    _warn(f"{what}: the harmonic sum of {power.size} harmonics leaves {float(tail[-1]) / whole:.1e} of the mean "
+          f"square (tolerance {TRUNCATION:g})")
+    return int(power.size)
 
 
 def _pulse_shape(phi: np.ndarray, shape: str) -> np.ndarray:
@@ -328,6 +378,7 @@ def _pulse_shape(phi: np.ndarray, shape: str) -> np.ndarray:
 
 
 _SHAPE_MEAN = {"rectangular": 1.0, "half-sine": 2.0 / math.pi, "triangular": 0.5}
+_SHAPE_SQUARE = {"rectangular": 1.0, "half-sine": 0.5, "triangular": 1.0 / 3.0}     # mean of shape^2 over a pulse
 
 
 @dataclass(frozen=True)
@@ -346,7 +397,9 @@ class PulseTrain:
         ``P sin(pi t / w)``, ``P``, or ``P (1 - |2 t / w - 1|)`` on ``[0, w)``; zero
         to ``1 / rate``.
     harmonics : int
-        H, the number of harmonics kept (the only truncation), >= 1.
+        H, the harmonics of the spectrum outputs and of :meth:`to_periodic`, >= 1. Not a
+        truncation: the response to a force pulse train is exact; for an acceleration the
+        harmonic sum takes as many as :data:`TRUNCATION` needs (:meth:`harmonic_sum`).
     quantity : {"force", "acceleration"}
         An acceleration pulse train has its mean removed (a steady motion has no
         mean acceleration): the prescribed waveform is the pulses less their mean.
@@ -354,7 +407,7 @@ class PulseTrain:
     Examples
     --------
     >>> PulseTrain(500.0, 30.0, 4e-3).label
-    'half-sine pulses 500 N, 30 Hz, 4 ms, H=60'
+    'half-sine pulses 500 N, 30 Hz, 4 ms'
     >>> PulseTrain(500.0, 30.0, 0.04)
     Traceback (most recent call last):
     ...
@@ -421,6 +474,35 @@ class PulseTrain:
         F = 2j * self.peak * d * np.exp(-0.5j * phi) * _pulse_shape(phi, self.shape)
         return k, F
 
+    @property
+    def dynamic_mean_square(self) -> float:
+        """Mean square of the pulses less their mean, ``P^2 d kappa - (P d S(0))^2`` (kappa: 1, 1/2, 1/3) [N^2]."""
+        d = self.width * self.rate
+        return float(self.peak ** 2 * (d * _SHAPE_SQUARE[self.shape] - (d * _SHAPE_MEAN[self.shape]) ** 2))
+
+    def harmonic_sum(self) -> Periodic:
+        """The train as a harmonic sum to :data:`TRUNCATION` of its dynamic mean square (H automatic, at most
+        :data:`MAX_AUTO_HARMONICS`; a one-line warning where that is not enough). Used for a prescribed
+        acceleration, whose response :func:`harmonic.respond` sums over harmonics.
+
+        Examples
+        --------
+        >>> p = PulseTrain(5.0, 30.0, 4e-3, quantity="acceleration")
+        >>> q = p.harmonic_sum()
+        >>> bool(1 - sum(abs(c) ** 2 for c in q.harmonics) / 2 / p.dynamic_mean_square <= 1e-10), len(q.harmonics) > 60
+        (True, True)
+        """
+        H = min(MAX_AUTO_HARMONICS, max(self.harmonics, 1))
+        while True:
+            k, F = dataclasses.replace(self, harmonics=H).coefficients()
+            power = np.abs(F) ** 2 / 2.0
+            tail = self.dynamic_mean_square - float(power.sum())
+            if tail <= TRUNCATION * self.dynamic_mean_square or H >= MAX_AUTO_HARMONICS:
+                break
+            H = min(MAX_AUTO_HARMONICS, 2 * H)
+        H = _auto_harmonics(power, f"{self.label} (acceleration)", total=self.dynamic_mean_square)
+        return dataclasses.replace(self, harmonics=H).to_periodic()
+
     def waveform(self, t):
         """The pulse train ``F(t)`` itself (all harmonics; mean included) at times ``t`` [s], shape of ``t``.
 
@@ -443,6 +525,43 @@ class PulseTrain:
             y = y - self.peak * self.width * self.rate * _SHAPE_MEAN[self.shape]
         return y
 
+    def forcing(self, *, dynamic: bool = True):
+        """The pulse train exactly, piece by piece over one period (:class:`harmonic.engine.periodic.Forcing`).
+
+        ``dynamic``: less its mean (the vibration; always for an acceleration). Pieces, with
+        ``w`` the width, ``T = 1 / rate`` and ``m`` the mean taken off:
+
+        - rectangular: ``P - m`` on ``[0, w)``, ``-m`` on ``[w, T)``;
+        - half-sine: ``Re(-i P e^{i pi t / w}) - m`` on ``[0, w)``, ``-m`` after;
+        - triangular: ``2 P t / w - m`` on ``[0, w/2)``, ``P (1 - 2 t' / w) - m`` on the second half
+          (``t'`` from its start), ``-m`` after.
+
+        Examples
+        --------
+        >>> f = PulseTrain(500.0, 30.0, 4e-3).forcing(dynamic=False)
+        >>> [round(p.length, 6) for p in f.pieces], float(f.force(np.array([2e-3]))[0])
+        ([0.004, 0.029333], 500.0)
+        """
+        from .engine.periodic import Forcing, Piece
+
+        P, w, T = float(self.peak), float(self.width), 1.0 / float(self.rate)
+        m = P * w / T * _SHAPE_MEAN[self.shape] if (dynamic or self.quantity == "acceleration") else 0.0
+
+        def piece(length, terms):
+            terms = [(a, p, mu) for a, p, mu in terms if a != 0]
+            a = np.array([t[0] for t in terms], dtype=complex)
+            return Piece(length, a, np.array([t[1] for t in terms], dtype=int),
+                         np.array([t[2] for t in terms], dtype=complex))
+
+        if self.shape == "rectangular":
+            pulse = [piece(w, [(P - m, 0, 0.0)])]
+        elif self.shape == "half-sine":
+            pulse = [piece(w, [(-1j * P, 0, 1j * math.pi / w), (-m, 0, 0.0)])]
+        else:
+            pulse = [piece(w / 2, [(2 * P / w, 1, 0.0), (-m, 0, 0.0)]),
+                     piece(w / 2, [(P - m, 0, 0.0), (-2 * P / w, 1, 0.0)])]
+        return Forcing((*pulse, piece(T - w, [(-m, 0, 0.0)])))
+
     def to_periodic(self) -> Periodic:
         """The same excitation as a :class:`Periodic` (H harmonics, the mean)."""
         _, F = self.coefficients()
@@ -451,7 +570,7 @@ class PulseTrain:
     @property
     def label(self) -> str:
         return (f"{self.shape} pulses {_fmt(self.peak)} {UNITS[self.quantity]}, {_fmt(self.rate)} Hz, "
-                f"{_fmt(self.width * 1e3)} ms, H={self.harmonics}")
+                f"{_fmt(self.width * 1e3)} ms")
 
 
 @dataclass(frozen=True)
@@ -472,8 +591,8 @@ class RandomBands:
     Examples
     --------
     >>> r = RandomBands([(20.0, 100.0, 2.0), (100.0, 400.0, 0.5)])
-    >>> r.rms, r.label
-    (17.60681686165901, 'random 2 bands 20-400 Hz, 17.61 N rms')
+    >>> round(r.rms, 9), r.label
+    (17.606816862, 'random 2 bands 20-400 Hz, 17.61 N rms')
     >>> RandomBands([(20.0, 100.0, 2.0), (90.0, 400.0, 0.5)])
     Traceback (most recent call last):
     ...

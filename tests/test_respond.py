@@ -42,7 +42,13 @@ def test_one_harmonic_periodic_equals_sine(quantity):
         x, y = _v(a, k), _v(b, k)
         ok = np.isfinite(x)
         np.testing.assert_array_equal(ok, np.isfinite(y))
-        np.testing.assert_allclose(y[ok], x[ok], rtol=1e-14, atol=0)
+        # Two routes to the same steady solve (Sine: one frequency; Periodic: a sum of one harmonic), so the
+        # velocities agree to a few eps (d). The powers of the dampers, c |V_a - V_b|^2 / 2, lose digits where
+        # the two ends move nearly alike: relative error 2 d (|V_a| + |V_b|) / |V_a - V_b|, and that ratio
+        # reaches 106 at 16 Hz (Dong V4's z3-z4), so 2 * 4 eps * 106 = 2e-13 (measured 1.2e-14 on x86-64-v2,
+        # 1e-14 on AVX-512). Every other power: a few eps (measured 9e-16), held to 1e-14.
+        rtol = 2e-13 if k in ("absorbed", "absorbed_segment") else 1e-14
+        np.testing.assert_allclose(y[ok], x[ok], rtol=rtol, atol=0, err_msg=k)
 
 
 def _brute_force(model, freqs, F, samples=6000):
@@ -63,7 +69,7 @@ def _brute_force(model, freqs, F, samples=6000):
 @pytest.mark.parametrize("shape", ["half-sine", "rectangular", "triangular"])
 def test_pulse_train_powers_against_explicit_time_sampling(shape):
     p = PulseTrain(500.0, 25.0, 6e-3, shape=shape, harmonics=40)
-    ds = respond("dong2007-v2", p)
+    ds = respond("dong2007-v2", p.to_periodic())                # the harmonic sum of H = 40 (exact pulses: test_pulses_exact)
     k, F = p.coefficients()
     ref = _brute_force(harmonic.load("dong2007-v2"), 25.0 * k, F)
     for kind in KINDS:
@@ -178,12 +184,14 @@ def test_powers_scale_with_the_square_of_the_excitation(s, kind):
     np.testing.assert_allclose(_v(y, "share"), _v(x, "share"), rtol=1e-11)
 
 
-def test_convergence_in_harmonics():
-    """Half-sine pulses: the total converges in H (|F_k| ~ 1/k^2); successive differences shrink."""
-    totals = [float(respond("dong2007-v2", PulseTrain(500.0, 30.0, 4e-3, harmonics=h)).total.squeeze())
-              for h in (25, 50, 100, 200)]
-    d = np.abs(np.diff(totals)) / totals[-1]
-    assert d[2] < d[1] < d[0] and d[2] < 1e-3
+def test_harmonic_sums_converge_to_the_exact_pulse_train():
+    """Half-sine pulses as harmonic sums (|F_k| ~ 1/k^2): the error against the exact train falls as H^-3."""
+    p = PulseTrain(500.0, 30.0, 4e-3)
+    exact = float(respond("dong2007-v2", p).total.squeeze())
+    errors = [abs(float(respond("dong2007-v2", PulseTrain(500.0, 30.0, 4e-3, harmonics=h).to_periodic())
+                        .total.squeeze()) / exact - 1) for h in (50, 100, 200)]
+    assert errors[2] < errors[1] < errors[0] < 1e-3
+    assert 5 < errors[0] / errors[1] < 12 and 5 < errors[1] / errors[2] < 12         # ~2^3
 
 
 def test_array_parameter_and_list_become_the_excitation_dimension():
@@ -311,20 +319,25 @@ def test_time_stepping_agrees_with_the_closed_form(static):
                                    rtol=1e-6)
 
 
+@pytest.mark.portable
 def test_committed_impact_report_matches_the_code():
+    """Number by number: each cell to one unit of its last printed digit (tests/reportcheck.py says why)."""
     from pathlib import Path
+
+    from reportcheck import assert_numbers_match
 
     from harmonic.reports.impact import compute, render
 
-    committed = (Path(__file__).resolve().parents[1] / "reports" / "impact-tools.md").read_text()
-    assert committed == render(compute()), "regenerate with: python -m harmonic.reports.impact"
+    committed = (Path(__file__).resolve().parents[1] / "reports" / "impact-tools.md").read_text(encoding="utf-8")
+    assert_numbers_match(committed, render(compute()), name="reports/impact-tools.md (python -m harmonic.reports.impact)")
 
 
 def test_benchmark_section_runs_quick():
     from validation.bench.excitations import render, run
 
     r = run(quick=True)
-    assert set(r["items"]) == {"pulses", "pulses-sweep-baseline", "random", "random-quad_vec-baseline"}
+    assert set(r["items"]) == {"pulses", "pulses-h100-baseline", "pulses-one", "pulses-one-h100-baseline",
+                               "pulses-sweep-baseline", "random", "random-quad_vec-baseline"}
     assert all(t > 0 for t in r["items"].values()) and r["integration_error"] < 1e-9
     assert render(r).startswith("## Excitations")
 

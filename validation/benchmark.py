@@ -51,8 +51,10 @@ SECTIONS = [
     "validation.bench.study",          # study / montecarlo in memory, chunked, on a LocalCluster
     "validation.bench.excitations",    # respond: a 100-harmonic pulse train, a 3-band random spectrum
     "validation.bench.csv",            # the tidy CSV of a sweep: polars' writer vs the row-by-row writer
+    "validation.bench.fit",            # harmonic.fit: ISO z, 9 parameters, one start vs least_squares + FD, 100 starts
     "validation.bench.accuracy",       # kernels and libraries against np.linalg.solve
     "validation.bench.memory",         # peak memory of 5 x 10^6 frequencies
+    "validation.bench.exposure",       # a 10-min 3-axis 10 kHz recording: CSV vs polars + sosfilt, in memory
 ]
 
 #: The committed report, written by a full run without ``--out``.

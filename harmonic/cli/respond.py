@@ -23,6 +23,11 @@ Excitation options (one of them):
       kind = "periodic"      # fundamental, harmonics = [[k, re, im], ...], mean, quantity
       kind = "random"        # bands = [[f_lo, f_hi, psd], ...]  or  centres = [...] with rms = [...]; quantity, scale
 
+- ``--recording FILE``: a recorded handle acceleration (:meth:`harmonic.Recording.read`),
+  read ``--as periodic`` or ``random`` up to ``--fmax``; a tri-axial one drives
+  ``iso10068-x/y/z`` per axis (or ``--variants x=MODEL,y=MODEL,z=MODEL``); see
+  :func:`harmonic.cli.exposure.respond_recording`.
+
 ``--acceleration`` makes the values a prescribed drive-point acceleration
 [m/s^2] (for options without a ``quantity``); ``--sine frequency=30
 --acceleration 10`` gives the sine's acceleration amplitude, 10 m/s^2 rms (a bare
@@ -52,6 +57,7 @@ examples:
   harmonic respond --pulses peak=50,rate=30,width=4ms --acceleration       # 50 m/s^2 pulses at the handle
   harmonic respond --random grinder.csv --out grinder.csv                 # f_lo,f_hi,psd or centre,rms
   harmonic respond --excitation tools.toml --static                       # mean force: static deflection
+  harmonic respond --recording grinder.csv --as periodic --out grinder.nc   # x/y/z -> iso10068-x/y/z
   harmonic plot respond.nc
 """
 
@@ -72,18 +78,28 @@ def build_parser() -> argparse.ArgumentParser:
                             "band spectrum or an excitation file: the paper's RMS powers (inertia, loss, "
                             "elasticity per point, total, shares), input and absorbed power per element and "
                             "segment, and the unweighted and ISO 5349-1 Wh-weighted RMS acceleration of the "
-                            "handle. Closed form, exact in the harmonics kept (periodic) or to 1e-9 (random).",
+                            "handle. Closed form: exact for sines, pulse trains of a force and given harmonics, to 1e-11 "
+                            "(random).",
                 epilog=_EXAMPLES)
     p.add_argument("--variants", default="all", metavar="LIST",
                    help=variants_help())
     g = p.add_mutually_exclusive_group(required=True)
     g.add_argument("--pulses", metavar="SPEC", help="peak=P,rate=HZ,width=W[,shape=half-sine|rectangular|"
-                                                    "triangular,harmonics=H] (default shape half-sine, H 60)")
+                                                    "triangular,harmonics=H] (default shape half-sine; the response is exact, H (default 60) "
+                                                    "only sizes the spectrum outputs)")
     g.add_argument("--sine", metavar="SPEC", help="frequency=HZ[,amplitude=A]: A a bare number or 200peak is a peak "
                                                   "amplitude, 141rms an rms value (default: 200 N peak, or "
                                                   "--acceleration A)")
     g.add_argument("--random", metavar="FILE.csv", help="band table: f_lo,f_hi,psd or centre,rms columns")
     g.add_argument("--excitation", metavar="FILE.toml", help="excitation file (see 'harmonic respond --help')")
+    g.add_argument("--recording", metavar="FILE", help="a recorded handle acceleration (.csv/.tsv, .wav, .nc, "
+                                                       ".zarr), prescribed at the drive point; a tri-axial one "
+                                                       "drives iso10068-x/y/z (or --variants x=MODEL,y=...,z=...)")
+    p.add_argument("--as", dest="as_", choices=("periodic", "random"), default=None,
+                   help="--recording: read it as one period (its FFT lines) or as stationary (Welch band PSD; "
+                        "default)")
+    p.add_argument("--fmax", type=float, default=None, metavar="HZ",
+                   help="--recording: highest frequency used (default 1412.5 Hz, the top of the 1250 Hz band)")
     p.add_argument("--acceleration", nargs="?", const=True, default=None, metavar="A",
                    type=_acceleration,
                    help="the excitation is a prescribed drive-point acceleration [m/s^2], not a force [N]; with "
@@ -157,8 +173,9 @@ def parse_pulses(text: str, *, quantity: str = "force"):
 
     Examples
     --------
-    >>> parse_pulses("peak=500,rate=30,width=4ms,harmonics=100").label
-    'half-sine pulses 500 N, 30 Hz, 4 ms, H=100'
+    >>> p = parse_pulses("peak=500,rate=30,width=4ms,harmonics=100")
+    >>> p.label, p.harmonics
+    ('half-sine pulses 500 N, 30 Hz, 4 ms', 100)
     >>> parse_pulses("peak=500,rate=30")
     Traceback (most recent call last):
     ...
@@ -335,6 +352,12 @@ def _run(argv) -> int:
         raise HarmonicError("--acceleration A: a value is for --sine; with --pulses, --random or --excitation give "
                             "--acceleration alone (the spec's values are then accelerations)")
     target = io.check_target(args.out)
+    if args.recording is not None:
+        from .exposure import respond_recording
+
+        return respond_recording(args, target)
+    if args.as_ is not None or args.fmax is not None:
+        raise HarmonicError("--as and --fmax go with --recording")
     if args.pulses is not None:
         exc = parse_pulses(args.pulses, quantity=quantity)
     elif args.sine is not None:

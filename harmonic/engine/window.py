@@ -105,7 +105,6 @@ arrays into buffers reused from one chunk to the next (:class:`_Workspace`).
 
 from __future__ import annotations
 
-import contextlib
 import functools
 import itertools
 import math
@@ -113,6 +112,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .blas import blas_threads
 from .products import KINDS
 from .steady import displacement
 
@@ -132,7 +132,7 @@ TOLERANCE = 1e-11
 #: at high frequency, 1e-30 of the drive point's power, need no 10 significant digits).
 FLOOR = 1e-6
 
-#: BLAS threads used by the contractions (None: the library's setting), see :func:`_blas_threads`.
+#: BLAS threads used by the contractions (None: the library's setting), see :func:`harmonic.engine.blas.blas_threads`.
 BLAS_THREADS = 1
 
 #: Bytes of working memory the window measure may use at once (prepared models and chunks).
@@ -925,37 +925,11 @@ def _window_batch(m, C, K, T, omega, Z, *, return_mean, budget):
     return ms, mean, redo
 
 
-@functools.lru_cache(maxsize=1)
-def _blas_controller():
-    """threadpoolctl's controller of the loaded BLAS libraries (found once), or None without threadpoolctl."""
-    try:
-        from threadpoolctl import ThreadpoolController
-    except ImportError:                   # pragma: no cover - threadpoolctl is a dependency
-        return None
-    return ThreadpoolController()
-
-
-@contextlib.contextmanager
-def _blas_threads(count):
-    """Run the block with at most ``count`` BLAS threads (None: leave as is), by threadpoolctl.
-
-    The contractions are many medium-sized products; on a loaded machine OpenBLAS's
-    threads wait for each other (measured up to 10x slower than one thread), so the
-    window measure uses :data:`BLAS_THREADS`.
-    """
-    controller = _blas_controller() if count else None
-    if controller is None:
-        yield
-        return
-    with controller.limit(limits=int(count), user_api="blas"):
-        yield
-
-
 def _run(pr, omega, Z, ms, mean, redo, return_mean, budget):
     """Evaluate a prepared batch over its frequencies in chunks (results written into ms, mean, redo)."""
     B, F = omega.shape
     chunk = max(1, min(_budget_freqs(pr.n, budget), _cache_freqs(pr.n, budget)) // B)
-    with _blas_threads(BLAS_THREADS):
+    with blas_threads(BLAS_THREADS):
         _run_chunks(pr, omega, Z, ms, mean, redo, return_mean, budget, chunk)
 
 
@@ -1202,6 +1176,7 @@ def window_powers(m, C, K, omega, force, T, *, return_mean: bool = False):
         got = _assemble(mm, CC, KK, TT, om, fo, Z, parts, group, return_mean=return_mean, budget=MEMORY_BUDGET)
         for k in res:
             res[k][group] = got[k][group]
+    _resonant(mm, CC, KK, TT, om, fo, res, return_mean)
     res["displacement"] = Z
     out = {}
     for k, v in res.items():
@@ -1209,6 +1184,41 @@ def window_powers(m, C, K, omega, force, T, *, return_mean: bool = False):
         flat[order] = v.reshape((size,) + v.shape[2:])
         out[k] = flat.reshape(shape + v.shape[2:])
     return out
+
+
+#: Where a mode has ``|i w - lambda| T < RESONANT`` (T at least a period) the modal sums (a large periodic
+#: part and a large transient that cancel) give way to :func:`harmonic.engine.periodic.window_integrals`: closed forms with
+#: the secular terms, nothing cancels (a lightly damped or undamped mode driven at its frequency).
+RESONANT = 1e-2
+
+
+def _resonant(mm, CC, KK, TT, om, fo, res, return_mean):
+    """Recompute in place, exactly, the (model, frequency) elements within :data:`RESONANT` of a mode."""
+    from .periodic import Forcing, window_integrals
+
+    n = mm.shape[-1]
+    for i in range(mm.shape[0]):
+        A = _state_matrix(mm[i], CC[i], KK[i])
+        lam = np.linalg.eigvals(A)
+        gap = np.min(np.abs(1j * om[i][:, None] - lam[None, :]), axis=1) * TT[i]
+        for f in np.flatnonzero((gap < RESONANT) & (om[i] * TT[i] >= 2 * np.pi)):     # a period or more
+            load = fo[i, f] / mm[i]
+            b = np.concatenate([np.zeros(n), load])[None]
+            Cd, Kd = np.diag(CC[i]), np.diag(KK[i])
+
+            def integrand(x, force, i=i, load=load, Cd=Cd, Kd=Kd):
+                z, v = x[..., :n], x[..., n:]
+                a = x @ A[n:].T + force[..., None] * load
+                p = np.concatenate([mm[i] * a * v, Cd * v * v, Kd * z * v], axis=-1)
+                return np.concatenate([p * p, p], axis=-1)
+
+            I = window_integrals(A[None], b, integrand, Forcing.harmonic(float(om[i, f]), [1], [1.0]),
+                                 float(TT[i]))[0] / TT[i]
+            for j, kind in enumerate(KINDS):
+                res[kind][i, f] = np.sqrt(np.maximum(I[j * n:(j + 1) * n], 0.0))
+                if return_mean:
+                    res[f"{kind}_mean"][i, f] = I[(3 + j) * n:(4 + j) * n]
+            res["recomputed"][i, f] = True
 
 
 def quadrature_window(m, C, K, omega, force, T, *, return_mean: bool = False, nodes: int = 16,

@@ -14,6 +14,7 @@ import secrets
 import signal
 import stat
 import sys
+import tempfile
 from pathlib import Path
 
 import xarray as xr
@@ -24,7 +25,7 @@ from .signals import _deliver_pending, _main_thread, _mask, _on_term, _Terminate
 from .target import NO_SPACE, TOO_LARGE, _cause, _check_space, _is_lazy, _suffix, estimate_bytes
 from .writer import _fsync, _in_process, _run_writer, _WriterCrashed
 
-__all__ = ['write', 'publish', 'remove_stale']
+__all__ = ['write', 'publish', 'publish_file', 'remove_stale']
 
 def _alive(pid: int) -> bool:
     try:
@@ -283,3 +284,30 @@ def publish(tmp: str | os.PathLike, path: str | os.PathLike) -> Path:
     os.chmod(tmp, mode)
     os.replace(tmp, path)
     return path
+
+
+def publish_file(path: str | os.PathLike, fill) -> Path:
+    """Make ``path`` atomically: ``fill(tmp)`` writes a temporary file next to it, which then replaces ``path``.
+
+    The temporary file is fsynced and renamed by :func:`publish`; on any error or
+    signal in ``fill`` it is removed and ``path`` is left as it was. For the small
+    files (model files, reports, figures) written in one piece.
+
+    Examples
+    --------
+    >>> import tempfile, os
+    >>> p = os.path.join(tempfile.mkdtemp(), "note.md")
+    >>> _ = publish_file(p, lambda tmp: open(tmp, "w").write("# new\\n"))
+    >>> open(p).read()
+    '# new\\n'
+    """
+    path = Path(path)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.{os.getpid()}.", suffix=".tmp", dir=path.parent)
+    os.close(fd)
+    try:
+        fill(tmp)
+        _fsync(tmp)
+        return publish(tmp, path)
+    except BaseException:
+        _remove(Path(tmp))
+        raise

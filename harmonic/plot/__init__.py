@@ -13,6 +13,9 @@ used. One module per kind of result, all their functions here as well:
   :func:`plot_apparent_mass`, :func:`plot_absorbed_segment`, :func:`figures_of_responses`);
 - :mod:`harmonic.plot.respond`: the response to an excitation (:func:`plot_distribution`,
   :func:`plot_excitation_spectrum`, :func:`plot_input_spectrum`, :func:`figures_of_respond`);
+- :mod:`harmonic.plot.fit`: a fit's data against the fitted model (:func:`plot_fit`, :func:`save_fit_figure`);
+- :mod:`harmonic.plot.exposure`: an exposure assessment and the body under a recording
+  (:func:`plot_band_spectra`, :func:`plot_running`, :func:`plot_absorbed_axes`, :func:`figures_of_exposure`);
 - :mod:`harmonic.plot.common`: :func:`pyplot` (Agg without a display), new axes,
   :func:`write_figures` (all the files of a figure set, or none), :func:`mark_iso_range`.
 
@@ -25,7 +28,9 @@ Examples
 
 from __future__ import annotations
 
+from .exposure import figures_of_exposure, plot_absorbed_axes, plot_band_spectra, plot_running
 from .common import DENSE, ISO_RANGE, is_iso, mark_iso_range, pyplot, write_figures
+from .fit import plot_fit, save_fit_figure
 from .respond import (check_respond, figures_of_respond, is_respond, plot_absorbed, plot_distribution,
                       plot_excitation_spectrum, plot_input_spectrum)
 from .responses import (PARTS, check_responses, figures_of_responses, is_responses, plot_absorbed_segment,
@@ -43,6 +48,10 @@ __all__ = [
     # the response to an excitation
     "plot_absorbed", "plot_distribution", "plot_excitation_spectrum", "plot_input_spectrum", "figures_of_respond", "check_respond",
     "is_respond",
+    # a fit
+    "plot_fit", "save_fit_figure",
+    # an exposure assessment
+    "plot_band_spectra", "plot_running", "plot_absorbed_axes", "figures_of_exposure",
     # shared
     "pyplot", "write_figures", "mark_iso_range", "is_iso", "ISO_RANGE", "DENSE",
 ]
