@@ -215,8 +215,8 @@ def _draw(variants, frequency, *, samples, spread, seed, distribution, correlati
 def montecarlo(variants="all", frequency: Iterable[float] | float = PAPER_FREQUENCIES, *, samples: int,
                spread: float | Mapping[str, float] = 0.15, seed: int | None = None,
                distribution: str = "lognormal", correlation=None, parameters: Sequence[str] | None = None,
-               window: float | None = None, force: float = 200.0, tool_mass: float = 6.0,
-               chunks=None, progress=None) -> xr.Dataset:
+               window: float | None = None, force: float | None = None, tool_mass: float = 6.0,
+               chunks=None, progress=None, acceleration: float | None = None) -> xr.Dataset:
     """RMS powers over a random sample of body parameters, in one vectorised call.
 
     Parameters
@@ -243,7 +243,12 @@ def montecarlo(variants="all", frequency: Iterable[float] | float = PAPER_FREQUE
         of each variant (:func:`body_parameters`). A name a variant lacks is skipped
         for that variant; a name no variant has is an error.
     window, force, tool_mass, chunks : keyword-only
-        As in :func:`harmonic.study.study`.
+        As in :func:`harmonic.study.study` (``force``: the sine force's peak
+        amplitude [N], None: 200 N unless ``acceleration``).
+    acceleration : float or None, keyword-only
+        Prescribed peak acceleration amplitude of the drive point [m/s^2] instead of
+        ``force``, as in :func:`harmonic.study.study`: every sample's unit-force
+        result is rescaled per frequency (:func:`harmonic.sweep.at_acceleration`).
     progress : callable, keyword-only
         As in :func:`harmonic.study.study`: ``progress(k)`` after each block, ``k``
         the points just done (samples x frequencies), summing to
@@ -268,6 +273,11 @@ def montecarlo(variants="all", frequency: Iterable[float] | float = PAPER_FREQUE
     >>> bool((montecarlo("iso10068-z", [16.0], samples=1000, seed=1).total == ds.total).all())
     True
     """
+    from .sweep import at_acceleration, excitation
+
+    force, acceleration = excitation(force, acceleration)
+    if acceleration is not None:
+        force = 1.0                                     # the unit-force samples, rescaled at the end
     models, f, seed, force, tool_mass, draws = _draw(variants, frequency, samples=samples, spread=spread, seed=seed,
                                                      distribution=distribution, correlation=correlation,
                                                      parameters=parameters, force=force, tool_mass=tool_mass,
@@ -289,12 +299,12 @@ def montecarlo(variants="all", frequency: Iterable[float] | float = PAPER_FREQUE
                     {"long_name": "Drawn factor p / p0 of the parameter", "units": "1"})
     drop_varied_attrs(ds, set(order))
     ds.attrs.update({
-        "study": "montecarlo", "seed": str(seed), "samples": samples, "distribution": distribution,
+        "study": "montecarlo", "kind": "montecarlo", "seed": str(seed), "samples": samples, "distribution": distribution,
         "spread": repr(dict(spread)) if isinstance(spread, Mapping) else float(spread),
         "correlation": "none" if correlation is None else repr(np.asarray(correlation).tolist()),
         "draws": "independent per variant: SeedSequence(seed, spawn_key=(crc32(variant),))",
     })
-    return ds
+    return ds if acceleration is None else at_acceleration(ds, acceleration)
 
 
 def _segment_shares(share: xr.DataArray, segment: xr.DataArray) -> xr.DataArray:
@@ -356,7 +366,7 @@ def montecarlo_summary(ds: xr.Dataset, *, quantiles: Sequence[float] = (0.05, 0.
     out = xr.Dataset(coords={"quantile": ("quantile", q, {"long_name": "Quantile level"})})
     out["total"] = total.quantile(q, "sample").assign_attrs(
         long_name="Quantile of the total RMS power", units="W")
-    out["segment_share"] = _segment_shares(share, ds.segment).quantile(q, "sample").transpose(
+    out["segment_share"] = _segment_shares(share, ds.point_segment).quantile(q, "sample").transpose(
         "quantile", "variant", "frequency", "segment").assign_attrs(
         long_name="Quantile of the share of the total power on the body segment (eq. 4.9)", units="%")
     out["ig"] = ig.assign_attrs(long_name="Total power relative to the reference, per sample (eq. 4.8)", units="%")

@@ -269,10 +269,9 @@ def test_an_interrupted_study_on_local_workers_prints_one_line(tmp_path):
 
 
 def test_the_responses_csv_writer_checks_for_signals_between_pieces(monkeypatch, tmp_path):
-    """A pending SIGINT is delivered after at most ROWS_PER_CHECK rows, not after the whole file."""
+    """A pending SIGINT is delivered between pieces (a variant, or about 10^6 rows), not after the whole file."""
     from harmonic.io import csv as tidy
 
-    monkeypatch.setattr(tidy, "ROWS_PER_CHECK", 100)
     ds = harmonic.responses("all", np.geomspace(10, 500, 40))
     checks = []
 

@@ -62,13 +62,14 @@ def study_file(tmp_path_factory):
     return path
 
 
-def test_plot_of_a_study_file_names_the_extra_dims_and_creates_nothing(study_file, capsys):
-    assert main(["plot", str(study_file)]) == 2
-    _one_error_line(capsys.readouterr().err,
-                    "has extra dims (tool_mass): plot a sweep file, or select one value first")
+def test_plot_of_a_study_file_with_a_bad_select_names_the_dims_and_creates_nothing(study_file, capsys):
+    # a study file is drawn at one value of its extra dims (tests/test_plot_every_file.py); a wrong --select is
+    # one line naming the dims, and nothing is created
+    assert main(["plot", str(study_file), "--select", "mass=2"]) == 2
+    _one_error_line(capsys.readouterr().err, "--select: expected DIM=VALUE with DIM one of")
     assert not study_file.with_name("st-figures").exists()
     out = study_file.parent / "figs"
-    assert main(["plot", str(study_file), "--out", str(out)]) == 2
+    assert main(["plot", str(study_file), "--out", str(out), "--select", "tool_mass=99"]) == 2
     assert not out.exists()
 
 
@@ -109,7 +110,7 @@ def test_a_failing_figure_leaves_no_partial_figures(tmp_path, monkeypatch):
     (["--cv", "abc"], "argument --cv: invalid float value: 'abc'"),
     (["--vary", "tool_mass=1:2:3", "--vary", "tool_mass=4,5"], "parameter 'tool_mass' given twice"),
     (["--tool-mass", "nan"], "tool_mass must be >= 0 and finite, got nan"),
-    (["--force", "-1"], "force must be > 0 and finite, got -1.0"),
+    (["--force", "-1"], "argument --force: must be > 0 and finite, got '-1'"),
     (["--window", "0"], "window must be > 0 and finite, got 0.0"),
     (["--monte-carlo", "0"], "--monte-carlo: samples must be a positive integer, got 0"),
     (["--monte-carlo", "3", "--cv", "-0.1"], "--cv must be >= 0 and finite, got -0.1"),
@@ -146,7 +147,7 @@ def test_csv_of_a_study_is_a_one_line_error_and_writes_nothing(tmp_path):
     ds = harmonic.study("iso10068-z", [16.0], vary={"tool_mass": [2.0, 6.0]})
     with pytest.raises(HarmonicError) as e:
         io.write(ds, tmp_path / "x.csv")
-    assert str(e.value) == ("CSV is written for sweeps only (dims variant, frequency, point); this Dataset has "
+    assert str(e.value) == ("CSV is written for sweeps, responses and respond results only; this Dataset has "
                             "extra dims (tool_mass): write .nc")
     assert list(tmp_path.iterdir()) == []
     xr.testing.assert_identical(io.read(io.write(ds, tmp_path / "x.nc")), ds)

@@ -244,7 +244,7 @@ def respond_recording(args, target) -> int:
     if not all(np.isfinite(v.values[np.isfinite(v.values) | np.isinf(v.values)]).all() for v in values):
         raise HarmonicError("the response is not finite")
     io.write(ds, target)
-    segs = [str(s) for s in ds.segment_name.values]
+    segs = [str(s) for s in ds.segment.values]
     print(f"{rec.name}: {rec.shape[0]} axes, {rec.duration:g} s at {rec.rate:g} Hz, read as "
           f"{ds.attrs['recording_reading']} (to {ds.attrs['recording_fmax']:g} Hz), tool mass {args.tool_mass:g} kg")
     print(f"  {'axis':<6}{'model':<16}{'a_hw [m/s^2]':>13}{'input [W]':>11}" + "".join(f"{s[:18]:>20}" for s in segs))

@@ -29,7 +29,7 @@ import xarray as xr
 from ..errors import HarmonicError
 from .common import DENSE, axes as _axes, is_iso, mark_iso_range, pyplot
 
-__all__ = ["plot_spectrum", "plot_total", "plot_shares", "plot_increase", "plot_ig", "plot_segment_shares",
+__all__ = ["plot_spectrum", "plot_total", "plot_total_quantiles", "plot_shares", "plot_increase", "plot_ig", "plot_segment_shares",
            "mark_frequencies", "figures_of_sweep", "check_sweep", "DECADES", "STYLES"]
 
 _KIND_LABEL = {"inertia": "inertia", "loss": "loss", "elasticity": "elasticity", "total": "total"}
@@ -61,7 +61,10 @@ def _frequency_axis(ax, ds: xr.Dataset, *, style: str = "band", iso: bool = Fals
     f = ds.frequency.values
     ax.set_xscale("log")
     if f.size > DENSE:
+        from matplotlib.ticker import LogLocator
+
         ax.set_xlim(f.min(), f.max())
+        ax.xaxis.set_minor_locator(LogLocator(subs=(2.0, 5.0)))    # 2 and 5 of each decade: fewer, faster ticks
     else:                                   # ticks at the frequencies drawn, in plain numbers
         from matplotlib.ticker import FixedLocator, NullLocator
 
@@ -96,6 +99,10 @@ def _useful_range(ax, values) -> None:
     top = float(v.max()) * 2.0
     bottom = max(float(v.min()) / 2.0, top / 10.0 ** DECADES)
     ax.set_ylim(bottom, top)
+    if top / bottom > 1e3:             # minor ticks of many decades: a dense grid, and most of the drawing time
+        from matplotlib.ticker import NullLocator
+
+        ax.yaxis.set_minor_locator(NullLocator())
 
 
 def mark_frequencies(ax, frequencies, *, label: str = "the paper's frequencies"):
@@ -355,8 +362,43 @@ def plot_segment_shares(c: xr.Dataset, frequency: float, *, ax=None, paper: dict
     return ax
 
 
-def _grid(ds: xr.Dataset, draw, path, *, title: str):
-    """One subplot per variant, ``draw(ds, variant, ax)`` on each; saved to ``path``."""
+def plot_total_quantiles(ds: xr.Dataset, *, quantiles=(0.05, 0.5, 0.95), ax=None):
+    """Monte Carlo distribution of the total RMS power vs frequency: the median and a band between two quantiles.
+
+    ``ds`` is a :func:`harmonic.montecarlo` result (a ``sample`` dim); one colour per
+    variant, the band from ``quantiles[0]`` to ``quantiles[-1]`` over the samples.
+
+    Examples
+    --------
+    >>> import harmonic, numpy as np
+    >>> ax = plot_total_quantiles(harmonic.montecarlo("iso10068-z", np.geomspace(5, 500, 20), samples=20, seed=1))
+    >>> ax.get_ylabel(), len(ax.get_lines())
+    ('Total RMS power [W]', 1)
+    """
+    if "sample" not in ds.dims:
+        raise HarmonicError("plot_total_quantiles needs a Monte Carlo result (a sample dim), e.g. harmonic.montecarlo")
+    ax = _axes(ax)
+    lo, mid, hi = (float(q) for q in (quantiles[0], 0.5, quantiles[-1]))
+    q = ds.total.quantile([lo, mid, hi], "sample")
+    f = ds.frequency.values
+    for i, v in enumerate(ds.variant.values):
+        one = q.sel(variant=v).values
+        ax.fill_between(f, one[0], one[2], color=f"C{i}", alpha=0.25, lw=0)
+        ax.plot(f, one[1], color=f"C{i}", label=f"{v}: median, band {100 * lo:g}-{100 * hi:g} %")
+    ax.set_yscale("log")
+    _useful_range(ax, q.values)
+    ax.set_ylabel("Total RMS power [W]")
+    ax.set_title(f"Total RMS power over {ds.sizes['sample']} Monte Carlo samples ({_measure(ds)})")
+    _frequency_axis(ax, ds, iso=is_iso(ds))
+    ax.legend(fontsize="small")
+    return ax
+
+
+def _grid(ds: xr.Dataset, draw, path, *, title: str, legend_outside: bool = False):
+    """One subplot per variant, ``draw(ds, variant, ax)`` on each; saved to ``path``.
+
+    The margins are fixed (no tight layout: it draws every figure once more, half the time of ``harmonic plot``).
+    """
     plt = pyplot()
     variants = [str(v) for v in ds.variant.values]
     cols = 1 if len(variants) == 1 else 2
@@ -368,8 +410,11 @@ def _grid(ds: xr.Dataset, draw, path, *, title: str):
         for ax in axes.ravel()[len(variants):]:
             ax.set_visible(False)
         fig.suptitle(title)
-        fig.tight_layout()
-        fig.savefig(path, dpi=110, format="png")
+        height = 4.2 * rows                                     # [in]: margins of 0.7 in above, 0.55 in below
+        fig.subplots_adjust(left=0.07 if cols == 2 else 0.12, right=0.85 if legend_outside else 0.98,
+                            bottom=0.55 / height, top=1 - 0.7 / height, wspace=0.75 if legend_outside else 0.22,
+                            hspace=0.5)
+        fig.savefig(path, dpi=110, format="png", pil_kwargs={"compress_level": 1})
     finally:
         plt.close(fig)
     return path
@@ -443,7 +488,7 @@ def figures_of_sweep(ds: xr.Dataset, out, *, progress=None) -> list:
         try:
             plot_total(ds, ax=ax)
             fig.tight_layout()
-            fig.savefig(stage("total.png"), dpi=110, format="png")
+            fig.savefig(stage("total.png"), dpi=110, format="png", pil_kwargs={"compress_level": 1})
         finally:
             plt.close(fig)
         tick()
@@ -451,7 +496,7 @@ def figures_of_sweep(ds: xr.Dataset, out, *, progress=None) -> list:
             _grid(ds, lambda d, v, a, kind=kind: plot_spectrum(d, kind, variant=v, ax=a),
                   stage(f"{kind}.png"), title=f"RMS power of {kind} at each point ({_measure(ds)})")
             tick()
-        _grid(ds, lambda d, v, a: plot_shares(d, v, ax=a), stage("shares.png"),
+        _grid(ds, lambda d, v, a: plot_shares(d, v, ax=a), stage("shares.png"), legend_outside=True,
               title=f"Share of each point in the total power, eq. 4.9 ({_measure(ds)})")
         tick()
     return stage.paths

@@ -156,7 +156,7 @@ def render(res: dict, figures: str = "figures") -> str:
                       f"{float(r.input_power_high.sum('axis').item()):.3f}")
             rows.append([name, as_, "**x+y+z**"] + [f"**{v:.4f}** ({s:.0f} %)" for v, s in zip(tot, share)]
                         + [f"**{float(r.input_power_total.item()):.4f}**", ci])
-    segs = [str(s) for s in next(iter(res["body"].values()))["periodic"].segment_name.values]
+    segs = [str(s) for s in next(iter(res["body"].values()))["periodic"].segment.values]
     L.append(_md(["tool", "reading", "axis (model)"] + [f"{s} [W]" for s in segs]
                  + ["input [W]", "input 95 % interval [W]"], rows))
     hp = res["body"]["rotary hammer (synthetic)"]["periodic"]
