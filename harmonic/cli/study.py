@@ -29,7 +29,8 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import HarmonicError
-from .options import WINDOW_MAX, ErrorParser, error_line, inputs_of
+from .options import (ACCELERATION_HELP, FORCE_HELP, WINDOW_MAX, ErrorParser, amplitude, error_line, inputs_of,
+                      tool_mass_help, variants_help)
 
 __all__ = ["main", "parse_vary", "build_parser"]
 
@@ -66,7 +67,7 @@ def build_parser() -> argparse.ArgumentParser:
         description="Design studies: RMS power over parameter grids or Monte Carlo samples of body parameters.",
         epilog=_EXAMPLES)
     p.add_argument("--variants", default="all",
-                   help="'all' (the paper's five systems), or comma-separated catalog names / model files")
+                   help=variants_help())
     g = p.add_argument_group("frequencies (default: the paper's 16 30 60 90 Hz; a range is spaced as in "
                              "'harmonic sweep': log, 1000 points, 1-1000 Hz)")
     g.add_argument("--frequencies", type=float, nargs="+", metavar="HZ", help="explicit frequencies [Hz]")
@@ -87,17 +88,18 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--distribution", default="lognormal", help="lognormal (default), normal or uniform")
     s.add_argument("--window", type=float, metavar="T", help="RMS over [0, T] s from rest (default: steady state)")
     x = s.add_mutually_exclusive_group()
-    x.add_argument("--force", type=float, default=200.0, help="force amplitude F0 [N] (default 200)")
-    x.add_argument("--acceleration", type=float, metavar="A",
-                   help="prescribed peak drive-point acceleration amplitude [m/s^2] instead of --force")
-    s.add_argument("--tool-mass", type=float, default=6.0, help="tool mass [kg] (default 6)")
+    x.add_argument("--force", type=amplitude("--force", default="peak"), default=200.0, metavar="N",
+                   help=FORCE_HELP)
+    x.add_argument("--acceleration", type=amplitude("--acceleration", default="rms"), metavar="A",
+                   help=ACCELERATION_HELP)
+    s.add_argument("--tool-mass", type=float, default=6.0, metavar="KG", help=tool_mass_help(6.0))
     d = p.add_argument_group("dask (optional extra: pip install \"harmonic[dask]\")")
     d.add_argument("--workers", type=int, metavar="N", help="run on a local dask cluster of N worker processes")
     d.add_argument("--scheduler", metavar="ADDRESS", help="run on a running dask scheduler (tcp://host:8786)")
     d.add_argument("--chunk", type=int, metavar="N",
                    help="samples / values of the first parameter axis per dask chunk (default: about 4 per worker)")
     p.add_argument("--out", metavar="PATH", help="write the Dataset (.nc, or .zarr if zarr is installed)")
-    p.add_argument("--quiet", action="store_true", help="no progress bar and no summary")
+    p.add_argument("--quiet", "-q", action="store_true", help="no progress bar and no summary")
     return p
 
 
@@ -274,6 +276,8 @@ def main(argv: list[str] | None = None) -> int:
         _write(ds, out)
         if not args.quiet:
             print(f"wrote {out}")
+    elif not args.quiet:
+        print("nothing saved (give --out PATH.nc to write the Dataset)")
     return 0
 
 
@@ -356,8 +360,6 @@ def _check(args):
         from ..sweep import excitation
 
         excitation(None, args.acceleration)
-        if args.monte_carlo is not None:
-            raise HarmonicError("--acceleration is not available with --monte-carlo")
         if any(parse_vary(text)[0] == "force" for text in args.vary):
             raise HarmonicError("vary: 'force' cannot be varied with a prescribed acceleration")
     tool_mass = _check_scalar(args.tool_mass, "tool_mass", allow_zero=True)
@@ -431,7 +433,8 @@ def _run(args, f, vary, chunks, progress):
         from ..montecarlo import montecarlo
 
         return montecarlo(args.variants, f, samples=args.monte_carlo, spread=args.cv, seed=args.seed,
-                          distribution=args.distribution, window=args.window, force=args.force,
+                          distribution=args.distribution, window=args.window,
+                          force=args.force if args.acceleration is None else None, acceleration=args.acceleration,
                           tool_mass=args.tool_mass, chunks=chunks, progress=progress)
     from ..study import study
 

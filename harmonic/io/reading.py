@@ -8,6 +8,7 @@ import stat
 from pathlib import Path
 
 import xarray as xr
+from ..contract import upgrade
 from ..errors import HarmonicError
 from ..limits import check_memory
 from .netcdf import _require, _require_h5py, declared_bytes, decode
@@ -33,7 +34,10 @@ def read(path: str | os.PathLike) -> xr.Dataset:
 
     The arrays the file declares are sized first (:func:`declared_bytes`); beyond
     the available memory the read is refused in one line before anything is
-    loaded. Raises :class:`HarmonicError` naming the path if it is missing, a
+    loaded. A file written before the data contract (:mod:`harmonic.contract`) gets
+    the contract's names (:func:`harmonic.contract.upgrade`: the point's segment as
+    ``point_segment``, the segment dimension labelled ``segment``). Raises
+    :class:`HarmonicError` naming the path if it is missing, a
     directory, not a regular file or not a NetCDF file.
 
     Examples
@@ -56,7 +60,7 @@ def read(path: str | os.PathLike) -> xr.Dataset:
                 check_memory(sum(v.nbytes for v in ds.variables.values()), what=f"reading {str(path)!r}",
                              hint="the store declares arrays larger than the memory; open it lazily with "
                                   "xarray.open_zarr")
-                out = decode(ds.load())
+                out = upgrade(decode(ds.load()))
         except (OSError, ValueError, KeyError) as e:
             raise HarmonicError(f"file {str(path)!r} is not a readable Zarr store ({type(e).__name__})") from None
         check_contents(out, where=f"file {str(path)!r}")
@@ -74,7 +78,7 @@ def read(path: str | os.PathLike) -> xr.Dataset:
     except (OSError, ValueError, TypeError, KeyError, AttributeError, IndexError) as e:
         raise HarmonicError(f"file {str(path)!r} is not a readable NetCDF file ({type(e).__name__})") from None
     try:
-        out = decode(ds)
+        out = upgrade(decode(ds))
     except HarmonicError as e:
         raise HarmonicError(f"file {str(path)!r}: {e}") from None
     check_contents(out, where=f"file {str(path)!r}")      # numeric attributes are numbers, powers can be

@@ -79,7 +79,7 @@ def plot_running(ds, *, task=0, ax=None):
 def plot_absorbed_axes(ds, *, ax=None):
     """Absorbed power per body segment (groups) and axis (bars) of a tri-axial respond of a recording."""
     ax = axes(ax)
-    seg = [str(s) for s in ds.segment_name.values]
+    seg = [str(s) for s in ds.segment.values]
     width = 0.8 / ds.sizes["axis"]
     x = np.arange(len(seg))
     for i, a in enumerate(ds.axis.values):
