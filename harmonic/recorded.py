@@ -175,10 +175,11 @@ def respond_recording(respond, variants, recording: Recording, *, as_: str | Non
     out["absorbed_segment_total"] = out.absorbed_segment.sum("axis", min_count=1)
     out["absorbed_segment_total"].attrs = {"long_name": "Time-mean power absorbed by the body segment, summed over "
                                                         "the axes", "units": "W"}
-    out.attrs = {"title": "harmonic: response of the body to a recorded handle acceleration (per axis)", "kind": "respond",
-            "recording": recording.name or "", "recording_reading": as_,
-            "recording_fmax": float(_DEFAULT_FMAX if fmax is None else fmax), "recording_fmax_units": "Hz",
-            "measure": "steady" if as_ == "periodic" else "stationary", "harmonic_version": parts[0].attrs.get(
-                "harmonic_version", "")}
+    out.attrs = {**parts[0].attrs,      # the contract's attrs (tool mass, excitation, version) of the per-axis results
+                 "title": "harmonic: response of the body to a recorded handle acceleration (per axis)", "kind": "respond",
+                 "recording": recording.name or "", "recording_reading": as_,
+                 "recording_fmax": float(_DEFAULT_FMAX if fmax is None else fmax), "recording_fmax_units": "Hz",
+                 "measure": "steady" if as_ == "periodic" else "stationary"}
+    out.attrs.pop("recording_axis", None)
     return out
 

@@ -109,16 +109,34 @@ def _undamped_one_mass(tmp_path):
     return str(p)
 
 
-@pytest.mark.parametrize("excitation", [["--sine", "frequency=10,amplitude=1"], ["--pulses", "peak=1,rate=5,width=4ms"],
-                                        ["--sine", "frequency=10,amplitude=1", "--window", "10"],
-                                        ["--random", "{band}"]])
-def test_an_undamped_mode_exactly_at_resonance_is_one_line(capsys, tmp_path, excitation):
+@pytest.mark.parametrize("excitation, words", [
+    (["--sine", "frequency=10,amplitude=1"], ("no periodic steady state", "10 Hz")),
+    (["--pulses", "peak=1,rate=5,width=4ms"], ("no periodic steady state", "10 Hz")),
+    (["--random", "{band}"], ("undamped mode at 10 Hz",)),
+])
+def test_an_undamped_mode_exactly_at_resonance_is_one_line(capsys, tmp_path, excitation, words):
+    """No steady state exists (sine, pulses) and the variance is infinite (a band over it): one line naming the mode."""
     band = tmp_path / "band.csv"
     band.write_text("f_lo,f_hi,psd\n5,15,1\n")
     argv = [a.format(band=band) for a in excitation]
     line = _one_line(capsys, ["respond", "--variants", _undamped_one_mass(tmp_path), "--tool-mass", "0", *argv,
                               "--out", str(tmp_path / "x.nc")], where=tmp_path / "x.nc")
-    assert "'one'" in line and "singular" in line
+    assert "'one'" in line and all(w in line for w in words), line
+
+
+def test_an_undamped_mode_at_resonance_over_a_window_from_rest_is_exact(capsys, tmp_path):
+    """From rest the response at an undamped resonance grows as t sin(wt) (secular term): finite, computed, exit 0."""
+    import math
+
+    out = tmp_path / "x.nc"
+    assert main(["respond", "--variants", _undamped_one_mass(tmp_path), "--tool-mass", "0", "--sine",
+                 "frequency=10,amplitude=1", "--window", "10", "--out", str(out)]) == 0
+    ds = harmonic.io.read(out)
+    # z = (F0 / (2 m w)) (sin(wt)/w - t cos(wt)) from rest; the input power F z' has mean over [0, T]
+    # (1/T) int_0^T F0 sin(wt) F0 t sin(wt) / (2m) dt = F0^2 T / (8 m) (1 + O(1/(wT))) with m = 1 kg, F0 = 1 N.
+    w, T = 2 * math.pi * 10, 10.0
+    exact = (T ** 2 / 4 - T * math.sin(2 * w * T) / (4 * w) - (math.cos(2 * w * T) - 1) / (8 * w ** 2)) / (2 * T)
+    assert float(ds.input_power.squeeze()) == pytest.approx(exact, rel=1e-9)
 
 
 @pytest.mark.parametrize("option, content, word", [

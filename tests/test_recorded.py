@@ -62,6 +62,7 @@ def test_tri_axial_has_axis_dim_and_totals():
     np.testing.assert_allclose(ds.absorbed_segment_total.values.ravel(), seg, rtol=1e-13)
     for v in ("a_hv", "input_power_total", "absorbed_segment_total"):
         assert ds[v].attrs["units"] and ds[v].attrs["long_name"]
+    harmonic.contract.check(ds)              # the shared names and attrs (tool mass, excitation) of every result
 
 
 @settings(max_examples=8, deadline=None)
