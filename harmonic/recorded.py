@@ -21,7 +21,7 @@ two readings, both named in the result (``recording_reading``):
 Tri-axial: ``respond({"x": "iso10068-x", "y": "iso10068-y", "z": "iso10068-z"},
 recording)`` drives each axis's model with its own axis (ISO 10068 treats the
 directions as independent). The result has an ``axis`` dimension (the variant
-dimension of each axis's one model dropped, the model named in ``variant``) and
+dimension of each axis's one model dropped, the model named in the coordinate ``axis_variant``) and
 totals over the axes: ``a_hv`` (sqrt of the sum of a_hw^2), ``input_power_total``
 and ``absorbed_segment_total`` (time-mean powers of independent axes add). A
 single-axis recording drives any variants.
@@ -167,6 +167,7 @@ def respond_recording(respond, variants, recording: Recording, *, as_: str | Non
         ds = ds.assign_coords(excitation=("excitation", [label], ds.excitation.attrs)).isel(variant=0)
         parts.append(ds.expand_dims({"axis": [axis]}))
     out = xr.concat(parts, dim="axis", coords="different", compat="equals", join="outer", data_vars="all")
+    out = out.rename_vars(variant="axis_variant")   # the model of each axis: `variant` names only the dimension
     out["a_hv"] = np.sqrt((out.a_hw ** 2).sum("axis"))
     out["a_hv"].attrs = {"long_name": "Vibration total value sqrt(sum over axes of a_hw^2) (ISO 5349-1)",
                          "units": "m/s^2"}

@@ -53,7 +53,7 @@ def test_periodic_reading_a_hw_closed_form():
 def test_tri_axial_has_axis_dim_and_totals():
     r = _record()
     ds = harmonic.respond(MODELS, r, as_="periodic", fmax=150.0)
-    assert list(ds.axis.values) == ["x", "y", "z"] and list(ds.variant.values) == list(MODELS.values())
+    assert list(ds.axis.values) == ["x", "y", "z"] and list(ds.axis_variant.values) == list(MODELS.values())
     singles = [harmonic.respond(m, Recording(r.samples[i], r.rate), as_="periodic", fmax=150.0)
                for i, m in enumerate(MODELS.values())]
     np.testing.assert_allclose(ds.input_power_total.item(), sum(s.input_power.item() for s in singles), rtol=1e-13)

@@ -252,7 +252,7 @@ def respond_recording(args, target) -> int:
         for a in ds.axis.values:
             one = ds.sel(axis=a)
             seg = one.absorbed_segment.values.ravel()
-            print(f"  {str(a):<6}{str(one.variant.item()):<16}{one.a_hw.item():>13.4g}{one.input_power.item():>11.4g}"
+            print(f"  {str(a):<6}{str(one.axis_variant.item()):<16}{one.a_hw.item():>13.4g}{one.input_power.item():>11.4g}"
                   + "".join(f"{v:>20.4g}" for v in seg))
         seg = ds.absorbed_segment_total.values.ravel()
         print(f"  {'x+y+z':<6}{'a_hv':<16}{ds.a_hv.item():>13.4g}{ds.input_power_total.item():>11.4g}"

@@ -85,7 +85,7 @@ def plot_absorbed_axes(ds, *, ax=None):
     for i, a in enumerate(ds.axis.values):
         y = ds.absorbed_segment.sel(axis=a).isel(excitation=0, frequency=0).values
         ax.bar(x + (i - (ds.sizes["axis"] - 1) / 2) * width, y, width, color=_colour(str(a), i),
-               label=f"{a}: {ds.variant.sel(axis=a).item()}")
+               label=f"{a}: {ds.axis_variant.sel(axis=a).item()}")
     ax.set_xticks(x, seg)
     ax.set_ylabel("time-mean absorbed power [W]")
     ax.set_title(f"absorbed power per segment and axis ({ds.attrs.get('recording_reading', '')} reading)")

@@ -146,7 +146,7 @@ def render(res: dict, figures: str = "figures") -> str:
         for as_, r in readings.items():
             for a in axes:
                 seg = r.absorbed_segment.sel(axis=a).values.ravel()
-                rows.append([name, as_, f"{a} ({r.variant.sel(axis=a).item()})"] + [f"{v:.4f}" for v in seg]
+                rows.append([name, as_, f"{a} ({r.axis_variant.sel(axis=a).item()})"] + [f"{v:.4f}" for v in seg]
                             + [f"{float(r.input_power.sel(axis=a).item()):.4f}", ""])
             tot = r.absorbed_segment_total.values.ravel()
             share = 100 * tot / tot.sum()
