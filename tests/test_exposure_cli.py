@@ -84,6 +84,9 @@ def test_respond_recording_triaxial(files, tmp_path, capsys):
                            fmax=300.0, tool_mass=6.0)
     np.testing.assert_allclose(ds.absorbed_segment_total.values, ref.absorbed_segment_total.values, rtol=1e-12)
     assert "a_hv" in text and "x+y+z" in text
+    figures = tmp_path / "figures"
+    assert main(["plot", str(out), "--out", str(figures)]) == 0     # harmonic plot draws a tri-axial file too
+    assert (figures / "absorbed.png").stat().st_size > 0
 
 
 def test_plots_return_their_axes(files):

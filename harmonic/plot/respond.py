@@ -198,6 +198,10 @@ def figures_of_respond(ds: xr.Dataset, out) -> list:
     ['power.png', 'distribution.png', 'excitation-spectrum.png', 'input-spectrum.png']
     """
     check_respond(ds)
+    if "axis" in ds.dims:                    # a tri-axial recording: one model per axis, the powers by segment and axis
+        from .exposure import plot_absorbed_axes
+
+        return write_figures(out, [("absorbed.png", [lambda ax: plot_absorbed_axes(ds, ax=ax)])], panel=(9, 5))
     jobs = [("power.png", lambda ax: plot_absorbed(ds, ax=ax)),
             ("distribution.png", lambda ax: plot_distribution(ds, ax=ax)),
             ("excitation-spectrum.png", lambda ax: plot_excitation_spectrum(ds, ax=ax))]
