@@ -318,8 +318,6 @@ def build_report(out_dir: str | Path = "reports", *, crosscheck: str = "full") -
     """
     from validation.biodynamics import FULL, QUICK
 
-    from .. import io
-
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     figs = _figures(out / "figures")
@@ -331,13 +329,9 @@ def build_report(out_dir: str | Path = "reports", *, crosscheck: str = "full") -
     md += ["", f"![shares](figures/{figs[3].name})", "", f"![absorbed](figures/{figs[2].name})", ""]
     if crosscheck != "none":
         md += _crosscheck_section(FULL if crosscheck == "full" else QUICK)
-    import tempfile
+    from .common import publish_text
 
-    path = out / REPORT_NAME
-    fd, tmp = tempfile.mkstemp(prefix=f".{REPORT_NAME}.", suffix=".tmp", dir=out)
-    with open(fd, "w", encoding="utf-8") as handle:
-        handle.write("\n".join(md) + "\n")
-    return io.publish(tmp, path)
+    return publish_text(out / REPORT_NAME, "\n".join(md) + "\n")
 
 
 def main(argv: list[str] | None = None) -> int:

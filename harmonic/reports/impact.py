@@ -24,7 +24,6 @@ from __future__ import annotations
 
 import os
 import sys
-import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -203,21 +202,11 @@ def _grinder_table():
 
 def write(out: str | os.PathLike = "reports", *, quick: bool = False) -> Path:
     """Compute and write ``<out>/impact-tools.md`` atomically; return its path."""
-    from ..io import publish
+    from .common import publish_text
 
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    text = render(compute(quick=quick))
-    path = out / "impact-tools.md"
-    fd, tmp = tempfile.mkstemp(prefix=".impact-tools.md.", suffix=".tmp", dir=out)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as handle:
-            handle.write(text)
-        publish(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-    return path
+    return publish_text(out / "impact-tools.md", render(compute(quick=quick)))
 
 
 def main(argv: list[str] | None = None) -> int:
