@@ -307,13 +307,13 @@ def _csv(cls, path: Path, rate, columns, units, scale, memory):
     return cls(None, src.rate, axes=tuple(axes), units=units, name=path.name, source=src)
 
 
-# --------------------------------------------------------------------------------------------------------- WAV
-class _Wav:
-    """A WAV's PCM data, memory-mapped read-only: (time, channel) -> scaled float64 pieces (axis, m)."""
+class _Pieces:
+    """A source of samples (axis, time) read by ``slice(i, j)``: in pieces, or its last ``m`` samples."""
 
-    def __init__(self, data, scale: float, path: Path):
-        self.data, self.scale, self.path = data, scale, path
-        self.shape = (data.shape[1], data.shape[0])
+    shape: tuple[int, int]
+
+    def slice(self, i: int, j: int) -> np.ndarray:  # pragma: no cover (each source has its own)
+        raise NotImplementedError
 
     def pieces(self, size: int):
         for i in range(0, self.shape[1], size):
@@ -321,6 +321,15 @@ class _Wav:
 
     def tail(self, m: int) -> np.ndarray:
         return self.slice(self.shape[1] - m, self.shape[1])
+
+
+# --------------------------------------------------------------------------------------------------------- WAV
+class _Wav(_Pieces):
+    """A WAV's PCM data, memory-mapped read-only: (time, channel) -> scaled float64 pieces (axis, m)."""
+
+    def __init__(self, data, scale: float, path: Path):
+        self.data, self.scale, self.path = data, scale, path
+        self.shape = (data.shape[1], data.shape[0])
 
     def slice(self, i: int, j: int) -> np.ndarray:
         return np.asarray(self.data[i:j], dtype=float).T * self.scale
@@ -386,19 +395,12 @@ def _wav(cls, path: Path, rate, columns, units, scale, memory, allow_clipped):
 
 
 # -------------------------------------------------------------------------------------------------- NetCDF/zarr
-class _Array:
+class _Array(_Pieces):
     """A lazy DataArray (axis, time): scaled float64 pieces, checked for gaps."""
 
     def __init__(self, da, scale: float, axes, rate: float, path: Path):
         self.da, self.scale, self.axes, self.rate, self.path = da, scale, axes, rate, path
         self.shape = (da.shape[0], da.shape[1])
-
-    def pieces(self, size: int):
-        for i in range(0, self.shape[1], size):
-            yield self.slice(i, i + size)
-
-    def tail(self, m: int) -> np.ndarray:
-        return self.slice(self.shape[1] - m, self.shape[1])
 
     def slice(self, i: int, j: int) -> np.ndarray:
         x = np.asarray(self.da.isel(time=slice(i, j)).values, dtype=float) * self.scale
