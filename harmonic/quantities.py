@@ -43,7 +43,7 @@ from .engine.steady import displacement
 
 __all__ = ["THIRD_OCTAVES", "unit_response", "impedance", "apparent_mass", "transmissibility", "input_power",
            "absorbed_power", "force_for_acceleration", "element_segments", "element_ends", "row_terms",
-           "term_rms", "ROW_TERMS", "EXCHANGES"]
+           "term_rms", "ROW_TERMS", "EXCHANGES", "sine_quantities", "segment_sums"]
 
 #: The terms of row j of the energy equation kept per point (``forcing`` is the right-hand side ``F_j z'_j``).
 ROW_TERMS = ("inertia", "loss", "elasticity", "forcing")
@@ -358,3 +358,86 @@ def term_rms(mean, ac):
     """
     ac = np.asarray(ac)
     return np.sqrt(np.square(mean) + 0.5 * (np.square(ac.real) + np.square(ac.imag)))
+
+
+def segment_sums(x, segments, names):
+    """Sums of the last axis of ``x`` (..., e) over the elements of each segment: (..., len(names)).
+
+    ``segments`` (length e) names the segment of every element (:func:`element_segments`);
+    a segment without an element is NaN.
+
+    Examples
+    --------
+    >>> segment_sums(np.array([1.0, 2.0, 4.0]), ("a", "b", "b"), ("a", "b", "c")).tolist()
+    [1.0, 6.0, nan]
+    """
+    x = np.asarray(x, dtype=float)
+    out = np.full((*x.shape[:-1], len(names)), np.nan)
+    for s, name in enumerate(names):
+        mine = [e for e, seg in enumerate(segments) if seg == name]
+        if mine:
+            out[..., s] = x[..., mine].sum(axis=-1)
+    return out
+
+
+def sine_quantities(H, omega, amplitude, c, incidence, drive: int, *, segments=None, names=(), frequency=None):
+    """The biodynamic quantities of a sine on the drive point, from the unit-force response ``H``.
+
+    Parameters
+    ----------
+    H : array_like, shape (..., F, n), complex
+        Unit-force displacement amplitudes [m/N] (:func:`unit_response`), any leading batch axes
+        (parameter sets).
+    omega : array_like, shape (F,)
+        Angular frequencies [rad/s].
+    amplitude : array_like, broadcasting against (..., F)
+        Force amplitude F0 [N] (peak) on the drive point (per frequency for a prescribed
+        acceleration, :func:`force_for_acceleration`).
+    c : array_like, shape (..., e) or (e,)
+        Element dampings [N s/m].
+    incidence : ndarray, shape (e, n)
+        Signed incidence matrix.
+    drive : int
+        0-based drive point.
+    segments, names : keyword-only
+        The element segments (:func:`element_segments`) and the segment labels of
+        ``absorbed_segment`` (:func:`segment_sums`); None: no segment sums.
+    frequency : array_like, shape (F,), keyword-only
+        f [Hz] for the Wh weighting (default ``omega / 2 pi``).
+
+    Returns
+    -------
+    dict of str to ndarray
+        ``displacement`` (..., F, n) [m]; ``impedance`` [N s/m], ``apparent_mass`` [kg]
+        (complex, (..., F)); ``transmissibility`` (..., F, n) [1] complex;
+        ``force_amplitude``, ``input_power`` [W], ``a_rms``, ``a_hw`` [m/s^2] (..., F);
+        ``absorbed`` (..., F, e) [W] and ``absorbed_segment`` (..., F, segments) [W].
+        The RMS drive-point accelerations of a sine are ``a_rms = w^2 |Z_d| / sqrt 2``
+        and ``a_hw = |Wh(f)| a_rms`` (ISO 5349-1).
+
+    Examples
+    --------
+    A mass m alone: ``H = -1 / (w^2 m)``, so ``a_rms = F0 / (m sqrt 2)`` and no power flows in.
+
+    >>> w = np.array([10.0])
+    >>> q = sine_quantities(np.array([[-1.0 / (w[0] ** 2 * 2.0) + 0j]]), w, 4.0, np.zeros(0), np.zeros((0, 1)), 0)
+    >>> round(float(q["a_rms"][0]), 12), float(q["input_power"][0])
+    (1.414213562373, 0.0)
+    """
+    from .weighting import wh
+
+    H = np.asarray(H, dtype=complex)
+    omega = np.asarray(omega, dtype=float)
+    Hd = H[..., drive]
+    F0 = np.broadcast_to(np.asarray(amplitude, dtype=float), Hd.shape)
+    Z = F0[..., None] * H
+    a_rms = np.square(omega) * np.abs(Z[..., drive]) / np.sqrt(2.0)
+    f = omega / (2.0 * np.pi) if frequency is None else np.asarray(frequency, dtype=float)
+    absorbed = absorbed_power(Z, omega, c, incidence)
+    out = {"displacement": Z, "impedance": impedance(Hd, omega), "apparent_mass": apparent_mass(Hd, omega),
+           "transmissibility": transmissibility(H, drive), "force_amplitude": np.array(F0),
+           "input_power": input_power(Hd, omega, F0), "absorbed": absorbed,
+           "a_rms": a_rms, "a_hw": np.abs(wh(f)) * a_rms}
+    if segments is not None:
+        out["absorbed_segment"] = segment_sums(absorbed, segments, names)
+    return out

@@ -61,9 +61,8 @@ from ._version import __version__
 from .errors import HarmonicError
 from .finite import check_result
 from .model import SEGMENTS, Model
-from .quantities import (EXCHANGES, ROW_TERMS, absorbed_power, apparent_mass, element_ends, element_segments,
-                         force_for_acceleration, impedance, input_power, row_terms, term_rms, transmissibility,
-                         unit_response)
+from .quantities import (EXCHANGES, ROW_TERMS, element_ends, element_segments, force_for_acceleration, row_terms,
+                         sine_quantities, term_rms, unit_response)
 from .sweep import (DEFAULT_FORCE, PAPER_FREQUENCIES, acceleration_description, at_acceleration, check_frequency,
                     excitation, force_description, model_arrays, resolve_variants)
 
@@ -91,24 +90,18 @@ def _one(model: Model, omega: np.ndarray, force: float | None, acceleration: flo
                             "(an undamped resonance, or a force, mass or frequency beyond double precision)")
     F0 = (np.full(omega.shape, force) if acceleration is None
           else force_for_acceleration(Hd, omega, acceleration))                      # (F,) [N]
-    Z = F0[:, None] * H
+    q = sine_quantities(H, omega, F0, model.dampings, model.incidence(), d, segments=element_segments(model),
+                        names=SEGMENTS)
+    Z = q["displacement"]
     ends = element_ends(model)
     fvec = np.zeros(Z.shape)
     fvec[:, d] = F0
     row_mean, row_ac, ex_mean, ex_ac = row_terms(Z, omega, m, C, K, ends, model.dampings, model.stiffnesses, fvec)
-    absorbed = absorbed_power(Z, omega, model.dampings, model.incidence())          # (F, e)
-    segs = element_segments(model)
-    seg = np.full((omega.size, len(SEGMENTS)), np.nan)
-    for s, name in enumerate(SEGMENTS):
-        mine = [e for e, x in enumerate(segs) if x == name]
-        if mine:
-            seg[:, s] = absorbed[:, mine].sum(axis=-1)
     w = omega[:, None]
     return {
         "displacement": Z, "velocity": 1j * w * Z, "acceleration": -np.square(w) * Z,
-        "impedance": impedance(Hd, omega), "apparent_mass": apparent_mass(Hd, omega),
-        "transmissibility": transmissibility(H, d), "force_amplitude": F0,
-        "input_power": input_power(Hd, omega, F0), "absorbed": absorbed, "absorbed_segment": seg,
+        **{k: q[k] for k in ("impedance", "apparent_mass", "transmissibility", "force_amplitude", "input_power",
+                             "absorbed", "absorbed_segment")},
         "row_mean": row_mean, "row_ac": row_ac, "row_rms": term_rms(row_mean, row_ac),
         "exchange_mean": ex_mean, "exchange_ac": ex_ac, "exchange_rms": term_rms(ex_mean, ex_ac),
     }

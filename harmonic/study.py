@@ -40,6 +40,7 @@ Derivation: the per-variant kernel builds the batched parameter vectors
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Iterable, Mapping, Sequence
 
@@ -159,6 +160,9 @@ WINDOW_BLOCK = 256
 #: displacement [m] (..., points) and the total [W] (...).
 _OUTPUTS = (*KINDS, "share", "displacement", "total")
 
+#: The complex variables of any study.
+_COMPLEX = ("displacement", "impedance", "apparent_mass", "transmissibility")
+
 
 def _kernel(*args, model: Model, names: tuple[str, ...], force: float, window: float | None, points: int,
             absent: int = 0, progress=None, out: dict | None = None, engine: str | None = None):
@@ -224,8 +228,11 @@ def _kernel(*args, model: Model, names: tuple[str, ...], force: float, window: f
     return res
 
 
-def _assemble(model: Model, names, force: float, flat):
-    """``m (G, n), C, K (G, n, n), f0 (G,)`` of G parameter sets (the given names varied, the rest the model's)."""
+def _assemble(model: Model, names, force: float, flat, *, dampings: bool = False):
+    """``m (G, n), C, K (G, n, n), f0 (G,)`` of G parameter sets (the given names varied, the rest the model's).
+
+    ``dampings=True`` appends the element dampings ``c (G, e)``.
+    """
     base = {**model.parameters(), "force": force}
     given = dict(zip(names, flat))
     G = flat[0].size if flat else 1
@@ -239,6 +246,8 @@ def _assemble(model: Model, names, force: float, flat):
     tool = np.broadcast_to(given.get("tool_mass", base["tool_mass"]), (G,))
     f0 = np.broadcast_to(given.get("force", base["force"]), (G,))
     m, C, K = assemble(masses, k, c, model.incidence(), drive=model.drive_index, tool_mass=tool)
+    if dampings:
+        return m, C, K, np.asarray(f0, dtype=float), c
     return m, C, K, np.asarray(f0, dtype=float)
 
 
@@ -263,7 +272,8 @@ def _solve_block(m, C, K, frequency, fvec, window, out: dict, model: Model, engi
 
 def run_study(models: Sequence[Model], values: Sequence[Mapping[str, xr.DataArray]], frequency: np.ndarray, *,
               force: float, tool_mass: float, window: float | None, chunks=None,
-              missing: Mapping[str, xr.DataArray] | None = None, progress=None) -> xr.Dataset:
+              missing: Mapping[str, xr.DataArray] | None = None, progress=None,
+              quantities: Sequence[str] = ("powers",), acceleration: float | None = None) -> xr.Dataset:
     """The study Dataset for models with per-model parameter values (the engine of :func:`study`).
 
     Parameters
@@ -285,6 +295,11 @@ def run_study(models: Sequence[Model], values: Sequence[Mapping[str, xr.DataArra
         Called as ``progress(k)`` with the number of points (parameter set x
         frequency) done, after each block of work (in memory; with dask, the
         chunks' progress is the caller's).
+    quantities : sequence of str, keyword-only
+        Names of :data:`harmonic.studyquantities.QUANTITIES`; anything but the paper's
+        ``("powers",)`` goes through :func:`harmonic.studyquantities.quantity_kernel`
+        (steady state, sine), which also takes a prescribed peak ``acceleration``
+        [m/s^2] itself (the powers-only path is rescaled by the caller).
 
     Returns
     -------
@@ -299,6 +314,10 @@ def run_study(models: Sequence[Model], values: Sequence[Mapping[str, xr.DataArra
         frequency; the result would not fit in memory (:func:`harmonic.limits.check_memory`).
     """
     missing = dict(missing or {})
+    if tuple(quantities) != ("powers",):
+        return _run_quantities(models, values, frequency, force=force, acceleration=acceleration,
+                               tool_mass=tool_mass, chunks=chunks, missing=missing, progress=progress,
+                               quantities=tuple(quantities))
     meta = _meta(models, frequency, force=force, tool_mass=tool_mass, window=window)
     nmax = meta.sizes["point"]
     freq = xr.DataArray(frequency, dims="frequency")
@@ -322,6 +341,67 @@ def run_study(models: Sequence[Model], values: Sequence[Mapping[str, xr.DataArra
     ds = ds.assign_coords(frequency=("frequency", frequency, meta.frequency.attrs))
     ds.attrs = dict(meta.attrs, kind="study")
     ds.attrs["missing_parameters"] = ", ".join(missing)
+    return ds
+
+
+def _run_quantities(models, values, frequency, *, force, acceleration, tool_mass, chunks, missing, progress,
+                    quantities) -> xr.Dataset:
+    """The study Dataset of any quantities under a sine (:mod:`harmonic.studyquantities`), in memory or on dask."""
+    from .contract import acceleration_description, force_description
+    from .responses import responses
+    from .studyquantities import CORE, POWERS, RESPOND_ATTRS, quantity_kernel, variables_of
+
+    variables = variables_of(quantities)
+    meta = responses(list(models), frequency[:1], force=1.0)      # the coords and attrs of the one data contract
+    if "powers" in quantities:
+        powers = _meta(models, frequency, force=1.0, tool_mass=tool_mass, window=None)
+    core_sizes = {d: meta.sizes[d] for d in ("point", "element", "segment")}
+    freq = xr.DataArray(frequency, dims="frequency")
+    pdims, sizes = _parameter_dims(values, missing), _sizes(values, missing)
+    lazy = chunks is not None or any(is_dask(v) for vals in values for v in vals.values())
+    width = sum((16 if v in _COMPLEX else 8) * (core_sizes[CORE[v]] if CORE[v] else 1) for v in variables)
+    if not lazy:
+        V, F = len(models), frequency.size
+        check_memory(2.0 * V * math.prod(sizes.values()) * F * width,
+                     what=f"the study ({_describe(V, sizes, F, core_sizes['point'])})",
+                     hint="ask for fewer values or frequencies, or run it in chunks on dask (chunks=, --workers)")
+    kwargs = {"force": force, "acceleration": acceleration, "variables": variables, "sizes": core_sizes}
+    if lazy:
+        q = _on_dask(models, values, missing, freq, pdims, sizes, core_sizes, force=force, window=None,
+                     chunks=chunks, kernel=quantity_kernel, outputs=variables, core=CORE, kwargs=kwargs)
+    else:
+        pshape = tuple(sizes[d] for d in pdims)
+        G = math.prod(pshape)
+        arrs = {v: np.empty((V, G, F, *((core_sizes[CORE[v]],) if CORE[v] else ())),
+                            dtype=complex if v in _COMPLEX else float) for v in variables}
+        template = xr.DataArray(np.empty(pshape, dtype=bool), dims=pdims) if pdims else None
+        for i, (model, vals) in enumerate(zip(models, values)):
+            names, inputs, absent = _model_inputs(model, vals, missing)
+            arrays = [(xr.broadcast(da, template)[0].transpose(*pdims).values if template is not None
+                       else da.values)[..., None] for da in inputs]
+            quantity_kernel(*arrays, frequency.reshape((1,) * len(pdims) + (F,)), model=model, names=names,
+                            absent=absent, progress=progress, out={v: a[i] for v, a in arrs.items()}, **kwargs)
+        q = {v: xr.DataArray(a.reshape((V, *pshape, *a.shape[2:])),
+                             dims=("variant", *pdims, "frequency", *((CORE[v],) if CORE[v] else ())))
+             for v, a in arrs.items()}
+    data = {}
+    for v in variables:
+        attrs = powers[v].attrs if v in POWERS else RESPOND_ATTRS[v] if v in RESPOND_ATTRS else meta[v].attrs
+        data[v] = q[v].assign_attrs(attrs)
+    ds = xr.Dataset(data)
+    dims = set(ds.dims)
+    coords = {c: meta[c] for c in meta.coords if c != "frequency" and set(meta[c].dims) <= dims}
+    ds = ds.assign_coords(coords).assign_coords(frequency=("frequency", frequency, meta.frequency.attrs))
+    attrs = {k: v for k, v in meta.attrs.items() if not k.startswith(("force_amplitude", "acceleration"))}
+    attrs.update(kind="study", title="harmonic: design study (biodynamic quantities over parameter axes)",
+                 quantities=", ".join(quantities), missing_parameters=", ".join(missing))
+    if acceleration is None:
+        attrs.update(excitation="force", force_amplitude=force, force_amplitude_units="N",
+                     excitation_description=force_description(force))
+    else:
+        attrs.update(excitation="acceleration", acceleration=float(acceleration), acceleration_units="m/s^2",
+                     excitation_description=acceleration_description(float(acceleration)))
+    ds.attrs = attrs
     return ds
 
 
@@ -354,28 +434,38 @@ def _in_memory(models, values, missing, freq, pdims, sizes, nmax, *, force, wind
     return q
 
 
-def _on_dask(models, values, missing, freq, pdims, sizes, nmax, *, force, window, chunks) -> dict:
-    """The study's arrays as lazy dask-backed DataArrays (the kernel per chunk, :func:`apply_kernel`)."""
+def _on_dask(models, values, missing, freq, pdims, sizes, nmax, *, force, window, chunks, kernel=None,
+             outputs=_OUTPUTS, core=None, kwargs=None) -> dict:
+    """The study's arrays as lazy dask-backed DataArrays (the kernel per chunk, :func:`apply_kernel`).
+
+    The paper's powers by default; ``kernel``, ``outputs`` (names), ``core`` (name -> trailing dim
+    or None, with ``nmax`` then a mapping of the trailing sizes) and ``kwargs`` for another kernel.
+    """
+    if kernel is None:
+        kernel, core, sizes_core = _kernel, {k: "point" for k in _OUTPUTS if k != "total"} | {"total": None}, \
+            {"point": nmax}
+        kwargs = {"force": force, "window": window, "points": nmax}
+    else:
+        sizes_core = dict(nmax)
     outs = []
     for model, vals in zip(models, values):
         names, inputs, absent = _model_inputs(model, vals, missing)
-        res = apply_kernel(_kernel, [*inputs, freq], core_sizes={"point": nmax},
-                           dtype=[complex if name == "displacement" else float for name in _OUTPUTS],
-                           kwargs={"model": model, "names": names, "force": force, "window": window,
-                                   "points": nmax, "absent": absent},
-                           chunks=chunks, core_dims=[["point"]] * 5 + [[]])
-        res = xr.Dataset(dict(zip(_OUTPUTS, res)))
+        res = apply_kernel(kernel, [*inputs, freq], core_sizes=sizes_core,
+                           dtype=[complex if name in _COMPLEX else float for name in outputs],
+                           kwargs={"model": model, "names": names, "absent": absent, **kwargs},
+                           chunks=chunks, core_dims=[[core[k]] if core[k] else [] for k in outputs])
+        res = xr.Dataset(dict(zip(outputs, res)))
         res = res.drop_vars([c for c in res.coords if c not in res.dims], errors="ignore")
         extra = {d: sizes[d] for d in pdims if d not in res.dims}
         if extra:                           # a dim this model does not depend on (its values repeat)
             res = xr.Dataset({k: v.expand_dims(extra) for k, v in res.data_vars.items()})
-        outs.append(res.transpose(*pdims, "frequency", "point"))
+        outs.append(res)
     if len(outs) == 1:
         q = outs[0].expand_dims("variant")
     else:
         q = xr.concat(outs, dim="variant", coords="minimal", compat="override", join="exact")
-    return {name: q[name].transpose("variant", *pdims, "frequency", *(("point",) if name != "total" else ()))
-            for name in _OUTPUTS}
+    return {name: q[name].transpose("variant", *pdims, "frequency", *((core[name],) if core[name] else ()))
+            for name in outputs}
 
 
 def _parameter_dims(values, missing) -> list[str]:
@@ -436,8 +526,9 @@ def _scalar(value, name: str) -> float:
 
 def study(variants="all", frequency: Iterable[float] | float = PAPER_FREQUENCIES, *,
           vary: Mapping[str, object] | None = None, window: float | None = None, force: float | None = None,
-          tool_mass: float = 6.0, chunks=None, progress=None, acceleration: float | None = None) -> xr.Dataset:
-    """RMS powers over frequency, variants and any number of parameter axes, in one call.
+          tool_mass: float = 6.0, chunks=None, progress=None, acceleration: float | None = None,
+          quantity: str | Sequence[str] = "powers", excitation=None) -> xr.Dataset:
+    """Any biodynamic quantity over frequency, variants and any number of parameter axes, in one call.
 
     Parameters
     ----------
@@ -471,11 +562,25 @@ def study(variants="all", frequency: Iterable[float] | float = PAPER_FREQUENCIES
         frequency and parameter value is ``A / |w^2 H_d|``, the variable
         ``force_amplitude`` [N]; every power scales with its square
         (:func:`harmonic.sweep.at_acceleration`).
+    quantity : str or list of str, keyword-only
+        What to compute (:data:`harmonic.studyquantities.QUANTITIES`): ``"powers"``
+        (the paper's RMS powers, the default), ``"input_power"``, ``"absorbed"``
+        (per element and per segment), ``"a_hw"``, ``"a_rms"``, ``"impedance"``,
+        ``"apparent_mass"``, ``"transmissibility"``, or a list of them; the
+        variables have the names, long names and units of :func:`harmonic.responses`
+        and :func:`harmonic.respond` (plus ``force_amplitude``).
+    excitation : Sine, Periodic, PulseTrain, RandomBands or None, keyword-only
+        The excitation of :mod:`harmonic.excitation` instead of ``force`` /
+        ``acceleration`` and ``frequency``: a :class:`~harmonic.excitation.Sine`
+        (peak or rms, force or acceleration; its frequency, one value or an array,
+        is the ``frequency`` dim) is solved batched; the other excitations go
+        through :func:`harmonic.respond` (``frequency``: the fundamental), for the
+        quantities it defines (:data:`harmonic.studyquantities.RESPOND_QUANTITIES`).
 
     Returns
     -------
     xarray.Dataset
-        Variables of :func:`harmonic.sweep` with dims
+        Variables of the quantities (by default those of :func:`harmonic.sweep`) with dims
         ``(variant, *parameter_dims, frequency, point)`` (``total``: no ``point``);
         coordinates: those of the sweep and one per varied parameter; attrs of the
         sweep plus ``varied_parameters`` and ``missing_parameters``.
@@ -503,12 +608,37 @@ def study(variants="all", frequency: Iterable[float] | float = PAPER_FREQUENCIES
     ...         "z3-z4.k": xr.DataArray([5e4, 6e4], dims="case"), "force": [100.0, 200.0]}
     >>> study("dong2007-v2", [30.0], vary=case).total.shape
     (1, 2, 2, 1)
-    """
-    from .sweep import DEFAULT_FORCE, at_acceleration, excitation
 
+    Power absorbed per body segment and the Wh-weighted acceleration under a sine of
+    10 m/s^2 rms prescribed at the handle, over the tool mass: with the handle's motion
+    prescribed the body's response does not depend on the tool mass, only the force
+    needed does:
+
+    >>> from harmonic.excitation import Sine
+    >>> ds = study("dong2007-v2", vary={"tool_mass": [2.0, 6.0]}, quantity=["absorbed", "a_hw"],
+    ...            excitation=Sine(40.0, rms=10.0, quantity="acceleration"))
+    >>> ds.absorbed_segment.dims
+    ('variant', 'tool_mass', 'frequency', 'segment')
+    >>> ds.absorbed_segment.sel(segment="hand-tool").round(4).values.ravel().tolist()
+    [0.1776, 0.1776]
+    >>> ds.a_hw.round(3).values.ravel().tolist(), ds.force_amplitude.round(0).values.ravel().tolist()
+    ([4.091, 4.091], [30.0, 85.0])
+    """
+    from .studyquantities import check_quantity
+    from .sweep import DEFAULT_FORCE, at_acceleration
+
+    quantities = check_quantity(quantity)
+    if excitation is not None:
+        got = _from_excitation(excitation, frequency, force, acceleration, vary)
+        if got is None:
+            return _respond_study(variants, excitation, vary=vary, window=window, tool_mass=tool_mass,
+                                  quantities=quantities, progress=progress, chunks=chunks)
+        frequency, force, acceleration = got
     f = check_frequency(frequency)
     if acceleration is not None:
-        acceleration = excitation(force, acceleration)[1]     # not with force; > 0 and finite
+        from .sweep import excitation as check_excitation
+
+        acceleration = check_excitation(force, acceleration)[1]     # not with force; > 0 and finite
         if "force" in (vary or {}):
             raise HarmonicError("vary: 'force' cannot be varied with a prescribed acceleration")
     force = _scalar(1.0 if acceleration is not None else DEFAULT_FORCE if force is None else force,
@@ -521,10 +651,23 @@ def study(variants="all", frequency: Iterable[float] | float = PAPER_FREQUENCIES
             raise HarmonicError(f"window must be a number of seconds, got {window!r}") from None
         if not (math.isfinite(window) and window > 0):
             raise HarmonicError(f"window must be > 0 and finite, got {window!r}")
+    if window is not None and quantities != ("powers",):
+        from .excitation import Sine
+
+        return _respond_study(variants, Sine(f, force if acceleration is None else acceleration,
+                                             "force" if acceleration is None else "acceleration"),
+                              vary=vary, window=window, tool_mass=tool_mass, quantities=quantities,
+                              progress=progress, chunks=chunks)
     models = _resolve(variants, tool_mass)
     axes, per_model, missing = check_vary(models, vary)
     ds = run_study(models, per_model, f, force=force, tool_mass=tool_mass, window=window, chunks=chunks,
-                   missing=missing, progress=progress)
+                   missing=missing, progress=progress, quantities=quantities, acceleration=acceleration)
+    ds = _label_axes(ds, axes)
+    return ds if acceleration is None or quantities != ("powers",) else at_acceleration(ds, acceleration)
+
+
+def _label_axes(ds: xr.Dataset, axes: Mapping[str, xr.DataArray]) -> xr.Dataset:
+    """``ds`` with a coordinate per varied parameter (long name, units), ``varied_parameters``, scalar attrs dropped."""
     coords = {}
     for name, da in axes.items():
         if "variant" in da.dims:
@@ -535,7 +678,26 @@ def study(variants="all", frequency: Iterable[float] | float = PAPER_FREQUENCIES
     ds = ds.assign_coords(coords)
     ds.attrs["varied_parameters"] = ", ".join(axes)
     drop_varied_attrs(ds, axes)
-    return ds if acceleration is None else at_acceleration(ds, acceleration)
+    return ds
+
+
+def _from_excitation(excitation, frequency, force, acceleration, vary):
+    """``(frequency, force, acceleration)`` of a :class:`Sine` excitation; None for the other kinds (respond)."""
+    from .excitation import Sine
+
+    if force is not None or acceleration is not None:
+        raise HarmonicError("excitation: give the amplitude in the excitation, not force or acceleration too")
+    if frequency is not PAPER_FREQUENCIES:
+        raise HarmonicError("excitation: its frequency is the study's; do not give frequency too")
+    if not isinstance(excitation, Sine):
+        return None
+    if "force" in (vary or {}):
+        raise HarmonicError("vary: 'force' cannot be varied with an excitation (vary its amplitude instead)")
+    if isinstance(excitation.peak, tuple):
+        raise HarmonicError("excitation: a Sine with an array amplitude is not a study axis; vary 'force' instead")
+    f = np.atleast_1d(np.asarray(excitation.frequency, dtype=float))
+    peak = float(excitation.peak)
+    return (f, peak, None) if excitation.quantity == "force" else (f, None, peak)
 
 
 #: Global attrs of a sweep that a varied parameter makes meaningless: parameter -> attrs.
@@ -658,3 +820,89 @@ def _units(name: str) -> str:
     if name.endswith(".c"):
         return "N s/m"
     return "N"
+
+
+#: quantity -> the variables of :func:`harmonic.respond` it takes (with ``force_rms``, always).
+_RESPOND_VARIABLES = {"powers": ("inertia", "loss", "elasticity", "share", "total"), "input_power": ("input_power",),
+                      "absorbed": ("absorbed", "absorbed_segment"), "a_hw": ("a_hw",), "a_rms": ("a_rms",)}
+
+
+def _respond_study(variants, excitation, *, vary, window, tool_mass, quantities, progress, chunks) -> xr.Dataset:
+    """A study under any excitation of :func:`harmonic.respond`: every parameter set a model of one respond call.
+
+    Each variant's parameter sets become models (:meth:`Model.with_parameters`) that one
+    :func:`harmonic.respond` call computes (pulse trains of a force and windows from rest
+    batched over the models by its exact engine); the results take the parameter dims.
+    """
+    from .excitation import expand
+    from .respond import respond
+    from .studyquantities import RESPOND_QUANTITIES
+
+    bad = [q for q in quantities if q not in RESPOND_QUANTITIES]
+    if bad:
+        raise HarmonicError(f"quantity {bad[0]!r} is a function of frequency under a sine (steady state); under "
+                            f"{type(excitation).__name__}{' or a window' if window is not None else ''} give one "
+                            f"of {', '.join(RESPOND_QUANTITIES)}")
+    if chunks is not None:
+        raise HarmonicError("chunks: a study under a periodic, pulse or random excitation (or a window) runs in "
+                            "memory only")
+    from .excitation import Sine
+
+    items = expand(excitation)[0]
+    sines = isinstance(excitation, Sine)             # a sine over frequencies: the excitations make the frequency dim
+    if len(items) > 1 and not (sines and len({e.frequency for e in items}) == len(items)):
+        raise HarmonicError("excitation: an array parameter of the excitation is not a study axis here; give "
+                            "one excitation (vary the model parameters)")
+    if "force" in (vary or {}):
+        raise HarmonicError("vary: 'force' cannot be varied with an excitation (vary its amplitude instead)")
+    tool_mass = _scalar(tool_mass, "tool_mass")
+    models = _resolve(variants, tool_mass)
+    axes, per_model, missing = check_vary(models, vary)
+    base = respond(models, excitation, window=window)          # the coords and attrs (and the unvaried results)
+    variables = (*dict.fromkeys(v for q in quantities for v in _RESPOND_VARIABLES[q]), "force_rms")
+    pdims, sizes = _parameter_dims(per_model, missing), _sizes(per_model, missing)
+    pshape = tuple(sizes[d] for d in pdims)
+    G = math.prod(pshape)
+    template = xr.DataArray(np.empty(pshape, dtype=bool), dims=pdims) if pdims else None
+    parts = []
+    for model, vals in zip(models, per_model):
+        vid = model.id or model.name
+        lacks = any(key.split(":", 1)[0] == vid for key in missing)
+        flat = {name: (xr.broadcast(da, template)[0].transpose(*pdims).values if template is not None
+                       else da.values).reshape(-1) for name, da in vals.items()}
+        if lacks:
+            one = base.sel(variant=[vid])[list(variables)]
+            parts.append(xr.full_like(one.isel(variant=[0] * G), np.nan))
+        elif flat:
+            sets = [dataclasses.replace(model.with_parameters(**{k: float(v[g]) for k, v in flat.items()}),
+                                        id=f"{vid}#{g}") for g in range(G)]
+            parts.append(respond(sets, excitation, window=window)[list(variables)])
+        else:
+            parts.append(base.sel(variant=[vid])[list(variables)].isel(variant=[0] * G))
+        if progress is not None:
+            progress(G)
+    out = {}
+    def per_frequency(da):                          # (G, frequency, *core): the excitations of a sine are frequencies
+        if not sines:
+            return da.isel(excitation=0)
+        return da.isel(frequency=0, drop=True).rename(excitation="frequency")
+
+    for v in variables:
+        stacked = np.stack([per_frequency(p[v]).values for p in parts])         # (V, G, frequency, *core)
+        core = [d for d in base[v].dims if d not in ("variant", "excitation")]
+        out[v] = xr.DataArray(stacked.reshape((len(models), *pshape, *stacked.shape[2:])),
+                              dims=("variant", *pdims, *core), attrs=base[v].attrs)
+    ds = xr.Dataset(out)
+    dims = set(ds.dims)
+    ds = ds.assign_coords({c: base[c] for c in base.coords if set(base[c].dims) <= dims - {"frequency"}
+                           and c != "excitation"})
+    if sines:
+        ds = ds.assign_coords(frequency=("frequency", [e.frequency for e in items], base.frequency.attrs))
+    else:
+        ds = ds.assign_coords(frequency=base.frequency)
+        ds = ds.assign_coords({c: base[c].isel(excitation=0, drop=True) for c in base.coords
+                               if base[c].dims == ("excitation",) and c not in ("excitation", "quantity")})
+    ds.attrs = dict(base.attrs, kind="study", quantities=", ".join(quantities), missing_parameters=", ".join(missing),
+                    excitation=base.quantity.values[0])
+    ds = _label_axes(ds, axes)
+    return ds
