@@ -40,7 +40,7 @@ from .catalog import REFERENCE
 from .errors import HarmonicError
 from .limits import check_memory
 from .model import SEGMENTS, Model
-from .study import _resolve, _scalar, check_parameter_values, drop_varied_attrs, order_parameters, run_study
+from .study import _resolve, _scalar, check_parameter_values, drop_varied_attrs, order_parameters
 from .sweep import PAPER_FREQUENCIES, check_frequency
 
 __all__ = ["DISTRIBUTIONS", "body_parameters", "draw_factors", "montecarlo", "montecarlo_summary", "montecarlo_stats",
@@ -216,8 +216,9 @@ def montecarlo(variants="all", frequency: Iterable[float] | float = PAPER_FREQUE
                spread: float | Mapping[str, float] = 0.15, seed: int | None = None,
                distribution: str = "lognormal", correlation=None, parameters: Sequence[str] | None = None,
                window: float | None = None, force: float | None = None, tool_mass: float = 6.0,
-               chunks=None, progress=None, acceleration: float | None = None) -> xr.Dataset:
-    """RMS powers over a random sample of body parameters, in one vectorised call.
+               chunks=None, progress=None, acceleration: float | None = None,
+               quantity: str | Sequence[str] = "powers", excitation=None) -> xr.Dataset:
+    """Any biodynamic quantity over a random sample of body parameters, in one vectorised call.
 
     Parameters
     ----------
@@ -253,12 +254,18 @@ def montecarlo(variants="all", frequency: Iterable[float] | float = PAPER_FREQUE
         As in :func:`harmonic.study.study`: ``progress(k)`` after each block, ``k``
         the points just done (samples x frequencies), summing to
         ``variants x samples x frequencies``.
+    quantity, excitation : keyword-only
+        As in :func:`harmonic.study.study`: the paper's powers (default), or any of
+        ``"input_power"``, ``"absorbed"``, ``"a_hw"``, ``"a_rms"``, ``"impedance"``,
+        ``"apparent_mass"``, ``"transmissibility"`` (a list for several); a
+        :class:`~harmonic.excitation.Sine` (batched) or another excitation of
+        :func:`harmonic.respond` instead of ``force``/``acceleration``/``frequency``.
 
     Returns
     -------
     xarray.Dataset
-        The variables of :func:`harmonic.sweep` with dims ``(variant, sample,
-        frequency, point)``, plus ``factor`` (variant, sample, parameter): the drawn
+        The variables of the quantities (by default those of :func:`harmonic.sweep`)
+        with dims ``(variant, sample, frequency, ...)``, plus ``factor`` (variant, sample, parameter): the drawn
         factors (NaN where a variant lacks the parameter, 1 where its cv is 0). Attrs:
         ``seed``, ``samples``, ``distribution``, ``spread``, ``correlation``.
 
@@ -273,11 +280,29 @@ def montecarlo(variants="all", frequency: Iterable[float] | float = PAPER_FREQUE
     >>> bool((montecarlo("iso10068-z", [16.0], samples=1000, seed=1).total == ds.total).all())
     True
     """
-    from .sweep import at_acceleration, excitation
+    from .study import _from_excitation, check_respond, run_respond, run_study
+    from .studyquantities import check_quantity
+    from .sweep import at_acceleration, excitation as check_excitation
 
-    force, acceleration = excitation(force, acceleration)
+    quantities = check_quantity(quantity)
+    through = None                                      # an excitation computed through harmonic.respond
+    if excitation is not None:
+        got = _from_excitation(excitation, frequency, force, acceleration, {})
+        if got is None:
+            through = excitation
+        else:
+            frequency, force, acceleration = got
+    force, acceleration = check_excitation(force, acceleration)
+    if window is not None and quantities != ("powers",) and through is None:
+        from .excitation import Sine
+
+        through = Sine(check_frequency(frequency), force if acceleration is None else acceleration,
+                       "force" if acceleration is None else "acceleration")
+    if through is not None:
+        check_respond(through, quantities, window=window, chunks=chunks, varied=list(parameters or ()))
+    rescale = acceleration is not None and quantities == ("powers",) and through is None
     if acceleration is not None:
-        force = 1.0                                     # the unit-force samples, rescaled at the end
+        force = 1.0                                     # the unit-force samples (rescaled at the end for powers)
     models, f, seed, force, tool_mass, draws = _draw(variants, frequency, samples=samples, spread=spread, seed=seed,
                                                      distribution=distribution, correlation=correlation,
                                                      parameters=parameters, force=force, tool_mass=tool_mass,
@@ -287,8 +312,11 @@ def montecarlo(variants="all", frequency: Iterable[float] | float = PAPER_FREQUE
     per_model = [{name: xr.DataArray(v, dims="sample") for name, v in vals.items()} for vals, _ in draws]
     factors = [fac for _, fac in draws]
     order = [name for vals, _ in draws for name in vals]
-    ds = run_study(models, per_model, f, force=force, tool_mass=tool_mass, window=window, chunks=chunks,
-                   progress=progress)
+    if through is not None:
+        ds = run_respond(models, per_model, through, window=window, quantities=quantities, progress=progress)
+    else:
+        ds = run_study(models, per_model, f, force=force, tool_mass=tool_mass, window=window, chunks=chunks,
+                       progress=progress, quantities=quantities, acceleration=None if rescale else acceleration)
     pnames = order_parameters(order)
     fac = np.full((len(models), samples, len(pnames)), np.nan)
     for v, d in enumerate(factors):
@@ -304,7 +332,7 @@ def montecarlo(variants="all", frequency: Iterable[float] | float = PAPER_FREQUE
         "correlation": "none" if correlation is None else repr(np.asarray(correlation).tolist()),
         "draws": "independent per variant: SeedSequence(seed, spawn_key=(crc32(variant),))",
     })
-    return ds if acceleration is None else at_acceleration(ds, acceleration)
+    return at_acceleration(ds, acceleration) if rescale else ds
 
 
 def _segment_shares(share: xr.DataArray, segment: xr.DataArray) -> xr.DataArray:

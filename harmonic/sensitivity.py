@@ -41,14 +41,14 @@ power scales with F0^2, so ``d ln P / d ln F0 = 2`` exactly. The window measure
 
 from __future__ import annotations
 
-from collections.abc import Iterable
+from collections.abc import Iterable, Sequence
 
 import numpy as np
 import xarray as xr
 
 from ._version import __version__
 from .assemble import diagonals
-from .contract import force_description
+from .contract import acceleration_description, force_description
 from .errors import HarmonicError
 from .model import Model
 from .engine.products import KINDS
@@ -56,13 +56,13 @@ from .engine.steady import check_finite, dynamic_stiffness, steady_batch
 from .study import order_parameters
 from .sweep import PAPER_FREQUENCIES, check_frequency, model_arrays, resolve_variants
 
-__all__ = ["sensitivity", "model_sensitivity"]
+__all__ = ["sensitivity", "model_sensitivity", "quantity_sensitivities"]
 
 _R8 = 1.0 / np.sqrt(8.0)
 _R38 = np.sqrt(3.0 / 8.0)
 
 
-def model_sensitivity(model: Model, frequency, *, force: float = 200.0):
+def model_sensitivity(model: Model, frequency, *, force: float = 200.0, solution: bool = False):
     """Normalised sensitivities of one model's steady RMS powers to its parameters.
 
     Parameters
@@ -73,6 +73,9 @@ def model_sensitivity(model: Model, frequency, *, force: float = 200.0):
         Frequencies [Hz].
     force : float, keyword-only
         F0 [N] (the normalised sensitivities do not depend on it).
+    solution : bool, keyword-only
+        Also return ``Z`` (F, n) [m] and ``dZ`` (F, n, Np) [m per unit of p] (for
+        :func:`quantity_sensitivities`).
 
     Returns
     -------
@@ -138,7 +141,87 @@ def model_sensitivity(model: Model, frequency, *, force: float = 200.0):
     coef = {"inertia": m, "loss": Cd, "elasticity": Kd}
     dpower = {kind: scale[kind][:, :, None] * (da[kind][None] * Z2[:, :, None] + coef[kind][None, :, None] * dZ2)
               for kind in KINDS}
+    if solution:
+        return names, np.array([params[k] for k in names]), power, dpower, Z, dZ
     return names, np.array([params[k] for k in names]), power, dpower
+
+
+#: quantity -> the power of the force amplitude it scales with (a prescribed acceleration sets F0(p)).
+_ORDER = {"input_power": 2, "absorbed": 2, "absorbed_segment": 2, "a_hw": 1, "a_rms": 1, "impedance": 0,
+          "apparent_mass": 0, "transmissibility": 0}
+
+
+def quantity_sensitivities(model: Model, names, values, Z, dZ, omega, variables, *, acceleration: bool = False):
+    """Normalised sensitivities ``p dQ/dp / Q`` of the biodynamic quantities, from ``Z`` and ``dZ/dp``.
+
+    With ``u = B Z`` the elements' relative displacements (``B`` the incidence), ``Z_d``
+    the drive point's and ``p`` the parameter (:func:`model_sensitivity` gives ``dZ/dp``),
+    differentiating the closed forms of :func:`harmonic.quantities.sine_quantities`:
+
+    - input power ``-F0 w Im(Z_d) / 2``: ``S = p Im(dZ_d) / Im(Z_d)``;
+    - absorbed ``c_e w^2 |u_e|^2 / 2``: ``S = p [delta(p = c_e) / c_e + 2 Re(conj(u_e) du_e) / |u_e|^2]``;
+      per segment the sums of ``dP`` over the sums of ``P``;
+    - ``a_rms``, ``a_hw`` ``(|Wh|) w^2 |Z_d| / sqrt 2``: ``S = p Re(dZ_d / Z_d)``;
+    - impedance ``1 / (i w H_d)``, apparent mass ``-1 / (w^2 H_d)``: the complex
+      ``S = -p dZ_d / Z_d``, transmissibility ``Z_j / Z_d``: ``S = p (dZ_j / Z_j - dZ_d / Z_d)``;
+      for a complex quantity ``Re S = d ln|Q| / d ln p`` and ``Im S = d arg Q / d ln p`` [rad].
+
+    A prescribed acceleration amplitude makes the force ``F0 = A / (w^2 |Z_d / F0|)`` depend on
+    p, ``d ln F0 / d ln p = -p Re(dZ_d / Z_d)``; a quantity proportional to ``F0^k`` (k = 2 for
+    the powers, 1 for the accelerations, 0 for the ratios) gains ``k d ln F0 / d ln p``.
+
+    Returns
+    -------
+    dict of str to ndarray
+        ``(F, Np)``, ``(F, e, Np)``, ``(F, segments, Np)`` or ``(F, n, Np)``; complex for the
+        impedance, apparent mass and transmissibility.
+    """
+    from .model import SEGMENTS
+    from .quantities import element_segments
+
+    p = np.asarray(values, dtype=float)
+    d = model.drive_index
+    Zd, dZd = Z[:, d], dZ[:, d, :]
+    rel = dZd / Zd[:, None]                                    # d ln Z_d / dp, complex (F, Np)
+    dlnF = -p * rel.real if acceleration else 0.0
+    out = {}
+    for v in variables:
+        if v == "input_power":
+            s = p * dZd.imag / Zd.imag[:, None]
+        elif v in ("absorbed", "absorbed_segment"):
+            B = model.incidence().astype(float)
+            c = model.dampings
+            u, du = Z @ B.T, np.einsum("en,fnp->fep", B, dZ)
+            col = {name: i for i, name in enumerate(names)}
+            dc = np.zeros((c.size, len(names)))
+            for e, element in enumerate(model.elements):
+                dc[e, col[f"{element.name}.c"]] = 1.0
+            w2 = np.square(omega)[:, None]
+            P = 0.5 * c * w2 * np.abs(u) ** 2                               # (F, e)
+            dP = 0.5 * w2[..., None] * (dc[None] * np.abs(u[..., None]) ** 2 +
+                                        2.0 * c[None, :, None] * np.real(np.conj(u)[..., None] * du))
+            if v == "absorbed":
+                s = p * dP / P[..., None]
+            else:
+                segs = element_segments(model)
+                s = np.full((omega.size, len(SEGMENTS), len(names)), np.nan)
+                for i, name in enumerate(SEGMENTS):
+                    mine = [e for e, x in enumerate(segs) if x == name]
+                    if mine:
+                        s[:, i] = p * dP[:, mine].sum(axis=1) / P[:, mine].sum(axis=1)[:, None]
+        elif v in ("a_hw", "a_rms"):
+            s = p * rel.real
+        elif v in ("impedance", "apparent_mass"):
+            s = -p * rel
+        elif v == "transmissibility":
+            s = p * (dZ / Z[..., None] - rel[:, None, :])
+        else:
+            raise HarmonicError(f"quantity: no sensitivity of {v!r}")
+        k = _ORDER[v]
+        if acceleration and k:
+            s = s + k * (dlnF[:, None, :] if s.ndim == 3 else dlnF)
+        out[v] = s
+    return out
 
 
 def _derivative_solve(D, Z, model: Model, omega, n: int):
@@ -164,8 +247,10 @@ def _derivative_solve(D, Z, model: Model, omega, n: int):
 
 
 def sensitivity(variants="all", frequency: Iterable[float] | float = PAPER_FREQUENCIES, *,
-                force: float = 200.0, tool_mass: float = 6.0, window: float | None = None) -> xr.Dataset:
-    """Normalised sensitivities ``d ln P / d ln p`` of the steady RMS powers to every parameter.
+                force: float | None = None, tool_mass: float = 6.0, window: float | None = None,
+                quantity: str | Sequence[str] = "powers", acceleration: float | None = None,
+                excitation=None) -> xr.Dataset:
+    """Normalised sensitivities ``d ln Q / d ln p`` of any steady quantity (default: the RMS powers) to every parameter.
 
     Parameters
     ----------
@@ -179,6 +264,18 @@ def sensitivity(variants="all", frequency: Iterable[float] | float = PAPER_FREQU
         Tool mass [kg] (a parameter too: ``"tool_mass"``).
     window : None, keyword-only
         Only the steady state is differentiated; a window raises HarmonicError.
+    quantity : str or list of str, keyword-only
+        As in :func:`harmonic.study.study`: ``"powers"`` (default) and any of
+        ``"input_power"``, ``"absorbed"``, ``"a_hw"``, ``"a_rms"``, ``"impedance"``,
+        ``"apparent_mass"``, ``"transmissibility"`` (:func:`quantity_sensitivities`;
+        complex for the complex quantities: real part ``d ln|Q| / d ln p``, imaginary
+        part ``d arg Q / d ln p`` [rad]).
+    acceleration : float or None, keyword-only
+        A prescribed peak drive-point acceleration amplitude [m/s^2] instead of the
+        force: the force then depends on the parameters (see :func:`quantity_sensitivities`).
+    excitation : Sine or None, keyword-only
+        A :class:`~harmonic.excitation.Sine` instead of ``force``/``acceleration`` and
+        ``frequency`` (only a sine's steady state is differentiated).
 
     Returns
     -------
@@ -201,31 +298,58 @@ def sensitivity(variants="all", frequency: Iterable[float] | float = PAPER_FREQU
 
     >>> float(s.total.sum("parameter").item())
     -1.0
+
+    With the handle's acceleration prescribed, the absorbed power does not depend on the tool mass:
+
+    >>> s = sensitivity("iso10068-z", [16.0], quantity="absorbed", acceleration=10.0)
+    >>> abs(float(s.absorbed_segment.sel(parameter="tool_mass").max())) < 1e-12
+    True
     """
+    from .studyquantities import POWERS, check_quantity, variables_of
+    from .sweep import excitation as check_excitation
+
+    quantities = check_quantity(quantity)
+    if excitation is not None:
+        from .study import _from_excitation
+
+        got = _from_excitation(excitation, frequency, force, acceleration, {})
+        if got is None:
+            raise HarmonicError(f"excitation: sensitivities are computed for a sine's steady state only, got "
+                                f"{type(excitation).__name__}")
+        frequency, force, acceleration = got
+    force, acceleration = check_excitation(force, acceleration)
+    force = 200.0 if force is None else force               # the normalised sensitivities do not depend on it
     if window is not None:
         raise HarmonicError(f"window: sensitivities are computed for the steady state only, got window={window!r}")
     f = check_frequency(frequency)
     models = resolve_variants(variants, tool_mass=tool_mass)
     nmax = max(mod.n for mod in models)
-    results = [model_sensitivity(mod, f, force=force) for mod in models]
+    results = [model_sensitivity(mod, f, force=force, solution=True) for mod in models]
     names = order_parameters(name for r in results for name in r[0])
     V, Np, F = len(models), len(names), f.size
     out = {k: np.full((V, Np, F, nmax), np.nan) for k in (*KINDS, "point_total")}
     total = np.full((V, Np, F), np.nan)
     values = np.full((V, Np), np.nan)
-    for v, (own, pvals, power, dpower) in enumerate(results):
+    omega = 2.0 * np.pi * f
+    extra = [v for v in variables_of(quantities) if v not in POWERS and v != "force_amplitude"]
+    qs = [quantity_sensitivities(mod, r[0], r[1], r[4], r[5], omega, extra, acceleration=acceleration is not None)
+          for mod, r in zip(models, results)]
+    for v, (own, pvals, power, dpower, Z, dZ) in enumerate(results):
         n = models[v].n
         idx = [names.index(s) for s in own]
         values[v, idx] = pvals
+        d = models[v].drive_index
+        dlnF = (-pvals * (dZ[:, d, :] / Z[:, d, None]).real if acceleration is not None
+                else np.zeros((F, len(own))))             # d ln F0 / d ln p (F, Np_v): 0 for a prescribed force
         with np.errstate(divide="ignore", invalid="ignore"):
             for kind in KINDS:
                 out[kind][v][np.ix_(idx, range(F), range(n))] = np.moveaxis(
-                    pvals * dpower[kind] / power[kind][:, :, None], -1, 0)
+                    pvals * dpower[kind] / power[kind][:, :, None] + 2.0 * dlnF[:, None, :], -1, 0)
             pp = sum(power[k] for k in KINDS)                    # (F, n)
             dpp = sum(dpower[k] for k in KINDS)                  # (F, n, Np_v)
             out["point_total"][v][np.ix_(idx, range(F), range(n))] = np.moveaxis(
-                pvals * dpp / pp[:, :, None], -1, 0)
-            total[v, idx] = (pvals * dpp.sum(axis=1) / pp.sum(axis=1)[:, None]).T
+                pvals * dpp / pp[:, :, None] + 2.0 * dlnF[:, None, :], -1, 0)
+            total[v, idx] = (pvals * dpp.sum(axis=1) / pp.sum(axis=1)[:, None] + 2.0 * dlnF).T
         if not np.isfinite(total[v, idx]).all():             # no silent NaN: the total power underflowed
             i = int(np.nonzero(~np.isfinite(total[v, idx]).all(axis=0))[0][0])
             raise HarmonicError(f"frequency {float(f[i])!r} Hz: the total power of {models[v].id or models[v].name!r} "
@@ -233,21 +357,62 @@ def sensitivity(variants="all", frequency: Iterable[float] | float = PAPER_FREQU
     dims = ("variant", "parameter", "frequency", "point")
     long = {"inertia": "power of inertia", "loss": "power of loss", "elasticity": "power of elasticity",
             "point_total": "total power at the point"}
-    data = {k: (dims, out[k], {"long_name": f"Normalised sensitivity d ln P / d ln p of the RMS {long[k]}",
-                               "units": "1"}) for k in out}
-    data["total"] = (dims[:-1], total, {"long_name": "Normalised sensitivity d ln P / d ln p of the total RMS power",
-                                        "units": "1"})
-    return xr.Dataset(
-        data,
-        coords={
-            "variant": ("variant", [mod.id or mod.name for mod in models], {"long_name": "Model variant"}),
-            "parameter": ("parameter", names, {"long_name": "Model parameter"}),
-            "frequency": ("frequency", f, {"long_name": "Excitation frequency", "units": "Hz"}),
-            "point": ("point", np.arange(1, nmax + 1), {"long_name": "Point of reduction (1-based)"}),
-            "value": (("variant", "parameter"), values, {"long_name": "Parameter value (SI: kg, N/m, N s/m)"}),
-        },
-        attrs={"kind": "sensitivity", "measure": "steady", "tool_mass": tool_mass, "tool_mass_units": "kg",
-               "force_amplitude": force, "force_amplitude_units": "N", "excitation": "force",
-               "excitation_description": force_description(force), "harmonic_version": __version__,
-               "method": "direct differentiation dZ/dp = -D^-1 (dD/dp) Z of the steady solve"},
-    )
+    data = {}
+    if "powers" in quantities:
+        data = {k: (dims, out[k], {"long_name": f"Normalised sensitivity d ln P / d ln p of the RMS {long[k]}",
+                                   "units": "1"}) for k in out}
+        data["total"] = (dims[:-1], total, {"long_name": "Normalised sensitivity d ln P / d ln p of the total RMS "
+                                                         "power", "units": "1"})
+    coords = {
+        "variant": ("variant", [mod.id or mod.name for mod in models], {"long_name": "Model variant"}),
+        "parameter": ("parameter", names, {"long_name": "Model parameter"}),
+        "frequency": ("frequency", f, {"long_name": "Excitation frequency", "units": "Hz"}),
+        "point": ("point", np.arange(1, nmax + 1), {"long_name": "Point of reduction (1-based)"}),
+        "value": (("variant", "parameter"), values, {"long_name": "Parameter value (SI: kg, N/m, N s/m)"}),
+    }
+    if extra:
+        data.update(_extra_dataset(models, results, qs, extra, names, f))
+    ds = xr.Dataset(data, coords=coords)
+    if extra:
+        from .responses import responses
+
+        meta = responses(list(models), f[:1], force=1.0)
+        ds = ds.assign_coords({c: meta[c] for c in meta.coords if c not in ds.coords and set(meta[c].dims) <=
+                               set(ds.dims)})
+    if acceleration is None:
+        how = {"force_amplitude": force, "force_amplitude_units": "N", "excitation": "force",
+               "excitation_description": force_description(force)}
+    else:
+        how = {"acceleration": acceleration, "acceleration_units": "m/s^2", "excitation": "acceleration",
+               "excitation_description": acceleration_description(acceleration)}
+    ds.attrs = {"kind": "sensitivity", "measure": "steady", "tool_mass": tool_mass, "tool_mass_units": "kg",
+                **how, "quantities": ", ".join(quantities), "harmonic_version": __version__,
+                "method": "direct differentiation dZ/dp = -D^-1 (dD/dp) Z of the steady solve"}
+    return ds
+
+
+def _extra_dataset(models, results, qs, extra, names, f) -> dict:
+    """The sensitivities of the quantities other than the powers, padded over the variants: name -> (dims, array, attrs)."""
+    from .model import SEGMENTS
+    from .responses import _VARS
+    from .studyquantities import CORE, RESPOND_ATTRS
+
+    V, Np, F = len(models), len(names), f.size
+    width = {"point": max(m.n for m in models), "element": max(len(m.elements) for m in models),
+             "segment": len(SEGMENTS)}
+    data = {}
+    for var in extra:
+        core = CORE[var]
+        arr = np.full((V, Np, F, *((width[core],) if core else ())),
+                      np.nan + 0j if np.iscomplexobj(qs[0][var]) else np.nan,
+                      dtype=complex if np.iscomplexobj(qs[0][var]) else float)
+        for v, (r, q) in enumerate(zip(results, qs)):
+            idx = [names.index(s) for s in r[0]]
+            x = np.moveaxis(q[var], -1, 0)                   # (Np_v, F, *core)
+            arr[(v, idx, slice(None), *((slice(0, x.shape[-1]),) if core else ()))] = x
+        long = (RESPOND_ATTRS[var] if var in RESPOND_ATTRS else {"long_name": _VARS[var][1]})["long_name"]
+        what = (" (complex: real part d ln|Q| / d ln p, imaginary part d arg Q / d ln p in rad)"
+                if arr.dtype == complex else "")
+        data[var] = (("variant", "parameter", "frequency", *((core,) if core else ())), arr,
+                     {"long_name": f"Normalised sensitivity d ln Q / d ln p of: {long}{what}", "units": "1"})
+    return data

@@ -834,8 +834,31 @@ def _respond_study(variants, excitation, *, vary, window, tool_mass, quantities,
     :func:`harmonic.respond` call computes (pulse trains of a force and windows from rest
     batched over the models by its exact engine); the results take the parameter dims.
     """
+    check_respond(excitation, quantities, window=window, chunks=chunks, varied=vary or {})
+    tool_mass = _scalar(tool_mass, "tool_mass")
+    models = _resolve(variants, tool_mass)
+    axes, per_model, missing = check_vary(models, vary)
+    ds = run_respond(models, per_model, excitation, window=window, quantities=quantities, missing=missing,
+                     progress=progress)
+    return _label_axes(ds, axes)
+
+
+def _respond_sets(respond, sets, excitation, window, variables) -> xr.Dataset:
+    """``respond(sets, excitation)[variables]``; model by model where the batched exact engine fails on the batch.
+
+    The exact pulse-train and window engine batches the models; a batch that mixes models
+    whose modal form is well conditioned with ones that need its dense fallback fails there
+    (a shape error in the batched integrand), so such a batch is computed one model at a time.
+    """
+    try:
+        return respond(sets, excitation, window=window)[variables]
+    except ValueError:
+        return xr.concat([respond([s], excitation, window=window)[variables] for s in sets], dim="variant")
+
+
+def check_respond(excitation, quantities: Sequence[str], *, window, chunks, varied) -> None:
+    """Refuse in one line what a study through :func:`harmonic.respond` does not offer (quantities, chunks, axes)."""
     from .excitation import expand
-    from .respond import respond
     from .studyquantities import RESPOND_QUANTITIES
 
     bad = [q for q in quantities if q not in RESPOND_QUANTITIES]
@@ -849,15 +872,30 @@ def _respond_study(variants, excitation, *, vary, window, tool_mass, quantities,
     from .excitation import Sine
 
     items = expand(excitation)[0]
-    sines = isinstance(excitation, Sine)             # a sine over frequencies: the excitations make the frequency dim
+    sines = isinstance(excitation, Sine)
     if len(items) > 1 and not (sines and len({e.frequency for e in items}) == len(items)):
         raise HarmonicError("excitation: an array parameter of the excitation is not a study axis here; give "
                             "one excitation (vary the model parameters)")
-    if "force" in (vary or {}):
+    if "force" in varied:
         raise HarmonicError("vary: 'force' cannot be varied with an excitation (vary its amplitude instead)")
-    tool_mass = _scalar(tool_mass, "tool_mass")
-    models = _resolve(variants, tool_mass)
-    axes, per_model, missing = check_vary(models, vary)
+
+
+def run_respond(models: Sequence[Model], values: Sequence[Mapping[str, xr.DataArray]], excitation, *,
+                window: float | None, quantities: Sequence[str], missing: Mapping[str, xr.DataArray] | None = None,
+                progress=None) -> xr.Dataset:
+    """The study Dataset under an excitation of :func:`harmonic.respond` (the engine of :func:`_respond_study`).
+
+    ``models``, ``values`` and ``missing`` as in :func:`run_study`; one respond call per
+    variant over the models of its parameter sets. Dims ``(variant, *parameter_dims,
+    frequency, ...)``; ``frequency`` the fundamental (a sine over frequencies: its frequencies).
+    """
+    from .excitation import Sine, expand
+    from .respond import respond
+
+    missing = dict(missing or {})
+    per_model = values
+    items = expand(excitation)[0]
+    sines = isinstance(excitation, Sine)             # a sine over frequencies: the excitations make the frequency dim
     base = respond(models, excitation, window=window)          # the coords and attrs (and the unvaried results)
     variables = (*dict.fromkeys(v for q in quantities for v in _RESPOND_VARIABLES[q]), "force_rms")
     pdims, sizes = _parameter_dims(per_model, missing), _sizes(per_model, missing)
@@ -876,7 +914,7 @@ def _respond_study(variants, excitation, *, vary, window, tool_mass, quantities,
         elif flat:
             sets = [dataclasses.replace(model.with_parameters(**{k: float(v[g]) for k, v in flat.items()}),
                                         id=f"{vid}#{g}") for g in range(G)]
-            parts.append(respond(sets, excitation, window=window)[list(variables)])
+            parts.append(_respond_sets(respond, sets, excitation, window, list(variables)))
         else:
             parts.append(base.sel(variant=[vid])[list(variables)].isel(variant=[0] * G))
         if progress is not None:
@@ -903,6 +941,5 @@ def _respond_study(variants, excitation, *, vary, window, tool_mass, quantities,
         ds = ds.assign_coords({c: base[c].isel(excitation=0, drop=True) for c in base.coords
                                if base[c].dims == ("excitation",) and c not in ("excitation", "quantity")})
     ds.attrs = dict(base.attrs, kind="study", quantities=", ".join(quantities), missing_parameters=", ".join(missing),
-                    excitation=base.quantity.values[0])
-    ds = _label_axes(ds, axes)
+                    excitation=str(base.quantity.values[0]))
     return ds
