@@ -30,12 +30,14 @@ from __future__ import annotations
 
 import fnmatch
 import math
+import warnings
 import zlib
 from collections.abc import Iterable, Mapping, Sequence
 
 import numpy as np
 import xarray as xr
 
+from ._version import __version__
 from .catalog import REFERENCE
 from .errors import HarmonicError
 from .limits import check_memory
@@ -427,7 +429,9 @@ def montecarlo_stats(variants="all", frequency: Iterable[float] | float = PAPER_
                      distribution: str = "lognormal", correlation=None, parameters: Sequence[str] | None = None,
                      window: float | None = None, force: float = 200.0, tool_mass: float = 6.0,
                      quantiles: Sequence[float] = (0.05, 0.5, 0.95), reference: str | None = REFERENCE,
-                     budget: int = BUDGET, parallel: bool = False, progress=None) -> xr.Dataset:
+                     budget: int = BUDGET, parallel: bool = False, progress=None,
+                     quantity: str | Sequence[str] = "powers", acceleration: float | None = None,
+                     excitation=None) -> xr.Dataset:
     """The statistics of :func:`montecarlo_summary` computed block by block, without holding all samples.
 
     The same draws as :func:`montecarlo` (same arguments, same seed), but the
@@ -458,6 +462,12 @@ def montecarlo_stats(variants="all", frequency: Iterable[float] | float = PAPER_
         blocks, only the statistics travel back. Needs dask.
     progress : callable, keyword-only
         Called as ``progress(k)`` with the points done (in-process runs).
+    quantity, acceleration, excitation : keyword-only
+        As in :func:`montecarlo` (steady state under a sine; the excitation a
+        :class:`~harmonic.excitation.Sine`). Each real quantity's variable ``X`` gets
+        ``X_mean``, ``X_std`` (variant, frequency, ...) and ``X`` (quantile, variant,
+        frequency, ...) with the units of ``X``; the statistics of the powers (below)
+        are kept where ``"powers"`` is asked for (the default).
 
     Returns
     -------
@@ -477,6 +487,27 @@ def montecarlo_stats(variants="all", frequency: Iterable[float] | float = PAPER_
     >>> same(s.total, full.total), same(s.closest, full.closest), same(s.segment_share, full.segment_share)
     (True, True, True)
     """
+    from .studyquantities import COMPLEX, POWERS, check_quantity, variables_of
+
+    quantities = check_quantity(quantity)
+    if excitation is not None:
+        from .study import sine_only
+
+        frequency, force, acceleration = sine_only(excitation, frequency, None, acceleration,
+                                                   who="montecarlo_stats (montecarlo takes every excitation)")
+        force = 200.0 if force is None else force
+    extra = tuple(v for v in variables_of(quantities) if v not in POWERS and v != "force_amplitude")
+    if any(v in COMPLEX for v in extra):
+        raise HarmonicError(f"quantity: quantiles of the complex {next(v for v in extra if v in COMPLEX)!r} are "
+                            "not defined; use montecarlo and take abs() or the phase")
+    plain = acceleration is None and quantities == ("powers",)       # the paper's powers under a force
+    if not plain and window is not None:
+        raise HarmonicError("window: montecarlo_stats computes a window from rest for the paper's powers under a "
+                            "force only")
+    if acceleration is not None:
+        from .sweep import excitation as check_excitation
+
+        acceleration = check_excitation(None, acceleration)[1]
     models, f, seed, force, tool_mass, draws = _draw(variants, frequency, samples=samples, spread=spread, seed=seed,
                                                      distribution=distribution, correlation=correlation,
                                                      parameters=parameters, force=force, tool_mass=tool_mass,
@@ -493,7 +524,9 @@ def montecarlo_stats(variants="all", frequency: Iterable[float] | float = PAPER_
     fb = int(max(1, min(F, budget // per_f)))
     sc = int(max(1, min(S, budget // max(1, fb * nmax * 72))))
     engines = tuple(_engine_of(model, vals, f, force, S) for model, (vals, _) in zip(models, draws))
-    job = _StatsJob(tuple(models), tuple(vals for vals, _ in draws), force, window, nmax, ref, tuple(q), sc, engines)
+    job = _StatsJob(tuple(models), tuple(vals for vals, _ in draws), force, window, nmax, ref, tuple(q), sc, engines,
+                    powers="powers" in quantities, extra=extra, acceleration=None if plain else acceleration,
+                    plain=plain)
     blocks = [f[lo:lo + fb] for lo in range(0, F, fb)]
     if parallel:
         from .parallel import require_dask
@@ -507,7 +540,18 @@ def montecarlo_stats(variants="all", frequency: Iterable[float] | float = PAPER_
             parts.append(job(fblock))
             if progress is not None:
                 progress(V * S * fblock.size)
-    return _stats_dataset(parts, models, f, q, ref, S)
+    ds = _stats_dataset(parts, models, f, q, ref, S, powers="powers" in quantities, extra=extra)
+    ds.attrs.update(_excitation_attrs(force if acceleration is None else None, acceleration, tool_mass),
+                    quantities=", ".join(quantities), harmonic_version=__version__,
+                    measure="steady" if window is None else "window")
+    return ds
+
+
+def _excitation_attrs(force, acceleration, tool_mass) -> dict:
+    """The excitation and tool-mass attrs of the data contract."""
+    from .studyquantities import excitation_attrs
+
+    return {**excitation_attrs(force, acceleration), "tool_mass": tool_mass, "tool_mass_units": "kg"}
 
 
 def _result_bytes(models, f) -> float:
@@ -541,7 +585,9 @@ def _quantile(x: np.ndarray, q) -> np.ndarray:
     from .engine.compiled import _pool, threads
 
     nan = np.isnan(x).any(axis=-1)                      # (...): slices with a NaN
-    saved = np.nanquantile(x[nan], q, axis=-1) if nan.any() else None
+    with warnings.catch_warnings():                     # all-NaN slices (padding) stay NaN, silently
+        warnings.simplefilter("ignore", RuntimeWarning)
+        saved = np.nanquantile(x[nan], q, axis=-1) if nan.any() else None
     out = np.empty((len(q),) + x.shape[:-1])
     flat, res = x.reshape(-1, x.shape[-1]), out.reshape(len(q), -1)
     nt = max(1, min(threads(), flat.shape[0], x.size // _QUANTILE_SPLIT))
@@ -567,15 +613,21 @@ _QUANTILE_SPLIT = 1 << 20
 class _StatsJob:
     """One frequency block of :func:`montecarlo_stats`, picklable for dask workers: ``job(frequencies) -> dict``."""
 
-    def __init__(self, models, values, force, window, points, ref, quantiles, chunk, engines):
+    def __init__(self, models, values, force, window, points, ref, quantiles, chunk, engines, *, powers=True,
+                 extra=(), acceleration=None, plain=True):
         self.models, self.values, self.force, self.window = models, values, force, window
         self.points, self.ref, self.quantiles, self.chunk, self.engines = points, ref, quantiles, chunk, engines
+        self.powers, self.extra, self.acceleration, self.plain = powers, tuple(extra), acceleration, plain
+        self.sizes = {"point": points, "element": max(len(m.elements) for m in models), "segment": len(SEGMENTS)}
 
     def __call__(self, fblock: np.ndarray) -> dict:
         from .study import _kernel
 
+        from .studyquantities import CORE
+
         V, Fb = len(self.models), fblock.size
         S = next(iter(self.values[0].values())).size if self.values[0] else 1
+        ext = {var: np.empty((V, Fb, *((self.sizes[CORE[var]],) if CORE[var] else ()), S)) for var in self.extra}
         tot = np.empty((V, Fb, S))                     # samples last: contiguous for the quantiles
         seg = np.empty((V, Fb, len(SEGMENTS), S))
         for v, (model, vals) in enumerate(zip(self.models, self.values)):
@@ -588,10 +640,17 @@ class _StatsJob:
             for lo in range(0, S, self.chunk):
                 hi = min(S, lo + self.chunk)
                 arrays = [vals[k][lo:hi, None] for k in names]
-                res = dict(zip(("inertia", "loss", "elasticity", "share", "displacement", "total"),
-                               _kernel(*arrays, fblock[None, :], model=model, names=names, force=self.force,
-                                       window=self.window, points=self.points, engine=self.engines[v],
-                                       out={k: b[:hi - lo] for k, b in buffers.items()})))
+                if self.plain:
+                    res = dict(zip(("inertia", "loss", "elasticity", "share", "displacement", "total"),
+                                   _kernel(*arrays, fblock[None, :], model=model, names=names, force=self.force,
+                                           window=self.window, points=self.points, engine=self.engines[v],
+                                           out={k: b[:hi - lo] for k, b in buffers.items()})))
+                else:
+                    res = self._quantities(model, names, arrays, fblock)
+                for var in self.extra:                 # samples last: (Fb, *core, chunk)
+                    ext[var][v, ..., lo:hi] = np.moveaxis(res[var], 0, -1)
+                if not self.powers:
+                    continue
                 tot[v, :, lo:hi] = res["total"].T
                 share = res["share"]                   # (samples, Fb, points), point-major memory
                 for i, mask in enumerate(masks):
@@ -601,7 +660,13 @@ class _StatsJob:
                             acc += share[..., j]
                         seg[v, :, i, lo:hi] = acc.T
         q = list(self.quantiles)
-        out = {"mean": tot.mean(axis=-1), "std": tot.std(axis=-1)}
+        out = {}
+        for var, x in ext.items():
+            out[f"{var}:mean"], out[f"{var}:std"] = x.mean(axis=-1), x.std(axis=-1)
+            out[f"{var}:quantile"] = _quantile(x, q)
+        if not self.powers:
+            return out
+        out |= {"mean": tot.mean(axis=-1), "std": tot.std(axis=-1)}
         if self.ref is not None:
             err = np.abs(100.0 * tot / tot[self.ref] - 100.0)          # (V, Fb, S)
             others = [v for v in range(V) if v != self.ref]
@@ -616,6 +681,17 @@ class _StatsJob:
         return out
 
 
+    def _quantities(self, model, names, arrays, fblock) -> dict:
+        """One sample chunk's variables through :func:`harmonic.studyquantities.quantity_kernel` (a sine)."""
+        from .studyquantities import quantity_kernel, variables_of
+
+        wanted = (*(("total", "share") if self.powers else ()), *self.extra)
+        variables = tuple(v for v in variables_of(("powers",) if self.powers else ()) if v in wanted) + self.extra
+        got = quantity_kernel(*arrays, fblock[None, :], model=model, names=names, force=self.force,
+                              acceleration=self.acceleration, variables=variables, sizes=self.sizes)
+        return dict(zip(variables, got))
+
+
 def _buffers(G: int, points: int, F: int) -> dict:
     """Point-major result arrays of one sample chunk, ``(G, points, F)`` and the total ``(G, F)``, for
     :func:`harmonic.study._kernel`'s ``out``."""
@@ -623,16 +699,24 @@ def _buffers(G: int, points: int, F: int) -> dict:
             for k in ("inertia", "loss", "elasticity", "share", "displacement")} | {"total": np.empty((G, F))}
 
 
-def _stats_dataset(parts, models, f, q, ref, S) -> xr.Dataset:
+def _stats_dataset(parts, models, f, q, ref, S, *, powers: bool = True, extra=()) -> xr.Dataset:
     """Combine the blocks of :func:`montecarlo_stats` into its Dataset."""
     ids = [m.id or m.name for m in models]
-    axis = {"mean": 1, "std": 1, "total": 2, "segment": 2}        # the frequency axis of each part
-    cat = {k: np.concatenate([p[k] for p in parts], axis=a) for k, a in axis.items()}
     coords = {"quantile": ("quantile", q, {"long_name": "Quantile level"}),
               "variant": ("variant", ids, {"long_name": "Model variant"}),
               "frequency": ("frequency", f, {"long_name": "Excitation frequency", "units": "Hz"}),
               "segment": ("segment", list(SEGMENTS), {"long_name": "Body segment"})}
-    data = {
+    data = _extra_stats(parts, extra)
+    if any(CORE_OF(v) == "element" for v in extra):
+        coords["element"] = ("element", np.arange(1, max(len(m.elements) for m in models) + 1),
+                             {"long_name": "Element (1-based, model-file order)"})
+    if not powers:
+        ds = xr.Dataset(data, coords=coords)
+        ds.attrs = {"study": "montecarlo statistics", "kind": "montecarlo", "samples": S, "reference": ""}
+        return ds
+    axis = {"mean": 1, "std": 1, "total": 2, "segment": 2}        # the frequency axis of each part
+    cat = {k: np.concatenate([p[k] for p in parts], axis=a) for k, a in axis.items()}
+    data |= {
         "total_mean": (("variant", "frequency"), cat["mean"], {"long_name": "Mean total RMS power", "units": "W"}),
         "total_std": (("variant", "frequency"), cat["std"],
                       {"long_name": "Standard deviation of the total RMS power", "units": "W"}),
@@ -662,5 +746,34 @@ def _stats_dataset(parts, models, f, q, ref, S) -> xr.Dataset:
             100.0 * (mean_best[None] == np.arange(len(others))[:, None]).mean(axis=1), dims="variant",
             coords=sub).assign_attrs(
             long_name="How often the variant has the smallest error averaged over the frequencies", units="%")
-    ds.attrs = {"study": "montecarlo statistics", "samples": S, "reference": ids[ref] if ref is not None else ""}
+    ds.attrs = {"study": "montecarlo statistics", "kind": "montecarlo", "samples": S,
+                "reference": ids[ref] if ref is not None else ""}
     return ds
+
+
+def CORE_OF(var: str):  # noqa: N802 (a table lookup)
+    from .studyquantities import CORE
+
+    return CORE[var]
+
+
+def _extra_stats(parts, extra) -> dict:
+    """``X_mean``, ``X_std`` and the quantiles ``X`` of every extra variable (the attrs of :func:`harmonic.study`)."""
+    from .responses import _VARS
+    from .studyquantities import RESPOND_ATTRS
+
+    data = {}
+    for var in extra:
+        attrs = RESPOND_ATTRS[var] if var in RESPOND_ATTRS else {"long_name": _VARS[var][1], "units": _VARS[var][2]}
+        core = (CORE_OF(var),) if CORE_OF(var) else ()
+        mean = np.concatenate([p[f"{var}:mean"] for p in parts], axis=1)
+        std = np.concatenate([p[f"{var}:std"] for p in parts], axis=1)
+        qs = np.concatenate([p[f"{var}:quantile"] for p in parts], axis=2)
+        data[f"{var}_mean"] = (("variant", "frequency", *core), mean,
+                               {"long_name": f"Mean over the samples: {attrs['long_name']}", "units": attrs["units"]})
+        data[f"{var}_std"] = (("variant", "frequency", *core), std,
+                              {"long_name": f"Standard deviation over the samples: {attrs['long_name']}",
+                               "units": attrs["units"]})
+        data[var] = (("quantile", "variant", "frequency", *core), qs,
+                     {"long_name": f"Quantile over the samples: {attrs['long_name']}", "units": attrs["units"]})
+    return data

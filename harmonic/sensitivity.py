@@ -48,7 +48,6 @@ import xarray as xr
 
 from ._version import __version__
 from .assemble import diagonals
-from .contract import acceleration_description, force_description
 from .errors import HarmonicError
 from .model import Model
 from .engine.products import KINDS
@@ -310,13 +309,10 @@ def sensitivity(variants="all", frequency: Iterable[float] | float = PAPER_FREQU
 
     quantities = check_quantity(quantity)
     if excitation is not None:
-        from .study import _from_excitation
+        from .study import sine_only
 
-        got = _from_excitation(excitation, frequency, force, acceleration, {})
-        if got is None:
-            raise HarmonicError(f"excitation: sensitivities are computed for a sine's steady state only, got "
-                                f"{type(excitation).__name__}")
-        frequency, force, acceleration = got
+        frequency, force, acceleration = sine_only(excitation, frequency, force, acceleration,
+                                                   who="sensitivity (a sine's steady state is differentiated)")
     force, acceleration = check_excitation(force, acceleration)
     force = 200.0 if force is None else force               # the normalised sensitivities do not depend on it
     if window is not None:
@@ -379,12 +375,9 @@ def sensitivity(variants="all", frequency: Iterable[float] | float = PAPER_FREQU
         meta = responses(list(models), f[:1], force=1.0)
         ds = ds.assign_coords({c: meta[c] for c in meta.coords if c not in ds.coords and set(meta[c].dims) <=
                                set(ds.dims)})
-    if acceleration is None:
-        how = {"force_amplitude": force, "force_amplitude_units": "N", "excitation": "force",
-               "excitation_description": force_description(force)}
-    else:
-        how = {"acceleration": acceleration, "acceleration_units": "m/s^2", "excitation": "acceleration",
-               "excitation_description": acceleration_description(acceleration)}
+    from .studyquantities import excitation_attrs
+
+    how = excitation_attrs(force if acceleration is None else None, acceleration)
     ds.attrs = {"kind": "sensitivity", "measure": "steady", "tool_mass": tool_mass, "tool_mass_units": "kg",
                 **how, "quantities": ", ".join(quantities), "harmonic_version": __version__,
                 "method": "direct differentiation dZ/dp = -D^-1 (dD/dp) Z of the steady solve"}

@@ -57,7 +57,7 @@ from .model import Model
 from .parallel import apply_kernel, is_dask
 from .sweep import PAPER_FREQUENCIES, check_frequency, resolve_variants, sweep
 
-__all__ = ["study", "parameter_names", "order_parameters", "check_parameter_values", "check_vary", "run_study",
+__all__ = ["study", "sine_only", "run_respond", "check_respond", "parameter_names", "order_parameters", "check_parameter_values", "check_vary", "run_study",
            "RESERVED_DIMS", "study_bytes", "drop_varied_attrs"]
 
 #: Dims of the result that a parameter axis may not use.
@@ -347,9 +347,8 @@ def run_study(models: Sequence[Model], values: Sequence[Mapping[str, xr.DataArra
 def _run_quantities(models, values, frequency, *, force, acceleration, tool_mass, chunks, missing, progress,
                     quantities) -> xr.Dataset:
     """The study Dataset of any quantities under a sine (:mod:`harmonic.studyquantities`), in memory or on dask."""
-    from .contract import acceleration_description, force_description
     from .responses import responses
-    from .studyquantities import CORE, POWERS, RESPOND_ATTRS, quantity_kernel, variables_of
+    from .studyquantities import CORE, POWERS, RESPOND_ATTRS, excitation_attrs, quantity_kernel, variables_of
 
     variables = variables_of(quantities)
     meta = responses(list(models), frequency[:1], force=1.0)      # the coords and attrs of the one data contract
@@ -395,12 +394,7 @@ def _run_quantities(models, values, frequency, *, force, acceleration, tool_mass
     attrs = {k: v for k, v in meta.attrs.items() if not k.startswith(("force_amplitude", "acceleration"))}
     attrs.update(kind="study", title="harmonic: design study (biodynamic quantities over parameter axes)",
                  quantities=", ".join(quantities), missing_parameters=", ".join(missing))
-    if acceleration is None:
-        attrs.update(excitation="force", force_amplitude=force, force_amplitude_units="N",
-                     excitation_description=force_description(force))
-    else:
-        attrs.update(excitation="acceleration", acceleration=float(acceleration), acceleration_units="m/s^2",
-                     excitation_description=acceleration_description(float(acceleration)))
+    attrs.update(excitation_attrs(force if acceleration is None else None, acceleration))
     ds.attrs = attrs
     return ds
 
@@ -679,6 +673,14 @@ def _label_axes(ds: xr.Dataset, axes: Mapping[str, xr.DataArray]) -> xr.Dataset:
     ds.attrs["varied_parameters"] = ", ".join(axes)
     drop_varied_attrs(ds, axes)
     return ds
+
+
+def sine_only(excitation, frequency, force, acceleration, *, who: str):
+    """``(frequency, force, acceleration)`` of a :class:`Sine` excitation for ``who``, which takes only a sine."""
+    got = _from_excitation(excitation, frequency, force, acceleration, {})
+    if got is None:
+        raise HarmonicError(f"excitation: {who} takes a Sine only, got {type(excitation).__name__}")
+    return got
 
 
 def _from_excitation(excitation, frequency, force, acceleration, vary):

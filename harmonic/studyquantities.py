@@ -37,7 +37,7 @@ from .errors import HarmonicError
 from .model import SEGMENTS, Model
 from .quantities import element_segments, force_for_acceleration, sine_quantities
 
-__all__ = ["QUANTITIES", "POWERS", "check_quantity", "variables_of", "quantity_kernel", "CORE", "COMPLEX", "RESPOND_ATTRS",
+__all__ = ["QUANTITIES", "POWERS", "check_quantity", "variables_of", "quantity_kernel", "CORE", "COMPLEX", "RESPOND_ATTRS", "excitation_attrs",
            "RESPOND_QUANTITIES"]
 
 #: The paper's powers: the default quantity of every study.
@@ -193,3 +193,20 @@ RESPOND_ATTRS = {
     "a_rms": {"long_name": "RMS acceleration of the drive point (unweighted)", "units": "m/s^2"},
     "a_hw": {"long_name": "Wh-weighted RMS acceleration of the drive point (ISO 5349-1)", "units": "m/s^2"},
 }
+
+
+def excitation_attrs(force: float | None, acceleration: float | None) -> dict:
+    """The excitation attrs of the data contract for a sine force F0 [N] or a prescribed acceleration A [m/s^2].
+
+    Examples
+    --------
+    >>> excitation_attrs(None, 9.81)["excitation"]
+    'acceleration'
+    """
+    from .contract import acceleration_description, force_description
+
+    if acceleration is None:
+        return {"excitation": "force", "force_amplitude": force, "force_amplitude_units": "N",
+                "excitation_description": force_description(force)}
+    return {"excitation": "acceleration", "acceleration": float(acceleration), "acceleration_units": "m/s^2",
+            "excitation_description": acceleration_description(float(acceleration))}
