@@ -564,7 +564,7 @@ def _result_bytes(models, f) -> float:
 def _engine_of(model: Model, vals: dict, f: np.ndarray, force: float, samples: int) -> str:
     """The steady kernel of the whole run (all samples x frequencies), chosen once: every chunk computed alike."""
     from .engine.steady import engine_for
-    from .study import _assemble
+    from .studyquantities import assemble_sets as _assemble
 
     names = tuple(vals)
     m, C, K, f0 = _assemble(model, names, force, [vals[k][:1] for k in names])

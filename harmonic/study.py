@@ -47,7 +47,6 @@ from collections.abc import Iterable, Mapping, Sequence
 import numpy as np
 import xarray as xr
 
-from .assemble import assemble
 from .engine.products import KINDS, total_and_share
 from .engine.steady import check_finite, engine_for, steady_batch
 from .engine.window import window_powers
@@ -55,6 +54,7 @@ from .errors import HarmonicError
 from .limits import check_memory
 from .model import Model
 from .parallel import apply_kernel, is_dask
+from .studyquantities import assemble_sets as _assemble
 from .sweep import PAPER_FREQUENCIES, check_frequency, resolve_variants, sweep
 
 __all__ = ["study", "sine_only", "run_respond", "check_respond", "parameter_names", "order_parameters", "check_parameter_values", "check_vary", "run_study",
@@ -226,29 +226,6 @@ def _kernel(*args, model: Model, names: tuple[str, ...], force: float, window: f
                 progress((g.stop - lo) * F)
     res = tuple(views[k].reshape(pshape + views[k].shape[1:]) for k in _OUTPUTS)
     return res
-
-
-def _assemble(model: Model, names, force: float, flat, *, dampings: bool = False):
-    """``m (G, n), C, K (G, n, n), f0 (G,)`` of G parameter sets (the given names varied, the rest the model's).
-
-    ``dampings=True`` appends the element dampings ``c (G, e)``.
-    """
-    base = {**model.parameters(), "force": force}
-    given = dict(zip(names, flat))
-    G = flat[0].size if flat else 1
-
-    def column(keys):
-        return np.stack([np.broadcast_to(given.get(key, base[key]), (G,)) for key in keys], axis=-1)
-
-    masses = column([f"{p.id}.mass" for p in model.points])
-    k = column([f"{e.name}.k" for e in model.elements])
-    c = column([f"{e.name}.c" for e in model.elements])
-    tool = np.broadcast_to(given.get("tool_mass", base["tool_mass"]), (G,))
-    f0 = np.broadcast_to(given.get("force", base["force"]), (G,))
-    m, C, K = assemble(masses, k, c, model.incidence(), drive=model.drive_index, tool_mass=tool)
-    if dampings:
-        return m, C, K, np.asarray(f0, dtype=float), c
-    return m, C, K, np.asarray(f0, dtype=float)
 
 
 def _solve_block(m, C, K, frequency, fvec, window, out: dict, model: Model, engine: str | None = None) -> None:

@@ -32,12 +32,13 @@ from __future__ import annotations
 
 import numpy as np
 
+from .assemble import assemble
 from .engine.steady import engine_for, steady_batch
 from .errors import HarmonicError
 from .model import SEGMENTS, Model
 from .quantities import element_segments, force_for_acceleration, sine_quantities
 
-__all__ = ["QUANTITIES", "POWERS", "check_quantity", "variables_of", "quantity_kernel", "CORE", "COMPLEX", "RESPOND_ATTRS", "excitation_attrs",
+__all__ = ["QUANTITIES", "POWERS", "check_quantity", "variables_of", "quantity_kernel", "CORE", "COMPLEX", "RESPOND_ATTRS", "excitation_attrs", "assemble_sets",
            "RESPOND_QUANTITIES"]
 
 #: The paper's powers: the default quantity of every study.
@@ -101,6 +102,29 @@ def variables_of(quantities) -> tuple[str, ...]:
     return (*dict.fromkeys(v for q in quantities for v in QUANTITIES[q]), "force_amplitude")
 
 
+def assemble_sets(model: Model, names, force: float, flat, *, dampings: bool = False):
+    """``m (G, n), C, K (G, n, n), f0 (G,)`` of G parameter sets (the given names varied, the rest the model's).
+
+    ``dampings=True`` appends the element dampings ``c (G, e)``.
+    """
+    base = {**model.parameters(), "force": force}
+    given = dict(zip(names, flat))
+    G = flat[0].size if flat else 1
+
+    def column(keys):
+        return np.stack([np.broadcast_to(given.get(key, base[key]), (G,)) for key in keys], axis=-1)
+
+    masses = column([f"{p.id}.mass" for p in model.points])
+    k = column([f"{e.name}.k" for e in model.elements])
+    c = column([f"{e.name}.c" for e in model.elements])
+    tool = np.broadcast_to(given.get("tool_mass", base["tool_mass"]), (G,))
+    f0 = np.broadcast_to(given.get("force", base["force"]), (G,))
+    m, C, K = assemble(masses, k, c, model.incidence(), drive=model.drive_index, tool_mass=tool)
+    if dampings:
+        return m, C, K, np.asarray(f0, dtype=float), c
+    return m, C, K, np.asarray(f0, dtype=float)
+
+
 def quantity_kernel(*args, model: Model, names: tuple[str, ...], force: float, acceleration: float | None,
                     variables: tuple[str, ...], sizes: dict, absent: int = 0, progress=None, out: dict | None = None,
                     block_bytes: int = 1 << 25):
@@ -119,8 +143,6 @@ def quantity_kernel(*args, model: Model, names: tuple[str, ...], force: float, a
 
     Returns one array per name of ``variables``, shape ``(..., F, *core)``.
     """
-    from .study import _assemble
-
     arrays = [np.asarray(a, dtype=float) for a in args]
     shape = np.broadcast_shapes(*(a.shape for a in arrays)) or (1,)
     arrays = [a.reshape(a.shape or (1,)) for a in arrays]
@@ -138,7 +160,7 @@ def quantity_kernel(*args, model: Model, names: tuple[str, ...], force: float, a
     if not absent and G and F:
         values, frequency = arrays[:len(names)], arrays[-1].reshape(-1)
         flat = [np.broadcast_to(v, shape)[..., 0].reshape(G) for v in values]
-        m, C, K, f0, c = _assemble(model, names, force, flat, dampings=True)
+        m, C, K, f0, c = assemble_sets(model, names, force, flat, dampings=True)
         omega = 2.0 * np.pi * frequency
         d = model.drive_index
         unit = np.zeros((1, n))

@@ -38,7 +38,7 @@ LAYERS = {
     "harmonic.samples": 3, "harmonic.recording": 3, "harmonic.recordfiles": 3, "harmonic.digital": 3, "harmonic.spectrum": 3,
     "harmonic.synthetic": 3, "harmonic.engine.whpass": 1, "harmonic.engine.whkernel": 1, "harmonic.exposure": 4, "harmonic.recorded": 4,
     # design studies, parallel at their bottom; the paper's comparison
-    "harmonic.parallel": 5,
+    "harmonic.parallel": 5, "harmonic.studyquantities": 5,
     "harmonic.study": 6, "harmonic.montecarlo": 6, "harmonic.sensitivity": 6, "harmonic.compare": 6,
     "harmonic.fit": 6,
     # files
@@ -46,7 +46,7 @@ LAYERS = {
     "harmonic.io.writer": 7, "harmonic.io.atomic": 7, "harmonic.io.reading": 7, "harmonic.io.inputs": 7, "harmonic.io.contents": 7,
     # figures
     "harmonic.plot": 8, "harmonic.plot.common": 8, "harmonic.plot.sweep": 8, "harmonic.plot.responses": 8,
-    "harmonic.plot.respond": 8, "harmonic.plot.fit": 8, "harmonic.plot.exposure": 8,
+    "harmonic.plot.respond": 8, "harmonic.plot.fit": 8, "harmonic.plot.exposure": 8, "harmonic.plot.study": 8,
     # reports (files and figures)
     "harmonic.reports": 9, "harmonic.reports.paper": 9, "harmonic.reports.study": 9,
     "harmonic.reports.biodynamics": 9, "harmonic.reports.impact": 9, "harmonic.reports.fitting": 9,

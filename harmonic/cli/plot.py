@@ -56,6 +56,21 @@ _SWEEP_VARS = ("inertia", "loss", "elasticity", "total", "share", "displacement"
 
 def _selected(ds, select, *, name: str):
     """``ds`` at the ``--select DIM=VALUE`` values; a study or Monte Carlo file at the first value of the rest."""
+    ds = _select_values(ds, select)
+    if ds.attrs.get("kind") in ("study", "montecarlo") or ("sample" in ds.dims):
+        ds = ds[[v for v in _SWEEP_VARS if v in ds.data_vars]]
+        for dim in [d for d in ds.dims if d not in ("variant", "frequency", "point")]:
+            first = ds[dim].values[0] if dim in ds.coords else 0
+            print(f"{name}: drawn at {dim} = {first} (first of {ds.sizes[dim]}; choose with --select "
+                  f"{dim}=VALUE)")
+            ds = ds.isel({dim: 0})
+        ds = ds.drop_vars([c for c in ds.coords if c not in ds.dims and not set(ds[c].dims) <=
+                           {"variant", "frequency", "point"}])
+    return ds
+
+
+def _select_values(ds, select):
+    """``ds`` at the ``--select DIM=VALUE`` values (a label, or a number equal to one)."""
     import numpy as np
 
     for text in select:
@@ -72,15 +87,6 @@ def _selected(ds, select, *, name: str):
             raise HarmonicError(f"--select: {dim} has no value {value.strip()!r} (values: {shown}"
                                 f"{', ...' if len(labels) > 8 else ''})")
         ds = ds.isel({dim: hit[0]})
-    if ds.attrs.get("kind") in ("study", "montecarlo") or ("sample" in ds.dims):
-        ds = ds[[v for v in _SWEEP_VARS if v in ds.data_vars]]
-        for dim in [d for d in ds.dims if d not in ("variant", "frequency", "point")]:
-            first = ds[dim].values[0] if dim in ds.coords else 0
-            print(f"{name}: drawn at {dim} = {first} (first of {ds.sizes[dim]}; choose with --select "
-                  f"{dim}=VALUE)")
-            ds = ds.isel({dim: 0})
-        ds = ds.drop_vars([c for c in ds.coords if c not in ds.dims and not set(ds[c].dims) <=
-                           {"variant", "frequency", "point"}])
     return ds
 
 
@@ -107,6 +113,25 @@ def _distribution(ds, args) -> int:
     return 0
 
 
+def _quantities(ds, args) -> int:
+    """The figures of a study or Monte Carlo file over any quantity (:func:`harmonic.plot.study.figures_of_study`)."""
+    from pathlib import Path
+
+    from ..plot.study import figures_of_study
+
+    ds = _select_values(ds, args.select)                 # --select DIM=VALUE: that value (the rest: lines, panels)
+    out = Path(args.out) if args.out else Path(args.file).with_name(Path(args.file).stem + "-figures")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        raise HarmonicError(f"--out: cannot create directory {str(out)!r}: {e.strerror or e}") from None
+    paths = figures_of_study(ds, out)
+    print(f"wrote {len(paths)} figures to {out}/:")
+    for p in paths:
+        print(f"  {p.name}")
+    return 0
+
+
 def _same_number(x, text: str) -> bool:
     try:
         return float(x) == float(text)
@@ -122,6 +147,10 @@ def run(args) -> int:
     from ..plot.sweep import check_sweep, figures_of_sweep
 
     raw = io.read(args.file)
+    from ..plot.study import quantity_variables
+
+    if raw.attrs.get("kind") in ("study", "montecarlo") and quantity_variables(raw):
+        return _quantities(raw, args)                     # a study of input/absorbed power, a_hw, impedance, ...
     if "sample" in raw.dims and not any(t.partition("=")[0].strip() == "sample" for t in args.select):
         return _distribution(raw, args)                   # a Monte Carlo file: the distribution over the samples
     ds = _selected(raw, args.select, name=f"file {args.file!r}")

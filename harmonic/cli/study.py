@@ -34,6 +34,11 @@ from .options import (ACCELERATION_HELP, FORCE_HELP, WINDOW_MAX, ErrorParser, am
 
 __all__ = ["main", "parse_vary", "build_parser"]
 
+#: The names of ``--quantity`` (:data:`harmonic.studyquantities.QUANTITIES`, listed here so that the
+#: parser does not import the science modules).
+_QUANTITY_NAMES = ("powers", "input_power", "absorbed", "a_hw", "a_rms", "impedance", "apparent_mass",
+                   "transmissibility")
+
 _EXAMPLES = """\
 examples:
   harmonic study --variants all --frequencies 16 30 60 90 --vary tool_mass=1:12:12 --window 300 --out tool.nc
@@ -41,6 +46,8 @@ examples:
       --vary z2-z4.k=2e4:6e4:9 --vary tool_mass=2,6,10 --out grid.nc
   harmonic study --variants all --monte-carlo 2000 --cv 0.15 --seed 2015 --window 300 --out mc.nc
   harmonic study --variants dong2007-v2 --points 1000 --fmax 1000 --monte-carlo 100000 --workers 2 --out big.nc
+  harmonic study --variants all --fmin 8 --fmax 1000 --points 50 --vary tool_mass=1:12:12 \
+      --quantity absorbed --quantity a_hw --acceleration 10rms --out absorbed.nc
 
 parameters are named as in the model files: <point>.mass (z3.mass), <element>.k and
 <element>.c with element ids a-b (z2-z4.k, ground-z1.c), tool_mass, force.
@@ -86,6 +93,10 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--cv", type=float, default=0.15, help="coefficient of variation of the draws (default 0.15)")
     s.add_argument("--seed", type=int, help="seed of the draws (default: fresh, recorded in the file)")
     s.add_argument("--distribution", default="lognormal", help="lognormal (default), normal or uniform")
+    s.add_argument("--quantity", action="append", metavar="Q", choices=_QUANTITY_NAMES,
+                   help="what to compute (repeatable): powers (the paper's RMS powers, the default), input_power, "
+                        "absorbed (per element and body segment), a_hw (Wh-weighted rms acceleration of the "
+                        "handle), a_rms, impedance, apparent_mass, transmissibility")
     s.add_argument("--window", type=float, metavar="T", help="RMS over [0, T] s from rest (default: steady state)")
     x = s.add_mutually_exclusive_group()
     x.add_argument("--force", type=amplitude("--force", default="peak"), default=200.0, metavar="N",
@@ -223,7 +234,7 @@ def _compute(ds, client, quiet: bool):
 def _summary(ds, mc: bool) -> str:
     """A few lines for the terminal: dims, and the Table 5 verdict for a Monte Carlo with the reference."""
     lines = ["dims: " + ", ".join(f"{d}={n}" for d, n in ds.sizes.items())]
-    if mc:
+    if mc and "total" in ds:
         from ..catalog import REFERENCE
         from ..montecarlo import montecarlo_summary
 
@@ -232,21 +243,37 @@ def _summary(ds, mc: bool) -> str:
             lines.append("how often each variant is the closest to ISO 10068 (smallest |IG - 100|) [%]:")
             closest = s.closest.dropna("variant", how="all")
             if closest.sizes["frequency"] > 8:          # a terminal line: 8 frequencies, evenly picked
-                closest = closest.isel(frequency=np.unique(np.linspace(0, closest.sizes["frequency"] - 1, 8)
-                                                           .round().astype(int)))
+                closest = closest.isel(frequency=_eight(closest.sizes["frequency"]))
             freq = " ".join(f"{f:>8g}" for f in closest.frequency.values)
             lines.append(f"  {'variant':<14}{freq}  all f at once")
             for v in closest.variant.values:
                 row = " ".join(f"{x:8.1f}" for x in closest.sel(variant=v).values)
                 lines.append(f"  {v:<14}{row}  {float(s.closest_all.sel(variant=v)):8.1f}")
-    else:
-        t = ds.total.median([d for d in ds.total.dims if d not in ("variant", "frequency")])
+            return "\n".join(lines)
+    for name, what in _SUMMARY:
+        if name not in ds:
+            continue
+        t = abs(ds[name]) if ds[name].dtype.kind == "c" else ds[name]
+        if "segment" in t.dims:
+            t = t.sum("segment", min_count=1)
+        t = t.median([d for d in t.dims if d not in ("variant", "frequency")])
         if t.sizes["frequency"] > 8:
-            t = t.isel(frequency=np.unique(np.linspace(0, t.sizes["frequency"] - 1, 8).round().astype(int)))
-        lines.append("median total RMS power over the study [W]:")
+            t = t.isel(frequency=_eight(t.sizes["frequency"]))
+        lines.append(f"median {what} over the {'samples' if mc else 'study'} [{ds[name].attrs.get('units', '')}]:")
         for v in t.variant.values:
             lines.append(f"  {v:<14}" + " ".join(f"{x:10.4g}" for x in t.sel(variant=v).values))
     return "\n".join(lines)
+
+
+#: The variables the summary shows, in order, with their name on the terminal.
+_SUMMARY = (("total", "total RMS power"), ("input_power", "input power"),
+            ("absorbed_segment", "absorbed power (all segments)"), ("a_hw", "a_hw"), ("a_rms", "a_rms"),
+            ("impedance", "|impedance|"), ("apparent_mass", "|apparent mass|"))
+
+
+def _eight(size: int):
+    """Indices of 8 evenly picked frequencies (a terminal line)."""
+    return np.unique(np.linspace(0, size - 1, 8).round().astype(int))
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -351,6 +378,15 @@ def _check(args):
     out = _check_out(args.out, inputs_of(args))
     if args.monte_carlo is not None and args.vary:
         raise HarmonicError("--vary and --monte-carlo cannot be combined")
+    quantities = tuple(dict.fromkeys(args.quantity or ["powers"]))
+    if args.window is not None and quantities != ("powers",):
+        from ..study import check_respond
+        from ..excitation import Sine
+
+        check_respond(Sine(1.0), quantities, window=args.window, chunks=None, varied={})
+        if args.workers is not None or args.scheduler is not None or args.chunk is not None:
+            raise HarmonicError("--window with --quantity other than powers runs in this process only (no "
+                                "--workers/--scheduler/--chunk)")
     if args.chunk is not None and args.chunk < 1:
         raise HarmonicError(f"--chunk must be >= 1, got {args.chunk}")
     if args.workers is not None and args.workers < 1:
@@ -435,12 +471,13 @@ def _run(args, f, vary, chunks, progress):
         return montecarlo(args.variants, f, samples=args.monte_carlo, spread=args.cv, seed=args.seed,
                           distribution=args.distribution, window=args.window,
                           force=args.force if args.acceleration is None else None, acceleration=args.acceleration,
-                          tool_mass=args.tool_mass, chunks=chunks, progress=progress)
+                          tool_mass=args.tool_mass, chunks=chunks, progress=progress,
+                          quantity=args.quantity or "powers")
     from ..study import study
 
     return study(args.variants, f, vary=vary, window=args.window,
                  force=args.force if args.acceleration is None else None, acceleration=args.acceleration,
-                 tool_mass=args.tool_mass, chunks=chunks, progress=progress)
+                 tool_mass=args.tool_mass, chunks=chunks, progress=progress, quantity=args.quantity or "powers")
 
 
 def _standalone(argv: list[str] | None = None) -> int:

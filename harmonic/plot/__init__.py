@@ -13,6 +13,8 @@ used. One module per kind of result, all their functions here as well:
   :func:`plot_apparent_mass`, :func:`plot_absorbed_segment`, :func:`figures_of_responses`);
 - :mod:`harmonic.plot.respond`: the response to an excitation (:func:`plot_distribution`,
   :func:`plot_excitation_spectrum`, :func:`plot_input_spectrum`, :func:`figures_of_respond`);
+- :mod:`harmonic.plot.study`: studies and Monte Carlo results over any quantity
+  (:func:`plot_study_quantity`, :func:`plot_quantity_quantiles`, :func:`figures_of_study`);
 - :mod:`harmonic.plot.fit`: a fit's data against the fitted model (:func:`plot_fit`, :func:`save_fit_figure`);
 - :mod:`harmonic.plot.exposure`: an exposure assessment and the body under a recording
   (:func:`plot_band_spectra`, :func:`plot_running`, :func:`plot_absorbed_axes`, :func:`figures_of_exposure`);
@@ -35,6 +37,7 @@ from .respond import (check_respond, figures_of_respond, is_respond, plot_absorb
                       plot_excitation_spectrum, plot_input_spectrum)
 from .responses import (PARTS, check_responses, figures_of_responses, is_responses, plot_absorbed_segment,
                         plot_apparent_mass, plot_impedance, plot_input_power, plot_transmissibility)
+from .study import figures_of_study, plot_quantity_quantiles, plot_study_quantity
 from .sweep import (DECADES, STYLES, check_sweep, figures_of_sweep, mark_frequencies, plot_increase, plot_ig,
                     plot_segment_shares, plot_shares, plot_spectrum, plot_total, plot_total_quantiles)
 
@@ -45,6 +48,8 @@ __all__ = [
     # biodynamic responses
     "plot_impedance", "plot_apparent_mass", "plot_absorbed_segment", "figures_of_responses", "is_responses",
     "check_responses", "PARTS", "plot_input_power", "plot_transmissibility",
+    # studies and Monte Carlo results over any quantity
+    "plot_study_quantity", "plot_quantity_quantiles", "figures_of_study",
     # the response to an excitation
     "plot_absorbed", "plot_distribution", "plot_excitation_spectrum", "plot_input_spectrum", "figures_of_respond", "check_respond",
     "is_respond",
