@@ -93,17 +93,23 @@ def plot_study_quantity(ds: xr.Dataset, name: str, *, variant: str, ax=None, **w
             value = ds[p].values[i] if p in ds.coords else i
             ax.plot(f, da.isel({p: i}).values, color=colours[i], label=f"{p} = {value:g}"
                     if isinstance(value, (float, np.floating, int, np.integer)) else f"{p} = {value}")
-    if f.size > 1:
-        ax.set_xscale("log")
-        ax.set_xlabel("Frequency [Hz]")
-    if _positive(da.values):
-        ax.set_yscale("log")
-    ax.set_ylabel(_label(ds, name))
-    ax.set_title(f"{variant}{''.join(f', {k} {v}' for k, v in where.items())}: {ds[name].attrs.get('long_name', '')}",
-                 fontsize="small")
+    _finish(ax, ds, name, da.values, str(variant), where, frequency_axis=f.size > 1)
     if len(ax.get_lines()) <= 12:
         ax.legend(fontsize="small")
     return ax
+
+
+def _finish(ax, ds, name: str, values, title: str, where: dict, *, frequency_axis: bool) -> None:
+    """Log axes where they fit, the labels and the title (the variable's long name)."""
+    if frequency_axis:
+        if ds.sizes["frequency"] > 1:
+            ax.set_xscale("log")
+        ax.set_xlabel("Frequency [Hz]")
+    if _positive(values):
+        ax.set_yscale("log")
+    ax.set_ylabel(_label(ds, name))
+    ax.set_title(f"{title}{''.join(f', {k} {v}' for k, v in where.items())}: {ds[name].attrs.get('long_name', '')}",
+                 fontsize="small")
 
 
 def _positive(x) -> bool:
@@ -140,14 +146,7 @@ def plot_quantity_quantiles(ds: xr.Dataset, name: str, *, quantiles=(0.05, 0.5, 
         ax.fill_between(f, one[0], one[2], color=f"C{i}", alpha=0.25, lw=0)
         ax.plot(f, one[1], color=f"C{i}", marker="o" if f.size == 1 else None,
                 label=f"{v}: median, band {100 * lo:g}-{100 * hi:g} %")
-    if f.size > 1:
-        ax.set_xscale("log")
-    ax.set_xlabel("Frequency [Hz]")
-    if _positive(q.values):
-        ax.set_yscale("log")
-    ax.set_ylabel(_label(ds, name))
-    ax.set_title(f"{ds.sizes['sample']} Monte Carlo samples{''.join(f', {k} {v}' for k, v in where.items())}: "
-                 f"{ds[name].attrs.get('long_name', '')}", fontsize="small")
+    _finish(ax, ds, name, q.values, f"{ds.sizes['sample']} Monte Carlo samples", where, frequency_axis=True)
     ax.legend(fontsize="small")
     return ax
 
