@@ -250,7 +250,8 @@ def _solve_block(m, C, K, frequency, fvec, window, out: dict, model: Model, engi
 def run_study(models: Sequence[Model], values: Sequence[Mapping[str, xr.DataArray]], frequency: np.ndarray, *,
               force: float, tool_mass: float, window: float | None, chunks=None,
               missing: Mapping[str, xr.DataArray] | None = None, progress=None,
-              quantities: Sequence[str] = ("powers",), acceleration: float | None = None) -> xr.Dataset:
+              quantities: Sequence[str] = ("powers",), acceleration: float | None = None,
+              general: bool = False) -> xr.Dataset:
     """The study Dataset for models with per-model parameter values (the engine of :func:`study`).
 
     Parameters
@@ -276,7 +277,8 @@ def run_study(models: Sequence[Model], values: Sequence[Mapping[str, xr.DataArra
         Names of :data:`harmonic.studyquantities.QUANTITIES`; anything but the paper's
         ``("powers",)`` goes through :func:`harmonic.studyquantities.quantity_kernel`
         (steady state, sine), which also takes a prescribed peak ``acceleration``
-        [m/s^2] itself (the powers-only path is rescaled by the caller).
+        [m/s^2] itself (the powers-only path is rescaled by the caller; ``general=True``
+        sends the powers through that kernel too).
 
     Returns
     -------
@@ -291,7 +293,7 @@ def run_study(models: Sequence[Model], values: Sequence[Mapping[str, xr.DataArra
         frequency; the result would not fit in memory (:func:`harmonic.limits.check_memory`).
     """
     missing = dict(missing or {})
-    if tuple(quantities) != ("powers",):
+    if tuple(quantities) != ("powers",) or general:
         return _run_quantities(models, values, frequency, force=force, acceleration=acceleration,
                                tool_mass=tool_mass, chunks=chunks, missing=missing, progress=progress,
                                quantities=tuple(quantities))
@@ -416,8 +418,8 @@ def _on_dask(models, values, missing, freq, pdims, sizes, nmax, *, force, window
         kernel, core, sizes_core = _kernel, {k: "point" for k in _OUTPUTS if k != "total"} | {"total": None}, \
             {"point": nmax}
         kwargs = {"force": force, "window": window, "points": nmax}
-    else:
-        sizes_core = dict(nmax)
+    else:                                   # only the trailing dims the outputs have (dask wants no others)
+        sizes_core = {d: nmax[d] for d in dict.fromkeys(core[k] for k in outputs) if d}
     outs = []
     for model, vals in zip(models, values):
         names, inputs, absent = _model_inputs(model, vals, missing)
@@ -631,10 +633,15 @@ def study(variants="all", frequency: Iterable[float] | float = PAPER_FREQUENCIES
                               progress=progress, chunks=chunks)
     models = _resolve(variants, tool_mass)
     axes, per_model, missing = check_vary(models, vary)
+    # a prescribed acceleration on a study where some variant lacks a parameter (NaN rows) or of other
+    # quantities: the force per frequency inside the kernel; otherwise unit-force powers rescaled
+    general = acceleration is not None and bool(missing) and window is None
+    rescale = acceleration is not None and quantities == ("powers",) and not general
     ds = run_study(models, per_model, f, force=force, tool_mass=tool_mass, window=window, chunks=chunks,
-                   missing=missing, progress=progress, quantities=quantities, acceleration=acceleration)
+                   missing=missing, progress=progress, quantities=quantities,
+                   acceleration=None if rescale else acceleration, general=general)
     ds = _label_axes(ds, axes)
-    return ds if acceleration is None or quantities != ("powers",) else at_acceleration(ds, acceleration)
+    return at_acceleration(ds, acceleration) if rescale else ds
 
 
 def _label_axes(ds: xr.Dataset, axes: Mapping[str, xr.DataArray]) -> xr.Dataset:
