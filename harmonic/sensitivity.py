@@ -1,4 +1,4 @@
-"""Analytic sensitivities of the steady-state RMS powers to every model parameter.
+"""Analytic sensitivities of the steady-state RMS powers (and any quantity) to every model parameter.
 
 The normalised sensitivity of a power P to a parameter p is ``S = d ln P / d ln p
 = (p / P) dP/dp``: the percentage change of P per percent of p. It is computed

@@ -6,7 +6,10 @@ Times, in one run (medians of the repeats, round-robin within each group):
   (points/s of the steady sweep, one variant);
 - ``harmonic.study`` over a grid of tool masses and ``harmonic.montecarlo`` (all
   body masses, k and c log-normal, cv 0.15) in memory, one call each, the
-  Monte Carlo reduced to its mean and standard deviation over the samples;
+  Monte Carlo reduced to its mean and standard deviation over the samples; the same
+  two over other quantities (``quantity=["absorbed", "a_hw", "impedance"]`` on the grid,
+  ``quantity="absorbed"`` under a prescribed acceleration in the Monte Carlo), the
+  batched path of :mod:`harmonic.studyquantities`;
 - the statistics of a Monte Carlo on many samples (10^8 points at full size) by
   :func:`harmonic.montecarlo.montecarlo_stats`, block by block so that the
   per-sample results are never held: in this process (default threads, and one
@@ -15,7 +18,9 @@ Times, in one run (medians of the repeats, round-robin within each group):
   apart), each worker reducing its frequency blocks.
 
 Every figure is a rate in points (sample x frequency) per second and its ratio
-to the sweep's rate in the same run. Section interface of
+to the sweep's rate in the same run, by wall time and by CPU time of the process
+(on a machine shared with other jobs the CPU ratio moves less: a 0.1 s sweep runs
+between other jobs' bursts, a 20 s study does not). Section interface of
 :mod:`validation.benchmark`: :func:`run` and :func:`render`.
 
 Examples
@@ -26,7 +31,7 @@ report from given times:
 >>> from validation.bench.tools import Timing
 >>> times = [("s0", Timing("sweep", "", 10**6, wall=[0.1])), ("s2", Timing("montecarlo", "", 10**6, wall=[0.4]))]
 >>> print(render({"sizes": TINY, "load": [1.0, 1.0], "timings": times, "notes": []}).splitlines()[-2])
-| s2 | montecarlo |  | 0.400 | 2.5e+06 | 0.25x |  |
+| s2 | montecarlo |  | 0.400 | 2.5e+06 | 0.25x | - |  |
 """
 
 from __future__ import annotations
@@ -58,9 +63,9 @@ SPREAD = 0.15
 SEED = 1
 
 
-def _reduce(ds):
-    """The Monte Carlo's reduction: mean and standard deviation of the total power over the samples."""
-    return ds.total.mean("sample"), ds.total.std("sample")
+def _reduce(ds, name: str = "total"):
+    """The Monte Carlo's reduction: mean and standard deviation of a variable (the total power) over the samples."""
+    return ds[name].mean("sample"), ds[name].std("sample")
 
 
 def run(*, quick: bool, sizes: dict | None = None, log=print) -> dict:
@@ -91,10 +96,18 @@ def run(*, quick: bool, sizes: dict | None = None, log=print) -> dict:
                note="one call"),
         Timing("`harmonic.montecarlo` in memory + mean and std", f"{s['in_memory']:,} samples x {F} f",
                s["in_memory"] * F, note=f"all body parameters log-normal, cv {SPREAD}; one call"),
+        Timing("`harmonic.study`, tool mass grid, absorbed, a_hw and impedance", f"{s['grid']:,} tool masses x {F} f",
+               s["grid"] * F, note="`quantity=[...]`: the batched quantities path"),
+        Timing("`harmonic.montecarlo`, absorbed power at 10 m/s^2 + mean and std", f"{s['in_memory']:,} samples x {F} f",
+               s["in_memory"] * F, note="`quantity=\"absorbed\", acceleration=10`; mean and std per segment"),
     ], [lambda: harmonic.sweep(variant, fs),
         lambda: harmonic.study(variant, f, vary={"tool_mass": masses}),
-        lambda: reduced(harmonic.montecarlo(variant, f, samples=s["in_memory"], spread=SPREAD, seed=SEED))], reps)
-    for key, t in zip(("s0", "s1", "s2"), group):
+        lambda: reduced(harmonic.montecarlo(variant, f, samples=s["in_memory"], spread=SPREAD, seed=SEED)),
+        lambda: harmonic.study(variant, f, vary={"tool_mass": masses}, quantity=["absorbed", "a_hw", "impedance"]),
+        lambda: [a.values for a in _reduce(harmonic.montecarlo(variant, f, samples=s["in_memory"], spread=SPREAD,
+                                                               seed=SEED, quantity="absorbed", acceleration=10.0),
+                                           "absorbed_segment")]], reps)
+    for key, t in zip(("s0", "s1", "s2", "s1q", "s2q"), group):
         keep(key, t)
     from harmonic.montecarlo import montecarlo_stats
 
@@ -168,12 +181,14 @@ def render(result: dict) -> str:
         f"within the dask items; load (1 min) {result['load'][0]:.2f} at start, {result['load'][-1]:.2f} at end. "
         "Ratio: points/s of the item / points/s of the sweep (item s0), in this run.",
         "",
-        "| # | item | work | median wall [s] | points/s | per point vs the sweep | note |",
-        "|---|---|---|---:|---:|---:|---|",
+        "| # | item | work | median wall [s] | points/s | per point vs the sweep | same, CPU time | note |",
+        "|---|---|---|---:|---:|---:|---:|---|",
     ]
+    cpu0 = rows["s0"].points / rows["s0"].cpu_median if rows["s0"].cpu else float("nan")
     for key, t in result["timings"]:
+        cpu = f"{t.points / t.cpu_median / cpu0:.2f}x" if t.cpu and cpu0 == cpu0 else "-"
         lines.append(f"| {key} | {t.label} | {t.work} | {t.median:,.3f} | {t.rate:,.3g} | {t.rate / base:.2f}x | "
-                     f"{t.note} |")
+                     f"{cpu} | {t.note} |")
     lines.append("")
     if "s5" in rows:
         lines.append(f"- Cluster vs in process: **{rows['s3'].median / rows['s5'].median:.2f}x** the default "
