@@ -646,7 +646,7 @@ class _StatsJob:
                                            window=self.window, points=self.points, engine=self.engines[v],
                                            out={k: b[:hi - lo] for k, b in buffers.items()})))
                 else:
-                    res = self._quantities(model, names, arrays, fblock)
+                    res = self._quantities(model, names, arrays, fblock, self.engines[v])
                 for var in self.extra:                 # samples last: (Fb, *core, chunk)
                     ext[var][v, ..., lo:hi] = np.moveaxis(res[var], 0, -1)
                 if not self.powers:
@@ -681,14 +681,14 @@ class _StatsJob:
         return out
 
 
-    def _quantities(self, model, names, arrays, fblock) -> dict:
+    def _quantities(self, model, names, arrays, fblock, engine) -> dict:
         """One sample chunk's variables through :func:`harmonic.studyquantities.quantity_kernel` (a sine)."""
         from .studyquantities import quantity_kernel, variables_of
 
         wanted = (*(("total", "share") if self.powers else ()), *self.extra)
         variables = tuple(v for v in variables_of(("powers",) if self.powers else ()) if v in wanted) + self.extra
         got = quantity_kernel(*arrays, fblock[None, :], model=model, names=names, force=self.force,
-                              acceleration=self.acceleration, variables=variables, sizes=self.sizes)
+                              acceleration=self.acceleration, variables=variables, sizes=self.sizes, engine=engine)
         return dict(zip(variables, got))
 
 

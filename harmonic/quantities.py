@@ -380,7 +380,8 @@ def segment_sums(x, segments, names):
     return out
 
 
-def sine_quantities(H, omega, amplitude, c, incidence, drive: int, *, segments=None, names=(), frequency=None):
+def sine_quantities(H, omega, amplitude, c, incidence, drive: int, *, segments=None, names=(), frequency=None,
+                    want=None):
     """The biodynamic quantities of a sine on the drive point, from the unit-force response ``H``.
 
     Parameters
@@ -404,6 +405,8 @@ def sine_quantities(H, omega, amplitude, c, incidence, drive: int, *, segments=N
         ``absorbed_segment`` (:func:`segment_sums`); None: no segment sums.
     frequency : array_like, shape (F,), keyword-only
         f [Hz] for the Wh weighting (default ``omega / 2 pi``).
+    want : collection of str, keyword-only
+        Compute only these of the outputs (default: all).
 
     Returns
     -------
@@ -430,14 +433,32 @@ def sine_quantities(H, omega, amplitude, c, incidence, drive: int, *, segments=N
     omega = np.asarray(omega, dtype=float)
     Hd = H[..., drive]
     F0 = np.broadcast_to(np.asarray(amplitude, dtype=float), Hd.shape)
-    Z = F0[..., None] * H
-    a_rms = np.square(omega) * np.abs(Z[..., drive]) / np.sqrt(2.0)
-    f = omega / (2.0 * np.pi) if frequency is None else np.asarray(frequency, dtype=float)
-    absorbed = absorbed_power(Z, omega, c, incidence)
-    out = {"displacement": Z, "impedance": impedance(Hd, omega), "apparent_mass": apparent_mass(Hd, omega),
-           "transmissibility": transmissibility(H, drive), "force_amplitude": np.array(F0),
-           "input_power": input_power(Hd, omega, F0), "absorbed": absorbed,
-           "a_rms": a_rms, "a_hw": np.abs(wh(f)) * a_rms}
-    if segments is not None:
-        out["absorbed_segment"] = segment_sums(absorbed, segments, names)
-    return out
+    every = ("displacement", "impedance", "apparent_mass", "transmissibility", "force_amplitude", "input_power",
+             "absorbed", "a_rms", "a_hw", *(("absorbed_segment",) if segments is not None else ()))
+    want = set(every if want is None else want)
+    out = {}
+    Z = F0[..., None] * H if want & {"displacement", "absorbed", "absorbed_segment"} else None
+    if "displacement" in want:
+        out["displacement"] = Z
+    if "impedance" in want:
+        out["impedance"] = impedance(Hd, omega)
+    if "apparent_mass" in want:
+        out["apparent_mass"] = apparent_mass(Hd, omega)
+    if "transmissibility" in want:
+        out["transmissibility"] = transmissibility(H, drive)
+    if "force_amplitude" in want:
+        out["force_amplitude"] = np.array(F0)
+    if "input_power" in want:
+        out["input_power"] = input_power(Hd, omega, F0)
+    if want & {"a_rms", "a_hw"}:
+        a_rms = np.square(omega) * F0 * np.abs(Hd) / np.sqrt(2.0)
+        out["a_rms"] = a_rms
+        if "a_hw" in want:
+            f = omega / (2.0 * np.pi) if frequency is None else np.asarray(frequency, dtype=float)
+            out["a_hw"] = np.abs(wh(f)) * a_rms
+    if want & {"absorbed", "absorbed_segment"}:
+        absorbed = absorbed_power(Z, omega, c, incidence)
+        out["absorbed"] = absorbed
+        if segments is not None:
+            out["absorbed_segment"] = segment_sums(absorbed, segments, names)
+    return {k: v for k, v in out.items() if k in want}

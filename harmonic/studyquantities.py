@@ -127,7 +127,7 @@ def assemble_sets(model: Model, names, force: float, flat, *, dampings: bool = F
 
 def quantity_kernel(*args, model: Model, names: tuple[str, ...], force: float, acceleration: float | None,
                     variables: tuple[str, ...], sizes: dict, absent: int = 0, progress=None, out: dict | None = None,
-                    block_bytes: int = 1 << 25):
+                    block_bytes: int = 1 << 25, engine: str | None = None):
     """The study's variables of one model over a batch of parameter sets, under a sine: a tuple of arrays.
 
     ``args`` are the varied parameter values (in the order of ``names``), then ``absent``
@@ -139,7 +139,8 @@ def quantity_kernel(*args, model: Model, names: tuple[str, ...], force: float, a
     amplitude ``force`` [N] or, with ``acceleration`` A [m/s^2], ``F0 = A / |w^2 H_d|``.
     ``sizes``: the padded trailing sizes ``{"point": ..., "element": ..., "segment": ...}``
     (NaN where the model has fewer; everything NaN with ``absent > 0``). ``out``: arrays
-    ``(G, F, *core)`` to fill; ``progress(k)`` after each block.
+    ``(G, F, *core)`` to fill; ``progress(k)`` after each block; ``engine``: the steady
+    kernel of every block (default: chosen once for the whole batch, so all blocks are alike).
 
     Returns one array per name of ``variables``, shape ``(..., F, *core)``.
     """
@@ -165,7 +166,7 @@ def quantity_kernel(*args, model: Model, names: tuple[str, ...], force: float, a
         d = model.drive_index
         unit = np.zeros((1, n))
         unit[0, d] = 1.0
-        engine = engine_for(m, C, K, omega, np.broadcast_to(unit, (G, n)))
+        engine = engine or engine_for(m, C, K, omega, np.broadcast_to(unit, (G, n)))
         segs, inc = element_segments(model), model.incidence()
         step = max(1, block_bytes // max(1, F * n * 112))
         for lo in range(0, G, step):
@@ -187,15 +188,19 @@ def _block(model, m, C, K, f0, c, omega, frequency, acceleration, segs, inc, eng
             H, p = steady_batch(m, C, K, omega, unit, engine=engine)
             Hd = H[..., d]
             F0 = f0[:, None] if acceleration is None else force_for_acceleration(Hd, omega, acceleration)
-            q = sine_quantities(H, omega, F0, c, inc, d, segments=segs, names=SEGMENTS, frequency=frequency)
-            scale = np.square(np.broadcast_to(F0, Hd.shape))
-            for k in ("inertia", "loss", "elasticity"):
-                q[k] = p[k] * scale[..., None]
-            q["total"], q["share"] = p["total"] * scale, p["share"]
+            q = sine_quantities(H, omega, F0, c, inc, d, segments=segs, names=SEGMENTS, frequency=frequency,
+                                want=out.keys())
+            if "total" in out:
+                scale = np.square(np.broadcast_to(F0, Hd.shape))
+                for k in ("inertia", "loss", "elasticity"):
+                    if k in out:
+                        q[k] = p[k] * scale[..., None]
+                q["total"], q["share"] = p["total"] * scale, p["share"]
     except np.linalg.LinAlgError:
         raise HarmonicError(f"{model.id or model.name!r}: the dynamic stiffness is singular at one of the "
                             "frequencies (an undamped resonance): the response is not finite") from None
-    bad = ~(np.isfinite(H).all(axis=-1) & (Hd != 0) & np.isfinite(q["total"]))
+    bad = ~(np.isfinite(H).all(axis=-1) & (Hd != 0) & np.isfinite(p["total"]) &
+            np.isfinite(np.broadcast_to(F0, Hd.shape) ** 2))
     if bad.any():
         i = np.argwhere(bad)[0]
         raise HarmonicError(f"frequency {float(frequency[i[1]])!r} Hz: the response of {model.id or model.name!r} "
