@@ -18,7 +18,7 @@ from hypothesis import strategies as st
 import harmonic
 from harmonic.contract import check
 from harmonic.errors import HarmonicError
-from harmonic.excitation import Periodic, PulseTrain, Sine
+from harmonic.excitation import Periodic, PulseTrain, RandomBands, Sine
 from harmonic.montecarlo import montecarlo, montecarlo_stats
 from harmonic.respond import respond
 from harmonic.responses import responses
@@ -88,8 +88,9 @@ def test_a_variant_lacking_the_parameter_is_nan(case):
     assert bool(iso.input_power.isnull().all()) and "iso10068-z:z2-z4.c" in ds.attrs["missing_parameters"]
 
 
-@pytest.mark.parametrize("exc", [PulseTrain(500.0, 30.0, 4e-3), Periodic(20.0, {1: 100.0, 3: 30j})],
-                         ids=["pulse-train", "periodic"])
+@pytest.mark.parametrize("exc", [PulseTrain(500.0, 30.0, 4e-3), Periodic(20.0, {1: 100.0, 3: 30j}),
+                                 RandomBands(((10.0, 50.0, 4.0), (50.0, 200.0, 1.0)))],
+                         ids=["pulse-train", "periodic", "random"])
 def test_other_excitations_equal_respond(exc):
     ds = study("dong2007-v2", vary={"z3.mass": [0.5, 1.2]}, quantity=["absorbed", "a_hw", "powers"], excitation=exc)
     check(ds)
