@@ -413,7 +413,10 @@ class _Prep:
     q2: np.ndarray = None       # (Nk,) pair of the last two
     # large: pair kernel
     mu3T: np.ndarray = None     # (B, N, P) (l_k + sigma_P) T
-    M: np.ndarray = None        # (B, P, P) real symmetric P2^2 kernel in the real coordinates
+    a2: np.ndarray = None       # (B, N, P) Re(mu3T)^2
+    M: np.ndarray = None        # (B, P, P) real symmetric P2^2 kernel in the real coordinates (or None: L)
+    L: np.ndarray = None        # (B, P, r) its low-rank factor, M ~ L L^T (:func:`_low_rank`), or None: M
+    nuM: np.ndarray = None      # (B, P) sqrt(M_ii), for the truncation bound of L
     cidx: np.ndarray = None     # (B, P)
     G1: np.ndarray = None       # (B, R, P) xi = G1 Re W_c + G2 Im W_c
     G2: np.ndarray = None
@@ -421,6 +424,100 @@ class _Prep:
     @property
     def n(self) -> int:
         return self.lam.shape[1] // 2
+
+
+class _PairKernel:
+    """Entries of the real symmetric ``P2^2`` kernel ``M`` of B models (the pair-kernel contraction).
+
+    Pair P stands for the real coordinate ``Re D_c`` or ``Im D_c`` of its representative
+    ``c`` (of P and its conjugate partner), ``D_P = u1_P D_c + conj(u1_P) conj(D_c)``, so
+
+        M[i, i'] = 2 Re(u_i u_i' Phi[c_i, c_i'] + u_i conj(u_i') Phi[c_i, conj(c_i')]),
+        Phi[a, b] = phi((sigma_a + sigma_b) T),
+
+    ``xi M xi^T = (1/T) int_0^T P2(t)^2 dt`` for the real coordinates ``xi`` of any real
+    transient product: M is the Gram matrix of real functions on [0, T], positive semidefinite.
+    ``sc`` (B, P) the sigma of the representatives, ``esc`` their ``e^{sigma T}``, ``u1``
+    (B, P), ``Tb`` (B, 1).
+    """
+
+    def __init__(self, sc, esc, u1, Tb):
+        self.sc, self.esc, self.u1, self.Tb = sc, esc, u1, Tb
+
+    def _entries(self, sa, ea, ua, sb, eb, ub, T):
+        term = ua * (ub * _phi_shifted(ea, eb, (sa + sb) * T)
+                     + np.conj(ub) * _phi_shifted(ea, np.conj(eb), (sa + np.conj(sb)) * T))
+        return 2.0 * term.real
+
+    def rows(self, lo: int, hi: int) -> np.ndarray:
+        """``M[:, lo:hi, :]`` (B, hi - lo, P)."""
+        blk = slice(lo, hi)
+        return self._entries(self.sc[:, blk, None], self.esc[:, blk, None], self.u1[:, blk, None],
+                             self.sc[:, None, :], self.esc[:, None, :], self.u1[:, None, :], self.Tb[:, :, None])
+
+    def row(self, i: np.ndarray) -> np.ndarray:
+        """``M[b, i[b], :]`` of each model b (B, P)."""
+        b = np.arange(i.size)
+        return self._entries(self.sc[b, i][:, None], self.esc[b, i][:, None], self.u1[b, i][:, None],
+                             self.sc, self.esc, self.u1, self.Tb)
+
+    def diagonal(self) -> np.ndarray:
+        """``M[b, i, i]`` (B, P)."""
+        return self._entries(self.sc, self.esc, self.u1, self.sc, self.esc, self.u1, self.Tb)
+
+
+def _dense_kernel(kern: _PairKernel, budget: int) -> np.ndarray:
+    """The whole kernel M (B, P, P), in row blocks of about budget / 4 bytes of temporaries."""
+    B, Pn = kern.sc.shape
+    M = np.empty((B, Pn, Pn))
+    rows = max(1, int(budget // 4 // max(1, 48 * Pn * B)))
+    for lo in range(0, Pn, rows):
+        M[:, lo:lo + rows] = kern.rows(lo, min(lo + rows, Pn))
+    return M
+
+
+#: Truncation of the low-rank factor of the P2^2 kernel (:func:`_low_rank`): every residual diagonal entry
+#: at most LOW_RANK times the kernel's own, so the quadratic form's truncation error is at most
+#: ``LOW_RANK (sum_i |xi_i| sqrt(M_ii))^2`` (a few times eps: the accuracy guard adds this bound).
+#: 0: no factor, the dense kernel (as for models whose factor would exceed half the pairs).
+LOW_RANK = 1e-15
+
+
+def _low_rank(kern: _PairKernel, *, cap: int) -> np.ndarray | None:
+    """A factor L (B, P, r) with ``M ~ L L^T``: pivoted Cholesky of M, built from r of its rows.
+
+    M is positive semidefinite (:class:`_PairKernel`). Each step takes the pair whose
+    residual diagonal ``E_ii`` (of ``E = M - L L^T``, itself positive semidefinite) is
+    largest relative to ``M_ii`` and removes its row; it stops when ``E_ii <= LOW_RANK M_ii``
+    for every pair of every model. Then ``|E_ij| <= sqrt(E_ii E_jj)`` gives, for any
+    coordinates xi, ``|xi E xi^T| <= (sum_i |xi_i| sqrt(E_ii))^2 <= LOW_RANK (sum_i |xi_i|
+    sqrt(M_ii))^2``. The kernel of separated exponents is numerically of low rank
+    (Cauchy-like: ``-1/((sigma + sigma') T)`` once decayed): on the chains of 10, 20 and 40
+    points r = 69, 107 and 159 of P = 210, 820 and 3240. Costs r rows of M and
+    ``O(P r^2)``; returns None (use the dense M) when r would exceed ``cap``.
+    The models of a batch share r (a converged model's further columns are 0).
+    """
+    B, Pn = kern.sc.shape
+    diag = kern.diagonal()
+    scale = np.where(diag > 0, diag, np.inf)
+    resid = np.maximum(diag, 0.0)
+    L = np.zeros((B, Pn, min(cap, Pn) + 1))
+    b = np.arange(B)
+    for k in range(L.shape[2]):
+        rel = resid / scale
+        i = np.argmax(rel, axis=1)
+        top = rel[b, i]
+        active = top > LOW_RANK
+        if not active.any():
+            return np.ascontiguousarray(L[:, :, :k])
+        if k == L.shape[2] - 1:
+            return None
+        row = kern.row(i) - np.einsum("bpk,bk->bp", L[:, :, :k], L[b, i, :k])
+        col = np.where(active[:, None], row / np.sqrt(np.where(active, resid[b, i], 1.0))[:, None], 0.0)
+        L[:, :, k] = col
+        resid = np.maximum(resid - col * col, 0.0)
+        resid[b[active], i[active]] = 0.0
+    return None  # pragma: no cover - the loop returns
 
 
 def _prep_bytes(n: int, compact: bool) -> int:
@@ -555,24 +652,14 @@ def _prepare(m, C, K, T, *, budget: int = MEMORY_BUDGET, eig=None) -> _Prep:
     cidx = np.minimum(own, pbar)
     imag = own > pbar
     u1 = np.where(own < pbar, 1.0 + 0j, np.where(own == pbar, 0.5 + 0j, 1j))
-    # M[i, i'] = 2 Re(u_i u_i' Phi[c_i, c_i'] + u_i conj(u_i') Phi[c_i, conj(c_i')]), in row blocks
-    Pn = I.size
-    M = np.empty((B, Pn, Pn))
     sc = np.take_along_axis(sig, cidx, axis=1)                           # sigma of c_i
-    scb = np.conj(sc)                                                    # sigma of conj(c_i)
-    rows = max(1, int(budget // 4 // max(1, 48 * Pn * B)))
-    esc = _flush(np.exp(sc * Tb), 0.0)                                    # e^{sigma T} of c_i
-    for lo in range(0, Pn, rows):
-        blk = slice(lo, lo + rows)
-        a, ea = sc[:, blk, None], esc[:, blk, None]
-        term = u1[:, blk, None] * (
-            u1[:, None, :] * _phi_shifted(ea, esc[:, None, :], (a + sc[:, None, :]) * Tb[:, :, None])
-            + np.conj(u1)[:, None, :] * _phi_shifted(ea, np.conj(esc)[:, None, :], (a + scb[:, None, :]) * Tb[:, :, None]))
-        M[:, blk] = 2.0 * term.real
+    kern = _PairKernel(sc, _flush(np.exp(sc * Tb), 0.0), u1, Tb)
+    L = _low_rank(kern, cap=I.size // 2) if LOW_RANK else None
+    M = _dense_kernel(kern, budget) if L is None else None
     Rc = np.take_along_axis(Rsym, cidx[:, None, :], axis=2)
     mu3 = lam[:, :, None] + sig[:, None, :]
-    return _Prep(**common, compact=False, mu3T=mu3 * Tb[:, :, None], e3=_flush(np.exp(mu3 * Tb[:, :, None]), 0.0),
-                 M=M, cidx=cidx,
+    return _Prep(**common, compact=False, mu3T=mu3 * Tb[:, :, None], a2=(mu3.real * Tb[:, :, None]) ** 2, e3=_flush(np.exp(mu3 * Tb[:, :, None]), 0.0),
+                 M=M, L=L, nuM=np.sqrt(np.maximum(kern.diagonal(), 0.0)), cidx=cidx,
                  G1=np.where(imag[:, None, :], Rc.imag, Rc.real), G2=np.where(imag[:, None, :], Rc.real, -Rc.imag))
 
 
@@ -709,12 +796,9 @@ def _evaluate(pr: _Prep, omega, Z, *, return_mean: bool, budget: int = MEMORY_BU
         ms += mm(U4.view(float), pr.HT) * (s2 * s2)                    # P2^2 = Re(U4 . H): (re, im) interleaved
     else:
         Pn = pr.mu3T.shape[-1]
-        x3 = np.empty((B, F, N, Pn), dtype=complex)
-        x3.real[...] = pr.mu3T.real[:, None]
-        x3.imag[...] = pr.mu3T.imag[:, None] + wT[:, :, None, None]
-        X = (u[..., :, None] * W[:, :, None, :] * _phi_shifted(e1[..., None], pr.e3[:, None], x3)).reshape(B, -1, Pn)
-        del x3
-        DE = mm(X, pr.pairT[:, :, :R]).reshape(B, F, N, R) * (s * s2)[..., None]   # sum_P Rsym_P u_k W_P E[k, P]
+        X = _pair_kernel_products(pr, W, wT, e1, ws).reshape(B, -1, Pn)          # W_P E[k, P]
+        DE = mm(X, pr.pairT[:, :, :R], out=ws.get("DE", (B, F * N, R))).reshape(B, F, N, R)
+        DE *= (u * (s * s2))[..., None]                                 # sum_P Rsym_P u_k W_P E[k, P]
         del X
         ms += 4.0 * (ap * np.einsum("bfkr,bkr->bfr", DE, pr.RqpT1[..., :R])      # 2 P1 P2
                      + aq * np.einsum("bfkr,bkr->bfr", DE, pr.RqpT1[..., R:])).real
@@ -724,17 +808,68 @@ def _evaluate(pr: _Prep, omega, Z, *, return_mean: bool, budget: int = MEMORY_BU
         shared, per_row = _eval_bytes(n, False)
         R = 3 * n
         rows = int(max(1, min(R, (budget // 2 // max(F, 1) - shared) // per_row)))
+        trunc = np.zeros((B, F, R)) if pr.L is not None else None
         for lo in range(0, R, rows):                                   # P2^2 = xi M xi^T
             r = slice(lo, lo + rows)
             xi = pr.G1[:, None, r] * w1 + pr.G2[:, None, r] * w2      # (B, F, r, P)
-            Y = mm(xi.reshape(B, -1, xi.shape[-1]), pr.M).reshape(xi.shape)
-            ms[..., r] += np.einsum("bfrp,bfrp->bfr", Y, xi) * (s2 * s2)
+            if pr.L is None:
+                Y = mm(xi.reshape(B, -1, xi.shape[-1]), pr.M).reshape(xi.shape)
+                ms[..., r] += np.einsum("bfrp,bfrp->bfr", Y, xi) * (s2 * s2)
+            else:                                                      # xi L L^T xi^T = |xi L|^2
+                Y = mm(xi.reshape(B, -1, xi.shape[-1]), pr.L).reshape(xi.shape[:-1] + (-1,))
+                ms[..., r] += np.einsum("bfrk,bfrk->bfr", Y, Y) * (s2 * s2)
+                np.abs(xi, out=xi)
+                trunc[..., r] = mm(xi, pr.nuM[:, None, :, None])[..., 0] * s2   # sum_i |xi_i| sqrt(M_ii)
             del Y, xi
     with np.errstate(invalid="ignore"):
         floor = FLOOR * ms.reshape(B, F, len(KINDS), n).max(axis=-1, keepdims=True)
         floor = np.broadcast_to(floor, (B, F, len(KINDS), n)).reshape(ms.shape)
-        redo = ~np.all(_EPS * S * S <= TOLERANCE * np.maximum(ms, floor), axis=-1) | pr.bad[:, None]
+        bound = _EPS * S * S
+        if not pr.compact and pr.L is not None:
+            bound += LOW_RANK * trunc * trunc                              # the factor's truncation (_low_rank)
+        redo = ~np.all(bound <= TOLERANCE * np.maximum(ms, floor), axis=-1) | pr.bad[:, None]
     return ms, mean, redo
+
+
+def _pair_kernel_products(pr: _Prep, W, wT, e1, ws: _Workspace) -> np.ndarray:
+    """``W_P E[k, P]``, ``E[k, P] = phi((iw + l_k + sigma_P) T)``: (B, F, N, P) complex (the P1 P2 kernel).
+
+    Where ``e^{(l_k + sigma_P) T}`` has decayed to 0 (nearly all pairs at T = 300 s on the
+    chains: 14 of 3240 columns live at n = 40), ``E = -1/x`` with ``x = a + ib``,
+    ``a = Re(l_k + sigma_P) T`` (the model's) and ``b = Im(l_k + sigma_P) T + wT``, is done in
+    real arithmetic, ``W (-1/x) = (-(W_r a + W_i b) + i (W_r b - W_i a)) / (a^2 + b^2)``
+    (4 times faster than the complex division); the live columns (:func:`_live`) take
+    :func:`_phi_shifted`. ``W`` (B, F, P) [per the normalised amplitudes], ``wT`` (B, F), ``e1`` (B, F, 1).
+    """
+    B, F, Pn = W.shape
+    N = pr.lam.shape[1]
+    shape = (B, F, N, Pn)
+    a = pr.mu3T.real[:, None]                                           # (B, 1, N, P)
+    b = ws.get("kb", shape, float)
+    np.add(pr.mu3T.imag[:, None], wT[:, :, None, None], out=b)
+    d = ws.get("kd", shape, float)
+    np.multiply(b, b, out=d)
+    d += pr.a2[:, None]
+    np.reciprocal(d, out=d)                                             # 1 / |x|^2
+    Wr, Wi = W.real[:, :, None, :], W.imag[:, :, None, :]
+    X = ws.get("kX", shape)
+    t = ws.get("kt", shape, float)
+    np.multiply(Wr, a, out=X.real)
+    np.multiply(Wi, b, out=t)
+    X.real += t
+    np.negative(X.real, out=X.real)
+    X.real *= d
+    np.multiply(Wr, b, out=X.imag)
+    np.multiply(Wi, a, out=t)
+    X.imag -= t
+    X.imag *= d
+    live = _live(pr.e3)
+    if live is None:
+        live = np.arange(Pn)
+    if live.size:
+        X[..., live] = W[:, :, None, live] * _phi_shifted(e1[..., None], pr.e3[:, None][..., live],
+                                                          pr.mu3T[:, None][..., live] + 1j * wT[:, :, None, None])
+    return X
 
 
 @functools.lru_cache(maxsize=16)
