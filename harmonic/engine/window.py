@@ -413,10 +413,13 @@ class _Prep:
     q2: np.ndarray = None       # (Nk,) pair of the last two
     # large: pair kernel
     mu3T: np.ndarray = None     # (B, N, P) (l_k + sigma_P) T
+    a3: np.ndarray = None       # (B, N, P) Re(mu3T), contiguous
+    b3: np.ndarray = None       # (B, N, P) Im(mu3T), contiguous
     a2: np.ndarray = None       # (B, N, P) Re(mu3T)^2
+    live3: np.ndarray = None    # (L,) the pairs P with e3 non-zero for some k (:func:`_live`; all when most are)
     M: np.ndarray = None        # (B, P, P) real symmetric P2^2 kernel in the real coordinates (or None: L)
     L: np.ndarray = None        # (B, P, r) its low-rank factor, M ~ L L^T (:func:`_low_rank`), or None: M
-    nuM: np.ndarray = None      # (B, P) sqrt(M_ii), for the truncation bound of L
+    absGE: np.ndarray = None    # (B, P, 2R) |G1|, |G2| times sqrt(E_ii) (E = M - L L^T), transposed: L's truncation bound
     cidx: np.ndarray = None     # (B, P)
     G1: np.ndarray = None       # (B, R, P) xi = G1 Re W_c + G2 Im W_c
     G2: np.ndarray = None
@@ -478,23 +481,24 @@ def _dense_kernel(kern: _PairKernel, budget: int) -> np.ndarray:
 
 #: Truncation of the low-rank factor of the P2^2 kernel (:func:`_low_rank`): every residual diagonal entry
 #: at most LOW_RANK times the kernel's own, so the quadratic form's truncation error is at most
-#: ``LOW_RANK (sum_i |xi_i| sqrt(M_ii))^2`` (a few times eps: the accuracy guard adds this bound).
-#: 0: no factor, the dense kernel (as for models whose factor would exceed half the pairs).
+#: ``LOW_RANK (sum_i |xi_i| sqrt(M_ii))^2`` (a few times eps; the accuracy guard adds the bound).
+#: 0: no factor, the dense kernel (as for models whose factor would exceed a quarter of the pairs).
 LOW_RANK = 1e-15
 
 
-def _low_rank(kern: _PairKernel, *, cap: int) -> np.ndarray | None:
-    """A factor L (B, P, r) with ``M ~ L L^T``: pivoted Cholesky of M, built from r of its rows.
+def _low_rank(kern: _PairKernel, *, cap: int):
+    """A factor L (B, P, r) with ``M ~ L L^T`` and the residual diagonal E_ii (B, P): pivoted Cholesky of M.
 
     M is positive semidefinite (:class:`_PairKernel`). Each step takes the pair whose
     residual diagonal ``E_ii`` (of ``E = M - L L^T``, itself positive semidefinite) is
     largest relative to ``M_ii`` and removes its row; it stops when ``E_ii <= LOW_RANK M_ii``
     for every pair of every model. Then ``|E_ij| <= sqrt(E_ii E_jj)`` gives, for any
     coordinates xi, ``|xi E xi^T| <= (sum_i |xi_i| sqrt(E_ii))^2 <= LOW_RANK (sum_i |xi_i|
-    sqrt(M_ii))^2``. The kernel of separated exponents is numerically of low rank
+    sqrt(M_ii))^2``: the accuracy guard adds the first bound (with ``|xi_i| <= |G1| |Re W| +
+    |G2| |Im W|``), the rounding of E_ii being that of M's own entries (its ``eps S^2``). The kernel of separated exponents is numerically of low rank
     (Cauchy-like: ``-1/((sigma + sigma') T)`` once decayed): on the chains of 10, 20 and 40
     points r = 69, 107 and 159 of P = 210, 820 and 3240. Costs r rows of M and
-    ``O(P r^2)``; returns None (use the dense M) when r would exceed ``cap``.
+    ``O(P r^2)``; returns (None, None) (use the dense M) when r would exceed ``cap``.
     The models of a batch share r (a converged model's further columns are 0).
     """
     B, Pn = kern.sc.shape
@@ -509,15 +513,15 @@ def _low_rank(kern: _PairKernel, *, cap: int) -> np.ndarray | None:
         top = rel[b, i]
         active = top > LOW_RANK
         if not active.any():
-            return np.ascontiguousarray(L[:, :, :k])
+            return np.ascontiguousarray(L[:, :, :k]), resid
         if k == L.shape[2] - 1:
-            return None
+            return None, None
         row = kern.row(i) - np.einsum("bpk,bk->bp", L[:, :, :k], L[b, i, :k])
         col = np.where(active[:, None], row / np.sqrt(np.where(active, resid[b, i], 1.0))[:, None], 0.0)
         L[:, :, k] = col
         resid = np.maximum(resid - col * col, 0.0)
         resid[b[active], i[active]] = 0.0
-    return None  # pragma: no cover - the loop returns
+    return None, None  # pragma: no cover - the loop returns
 
 
 def _prep_bytes(n: int, compact: bool) -> int:
@@ -654,13 +658,18 @@ def _prepare(m, C, K, T, *, budget: int = MEMORY_BUDGET, eig=None) -> _Prep:
     u1 = np.where(own < pbar, 1.0 + 0j, np.where(own == pbar, 0.5 + 0j, 1j))
     sc = np.take_along_axis(sig, cidx, axis=1)                           # sigma of c_i
     kern = _PairKernel(sc, _flush(np.exp(sc * Tb), 0.0), u1, Tb)
-    L = _low_rank(kern, cap=I.size // 2) if LOW_RANK else None
+    L, resid = _low_rank(kern, cap=I.size // 4) if LOW_RANK else (None, None)
     M = _dense_kernel(kern, budget) if L is None else None
     Rc = np.take_along_axis(Rsym, cidx[:, None, :], axis=2)
+    G1, G2 = np.where(imag[:, None, :], Rc.imag, Rc.real), np.where(imag[:, None, :], Rc.real, -Rc.imag)
     mu3 = lam[:, :, None] + sig[:, None, :]
-    return _Prep(**common, compact=False, mu3T=mu3 * Tb[:, :, None], a2=(mu3.real * Tb[:, :, None]) ** 2, e3=_flush(np.exp(mu3 * Tb[:, :, None]), 0.0),
-                 M=M, L=L, nuM=np.sqrt(np.maximum(kern.diagonal(), 0.0)), cidx=cidx,
-                 G1=np.where(imag[:, None, :], Rc.imag, Rc.real), G2=np.where(imag[:, None, :], Rc.real, -Rc.imag))
+    mu3T = mu3 * Tb[:, :, None]
+    e3 = _flush(np.exp(mu3T), 0.0)
+    live3 = _live(e3)
+    return _Prep(**common, compact=False, mu3T=mu3T, a3=np.ascontiguousarray(mu3T.real), b3=np.ascontiguousarray(mu3T.imag),
+                 a2=mu3T.real ** 2, e3=e3, live3=np.arange(e3.shape[-1]) if live3 is None else live3,
+                 M=M, L=L, absGE=None if L is None else _T(np.concatenate([np.abs(G1), np.abs(G2)], 1) * np.sqrt(resid)[:, None]),
+                 cidx=cidx, G1=G1, G2=G2)
 
 
 class _Workspace:
@@ -796,10 +805,8 @@ def _evaluate(pr: _Prep, omega, Z, *, return_mean: bool, budget: int = MEMORY_BU
         ms += mm(U4.view(float), pr.HT) * (s2 * s2)                    # P2^2 = Re(U4 . H): (re, im) interleaved
     else:
         Pn = pr.mu3T.shape[-1]
-        X = _pair_kernel_products(pr, W, wT, e1, ws).reshape(B, -1, Pn)          # W_P E[k, P]
-        DE = mm(X, pr.pairT[:, :, :R], out=ws.get("DE", (B, F * N, R))).reshape(B, F, N, R)
+        DE = _pair_kernel_sums(pr, W, wT, e1, ws)
         DE *= (u * (s * s2))[..., None]                                 # sum_P Rsym_P u_k W_P E[k, P]
-        del X
         ms += 4.0 * (ap * np.einsum("bfkr,bkr->bfr", DE, pr.RqpT1[..., :R])      # 2 P1 P2
                      + aq * np.einsum("bfkr,bkr->bfr", DE, pr.RqpT1[..., R:])).real
         del DE
@@ -808,7 +815,6 @@ def _evaluate(pr: _Prep, omega, Z, *, return_mean: bool, budget: int = MEMORY_BU
         shared, per_row = _eval_bytes(n, False)
         R = 3 * n
         rows = int(max(1, min(R, (budget // 2 // max(F, 1) - shared) // per_row)))
-        trunc = np.zeros((B, F, R)) if pr.L is not None else None
         for lo in range(0, R, rows):                                   # P2^2 = xi M xi^T
             r = slice(lo, lo + rows)
             xi = pr.G1[:, None, r] * w1 + pr.G2[:, None, r] * w2      # (B, F, r, P)
@@ -818,58 +824,57 @@ def _evaluate(pr: _Prep, omega, Z, *, return_mean: bool, budget: int = MEMORY_BU
             else:                                                      # xi L L^T xi^T = |xi L|^2
                 Y = mm(xi.reshape(B, -1, xi.shape[-1]), pr.L).reshape(xi.shape[:-1] + (-1,))
                 ms[..., r] += np.einsum("bfrk,bfrk->bfr", Y, Y) * (s2 * s2)
-                np.abs(xi, out=xi)
-                trunc[..., r] = mm(xi, pr.nuM[:, None, :, None])[..., 0] * s2   # sum_i |xi_i| sqrt(M_ii)
             del Y, xi
     with np.errstate(invalid="ignore"):
         floor = FLOOR * ms.reshape(B, F, len(KINDS), n).max(axis=-1, keepdims=True)
         floor = np.broadcast_to(floor, (B, F, len(KINDS), n)).reshape(ms.shape)
         bound = _EPS * S * S
-        if not pr.compact and pr.L is not None:
-            bound += LOW_RANK * trunc * trunc                              # the factor's truncation (_low_rank)
+        if not pr.compact and pr.L is not None:                            # the factor's truncation (_low_rank):
+            trunc = mm(np.abs(w1[:, :, 0]), pr.absGE[..., :R]) + mm(np.abs(w2[:, :, 0]), pr.absGE[..., R:])
+            bound += (trunc * s2) ** 2                                     # (sum_i |xi_i| sqrt(E_ii))^2
         redo = ~np.all(bound <= TOLERANCE * np.maximum(ms, floor), axis=-1) | pr.bad[:, None]
     return ms, mean, redo
 
 
-def _pair_kernel_products(pr: _Prep, W, wT, e1, ws: _Workspace) -> np.ndarray:
-    """``W_P E[k, P]``, ``E[k, P] = phi((iw + l_k + sigma_P) T)``: (B, F, N, P) complex (the P1 P2 kernel).
+def _pair_kernel_sums(pr: _Prep, W, wT, e1, ws: _Workspace) -> np.ndarray:
+    """``sum_P Rsym[r, P] W_P E[k, P]``, ``E[k, P] = phi((iw + l_k + sigma_P) T)``: (B, F, N, R) (P1 P2).
 
     Where ``e^{(l_k + sigma_P) T}`` has decayed to 0 (nearly all pairs at T = 300 s on the
     chains: 14 of 3240 columns live at n = 40), ``E = -1/x`` with ``x = a + ib``,
-    ``a = Re(l_k + sigma_P) T`` (the model's) and ``b = Im(l_k + sigma_P) T + wT``, is done in
-    real arithmetic, ``W (-1/x) = (-(W_r a + W_i b) + i (W_r b - W_i a)) / (a^2 + b^2)``
-    (4 times faster than the complex division); the live columns (:func:`_live`) take
-    :func:`_phi_shifted`. ``W`` (B, F, P) [per the normalised amplitudes], ``wT`` (B, F), ``e1`` (B, F, 1).
+    ``a = Re(l_k + sigma_P) T`` (the model's) and ``b = Im(l_k + sigma_P) T + wT``, is
+    ``(-a + ib) / (a^2 + b^2)`` in real arithmetic (no complex division); the live columns (``pr.live3``) take :func:`_phi_shifted`. The
+    eigenvalues k go in blocks of :data:`CHUNK_BYTES` of kernel (the element operations stay
+    in the cache) and each block's kernel is contracted with ``Rsym`` at once. ``W`` (B, F, P)
+    [per the normalised amplitudes], ``wT`` (B, F), ``e1`` (B, F, 1).
     """
     B, F, Pn = W.shape
     N = pr.lam.shape[1]
-    shape = (B, F, N, Pn)
-    a = pr.mu3T.real[:, None]                                           # (B, 1, N, P)
-    b = ws.get("kb", shape, float)
-    np.add(pr.mu3T.imag[:, None], wT[:, :, None, None], out=b)
-    d = ws.get("kd", shape, float)
-    np.multiply(b, b, out=d)
-    d += pr.a2[:, None]
-    np.reciprocal(d, out=d)                                             # 1 / |x|^2
-    Wr, Wi = W.real[:, :, None, :], W.imag[:, :, None, :]
-    X = ws.get("kX", shape)
-    t = ws.get("kt", shape, float)
-    np.multiply(Wr, a, out=X.real)
-    np.multiply(Wi, b, out=t)
-    X.real += t
-    np.negative(X.real, out=X.real)
-    X.real *= d
-    np.multiply(Wr, b, out=X.imag)
-    np.multiply(Wi, a, out=t)
-    X.imag -= t
-    X.imag *= d
-    live = _live(pr.e3)
-    if live is None:
-        live = np.arange(Pn)
-    if live.size:
-        X[..., live] = W[:, :, None, live] * _phi_shifted(e1[..., None], pr.e3[:, None][..., live],
-                                                          pr.mu3T[:, None][..., live] + 1j * wT[:, :, None, None])
-    return X
+    R = pr.alpha.shape[1]
+    kb = int(max(1, min(N, 4 * CHUNK_BYTES // (16 * B * F * Pn))))
+    live = pr.live3
+    Wb = W[:, :, None, :]
+    wT4 = wT[:, :, None, None]
+    out = ws.get("DE", (B, F, N, R))
+    for lo in range(0, N, kb):
+        hi = min(lo + kb, N)
+        shape = (B, F, hi - lo, Pn)
+        b = ws.get("kb", shape, float)
+        np.add(pr.b3[:, None, lo:hi], wT4, out=b)
+        d = ws.get("kd", shape, float)
+        np.multiply(b, b, out=d)
+        d += pr.a2[:, None, lo:hi]
+        np.divide(-1.0, d, out=d)                                           # -1 / |x|^2
+        X = ws.get("kX", shape)                                             # -1/x = -conj(x) / |x|^2
+        np.multiply(pr.a3[:, None, lo:hi], d, out=X.real)
+        np.multiply(b, d, out=X.imag)
+        np.negative(X.imag, out=X.imag)
+        X *= Wb
+        if live.size:
+            X[..., live] = W[:, :, None, live] * _phi_shifted(
+                e1[..., None], pr.e3[:, None, lo:hi][..., live], pr.mu3T[:, None, lo:hi][..., live] + 1j * wT4)
+        DEk = np.matmul(X.reshape(B, -1, Pn), pr.pairT[:, :, :R], out=ws.get("kDE", (B, F * (hi - lo), R)))
+        out[:, :, lo:hi] = DEk.reshape(B, F, hi - lo, R)
+    return out
 
 
 @functools.lru_cache(maxsize=16)
