@@ -469,6 +469,26 @@ class _PairKernel:
         return self._entries(self.sc, self.esc, self.u1, self.sc, self.esc, self.u1, self.Tb)
 
 
+def _pair_coordinates(lam, sig, Tb, I, J, pidx):
+    """The real coordinates of the pairs and their kernel: (:class:`_PairKernel`, cidx (B, P), imag (B, P)).
+
+    Pair P and its conjugate partner share the representative ``cidx[P]`` (the smaller
+    index); P carries ``Re D_c`` (``imag`` False) or ``Im D_c``. ``lam`` (B, N), ``sig``
+    (B, P) the pair sums, ``Tb`` (B, 1), ``I, J, pidx`` the pair indexing.
+    """
+    partner = _partners(lam)
+    ok = np.take_along_axis(lam, partner, axis=1) == np.conj(lam)
+    if not ok.all():                                   # pragma: no cover - not seen with LAPACK's ordering
+        near = np.argmin(np.abs(lam[:, None, :] - np.conj(lam)[:, :, None]), axis=2)
+        partner = np.where(ok, partner, near)
+    pbar = pidx[partner[:, I], partner[:, J]]                           # (B, P)
+    own = np.arange(I.size)[None, :]
+    cidx = np.minimum(own, pbar)
+    u1 = np.where(own < pbar, 1.0 + 0j, np.where(own == pbar, 0.5 + 0j, 1j))
+    sc = np.take_along_axis(sig, cidx, axis=1)                           # sigma of c_i
+    return _PairKernel(sc, _flush(np.exp(sc * Tb), 0.0), u1, Tb), cidx, own > pbar
+
+
 def _dense_kernel(kern: _PairKernel, budget: int) -> np.ndarray:
     """The whole kernel M (B, P, P), in row blocks of about budget / 4 bytes of temporaries."""
     B, Pn = kern.sc.shape
@@ -533,8 +553,14 @@ def _prep_bytes(n: int, compact: bool) -> int:
     return base + 8 * P * P + 16 * (3 * N * P + 2 * R * P)
 
 
+#: Largest component (points) contracted over the triples and quadruples; beyond it the pair kernel with
+#: its low-rank factor is faster (chains x 2000 frequencies, CPU time: 0.8 s against 1.1 s at n = 12,
+#: 1.8 s against 1.3 s at n = 14; at 200 frequencies the pair kernel wins from n = 10: its preparation is cheaper).
+COMPACT_POINTS = 12
+
+
 def _is_compact(n: int, budget: int) -> bool:
-    return _compact_bytes(n) <= budget // 8
+    return n <= COMPACT_POINTS and _compact_bytes(n) <= budget // 8
 
 
 def _flush(a, rel: float = 1e-200):
@@ -646,18 +672,7 @@ def _prepare(m, C, K, T, *, budget: int = MEMORY_BUDGET, eig=None) -> _Prep:
         return _Prep(**common, compact=True, tri=tri, muT3=mu3 * Tb, e3=_flush(np.exp(mu3 * Tb), 0.0),
                      TqpT=_T(np.concatenate([Tq, Tp], axis=1)), quad=quad, HT=HT, q0=q0, q2=q2)
     # large models: the pair kernel in real coordinates (conjugate partners: LAPACK returns exact pairs)
-    partner = _partners(lam)
-    ok = np.take_along_axis(lam, partner, axis=1) == np.conj(lam)
-    if not ok.all():                                   # pragma: no cover - not seen with LAPACK's ordering
-        near = np.argmin(np.abs(lam[:, None, :] - np.conj(lam)[:, :, None]), axis=2)
-        partner = np.where(ok, partner, near)
-    pbar = pidx[partner[:, I], partner[:, J]]                           # (B, P)
-    own = np.arange(I.size)[None, :]
-    cidx = np.minimum(own, pbar)
-    imag = own > pbar
-    u1 = np.where(own < pbar, 1.0 + 0j, np.where(own == pbar, 0.5 + 0j, 1j))
-    sc = np.take_along_axis(sig, cidx, axis=1)                           # sigma of c_i
-    kern = _PairKernel(sc, _flush(np.exp(sc * Tb), 0.0), u1, Tb)
+    kern, cidx, imag = _pair_coordinates(lam, sig, Tb, I, J, pidx)
     L, resid = _low_rank(kern, cap=I.size // 4) if LOW_RANK else (None, None)
     M = _dense_kernel(kern, budget) if L is None else None
     Rc = np.take_along_axis(Rsym, cidx[:, None, :], axis=2)

@@ -32,11 +32,15 @@ TITLE = "Window measure from rest (T = 300 s)"
 HEADING = f"## {TITLE}"
 
 #: Sizes per run: paper models' frequency counts, chain sizes, repeats, and the n = 40 time-stepping comparison.
-SIZES = {"full": {"paper_F": (200, 2000, 10_000), "chains": (3, 4, 8, 12, 20, 40), "repeats": 3, "simulate": True},
-         "quick": {"paper_F": (200, 2000), "chains": (3, 4, 8, 12), "repeats": 1, "simulate": False}}
+SIZES = {"full": {"paper_F": (200, 2000, 10_000), "chains": (3, 4, 8, 12, 20, 40), "repeats": 3, "simulate": True,
+                  "scaling": (10, 20, 40), "dense": True},
+         "quick": {"paper_F": (200, 2000), "chains": (3, 4, 8, 12), "repeats": 1, "simulate": False,
+                   "scaling": (10, 20), "dense": False}}
 
 #: For tests: the smallest cases only.
-TINY = {"paper_F": (200,), "chains": (3,), "repeats": 1, "simulate": False}
+TINY = {"paper_F": (200,), "chains": (3,), "repeats": 1, "simulate": False, "scaling": (3, 4), "dense": False}
+#: Frequencies of the scaling rows (chains of n points, 1 Hz to 1 kHz).
+SCALING_F = 200
 T_WINDOW = 300.0
 
 
@@ -162,6 +166,60 @@ def _simulate_n40(T: float = T_WINDOW) -> dict:
             "speedup": t_sim / t_win, "max_rel_dev": dev}
 
 
+def _dense_window(system, omega):
+    """The window measure with the dense P2^2 kernel (no low-rank factor): the path before the factor."""
+    import harmonic.engine.window as window
+
+    saved = window.LOW_RANK
+    window.LOW_RANK = 0.0
+    try:
+        return _window([system], omega)
+    finally:
+        window.LOW_RANK = saved
+
+
+def _scaling(sizes, repeats: int, *, dense: bool) -> dict:
+    """Chains of n points x :data:`SCALING_F` frequencies: time, peak memory, ratio to the solve, exponents.
+
+    The window measure and the batched solve alternate within each repeat (medians); the
+    exponent is the least-squares slope of log(time) against log(n) over ``sizes``, and
+    between the two largest sizes. ``dense``: also the dense-kernel path at the largest n.
+    """
+    omega = 2 * np.pi * np.geomspace(1.0, 1000.0, SCALING_F)
+    rows = []
+    for n in sizes:
+        system = chain(n)
+        _window([system], omega[:2])                       # warm-up
+        t_s, t_w = [], []
+        for _ in range(repeats if n < 40 else max(1, min(repeats, 3))):
+            t0 = time.perf_counter()
+            _solve([system], omega)
+            t_s.append(time.perf_counter() - t0)
+            t0 = time.perf_counter()
+            redo = _window([system], omega)
+            t_w.append(time.perf_counter() - t0)
+        t_s, t_w = statistics.median(t_s), statistics.median(t_w)
+        rows.append({"case": f"chain n = {n}", "n": n, "F": SCALING_F, "points": SCALING_F, "solve_s": t_s,
+                     "window_s": t_w, "ratio": t_w / t_s, "us_per_point": 1e6 * t_w / SCALING_F, "recomputed": redo,
+                     "peak_bytes": _peak(lambda s=system: _window([s], omega))})
+    out = {"rows": rows, "exponent": None, "exponent_top": None, "dense": None}
+    if len(rows) >= 2:
+        ln, lt = np.log([r["n"] for r in rows]), np.log([r["window_s"] for r in rows])
+        out["exponent"] = float(np.polyfit(ln, lt, 1)[0])
+        out["exponent_top"] = float((lt[-1] - lt[-2]) / (ln[-1] - ln[-2]))
+    if dense and rows:
+        system = chain(rows[-1]["n"])
+        t0 = time.perf_counter()
+        _dense_window(system, omega)
+        t_d = time.perf_counter() - t0
+        t0 = time.perf_counter()
+        _window([system], omega)
+        t_w = time.perf_counter() - t0
+        out["dense"] = {"n": rows[-1]["n"], "dense_s": t_d, "window_s": t_w, "speedup": t_d / t_w,
+                        "peak_bytes": _peak(lambda: _dense_window(system, omega))}
+    return out
+
+
 def run(*, quick: bool, sizes: dict | None = None) -> dict:
     """Time the window measure: paper models against F, chains against n, and n = 40.
 
@@ -176,8 +234,11 @@ def run(*, quick: bool, sizes: dict | None = None) -> dict:
     -------
     dict
         ``paper`` and ``chains``: rows with times [s], ratio to the batched solve,
-        µs per point, recomputed elements, peak memory [bytes]; ``simulate`` (full
-        mode only) or None; ``load_before``, ``load_after``, ``quick``, ``cpus``.
+        µs per point, recomputed elements, peak memory [bytes]; ``scaling``: chains of
+        n = 10, 20, 40 x 200 frequencies (``rows`` as above, ``exponent`` of time against n,
+        ``exponent_top`` between the two largest, ``dense``: the dense-kernel path at n = 40
+        in the same run, full mode only, or None); ``simulate`` (full mode only) or None;
+        ``load_before``, ``load_after``, ``quick``, ``cpus``.
     """
     from .tools import repeats as repeat_count
 
@@ -190,9 +251,10 @@ def run(*, quick: bool, sizes: dict | None = None) -> dict:
     for n in s["chains"]:
         for F in ((200,) if quick else ((200, 2000) if n <= 12 else (200,))):
             chains.append(_case(f"chain n = {n}", [chain(n)], F, 1 if n >= 20 else repeats))
+    scaling = _scaling(s.get("scaling", ()), repeats, dense=s.get("dense", False))
     sim = _simulate_n40() if s["simulate"] else None
-    return {"paper": rows, "chains": chains, "simulate": sim, "load_before": load0, "load_after": _load(),
-            "quick": quick, "cpus": os.cpu_count(), "T": T_WINDOW}
+    return {"paper": rows, "chains": chains, "scaling": scaling, "simulate": sim, "load_before": load0,
+            "load_after": _load(), "quick": quick, "cpus": os.cpu_count(), "T": T_WINDOW}
 
 
 def render(result: dict) -> str:
@@ -202,7 +264,7 @@ def render(result: dict) -> str:
     --------
     >>> row = {"case": "x", "F": 2, "points": 2, "solve_s": 1e-3, "window_s": 2e-3, "ratio": 2.0,
     ...        "us_per_point": 1000.0, "recomputed": 0, "peak_bytes": 1e6}
-    >>> text = render({"paper": [row], "chains": [row], "simulate": None, "load_before": "1 1 1",
+    >>> text = render({"paper": [row], "chains": [row], "scaling": None, "simulate": None, "load_before": "1 1 1",
     ...                "load_after": "1 1 1", "quick": True, "cpus": 2, "T": 300.0})
     >>> text.splitlines()[0] == HEADING
     True
@@ -225,6 +287,19 @@ def render(result: dict) -> str:
            f"{result['cpus']} CPUs{' (quick run)' if result['quick'] else ''}.", "",
            "### The five paper models against F", "", table(result["paper"]), "",
            "### Chains against n", "", table(result["chains"]), ""]
+    sc = result.get("scaling")
+    if sc and sc["rows"]:
+        out += [f"### Scaling: chains x {sc['rows'][0]['F']} frequencies", "", table(sc["rows"]), ""]
+        if sc["exponent"] is not None:
+            sizes = ", ".join(str(r["n"]) for r in sc["rows"])
+            out += [f"Time against n (n = {sizes}): exponent {sc['exponent']:.2f} (least squares), "
+                    f"{sc['exponent_top']:.2f} between the two largest; the window and the solve alternate "
+                    "within each repeat.", ""]
+        d = sc.get("dense")
+        if d:
+            out += [f"Same run, n = {d['n']}: the dense P2^2 kernel (no low-rank factor) {d['dense_s']:.3g} s and "
+                    f"{d['peak_bytes'] / 1e6:.0f} MB peak, the factored kernel {d['window_s']:.3g} s "
+                    f"({d['speedup']:.1f}x faster).", ""]
     sim = result.get("simulate")
     if sim:
         out += ["### Against time stepping", "",
