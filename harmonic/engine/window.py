@@ -40,17 +40,24 @@ Its mean square over the window is exact,
   conjugate symmetry; the coordinates are ``Re D_P``, ``Im D_P``), and the
   frequency-dependent part is one real matrix product ``xi M xi^T`` batched over
   frequencies and points: the cost is ``3n P^2`` per frequency with
-  ``P = n (2n + 1)``.
+  ``P = n (2n + 1)``. M is the Gram matrix of real exponentials on [0, T] (positive
+  semidefinite) and numerically of low rank (Cauchy-like, ``-1/((sigma_P + sigma_Q) T)``
+  once decayed): a pivoted Cholesky factor ``M ~ L L^T`` of r columns built from r of
+  its rows (:func:`_low_rank`; r = 158 of P = 3240 on a 40-point chain) makes it
+  ``|xi L|^2``, ``3n P r`` per frequency, and the guard below adds its truncation bound.
+  Models whose factor would exceed P/4 columns (lightly damped) keep the dense M.
 - ``P1 P2``: ``4 Re sum_{k,P} B+_k D_P phi((iw + l_k + sigma_P) T)``, a batched
   product ``D E^T`` with the per-frequency kernel ``E`` (2n x P), evaluated as
   ``(e^{iwT} e^{(l_k + sigma_P) T} - 1) / ((iw + l_k + sigma_P) T)`` from the
   model's ``e^{(l_k + sigma_P) T}`` (no transcendental function per element; where
-  the numerator falls below 1/2 the accurate :func:`phi` is used instead);
+  the numerator falls below 1/2 the accurate :func:`phi` is used instead; where it
+  has decayed to 0, ``-1/x`` in real arithmetic, :func:`_pair_kernel_sums`): ``6n^4``
+  per frequency, the largest cost of the large models;
 - ``P0 P2``, ``P1^2``: sums over the pairs with the kernels ``phi(sigma_P T)`` (model
   only) and ``phi((2iw + sigma_P) T)``;
 - ``P0^2``, ``P0 P1``: a few terms per point.
 
-For models up to about 12 points (:func:`_is_compact`) the two largest sums are
+For models up to 12 points (:data:`COMPACT_POINTS`, :func:`_is_compact`) the two largest sums are
 folded further: ``u_k W_P = u_k u_l u_m`` and ``W_P W_Q`` depend only on the multiset
 of eigenvalue indices, and so do their kernels, so the sums run over the distinct
 triples and quadruples (``C(2n+2, 3)`` and ``C(2n+3, 4)``) with model tensors that
