@@ -119,3 +119,23 @@ def test_batch_of_models_with_different_pairings_gives_each_models_own_numbers()
         own = window.window_powers(mb, Cb, Kb, W, f, 300.0)
         for key in KINDS:
             np.testing.assert_array_equal(got[key][b], own[key], err_msg=key)          # the same arithmetic
+
+
+@pytest.mark.parametrize("T", [0.3, 300.0])
+def test_pair_kernel_sums_are_the_plain_complex_contraction(T):
+    """The large models' P1 P2 kernel (blocks of eigenvalues, decayed columns -1/x in real arithmetic)
+    is the product of W_P phi((iw + l_k + sigma_P) T) with Rsym, as written."""
+    from validation.bench.window import chain
+
+    m, C, K, _ = chain(14)
+    pr = window.prepare_window(m, C, K, T).parts[0][1]
+    assert not pr.compact and (pr.live3.size < pr.I.size) == (T > 1)
+    rng = np.random.default_rng(3)
+    Wm = rng.standard_normal((1, 5, pr.I.size)) + 1j * rng.standard_normal((1, 5, pr.I.size))
+    wT = W[None, ::10] * T
+    e1 = np.exp(1j * wT)[..., None]
+    got = window._pair_kernel_sums(pr, Wm, wT, e1, window._Workspace())
+    E = window.phi(pr.mu3T[:, None] + 1j * wT[..., None, None])               # (1, F, N, P)
+    ref = np.einsum("bfkp,bpr->bfkr", Wm[:, :, None, :] * E, pr.pairT[:, :, :pr.alpha.shape[1]])
+    scale = np.einsum("bfkp,bpr->bfkr", np.abs(Wm[:, :, None, :] * E), np.abs(pr.pairT[:, :, :pr.alpha.shape[1]]))
+    assert np.all(np.abs(got - ref) <= 1e-14 * scale)        # rounding of sums of P terms (eps S, Cauchy-Schwarz aside)

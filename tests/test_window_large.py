@@ -85,8 +85,8 @@ def test_forty_point_chain_agrees_with_the_quadrature_of_the_time_signal():
         ref = window.quadrature_window(m, C, K, w, f, T, return_mean=True)
         for key in KINDS:
             scale = np.abs(ref[key]).max()
-            np.testing.assert_array_less(np.abs(got[key][i] - ref[key]), 1e-10 * np.maximum(np.abs(ref[key]), 1e-6 * scale),
-                                         err_msg=key)
+            allowed = 1e-10 * np.maximum(np.abs(ref[key]), 1e-6 * scale)
+            np.testing.assert_array_less(np.abs(got[key][i] - ref[key]), allowed, err_msg=key)
             # the means (signed, a mean of inertia power is the kinetic energy's change over T) against the RMS
             np.testing.assert_array_less(np.abs(got[f"{key}_mean"][i] - ref[f"{key}_mean"]), 1e-10 * scale, err_msg=key)
 

@@ -388,7 +388,8 @@ class _Prep:
     tensors (``...T``, (B, ., R)) carry the row weights alpha (alpha^2 for products of two).
     ``compact``: the P1 P2 and P2^2 sums are folded onto the distinct triples and
     quadruples of eigenvalues (their products of modal amplitudes and their kernels
-    depend on the multiset only), else done with the pair kernel ``M`` and ``E[k, P]``.
+    depend on the multiset only), else done with the pair kernel ``M`` (or its low-rank
+    factor ``L``) and ``E[k, P]``.
     """
 
     T: np.ndarray          # (B,) window [s]
@@ -426,7 +427,7 @@ class _Prep:
     live3: np.ndarray = None    # (L,) the pairs P with e3 non-zero for some k (:func:`_live`; all when most are)
     M: np.ndarray = None        # (B, P, P) real symmetric P2^2 kernel in the real coordinates (or None: L)
     L: np.ndarray = None        # (B, P, r) its low-rank factor, M ~ L L^T (:func:`_low_rank`), or None: M
-    absGE: np.ndarray = None    # (B, P, 2R) |G1|, |G2| times sqrt(E_ii) (E = M - L L^T), transposed: L's truncation bound
+    absGE: np.ndarray = None    # (B, P, 2R) (|G1| | |G2|) sqrt(E_ii), E = M - L L^T, transposed: L's truncation
     cidx: np.ndarray = None     # (B, P)
     G1: np.ndarray = None       # (B, R, P) xi = G1 Re W_c + G2 Im W_c
     G2: np.ndarray = None
@@ -522,9 +523,10 @@ def _low_rank(kern: _PairKernel, *, cap: int):
     for every pair of every model. Then ``|E_ij| <= sqrt(E_ii E_jj)`` gives, for any
     coordinates xi, ``|xi E xi^T| <= (sum_i |xi_i| sqrt(E_ii))^2 <= LOW_RANK (sum_i |xi_i|
     sqrt(M_ii))^2``: the accuracy guard adds the first bound (with ``|xi_i| <= |G1| |Re W| +
-    |G2| |Im W|``), the rounding of E_ii being that of M's own entries (its ``eps S^2``). The kernel of separated exponents is numerically of low rank
-    (Cauchy-like: ``-1/((sigma + sigma') T)`` once decayed): on the chains of 10, 20 and 40
-    points r = 69, 107 and 159 of P = 210, 820 and 3240. Costs r rows of M and
+    |G2| |Im W|``), the rounding of E_ii being that of M's own entries (its ``eps S^2``).
+    The kernel of separated exponents is numerically of low rank (Cauchy-like:
+    ``-1/((sigma + sigma') T)`` once decayed): on the chains of 14, 20, 30 and 40 points
+    (T = 300 s) r = 80, 102, 138 and 158 of P = 406, 820, 1830 and 3240. Costs r rows of M and
     ``O(P r^2)``; returns (None, None) (use the dense M) when r would exceed ``cap``.
     The models of a batch share r (a converged model's further columns are 0).
     """
@@ -688,10 +690,11 @@ def _prepare(m, C, K, T, *, budget: int = MEMORY_BUDGET, eig=None) -> _Prep:
     mu3T = mu3 * Tb[:, :, None]
     e3 = _flush(np.exp(mu3T), 0.0)
     live3 = _live(e3)
-    return _Prep(**common, compact=False, mu3T=mu3T, a3=np.ascontiguousarray(mu3T.real), b3=np.ascontiguousarray(mu3T.imag),
-                 a2=mu3T.real ** 2, e3=e3, live3=np.arange(e3.shape[-1]) if live3 is None else live3,
-                 M=M, L=L, absGE=None if L is None else _T(np.concatenate([np.abs(G1), np.abs(G2)], 1) * np.sqrt(resid)[:, None]),
-                 cidx=cidx, G1=G1, G2=G2)
+    absGE = None if L is None else _T(np.concatenate([np.abs(G1), np.abs(G2)], 1) * np.sqrt(resid)[:, None])
+    return _Prep(**common, compact=False, mu3T=mu3T, a3=np.ascontiguousarray(mu3T.real),
+                 b3=np.ascontiguousarray(mu3T.imag), a2=mu3T.real ** 2, e3=e3,
+                 live3=np.arange(e3.shape[-1]) if live3 is None else live3,
+                 M=M, L=L, absGE=absGE, cidx=cidx, G1=G1, G2=G2)
 
 
 class _Workspace:
@@ -864,10 +867,11 @@ def _pair_kernel_sums(pr: _Prep, W, wT, e1, ws: _Workspace) -> np.ndarray:
     Where ``e^{(l_k + sigma_P) T}`` has decayed to 0 (nearly all pairs at T = 300 s on the
     chains: 14 of 3240 columns live at n = 40), ``E = -1/x`` with ``x = a + ib``,
     ``a = Re(l_k + sigma_P) T`` (the model's) and ``b = Im(l_k + sigma_P) T + wT``, is
-    ``(-a + ib) / (a^2 + b^2)`` in real arithmetic (no complex division); the live columns (``pr.live3``) take :func:`_phi_shifted`. The
-    eigenvalues k go in blocks of :data:`CHUNK_BYTES` of kernel (the element operations stay
-    in the cache) and each block's kernel is contracted with ``Rsym`` at once. ``W`` (B, F, P)
-    [per the normalised amplitudes], ``wT`` (B, F), ``e1`` (B, F, 1).
+    ``(-a + ib) / (a^2 + b^2)`` in real arithmetic (no complex division); the live columns
+    (``pr.live3``) take :func:`_phi_shifted`. The eigenvalues k go in blocks of about
+    ``4 CHUNK_BYTES`` of kernel, each contracted with ``Rsym`` at once (one complex matrix
+    product, ``6 n^4`` per frequency in all). ``W`` (B, F, P) [per the normalised
+    amplitudes], ``wT`` (B, F), ``e1`` (B, F, 1).
     """
     B, F, Pn = W.shape
     N = pr.lam.shape[1]
