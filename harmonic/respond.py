@@ -460,6 +460,13 @@ def _batch_integrand(models, static_mean):
     return A, b, integrand
 
 
+def _degree(models) -> np.ndarray:
+    """The integrand's degree in each state of :func:`_batch_integrand` (s,): 4 in the body's (squared power
+    products), 2 in the Wh filter's (its output is only squared)."""
+    n, q = models[0].n, _wh()[0].shape[0]
+    return np.concatenate([np.full(2 * n, 4.0), np.full(q, 2.0)])
+
+
 def _exact_results(models, exc, static: bool, window) -> list[dict]:
     """Exact periodic state (pulse trains) or window from rest (every periodic force) of a batch of models.
 
@@ -474,11 +481,12 @@ def _exact_results(models, exc, static: bool, window) -> list[dict]:
     name = (lambda i: repr(models[i].id or models[i].name))                # noqa: E731
     if window is None:
         span = forcing.period
-        I = engine.periodic_integrals(A, b, integrand, forcing, name=name) / span
+        I = engine.periodic_integrals(A, b, integrand, forcing, name=name, degree=_degree(models)) / span
     else:
         span = float(window)
-        I = engine.window_integrals(A, b, integrand, forcing, span, name=name) / span
+        I = engine.window_integrals(A, b, integrand, forcing, span, name=name, degree=_degree(models)) / span
     n, e = models[0].n, len(models[0].elements)
+    lines = _line_inputs(models, exc) if window is None else None
     out = []
     for i, model in enumerate(models):
         row = I[i]
@@ -487,21 +495,27 @@ def _exact_results(models, exc, static: bool, window) -> list[dict]:
              "a_rms": math.sqrt(row[-3]), "a_hw": math.sqrt(row[-2]), "force_rms": math.sqrt(row[-1]),
              "error": float("nan")}
         if window is None:
-            r["line_input"] = _line_input(model, exc)
+            r["line_input"] = lines[i]
         else:
             r["line_input"] = np.full(_lines(exc)[0].size, np.nan)
         out.append(r)
     return out
 
 
-def _line_input(model: Model, exc) -> np.ndarray:
-    """Time-mean input power of each harmonic kept in the spectrum (H,) [W]: ``Re(F_k conj(i w_k Z_dk)) / 2``."""
-    m, C, K = model_arrays(model)
-    d = model.drive_index
+def _line_inputs(models, exc) -> np.ndarray:
+    """Time-mean input power of each harmonic kept in the spectrum (B, H) [W]: ``Re(F_k conj(i w_k Z_dk)) / 2``,
+    one batched solve per drive index over models of the same size."""
     k, F = exc.coefficients()
     wk = 2.0 * np.pi * float(exc.fundamental) * k
-    Zd = F * unit_response(m, C, K, wk, d)[:, d]
-    return product_mean(F, 1j * wk * Zd)
+    arrays = [model_arrays(mm) for mm in models]
+    out = np.empty((len(models), k.size))
+    drives = np.array([mm.drive_index for mm in models])
+    for d in np.unique(drives):
+        idx = np.flatnonzero(drives == d)
+        m, C, K = (np.stack([arrays[i][j] for i in idx]) for j in range(3))
+        Zd = F * unit_response(m, C, K, wk, int(d))[..., d]                 # (b, H)
+        out[idx] = product_mean(F, 1j * wk * Zd)
+    return out
 
 
 def _exact_pairs(models, items, static: bool, window) -> dict:

@@ -26,10 +26,10 @@ state ``u_i`` at its start,
 ``z = (mu - lambda) t``, ``phi1(z) = (e^z - 1) / z``. These are the secular terms in
 closed form: at an exact resonance ``mu = lambda``, ``G = t e^{lambda t}`` (``t^2/2 e^{lambda t}``),
 and near one nothing cancels (the functions are evaluated in the form whose
-exponent has a non-positive real part, :func:`convolution`; where ``|z| >= 1`` on the
-whole piece the split ``(e^{mu t} - e^{lambda t}) / (mu - lambda)`` is used, which then
-loses nothing either, and costs a matrix product instead of a transcendental per
-mode and term).
+exponent has a non-positive real part, :func:`convolution`; where ``|z| >= 1/64`` at the
+piece's end the split ``(e^{mu t} - e^{lambda t}) / (mu - lambda)`` is used: its cancellation
+costs at most ``64 eps`` (1.4e-14) of the piece's response, ``|G| ~ min(L, 1 / |mu - lambda|)``,
+and it costs a matrix product instead of a transcendental per node, mode and term).
 
 Chaining the pieces from ``u = 0`` at the period start gives the response from
 rest over one period, ``q(t)``, and its end ``c = q(P)``; then
@@ -58,15 +58,19 @@ exponentials of the system augmented with the force's own generator (Van Loan:
 
 from __future__ import annotations
 
+import functools
 import math
+import threading
+from collections import OrderedDict
 from dataclasses import dataclass
 
 import numpy as np
 
 from ..errors import HarmonicError
+from .blas import blas_threads
 
 __all__ = ["Piece", "Forcing", "convolution", "panels", "periodic_integrals", "window_integrals",
-           "Resonance", "NODES", "CYCLES", "RESONANCE", "MAX_NODE_PERIODS"]
+           "Resonance", "NODES", "CYCLES", "RESONANCE", "MAX_NODE_PERIODS", "MODAL_CACHE"]
 
 #: Gauss-Legendre nodes per panel.
 NODES = 32
@@ -82,6 +86,8 @@ _TINY = 1e-17
 _DEAD = 40.0                          # a mode has decayed below e^-40 after t = _DEAD / decay
 _GX, _GW = np.polynomial.legendre.leggauss(NODES)
 _WELL = 1e4
+_SPLIT = 1.0 / 64                     # |mu - lam| L from which the split form of G is used (see the docstring)
+_PRESENT = 1e-12                      # a mode's component in a state below this of its largest: absent there
 _CHUNK = 4096                         # nodes per evaluation chunk
 
 
@@ -255,12 +261,14 @@ def convolution(lam, mu, p, t):
 
 
 # ------------------------------------------------------------------------------------------ quadrature rule
-def panels(lam, rate: float, length: float) -> list:
+def panels(lam, rate: float, length: float, *, degree=None) -> list:
     """Segments ``(start, panel length, count)`` covering ``[0, length]`` with panels of at most :data:`CYCLES`
-    oscillations (or e-foldings / 2 pi) of ``4 max(rate, |lam|)``, the fastest term of a squared product.
+    oscillations (or e-foldings / 2 pi) of ``max(4 rate, degree_j |lam_j|)``, the fastest term of the integrand.
 
     ``lam`` (..., s): the eigenvalues of every model of the batch; a mode counts until it has decayed below
     ``e^-40`` (``t > 40 / (-Re lam)``), so the fast poles of a filter shorten only the first panels.
+    ``degree`` (..., s): the integrand's degree in each mode (default 4: a squared power product); a
+    product of ``d`` signals has the exponents ``lam_1 + ... + lam_d``, at most ``d max |lam|``.
 
     Examples
     --------
@@ -268,20 +276,20 @@ def panels(lam, rate: float, length: float) -> list:
     [(0.0, 1.0, 1)]
     """
     lam = np.asarray(lam, dtype=complex).ravel()
-    size = np.abs(lam)
+    size = np.abs(lam) * (4.0 if degree is None else np.asarray(degree, dtype=float).ravel())
     decay = -lam.real
     with np.errstate(divide="ignore"):
         dies = np.where(decay > 0, _DEAD / np.where(decay > 0, decay, 1.0), np.inf)
     order = np.argsort(dies)
-    dies, size = dies[order], size[order]
+    dies, size, decay = dies[order], size[order], decay[order]
     alive_max = np.maximum.accumulate(size[::-1])[::-1]            # fastest rate alive after each death
     out = []
     t, i = 0.0, 0
     span = 2.0 * math.pi * CYCLES
     while t < length:
-        while i < dies.size and dies[i] <= t:
-            i += 1
-        rho = 4.0 * max(rate, alive_max[i] if i < dies.size else 0.0)
+        while i < dies.size and dies[i] < np.inf and (dies[i] - t) * decay[i] <= 0.5:   # dead by t within e^0.5
+            i += 1                                                  # (the same mode of several models: one death)
+        rho = max(4.0 * rate, alive_max[i] if i < dies.size else 0.0)
         stop = min(length, dies[i] if i < dies.size else np.inf)
         count = max(1, int(math.ceil((stop - t) * rho / span * (1 - 1e-12))))
         out.append((t, (stop - t) / count, count))
@@ -300,7 +308,7 @@ def _rule(segments, lam):
     for start, h, count in segments:
         tp = start + h * np.arange(count)                              # (P,)
         ts.append((tp[:, None] + h * y).ravel())
-        ws.append(np.tile(0.5 * h * _GW, count))
+        ws.append(np.broadcast_to(0.5 * h * _GW, (count, NODES)).ravel())
         inner = np.exp(lam[:, None, :] * (h * y)[None, :, None])       # (B, NODES, s)
         Ep = np.exp(lam[:, None, :] * tp[None, :, None])               # (B, P, s)
         Es.append((Ep[:, :, None, :] * inner[:, None]).reshape(lam.shape[0], -1, lam.shape[1]))
@@ -308,23 +316,64 @@ def _rule(segments, lam):
 
 
 # ------------------------------------------------------------------------------------------ representations
+#: State matrices whose diagonal form is kept (least recently used dropped first): a model's is computed once.
+MODAL_CACHE = 256
+_MODAL: OrderedDict = OrderedDict()
+_MODAL_LOCK = threading.Lock()
+
+
+def _decompose(A):
+    """``(lam, V, V^-1, cond_1 well, |V_b| / column max)`` of one state matrix (s, s), balanced first, kept.
+
+    ``A = D A_b D^-1`` (``D`` powers of 2, no permutation), ``A_b = V_b diag(lam) V_b^-1``, ``V = D V_b``; the
+    arrays are shared between calls (read-only), keyed by the bytes of ``A``.
+    """
+    key = (A.shape, A.tobytes())
+    with _MODAL_LOCK:
+        hit = _MODAL.get(key)
+        if hit is not None:
+            _MODAL.move_to_end(key)
+            return hit
+    from scipy.linalg import matrix_balance
+
+    Ab, (d, _) = matrix_balance(A, permute=False, separate=True)
+    lam, Vb = np.linalg.eig(Ab)
+    Vbi = np.linalg.inv(Vb)
+    cond = np.abs(Vb).sum(axis=0).max() * np.abs(Vbi).sum(axis=0).max()      # cond_1(V_b)
+    mag = np.abs(Vb)
+    out = (lam, d[:, None] * Vb, Vbi / d[None, :], bool(cond < _WELL), mag / mag.max(axis=0, keepdims=True))
+    for x in out:
+        if isinstance(x, np.ndarray):
+            x.flags.writeable = False
+    with _MODAL_LOCK:
+        _MODAL[key] = out
+        while len(_MODAL) > MODAL_CACHE:
+            _MODAL.popitem(last=False)
+    return out
+
+
 class _Modal:
-    """Diagonal form of a batch of state matrices (balanced first); ``well`` per model."""
+    """Diagonal form of a batch of state matrices (balanced first, :func:`_decompose`); ``well`` per model."""
 
     def __init__(self, A):
-        from scipy.linalg import matrix_balance
+        parts = [_decompose(np.ascontiguousarray(a)) for a in A]
+        self.lam = np.stack([p[0] for p in parts])                  # (B, s)
+        self.V = np.stack([p[1] for p in parts])                    # (B, s, s)
+        self.Vi = np.stack([p[2] for p in parts])
+        self.well = np.array([p[3] for p in parts])
+        self._rel = np.stack([p[4] for p in parts])
 
-        B, s = A.shape[0], A.shape[-1]
-        Ab, d = np.empty_like(A), np.empty(A.shape[:2])
-        for i in range(B):                                          # A = D Ab D^-1, D = diag(d) (powers of 2)
-            Ab[i], (d[i], _) = matrix_balance(A[i], permute=False, separate=True)
-        lam, V = np.linalg.eig(Ab)
-        Vinv = np.linalg.inv(V)
-        norm1 = lambda X: np.abs(X).sum(axis=-2).max(axis=-1)      # noqa: E731
-        self.well = norm1(V) * norm1(Vinv) < _WELL                   # cond_1(V)
-        self.lam = lam                                              # (B, s)
-        self.V = d[:, :, None] * V                                  # (B, s, s)
-        self.Vi = Vinv / d[:, None, :]
+    def degree(self, states):
+        """The integrand's degree in each mode (B, s) from its degree in each state ``states`` (s,) or None.
+
+        A mode counts in a state where its (balanced) eigenvector's component exceeds :data:`_PRESENT` of its
+        largest: the modes of a filter downstream of the body are absent from the body's states.
+        """
+        if states is None:
+            return None
+        present = self._rel > _PRESENT                                        # (B, s states, s modes)
+        deg = np.broadcast_to(np.asarray(states, dtype=float), self._rel.shape[:2])[:, :, None]
+        return np.where(present, deg, 0.0).max(axis=1)
 
 
 def _modal_response(lam, r, piece: Piece, t, E):
@@ -335,7 +384,7 @@ def _modal_response(lam, r, piece: Piece, t, E):
     L = piece.length
     mu, a, p = piece.mu, piece.a, piece.p
     diff = mu[None, :, None] - lam[:, None, :]                       # (B, M, s)
-    split = (p[None, :, None] == 0) & (np.abs(diff) * L >= 0.25)
+    split = (p[None, :, None] == 0) & (np.abs(diff) * L >= _SPLIT)
     coef = np.divide(a[None, :, None], diff, out=np.zeros(diff.shape, dtype=complex), where=split)
     em = np.exp(np.outer(t, mu))                                     # (N, M)
     out = em @ coef                                                  # (B, N, s)
@@ -353,7 +402,7 @@ def _modal_response(lam, r, piece: Piece, t, E):
 class _Nodes:
     """The nodes of a rule on ``[0, length]`` of the period (pieces clipped): q(t), e^{lam t}, F(t) there."""
 
-    def __init__(self, forcing: Forcing, lam, r, length: float):
+    def __init__(self, forcing: Forcing, lam, r, length: float, degree=None):
         taus, wts, qs, fs, Es = [], [], [], [], []
         B, s = lam.shape
         u = np.zeros((B, s), dtype=complex)                           # q at the piece start
@@ -362,7 +411,7 @@ class _Nodes:
             if start >= length:
                 break
             L = min(piece.length, length - start)
-            t, w, E = _rule(panels(lam, piece.rate, L), lam)
+            t, w, E = _rule(panels(lam, piece.rate, L, degree=degree), lam)
             tt = np.append(t, piece.length)                           # the nodes and the piece's end
             E = np.concatenate([E, np.exp(lam * piece.length)[:, None]], axis=1)   # (B, N + 1, s)
             q = E * u[:, None, :]
@@ -464,13 +513,24 @@ def _dense_nodes(A, b, forcing, length):
 
 
 # ------------------------------------------------------------------------------------------ integrals
+def _one_blas_thread(fn):
+    """Run ``fn`` with one BLAS thread: its products are of small stacked matrices, on which OpenBLAS's own
+    threads wait for each other (measured up to 700x slower at load 5 on 2 cores)."""
+    @functools.wraps(fn)
+    def wrapper(*args, **kwargs):
+        with blas_threads(1):
+            return fn(*args, **kwargs)
+    return wrapper
+
+
 def _integrate(integrand, x, f, w, B):
     """``sum_n w_n g(x_n, f_n)`` -> (B, q); x (B, N, s) real."""
     g = integrand(x, np.broadcast_to(f, x.shape[:2]))
     return w @ g
 
 
-def periodic_integrals(A, b, integrand, forcing: Forcing, *, name=None):
+@_one_blas_thread
+def periodic_integrals(A, b, integrand, forcing: Forcing, *, name=None, degree=None):
     """``int_0^P g(x(t), F(t)) dt`` over one period of the periodic state, (B, q).
 
     Parameters
@@ -484,6 +544,10 @@ def periodic_integrals(A, b, integrand, forcing: Forcing, *, name=None):
     forcing : Forcing
     name : callable, optional
         ``name(i)``: the model's name for the one-line error at a resonance.
+    degree : array_like, shape (s,) or (B, s), optional
+        The integrand's polynomial degree in each state (default: 4 in every state), which sizes the
+        panels (:func:`panels`): e.g. 4 in the body's states for the squared power products and 2 in a
+        filter's states whose output is only squared.
 
     Returns
     -------
@@ -515,7 +579,8 @@ def periodic_integrals(A, b, integrand, forcing: Forcing, *, name=None):
     good = np.flatnonzero(mod.well)
     if good.size:
         lam, V, r = mod.lam[good], mod.V[good], (mod.Vi[good] @ b[good][..., None])[..., 0]
-        nodes = _Nodes(forcing, lam, r, P)
+        deg = mod.degree(degree)
+        nodes = _Nodes(forcing, lam, r, P, None if deg is None else deg[good])
         ustar = nodes.end / -np.expm1(lam * P)                        # (B, s)
         total = 0.0
         for lo in range(0, nodes.tau.size, _CHUNK):
@@ -543,7 +608,8 @@ def _check_resonance(lam, forcing: Forcing, name):
         raise HarmonicError(Resonance(int(i), lj, k).message(name(int(i)) if name else ""))
 
 
-def window_integrals(A, b, integrand, forcing: Forcing, T: float, *, name=None):
+@_one_blas_thread
+def window_integrals(A, b, integrand, forcing: Forcing, T: float, *, name=None, degree=None):
     """``int_0^T g(x(t), F(t)) dt`` of the response from rest, ``x(0) = 0``, (B, q).
 
     Arguments as :func:`periodic_integrals`; ``T`` [s] > 0. Exact at and near resonances (the secular
@@ -574,8 +640,9 @@ def window_integrals(A, b, integrand, forcing: Forcing, T: float, *, name=None):
     out = [None] * A.shape[0]
     good = np.flatnonzero(mod.well)
     if good.size:
+        deg = mod.degree(degree)
         res = _window_modal(mod.lam[good], mod.V[good], (mod.Vi[good] @ b[good][..., None])[..., 0],
-                            integrand, forcing, full, rest, name, good)
+                            integrand, forcing, full, rest, name, good, None if deg is None else deg[good])
         for i, g in enumerate(good):
             out[g] = res[i]
     for g in np.flatnonzero(~mod.well):
@@ -606,10 +673,10 @@ def _live_periods(lam, ustar, bound, scale, P, full):
     return int(min(full, math.ceil(float(need.max())) + 1)) if need.size else 0
 
 
-def _window_modal(lam, V, r, integrand, forcing, full, rest, name, index):
+def _window_modal(lam, V, r, integrand, forcing, full, rest, name, index, degree=None):
     B, s = lam.shape
     P = forcing.period
-    nodes = _Nodes(forcing, lam, r, P)
+    nodes = _Nodes(forcing, lam, r, P, degree)
     c = nodes.end
     eP = np.exp(lam * P)
     periodic = None
@@ -653,7 +720,7 @@ def _window_modal(lam, V, r, integrand, forcing, full, rest, name, index):
         acc = periodic * rest_periods if acc is None else acc + periodic * rest_periods
         u = ustar.copy()                                              # transient gone
     if rest > 0:
-        tail = _Nodes(forcing, lam, r, rest)
+        tail = _Nodes(forcing, lam, r, rest, degree)
         part = 0.0
         for lo in range(0, tail.tau.size, _CHUNK):
             sl = slice(lo, lo + _CHUNK)
