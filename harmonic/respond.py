@@ -414,6 +414,18 @@ def _augmented(model: Model):
     return A, b, (m, C, K, Cw[0])
 
 
+@functools.lru_cache(maxsize=128)
+def _system(model: Model) -> tuple:
+    """``(A, b, m, C_jj, K_jj, incidence, dampings, C_w)`` of :func:`_augmented` and the integrand, read-only,
+    made once per model (a Model is immutable)."""
+    A, b, (m, C, K, Cw) = _augmented(model)
+    out = (A, b, np.array(m), *(np.array(x) for x in diagonals(C, K)), model.incidence().astype(float),
+           np.asarray(model.dampings, dtype=float), Cw)
+    for x in out:
+        x.flags.writeable = False
+    return out
+
+
 def _forcing(exc, static: bool):
     """The force as :class:`harmonic.engine.periodic.Forcing` (its dynamic part unless ``static``)."""
     from .engine.periodic import Forcing
@@ -431,15 +443,9 @@ def _batch_integrand(models, static_mean):
     powers (n each), the input power ``F z'_d``, each element's dissipation ``c_e (z'_a - z'_b)^2``,
     ``z''_d^2``, ``a_w^2`` (Wh filter output) and ``(F - F_mean)^2`` (the dynamic force).
     """
-    aug = [_augmented(m) for m in models]
-    A = np.stack([x[0] for x in aug])
-    b = np.stack([x[1] for x in aug])
-    m = np.stack([x[2][0] for x in aug])
-    Cd, Kd = (np.stack(v) for v in zip(*[diagonals(x[2][1], x[2][2]) for x in aug]))
-    Cw = aug[0][2][3]
+    A, b, m, Cd, Kd, inc, c, Cw = (np.stack(v) for v in zip(*[_system(mm) for mm in models]))
+    Cw = Cw[0]
     n = models[0].n
-    inc = np.stack([mm.incidence() for mm in models]).astype(float)       # (B, e, n)
-    c = np.stack([mm.dampings for mm in models])                            # (B, e)
     d = np.array([mm.drive_index for mm in models])
     rows = A[:, n:2 * n]                                                    # (B, n, s)
     bv = b[:, n:2 * n]
