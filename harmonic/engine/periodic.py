@@ -297,22 +297,15 @@ def panels(lam, rate: float, length: float, *, degree=None) -> list:
     return out
 
 
-def _rule(segments, lam):
-    """Gauss-Legendre nodes (N,), weights (N,) on the segments' panels, and ``e^{lam t}`` there (B, N, s).
-
-    ``e^{lam (t_p + h y_i)} = e^{lam t_p} e^{lam h y_i}``: one exponential per panel and per node offset of
-    a segment, not per node.
-    """
+def _points(segments):
+    """Gauss-Legendre nodes (N,) and weights (N,) on the segments' panels."""
     y = 0.5 * (_GX + 1.0)
-    ts, ws, Es = [], [], []
+    ts, ws = [], []
     for start, h, count in segments:
         tp = start + h * np.arange(count)                              # (P,)
         ts.append((tp[:, None] + h * y).ravel())
         ws.append(np.broadcast_to(0.5 * h * _GW, (count, NODES)).ravel())
-        inner = np.exp(lam[:, None, :] * (h * y)[None, :, None])       # (B, NODES, s)
-        Ep = np.exp(lam[:, None, :] * tp[None, :, None])               # (B, P, s)
-        Es.append((Ep[:, :, None, :] * inner[:, None]).reshape(lam.shape[0], -1, lam.shape[1]))
-    return np.concatenate(ts), np.concatenate(ws), np.concatenate(Es, axis=1)
+    return np.concatenate(ts), np.concatenate(ws)
 
 
 # ------------------------------------------------------------------------------------------ representations
@@ -376,56 +369,76 @@ class _Modal:
         return np.where(present, deg, 0.0).max(axis=1)
 
 
-def _modal_response(lam, r, piece: Piece, t, E):
-    """``q_j(t) = r_j sum_m a_m G(lam_j, mu_m, p_m, t)`` (B, N, s) from u = 0 at the piece start; E = e^{lam t}."""
-    B, s = lam.shape
-    if piece.a.size == 0:
-        return np.zeros((B, t.size, s), dtype=complex)
-    L = piece.length
-    mu, a, p = piece.mu, piece.a, piece.p
-    diff = mu[None, :, None] - lam[:, None, :]                       # (B, M, s)
-    split = (p[None, :, None] == 0) & (np.abs(diff) * L >= _SPLIT)
-    coef = np.divide(a[None, :, None], diff, out=np.zeros(diff.shape, dtype=complex), where=split)
-    em = np.exp(np.outer(t, mu))                                     # (N, M)
-    out = em @ coef                                                  # (B, N, s)
-    out -= E * coef.sum(1)[:, None]
-    if not split.all():
-        bi, mi, si = np.nonzero(~split)
-        G = convolution(lam[bi, si][None, :], mu[mi][None, :], p[mi][None, :], t[:, None])   # (N, cnt)
-        G *= a[mi][None, :]
-        view = out.transpose(0, 2, 1)                                # (B, s, N)
-        np.add.at(view, (bi, si), G.T)
-    out *= r[:, None, :]
-    return out
-
-
 class _Nodes:
-    """The nodes of a rule on ``[0, length]`` of the period (pieces clipped): q(t), e^{lam t}, F(t) there."""
+    """The nodes of a rule on ``[0, length]`` of the period (pieces clipped): q(t), e^{lam t}, F(t) there.
+
+    Each piece's nodes are followed by its end, a node of weight 0 (the state chained to the next piece).
+    On a piece, ``e^{lam t}`` is one exponential per panel start and per node offset
+    (``e^{lam (t_p + h y_i)} = e^{lam t_p} e^{lam h y_i}``), and the particular response
+    ``r_j sum_m a_m G(lam_j, mu_m, p_m, t)`` is the split form ``(e^{mu t} - e^{lam t}) / (mu - lam)``
+    where ``|mu - lam| L >= 1/64`` (one product), :func:`convolution` elsewhere.
+
+    Attributes: ``tau`` (N,) [s], ``w`` (N,), ``q`` (B, N, s) the modal response from rest at the period
+    start, ``E`` (B, N, s) ``e^{lam tau}``, ``f`` (N,) the force, ``end`` (B, s) q at the end of the last
+    piece used (``q(P)`` where ``length`` covers the period).
+    """
 
     def __init__(self, forcing: Forcing, lam, r, length: float, degree=None):
-        taus, wts, qs, fs, Es = [], [], [], [], []
         B, s = lam.shape
+        y = 0.5 * (_GX + 1.0)
+        used = [(st, pc, min(pc.length, length - st)) for st, pc in zip(forcing.starts, forcing.pieces)
+                if st < length]
+        plans = [panels(lam, pc.rate, L, degree=degree) for _, pc, L in used]
+        sizes = [sum(c for _, _, c in seg) * NODES + 1 for seg in plans]
+        N = sum(sizes)
+        E = np.empty((B, N, s), dtype=complex)
+        q = np.empty((B, N, s), dtype=complex)
+        tau, w, f = np.empty(N), np.zeros(N), np.empty(N)
         u = np.zeros((B, s), dtype=complex)                           # q at the piece start
         at = np.ones((B, s), dtype=complex)                           # e^{lam start}
-        for start, piece in zip(forcing.starts, forcing.pieces):
-            if start >= length:
-                break
-            L = min(piece.length, length - start)
-            t, w, E = _rule(panels(lam, piece.rate, L, degree=degree), lam)
-            tt = np.append(t, piece.length)                           # the nodes and the piece's end
-            E = np.concatenate([E, np.exp(lam * piece.length)[:, None]], axis=1)   # (B, N + 1, s)
-            q = E * u[:, None, :]
-            q += _modal_response(lam, r, piece, tt, E)
-            taus.append(start + t), wts.append(w), qs.append(q[:, :-1]), fs.append(piece.force(t))
-            Es.append(E[:, :-1] * at[:, None, :])
-            u = q[:, -1]
-            at = at * E[:, -1]
-        self.tau = np.concatenate(taus)
-        self.w = np.concatenate(wts)
-        self.q = np.concatenate(qs, axis=1)                           # (B, N, s) modal
-        self.E = np.concatenate(Es, axis=1)                           # (B, N, s): e^{lam tau}
-        self.f = np.concatenate(fs)
-        self.end = u                                                  # q(P) if length covers the period
+        lo = 0
+        for (start, pc, L), seg, size in zip(used, plans, sizes):
+            sl = slice(lo, lo + size)
+            t = np.empty(size)
+            k = lo
+            for s0, h, count in seg:                                   # e^{lam t} on the panels, then the end
+                tp = s0 + h * np.arange(count)
+                t[k - lo:k - lo + count * NODES] = (tp[:, None] + h * y).ravel()
+                w[k:k + count * NODES] = np.broadcast_to(0.5 * h * _GW, (count, NODES)).ravel()
+                Ep = np.exp(lam[:, :, None] * tp[None, None, :])       # (B, s, P)
+                inner = np.exp(lam[:, :, None] * (h * y)[None, None, :])   # (B, s, NODES)
+                E[:, k:k + count * NODES] = (Ep[:, :, :, None] * inner[:, :, None, :]).reshape(B, s, -1) \
+                    .transpose(0, 2, 1)
+                k += count * NODES
+            t[-1] = pc.length
+            E[:, lo + size - 1] = np.exp(lam * pc.length)
+            tau[sl] = start + t
+            f[sl] = pc.force(t)
+            qs = q[:, sl]
+            if pc.a.size:
+                diff = pc.mu[None, :, None] - lam[:, None, :]           # (B, M, s)
+                split = (pc.p[None, :, None] == 0) & (np.abs(diff) * pc.length >= _SPLIT)
+                coef = np.divide(pc.a[None, :, None], diff, out=np.zeros(diff.shape, dtype=complex), where=split)
+                em = np.exp(np.outer(t, pc.mu))                          # (n, M)
+                np.matmul(em, coef, out=qs)
+                qs -= E[:, sl] * coef.sum(axis=1)[:, None, :]
+                if not split.all():
+                    bi, mi, si = np.nonzero(~split)
+                    G = convolution(lam[bi, si][None, :], pc.mu[mi][None, :], pc.p[mi][None, :], t[:, None])
+                    G *= pc.a[mi][None, :]
+                    for j in range(bi.size):                            # few (model, mode, term) triples
+                        qs[bi[j], :, si[j]] += G[:, j]
+                qs *= r[:, None, :]
+            else:
+                qs[...] = 0.0
+            qs += E[:, sl] * u[:, None, :]
+            u = qs[:, -1].copy()
+            end = E[:, lo + size - 1].copy()
+            E[:, sl] *= at[:, None, :]
+            at = at * end
+            lo += size
+        self.tau, self.w, self.q, self.E, self.f = tau, w, q, E, f
+        self.end = u
 
 
 def _resonance(lam, P, which="steady"):
@@ -473,7 +486,7 @@ def _dense_nodes(A, b, forcing, length):
         if start >= length:
             break
         L = min(piece.length, length - start)
-        t, w, _ = _rule(panels(lam, piece.rate, L), np.zeros((1, 1)))
+        t, w = _points(panels(lam, piece.rate, L))
         M = piece.a.size
         # generator: w_m' = mu_m w_m (+ w_{m'} for a t e^{mu t} term), F = Re(sum of the value states)
         r = M + int(np.sum(piece.p == 1))
