@@ -527,22 +527,26 @@ def _line_inputs(models, exc) -> np.ndarray:
 def _exact_pairs(models, items, static: bool, window) -> dict:
     """``{(variant, excitation): result}`` of the pairs computed exactly in batches of same-shape models.
 
-    Pulse-train forces in the steady state, and every window from rest.
+    Pulse-train forces in the steady state, and every window from rest. With one BLAS thread throughout
+    (:func:`harmonic.engine.blas.blas_threads`): the products and solves are of small stacked matrices.
     """
+    from .engine.blas import blas_threads
+
+    exact = [j for j, exc in enumerate(items) if not isinstance(exc, RandomBands)
+             and (window is not None or (isinstance(exc, PulseTrain) and exc.quantity == "force"))]
+    if not exact:
+        return {}
     groups: dict = {}
     for i, mm in enumerate(models):
         groups.setdefault((mm.n, len(mm.elements)), []).append(i)
     out = {}
-    for j, exc in enumerate(items):
-        if window is None and not (isinstance(exc, PulseTrain) and exc.quantity == "force"):
-            continue
-        if isinstance(exc, RandomBands):
-            continue
-        for idx in groups.values():
-            with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
-                res = _exact_results([models[i] for i in idx], exc, static, window)
-            for i, r in zip(idx, res):
-                out[(i, j)] = r
+    with blas_threads(1):
+        for j in exact:
+            for idx in groups.values():
+                with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+                    res = _exact_results([models[i] for i in idx], items[j], static, window)
+                for i, r in zip(idx, res):
+                    out[(i, j)] = r
     return out
 
 
