@@ -426,6 +426,43 @@ def _system(model: Model) -> tuple:
     return out
 
 
+#: In the steady state under a pulse train, models of up to this many points share one batch, the smaller
+#: ones padded with unforced, decoupled points (:func:`_padded`).
+PAD_POINTS = 8
+
+
+@functools.lru_cache(maxsize=128)
+def _padded(model: Model, n: int, e: int) -> tuple:
+    """:func:`_system` of a model padded to ``n`` points and ``e`` elements, read-only.
+
+    The extra points ``j = 0, 1, ..`` obey ``z'' = -a b z - (a + b) z'`` with ``a = 2 j + 1``, ``b = 2 j + 2``
+    (eigenvalues ``-a``, ``-b``: slow, real, distinct) and are neither forced nor coupled: their states stay 0
+    and the model's response is unchanged; the extra elements have no damper and no ends.
+    """
+    own = _system(model)
+    ni, ei = model.n, len(model.elements)
+    if (ni, ei) == (n, e):
+        return own
+    A0, b0, m0, Cd0, Kd0, inc0, c0, Cw = own
+    q = Cw.size
+    idx = np.concatenate([np.arange(ni), n + np.arange(ni), 2 * n + np.arange(q)])   # the model's states
+    A = np.zeros((2 * n + q, 2 * n + q))
+    A[np.ix_(idx, idx)] = A0
+    for j, k in enumerate(range(ni, n)):
+        a_, b_ = 2.0 * j + 1.0, 2.0 * j + 2.0
+        A[k, n + k], A[n + k, k], A[n + k, n + k] = 1.0, -a_ * b_, -(a_ + b_)
+    b = np.zeros(2 * n + q)
+    b[idx] = b0
+    m, Cd, Kd = np.ones(n), np.zeros(n), np.zeros(n)
+    m[:ni], Cd[:ni], Kd[:ni] = m0, Cd0, Kd0
+    inc, c = np.zeros((e, n)), np.zeros(e)
+    inc[:ei, :ni], c[:ei] = inc0, c0
+    out = (A, b, m, Cd, Kd, inc, c, Cw)
+    for x in out:
+        x.flags.writeable = False
+    return out
+
+
 def _forcing(exc, static: bool):
     """The force as :class:`harmonic.engine.periodic.Forcing` (its dynamic part unless ``static``)."""
     from .engine.periodic import Forcing
@@ -437,15 +474,15 @@ def _forcing(exc, static: bool):
 
 
 def _batch_integrand(models, static_mean):
-    """``(A, b, integrand)`` of a batch of models with the same numbers of points and elements.
+    """``(A, b, integrand)`` of a batch of models, padded to the most points and elements (:func:`_padded`).
 
     The integrand columns (the window measure's algebra): the squares of the paper's three
     powers (n each), the input power ``F z'_d``, each element's dissipation ``c_e (z'_a - z'_b)^2``,
     ``z''_d^2``, ``a_w^2`` (Wh filter output) and ``(F - F_mean)^2`` (the dynamic force).
     """
-    A, b, m, Cd, Kd, inc, c, Cw = (np.stack(v) for v in zip(*[_system(mm) for mm in models]))
+    n, e = max(mm.n for mm in models), max(len(mm.elements) for mm in models)
+    A, b, m, Cd, Kd, inc, c, Cw = (np.stack(v) for v in zip(*[_padded(mm, n, e) for mm in models]))
     Cw = Cw[0]
-    n = models[0].n
     d = np.array([mm.drive_index for mm in models])
     rows = A[:, n:2 * n]                                                    # (B, n, s)
     bv = b[:, n:2 * n]
@@ -469,7 +506,7 @@ def _batch_integrand(models, static_mean):
 def _degree(models) -> np.ndarray:
     """The integrand's degree in each state of :func:`_batch_integrand` (s,): 4 in the body's (squared power
     products), 2 in the Wh filter's (its output is only squared)."""
-    n, q = models[0].n, _wh()[0].shape[0]
+    n, q = max(mm.n for mm in models), _wh()[0].shape[0]
     return np.concatenate([np.full(2 * n, 4.0), np.full(q, 2.0)])
 
 
@@ -491,13 +528,13 @@ def _exact_results(models, exc, static: bool, window) -> list[dict]:
     else:
         span = float(window)
         I = engine.window_integrals(A, b, integrand, forcing, span, name=name, degree=_degree(models)) / span
-    n, e = models[0].n, len(models[0].elements)
+    n, e = max(mm.n for mm in models), max(len(mm.elements) for mm in models)      # the batch's (padded)
     lines = _line_inputs(models, exc) if window is None else None
     out = []
     for i, model in enumerate(models):
-        row = I[i]
-        r = {"inertia": np.sqrt(row[:n]), "loss": np.sqrt(row[n:2 * n]), "elasticity": np.sqrt(row[2 * n:3 * n]),
-             "input_power": float(row[3 * n]), "absorbed": row[3 * n + 1:3 * n + 1 + e],
+        row, ni, ei = I[i], model.n, len(model.elements)
+        r = {"inertia": np.sqrt(row[:ni]), "loss": np.sqrt(row[n:n + ni]), "elasticity": np.sqrt(row[2 * n:2 * n + ni]),
+             "input_power": float(row[3 * n]), "absorbed": row[3 * n + 1:3 * n + 1 + ei],
              "a_rms": math.sqrt(row[-3]), "a_hw": math.sqrt(row[-2]), "force_rms": math.sqrt(row[-1]),
              "error": float("nan")}
         if window is None:
@@ -510,16 +547,17 @@ def _exact_results(models, exc, static: bool, window) -> list[dict]:
 
 def _line_inputs(models, exc) -> np.ndarray:
     """Time-mean input power of each harmonic kept in the spectrum (B, H) [W]: ``Re(F_k conj(i w_k Z_dk)) / 2``,
-    one batched solve per drive index over models of the same size."""
+    one batched solve per size and drive index."""
     k, F = exc.coefficients()
     wk = 2.0 * np.pi * float(exc.fundamental) * k
     arrays = [model_arrays(mm) for mm in models]
     out = np.empty((len(models), k.size))
-    drives = np.array([mm.drive_index for mm in models])
-    for d in np.unique(drives):
-        idx = np.flatnonzero(drives == d)
+    groups: dict = {}
+    for i, mm in enumerate(models):
+        groups.setdefault((mm.n, mm.drive_index), []).append(i)
+    for (_, d), idx in groups.items():
         m, C, K = (np.stack([arrays[i][j] for i in idx]) for j in range(3))
-        Zd = F * unit_response(m, C, K, wk, int(d))[..., d]                 # (b, H)
+        Zd = F * unit_response(m, C, K, wk, d)[..., d]                     # (b, H)
         out[idx] = product_mean(F, 1j * wk * Zd)
     return out
 
@@ -537,8 +575,9 @@ def _exact_pairs(models, items, static: bool, window) -> dict:
     if not exact:
         return {}
     groups: dict = {}
-    for i, mm in enumerate(models):
-        groups.setdefault((mm.n, len(mm.elements)), []).append(i)
+    for i, mm in enumerate(models):                      # a window keeps equal shapes (its transient's scale is
+        small = window is None and mm.n <= PAD_POINTS    # per state: an unforced padded state would never decay)
+        groups.setdefault("padded" if small else (mm.n, len(mm.elements)), []).append(i)
     out = {}
     with blas_threads(1):
         for j in exact:

@@ -337,7 +337,8 @@ def test_benchmark_section_runs_quick():
 
     r = run(quick=True)
     assert set(r["items"]) == {"pulses", "pulses-h100-baseline", "pulses-one", "pulses-one-h100-baseline",
-                               "pulses-sweep-baseline", "random", "random-quad_vec-baseline"}
+                               "pulses-batch", "pulses-batch-h100-baseline", "pulses-sweep-baseline", "random",
+                               "random-quad_vec-baseline"}
     assert all(t > 0 for t in r["items"].values()) and r["integration_error"] < 1e-9
     assert render(r).startswith("## Excitations")
 

@@ -2,10 +2,11 @@
 
 ``run(quick=...)`` times, in one run (medians of interleaved repeats, the machine load recorded):
 
-- ``respond("all", PulseTrain(500 N, 30 Hz, 4 ms))`` on the five paper models (one call, batched over
-  models of the same size) and ``respond("dong2007-v2", ...)`` (one model), exact, against the same
+- ``respond("all", PulseTrain(500 N, 30 Hz, 4 ms))`` on the five paper models (one call, one batch),
+  on :data:`VARIANTS_PER_MODEL` tool masses of each (40 models in one call) and
+  ``respond("dong2007-v2", ...)`` (one model), exact, against the same
   train as a harmonic sum of H = 100 (``PulseTrain(..., harmonics=100).to_periodic()``: the method
-  before exact pulses, truncated), against the plain sine sweep of the same 100 frequencies
+  before exact pulses, truncated; interleaved repeats), against the plain sine sweep of the same 100 frequencies
   (``harmonic.sweep``) and, not in quick mode, against time stepping one model's pulses to the
   steady state (``validation.forced``, shooting, DOP853 rtol 1e-9);
 - ``respond("all", RandomBands(3 bands))``, against ``scipy.integrate.quad_vec``
@@ -17,7 +18,8 @@
 Examples
 --------
 >>> r = {"items": {"pulses": 0.02, "pulses-h100-baseline": 0.02, "pulses-one": 0.004,
-...                "pulses-one-h100-baseline": 0.004, "pulses-sweep-baseline": 0.01, "random": 0.04,
+...                "pulses-one-h100-baseline": 0.004, "pulses-batch": 0.1, "pulses-batch-h100-baseline": 0.12,
+...                "pulses-sweep-baseline": 0.01, "random": 0.04,
 ...                "random-quad_vec-baseline": 0.6}, "repeats": 3, "load": 1.0, "integration_error": 1e-15}
 >>> print(render(r).splitlines()[-1])
 |   baseline: scipy.integrate.quad_vec, epsrel 1e-10, same integrands | 600.0 | 15.0x |
@@ -31,20 +33,35 @@ import time
 
 import numpy as np
 
-__all__ = ["run", "render", "PULSES", "BANDS", "SIZES", "TINY", "TITLE", "BASELINE_HARMONICS"]
+__all__ = ["run", "render", "PULSES", "BANDS", "SIZES", "TINY", "TITLE", "BASELINE_HARMONICS", "VARIANTS_PER_MODEL",
+           "variants"]
 
 TITLE = "Excitations: respond under pulse trains and random bands"
 
-#: Repeats and whether the time-stepping baseline runs (about 10 s), per run size.
-SIZES = {"full": {"repeats": 7, "time_domain": True}, "quick": {"repeats": 3, "time_domain": False}}
+#: Repeats, tool masses per paper model of the batched item and whether the time-stepping baseline runs
+#: (about 10 s), per run size.
+SIZES = {"full": {"repeats": 7, "variants": 8, "time_domain": True},
+         "quick": {"repeats": 3, "variants": 2, "time_domain": False}}
 
 #: For tests: one repeat, no time stepping.
-TINY = {"repeats": 1, "time_domain": False}
+TINY = {"repeats": 1, "variants": 2, "time_domain": False}
 
 PULSES = dict(peak=500.0, rate=30.0, width=4e-3)
 #: Harmonics of the truncated baseline (the method before exact pulse trains).
 BASELINE_HARMONICS = 100
 BANDS = ((10.0, 100.0, 4.0), (100.0, 300.0, 1.0), (300.0, 1000.0, 0.1))
+#: Tool masses per paper model of the batched item in a full run (0.5 to 8 kg).
+VARIANTS_PER_MODEL = SIZES["full"]["variants"]
+
+
+def variants(count: int = VARIANTS_PER_MODEL) -> list:
+    """The five paper models at ``count`` tool masses each (0.5 to 8 kg), named apart."""
+    import dataclasses
+
+    import harmonic
+
+    return [dataclasses.replace(m, tool_mass=float(t), id=f"{m.id}-{i}", name=f"{m.name}-{i}")
+            for i, t in enumerate(np.linspace(0.5, 8.0, count)) for m in map(harmonic.load, harmonic.PAPER)]
 
 
 def _median(fn, repeats: int) -> float:
@@ -115,10 +132,13 @@ def run(*, quick: bool, sizes: dict | None = None) -> dict:
     bands = RandomBands(BANDS)
     freqs = PULSES["rate"] * np.arange(1, BASELINE_HARMONICS + 1)
     load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
+    many = variants(s.get("variants", VARIANTS_PER_MODEL))
     items = _interleaved({"pulses": lambda: respond("all", pulse),
                           "pulses-h100-baseline": lambda: respond("all", truncated),
                           "pulses-one": lambda: respond("dong2007-v2", pulse),
-                          "pulses-one-h100-baseline": lambda: respond("dong2007-v2", truncated)}, repeats)
+                          "pulses-one-h100-baseline": lambda: respond("dong2007-v2", truncated),
+                          "pulses-batch": lambda: respond(many, pulse),
+                          "pulses-batch-h100-baseline": lambda: respond(many, truncated)}, repeats)
     items.update({
         "pulses-sweep-baseline": _median(lambda: harmonic.sweep("all", freqs), repeats),
         "random": _median(lambda: respond("all", bands), repeats),
@@ -131,7 +151,7 @@ def run(*, quick: bool, sizes: dict | None = None) -> dict:
         simulate_periodic("dong2007-v2", pulse, rtol=1e-9, waveform=True)
         items["pulses-timestep-baseline-one-model"] = time.perf_counter() - t
     check = respond("all", bands)
-    return {"items": items, "repeats": repeats, "load": load, "quick": quick,
+    return {"items": items, "repeats": repeats, "load": load, "quick": quick, "variants": len(many),
             "integration_error": float(check.integration_error.max())}
 
 
@@ -146,6 +166,12 @@ def render(result: dict) -> str:
             ("respond, exact half-sine pulse train, one model (dong2007-v2)", it["pulses-one"], None),
             (f"  baseline: the same train as {BASELINE_HARMONICS} harmonics", it["pulses-one-h100-baseline"],
              it["pulses-one-h100-baseline"] / it["pulses-one"])]
+    if "pulses-batch" in it:
+        count = result.get("variants", 5 * VARIANTS_PER_MODEL)
+        rows += [(f"respond, exact half-sine pulse train, {count} models (5 paper models x "
+                  f"{count // 5} tool masses, one call)", it["pulses-batch"], None),
+                 (f"  baseline: the same train as {BASELINE_HARMONICS} harmonics", it["pulses-batch-h100-baseline"],
+                  it["pulses-batch-h100-baseline"] / it["pulses-batch"])]
     if "pulses-timestep-baseline-one-model" in it:
         b = it["pulses-timestep-baseline-one-model"]
         rows.append(("  baseline: time stepping the pulses to the steady state (validation.forced, shooting)", b,
