@@ -31,7 +31,8 @@ halves), so the periodic state is the modal exponentials of each piece chained
 with the periodicity condition ``x(P) = x(0)``, and every mean and RMS over the
 period (the paper's powers, input and absorbed power, ``a_rms``, and ``a_hw`` with
 the Wh filter's states in the state vector) is integrated to rounding
-(:mod:`harmonic.engine.periodic`), batched over models of the same size. The
+(:mod:`harmonic.engine.periodic`), batched over models (up to 8 points in one batch,
+the smaller padded with unforced, decoupled points that stay at rest). The
 ``harmonics`` of a PulseTrain only sizes the spectrum outputs (``line_input_power``,
 ``excitation_amplitude``). At a resonance so sharp that the periodic state is not
 determined in double precision (an undamped mode on a harmonic), a one-line error
@@ -563,12 +564,12 @@ def _line_inputs(models, exc) -> np.ndarray:
 
 
 def _exact_pairs(models, items, static: bool, window) -> dict:
-    """``{(variant, excitation): result}`` of the pairs computed exactly in batches of same-shape models.
+    """``{(variant, excitation): result}`` of the pairs computed exactly, in batches of models.
 
     Pulse-train forces in the steady state, and every window from rest. With one BLAS thread throughout
-    (:func:`harmonic.engine.blas.blas_threads`): the products and solves are of small stacked matrices.
+    (:func:`harmonic.engine.periodic.one_blas_thread`): the products and solves are of small stacked matrices.
     """
-    from .engine.blas import blas_threads
+    from .engine.periodic import one_blas_thread
 
     exact = [j for j, exc in enumerate(items) if not isinstance(exc, RandomBands)
              and (window is not None or (isinstance(exc, PulseTrain) and exc.quantity == "force"))]
@@ -579,7 +580,7 @@ def _exact_pairs(models, items, static: bool, window) -> dict:
         small = window is None and mm.n <= PAD_POINTS    # per state: an unforced padded state would never decay)
         groups.setdefault("padded" if small else (mm.n, len(mm.elements)), []).append(i)
     out = {}
-    with blas_threads(1):
+    with one_blas_thread():
         for j in exact:
             for idx in groups.values():
                 with np.errstate(over="ignore", invalid="ignore", divide="ignore"):

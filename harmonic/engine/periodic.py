@@ -45,8 +45,14 @@ Every integrand (a power product, its square, a filter output's square) is then 
 finite sum of terms ``t^a e^{(mu + lambda + ...) t}`` on each piece: an entire
 function there. The composite Gauss-Legendre rule with :data:`NODES` nodes on
 panels of at most :data:`CYCLES` oscillations (or e-foldings) of the fastest term
-of the square, ``4 max(|mu|, |lambda|)`` (the modes decayed below ``e^{-40}`` are
-left out once they have, :func:`panels`), integrates each piece to rounding.
+of the integrand, ``max(4 |mu|, d_j |lambda_j|)`` with ``d_j`` the integrand's degree in
+mode j (4 for a squared power product; 2 for a filter mode that enters only a squared
+filter output, the ``degree=`` option), the modes decayed below ``e^{-40}`` left out once
+they have (:func:`panels`), integrates each piece to rounding: 32 nodes integrate
+``e^{i w x}`` on [-1, 1] to 2e-14 for ``|w|`` up to 30, and a panel holds ``|w| <= 8 pi``.
+The products of the stacked small matrices run with one BLAS thread (OpenBLAS's own
+threads, waiting for each other on 2 busy cores, made one of them 64 ms instead of
+0.08 ms), and each state matrix's balanced diagonal form is kept (:data:`MODAL_CACHE`).
 Periods of a window after the transient has decayed below 1e-17 of the periodic
 state contribute exactly the periodic integral (counted, not computed).
 
@@ -58,6 +64,7 @@ exponentials of the system augmented with the force's own generator (Van Loan:
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import math
 import threading
@@ -70,7 +77,8 @@ from ..errors import HarmonicError
 from .blas import blas_threads
 
 __all__ = ["Piece", "Forcing", "convolution", "panels", "periodic_integrals", "window_integrals",
-           "Resonance", "NODES", "CYCLES", "RESONANCE", "MAX_NODE_PERIODS", "MODAL_CACHE"]
+           "Resonance", "NODES", "CYCLES", "RESONANCE", "MAX_NODE_PERIODS", "MODAL_CACHE",
+           "one_blas_thread"]
 
 #: Gauss-Legendre nodes per panel.
 NODES = 32
@@ -526,12 +534,42 @@ def _dense_nodes(A, b, forcing, length):
 
 
 # ------------------------------------------------------------------------------------------ integrals
+_DEPTH = threading.local()
+
+
+@contextlib.contextmanager
+def one_blas_thread():
+    """One BLAS thread for the block (:func:`harmonic.engine.blas.blas_threads`), re-entrant: a nested block
+    costs nothing (switching the library's thread count costs about 0.1 ms each way).
+
+    The engine's products are of small stacked matrices, on which OpenBLAS's own threads wait for each
+    other (measured up to 700x slower at load 5 on 2 cores).
+
+    Examples
+    --------
+    >>> with one_blas_thread():
+    ...     with one_blas_thread():
+    ...         x = np.ones((2, 3)) @ np.ones(3)
+    >>> x.tolist()
+    [3.0, 3.0]
+    """
+    depth = getattr(_DEPTH, "n", 0)
+    _DEPTH.n = depth + 1
+    try:
+        if depth:
+            yield
+        else:
+            with blas_threads(1):
+                yield
+    finally:
+        _DEPTH.n = depth
+
+
 def _one_blas_thread(fn):
-    """Run ``fn`` with one BLAS thread: its products are of small stacked matrices, on which OpenBLAS's own
-    threads wait for each other (measured up to 700x slower at load 5 on 2 cores)."""
+    """Run ``fn`` within :func:`one_blas_thread`."""
     @functools.wraps(fn)
     def wrapper(*args, **kwargs):
-        with blas_threads(1):
+        with one_blas_thread():
             return fn(*args, **kwargs)
     return wrapper
 
