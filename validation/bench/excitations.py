@@ -15,6 +15,13 @@
 
 ``render(result)`` gives the markdown section.
 
+Measured on 2 shared cores (ratio = H = 100 baseline time / exact time, medians of interleaved repeats in one
+run). Before the exact path was batched and run with one BLAS thread, the same script on the previous code at
+load 8.5: 0.37x (5 paper models), 0.68x (one model), 0.17x (40 models; 1107 ms against 193 ms); this
+section on it at load 7.8: 0.4x and 0.8x. After, at load 7.6 to 9: 0.91-1.12x (5 models), 0.6-0.92x
+(one model: the fixed cost of a call dominates) and 1.03-1.25x (40 models; 136 ms against 144 ms at load
+8.5), time stepping one model 110x slower than the exact path.
+
 Examples
 --------
 >>> r = {"items": {"pulses": 0.02, "pulses-h100-baseline": 0.02, "pulses-one": 0.004,
@@ -22,7 +29,7 @@ Examples
 ...                "pulses-sweep-baseline": 0.01, "random": 0.04,
 ...                "random-quad_vec-baseline": 0.6}, "repeats": 3, "load": 1.0, "integration_error": 1e-15}
 >>> print(render(r).splitlines()[-1])
-|   baseline: scipy.integrate.quad_vec, epsrel 1e-10, same integrands | 600.0 | 15.0x |
+|   baseline: scipy.integrate.quad_vec, epsrel 1e-10, same integrands | 600.0 | 15.00x |
 """
 
 from __future__ import annotations
@@ -166,16 +173,16 @@ def render(result: dict) -> str:
             ("respond, exact half-sine pulse train, one model (dong2007-v2)", it["pulses-one"], None),
             (f"  baseline: the same train as {BASELINE_HARMONICS} harmonics", it["pulses-one-h100-baseline"],
              it["pulses-one-h100-baseline"] / it["pulses-one"])]
+    if "pulses-timestep-baseline-one-model" in it:
+        b = it["pulses-timestep-baseline-one-model"]
+        rows.append(("  baseline: time stepping the pulses to the steady state (validation.forced, shooting)", b,
+                     b / it["pulses-one"]))
     if "pulses-batch" in it:
         count = result.get("variants", 5 * VARIANTS_PER_MODEL)
         rows += [(f"respond, exact half-sine pulse train, {count} models (5 paper models x "
                   f"{count // 5} tool masses, one call)", it["pulses-batch"], None),
                  (f"  baseline: the same train as {BASELINE_HARMONICS} harmonics", it["pulses-batch-h100-baseline"],
                   it["pulses-batch-h100-baseline"] / it["pulses-batch"])]
-    if "pulses-timestep-baseline-one-model" in it:
-        b = it["pulses-timestep-baseline-one-model"]
-        rows.append(("  baseline: time stepping the pulses to the steady state (validation.forced, shooting)", b,
-                     b / it["pulses-one"]))
     rows += [("respond, 3-band random force (10-1000 Hz), 5 paper models", it["random"], None),
              ("  baseline: scipy.integrate.quad_vec, epsrel 1e-10, same integrands", it["random-quad_vec-baseline"],
               it["random-quad_vec-baseline"] / it["random"])]
@@ -185,5 +192,5 @@ def render(result: dict) -> str:
              f"estimated relative error of the spectral integrals {result['integration_error']:.1e}.", "",
              "| item | time [ms] | ratio |", "|:---|---:|---:|"]
     for name, t, ratio in rows:
-        lines.append(f"| {name} | {1e3 * t:.1f} | {'' if ratio is None else f'{ratio:.1f}x'} |")
+        lines.append(f"| {name} | {1e3 * t:.1f} | {'' if ratio is None else f'{ratio:.2f}x'} |")
     return "\n".join(lines)
