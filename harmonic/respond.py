@@ -415,7 +415,7 @@ def _augmented(model: Model):
     return A, b, (m, C, K, Cw[0])
 
 
-@functools.lru_cache(maxsize=128)
+@functools.lru_cache(maxsize=32)
 def _system(model: Model) -> tuple:
     """``(A, b, m, C_jj, K_jj, incidence, dampings, C_w)`` of :func:`_augmented` and the integrand, read-only,
     made once per model (a Model is immutable)."""
@@ -432,7 +432,7 @@ def _system(model: Model) -> tuple:
 PAD_POINTS = 8
 
 
-@functools.lru_cache(maxsize=128)
+@functools.lru_cache(maxsize=32)
 def _padded(model: Model, n: int, e: int) -> tuple:
     """:func:`_system` of a model padded to ``n`` points and ``e`` elements, read-only.
 

@@ -151,3 +151,16 @@ def test_padded_model_in_a_batch_against_mpmath():
         r = np.array([float(mp.re(x)) for x in np.atleast_1d(ref[k])])
         np.testing.assert_allclose(got, r, rtol=1e-10, atol=0, err_msg=k)
     assert np.all(np.isnan(ds.inertia.values.ravel()[model.n:]))          # the padded point is not reported
+
+
+def test_kept_diagonal_forms_are_bounded_in_bytes(monkeypatch):
+    from harmonic.engine import periodic as engine
+
+    monkeypatch.setattr(engine, "MODAL_CACHE_BYTES", 20000)            # about four 10 x 10 forms
+    rng = np.random.default_rng(3)
+    for _ in range(10):
+        A = rng.normal(size=(10, 10)) - 12.0 * np.eye(10)
+        lam = engine._decompose(A)[0]
+        np.testing.assert_allclose(np.sort_complex(lam), np.sort_complex(np.linalg.eigvals(A)), rtol=1e-12)
+    assert 0 < engine._MODAL_BYTES[0] <= 20000
+    assert engine._MODAL_BYTES[0] == sum(v[-1] for v in engine._MODAL.values())

@@ -78,7 +78,7 @@ from .blas import blas_threads
 
 __all__ = ["Piece", "Forcing", "convolution", "panels", "periodic_integrals", "window_integrals",
            "Resonance", "NODES", "CYCLES", "RESONANCE", "MAX_NODE_PERIODS", "MODAL_CACHE",
-           "one_blas_thread"]
+           "MODAL_CACHE_BYTES", "one_blas_thread"]
 
 #: Gauss-Legendre nodes per panel.
 NODES = 32
@@ -319,8 +319,11 @@ def _points(segments):
 # ------------------------------------------------------------------------------------------ representations
 #: State matrices whose diagonal form is kept (least recently used dropped first): a model's is computed once.
 MODAL_CACHE = 256
+#: Most bytes of diagonal forms kept (a 200-point model's takes about 8 MB).
+MODAL_CACHE_BYTES = 64 * 2 ** 20
 _MODAL: OrderedDict = OrderedDict()
 _MODAL_LOCK = threading.Lock()
+_MODAL_BYTES = [0]
 
 
 def _decompose(A):
@@ -334,7 +337,7 @@ def _decompose(A):
         hit = _MODAL.get(key)
         if hit is not None:
             _MODAL.move_to_end(key)
-            return hit
+            return hit[:-1]
     from scipy.linalg import matrix_balance
 
     Ab, (d, _) = matrix_balance(A, permute=False, separate=True)
@@ -346,10 +349,13 @@ def _decompose(A):
     for x in out:
         if isinstance(x, np.ndarray):
             x.flags.writeable = False
+    size = sum(x.nbytes for x in out if isinstance(x, np.ndarray)) + len(key[1])
     with _MODAL_LOCK:
-        _MODAL[key] = out
-        while len(_MODAL) > MODAL_CACHE:
-            _MODAL.popitem(last=False)
+        if key not in _MODAL and size <= MODAL_CACHE_BYTES:
+            _MODAL[key] = out + (size,)
+            _MODAL_BYTES[0] += size
+            while len(_MODAL) > MODAL_CACHE or _MODAL_BYTES[0] > MODAL_CACHE_BYTES:
+                _MODAL_BYTES[0] -= _MODAL.popitem(last=False)[1][-1]
     return out
 
 
