@@ -84,7 +84,7 @@ def prime(sos: np.ndarray, tail: np.ndarray) -> np.ndarray:
 
 def primed(recording: Recording, sos: np.ndarray) -> np.ndarray:
     """:func:`prime` on the last :data:`PRIME` seconds of ``recording`` (all of it if shorter)."""
-    return prime(sos, recording.tail(min(recording.shape[1], int(round(PRIME * recording.rate)))))
+    return prime(sos, recording.tail(int(round(PRIME * recording.rate))))        # tail: at most the record
 
 
 def _fit_band(rate: float) -> np.ndarray:

@@ -205,7 +205,7 @@ def _assess(recording: Recording, method: str, block: float, spectra: bool) -> d
     from .engine.whpass import filter_moments
     from .spectrum import Welch, fft_lines, segment_length
 
-    check_for_wh(recording)
+    check_for_wh(recording, length=recording.in_memory)     # a file's length: learnt by the pass, checked after
     mu, mw = _Moments(), _Moments()
     size = max(1, int(round(block * recording.rate)))
     run = _Blocks(size)
@@ -236,7 +236,9 @@ def _assess(recording: Recording, method: str, block: float, spectra: bool) -> d
             out["spectrum"] = (f, psd * (f[1] - f[0]), (psd, K))
     else:
         raise HarmonicError(f"method must be 'filter' or 'fft', got {method!r}")
-    out.update(unweighted=mu.figures(), weighted=mw.figures(), running=run.result(recording.shape[0]),
+    if not recording.in_memory:
+        check_for_wh(recording)
+    out.update(unweighted=mu.figures(), weighted=mw.figures(), running=run.result(len(recording.axes)),
                block=size / recording.rate)
     return out
 

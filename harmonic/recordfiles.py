@@ -5,10 +5,13 @@ float64 fit in ``memory`` bytes is read (in pieces) into a :class:`Recording`
 held in memory, every check done then. A larger one stays on disk: the returned
 Recording carries a source object that yields pieces of :data:`PIECE` samples
 per axis on every pass (WAV: slices of a read-only memory map; CSV: the file
-parsed again in batches by polars' streaming engine; NetCDF/zarr: lazy slices),
-each checked as it is read (a gap, an uneven time step), so an error in the body
-of a large CSV is raised when a pass reaches it. WAV clipping is checked when
-the file is opened, in pieces of the map.
+parsed again by polars in blocks of whole lines, one piece ahead in a
+background thread while the consumer works on the last one; NetCDF/zarr: lazy
+slices), each checked as it is read (a gap, an uneven time step), so an error in
+the body of a large CSV is raised when a pass reaches it. Opening a large CSV
+reads its header and first rows only (the rate); its length is learnt by the
+first complete pass, or counted when asked before one. WAV clipping is checked
+when the file is opened, in pieces of the map.
 
 Every error is one line naming the file and the column, channel or value.
 
@@ -43,6 +46,8 @@ TIME_NAMES = re.compile(r"^(t|time)([\s_\[(].*)?$", re.IGNORECASE)
 STEP_TOLERANCE = 0.01
 #: Consecutive samples at the integer full scale of a WAV that count as clipping.
 CLIP_RUN = 2
+#: Rows whose median time step is the usual step of a CSV's time column.
+_HEAD = 65537
 
 
 def _where(path: Path) -> str:
@@ -95,16 +100,20 @@ def read(cls, path, *, rate=None, columns=None, units=None, scale=None, memory=N
 
 # --------------------------------------------------------------------------------------------------- CSV / TSV
 def _count_rows(path: Path) -> int:
-    """Data rows of a text file with a header (newlines counted in 16 MiB blocks; blank last lines ignored)."""
-    n, last = 0, b"\n"
-    with open(path, "rb") as fh:
+    """Data rows of a text file with a header: newlines counted by numpy in 16 MiB blocks (blank last lines ignored).
+
+    One read of the file into one reused buffer (about 0.15 s for 400 MB from the page cache).
+    """
+    n, last = 0, 10
+    buf = np.empty(1 << 24, dtype=np.uint8)
+    with open(path, "rb", buffering=0) as fh:
         while True:
-            block = fh.read(1 << 24)
-            if not block:
+            k = fh.readinto(memoryview(buf))
+            if not k:
                 break
-            n += block.count(b"\n")
-            last = block[-1:]
-    lines = n + (0 if last == b"\n" else 1)             # the header included
+            n += int(np.count_nonzero(buf[:k] == 10))
+            last = int(buf[k - 1])
+    lines = n + (0 if last == 10 else 1)                # the header included
     with open(path, "rb") as fh:                          # blank lines at the end
         fh.seek(0, os.SEEK_END)
         fh.seek(max(0, fh.tell() - 4096))
@@ -113,59 +122,179 @@ def _count_rows(path: Path) -> int:
     return lines - max(0, trail - 1) - 1
 
 
-class _Csv:
-    """A CSV/TSV on disk: pieces parsed by polars' streaming engine, each checked (gaps, time steps)."""
+def _text_blocks(fh, step: int):
+    """Blocks of whole lines of about ``step`` bytes from the open binary file ``fh``, from its position on.
 
-    def __init__(self, path: Path, sep: str, time: str | None, axes: list[str], n: int, rate: float, scale: float):
+    The end of each block is found first in a small window of the file before
+    ``step`` bytes on (its last newline), then exactly the block is read: one
+    read per block, no cut and no carried remainder (no copy of the text). A
+    line longer than the block ends it. Blank lines at the end are left out.
+    """
+    start = fh.tell()
+    end = os.fstat(fh.fileno()).st_size
+    while end > start:                                      # blank lines and spaces at the end are not rows
+        fh.seek(max(start, end - 4096))
+        tail = fh.read(end - max(start, end - 4096))
+        kept = len(tail.rstrip(b" \t\r\n"))
+        end -= len(tail) - kept
+        if kept:
+            break
+    window = 1 << 16
+    while start < end:
+        stop = min(end, start + max(step, window))
+        if stop < end:                                      # end the block after the last newline before stop
+            w = window
+            while True:
+                fh.seek(max(start, stop - w))
+                cut = fh.read(stop - max(start, stop - w)).rfind(b"\n")
+                if cut >= 0:
+                    stop = max(start, stop - w) + cut + 1
+                    break
+                if stop - w <= start:                       # a line longer than the block: to its end
+                    stop = _line_end(fh, stop, end, window)
+                    break
+                w *= 4
+        fh.seek(start)
+        block = fh.read(stop - start)
+        start = stop
+        yield block
+
+
+def _line_end(fh, pos: int, end: int, window: int) -> int:
+    """Offset after the first newline at or after ``pos`` (``end`` if none before it)."""
+    while pos < end:
+        fh.seek(pos)
+        chunk = fh.read(min(window, end - pos))
+        i = chunk.find(b"\n")
+        if i >= 0:
+            return pos + i + 1
+        pos += len(chunk)
+    return end
+
+
+def _ahead(items):
+    """Iterate ``items`` (an iterator) in a background thread, one item ahead; its exceptions re-raised here.
+
+    The reader (polars' parser, numpy's checks) and the consumer (the compiled
+    filter) release the GIL, so the next piece is parsed while this one is
+    filtered. At most three items exist at a time: the one in use, one ready and
+    one in the making. Leaving the loop early stops the thread at its next item.
+    """
+    import queue
+    import threading
+
+    q: queue.Queue = queue.Queue(maxsize=1)
+    stop = threading.Event()
+
+    def put(entry) -> bool:
+        while not stop.is_set():
+            try:
+                q.put(entry, timeout=0.05)
+                return True
+            except queue.Full:
+                continue
+        return False
+
+    def work():
+        try:
+            for item in items:
+                if not put((1, item)):
+                    return
+            put((0, None))
+        except BaseException as e:  # noqa: BLE001 - handed to the consumer, raised there
+            put((2, e))
+        finally:
+            close = getattr(items, "close", None)
+            if close is not None:
+                close()
+
+    thread = threading.Thread(target=work, name="harmonic-csv-reader", daemon=True)
+    thread.start()
+    try:
+        while True:
+            kind, item = q.get()
+            if kind == 1:
+                yield item
+            elif kind == 0:
+                return
+            else:
+                raise item
+    finally:
+        stop.set()
+
+
+class _Csv:
+    """A CSV/TSV on disk: pieces parsed by polars from blocks of whole lines, each checked (gaps, time steps).
+
+    Its length (``shape[1]``, data rows) is learnt by the first complete pass, or
+    counted when asked before one (:func:`_count_rows`: one more read of the file).
+    """
+
+    def __init__(self, path: Path, sep: str, time: str | None, axes: list[str], n: int | None, rate: float,
+                 scale: float, names: list[str] | None = None):
+        import threading
+
         self.path, self.sep, self.time, self.columns = path, sep, time, axes
-        self.shape = (len(axes), n)
+        self.names = names if names is not None else ([time] if time else []) + list(axes)
         self.rate, self.scale = rate, scale
         self.dt = None                               # median step of the time column (set by the first piece)
+        self._n, self._lock, self._row_bytes = n, threading.Lock(), None
 
-    def frames(self, size: int):
-        """(rows, columns) float64 blocks of at most ``size`` rows, parsed by polars from byte blocks of about
-        one piece cut at a newline.
+    @property
+    def n_axes(self) -> int:
+        return len(self.columns)
 
-        Only one block of text and its values are held at a time (polars' streaming
-        engine reads its batches ahead without bound: 380 MB above the imports for
-        a 393 MB CSV).
+    @property
+    def shape(self) -> tuple[int, int]:
+        """(axis, rows); the rows counted now if no pass has completed yet."""
+        with self._lock:
+            if self._n is None:
+                self._n = _count_rows(self.path)
+        return (len(self.columns), self._n)
+
+    def row_bytes(self) -> float:
+        """Mean bytes per row of the first MiB of data (sizes the blocks of text)."""
+        if self._row_bytes is None:
+            with open(self.path, "rb") as fh:
+                fh.readline()
+                head = fh.read(1 << 20)
+            self._row_bytes = len(head) / max(1, head.count(b"\n"))
+        return self._row_bytes
+
+    def parse(self, text: bytes):
+        """``(time (m,) or None, values (axis, m))`` float64 of a block of whole lines (no header), by polars.
+
+        Columns are taken by position (schema named ``c0``, ``c1``, ...; the
+        others are left as text and not parsed) and stacked once into (axis, m).
         """
-        import io
-
         import polars as pl
 
         cols = ([self.time] if self.time else []) + self.columns
+        idx = [self.names.index(c) for c in cols]
+        schema = {f"c{i}": pl.Float64 if i in idx else pl.String for i in range(len(self.names))}
+        try:
+            df = pl.read_csv(text, separator=self.sep, has_header=False, columns=sorted(set(idx)), schema=schema)
+        except pl.exceptions.PolarsError as e:
+            msg = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
+            msg = re.sub(r"'c(\d+)'", lambda m: repr(self.names[int(m.group(1))]), msg)    # the file's names
+            raise HarmonicError(f"{_where(self.path)}: cannot read the values ({msg})") from None
+        t = df[f"c{idx[0]}"].to_numpy() if self.time else None
+        x = np.stack([df[f"c{i}"].to_numpy() for i in idx[1 if self.time else 0:]])
+        return t, x
+
+    def frames(self, size: int):
+        """``(time, values (axis, m))`` blocks of about ``size`` rows (see :meth:`parse`), in file order.
+
+        The text is read in blocks of about ``size`` rows' worth of bytes cut at a
+        newline; only one block of text and its values are held at a time
+        (polars' streaming engine reads its batches ahead without bound: 380 MB
+        above the imports for a 393 MB CSV).
+        """
+        step = max(1 << 16, int(0.97 * size * self.row_bytes()))       # a little under a piece of text
         with open(self.path, "rb") as fh:
-            header = fh.readline()                  # parsed with every block: the columns by name
-            rows = max(1, self.shape[1])
-            step = max(1 << 20, int(size * (self.path.stat().st_size / rows)))   # about one piece of text
-            rest = b""
-            while True:
-                block = fh.read(step)
-                text = rest + block
-                if not block:
-                    if not text.strip():
-                        return
-                    rest = b""
-                else:
-                    cut = text.rfind(b"\n")
-                    if cut < 0:
-                        rest = text
-                        continue
-                    text, rest = text[:cut + 1], text[cut + 1:]
-                if not text.strip():
-                    continue
-                try:
-                    df = pl.read_csv(io.BytesIO(header + text), separator=self.sep, columns=cols,
-                                     schema_overrides={c: pl.Float64 for c in cols}, infer_schema=False)
-                except pl.exceptions.PolarsError as e:
-                    msg = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
-                    raise HarmonicError(f"{_where(self.path)}: cannot read the values ({msg})") from None
-                values = df.select(cols).to_numpy()
-                for j in range(0, values.shape[0], size):
-                    yield values[j:j + size]
-                if not block:
-                    return
+            fh.readline()                                   # the header (the columns are known by position)
+            for text in _text_blocks(fh, step):
+                yield self.parse(text)
 
     def read_all(self):
         """``(time (n,) or None, values (axis, n))`` float64 in one multithreaded polars read.
@@ -185,47 +314,45 @@ class _Csv:
         return t, np.stack([df[c].to_numpy() for c in self.columns])
 
     def pieces(self, size: int):
-        """(axis, m) float64 pieces (scaled), checked, in time order."""
+        """(axis, m) float64 pieces (scaled), checked, in time order: read and checked one piece ahead
+        in a background thread (:func:`_ahead`)."""
+        return _ahead(self._checked(size))
+
+    def _checked(self, size: int):
         start, t_prev = 0, None
         where = _where(self.path)
-        for block in self.frames(size):
-            if block.shape[0] == 0:
+        for t, x in self.frames(size):
+            m = x.shape[1]
+            if m == 0:
                 continue
             if self.time:
-                t = block[:, 0]
                 self.check_time(t, t_prev, start, where)
                 t_prev = t[-1]
-                x = block[:, 1:].T
-            else:
-                x = block.T
             check_gaps(x, self.columns, self.rate, start, where)
-            yield x * self.scale if self.scale != 1.0 else np.ascontiguousarray(x)
-            start += block.shape[0]
+            for j in range(0, m, size):
+                p = x[:, j:j + size] if m > size else x
+                yield p * self.scale if self.scale != 1.0 else p
+            start += m
+        with self._lock:                                   # a complete pass: the length is known
+            if self._n is None:
+                self._n = start
 
     def tail(self, m: int) -> np.ndarray:
-        """The last ``m`` rows (axis, m), scaled: parsed from the end of the file only."""
-        import io
-
-        import polars as pl
-
+        """The last ``m`` rows (axis, <= m: all of them in a shorter file), scaled: parsed from the end of the file."""
         size = self.path.stat().st_size
-        take = min(size, int(2 * m * size / max(1, self.shape[1])) + 65536)
+        take = min(size, int(2 * m * self.row_bytes()) + 65536)
         while True:
             with open(self.path, "rb") as fh:
                 fh.seek(size - take)
                 block = fh.read()
             lines = block.rstrip(b"\r\n").split(b"\n")
-            lines = lines[1:] if take < size else lines[1:]                 # a partial first line, or the header
+            lines = lines[1:]                                  # a partial first line, or the header
             if len(lines) >= m or take >= size:
                 break
             take = min(size, 2 * take)
-        names = [c.strip() for c in open(self.path, encoding="utf-8", errors="replace").readline()
-                 .rstrip("\r\n").split(self.sep)]
-        df = pl.read_csv(io.BytesIO(b"\n".join(lines[-m:])), separator=self.sep, has_header=False,
-                         new_columns=names, schema_overrides={c: pl.Float64 for c in self.columns},
-                         infer_schema=False)
-        x = df.select(self.columns).to_numpy().T
-        check_gaps(x, self.columns, self.rate, self.shape[1] - x.shape[1], _where(self.path))
+        _, x = self.parse(b"\n".join(lines[-m:]) + b"\n")
+        if not np.isfinite(x).all():                       # named by its sample: the length needed only then
+            check_gaps(x, self.columns, self.rate, self.shape[1] - x.shape[1], _where(self.path))
         return x * self.scale
 
     def check_time(self, t, t_prev, start: int, where: str) -> None:
@@ -234,7 +361,7 @@ class _Csv:
         if self.dt is None:
             if t.size < 2:
                 raise HarmonicError(f"{where}: needs at least 2 rows, got {t.size}")
-            head = t[:65537]
+            head = t[:_HEAD]
             if not np.all(np.isfinite(head)):
                 i = int(np.flatnonzero(~np.isfinite(head))[0])
                 raise HarmonicError(f"{where}: column {col!r} has a gap (empty or NaN) at row {start + i}")
@@ -281,7 +408,7 @@ def _csv(cls, path: Path, rate, columns, units, scale, memory):
     if rate is not None:
         time = None                                        # a given rate: the time column is not used
     if path.stat().st_size <= memory:                      # in memory: one multithreaded read, then the checks
-        src = _Csv(path, sep, time, axes, 0, rate if rate is not None else 1.0, scale)
+        src = _Csv(path, sep, time, axes, 0, rate if rate is not None else 1.0, scale, names)
         t, out = src.read_all()                              # gaps: checked by the Recording
         n = out.shape[1]
         if n < 2:
@@ -293,13 +420,11 @@ def _csv(cls, path: Path, rate, columns, units, scale, memory):
             out *= scale
         out.setflags(write=False)                          # ours alone: the Recording keeps it without a copy
         return cls(out, src.rate, axes=tuple(axes), units=units, name=path.name)
-    n = _count_rows(path)
-    if n < 2:
-        raise HarmonicError(f"{where}: needs at least 2 rows of samples, got {n}")
-    src = _Csv(path, sep, time, axes, n, rate if rate is not None else 1.0, scale)
-    if time is not None:                                   # the rate from the first piece's time steps
-        first = next(src.frames(min(n, PIECE)))
-        t = first[:, 0]
+    src = _Csv(path, sep, time, axes, None, rate if rate is not None else 1.0, scale, names)
+    t, x = next(src.frames(_HEAD), (None, np.zeros((len(axes), 0))))   # the first rows (the length: by a pass)
+    if x.shape[1] < 2:
+        raise HarmonicError(f"{where}: needs at least 2 rows of samples, got {x.shape[1]}")
+    if time is not None:                                   # the rate from the first rows' time steps
         if t.size < 2 or not np.all(np.isfinite(t[:2])):
             raise HarmonicError(f"{where}: column {time!r} needs at least 2 finite times")
         src.check_time(t, None, 0, where)
@@ -312,6 +437,10 @@ class _Pieces:
 
     shape: tuple[int, int]
 
+    @property
+    def n_axes(self) -> int:
+        return self.shape[0]
+
     def slice(self, i: int, j: int) -> np.ndarray:  # pragma: no cover (each source has its own)
         raise NotImplementedError
 
@@ -320,7 +449,7 @@ class _Pieces:
             yield self.slice(i, i + size)
 
     def tail(self, m: int) -> np.ndarray:
-        return self.slice(self.shape[1] - m, self.shape[1])
+        return self.slice(max(0, self.shape[1] - m), self.shape[1])
 
 
 # --------------------------------------------------------------------------------------------------------- WAV

@@ -122,7 +122,7 @@ class Recording:
         if self.units not in UNITS:
             raise HarmonicError(f"Recording.units must be one of {', '.join(UNITS)}, got {self.units!r}")
         if self.source is not None:                                   # file-backed (Recording.read)
-            object.__setattr__(self, "axes", check_axes(self.axes, self.source.shape[0], "Recording"))
+            object.__setattr__(self, "axes", check_axes(self.axes, self.source.n_axes, "Recording"))
             return
         given = self.samples
         try:
@@ -188,9 +188,9 @@ class Recording:
         >>> Recording(np.arange(6.0), 10.0).tail(2).tolist()
         [[4.0, 5.0]]
         """
+        if self.source is not None:                  # the source clamps m to its length
+            return self.source.tail(max(1, int(m))) * self.factor
         m = max(1, min(int(m), self.shape[1]))
-        if self.source is not None:
-            return self.source.tail(m) * self.factor
         return self.samples[:, self.shape[1] - m:] * self.factor
 
     def values(self) -> np.ndarray:
@@ -287,8 +287,11 @@ class Recording:
             "  ", " ")
 
 
-def check_for_wh(recording: Recording) -> None:
-    """One-line HarmonicError if the rate or the length cannot resolve the 6.3-1250 Hz bands.
+def check_for_wh(recording: Recording, *, length: bool = True) -> None:
+    """One-line HarmonicError if the rate or (``length=True``) the length cannot resolve the 6.3-1250 Hz bands.
+
+    ``length=False`` checks the rate only: a pass over a file-backed CSV learns
+    its length, and the length is checked after it.
 
     Examples
     --------
@@ -301,6 +304,6 @@ def check_for_wh(recording: Recording) -> None:
     if recording.rate < MIN_RATE:
         raise HarmonicError(f"{who}: rate {recording.rate:g} Hz is too low for the 1250 Hz band (its upper edge "
                             f"{_HI[-1]:.1f} Hz needs a rate >= {MIN_RATE:.0f} Hz)")
-    if recording.duration < MIN_DURATION:
+    if length and recording.duration < MIN_DURATION:
         raise HarmonicError(f"{who}: {recording.duration:g} s is too short for the 6.3 Hz band (it needs >= "
                             f"{MIN_DURATION:.3f} s: one over the band's width {_HI[0] - _LO[0]:.3f} Hz)")
