@@ -1,6 +1,6 @@
 """The exposure report: a worked ISO 5349-1 assessment of two synthetic tools and where their energy goes.
 
-``python -m harmonic.reports.exposure [--out reports] [--quick]`` writes
+``python -m harmonic.reports.exposure [--out reports] [--quick] [--seconds S]`` writes
 ``<out>/exposure.md`` and its figures ``<out>/figures/exposure-*.png``
 (atomically): the synthetic rotary hammer and angle grinder of
 :mod:`harmonic.synthetic` (how they are made is stated in the report), their
@@ -22,12 +22,14 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["compute", "render", "write", "main", "MODELS", "TASKS"]
+__all__ = ["compute", "render", "tables", "write", "main", "MODELS", "TASKS", "SECONDS"]
 
 #: The tri-axial models: ISO 10068 x, y, z.
 MODELS = {"x": "iso10068-x", "y": "iso10068-y", "z": "iso10068-z"}
 #: Daily durations of the two tasks.
 TASKS = {"rotary hammer (synthetic)": "1.5h", "grinder (synthetic)": "2h"}
+#: Length of the synthetic records of the report [s] (``--seconds``: shorter for a quick run).
+SECONDS = 8.0
 RATES = (2825.0, 3000.0, 5000.0, 8192.0, 10_000.0, 10_240.0, 12_800.0, 25_600.0, 48_000.0, 96_000.0)
 
 
@@ -37,8 +39,13 @@ def _md(head, rows) -> str:
     return "\n".join(out)
 
 
-def compute(*, quick: bool = False) -> dict:
-    """Every number of the report (a dict)."""
+def compute(*, quick: bool = False, seconds: float = SECONDS, time_domain: bool = True) -> dict:
+    """Every number of the report (a dict).
+
+    ``quick``: fewer time-domain and coverage cases; ``seconds``: the length of
+    the two synthetic records (whole blows and turns: a multiple of 0.05 s);
+    ``time_domain=False`` leaves out the time-stepping check (``res["td"]`` is None).
+    """
     import harmonic
     from harmonic.digital import wh_digital_error
     from harmonic.excitation import Periodic
@@ -46,7 +53,7 @@ def compute(*, quick: bool = False) -> dict:
     from validation.prescribed import simulate_prescribed
 
     start = time.perf_counter()
-    recs = [rotary_hammer(), grinder()]
+    recs = [rotary_hammer(seconds=seconds), grinder(seconds=seconds)]
     ds = harmonic.exposure(recs, durations=list(TASKS.values()))
     fft = harmonic.exposure(recs, durations=list(TASKS.values()), method="fft", spectra=False)
     body = {}
@@ -63,15 +70,16 @@ def compute(*, quick: bool = False) -> dict:
     path_diff = max(float(np.nanmax(np.abs(a[v].values.ravel() - same[v].values.ravel())
                                     / np.abs(same[v].values.ravel()).max()))
                     for v in ("absorbed", "input_power", "a_hw", "total"))
-    # the time domain: short versions (1 s at 4096 Hz, lines to 200 Hz) of both tools
-    td = []
-    for make in (rotary_hammer, grinder)[:1 if quick else 2]:
+    # the time domain: short versions (1 s at 4096 Hz, lines to 200 Hz; quick: 50 Hz) of both tools
+    fmax = 50.0 if quick else 200.0
+    td = [] if time_domain else None
+    for make in (rotary_hammer, grinder)[:(1 if quick else 2) if time_domain else 0]:
         short = make(seconds=1.0, rate=4096.0)
         for axis in ("z",) if quick else ("x", "y", "z"):
             model = MODELS[axis]
             one = short.select(axis)
-            resp = harmonic.respond(model, one, as_="periodic", fmax=200.0)
-            sim = simulate_prescribed(model, one.samples[0], one.rate, fmax=200.0, rtol=1e-10)
+            resp = harmonic.respond(model, one, as_="periodic", fmax=fmax)
+            sim = simulate_prescribed(model, one.samples[0], one.rate, fmax=fmax, rtol=1e-10)
             ab = resp.absorbed.values.ravel()[:sim["absorbed"].size]
             td.append((short.name, axis, model, float(resp.input_power.item()), sim["input_power"],
                        float(np.max(np.abs(ab / sim["absorbed"] - 1))), sim["seconds"]))
@@ -86,25 +94,27 @@ def compute(*, quick: bool = False) -> dict:
         hi = sp.band_rms_high.sel(weighting="unweighted").values
         inside += int(((lo <= true) & (true <= hi)).sum())
         total += lo.size
-    return {"ds": ds, "fft": fft, "body": body, "recs": recs, "path_diff": path_diff, "td": td,
-            "wh": [(rate, wh_digital_error(rate)) for rate in RATES], "coverage": (inside, total),
+    return {"ds": ds, "fft": fft, "body": body, "recs": recs, "path_diff": path_diff, "td": td, "record": seconds,
+            "wh": [(rate, wh_digital_error(rate)) for rate in RATES], "coverage": (inside, total), "td_fmax": fmax,
             "seconds": time.perf_counter() - start}
 
 
 def render(res: dict, figures: str = "figures") -> str:
     """The Markdown of the report."""
     ds, fft = res["ds"], res["fft"]
+    length = res.get("record", SECONDS)
+    sway = round(0.7 * length) / length                          # the grinder's hand sway (harmonic.synthetic.grinder)
     L = ["# Exposure to hand-arm vibration from recordings: two synthetic tools", "",
          "Regenerate with `python -m harmonic.reports.exposure` (writes this file and `figures/exposure-*.png`).", "",
          "**The two recordings are synthetic**, made by `harmonic.synthetic` (no measured data): both are exactly "
-         "periodic 8-s tri-axial records at 10.24 kHz, every component on the record's FFT lines, seeds fixed.", "",
+         f"periodic {length:g}-s tri-axial records at 10.24 kHz, every component on the record's FFT lines, seeds fixed.", "",
          "- *Rotary hammer*, 40 blows per second. Each blow is a push, a half-sine `P sin(pi t / 2.5 ms)`, then a "
          "ringing of the tool body `R exp(-t / 1.2 ms) sin(2 pi f t)`; z (the hammering axis) P = 180, R = 300 m/s^2, "
          "f = 330 Hz; x 60, 110 m/s^2, 410 Hz; y 45, 90 m/s^2, 270 Hz; the pulses less their mean; plus Gaussian "
          "noise on the lines 10-1400 Hz (RMS 4, 3, 3 m/s^2 on z, x, y). Daily duration 1.5 h.",
          "- *Angle grinder* at 8400 rpm (140 Hz): a rotating unbalance in the plane of the disc, 40 m/s^2 cos/sin on "
          "x/y with its second harmonic (8 m/s^2) and 6 m/s^2 axially on z; grinding noise, Gaussian on the lines "
-         "40-1400 Hz (RMS 14, 14, 8 m/s^2); a 0.75 Hz hand sway of 0.5 m/s^2 (below the Wh band). Daily "
+         f"40-1400 Hz (RMS 14, 14, 8 m/s^2); a {sway:g} Hz hand sway of 0.5 m/s^2 (below the Wh band). Daily "
          "duration 2 h.", "",
          "## Daily exposure (ISO 5349-1, EU Directive 2002/44/EC)", ""]
     axes = [str(a) for a in ds.axis.values]
@@ -194,9 +204,12 @@ def render(res: dict, figures: str = "figures") -> str:
           f"{int(gp.harmonics.values.ravel()[-1])} lines): largest difference {res['path_diff']:.1e} relative "
           "(required <= 1e-9).",
           f"- Welch 95 % intervals of the band RMS on Gaussian white noise of known PSD: {inside} of {total} "
-          f"band estimates ({100 * inside / total:.1f} %) cover the true value.",
-          "- Absorbed power from the recording (periodic reading) against DOP853 time stepping of the body driven by "
-          "the recording itself (`validation.prescribed`; 1-s versions of the tools at 4096 Hz, lines to 200 Hz):", ""]
+          f"band estimates ({100 * inside / total:.1f} %) cover the true value."]
+    if res["td"] is None:                                # tables(): what does not depend on time stepping or the clock
+        return "\n".join(L) + "\n"
+    L += ["- Absorbed power from the recording (periodic reading) against DOP853 time stepping of the body driven by "
+          "the recording itself (`validation.prescribed`; 1-s versions of the tools at 4096 Hz, lines to "
+          f"{res.get('td_fmax', 200.0):g} Hz):", ""]
     L.append(_md(["recording", "axis", "model", "input, respond [W]", "input, time stepping [W]",
                   "max rel. diff. absorbed per element", "stepping [s]"],
                  [[n, a, m, f"{p:.6g}", f"{q:.6g}", f"{d:.1e}", f"{s:.1f}"] for n, a, m, p, q, d, s in res["td"]]))
@@ -204,7 +217,16 @@ def render(res: dict, figures: str = "figures") -> str:
     return "\n".join(L)
 
 
-def write(out: str | os.PathLike = "reports", *, quick: bool = False) -> Path:
+def tables(*, seconds: float = SECONDS) -> str:
+    """The report's markdown down to the Welch coverage line: every number but the time stepping and the clock.
+
+    Deterministic (fixed seeds), so the committed report can be checked against
+    it number by number; a few seconds.
+    """
+    return render(compute(seconds=seconds, time_domain=False))
+
+
+def write(out: str | os.PathLike = "reports", *, quick: bool = False, seconds: float = SECONDS) -> Path:
     """Compute and write ``<out>/exposure.md`` and its figures atomically; return the report's path."""
     from ..io import publish
     from ..plot.common import write_figures
@@ -214,7 +236,7 @@ def write(out: str | os.PathLike = "reports", *, quick: bool = False) -> Path:
     out = Path(out)
     figs = out / "figures"
     figs.mkdir(parents=True, exist_ok=True)
-    res = compute(quick=quick)
+    res = compute(quick=quick, seconds=seconds)
     ds = res["ds"]
     body = res["body"]
     jobs = [(f"exposure-spectra-{i + 1}.png", [lambda ax, i=i: plot_band_spectra(ds, task=i, ax=ax)])
@@ -238,8 +260,10 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m harmonic.reports.exposure", description=__doc__.splitlines()[0])
     parser.add_argument("--out", default="reports", help="directory of exposure.md and figures/ (default: reports)")
     parser.add_argument("--quick", action="store_true", help="fewer time-domain and coverage cases (a test run)")
+    parser.add_argument("--seconds", type=float, default=SECONDS,
+                        help=f"length of the synthetic records [s], a multiple of 0.05 (default {SECONDS:g})")
     ns = parser.parse_args(sys.argv[1:] if argv is None else argv)
-    print(f"wrote {write(ns.out, quick=ns.quick)}")
+    print(f"wrote {write(ns.out, quick=ns.quick, seconds=ns.seconds)}")
     return 0
 
 
