@@ -22,8 +22,12 @@ Per task i (a recording and its daily duration T_i) and axis j:
   Gaussian signal), r.m.q. ``m4^(1/4)`` and its 8-hour value ``r.m.q. (T / T0)^(1/4)``
   (T the task's daily duration), from the central moments ``m2``, ``m4``
   accumulated piece by piece as power sums;
-- the running a_hw: RMS of the weighted signal over consecutive 1-s blocks
-  (linear averaging; a last partial block is dropped);
+- the running a_hw (ISO 8041), one value per ``block`` (1 s): ``running="linear"``
+  (default), the RMS of the weighted signal over each block (a last partial block
+  is dropped); or ``running="exponential"``, the exponentially averaged running
+  r.m.s. ``sqrt((1/tau) int_{-inf}^t a_w^2(s) e^{-(t-s)/tau} ds)`` with time
+  constant ``tau = 1 s`` (from rest at the record's start), read at the end of
+  each block (:class:`_Exponential` gives its discretisation);
 - the one-third-octave spectrum per axis (:mod:`harmonic.spectrum`).
 
 One pass over each recording (in pieces for a file-backed one): filter,
@@ -52,8 +56,8 @@ from ._version import __version__
 from .errors import HarmonicError
 from .recording import Recording, check_for_wh
 
-__all__ = ["exposure", "parse_duration", "ACTION_VALUE", "LIMIT_VALUE", "T0_HOURS", "years_to_blanching",
-           "time_to_reach", "verdict"]
+__all__ = ["exposure", "parse_duration", "ACTION_VALUE", "LIMIT_VALUE", "T0_HOURS", "TAU", "RUNNING",
+           "years_to_blanching", "time_to_reach", "verdict"]
 
 #: EU Directive 2002/44/EC daily exposure action value, A(8) [m/s^2].
 ACTION_VALUE = 2.5
@@ -199,8 +203,42 @@ class _Blocks:
         return np.sqrt(np.concatenate(self.out, axis=1)) if self.out else np.zeros((axes, 0))
 
 
-def _assess(recording: Recording, method: str, block: float, spectra: bool) -> dict:
-    """One pass: moments unweighted and weighted, 1-s blocks, Welch (or exact FFT) band spectrum."""
+class _Exponential:
+    """Exponential running mean square of pieces, read at the end of each block of ``size`` samples.
+
+    ``d ms / dt = (a_w^2 - ms) / tau`` from ``ms = 0``, discretised step-invariantly
+    (``a_w^2`` held over each sample interval ``T``, then the ODE solved exactly):
+    ``ms_n = e^{-T/tau} ms_{n-1} + (1 - e^{-T/tau}) a_n^2``, the value at ``t = (n + 1) T``
+    (:func:`scipy.signal.lfilter` of the squares, its state carried across pieces).
+    A constant ``a^2 = A^2`` gives ``ms = A^2 (1 - e^{-t/tau})`` exactly at the samples.
+    """
+
+    def __init__(self, size: int, rate: float, tau: float):
+        self.size, self.out, self.seen, self.zi = size, [], 0, None
+        self.decay = math.exp(-1.0 / (rate * tau))
+
+    def feed(self, y: np.ndarray) -> None:
+        from scipy.signal import lfilter
+
+        if self.zi is None:
+            self.zi = np.zeros((y.shape[0], 1))
+        ms, self.zi = lfilter([1.0 - self.decay], [1.0, -self.decay], y * y, axis=-1, zi=self.zi)
+        ends = np.arange((-self.seen - 1) % self.size, y.shape[1], self.size)   # last samples of blocks
+        if ends.size:
+            self.out.append(ms[:, ends])
+        self.seen += y.shape[1]
+
+    def result(self, axes: int) -> np.ndarray:
+        return np.sqrt(np.concatenate(self.out, axis=1)) if self.out else np.zeros((axes, 0))
+
+
+#: Time constant of the exponential running a_hw [s] (ISO 8041).
+TAU = 1.0
+RUNNING = ("linear", "exponential")
+
+
+def _assess(recording: Recording, method: str, block: float, spectra: bool, running: str = "linear") -> dict:
+    """One pass: moments unweighted and weighted, the running a_hw, Welch (or exact FFT) band spectrum."""
     from .digital import fft_weighted, primed, wh_sos
     from .engine.whpass import filter_moments
     from .spectrum import Welch, fft_lines, segment_length
@@ -208,7 +246,7 @@ def _assess(recording: Recording, method: str, block: float, spectra: bool) -> d
     check_for_wh(recording, length=recording.in_memory)     # a file's length: learnt by the pass, checked after
     mu, mw = _Moments(), _Moments()
     size = max(1, int(round(block * recording.rate)))
-    run = _Blocks(size)
+    run = _Blocks(size) if running == "linear" else _Exponential(size, recording.rate, TAU)
     out = {}
     if method == "fft":
         x = recording.values()
@@ -243,7 +281,8 @@ def _assess(recording: Recording, method: str, block: float, spectra: bool) -> d
     return out
 
 
-def exposure(recordings, *, durations, method: str = "filter", spectra: bool = True, block: float = 1.0):
+def exposure(recordings, *, durations, method: str = "filter", spectra: bool = True, block: float = 1.0,
+             running: str = "linear"):
     """Daily exposure of one or several tasks: a_hw per axis, a_hv, A(8), EU values, points, D_y, impulsiveness.
 
     Parameters
@@ -258,7 +297,11 @@ def exposure(recordings, *, durations, method: str = "filter", spectra: bool = T
     spectra : bool, keyword-only
         Add the one-third-octave spectra (Welch for ``"filter"``, exact lines for ``"fft"``).
     block : float, keyword-only
-        Block of the running a_hw [s].
+        Block of the running a_hw [s]: its averaging time (linear) or reading interval (exponential).
+    running : {"linear", "exponential"}, keyword-only
+        The running a_hw (ISO 8041): the RMS over each block, or the exponential
+        running r.m.s. with a 1-s time constant read at the end of each block
+        (module docstring). ``attrs["running"]`` of the result says which.
 
     Returns
     -------
@@ -283,6 +326,8 @@ def exposure(recordings, *, durations, method: str = "filter", spectra: bool = T
     hours = np.array([parse_duration(d) for d in durs])
     if not (isinstance(block, (int, float)) and math.isfinite(block) and block > 0):
         raise HarmonicError(f"block must be > 0 s, got {block!r}")
+    if running not in RUNNING:
+        raise HarmonicError(f"running must be 'linear' or 'exponential', got {running!r}")
     axes = []
     for r in recs:
         axes += [a for a in r.axes if a not in axes]
@@ -293,7 +338,7 @@ def exposure(recordings, *, durations, method: str = "filter", spectra: bool = T
     fig = {k: np.full((I, J, 2), np.nan) for k in ("rms", "peak", "crest", "kurtosis", "rmq")}
     runs, spectra_ds = [], []
     for i, r in enumerate(recs):
-        res = _assess(r, method, float(block), spectra)
+        res = _assess(r, method, float(block), spectra, running)
         cols = [axes.index(a) for a in r.axes]
         for w, key in enumerate(("unweighted", "weighted")):
             for k in fig:
@@ -312,9 +357,9 @@ def exposure(recordings, *, durations, method: str = "filter", spectra: bool = T
     A8 = float(np.sqrt(np.sum(a_hv**2 * hours) / T0_HOURS))
     points = 2.0 * a_hv**2 * hours
     nb = max(run.shape[1] for _, run in runs)
-    running = np.full((I, J, nb), np.nan)
+    run_values = np.full((I, J, nb), np.nan)
     for i, (cols, run) in enumerate(runs):
-        running[i, cols, :run.shape[1]] = run
+        run_values[i, cols, :run.shape[1]] = run
     rmq8 = fig["rmq"] * (hours[:, None, None] / T0_HOURS) ** 0.25
     TA, WA, W = ("task", "axis"), ("task", "axis", "weighting"), ("task",)
     data = {
@@ -343,8 +388,11 @@ def exposure(recordings, *, durations, method: str = "filter", spectra: bool = T
         "kurtosis": (WA, fig["kurtosis"], {"long_name": "Kurtosis m4 / m2^2 (3: Gaussian)", "units": "1"}),
         "rmq": (WA, fig["rmq"], {"long_name": "Root mean quad (mean (a - mean)^4)^(1/4)", "units": "m/s^2"}),
         "rmq8": (WA, rmq8, {"long_name": "8-hour r.m.q. value rmq (T / 8 h)^(1/4)", "units": "m/s^2"}),
-        "running_a_hw": (("task", "axis", "block"), running,
-                         {"long_name": f"Running a_hw over {block:g}-s blocks", "units": "m/s^2"}),
+        "running_a_hw": (("task", "axis", "block"), run_values,
+                         {"long_name": f"Running a_hw over {block:g}-s blocks" if running == "linear" else
+                          f"Running a_hw, exponential ({TAU:g}-s time constant), at the end of each {block:g}-s block",
+                          "units": "m/s^2", "averaging": running,
+                          **({"time_constant": TAU, "time_constant_units": "s"} if running == "exponential" else {})}),
     }
     coords = {"task": ("task", names, {"long_name": "Task (recording)"}),
               "axis": ("axis", axes, {"long_name": "Axis"}),
@@ -363,5 +411,5 @@ def exposure(recordings, *, durations, method: str = "filter", spectra: bool = T
                 "verdict": verdict(A8), "action_value": ACTION_VALUE, "limit_value": LIMIT_VALUE,
                 "values_units": "m/s^2", "T0_hours": T0_HOURS, "method": method,
                 "weighting": DISCRETISATION if method == "filter" else "Wh by FFT bins (exact for whole periods)",
-                "kind": "exposure", "harmonic_version": __version__}
+                "running": running, "kind": "exposure", "harmonic_version": __version__}
     return ds

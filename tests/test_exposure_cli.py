@@ -59,6 +59,17 @@ def test_out_and_plot(files, tmp_path, capsys):
     assert sorted(p.name for p in figs.iterdir()) == ["running-1.png", "spectra-1.png"]
 
 
+def test_running_exponential_is_stored_and_drawn(files, tmp_path):
+    hammer, _, h, _ = files
+    out, figs = tmp_path / "e.nc", tmp_path / "figs"
+    assert main(["exposure", hammer, "--duration", "2h", "--running", "exponential", "--out", str(out),
+                 "--plot", str(figs)]) == 0
+    ds = harmonic.io.read(out)
+    ref = harmonic.exposure(h, durations=2.0, spectra=False, running="exponential")
+    assert ds.attrs["running"] == "exponential" and (figs / "running-1.png").read_bytes()[:4] == b"\x89PNG"
+    np.testing.assert_allclose(ds.running_a_hw.values, ref.running_a_hw.values, rtol=1e-12)
+
+
 @pytest.mark.parametrize("args, match", [
     (["missing.csv", "--duration", "2h"], "no such file"),
     (["{hammer}", "--duration", "2h,1h"], "--duration: give one per file (1), got 2"),

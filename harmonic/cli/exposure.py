@@ -69,6 +69,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--allow-clipped", action="store_true", help="accept clipped WAV samples")
     p.add_argument("--method", choices=("filter", "fft"), default="filter",
                    help="Wh by the digital filter (default) or exactly by FFT bins (records of whole periods)")
+    p.add_argument("--running", choices=("linear", "exponential"), default="linear",
+                   help="running a_hw: RMS over 1-s blocks (default) or exponential, 1-s time constant (ISO 8041)")
     p.add_argument("--json", action="store_true", help="print one JSON object instead of the table")
     p.add_argument("--out", default=None, metavar="PATH", help="write the Dataset (.nc or .zarr)")
     p.add_argument("--plot", default=None, metavar="DIR", help="write the spectra and running a_hw figures here")
@@ -166,7 +168,8 @@ def _run(argv) -> int:
     columns = args.columns.split(",") if args.columns else None
     recs = [Recording.read(f, rate=args.rate, columns=columns, units=args.units, scale=args.scale,
                            allow_clipped=args.allow_clipped) for f in args.files]
-    ds = exposure(recs, durations=durations, method=args.method, spectra=plot_dir is not None or target is not None)
+    ds = exposure(recs, durations=durations, method=args.method, spectra=plot_dir is not None or target is not None,
+                  running=args.running)
     if not np.all(np.isfinite(ds.a_hv.values)) or not math.isfinite(float(ds.A8)):
         raise HarmonicError("the assessment produced a value that is not finite (a recording with infinite values?)")
     if target is not None:

@@ -60,13 +60,18 @@ def plot_band_spectra(ds, *, task=0, ax=None):
 
 
 def plot_running(ds, *, task=0, ax=None):
-    """Running a_hw per axis of task ``task`` (index or name) over its blocks."""
+    """Running a_hw per axis of task ``task`` (index or name): steps over the blocks (linear averaging) or the
+    exponential running value at the end of each block (``ds.attrs["running"] == "exponential"``)."""
     ax = axes(ax)
     one = ds.isel(task=task) if isinstance(task, int) else ds.sel(task=task)
     t = ds.block.values
+    exponential = ds.attrs.get("running") == "exponential"
     for i, a in enumerate(ds.axis.values):
         y = one.running_a_hw.sel(axis=a).values
-        if np.isfinite(y).any():
+        if np.isfinite(y).any() and exponential:
+            step = t[1] - t[0] if t.size > 1 else 1.0
+            ax.plot(t + step, y, marker=".", color=_colour(str(a), i), label=f"{a}")
+        elif np.isfinite(y).any():
             ax.step(t, y, where="post", color=_colour(str(a), i), label=f"{a}")
     ax.set_xlabel("time [s]")
     ax.set_ylabel("running a_hw [m/s^2]")
