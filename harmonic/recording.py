@@ -7,14 +7,16 @@ finite samples (a NaN or an empty field is a gap, named by axis and time), a
 positive rate, distinct axis names. :meth:`Recording.read` reads CSV/TSV, WAV and
 NetCDF/zarr files (:mod:`harmonic.recordfiles`).
 
-Large files are not loaded: a file whose samples as float64 would exceed
-``memory`` bytes (:data:`MEMORY`, 256 MiB, about 3 axes x 18 min at 10 kHz)
-stays on disk and every consumer reads it in pieces of :data:`PIECE` samples per
-axis (WAV: a read-only memory map of the PCM data; CSV: the file parsed again
-piece by piece on each pass; NetCDF/zarr: lazy slices). The working memory of a
-pass over such a recording is then a few pieces: about ``8 * PIECE * axes`` bytes
-times the number of temporaries of the consumer (about 10 for
-:func:`harmonic.exposure`: under 100 MB for 3 axes), whatever the file's length.
+Large files are not loaded: a file over ``memory`` bytes (:data:`MEMORY`,
+256 MiB; CSV: the text file's size, about 7 min of a 3-axis 10 kHz record;
+WAV and NetCDF/zarr: the samples as float64, about 18 min) stays on disk and
+every consumer reads it in pieces of :data:`PIECE` samples per axis (WAV: a
+read-only memory map of the PCM data; CSV: the file parsed again in blocks of
+whole lines on each pass, one piece ahead in a background thread; NetCDF/zarr:
+lazy slices). The working memory of a pass over such a recording is a few
+pieces, whatever the file's length: for :func:`harmonic.exposure` of a 3-axis
+10 kHz CSV, 116-122 MB above the imports for 10 min (393 MB of text) and 156 MB
+for 1 hour (2.4 GB; the allocator's share levels off after about 40 pieces).
 
 What the Wh weighting needs of a recording (:func:`check_for_wh`): a rate above
 twice the upper edge of the 1250 Hz one-third-octave band (:data:`MIN_RATE`,
@@ -262,7 +264,8 @@ class Recording:
             A calibration factor on every value (WAV: m/s^2 per count; needed for
             integer PCM). Applied with the units.
         memory : int, keyword-only
-            Files larger than this as float64 are read in pieces on every use.
+            Files larger than this [bytes] (CSV: the file; WAV, NetCDF: the samples
+            as float64) are read in pieces on every use.
         allow_clipped : bool, keyword-only
             WAV: accept runs of samples at the integer full scale (clipping is an
             error by default).

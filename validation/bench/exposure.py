@@ -5,7 +5,9 @@ as CSV (time and x, y, z). Three items, round-robin, medians of repeats:
 
 - *assess from the CSV*: :meth:`harmonic.Recording.read` and
   :func:`harmonic.exposure` (a_hw per axis, a_hv, A(8), impulsiveness, running
-  a_hw; no spectra), every check included;
+  a_hw; no spectra), every check included; the full-size file (393 MB) is over
+  256 MiB, so it is read in pieces (blocks of whole lines parsed by polars one
+  piece ahead in a thread while the compiled pass filters the last one);
 - *the floor*: ``polars.read_csv`` of the same file plus
   :func:`scipy.signal.sosfilt` of the same four sections over the three axes;
 - *loaded whole*: the same with the whole file read into memory (``memory=2**31``;
@@ -51,7 +53,7 @@ if what == "floor":
     x = pl.read_csv(path).select(["x", "y", "z"]).to_numpy().T
     y = sosfilt(np.array(wh_sos(10000.0)), x, axis=-1)
 else:
-    r = harmonic.Recording.read(path, memory=2**31 if what == "pieces" else harmonic.recording.MEMORY)
+    r = harmonic.Recording.read(path, memory=2**31 if what == "whole" else harmonic.recording.MEMORY)
     harmonic.exposure(r, durations=1.0, spectra=False)
 print(base, peak())
 """
@@ -81,7 +83,7 @@ def run(*, quick: bool, sizes: dict | None = None) -> dict:
     reps = repeat_count(s["repeats"], quick=quick)
     loads = [load()]
     sos = np.array(wh_sos(s["rate"]))
-    times = {k: [] for k in ("csv", "floor", "pieces", "memory", "memory_cpu")}
+    times = {k: [] for k in ("csv", "floor", "whole", "memory", "memory_cpu")}
     with tempfile.TemporaryDirectory() as d:
         path = os.path.join(d, "recording.csv")
         n = _write(path, s["seconds"], s["rate"])
@@ -94,14 +96,14 @@ def run(*, quick: bool, sizes: dict | None = None) -> dict:
             x = pl.read_csv(path).select(["x", "y", "z"]).to_numpy().T
             return sosfilt(sos, x, axis=-1)
 
-        def pieces():
+        def whole():
             return harmonic.exposure(harmonic.Recording.read(path, memory=2**31), durations=1.0, spectra=False)
 
         rec = harmonic.Recording(harmonic.Recording.read(path, memory=2**31).values(), s["rate"])
         lazy = not harmonic.Recording.read(path).in_memory
-        ours(), floor(), pieces()                                   # warm-up: imports, compiled pass
+        ours(), floor(), whole()                                    # warm-up: imports, compiled pass
         for _ in range(reps):
-            for key, fn in (("csv", ours), ("floor", floor), ("pieces", pieces)):
+            for key, fn in (("csv", ours), ("floor", floor), ("whole", whole)):
                 t = time.perf_counter()
                 fn()
                 times[key].append(time.perf_counter() - t)
@@ -110,7 +112,7 @@ def run(*, quick: bool, sizes: dict | None = None) -> dict:
             times["memory"].append(time.perf_counter() - t)
             times["memory_cpu"].append(time.process_time() - c)
         peaks = {}
-        for what in ("floor", "memory", "pieces") if s.get("peaks", True) else ():
+        for what in ("floor", "csv", "whole") if s.get("peaks", True) else ():
             out = run_python(["-c", _PEAK, path, what])
             base, top = (int(v) for v in out.stdout.split()[-2:]) if out.returncode == 0 else (0, float("nan"))
             peaks[what] = top - base
@@ -125,7 +127,7 @@ def render(result: dict) -> str:
     r = result
     m = r["median"]
     p = {k: "-" if r["peaks"].get(k) is None or r["peaks"][k] != r["peaks"][k] else f"{r['peaks'][k] / 1e6:.0f}"
-         for k in ("floor", "memory", "pieces")}
+         for k in ("floor", "csv", "whole")}
     n = r["samples"]
     return "\n".join([
         f"## {TITLE}",
@@ -139,9 +141,9 @@ def render(result: dict) -> str:
         "| item | time [s] | vs the floor | peak memory above the imports, fresh process [MB] |",
         "|---|---:|---:|---:|",
         f"| assess from the CSV ({'read in pieces: the file is over 256 MiB' if r['lazy'] else 'in memory'}) | "
-        f"{m['csv']:.2f} | {m['csv'] / m['floor']:.2f}x | {p['memory']} |",
-        f"| assess from the CSV, loaded whole (memory=2 GiB) | {m['pieces']:.2f} | {m['pieces'] / m['floor']:.2f}x | "
-        f"{p['pieces']} |",
+        f"{m['csv']:.2f} | {m['csv'] / m['floor']:.2f}x | {p['csv']} |",
+        f"| assess from the CSV, loaded whole (memory=2 GiB) | {m['whole']:.2f} | {m['whole'] / m['floor']:.2f}x | "
+        f"{p['whole']} |",
         f"| floor: polars read + sosfilt | {m['floor']:.2f} | 1x | {p['floor']} |",
         f"| assess from an in-memory array | {m['memory']:.3f} | | |",
         "",
