@@ -26,10 +26,10 @@ state ``u_i`` at its start,
 ``z = (mu - lambda) t``, ``phi1(z) = (e^z - 1) / z``. These are the secular terms in
 closed form: at an exact resonance ``mu = lambda``, ``G = t e^{lambda t}`` (``t^2/2 e^{lambda t}``),
 and near one nothing cancels (the functions are evaluated in the form whose
-exponent has a non-positive real part, :func:`convolution`; where ``|z| >= 1`` on the
-whole piece the split ``(e^{mu t} - e^{lambda t}) / (mu - lambda)`` is used, which then
-loses nothing either, and costs a matrix product instead of a transcendental per
-mode and term).
+exponent has a non-positive real part, :func:`convolution`; where ``|z| >= 1/64`` at the
+piece's end the split ``(e^{mu t} - e^{lambda t}) / (mu - lambda)`` is used: its cancellation
+costs at most ``64 eps`` (1.4e-14) of the piece's response, ``|G| ~ min(L, 1 / |mu - lambda|)``,
+and it costs a matrix product instead of a transcendental per node, mode and term).
 
 Chaining the pieces from ``u = 0`` at the period start gives the response from
 rest over one period, ``q(t)``, and its end ``c = q(P)``; then
@@ -45,8 +45,14 @@ Every integrand (a power product, its square, a filter output's square) is then 
 finite sum of terms ``t^a e^{(mu + lambda + ...) t}`` on each piece: an entire
 function there. The composite Gauss-Legendre rule with :data:`NODES` nodes on
 panels of at most :data:`CYCLES` oscillations (or e-foldings) of the fastest term
-of the square, ``4 max(|mu|, |lambda|)`` (the modes decayed below ``e^{-40}`` are
-left out once they have, :func:`panels`), integrates each piece to rounding.
+of the integrand, ``max(4 |mu|, d_j |lambda_j|)`` with ``d_j`` the integrand's degree in
+mode j (4 for a squared power product; 2 for a filter mode that enters only a squared
+filter output, the ``degree=`` option), the modes decayed below ``e^{-40}`` left out once
+they have (:func:`panels`), integrates each piece to rounding: 32 nodes integrate
+``e^{i w x}`` on [-1, 1] to 2e-14 for ``|w|`` up to 30, and a panel holds ``|w| <= 8 pi``.
+The products of the stacked small matrices run with one BLAS thread (OpenBLAS's own
+threads, waiting for each other on 2 busy cores, made one of them 64 ms instead of
+0.08 ms), and each state matrix's balanced diagonal form is kept (:data:`MODAL_CACHE`).
 Periods of a window after the transient has decayed below 1e-17 of the periodic
 state contribute exactly the periodic integral (counted, not computed).
 
@@ -58,15 +64,21 @@ exponentials of the system augmented with the force's own generator (Van Loan:
 
 from __future__ import annotations
 
+import contextlib
+import functools
 import math
+import threading
+from collections import OrderedDict
 from dataclasses import dataclass
 
 import numpy as np
 
 from ..errors import HarmonicError
+from .blas import blas_threads
 
 __all__ = ["Piece", "Forcing", "convolution", "panels", "periodic_integrals", "window_integrals",
-           "Resonance", "NODES", "CYCLES", "RESONANCE", "MAX_NODE_PERIODS"]
+           "Resonance", "NODES", "CYCLES", "RESONANCE", "MAX_NODE_PERIODS", "MODAL_CACHE",
+           "MODAL_CACHE_BYTES", "one_blas_thread"]
 
 #: Gauss-Legendre nodes per panel.
 NODES = 32
@@ -82,6 +94,8 @@ _TINY = 1e-17
 _DEAD = 40.0                          # a mode has decayed below e^-40 after t = _DEAD / decay
 _GX, _GW = np.polynomial.legendre.leggauss(NODES)
 _WELL = 1e4
+_SPLIT = 1.0 / 64                     # |mu - lam| L from which the split form of G is used (see the docstring)
+_PRESENT = 1e-12                      # a mode's component in a state below this of its largest: absent there
 _CHUNK = 4096                         # nodes per evaluation chunk
 
 
@@ -255,12 +269,14 @@ def convolution(lam, mu, p, t):
 
 
 # ------------------------------------------------------------------------------------------ quadrature rule
-def panels(lam, rate: float, length: float) -> list:
+def panels(lam, rate: float, length: float, *, degree=None) -> list:
     """Segments ``(start, panel length, count)`` covering ``[0, length]`` with panels of at most :data:`CYCLES`
-    oscillations (or e-foldings / 2 pi) of ``4 max(rate, |lam|)``, the fastest term of a squared product.
+    oscillations (or e-foldings / 2 pi) of ``max(4 rate, degree_j |lam_j|)``, the fastest term of the integrand.
 
     ``lam`` (..., s): the eigenvalues of every model of the batch; a mode counts until it has decayed below
     ``e^-40`` (``t > 40 / (-Re lam)``), so the fast poles of a filter shorten only the first panels.
+    ``degree`` (..., s): the integrand's degree in each mode (default 4: a squared power product); a
+    product of ``d`` signals has the exponents ``lam_1 + ... + lam_d``, at most ``d max |lam|``.
 
     Examples
     --------
@@ -268,20 +284,20 @@ def panels(lam, rate: float, length: float) -> list:
     [(0.0, 1.0, 1)]
     """
     lam = np.asarray(lam, dtype=complex).ravel()
-    size = np.abs(lam)
+    size = np.abs(lam) * (4.0 if degree is None else np.asarray(degree, dtype=float).ravel())
     decay = -lam.real
     with np.errstate(divide="ignore"):
         dies = np.where(decay > 0, _DEAD / np.where(decay > 0, decay, 1.0), np.inf)
     order = np.argsort(dies)
-    dies, size = dies[order], size[order]
+    dies, size, decay = dies[order], size[order], decay[order]
     alive_max = np.maximum.accumulate(size[::-1])[::-1]            # fastest rate alive after each death
     out = []
     t, i = 0.0, 0
     span = 2.0 * math.pi * CYCLES
     while t < length:
-        while i < dies.size and dies[i] <= t:
-            i += 1
-        rho = 4.0 * max(rate, alive_max[i] if i < dies.size else 0.0)
+        while i < dies.size and dies[i] < np.inf and (dies[i] - t) * decay[i] <= 0.5:   # dead by t within e^0.5
+            i += 1                                                  # (the same mode of several models: one death)
+        rho = max(4.0 * rate, alive_max[i] if i < dies.size else 0.0)
         stop = min(length, dies[i] if i < dies.size else np.inf)
         count = max(1, int(math.ceil((stop - t) * rho / span * (1 - 1e-12))))
         out.append((t, (stop - t) / count, count))
@@ -289,94 +305,154 @@ def panels(lam, rate: float, length: float) -> list:
     return out
 
 
-def _rule(segments, lam):
-    """Gauss-Legendre nodes (N,), weights (N,) on the segments' panels, and ``e^{lam t}`` there (B, N, s).
-
-    ``e^{lam (t_p + h y_i)} = e^{lam t_p} e^{lam h y_i}``: one exponential per panel and per node offset of
-    a segment, not per node.
-    """
+def _points(segments):
+    """Gauss-Legendre nodes (N,) and weights (N,) on the segments' panels."""
     y = 0.5 * (_GX + 1.0)
-    ts, ws, Es = [], [], []
+    ts, ws = [], []
     for start, h, count in segments:
         tp = start + h * np.arange(count)                              # (P,)
         ts.append((tp[:, None] + h * y).ravel())
-        ws.append(np.tile(0.5 * h * _GW, count))
-        inner = np.exp(lam[:, None, :] * (h * y)[None, :, None])       # (B, NODES, s)
-        Ep = np.exp(lam[:, None, :] * tp[None, :, None])               # (B, P, s)
-        Es.append((Ep[:, :, None, :] * inner[:, None]).reshape(lam.shape[0], -1, lam.shape[1]))
-    return np.concatenate(ts), np.concatenate(ws), np.concatenate(Es, axis=1)
+        ws.append(np.broadcast_to(0.5 * h * _GW, (count, NODES)).ravel())
+    return np.concatenate(ts), np.concatenate(ws)
 
 
 # ------------------------------------------------------------------------------------------ representations
-class _Modal:
-    """Diagonal form of a batch of state matrices (balanced first); ``well`` per model."""
-
-    def __init__(self, A):
-        from scipy.linalg import matrix_balance
-
-        B, s = A.shape[0], A.shape[-1]
-        Ab, d = np.empty_like(A), np.empty(A.shape[:2])
-        for i in range(B):                                          # A = D Ab D^-1, D = diag(d) (powers of 2)
-            Ab[i], (d[i], _) = matrix_balance(A[i], permute=False, separate=True)
-        lam, V = np.linalg.eig(Ab)
-        Vinv = np.linalg.inv(V)
-        norm1 = lambda X: np.abs(X).sum(axis=-2).max(axis=-1)      # noqa: E731
-        self.well = norm1(V) * norm1(Vinv) < _WELL                   # cond_1(V)
-        self.lam = lam                                              # (B, s)
-        self.V = d[:, :, None] * V                                  # (B, s, s)
-        self.Vi = Vinv / d[:, None, :]
+#: State matrices whose diagonal form is kept (least recently used dropped first): a model's is computed once.
+MODAL_CACHE = 256
+#: Most bytes of diagonal forms kept (a 200-point model's takes about 8 MB).
+MODAL_CACHE_BYTES = 64 * 2 ** 20
+_MODAL: OrderedDict = OrderedDict()
+_MODAL_LOCK = threading.Lock()
+_MODAL_BYTES = [0]
 
 
-def _modal_response(lam, r, piece: Piece, t, E):
-    """``q_j(t) = r_j sum_m a_m G(lam_j, mu_m, p_m, t)`` (B, N, s) from u = 0 at the piece start; E = e^{lam t}."""
-    B, s = lam.shape
-    if piece.a.size == 0:
-        return np.zeros((B, t.size, s), dtype=complex)
-    L = piece.length
-    mu, a, p = piece.mu, piece.a, piece.p
-    diff = mu[None, :, None] - lam[:, None, :]                       # (B, M, s)
-    split = (p[None, :, None] == 0) & (np.abs(diff) * L >= 0.25)
-    coef = np.divide(a[None, :, None], diff, out=np.zeros(diff.shape, dtype=complex), where=split)
-    em = np.exp(np.outer(t, mu))                                     # (N, M)
-    out = em @ coef                                                  # (B, N, s)
-    out -= E * coef.sum(1)[:, None]
-    if not split.all():
-        bi, mi, si = np.nonzero(~split)
-        G = convolution(lam[bi, si][None, :], mu[mi][None, :], p[mi][None, :], t[:, None])   # (N, cnt)
-        G *= a[mi][None, :]
-        view = out.transpose(0, 2, 1)                                # (B, s, N)
-        np.add.at(view, (bi, si), G.T)
-    out *= r[:, None, :]
+def _decompose(A):
+    """``(lam, V, V^-1, cond_1 well, |V_b| / column max)`` of one state matrix (s, s), balanced first, kept.
+
+    ``A = D A_b D^-1`` (``D`` powers of 2, no permutation), ``A_b = V_b diag(lam) V_b^-1``, ``V = D V_b``; the
+    arrays are shared between calls (read-only), keyed by the bytes of ``A``.
+    """
+    key = (A.shape, A.tobytes())
+    with _MODAL_LOCK:
+        hit = _MODAL.get(key)
+        if hit is not None:
+            _MODAL.move_to_end(key)
+            return hit[:-1]
+    from scipy.linalg import matrix_balance
+
+    Ab, (d, _) = matrix_balance(A, permute=False, separate=True)
+    lam, Vb = np.linalg.eig(Ab)
+    Vbi = np.linalg.inv(Vb)
+    cond = np.abs(Vb).sum(axis=0).max() * np.abs(Vbi).sum(axis=0).max()      # cond_1(V_b)
+    mag = np.abs(Vb)
+    out = (lam, d[:, None] * Vb, Vbi / d[None, :], bool(cond < _WELL), mag / mag.max(axis=0, keepdims=True))
+    for x in out:
+        if isinstance(x, np.ndarray):
+            x.flags.writeable = False
+    size = sum(x.nbytes for x in out if isinstance(x, np.ndarray)) + len(key[1])
+    with _MODAL_LOCK:
+        if key not in _MODAL and size <= MODAL_CACHE_BYTES:
+            _MODAL[key] = out + (size,)
+            _MODAL_BYTES[0] += size
+            while len(_MODAL) > MODAL_CACHE or _MODAL_BYTES[0] > MODAL_CACHE_BYTES:
+                _MODAL_BYTES[0] -= _MODAL.popitem(last=False)[1][-1]
     return out
 
 
-class _Nodes:
-    """The nodes of a rule on ``[0, length]`` of the period (pieces clipped): q(t), e^{lam t}, F(t) there."""
+class _Modal:
+    """Diagonal form of a batch of state matrices (balanced first, :func:`_decompose`); ``well`` per model."""
 
-    def __init__(self, forcing: Forcing, lam, r, length: float):
-        taus, wts, qs, fs, Es = [], [], [], [], []
+    def __init__(self, A):
+        parts = [_decompose(np.ascontiguousarray(a)) for a in A]
+        self.lam = np.stack([p[0] for p in parts])                  # (B, s)
+        self.V = np.stack([p[1] for p in parts])                    # (B, s, s)
+        self.Vi = np.stack([p[2] for p in parts])
+        self.well = np.array([p[3] for p in parts])
+        self._rel = np.stack([p[4] for p in parts])
+
+    def degree(self, states):
+        """The integrand's degree in each mode (B, s) from its degree in each state ``states`` (s,) or None.
+
+        A mode counts in a state where its (balanced) eigenvector's component exceeds :data:`_PRESENT` of its
+        largest: the modes of a filter downstream of the body are absent from the body's states.
+        """
+        if states is None:
+            return None
+        present = self._rel > _PRESENT                                        # (B, s states, s modes)
+        deg = np.broadcast_to(np.asarray(states, dtype=float), self._rel.shape[:2])[:, :, None]
+        return np.where(present, deg, 0.0).max(axis=1)
+
+
+class _Nodes:
+    """The nodes of a rule on ``[0, length]`` of the period (pieces clipped): q(t), e^{lam t}, F(t) there.
+
+    Each piece's nodes are followed by its end, a node of weight 0 (the state chained to the next piece).
+    On a piece, ``e^{lam t}`` is one exponential per panel start and per node offset
+    (``e^{lam (t_p + h y_i)} = e^{lam t_p} e^{lam h y_i}``), and the particular response
+    ``r_j sum_m a_m G(lam_j, mu_m, p_m, t)`` is the split form ``(e^{mu t} - e^{lam t}) / (mu - lam)``
+    where ``|mu - lam| L >= 1/64`` (one product), :func:`convolution` elsewhere.
+
+    Attributes: ``tau`` (N,) [s], ``w`` (N,), ``q`` (B, N, s) the modal response from rest at the period
+    start, ``E`` (B, N, s) ``e^{lam tau}``, ``f`` (N,) the force, ``end`` (B, s) q at the end of the last
+    piece used (``q(P)`` where ``length`` covers the period).
+    """
+
+    def __init__(self, forcing: Forcing, lam, r, length: float, degree=None):
         B, s = lam.shape
+        y = 0.5 * (_GX + 1.0)
+        used = [(st, pc, min(pc.length, length - st)) for st, pc in zip(forcing.starts, forcing.pieces)
+                if st < length]
+        plans = [panels(lam, pc.rate, L, degree=degree) for _, pc, L in used]
+        sizes = [sum(c for _, _, c in seg) * NODES + 1 for seg in plans]
+        N = sum(sizes)
+        E = np.empty((B, N, s), dtype=complex)
+        q = np.empty((B, N, s), dtype=complex)
+        tau, w, f = np.empty(N), np.zeros(N), np.empty(N)
         u = np.zeros((B, s), dtype=complex)                           # q at the piece start
         at = np.ones((B, s), dtype=complex)                           # e^{lam start}
-        for start, piece in zip(forcing.starts, forcing.pieces):
-            if start >= length:
-                break
-            L = min(piece.length, length - start)
-            t, w, E = _rule(panels(lam, piece.rate, L), lam)
-            tt = np.append(t, piece.length)                           # the nodes and the piece's end
-            E = np.concatenate([E, np.exp(lam * piece.length)[:, None]], axis=1)   # (B, N + 1, s)
-            q = E * u[:, None, :]
-            q += _modal_response(lam, r, piece, tt, E)
-            taus.append(start + t), wts.append(w), qs.append(q[:, :-1]), fs.append(piece.force(t))
-            Es.append(E[:, :-1] * at[:, None, :])
-            u = q[:, -1]
-            at = at * E[:, -1]
-        self.tau = np.concatenate(taus)
-        self.w = np.concatenate(wts)
-        self.q = np.concatenate(qs, axis=1)                           # (B, N, s) modal
-        self.E = np.concatenate(Es, axis=1)                           # (B, N, s): e^{lam tau}
-        self.f = np.concatenate(fs)
-        self.end = u                                                  # q(P) if length covers the period
+        lo = 0
+        for (start, pc, L), seg, size in zip(used, plans, sizes):
+            sl = slice(lo, lo + size)
+            t = np.empty(size)
+            k = lo
+            for s0, h, count in seg:                                   # e^{lam t} on the panels, then the end
+                tp = s0 + h * np.arange(count)
+                t[k - lo:k - lo + count * NODES] = (tp[:, None] + h * y).ravel()
+                w[k:k + count * NODES] = np.broadcast_to(0.5 * h * _GW, (count, NODES)).ravel()
+                Ep = np.exp(lam[:, :, None] * tp[None, None, :])       # (B, s, P)
+                inner = np.exp(lam[:, :, None] * (h * y)[None, None, :])   # (B, s, NODES)
+                E[:, k:k + count * NODES] = (Ep[:, :, :, None] * inner[:, :, None, :]).reshape(B, s, -1) \
+                    .transpose(0, 2, 1)
+                k += count * NODES
+            t[-1] = pc.length
+            E[:, lo + size - 1] = np.exp(lam * pc.length)
+            tau[sl] = start + t
+            f[sl] = pc.force(t)
+            qs = q[:, sl]
+            if pc.a.size:
+                diff = pc.mu[None, :, None] - lam[:, None, :]           # (B, M, s)
+                split = (pc.p[None, :, None] == 0) & (np.abs(diff) * pc.length >= _SPLIT)
+                coef = np.divide(pc.a[None, :, None], diff, out=np.zeros(diff.shape, dtype=complex), where=split)
+                em = np.exp(np.outer(t, pc.mu))                          # (n, M)
+                np.matmul(em, coef, out=qs)
+                qs -= E[:, sl] * coef.sum(axis=1)[:, None, :]
+                if not split.all():
+                    bi, mi, si = np.nonzero(~split)
+                    G = convolution(lam[bi, si][None, :], pc.mu[mi][None, :], pc.p[mi][None, :], t[:, None])
+                    G *= pc.a[mi][None, :]
+                    for j in range(bi.size):                            # few (model, mode, term) triples
+                        qs[bi[j], :, si[j]] += G[:, j]
+                qs *= r[:, None, :]
+            else:
+                qs[...] = 0.0
+            qs += E[:, sl] * u[:, None, :]
+            u = qs[:, -1].copy()
+            end = E[:, lo + size - 1].copy()
+            E[:, sl] *= at[:, None, :]
+            at = at * end
+            lo += size
+        self.tau, self.w, self.q, self.E, self.f = tau, w, q, E, f
+        self.end = u
 
 
 def _resonance(lam, P, which="steady"):
@@ -424,7 +500,7 @@ def _dense_nodes(A, b, forcing, length):
         if start >= length:
             break
         L = min(piece.length, length - start)
-        t, w, _ = _rule(panels(lam, piece.rate, L), np.zeros((1, 1)))
+        t, w = _points(panels(lam, piece.rate, L))
         M = piece.a.size
         # generator: w_m' = mu_m w_m (+ w_{m'} for a t e^{mu t} term), F = Re(sum of the value states)
         r = M + int(np.sum(piece.p == 1))
@@ -464,13 +540,54 @@ def _dense_nodes(A, b, forcing, length):
 
 
 # ------------------------------------------------------------------------------------------ integrals
+_DEPTH = threading.local()
+
+
+@contextlib.contextmanager
+def one_blas_thread():
+    """One BLAS thread for the block (:func:`harmonic.engine.blas.blas_threads`), re-entrant: a nested block
+    costs nothing (switching the library's thread count costs about 0.1 ms each way).
+
+    The engine's products are of small stacked matrices, on which OpenBLAS's own threads wait for each
+    other (measured up to 700x slower at load 5 on 2 cores).
+
+    Examples
+    --------
+    >>> with one_blas_thread():
+    ...     with one_blas_thread():
+    ...         x = np.ones((2, 3)) @ np.ones(3)
+    >>> x.tolist()
+    [3.0, 3.0]
+    """
+    depth = getattr(_DEPTH, "n", 0)
+    _DEPTH.n = depth + 1
+    try:
+        if depth:
+            yield
+        else:
+            with blas_threads(1):
+                yield
+    finally:
+        _DEPTH.n = depth
+
+
+def _one_blas_thread(fn):
+    """Run ``fn`` within :func:`one_blas_thread`."""
+    @functools.wraps(fn)
+    def wrapper(*args, **kwargs):
+        with one_blas_thread():
+            return fn(*args, **kwargs)
+    return wrapper
+
+
 def _integrate(integrand, x, f, w, B):
     """``sum_n w_n g(x_n, f_n)`` -> (B, q); x (B, N, s) real."""
     g = integrand(x, np.broadcast_to(f, x.shape[:2]))
     return w @ g
 
 
-def periodic_integrals(A, b, integrand, forcing: Forcing, *, name=None):
+@_one_blas_thread
+def periodic_integrals(A, b, integrand, forcing: Forcing, *, name=None, degree=None):
     """``int_0^P g(x(t), F(t)) dt`` over one period of the periodic state, (B, q).
 
     Parameters
@@ -484,6 +601,10 @@ def periodic_integrals(A, b, integrand, forcing: Forcing, *, name=None):
     forcing : Forcing
     name : callable, optional
         ``name(i)``: the model's name for the one-line error at a resonance.
+    degree : array_like, shape (s,) or (B, s), optional
+        The integrand's polynomial degree in each state (default: 4 in every state), which sizes the
+        panels (:func:`panels`): e.g. 4 in the body's states for the squared power products and 2 in a
+        filter's states whose output is only squared.
 
     Returns
     -------
@@ -515,7 +636,8 @@ def periodic_integrals(A, b, integrand, forcing: Forcing, *, name=None):
     good = np.flatnonzero(mod.well)
     if good.size:
         lam, V, r = mod.lam[good], mod.V[good], (mod.Vi[good] @ b[good][..., None])[..., 0]
-        nodes = _Nodes(forcing, lam, r, P)
+        deg = mod.degree(degree)
+        nodes = _Nodes(forcing, lam, r, P, None if deg is None else deg[good])
         ustar = nodes.end / -np.expm1(lam * P)                        # (B, s)
         total = 0.0
         for lo in range(0, nodes.tau.size, _CHUNK):
@@ -543,7 +665,8 @@ def _check_resonance(lam, forcing: Forcing, name):
         raise HarmonicError(Resonance(int(i), lj, k).message(name(int(i)) if name else ""))
 
 
-def window_integrals(A, b, integrand, forcing: Forcing, T: float, *, name=None):
+@_one_blas_thread
+def window_integrals(A, b, integrand, forcing: Forcing, T: float, *, name=None, degree=None):
     """``int_0^T g(x(t), F(t)) dt`` of the response from rest, ``x(0) = 0``, (B, q).
 
     Arguments as :func:`periodic_integrals`; ``T`` [s] > 0. Exact at and near resonances (the secular
@@ -574,8 +697,9 @@ def window_integrals(A, b, integrand, forcing: Forcing, T: float, *, name=None):
     out = [None] * A.shape[0]
     good = np.flatnonzero(mod.well)
     if good.size:
+        deg = mod.degree(degree)
         res = _window_modal(mod.lam[good], mod.V[good], (mod.Vi[good] @ b[good][..., None])[..., 0],
-                            integrand, forcing, full, rest, name, good)
+                            integrand, forcing, full, rest, name, good, None if deg is None else deg[good])
         for i, g in enumerate(good):
             out[g] = res[i]
     for g in np.flatnonzero(~mod.well):
@@ -606,10 +730,10 @@ def _live_periods(lam, ustar, bound, scale, P, full):
     return int(min(full, math.ceil(float(need.max())) + 1)) if need.size else 0
 
 
-def _window_modal(lam, V, r, integrand, forcing, full, rest, name, index):
+def _window_modal(lam, V, r, integrand, forcing, full, rest, name, index, degree=None):
     B, s = lam.shape
     P = forcing.period
-    nodes = _Nodes(forcing, lam, r, P)
+    nodes = _Nodes(forcing, lam, r, P, degree)
     c = nodes.end
     eP = np.exp(lam * P)
     periodic = None
@@ -653,7 +777,7 @@ def _window_modal(lam, V, r, integrand, forcing, full, rest, name, index):
         acc = periodic * rest_periods if acc is None else acc + periodic * rest_periods
         u = ustar.copy()                                              # transient gone
     if rest > 0:
-        tail = _Nodes(forcing, lam, r, rest)
+        tail = _Nodes(forcing, lam, r, rest, degree)
         part = 0.0
         for lo in range(0, tail.tau.size, _CHUNK):
             sl = slice(lo, lo + _CHUNK)
