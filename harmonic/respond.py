@@ -31,7 +31,8 @@ halves), so the periodic state is the modal exponentials of each piece chained
 with the periodicity condition ``x(P) = x(0)``, and every mean and RMS over the
 period (the paper's powers, input and absorbed power, ``a_rms``, and ``a_hw`` with
 the Wh filter's states in the state vector) is integrated to rounding
-(:mod:`harmonic.engine.periodic`), batched over models of the same size. The
+(:mod:`harmonic.engine.periodic`), batched over models (up to 8 points in one batch,
+the smaller padded with unforced, decoupled points that stay at rest). The
 ``harmonics`` of a PulseTrain only sizes the spectrum outputs (``line_input_power``,
 ``excitation_amplitude``). At a resonance so sharp that the periodic state is not
 determined in double precision (an undamped mode on a harmonic), a one-line error
@@ -414,6 +415,55 @@ def _augmented(model: Model):
     return A, b, (m, C, K, Cw[0])
 
 
+@functools.lru_cache(maxsize=32)
+def _system(model: Model) -> tuple:
+    """``(A, b, m, C_jj, K_jj, incidence, dampings, C_w)`` of :func:`_augmented` and the integrand, read-only,
+    made once per model (a Model is immutable)."""
+    A, b, (m, C, K, Cw) = _augmented(model)
+    out = (A, b, np.array(m), *(np.array(x) for x in diagonals(C, K)), model.incidence().astype(float),
+           np.asarray(model.dampings, dtype=float), Cw)
+    for x in out:
+        x.flags.writeable = False
+    return out
+
+
+#: In the steady state under a pulse train, models of up to this many points share one batch, the smaller
+#: ones padded with unforced, decoupled points (:func:`_padded`).
+PAD_POINTS = 8
+
+
+@functools.lru_cache(maxsize=32)
+def _padded(model: Model, n: int, e: int) -> tuple:
+    """:func:`_system` of a model padded to ``n`` points and ``e`` elements, read-only.
+
+    The extra points ``j = 0, 1, ..`` obey ``z'' = -a b z - (a + b) z'`` with ``a = 2 j + 1``, ``b = 2 j + 2``
+    (eigenvalues ``-a``, ``-b``: slow, real, distinct) and are neither forced nor coupled: their states stay 0
+    and the model's response is unchanged; the extra elements have no damper and no ends.
+    """
+    own = _system(model)
+    ni, ei = model.n, len(model.elements)
+    if (ni, ei) == (n, e):
+        return own
+    A0, b0, m0, Cd0, Kd0, inc0, c0, Cw = own
+    q = Cw.size
+    idx = np.concatenate([np.arange(ni), n + np.arange(ni), 2 * n + np.arange(q)])   # the model's states
+    A = np.zeros((2 * n + q, 2 * n + q))
+    A[np.ix_(idx, idx)] = A0
+    for j, k in enumerate(range(ni, n)):
+        a_, b_ = 2.0 * j + 1.0, 2.0 * j + 2.0
+        A[k, n + k], A[n + k, k], A[n + k, n + k] = 1.0, -a_ * b_, -(a_ + b_)
+    b = np.zeros(2 * n + q)
+    b[idx] = b0
+    m, Cd, Kd = np.ones(n), np.zeros(n), np.zeros(n)
+    m[:ni], Cd[:ni], Kd[:ni] = m0, Cd0, Kd0
+    inc, c = np.zeros((e, n)), np.zeros(e)
+    inc[:ei, :ni], c[:ei] = inc0, c0
+    out = (A, b, m, Cd, Kd, inc, c, Cw)
+    for x in out:
+        x.flags.writeable = False
+    return out
+
+
 def _forcing(exc, static: bool):
     """The force as :class:`harmonic.engine.periodic.Forcing` (its dynamic part unless ``static``)."""
     from .engine.periodic import Forcing
@@ -425,21 +475,15 @@ def _forcing(exc, static: bool):
 
 
 def _batch_integrand(models, static_mean):
-    """``(A, b, integrand)`` of a batch of models with the same numbers of points and elements.
+    """``(A, b, integrand)`` of a batch of models, padded to the most points and elements (:func:`_padded`).
 
     The integrand columns (the window measure's algebra): the squares of the paper's three
     powers (n each), the input power ``F z'_d``, each element's dissipation ``c_e (z'_a - z'_b)^2``,
     ``z''_d^2``, ``a_w^2`` (Wh filter output) and ``(F - F_mean)^2`` (the dynamic force).
     """
-    aug = [_augmented(m) for m in models]
-    A = np.stack([x[0] for x in aug])
-    b = np.stack([x[1] for x in aug])
-    m = np.stack([x[2][0] for x in aug])
-    Cd, Kd = (np.stack(v) for v in zip(*[diagonals(x[2][1], x[2][2]) for x in aug]))
-    Cw = aug[0][2][3]
-    n = models[0].n
-    inc = np.stack([mm.incidence() for mm in models]).astype(float)       # (B, e, n)
-    c = np.stack([mm.dampings for mm in models])                            # (B, e)
+    n, e = max(mm.n for mm in models), max(len(mm.elements) for mm in models)
+    A, b, m, Cd, Kd, inc, c, Cw = (np.stack(v) for v in zip(*[_padded(mm, n, e) for mm in models]))
+    Cw = Cw[0]
     d = np.array([mm.drive_index for mm in models])
     rows = A[:, n:2 * n]                                                    # (B, n, s)
     bv = b[:, n:2 * n]
@@ -460,6 +504,13 @@ def _batch_integrand(models, static_mean):
     return A, b, integrand
 
 
+def _degree(models) -> np.ndarray:
+    """The integrand's degree in each state of :func:`_batch_integrand` (s,): 4 in the body's (squared power
+    products), 2 in the Wh filter's (its output is only squared)."""
+    n, q = max(mm.n for mm in models), _wh()[0].shape[0]
+    return np.concatenate([np.full(2 * n, 4.0), np.full(q, 2.0)])
+
+
 def _exact_results(models, exc, static: bool, window) -> list[dict]:
     """Exact periodic state (pulse trains) or window from rest (every periodic force) of a batch of models.
 
@@ -474,55 +525,68 @@ def _exact_results(models, exc, static: bool, window) -> list[dict]:
     name = (lambda i: repr(models[i].id or models[i].name))                # noqa: E731
     if window is None:
         span = forcing.period
-        I = engine.periodic_integrals(A, b, integrand, forcing, name=name) / span
+        I = engine.periodic_integrals(A, b, integrand, forcing, name=name, degree=_degree(models)) / span
     else:
         span = float(window)
-        I = engine.window_integrals(A, b, integrand, forcing, span, name=name) / span
-    n, e = models[0].n, len(models[0].elements)
+        I = engine.window_integrals(A, b, integrand, forcing, span, name=name, degree=_degree(models)) / span
+    n, e = max(mm.n for mm in models), max(len(mm.elements) for mm in models)      # the batch's (padded)
+    lines = _line_inputs(models, exc) if window is None else None
     out = []
     for i, model in enumerate(models):
-        row = I[i]
-        r = {"inertia": np.sqrt(row[:n]), "loss": np.sqrt(row[n:2 * n]), "elasticity": np.sqrt(row[2 * n:3 * n]),
-             "input_power": float(row[3 * n]), "absorbed": row[3 * n + 1:3 * n + 1 + e],
+        row, ni, ei = I[i], model.n, len(model.elements)
+        r = {"inertia": np.sqrt(row[:ni]), "loss": np.sqrt(row[n:n + ni]), "elasticity": np.sqrt(row[2 * n:2 * n + ni]),
+             "input_power": float(row[3 * n]), "absorbed": row[3 * n + 1:3 * n + 1 + ei],
              "a_rms": math.sqrt(row[-3]), "a_hw": math.sqrt(row[-2]), "force_rms": math.sqrt(row[-1]),
              "error": float("nan")}
         if window is None:
-            r["line_input"] = _line_input(model, exc)
+            r["line_input"] = lines[i]
         else:
             r["line_input"] = np.full(_lines(exc)[0].size, np.nan)
         out.append(r)
     return out
 
 
-def _line_input(model: Model, exc) -> np.ndarray:
-    """Time-mean input power of each harmonic kept in the spectrum (H,) [W]: ``Re(F_k conj(i w_k Z_dk)) / 2``."""
-    m, C, K = model_arrays(model)
-    d = model.drive_index
+def _line_inputs(models, exc) -> np.ndarray:
+    """Time-mean input power of each harmonic kept in the spectrum (B, H) [W]: ``Re(F_k conj(i w_k Z_dk)) / 2``,
+    one batched solve per size and drive index."""
     k, F = exc.coefficients()
     wk = 2.0 * np.pi * float(exc.fundamental) * k
-    Zd = F * unit_response(m, C, K, wk, d)[:, d]
-    return product_mean(F, 1j * wk * Zd)
+    arrays = [model_arrays(mm) for mm in models]
+    out = np.empty((len(models), k.size))
+    groups: dict = {}
+    for i, mm in enumerate(models):
+        groups.setdefault((mm.n, mm.drive_index), []).append(i)
+    for (_, d), idx in groups.items():
+        m, C, K = (np.stack([arrays[i][j] for i in idx]) for j in range(3))
+        Zd = F * unit_response(m, C, K, wk, d)[..., d]                     # (b, H)
+        out[idx] = product_mean(F, 1j * wk * Zd)
+    return out
 
 
 def _exact_pairs(models, items, static: bool, window) -> dict:
-    """``{(variant, excitation): result}`` of the pairs computed exactly in batches of same-shape models.
+    """``{(variant, excitation): result}`` of the pairs computed exactly, in batches of models.
 
-    Pulse-train forces in the steady state, and every window from rest.
+    Pulse-train forces in the steady state, and every window from rest. With one BLAS thread throughout
+    (:func:`harmonic.engine.periodic.one_blas_thread`): the products and solves are of small stacked matrices.
     """
+    from .engine.periodic import one_blas_thread
+
+    exact = [j for j, exc in enumerate(items) if not isinstance(exc, RandomBands)
+             and (window is not None or (isinstance(exc, PulseTrain) and exc.quantity == "force"))]
+    if not exact:
+        return {}
     groups: dict = {}
-    for i, mm in enumerate(models):
-        groups.setdefault((mm.n, len(mm.elements)), []).append(i)
+    for i, mm in enumerate(models):                      # a window keeps equal shapes (its transient's scale is
+        small = window is None and mm.n <= PAD_POINTS    # per state: an unforced padded state would never decay)
+        groups.setdefault("padded" if small else (mm.n, len(mm.elements)), []).append(i)
     out = {}
-    for j, exc in enumerate(items):
-        if window is None and not (isinstance(exc, PulseTrain) and exc.quantity == "force"):
-            continue
-        if isinstance(exc, RandomBands):
-            continue
-        for idx in groups.values():
-            with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
-                res = _exact_results([models[i] for i in idx], exc, static, window)
-            for i, r in zip(idx, res):
-                out[(i, j)] = r
+    with one_blas_thread():
+        for j in exact:
+            for idx in groups.values():
+                with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+                    res = _exact_results([models[i] for i in idx], items[j], static, window)
+                for i, r in zip(idx, res):
+                    out[(i, j)] = r
     return out
 
 
