@@ -40,10 +40,8 @@ Derivation: the per-variant kernel builds the batched parameter vectors
 
 from __future__ import annotations
 
-import contextlib
 import dataclasses
 import math
-import os
 from collections.abc import Iterable, Mapping, Sequence
 
 import numpy as np
@@ -59,7 +57,7 @@ from .parallel import apply_kernel, is_dask
 from .studyquantities import assemble_sets as _assemble
 from .sweep import PAPER_FREQUENCIES, check_frequency, resolve_variants, sweep
 
-__all__ = ["study", "small_pages", "sine_only", "run_respond", "check_respond", "parameter_names", "order_parameters", "check_parameter_values", "check_vary", "run_study",
+__all__ = ["study", "sine_only", "run_respond", "check_respond", "parameter_names", "order_parameters", "check_parameter_values", "check_vary", "run_study",
            "RESERVED_DIMS", "study_bytes", "drop_varied_attrs"]
 
 #: Dims of the result that a parameter axis may not use.
@@ -352,9 +350,8 @@ def _run_quantities(models, values, frequency, *, force, acceleration, tool_mass
     else:
         pshape = tuple(sizes[d] for d in pdims)
         G = math.prod(pshape)
-        with small_pages(os.environ.get("HARMONIC_SMALL_PAGES", "1") != "0"):
-            arrs = {v: np.empty((V, G, F, *((core_sizes[CORE[v]],) if CORE[v] else ())),
-                                dtype=complex if v in _COMPLEX else float) for v in variables}
+        arrs = {v: np.empty((V, G, F, *((core_sizes[CORE[v]],) if CORE[v] else ())),
+                            dtype=complex if v in _COMPLEX else float) for v in variables}
         template = xr.DataArray(np.empty(pshape, dtype=bool), dims=pdims) if pdims else None
         for i, (model, vals) in enumerate(zip(models, values)):
             names, inputs, absent = _model_inputs(model, vals, missing)
@@ -393,10 +390,9 @@ def _in_memory(models, values, missing, freq, pdims, sizes, nmax, *, force, wind
     V, F = len(models), freq.size
     pshape = tuple(sizes[d] for d in pdims)
     G = math.prod(pshape)
-    with small_pages(os.environ.get("HARMONIC_SMALL_PAGES", "1") != "0"):
-        rows = {k: np.empty((V, G, nmax, F), dtype=complex if k == "displacement" else float)
-                for k in _OUTPUTS if k != "total"}
-        total = np.empty((V, G, F))
+    rows = {k: np.empty((V, G, nmax, F), dtype=complex if k == "displacement" else float)
+            for k in _OUTPUTS if k != "total"}
+    total = np.empty((V, G, F))
     template = xr.DataArray(np.empty(pshape, dtype=bool), dims=pdims) if pdims else None
     for v, (model, vals) in enumerate(zip(models, values)):
         names, inputs, absent = _model_inputs(model, vals, missing)
@@ -409,33 +405,6 @@ def _in_memory(models, values, missing, freq, pdims, sizes, nmax, *, force, wind
     q = {k: xr.DataArray(r.reshape((V, *pshape, nmax, F)).swapaxes(-1, -2), dims=dims) for k, r in rows.items()}
     q["total"] = xr.DataArray(total.reshape((V, *pshape, F)), dims=dims[:-1])
     return q
-
-
-@contextlib.contextmanager
-def small_pages(on: bool = True):
-    """Arrays allocated inside the block are not advised onto transparent huge pages (numpy's default).
-
-    A study's result is written once into fresh memory: with huge pages each 2 MB fault
-    may wait for the kernel to compact memory, which on a busy machine made the same
-    1 GB allocation take 0.2 s to 6 s (median 1.5 s); on 4 kB pages it took 0.4-1.0 s
-    (median 0.7 s); a tool-mass grid of 5000 x 1000 frequencies ran 2.5x-2.9x faster (medians
-    of 6 and 8 interleaved repeats at load 6-7), a Monte Carlo of the same size run right
-    after it (reusing the huge pages the grid had just freed) 0.74x-0.84x. numpy's setting
-    is process-wide, so it is restored on exit; ``HARMONIC_SMALL_PAGES=0`` keeps numpy's default.
-    """
-    if not on:
-        yield
-        return
-    try:
-        from numpy._core.multiarray import _set_madvise_hugepage
-    except ImportError:                       # another numpy layout: leave numpy's default
-        yield
-        return
-    previous = _set_madvise_hugepage(False)
-    try:
-        yield
-    finally:
-        _set_madvise_hugepage(previous)
 
 
 def _on_dask(models, values, missing, freq, pdims, sizes, nmax, *, force, window, chunks, kernel=None,
