@@ -254,16 +254,20 @@ def test_help_to_a_full_device_fails():
     assert proc.returncode == 2 and proc.stderr.count("\n") == 1 and "No space left" in proc.stderr
 
 
-def test_respond_to_a_full_stdout_writes_no_file(tmp_path):
+@pytest.mark.parametrize("argv", [["respond", "--variants", "iso10068-z", "--sine", "frequency=30,amplitude=1"],
+                                  ["responses", "--variants", "iso10068-z", "--frequencies", "16", "30"]])
+@pytest.mark.parametrize("suffix", [".nc", ".csv"])
+def test_a_run_to_a_full_stdout_writes_no_file(tmp_path, argv, suffix):
+    """The summary is printed (and flushed) before the file is published: a stdout that fails publishes nothing."""
     import subprocess
     import sys
 
+    out = tmp_path / f"x{suffix}"
     with open("/dev/full", "w") as full:
-        proc = subprocess.run([sys.executable, "-m", "harmonic", "respond", "--variants", "iso10068-z", "--sine",
-                               "frequency=30,amplitude=1", "--out", str(tmp_path / "x.nc")], stdout=full,
+        proc = subprocess.run([sys.executable, "-m", "harmonic", *argv, "--out", str(out)], stdout=full,
                               stderr=subprocess.PIPE, text=True, timeout=120)
-    assert proc.returncode == 2 and proc.stderr.count("\n") == 1
-    assert not (tmp_path / "x.nc").exists()
+    assert proc.returncode == 2 and proc.stderr.count("\n") == 1, proc.stderr
+    assert "No space left" in proc.stderr and not out.exists() and list(tmp_path.iterdir()) == []
 
 
 def test_a_closed_stdout_is_no_traceback(tmp_path):

@@ -75,7 +75,6 @@ def run(args) -> int:
     models = resolve_variants(args.variants, tool_mass=args.tool_mass)
     f, how = frequency_grid(args, sizer=lambda n: check_responses_size(models, n))
     ds = responses(args.variants, f, force=args.force, acceleration=args.acceleration, tool_mass=args.tool_mass)
-    io.write(ds, target)
     exc = excitation_text(ds)
     print(f"responses of {ds.sizes['variant']} variants x {f.size} frequencies ({how}), steady state, {exc}, "
           f"tool mass {args.tool_mass:g} kg")
@@ -89,6 +88,8 @@ def run(args) -> int:
         seg = ds.absorbed_segment.sel(variant=v).sum("frequency", min_count=1).values
         share = " / ".join("-" if np.isnan(x) else f"{100 * x / np.nansum(seg):.1f}" for x in seg)
         print(f"{str(v):<{width}}  {p[i]:>20.4g}  {freq[i]:>8.4g}  {share}")
+    sys.stdout.flush()               # a full or closed stdout fails here, before the file is published
+    io.write(ds, target)
     print(f"wrote {target}")
     return 0
 
