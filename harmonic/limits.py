@@ -15,7 +15,7 @@ import time
 
 from .errors import HarmonicError
 
-__all__ = ["available_memory", "check_memory", "format_bytes"]
+__all__ = ["available_memory", "check_memory", "check_expansion", "format_bytes", "READ_UNCHECKED", "MAX_EXPANSION"]
 
 #: Fraction of the available memory a single request may use.
 FRACTION = 0.8
@@ -193,3 +193,46 @@ def check_memory(nbytes: float, *, what: str, hint: str = "ask for fewer points"
     if not math.isfinite(nbytes) or nbytes > FRACTION * _available(nbytes):
         raise HarmonicError(f"{what} needs {format_bytes(nbytes)} of memory, {format_bytes(available_memory())} "
                             f"available: {hint}")
+
+
+#: Bytes of arrays a file may declare whatever its size on disk (decimal: 64 MB).
+READ_UNCHECKED = 64_000_000
+
+#: Beyond :data:`READ_UNCHECKED`, the most a file's declared arrays may exceed its size on disk (a factor).
+#: The NetCDF files of :func:`harmonic.io.write` are uncompressed (factor about 1); a Zarr store's
+#: floating-point results compress by a few times at most. Zeros or never-written chunks compress by
+#: 1000 times and more: a 1.5 MB file can declare 1.6 GB.
+MAX_EXPANSION = 100
+
+
+def check_expansion(declared: float, on_disk: float, *, what: str, hint: str = "open it lazily with xarray") -> None:
+    """Raise a one-line :class:`HarmonicError` if a file declares far more than it holds (a compression bomb).
+
+    A file whose arrays (their shapes times their item sizes, from the metadata
+    alone) exceed both :data:`READ_UNCHECKED` and :data:`MAX_EXPANSION` times its
+    size on disk is refused before any data is read, whatever memory is free.
+
+    Parameters
+    ----------
+    declared : float
+        Bytes the file's arrays take uncompressed [bytes].
+    on_disk : float
+        Bytes the file (or all files of a store) occupies [bytes].
+    what : str, keyword-only
+        The file, for the message (``"file 'x.nc'"``).
+    hint : str, keyword-only
+        What the user can do instead.
+
+    Examples
+    --------
+    >>> check_expansion(8e6, 1e3, what="file 'small.nc'")        # below READ_UNCHECKED: always read
+    >>> check_expansion(1.6e9, 1.5e6, what="file 'bomb.nc'")
+    Traceback (most recent call last):
+    ...
+    harmonic.errors.HarmonicError: file 'bomb.nc' declares 1.6 GB of arrays in 1.5 MB on disk (1.07e+03 times; ...
+    """
+    if declared > READ_UNCHECKED and declared > MAX_EXPANSION * max(float(on_disk), 1.0):
+        raise HarmonicError(f"{what} declares {format_bytes(declared)} of arrays in {format_bytes(on_disk)} on disk "
+                            f"({declared / max(float(on_disk), 1.0):.3g} times; at most {MAX_EXPANSION} times beyond "
+                            f"{format_bytes(READ_UNCHECKED)}): a compressed or sparse file too large to read whole; "
+                            f"{hint}")

@@ -104,3 +104,68 @@ def test_available_memory_respects_the_cgroup_limit(monkeypatch, tmp_path, versi
     (d / ("memory.max" if version == "v2" else "memory.limit_in_bytes")).write_text(
         "max\n" if version == "v2" else "9223372036854771712\n")
     assert limits.available_memory() > 600_000_000 or limits._meminfo() <= 600_000_000
+
+
+# -- a compression bomb is refused by what the file declares, before any data is read (21.5) ------------------
+
+BOMB = 200_000_000          # float64 values: 1.6 GB declared, a few kB to MB on disk
+
+
+def _nc_bomb(tmp_path):
+    """A harmonic sweep file plus one gzip-compressed variable of 1.6 GB of zeros, small on disk."""
+    import h5netcdf
+
+    path = tmp_path / "bomb.nc"
+    harmonic.io.write(harmonic.sweep("iso10068-z", [16.0, 30.0]), path)
+    with h5netcdf.File(path, "a") as f:
+        f.dimensions["big"] = BOMB
+        v = f.create_variable("zeros", ("big",), dtype="f8", chunks=(1 << 22,), compression="gzip",
+                              fillvalue=0.0)
+        v[: 1 << 22] = np.zeros(1 << 22)            # one chunk written (compressed zeros), the rest never
+    return path
+
+
+def test_a_netcdf_bomb_is_refused_by_its_declared_size(tmp_path, monkeypatch):
+    path = _nc_bomb(tmp_path)
+    assert path.stat().st_size < 2e6
+    monkeypatch.setattr(limits, "available_memory", lambda: 10**12)       # the memory would allow it
+    with pytest.raises(HarmonicError, match=r"^file '.*bomb\.nc' declares 1\.6 GB of arrays in .* on disk"):
+        harmonic.io.read(path)
+
+
+@pytest.mark.parametrize("command", ["compare", "plot"])
+def test_compare_and_plot_refuse_a_bomb_in_one_line(capsys, tmp_path, command):
+    path = _nc_bomb(tmp_path)
+    argv = [command, str(path)] + (["--out", str(tmp_path / "figs")] if command == "plot" else [])
+    line = _error(capsys, argv)
+    assert "bomb.nc" in line and "1.6 GB" in line and f"at most {limits.MAX_EXPANSION} times" in line
+    assert not (tmp_path / "figs").exists()
+
+
+@pytest.mark.filterwarnings("ignore::UserWarning")        # zarr: consolidated metadata is not in its v3 spec
+def test_a_zarr_bomb_is_refused_by_its_declared_size(tmp_path):
+    pytest.importorskip("zarr")
+    import dask.array as da
+    import xarray as xr
+
+    from harmonic.io.writer import COMPLETE
+
+    store = tmp_path / "bomb.zarr"
+    xr.Dataset({"zeros": ("big", da.zeros(BOMB, chunks=1 << 24))}).to_zarr(store, compute=False)  # chunks unwritten
+    (store / COMPLETE).write_text("")
+    with pytest.raises(HarmonicError, match=r"bomb\.zarr' declares 1\.6 GB of arrays"):
+        harmonic.io.read(store)
+
+
+def test_the_bomb_bound_spares_real_files(tmp_path):
+    """A result as harmonic writes it (uncompressed NetCDF) declares about its size on disk: read back whole."""
+    path = harmonic.io.write(harmonic.sweep("all", np.geomspace(1, 1000, 200)), tmp_path / "s.nc")
+    from harmonic.io.netcdf import declared_bytes
+
+    assert declared_bytes(path) <= 2 * path.stat().st_size
+    limits.check_expansion(limits.READ_UNCHECKED * 1.5, limits.READ_UNCHECKED * 1.5 / limits.MAX_EXPANSION,
+                           what="at the bound")
+    with pytest.raises(HarmonicError, match="at most 100 times"):
+        limits.check_expansion(limits.READ_UNCHECKED * 1.5, limits.READ_UNCHECKED * 1.5 / limits.MAX_EXPANSION / 1.01,
+                               what="past the bound")
+    assert harmonic.io.read(path).sizes["frequency"] == 200

@@ -101,11 +101,23 @@ def decode(ds: xr.Dataset) -> xr.Dataset:
     return out
 
 
+#: The ``NAME`` attribute netCDF-4 gives a dimension that is not a variable (never read as data).
+_BARE_DIMENSION = b"This is a netCDF dimension but not a netCDF variable"
+
+
+def _bare_dimension(obj) -> bool:
+    """Whether an HDF5 dataset is a netCDF-4 dimension without a variable (a scale xarray does not load)."""
+    name = obj.attrs.get("NAME", b"")
+    return (name.encode() if isinstance(name, str) else bytes(name)).startswith(_BARE_DIMENSION)
+
+
 def declared_bytes(path: str | os.PathLike) -> int:
     """Bytes the arrays of a NetCDF-4 (HDF5) file declare, read from its metadata alone (no data read).
 
     A few kB of file can declare arrays of terabytes (compressed or never
     written chunks); :func:`read` sizes them with this before loading anything.
+    A netCDF-4 dimension without a variable of its name (an HDF5 dimension scale
+    that is never read as data) counts nothing.
 
     Examples
     --------
@@ -120,7 +132,7 @@ def declared_bytes(path: str | os.PathLike) -> int:
 
     def visit(name, obj):
         nonlocal total
-        if isinstance(obj, h5py.Dataset) and obj.shape is not None:
+        if isinstance(obj, h5py.Dataset) and obj.shape is not None and not _bare_dimension(obj):
             itemsize = 8 if obj.dtype.kind == "O" else obj.dtype.itemsize
             total += int(np.prod(obj.shape, dtype=float)) * max(itemsize, 1)
 

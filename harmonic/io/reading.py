@@ -10,7 +10,7 @@ from pathlib import Path
 import xarray as xr
 from ..contract import upgrade
 from ..errors import HarmonicError
-from ..limits import check_memory
+from ..limits import check_expansion, check_memory
 from .netcdf import _require, _require_h5py, declared_bytes, decode
 from .contents import check_contents
 from .writer import COMPLETE
@@ -29,13 +29,29 @@ def _check_readable(path: Path, suffixes=(".nc",)) -> None:
         raise HarmonicError(f"file {str(path)!r} is not a regular file")
 
 
+def _store_bytes(store: Path) -> int:
+    """Bytes of all regular files of a Zarr store (its size on disk, apparent sizes)."""
+    total = 0
+    for root, _, files in os.walk(store):
+        for name in files:
+            try:
+                st = os.lstat(os.path.join(root, name))
+            except OSError:
+                continue
+            if stat.S_ISREG(st.st_mode):
+                total += st.st_size
+    return total
+
+
 def read(path: str | os.PathLike) -> xr.Dataset:
     """Read a Dataset written by :func:`write` (``.nc``, or a ``.zarr`` store), complex values decoded, into memory.
 
-    The arrays the file declares are sized first (:func:`declared_bytes`); beyond
-    the available memory the read is refused in one line before anything is
-    loaded. A file written before the data contract (:mod:`harmonic.contract`) gets
-    the contract's names (:func:`harmonic.contract.upgrade`: the point's segment as
+    The arrays the file declares are sized first, from its metadata alone
+    (:func:`declared_bytes`); beyond the available memory, or beyond
+    :data:`harmonic.limits.MAX_EXPANSION` times the file's size on disk (a
+    compression bomb: :func:`harmonic.limits.check_expansion`), the read is refused
+    in one line before any data is read. A file written before the data contract
+    (:mod:`harmonic.contract`) gets the contract's names (:func:`harmonic.contract.upgrade`: the point's segment as
     ``point_segment``, the segment dimension labelled ``segment``). Raises
     :class:`HarmonicError` naming the path if it is missing, a
     directory, not a regular file or not a NetCDF file.
@@ -57,10 +73,15 @@ def read(path: str | os.PathLike) -> xr.Dataset:
                                 f"{COMPLETE}: its write was interrupted or failed, or another program wrote it)")
         try:
             with xr.open_zarr(store) as ds:
-                check_memory(sum(v.nbytes for v in ds.variables.values()), what=f"reading {str(path)!r}",
+                nbytes = sum(v.nbytes for v in ds.variables.values())
+                check_expansion(nbytes, _store_bytes(store), what=f"file {str(path)!r}",
+                                hint="open it lazily with xarray.open_zarr")
+                check_memory(nbytes, what=f"reading {str(path)!r}",
                              hint="the store declares arrays larger than the memory; open it lazily with "
                                   "xarray.open_zarr")
                 out = upgrade(decode(ds.load()))
+        except HarmonicError:
+            raise
         except (OSError, ValueError, KeyError) as e:
             raise HarmonicError(f"file {str(path)!r} is not a readable Zarr store ({type(e).__name__})") from None
         check_contents(out, where=f"file {str(path)!r}")
@@ -70,6 +91,8 @@ def read(path: str | os.PathLike) -> xr.Dataset:
         nbytes = declared_bytes(path)
     except (OSError, ValueError, TypeError) as e:
         raise HarmonicError(f"file {str(path)!r} is not a readable NetCDF file ({type(e).__name__})") from None
+    check_expansion(nbytes, os.stat(path).st_size, what=f"file {str(path)!r}",
+                    hint="open it lazily with xarray.open_dataset")
     check_memory(nbytes, what=f"reading {str(path)!r}",
                  hint="the file declares arrays larger than the memory; open it lazily with xarray.open_dataset")
     try:
