@@ -33,9 +33,9 @@ def _one_line(capsys, argv, *, where=None):
 # -- non-finite results are never written or printed (21.5 "Non-finite results written or printed") ---------
 
 @pytest.mark.parametrize("argv, word", [
-    (["sweep", "--frequencies", "16", "90", "--acceleration", "1e308"], "inf"),
+    (["sweep", "--frequencies", "16", "90", "--acceleration", "1e308"], "overflows double precision"),
     (["sweep", "--frequencies", "16", "90", "--force", "1e200"], "double precision"),
-    (["responses", "--frequencies", "16", "--force", "1e200"], "inf"),
+    (["responses", "--frequencies", "16", "--force", "1e200"], "overflows double precision"),
     (["respond", "--sine", "frequency=1e300,amplitude=200"], "nan"),
     (["respond", "--pulses", "peak=1e-320,rate=30,width=4ms"], "nan"),
     (["respond", "--sine", "frequency=1e-320,amplitude=200"], "inf"),
@@ -45,6 +45,40 @@ def test_a_result_beyond_double_precision_is_one_line_and_no_file(capsys, tmp_pa
     out = tmp_path / ("x.csv" if argv[0] != "sweep" else "x.nc")
     line = _one_line(capsys, [*argv, "--out", str(out)], where=out)
     assert word in line
+
+
+# -- an amplitude too large is an overflow, named with its flag and limit, not a resonance (21.4) ----------------
+
+@pytest.mark.parametrize("argv, flag", [
+    (["sweep", "--frequencies", "16", "90", "--force", "{F}"], "--force"),
+    (["sweep", "--frequencies", "16", "90", "--window", "2", "--force", "{F}"], "--force"),
+    (["sweep", "--frequencies", "16", "90", "--acceleration", "{F}peak"], "--acceleration"),
+    (["responses", "--frequencies", "16", "90", "--force", "{F}"], "--force"),
+    (["study", "--frequencies", "16", "90", "--vary", "tool_mass=2,6", "--force", "{F}"], "--force"),
+    (["respond", "--sine", "frequency=30,amplitude={F}"], "--sine amplitude"),
+    (["respond", "--pulses", "peak={F},rate=30,width=4ms", "--window", "2"], "--pulses peak"),
+])
+def test_a_huge_amplitude_is_named_an_overflow_with_a_limit_that_holds(capsys, tmp_path, argv, flag):
+    """--force 1e200: one line naming the flag, its value, the largest double and a limit; at the limit it runs."""
+    import re
+
+    out = tmp_path / ("x.csv" if argv[0] in ("responses", "respond") else "x.nc")
+    line = _one_line(capsys, [a.format(F="1e200") for a in argv] + ["--out", str(out)], where=out)
+    assert f"{flag} 1e+200 " in line and "overflows double precision" in line and "1.8e+308" in line, line
+    assert "not a resonance" in line and "undamped" not in line, line
+    limit = float(re.search(r"finite below about (\S+) ", line).group(1))
+    assert 1e70 < limit < 1e160
+    assert main([a.format(F=repr(limit)) for a in argv] + ["--out", str(out)]) == 0      # the stated limit holds
+    assert out.exists()
+
+
+@pytest.mark.parametrize("command", ["sweep", "responses", "study"])
+def test_a_huge_force_on_a_real_undamped_resonance_is_still_the_resonance(capsys, tmp_path, command):
+    """Not finite at 1 N either: the error names the resonance, not an overflow."""
+    line = _one_line(capsys, [command, "--variants", _undamped_one_mass(tmp_path), "--tool-mass", "0",
+                              "--frequencies", "10", "--force", "1e200", "--out", str(tmp_path / "x.nc")],
+                     where=tmp_path / "x.nc")
+    assert "overflow" not in line and ("undamped" in line or "singular" in line or "not finite" in line), line
 
 
 def test_impedance_at_subnormal_frequencies_is_one_line(capsys):

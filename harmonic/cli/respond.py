@@ -495,7 +495,12 @@ def _run(argv) -> int:
     else:
         exc = read_excitation(args.excitation, quantity=quantity)
     check_work(exc if isinstance(exc, list) else [exc])
-    ds = respond(args.variants, exc, tool_mass=args.tool_mass, static=args.static, window=args.window)
+    from .overflow import respond_overflow
+
+    def respond_at(e):
+        return respond(args.variants, e, tool_mass=args.tool_mass, static=args.static, window=args.window)
+
+    ds = respond_overflow(lambda: respond_at(exc), exc, respond_at)     # a huge amplitude: named an overflow
     _notice_validity(ds)
     measure = "steady state" if args.window is None else f"window {args.window:g} s from rest"
     print(f"responded {ds.sizes['variant']} variants x {ds.sizes['excitation']} excitations, {measure}, "

@@ -74,7 +74,12 @@ def run(args) -> int:
     target = io.check_target(args.out, inputs=inputs_of(args))
     models = resolve_variants(args.variants, tool_mass=args.tool_mass)
     f, how = frequency_grid(args, sizer=lambda n: check_responses_size(models, n))
-    ds = responses(args.variants, f, force=args.force, acceleration=args.acceleration, tool_mass=args.tool_mass)
+    from .overflow import amplitude_of, blame_overflow
+
+    a = amplitude_of(args)
+    kw = a.pop("kw")
+    ds = blame_overflow(lambda: responses(args.variants, f, **kw(a["value"]), tool_mass=args.tool_mass), **a,
+                        probe=lambda x: responses(args.variants, f, **kw(x), tool_mass=args.tool_mass))
     exc = excitation_text(ds)
     print(f"responses of {ds.sizes['variant']} variants x {f.size} frequencies ({how}), steady state, {exc}, "
           f"tool mass {args.tool_mass:g} kg")

@@ -322,7 +322,7 @@ def _study(args, f, vary, points, use_dask, dask_client):
                 _check_chunks(args, f, vary, chunks, nworkers)
             with _LazyBar(total=points, desc="study", unit="pt", unit_scale=True, delay=2.0,
                           disable=True if (args.quiet or use_dask) else None) as bar:
-                ds = _run(args, f, vary, chunks, bar.update)
+                ds = _blamed(lambda: _run(args, f, vary, chunks, bar.update), args, f, use_dask)
             if use_dask:
                 ds = _compute(ds, client, args.quiet)
         except KeyboardInterrupt:
@@ -330,6 +330,16 @@ def _study(args, f, vary, points, use_dask, dask_client):
                 _mute_cluster_teardown()      # before the cluster's teardown, which the interrupt reaches
             raise
     return ds
+
+
+def _blamed(call, args, f, use_dask):
+    """``call()``, a non-finite result at a huge ``--force``/``--acceleration`` named an overflow (not a resonance)."""
+    if use_dask:
+        return call()
+    from ..sweep import resolve_variants
+    from .overflow import sweep_overflow
+
+    return sweep_overflow(call, args, resolve_variants(args.variants, tool_mass=args.tool_mass), f)
 
 
 def _check(args):

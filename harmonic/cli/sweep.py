@@ -98,7 +98,9 @@ def run(args) -> int:
     models = resolve(args)
     f, how = frequency_grid(args, models)
     warn_window(args.window, f)
-    ds = swept(args, models, f)
+    from .overflow import sweep_overflow
+
+    ds = sweep_overflow(lambda: swept(args, models, f), args, models, f)     # --force 1e200: an overflow, named
     exc = excitation_text(ds)
     print(f"swept {ds.sizes['variant']} variants x {f.size} frequencies ({how}), {measure_text(ds)}, "
           f"{exc}, {mass_text(ds)}")
