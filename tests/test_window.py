@@ -233,11 +233,11 @@ def test_nearly_repeated_modes_of_a_network_go_to_an_exact_method(T):
         np.testing.assert_allclose(lyap[kind], ref[kind], rtol=1e-9, atol=1e-12 * ref[kind].max())
 
 
-@pytest.mark.xfail(strict=True, reason="lyapunov_window loses accuracy on a stiff, lightly damped network: 2e-4 "
-                                       "relative (3e-5 of the largest power) on AVX-512, 3e-3 on x86-64-v2")
-def test_lyapunov_method_on_a_stiff_lightly_damped_network():
+def test_lyapunov_method_on_a_stiff_lightly_damped_network_is_exact_or_refused():
     """Found by the window property test: 1 Hz, T = 300 s, a 1e5 N/m spring to a 100 kg mass; the exact
-    quadrature and the window measure agree to 1e-14, the Lyapunov form should to its documented 1e-8."""
+    quadrature and the window measure agree to 1e-14. The Lyapunov form's pair-product equation is ill
+    conditioned here (normwise backward stable, 2e-6 of the largest inertia power off, platform-dependent):
+    it never returns that, it refuses in one line naming the condition."""
     m = np.array([1.0, 1.0, 100.0])
     C = np.array([[2.0, 0.0, -1.0], [0.0, 1.0, 0.0], [-1.0, 0.0, 1.0]])
     K = np.array([[1e5 + 100.0, 0.0, -1e5], [0.0, 100.0, 0.0], [-1e5, 0.0, 1e5]])
@@ -245,9 +245,27 @@ def test_lyapunov_method_on_a_stiff_lightly_damped_network():
     ref = quadrature_window(m, C, K, w, f, T, max_panels=200_000)
     for kind in KINDS:
         np.testing.assert_allclose(window_powers(m, C, K, w, f, T)[kind], ref[kind], rtol=1e-11, atol=0)
-    lyap = lyapunov_window(m, C, K, w, f, T)
-    for kind in KINDS:
-        np.testing.assert_allclose(lyap[kind], ref[kind], rtol=0, atol=1e-8 * ref[kind].max())
+    try:
+        lyap = lyapunov_window(m, C, K, w, f, T)
+    except harmonic.HarmonicError as e:
+        assert "Lyapunov form loses digits" in str(e) and "T = 300 s" in str(e) and "\n" not in str(e)
+    else:                                       # a machine whose rounding happens to agree: then it is right
+        for kind in KINDS:
+            np.testing.assert_allclose(lyap[kind], ref[kind], rtol=0, atol=1e-8 * ref[kind].max())
+
+
+def test_the_lyapunov_check_passes_where_the_form_is_accurate():
+    """On the catalog's models the reordered solve agrees to 1e-11 and the result to the eigenvector method's 1e-8."""
+    from harmonic.sweep import resolve_variants
+
+    for model in resolve_variants("dong2007-v2,iso10068-z", tool_mass=6.0):
+        m, C, K = model_arrays(model)
+        f = np.zeros(m.size)
+        f[model.drive_index] = 200.0
+        w, T = 2 * np.pi * 16.0, 2.0
+        ref, lyap = window_powers(m, C, K, w, f, T), lyapunov_window(m, C, K, w, f, T)
+        for kind in KINDS:
+            np.testing.assert_allclose(lyap[kind], ref[kind], rtol=0, atol=1e-8 * ref[kind].max())
 
 
 def test_lyapunov_method_on_the_critically_damped_oscillator_at_long_windows():
