@@ -410,3 +410,98 @@ def test_new_commands_never_write_over_their_input(tmp_path, command, capsys):
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "input file" in err, err
     assert data.read_bytes() == before
+
+
+# -- harmonic validate --quick is quick and crosses every path; bars on a terminal only (21.4) -----------------
+
+class _Terminal(__import__("io").StringIO):
+    """A stderr that says it is a terminal."""
+
+    def isatty(self):
+        return True
+
+
+def _stub_validate(monkeypatch):
+    """validation.cli with its two cross-checks replaced by recorders (the tests simulate nothing)."""
+    from validation import crosscheck as cc
+    from validation import forced
+
+    calls = {}
+    real = cc.crosscheck
+
+    def crosscheck(variants, frequency, duration, **kw):
+        calls["crosscheck"] = (variants, frequency, duration, kw)
+        from harmonic import Element, Model, Point
+
+        osc = Model(name="osc", id="osc", drive="z1", points=(Point("z1", "mass", 1.0),),
+                    elements=(Element(("ground", "z1"), k=4000.0, c=20.0),))
+        return real([osc], [10.0], 5.0, settings=["tight"], tool_mass=0.0, progress=kw["progress"], series=False)
+
+    def excitations(*, quick, progress):
+        calls["excitations"] = quick
+        for text in ("pulses", "random"):
+            if progress:
+                progress(text)
+        return {"rows": [], "passed": True, "seconds": 0.0}
+
+    monkeypatch.setattr(cc, "crosscheck", crosscheck)
+    monkeypatch.setattr(forced, "crosscheck_excitations", excitations)
+    return calls
+
+
+def test_validate_quick_runs_one_case_of_each_path(monkeypatch, capsys):
+    from validation import cli
+
+    calls = _stub_validate(monkeypatch)
+    assert cli.main(["--quick"]) == 0
+    variants, frequency, duration, kw = calls["crosscheck"]
+    assert (list(variants), list(frequency), duration) == (["iso10068-z"], [16.0], 20.0)
+    assert list(kw["settings"]) == ["tight", "paper"] and calls["excitations"] is True
+    assert cli.main(["--quick", "--frequencies", "30", "--duration", "5"]) == 0     # given values still win
+    assert (list(calls["crosscheck"][1]), calls["crosscheck"][2]) == ([30.0], 5.0)
+
+
+@pytest.mark.parametrize("tty, argv, bar", [(True, [], True), (True, ["--quiet"], False), (True, ["-q"], False),
+                                            (False, [], False)])
+def test_validate_shows_bars_on_a_terminal_only(monkeypatch, capsys, tty, argv, bar):
+    from validation import cli
+
+    _stub_validate(monkeypatch)
+    stream = _Terminal() if tty else __import__("io").StringIO()
+    monkeypatch.setattr("sys.stderr", stream)
+    assert cli.main(["--quick", *argv]) == 0
+    assert ("excitations" in stream.getvalue() and "random" in stream.getvalue()) is bar, stream.getvalue()
+    if not bar:
+        assert stream.getvalue() == ""
+
+
+@pytest.mark.parametrize("tty, argv, bar", [(True, [], True), (True, ["--quiet"], False), (False, [], False)])
+def test_bench_shows_a_bar_over_its_sections_on_a_terminal_only(monkeypatch, capsys, tty, argv, bar):
+    import sys
+    import types
+
+    from validation import benchmark as b
+
+    section = types.ModuleType("validation._stub_bar_section")
+    section.run = lambda *, quick: {"quick": quick}
+    section.render = lambda result: "## Stub\n"
+    monkeypatch.setitem(sys.modules, section.__name__, section)
+    monkeypatch.setattr(b, "SECTIONS", [section.__name__])
+    monkeypatch.setattr(b, "machine", lambda: {})
+    stream = _Terminal() if tty else __import__("io").StringIO()
+    monkeypatch.setattr("sys.stderr", stream)
+    assert b.main(["--quick", *argv]) == 0
+    assert ("bench" in stream.getvalue() and "_stub_bar_section" in stream.getvalue()) is bar, stream.getvalue()
+    if not bar:
+        assert stream.getvalue() == ""
+
+
+def test_the_quick_excitation_crosscheck_passes_against_the_exact_pulses():
+    """harmonic.respond solves pulse trains exactly: the time stepping steps the pulses themselves (was 3e-3 off
+    with 20 harmonics), and the quick random records still bracket the closed form."""
+    from validation.forced import TOLERANCE, crosscheck_excitations
+
+    check = crosscheck_excitations(quick=True)
+    pulses, bands = check["rows"]
+    assert "dong2007-v2" in pulses["case"] and pulses["worst"] < 1e-3 * TOLERANCE, pulses
+    assert bands["passed"] and check["passed"], check

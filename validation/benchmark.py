@@ -159,13 +159,22 @@ def machine() -> dict:
 # ----------------------------------------------------------------------------- report
 
 
-def run_sections(sections: list[str], *, quick: bool, log=print) -> list[tuple[str, dict]]:
-    """``(module name, result)`` of each section's ``run(quick=quick)``, in order."""
+def run_sections(sections: list[str], *, quick: bool, log=print, bar: bool = False) -> list[tuple[str, dict]]:
+    """``(module name, result)`` of each section's ``run(quick=quick)``, in order.
+
+    ``bar``: a tqdm bar over the sections on stderr (the caller asks for it on a terminal only).
+    """
+    from tqdm.auto import tqdm
+
     out = []
-    for name in sections:
-        module = importlib.import_module(name)
-        log(f"harmonic bench: {name.rsplit('.', 1)[-1]}", flush=True)
-        out.append((name, module.run(quick=quick)))
+    with tqdm(total=len(sections), desc="bench", unit="section", file=sys.stderr, leave=False,
+              disable=not bar) as progress:
+        for name in sections:
+            module = importlib.import_module(name)
+            progress.set_postfix_str(name.rsplit(".", 1)[-1])
+            log(f"harmonic bench: {name.rsplit('.', 1)[-1]}", flush=True)
+            out.append((name, module.run(quick=quick)))
+            progress.update(1)
     return out
 
 
@@ -270,6 +279,8 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--quick", action="store_true",
                    help="smoke run at small sizes, at most 3 repeats; prints the report and writes none unless --out "
                         "is given")
+    p.add_argument("--quiet", "-q", action="store_true",
+                   help="no progress bar (a bar over the sections shows on stderr when it is a terminal only)")
     return p
 
 
@@ -317,7 +328,7 @@ def main(argv: list[str] | None = None) -> int:
           flush=True)
     try:
         mach = machine()
-        results = run_sections(SECTIONS, quick=args.quick)
+        results = run_sections(SECTIONS, quick=args.quick, bar=not args.quiet and sys.stderr.isatty())
     finally:
         benchtools.REPEATS = None
     text = assemble(results, mach=mach, quick=args.quick, loads=(start, load()), date=date,

@@ -22,14 +22,14 @@ from pathlib import Path
 from harmonic import HarmonicError
 from harmonic.cli.options import number as _number   # the same argparse number type as the other commands
 
-__all__ = ["main", "build_parser", "check_writable"]
+__all__ = ["main", "build_parser", "check_writable", "QUICK"]
 
 _EPILOG = """\
 examples:
   harmonic validate                      the paper's 20 cases, 300 s, tight and paper settings;
                                          writes reports/validation.md and reports/validation-transient.png
   harmonic validate --settings tight     only the converged solver (the < 5 min benchmark)
-  harmonic validate --quick              4 cases over 20 s (about 15 s), prints the tables only
+  harmonic validate --quick              one case of each path (about 8 s), prints the tables only
   harmonic validate --quick --out /tmp/v writes the quick report to /tmp/v
   harmonic validate --variants iso10068-z,my-model.toml --frequencies 16 40 --duration 60
   python -m validation --quick           the same without the harmonic command
@@ -37,6 +37,12 @@ examples:
 exit status: 0 all tight differences within tolerance (window 1e-5, steady 1e-6),
              1 some difference exceeds it, 2 bad input.
 """
+
+#: The cases of ``--quick``: each path crossed once, in about 8 s of CPU. One sine case (iso10068-z
+#: at 16 Hz over 20 s: its slowest mode decays by exp(-30) in 17 s, so the late window meets the
+#: steady state) under both solver settings, closed window and steady state; the excitations'
+#: quick set (pulses by shooting on dong2007-v2, random records on dong2007-v3).
+QUICK = {"variants": ("iso10068-z",), "frequency": (16.0,), "duration": 20.0}
 
 
 class _Parser(argparse.ArgumentParser):
@@ -86,7 +92,8 @@ def build_parser() -> argparse.ArgumentParser:
                             "the time series and compare them with harmonic.sweep (window T and steady state).",
                 epilog=_EPILOG)
     p.add_argument("--quick", action="store_true",
-                   help="4 cases (iso10068-z, dong2007-v1 at 16 and 90 Hz) over 20 s; no report unless --out")
+                   help="each path once: iso10068-z at 16 Hz over 20 s (both settings), pulses on dong2007-v2, "
+                        "random records on dong2007-v3 (about 8 s); no report unless --out")
     p.add_argument("--settings", default="tight,paper", metavar="LIST",
                    help="solver settings to run, comma-separated: tight (DOP853, rtol 1e-10, checked against "
                         "the tolerances), paper (LSODA, rtol 1e-3, steps 1e-4..1e-3 s) (default: tight,paper)")
@@ -105,11 +112,25 @@ def build_parser() -> argparse.ArgumentParser:
                         "(default: reports, or nothing with --quick)")
     p.add_argument("--no-report", action="store_true", help="print the tables only, write nothing")
     p.add_argument("--no-figure", action="store_true", help="write the report without the figure (faster)")
-    p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
+    p.add_argument("--quiet", "-q", "--no-progress", dest="quiet", action="store_true",
+                   help="no progress bar (bars show on stderr when it is a terminal only)")
     p.add_argument("--no-excitations", action="store_true",
                    help="skip the pulse-train and random-band cross-check of harmonic.respond (validation.forced; "
                         "skipped anyway with --variants or --frequencies)")
     return p
+
+
+def _with_bar(bars: bool, call):
+    """``call(step)`` with ``step(text)`` advancing a tqdm bar on stderr (``bars``), else ``step`` None."""
+    if not bars:
+        return call(None)
+    from tqdm.auto import tqdm
+
+    with tqdm(desc="excitations", unit="case", file=sys.stderr, leave=False) as bar:
+        def step(text):
+            bar.set_postfix_str(text)
+            bar.update(1)
+        return call(step)
 
 
 def _run(argv: list[str]) -> int:
@@ -122,15 +143,18 @@ def _run(argv: list[str]) -> int:
     if out is not None:
         check_writable(out, directory=True)        # before the simulations, not after minutes of work
     figure = out is not None and not args.no_figure
-    check = crosscheck(args.variants, args.frequencies, args.duration, settings=settings, quick=args.quick,
-                       force=args.force, tool_mass=args.tool_mass, series=figure, progress=not args.no_progress)
+    cases = {k: v for k, v in QUICK.items()} if args.quick else {"variants": None, "frequency": None, "duration": None}
+    for key, given in (("variants", args.variants), ("frequency", args.frequencies), ("duration", args.duration)):
+        if given is not None:
+            cases[key] = given
+    bars = not args.quiet and sys.stderr.isatty()  # tqdm bars on a terminal only: nothing in a pipe or a file
+    check = crosscheck(cases["variants"], cases["frequency"], cases["duration"], settings=settings,
+                       force=args.force, tool_mass=args.tool_mass, series=figure, progress=bars)
     excitations = None                             # validation.forced: pulses and random bands vs harmonic.respond
     if not (args.no_excitations or args.variants or args.frequencies):
         from .forced import crosscheck_excitations, render
 
-        excitations = crosscheck_excitations(quick=args.quick, progress=None if args.no_progress or not
-                                             sys.stderr.isatty() else
-                                             (lambda text: print(f"excitations: {text}", file=sys.stderr)))
+        excitations = _with_bar(bars, lambda step: crosscheck_excitations(quick=args.quick, progress=step))
     tab = tables(check)
     for name in check.numeric:
         print(f"## {name}: numeric vs closed form, max |relative difference| over points\n")

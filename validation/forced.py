@@ -331,14 +331,20 @@ def _worst(num: dict, ds, keys) -> float:
 def crosscheck_excitations(*, quick: bool = False, progress=None) -> dict:
     """Time stepping against :func:`harmonic.respond`: pulse trains (deterministic) and random bands (statistical).
 
-    - pulses (``PULSES``; half-sine, 20 harmonics) on the paper's five models by
-      shooting (quick: two models), and from rest with late whole periods
+    - pulses (``PULSES``, half-sine; the pulses themselves are stepped, ``waveform=True``,
+      as :func:`harmonic.respond` solves them exactly, no harmonics kept) on the paper's
+      five models by shooting (quick: dong2007-v2), and from rest with late whole periods
       (``steady="settle"``) on dong2007-v3 (not in quick): max relative difference
       over every power, the input and absorbed power and a_rms, a_hw, against
       :data:`TOLERANCE`; and (not in quick) the window [0, 1 s] from rest on dong2007-v2;
-    - random bands (``BANDS``): ``records`` Gaussian realizations (64, quick 8) on
-      dong2007-v3 and iso10068-z (quick: dong2007-v3), df = 1 Hz: each quantity's
-      difference against its 99 % half-width ``Z99 * SE``.
+    - random bands (``BANDS``): ``records`` Gaussian realizations (64 with df = 1 Hz;
+      quick: 16 records of 0.2 s, df = 5 Hz, whose lines fall on the band edges) on
+      dong2007-v3 and iso10068-z (quick: dong2007-v3): each quantity's difference
+      against its 99 % half-width ``Z99 * SE``.
+
+    The quick set crosses each path once (shooting under pulses, random records) in
+    about 2 s of CPU; the Wh filter's 1.26 kHz pole makes DOP853 take about 10^4
+    steps per simulated second whatever the tolerance.
 
     Returns a dict with ``rows`` (one per case), ``passed`` and ``seconds``.
     """
@@ -350,13 +356,14 @@ def crosscheck_excitations(*, quick: bool = False, progress=None) -> dict:
     keys = ("inertia", "loss", "elasticity", "input_power", "absorbed", "a_rms", "a_hw")
     pulse = PulseTrain(**PULSES)
     rows = []
-    models = ["iso10068-z", "dong2007-v2"] if quick else list(harmonic.PAPER)
+    models = ["dong2007-v2"] if quick else list(harmonic.PAPER)
     cases = [(m, "shooting") for m in models] + ([] if quick else [("dong2007-v3", "settle")])
     for name, steady in cases:
         if progress:
             progress(f"pulses on {name} ({steady})")
         ref = respond(name, pulse)
-        num = simulate_periodic(name, pulse, steady=steady, rtol=1e-10 if steady == "shooting" else 1e-8)
+        num = simulate_periodic(name, pulse, steady=steady, rtol=1e-10 if steady == "shooting" else 1e-8,
+                                waveform=True)
         worst = _worst(num, ref, keys)
         rows.append({"case": f"{pulse.label}, {name}", "method": f"DOP853, {steady}", "worst": worst,
                      "limit": TOLERANCE, "passed": worst <= TOLERANCE, "seconds": num["seconds"]})
@@ -364,17 +371,17 @@ def crosscheck_excitations(*, quick: bool = False, progress=None) -> dict:
         if progress:
             progress("pulses on dong2007-v2, 1 s from rest")
         ref = respond("dong2007-v2", pulse, window=1.0)
-        num = simulate_periodic("dong2007-v2", pulse, window=1.0, rtol=1e-10)
+        num = simulate_periodic("dong2007-v2", pulse, window=1.0, rtol=1e-10, waveform=True)
         worst = _worst(num, ref, keys)
         rows.append({"case": f"{pulse.label}, dong2007-v2", "method": "DOP853, window [0, 1 s] from rest",
                      "worst": worst, "limit": TOLERANCE, "passed": worst <= TOLERANCE, "seconds": num["seconds"]})
     bands = RandomBands(BANDS)
-    records = 8 if quick else 64
+    records, df = (16, 5.0) if quick else (64, 1.0)
     for name in ["dong2007-v3"] + ([] if quick else ["iso10068-z"]):
         if progress:
             progress(f"random bands on {name} ({records} records)")
         ref = respond(name, bands)
-        num = simulate_random(name, bands, records=records, df=1.0, rtol=1e-7)
+        num = simulate_random(name, bands, records=records, df=df, rtol=1e-7)
         worst, ratio, width = 0.0, 0.0, 0.0
         for k in keys:
             est, se = np.atleast_1d(num[k]), np.atleast_1d(num[f"{k}_se"])
@@ -382,7 +389,7 @@ def crosscheck_excitations(*, quick: bool = False, progress=None) -> dict:
             worst = max(worst, float(np.max(np.abs(est / r - 1))))
             ratio = max(ratio, float(np.max(np.abs(est - r) / (Z99 * se))))
             width = max(width, float(np.max(Z99 * se / r)))
-        rows.append({"case": f"{bands.label}, {name}", "method": f"{records} records of {1.0:g} s, "
+        rows.append({"case": f"{bands.label}, {name}", "method": f"{records} records of {1.0 / df:g} s, "
                      f"{num['lines']} lines", "worst": worst, "limit": width, "passed": ratio <= 1.0,
                      "seconds": num["seconds"]})
     return {"rows": rows, "passed": all(r["passed"] for r in rows), "seconds": time.perf_counter() - start}
