@@ -421,6 +421,16 @@ class _Terminal(__import__("io").StringIO):
         return True
 
 
+def _assert_bar(monkeypatch, tty: bool, run, words, bar: bool) -> None:
+    """``run()`` exits 0 with stderr a terminal (or not): a bar naming ``words`` iff ``bar``, else nothing at all."""
+    stream = _Terminal() if tty else __import__("io").StringIO()
+    monkeypatch.setattr("sys.stderr", stream)
+    assert run() == 0
+    assert all(w in stream.getvalue() for w in words) is bar, stream.getvalue()
+    if not bar:
+        assert stream.getvalue() == ""
+
+
 def _stub_validate(monkeypatch):
     """validation.cli with its two cross-checks replaced by recorders (the tests simulate nothing)."""
     from validation import crosscheck as cc
@@ -467,12 +477,7 @@ def test_validate_shows_bars_on_a_terminal_only(monkeypatch, capsys, tty, argv, 
     from validation import cli
 
     _stub_validate(monkeypatch)
-    stream = _Terminal() if tty else __import__("io").StringIO()
-    monkeypatch.setattr("sys.stderr", stream)
-    assert cli.main(["--quick", *argv]) == 0
-    assert ("excitations" in stream.getvalue() and "random" in stream.getvalue()) is bar, stream.getvalue()
-    if not bar:
-        assert stream.getvalue() == ""
+    _assert_bar(monkeypatch, tty, lambda: cli.main(["--quick", *argv]), ("excitations", "random"), bar)
 
 
 @pytest.mark.parametrize("tty, argv, bar", [(True, [], True), (True, ["--quiet"], False), (False, [], False)])
@@ -488,12 +493,7 @@ def test_bench_shows_a_bar_over_its_sections_on_a_terminal_only(monkeypatch, cap
     monkeypatch.setitem(sys.modules, section.__name__, section)
     monkeypatch.setattr(b, "SECTIONS", [section.__name__])
     monkeypatch.setattr(b, "machine", lambda: {})
-    stream = _Terminal() if tty else __import__("io").StringIO()
-    monkeypatch.setattr("sys.stderr", stream)
-    assert b.main(["--quick", *argv]) == 0
-    assert ("bench" in stream.getvalue() and "_stub_bar_section" in stream.getvalue()) is bar, stream.getvalue()
-    if not bar:
-        assert stream.getvalue() == ""
+    _assert_bar(monkeypatch, tty, lambda: b.main(["--quick", *argv]), ("bench", "_stub_bar_section"), bar)
 
 
 def test_the_quick_excitation_crosscheck_passes_against_the_exact_pulses():
