@@ -151,13 +151,13 @@ def respond_overflow(call: Callable, exc, respond_at: Callable):
 
     from ..excitation import PulseTrain, Sine
 
+    if not isinstance(exc, (Sine, PulseTrain)):
+        return call()                             # bands, files, several excitations: the run's own error
     unit = "N" if exc.quantity == "force" else "m/s^2"
     if isinstance(exc, Sine):
         key = "rms" if exc.rms is not None else "amplitude"
         flag, basis = "--sine amplitude", ("rms" if key == "rms" else "peak")
-    elif isinstance(exc, PulseTrain):
-        key, flag, basis = "peak", "--pulses peak", "peak"
     else:
-        return call()
+        key, flag, basis = "peak", "--pulses peak", "peak"
     return blame_overflow(call, flag=flag, value=getattr(exc, key), unit=f"{unit} {basis}",
                           probe=lambda a: respond_at(dataclasses.replace(exc, **{key: a})))

@@ -58,7 +58,7 @@ examples:
   harmonic respond --variants all --pulses peak=500,rate=30,width=4ms
   harmonic respond --pulses peak=500,rate=20:60:9,width=4ms,shape=rectangular,harmonics=100 --out rates.nc
   harmonic respond --pulses peak=50,rate=30,width=4ms --acceleration       # 50 m/s^2 pulses at the handle
-  harmonic respond --random grinder.csv --out grinder.csv                 # f_lo,f_hi,psd or centre,rms
+  harmonic respond --random grinder.csv --out band.csv                    # f_lo,f_hi,psd or centre,rms
   harmonic respond --excitation tools.toml --static                       # mean force: static deflection
   harmonic respond --recording grinder.csv --as periodic --out grinder.nc   # x/y/z -> iso10068-x/y/z
   harmonic plot respond.nc

@@ -39,7 +39,7 @@ examples:
   harmonic study --variants all --frequencies 16 30 60 90 --vary tool_mass=1:12:12 --window 300 --out tool.nc
   harmonic study --variants dong2007-v2 --fmin 5 --fmax 500 --points 200 \\
       --vary z2-z4.k=2e4:6e4:9 --vary tool_mass=2,6,10 --out grid.nc
-  harmonic study --variants all --monte-carlo 2000 --cv 0.15 --seed 2015 --window 300 --out mc.nc
+  harmonic study --variants all --monte-carlo 2000 --cv 0.15 --seed 2015 --out mc.nc   # steady state, 1 s
   harmonic study --variants dong2007-v2 --points 1000 --fmax 1000 --monte-carlo 100000 --workers 2 --out big.nc
 
 parameters are named as in the model files: <point>.mass (z3.mass), <element>.k and
