@@ -123,7 +123,7 @@ def _inputs(tmp: Path, argv: list[str]) -> None:
         if not arg or path.exists() or before in ("--out", "--plot"):
             continue
         if arg == "sweep.nc":
-            harmonic.io.write(harmonic.sweep("iso10068-z", [16.0, 30.0, 60.0, 90.0]), path)   # one variant: faster
+            harmonic.io.write(harmonic.sweep(["iso10068-z", "dong2007-v1"], [16.0, 30.0, 60.0, 90.0]), path)
         elif arg == "responses.nc":
             harmonic.io.write(harmonic.responses("iso10068-z", np.geomspace(10, 500, 20)), path)
         elif arg == "respond.nc":
