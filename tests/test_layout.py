@@ -52,7 +52,7 @@ LAYERS = {
     "harmonic.reports.biodynamics": 9, "harmonic.reports.impact": 9, "harmonic.reports.fitting": 9,
     "harmonic.reports.exposure": 9, "harmonic.reports.common": 9,
     # command lines: what the commands share, then one module per command and the dispatcher
-    "harmonic.cli.options": 10, "harmonic.cli.signals": 10,
+    "harmonic.cli.options": 10, "harmonic.cli.signals": 10, "harmonic.cli.overflow": 10,
     "harmonic.cli": 11, "harmonic.__main__": 11, "harmonic.cli.__main__": 11, "harmonic.cli.models": 11,
     "harmonic.cli.sweep": 11, "harmonic.cli.compare": 11, "harmonic.cli.plot": 11, "harmonic.cli.reproduce": 11,
     "harmonic.cli.validate": 11, "harmonic.cli.study": 11, "harmonic.cli.bench": 11, "harmonic.cli.responses": 11,
