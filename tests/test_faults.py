@@ -85,6 +85,21 @@ def test_concurrent_writers_leave_one_whole_store(tmp_path, two):
     assert 1 <= len(versions) <= 2, versions       # the current one and the newest other complete one
 
 
+def test_cleanup_never_removes_the_version_the_store_links_to_now(tmp_path, two, monkeypatch):
+    """The race the 8 concurrent writers hit under load: a cleanup that read the link before another writer
+    published (and finished) removed the version now linked, leaving the store dangling ("not found")."""
+    from harmonic.io import atomic
+
+    target = tmp_path / "s.zarr"
+    io.write(two[0], target)
+    first = os.path.basename(os.readlink(target))
+    io.write(two[1], target)
+    now = os.path.basename(os.readlink(target))
+    monkeypatch.setattr(atomic, "_versions_in_use", lambda *a: {first})      # the link as read before the publish
+    atomic.remove_stale(target)
+    assert (tmp_path / now).is_dir() and io.read(target).identical(two[1])
+
+
 def test_readers_never_see_a_mix_during_replaces(tmp_path, two):
     target = tmp_path / "s.zarr"
     io.write(two[0], target)

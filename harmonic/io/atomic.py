@@ -137,10 +137,26 @@ def remove_stale(path: str | os.PathLike) -> list[Path]:
         match = pattern.match(entry.name)
         if match is None or entry.name in keep or not _stale(entry, int(match.group(1)), match.group(2)):
             continue
+        if match.group(3) == "v" and _links_to(path, entry.name):
+            continue                    # published by a writer that finished after the scan: now in use
         _remove(Path(entry.path))
         if not os.path.lexists(entry.path):
             removed.append(Path(entry.path))
     return removed
+
+
+def _links_to(path: Path, name: str) -> bool:
+    """Whether the store ``path`` is now a symlink to the version ``name``.
+
+    Read again after a version is judged stale and before it is removed: its writer
+    has finished by then (a version stays in ``_WRITING``, or its process alive, until
+    its write returns, after its publish), so a link read now that does not name it
+    cannot come to name it later.
+    """
+    try:
+        return path.is_symlink() and os.path.basename(os.readlink(path)) == name
+    except OSError:
+        return False
 
 
 def _versions_in_use(path: Path, entries, pattern) -> set:

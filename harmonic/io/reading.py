@@ -74,11 +74,11 @@ def read(path: str | os.PathLike) -> xr.Dataset:
         try:
             with xr.open_zarr(store) as ds:
                 nbytes = sum(v.nbytes for v in ds.variables.values())
-                check_expansion(nbytes, _store_bytes(store), what=f"file {str(path)!r}",
-                                hint="open it lazily with xarray.open_zarr")
                 check_memory(nbytes, what=f"reading {str(path)!r}",
                              hint="the store declares arrays larger than the memory; open it lazily with "
                                   "xarray.open_zarr")
+                check_expansion(nbytes, _store_bytes(store), what=f"file {str(path)!r}",
+                                hint="open it lazily with xarray.open_zarr")
                 out = upgrade(decode(ds.load()))
         except HarmonicError:
             raise
@@ -91,10 +91,10 @@ def read(path: str | os.PathLike) -> xr.Dataset:
         nbytes = declared_bytes(path)
     except (OSError, ValueError, TypeError) as e:
         raise HarmonicError(f"file {str(path)!r} is not a readable NetCDF file ({type(e).__name__})") from None
-    check_expansion(nbytes, os.stat(path).st_size, what=f"file {str(path)!r}",
-                    hint="open it lazily with xarray.open_dataset")
     check_memory(nbytes, what=f"reading {str(path)!r}",
                  hint="the file declares arrays larger than the memory; open it lazily with xarray.open_dataset")
+    check_expansion(nbytes, os.stat(path).st_size, what=f"file {str(path)!r}",
+                    hint="open it lazily with xarray.open_dataset")
     try:
         with xr.open_dataset(path, engine="h5netcdf") as ds:
             ds = ds.load()
