@@ -7,14 +7,16 @@ finite samples (a NaN or an empty field is a gap, named by axis and time), a
 positive rate, distinct axis names. :meth:`Recording.read` reads CSV/TSV, WAV and
 NetCDF/zarr files (:mod:`harmonic.recordfiles`).
 
-Large files are not loaded: a file whose samples as float64 would exceed
-``memory`` bytes (:data:`MEMORY`, 256 MiB, about 3 axes x 18 min at 10 kHz)
-stays on disk and every consumer reads it in pieces of :data:`PIECE` samples per
-axis (WAV: a read-only memory map of the PCM data; CSV: the file parsed again
-piece by piece on each pass; NetCDF/zarr: lazy slices). The working memory of a
-pass over such a recording is then a few pieces: about ``8 * PIECE * axes`` bytes
-times the number of temporaries of the consumer (about 10 for
-:func:`harmonic.exposure`: under 100 MB for 3 axes), whatever the file's length.
+Large files are not loaded: a file over ``memory`` bytes (:data:`MEMORY`,
+256 MiB; CSV: the text file's size, about 7 min of a 3-axis 10 kHz record;
+WAV and NetCDF/zarr: the samples as float64, about 18 min) stays on disk and
+every consumer reads it in pieces of :data:`PIECE` samples per axis (WAV: a
+read-only memory map of the PCM data; CSV: the file parsed again in blocks of
+whole lines on each pass, one piece ahead in a background thread; NetCDF/zarr:
+lazy slices). The working memory of a pass over such a recording is a few
+pieces, whatever the file's length: for :func:`harmonic.exposure` of a 3-axis
+10 kHz CSV, 116-122 MB above the imports for 10 min (393 MB of text) and 156 MB
+for 1 hour (2.4 GB; the allocator's share levels off after about 40 pieces).
 
 What the Wh weighting needs of a recording (:func:`check_for_wh`): a rate above
 twice the upper edge of the 1250 Hz one-third-octave band (:data:`MIN_RATE`,
@@ -122,7 +124,7 @@ class Recording:
         if self.units not in UNITS:
             raise HarmonicError(f"Recording.units must be one of {', '.join(UNITS)}, got {self.units!r}")
         if self.source is not None:                                   # file-backed (Recording.read)
-            object.__setattr__(self, "axes", check_axes(self.axes, self.source.shape[0], "Recording"))
+            object.__setattr__(self, "axes", check_axes(self.axes, self.source.n_axes, "Recording"))
             return
         given = self.samples
         try:
@@ -188,9 +190,9 @@ class Recording:
         >>> Recording(np.arange(6.0), 10.0).tail(2).tolist()
         [[4.0, 5.0]]
         """
+        if self.source is not None:                  # the source clamps m to its length
+            return self.source.tail(max(1, int(m))) * self.factor
         m = max(1, min(int(m), self.shape[1]))
-        if self.source is not None:
-            return self.source.tail(m) * self.factor
         return self.samples[:, self.shape[1] - m:] * self.factor
 
     def values(self) -> np.ndarray:
@@ -262,7 +264,8 @@ class Recording:
             A calibration factor on every value (WAV: m/s^2 per count; needed for
             integer PCM). Applied with the units.
         memory : int, keyword-only
-            Files larger than this as float64 are read in pieces on every use.
+            Files larger than this [bytes] (CSV: the file; WAV, NetCDF: the samples
+            as float64) are read in pieces on every use.
         allow_clipped : bool, keyword-only
             WAV: accept runs of samples at the integer full scale (clipping is an
             error by default).
@@ -287,8 +290,11 @@ class Recording:
             "  ", " ")
 
 
-def check_for_wh(recording: Recording) -> None:
-    """One-line HarmonicError if the rate or the length cannot resolve the 6.3-1250 Hz bands.
+def check_for_wh(recording: Recording, *, length: bool = True) -> None:
+    """One-line HarmonicError if the rate or (``length=True``) the length cannot resolve the 6.3-1250 Hz bands.
+
+    ``length=False`` checks the rate only: a pass over a file-backed CSV learns
+    its length, and the length is checked after it.
 
     Examples
     --------
@@ -301,6 +307,6 @@ def check_for_wh(recording: Recording) -> None:
     if recording.rate < MIN_RATE:
         raise HarmonicError(f"{who}: rate {recording.rate:g} Hz is too low for the 1250 Hz band (its upper edge "
                             f"{_HI[-1]:.1f} Hz needs a rate >= {MIN_RATE:.0f} Hz)")
-    if recording.duration < MIN_DURATION:
+    if length and recording.duration < MIN_DURATION:
         raise HarmonicError(f"{who}: {recording.duration:g} s is too short for the 6.3 Hz band (it needs >= "
                             f"{MIN_DURATION:.3f} s: one over the band's width {_HI[0] - _LO[0]:.3f} Hz)")

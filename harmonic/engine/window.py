@@ -40,17 +40,24 @@ Its mean square over the window is exact,
   conjugate symmetry; the coordinates are ``Re D_P``, ``Im D_P``), and the
   frequency-dependent part is one real matrix product ``xi M xi^T`` batched over
   frequencies and points: the cost is ``3n P^2`` per frequency with
-  ``P = n (2n + 1)``.
+  ``P = n (2n + 1)``. M is the Gram matrix of real exponentials on [0, T] (positive
+  semidefinite) and numerically of low rank (Cauchy-like, ``-1/((sigma_P + sigma_Q) T)``
+  once decayed): a pivoted Cholesky factor ``M ~ L L^T`` of r columns built from r of
+  its rows (:func:`_low_rank`; r = 158 of P = 3240 on a 40-point chain) makes it
+  ``|xi L|^2``, ``3n P r`` per frequency, and the guard below adds its truncation bound.
+  Models whose factor would exceed P/4 columns (lightly damped) keep the dense M.
 - ``P1 P2``: ``4 Re sum_{k,P} B+_k D_P phi((iw + l_k + sigma_P) T)``, a batched
   product ``D E^T`` with the per-frequency kernel ``E`` (2n x P), evaluated as
   ``(e^{iwT} e^{(l_k + sigma_P) T} - 1) / ((iw + l_k + sigma_P) T)`` from the
   model's ``e^{(l_k + sigma_P) T}`` (no transcendental function per element; where
-  the numerator falls below 1/2 the accurate :func:`phi` is used instead);
+  the numerator falls below 1/2 the accurate :func:`phi` is used instead; where it
+  has decayed to 0, ``-1/x`` in real arithmetic, :func:`_pair_kernel_sums`): ``6n^4``
+  per frequency, the largest cost of the large models;
 - ``P0 P2``, ``P1^2``: sums over the pairs with the kernels ``phi(sigma_P T)`` (model
   only) and ``phi((2iw + sigma_P) T)``;
 - ``P0^2``, ``P0 P1``: a few terms per point.
 
-For models up to about 12 points (:func:`_is_compact`) the two largest sums are
+For models up to 12 points (:data:`COMPACT_POINTS`, :func:`_is_compact`) the two largest sums are
 folded further: ``u_k W_P = u_k u_l u_m`` and ``W_P W_Q`` depend only on the multiset
 of eigenvalue indices, and so do their kernels, so the sums run over the distinct
 triples and quadruples (``C(2n+2, 3)`` and ``C(2n+3, 4)``) with model tensors that
@@ -381,7 +388,8 @@ class _Prep:
     tensors (``...T``, (B, ., R)) carry the row weights alpha (alpha^2 for products of two).
     ``compact``: the P1 P2 and P2^2 sums are folded onto the distinct triples and
     quadruples of eigenvalues (their products of modal amplitudes and their kernels
-    depend on the multiset only), else done with the pair kernel ``M`` and ``E[k, P]``.
+    depend on the multiset only), else done with the pair kernel ``M`` (or its low-rank
+    factor ``L``) and ``E[k, P]``.
     """
 
     T: np.ndarray          # (B,) window [s]
@@ -413,7 +421,13 @@ class _Prep:
     q2: np.ndarray = None       # (Nk,) pair of the last two
     # large: pair kernel
     mu3T: np.ndarray = None     # (B, N, P) (l_k + sigma_P) T
-    M: np.ndarray = None        # (B, P, P) real symmetric P2^2 kernel in the real coordinates
+    a3: np.ndarray = None       # (B, N, P) Re(mu3T), contiguous
+    b3: np.ndarray = None       # (B, N, P) Im(mu3T), contiguous
+    a2: np.ndarray = None       # (B, N, P) Re(mu3T)^2
+    live3: np.ndarray = None    # (L,) the pairs P with e3 non-zero for some k (:func:`_live`; all when most are)
+    M: np.ndarray = None        # (B, P, P) real symmetric P2^2 kernel in the real coordinates (or None: L)
+    L: np.ndarray = None        # (B, P, r) its low-rank factor, M ~ L L^T (:func:`_low_rank`), or None: M
+    absGE: np.ndarray = None    # (B, P, 2R) (|G1| | |G2|) sqrt(E_ii), E = M - L L^T, transposed: L's truncation
     cidx: np.ndarray = None     # (B, P)
     G1: np.ndarray = None       # (B, R, P) xi = G1 Re W_c + G2 Im W_c
     G2: np.ndarray = None
@@ -421,6 +435,122 @@ class _Prep:
     @property
     def n(self) -> int:
         return self.lam.shape[1] // 2
+
+
+class _PairKernel:
+    """Entries of the real symmetric ``P2^2`` kernel ``M`` of B models (the pair-kernel contraction).
+
+    Pair P stands for the real coordinate ``Re D_c`` or ``Im D_c`` of its representative
+    ``c`` (of P and its conjugate partner), ``D_P = u1_P D_c + conj(u1_P) conj(D_c)``, so
+
+        M[i, i'] = 2 Re(u_i u_i' Phi[c_i, c_i'] + u_i conj(u_i') Phi[c_i, conj(c_i')]),
+        Phi[a, b] = phi((sigma_a + sigma_b) T),
+
+    ``xi M xi^T = (1/T) int_0^T P2(t)^2 dt`` for the real coordinates ``xi`` of any real
+    transient product: M is the Gram matrix of real functions on [0, T], positive semidefinite.
+    ``sc`` (B, P) the sigma of the representatives, ``esc`` their ``e^{sigma T}``, ``u1``
+    (B, P), ``Tb`` (B, 1).
+    """
+
+    def __init__(self, sc, esc, u1, Tb):
+        self.sc, self.esc, self.u1, self.Tb = sc, esc, u1, Tb
+
+    def _entries(self, sa, ea, ua, sb, eb, ub, T):
+        term = ua * (ub * _phi_shifted(ea, eb, (sa + sb) * T)
+                     + np.conj(ub) * _phi_shifted(ea, np.conj(eb), (sa + np.conj(sb)) * T))
+        return 2.0 * term.real
+
+    def rows(self, lo: int, hi: int) -> np.ndarray:
+        """``M[:, lo:hi, :]`` (B, hi - lo, P)."""
+        blk = slice(lo, hi)
+        return self._entries(self.sc[:, blk, None], self.esc[:, blk, None], self.u1[:, blk, None],
+                             self.sc[:, None, :], self.esc[:, None, :], self.u1[:, None, :], self.Tb[:, :, None])
+
+    def row(self, i: np.ndarray) -> np.ndarray:
+        """``M[b, i[b], :]`` of each model b (B, P)."""
+        b = np.arange(i.size)
+        return self._entries(self.sc[b, i][:, None], self.esc[b, i][:, None], self.u1[b, i][:, None],
+                             self.sc, self.esc, self.u1, self.Tb)
+
+    def diagonal(self) -> np.ndarray:
+        """``M[b, i, i]`` (B, P)."""
+        return self._entries(self.sc, self.esc, self.u1, self.sc, self.esc, self.u1, self.Tb)
+
+
+def _pair_coordinates(lam, sig, Tb, I, J, pidx):
+    """The real coordinates of the pairs and their kernel: (:class:`_PairKernel`, cidx (B, P), imag (B, P)).
+
+    Pair P and its conjugate partner share the representative ``cidx[P]`` (the smaller
+    index); P carries ``Re D_c`` (``imag`` False) or ``Im D_c``. ``lam`` (B, N), ``sig``
+    (B, P) the pair sums, ``Tb`` (B, 1), ``I, J, pidx`` the pair indexing.
+    """
+    partner = _partners(lam)
+    ok = np.take_along_axis(lam, partner, axis=1) == np.conj(lam)
+    if not ok.all():                                   # pragma: no cover - not seen with LAPACK's ordering
+        near = np.argmin(np.abs(lam[:, None, :] - np.conj(lam)[:, :, None]), axis=2)
+        partner = np.where(ok, partner, near)
+    pbar = pidx[partner[:, I], partner[:, J]]                           # (B, P)
+    own = np.arange(I.size)[None, :]
+    cidx = np.minimum(own, pbar)
+    u1 = np.where(own < pbar, 1.0 + 0j, np.where(own == pbar, 0.5 + 0j, 1j))
+    sc = np.take_along_axis(sig, cidx, axis=1)                           # sigma of c_i
+    return _PairKernel(sc, _flush(np.exp(sc * Tb), 0.0), u1, Tb), cidx, own > pbar
+
+
+def _dense_kernel(kern: _PairKernel, budget: int) -> np.ndarray:
+    """The whole kernel M (B, P, P), in row blocks of about budget / 4 bytes of temporaries."""
+    B, Pn = kern.sc.shape
+    M = np.empty((B, Pn, Pn))
+    rows = max(1, int(budget // 4 // max(1, 48 * Pn * B)))
+    for lo in range(0, Pn, rows):
+        M[:, lo:lo + rows] = kern.rows(lo, min(lo + rows, Pn))
+    return M
+
+
+#: Truncation of the low-rank factor of the P2^2 kernel (:func:`_low_rank`): every residual diagonal entry
+#: at most LOW_RANK times the kernel's own, so the quadratic form's truncation error is at most
+#: ``LOW_RANK (sum_i |xi_i| sqrt(M_ii))^2`` (a few times eps; the accuracy guard adds the bound).
+#: 0: no factor, the dense kernel (as for models whose factor would exceed a quarter of the pairs).
+LOW_RANK = 1e-15
+
+
+def _low_rank(kern: _PairKernel, *, cap: int):
+    """A factor L (B, P, r) with ``M ~ L L^T`` and the residual diagonal E_ii (B, P): pivoted Cholesky of M.
+
+    M is positive semidefinite (:class:`_PairKernel`). Each step takes the pair whose
+    residual diagonal ``E_ii`` (of ``E = M - L L^T``, itself positive semidefinite) is
+    largest relative to ``M_ii`` and removes its row; it stops when ``E_ii <= LOW_RANK M_ii``
+    for every pair of every model. Then ``|E_ij| <= sqrt(E_ii E_jj)`` gives, for any
+    coordinates xi, ``|xi E xi^T| <= (sum_i |xi_i| sqrt(E_ii))^2 <= LOW_RANK (sum_i |xi_i|
+    sqrt(M_ii))^2``: the accuracy guard adds the first bound (with ``|xi_i| <= |G1| |Re W| +
+    |G2| |Im W|``), the rounding of E_ii being that of M's own entries (its ``eps S^2``).
+    The kernel of separated exponents is numerically of low rank (Cauchy-like:
+    ``-1/((sigma + sigma') T)`` once decayed): on the chains of 14, 20, 30 and 40 points
+    (T = 300 s) r = 80, 102, 138 and 158 of P = 406, 820, 1830 and 3240. Costs r rows of M and
+    ``O(P r^2)``; returns (None, None) (use the dense M) when r would exceed ``cap``.
+    The models of a batch share r (a converged model's further columns are 0).
+    """
+    B, Pn = kern.sc.shape
+    diag = kern.diagonal()
+    scale = np.where(diag > 0, diag, np.inf)
+    resid = np.maximum(diag, 0.0)
+    L = np.zeros((B, Pn, min(cap, Pn) + 1))
+    b = np.arange(B)
+    for k in range(L.shape[2]):
+        rel = resid / scale
+        i = np.argmax(rel, axis=1)
+        top = rel[b, i]
+        active = top > LOW_RANK
+        if not active.any():
+            return np.ascontiguousarray(L[:, :, :k]), resid
+        if k == L.shape[2] - 1:
+            return None, None
+        row = kern.row(i) - np.einsum("bpk,bk->bp", L[:, :, :k], L[b, i, :k])
+        col = np.where(active[:, None], row / np.sqrt(np.where(active, resid[b, i], 1.0))[:, None], 0.0)
+        L[:, :, k] = col
+        resid = np.maximum(resid - col * col, 0.0)
+        resid[b[active], i[active]] = 0.0
+    return None, None  # pragma: no cover - the loop returns
 
 
 def _prep_bytes(n: int, compact: bool) -> int:
@@ -432,8 +562,14 @@ def _prep_bytes(n: int, compact: bool) -> int:
     return base + 8 * P * P + 16 * (3 * N * P + 2 * R * P)
 
 
+#: Largest component (points) contracted over the triples and quadruples; beyond it the pair kernel with
+#: its low-rank factor is faster (chains x 2000 frequencies, CPU time: 0.8 s against 1.1 s at n = 12,
+#: 1.8 s against 1.3 s at n = 14; at 200 frequencies the pair kernel wins from n = 10: its preparation is cheaper).
+COMPACT_POINTS = 12
+
+
 def _is_compact(n: int, budget: int) -> bool:
-    return _compact_bytes(n) <= budget // 8
+    return n <= COMPACT_POINTS and _compact_bytes(n) <= budget // 8
 
 
 def _flush(a, rel: float = 1e-200):
@@ -545,35 +681,20 @@ def _prepare(m, C, K, T, *, budget: int = MEMORY_BUDGET, eig=None) -> _Prep:
         return _Prep(**common, compact=True, tri=tri, muT3=mu3 * Tb, e3=_flush(np.exp(mu3 * Tb), 0.0),
                      TqpT=_T(np.concatenate([Tq, Tp], axis=1)), quad=quad, HT=HT, q0=q0, q2=q2)
     # large models: the pair kernel in real coordinates (conjugate partners: LAPACK returns exact pairs)
-    partner = _partners(lam)
-    ok = np.take_along_axis(lam, partner, axis=1) == np.conj(lam)
-    if not ok.all():                                   # pragma: no cover - not seen with LAPACK's ordering
-        near = np.argmin(np.abs(lam[:, None, :] - np.conj(lam)[:, :, None]), axis=2)
-        partner = np.where(ok, partner, near)
-    pbar = pidx[partner[:, I], partner[:, J]]                           # (B, P)
-    own = np.arange(I.size)[None, :]
-    cidx = np.minimum(own, pbar)
-    imag = own > pbar
-    u1 = np.where(own < pbar, 1.0 + 0j, np.where(own == pbar, 0.5 + 0j, 1j))
-    # M[i, i'] = 2 Re(u_i u_i' Phi[c_i, c_i'] + u_i conj(u_i') Phi[c_i, conj(c_i')]), in row blocks
-    Pn = I.size
-    M = np.empty((B, Pn, Pn))
-    sc = np.take_along_axis(sig, cidx, axis=1)                           # sigma of c_i
-    scb = np.conj(sc)                                                    # sigma of conj(c_i)
-    rows = max(1, int(budget // 4 // max(1, 48 * Pn * B)))
-    esc = _flush(np.exp(sc * Tb), 0.0)                                    # e^{sigma T} of c_i
-    for lo in range(0, Pn, rows):
-        blk = slice(lo, lo + rows)
-        a, ea = sc[:, blk, None], esc[:, blk, None]
-        term = u1[:, blk, None] * (
-            u1[:, None, :] * _phi_shifted(ea, esc[:, None, :], (a + sc[:, None, :]) * Tb[:, :, None])
-            + np.conj(u1)[:, None, :] * _phi_shifted(ea, np.conj(esc)[:, None, :], (a + scb[:, None, :]) * Tb[:, :, None]))
-        M[:, blk] = 2.0 * term.real
+    kern, cidx, imag = _pair_coordinates(lam, sig, Tb, I, J, pidx)
+    L, resid = _low_rank(kern, cap=I.size // 4) if LOW_RANK else (None, None)
+    M = _dense_kernel(kern, budget) if L is None else None
     Rc = np.take_along_axis(Rsym, cidx[:, None, :], axis=2)
+    G1, G2 = np.where(imag[:, None, :], Rc.imag, Rc.real), np.where(imag[:, None, :], Rc.real, -Rc.imag)
     mu3 = lam[:, :, None] + sig[:, None, :]
-    return _Prep(**common, compact=False, mu3T=mu3 * Tb[:, :, None], e3=_flush(np.exp(mu3 * Tb[:, :, None]), 0.0),
-                 M=M, cidx=cidx,
-                 G1=np.where(imag[:, None, :], Rc.imag, Rc.real), G2=np.where(imag[:, None, :], Rc.real, -Rc.imag))
+    mu3T = mu3 * Tb[:, :, None]
+    e3 = _flush(np.exp(mu3T), 0.0)
+    live3 = _live(e3)
+    absGE = None if L is None else _T(np.concatenate([np.abs(G1), np.abs(G2)], 1) * np.sqrt(resid)[:, None])
+    return _Prep(**common, compact=False, mu3T=mu3T, a3=np.ascontiguousarray(mu3T.real),
+                 b3=np.ascontiguousarray(mu3T.imag), a2=mu3T.real ** 2, e3=e3,
+                 live3=np.arange(e3.shape[-1]) if live3 is None else live3,
+                 M=M, L=L, absGE=absGE, cidx=cidx, G1=G1, G2=G2)
 
 
 class _Workspace:
@@ -709,13 +830,8 @@ def _evaluate(pr: _Prep, omega, Z, *, return_mean: bool, budget: int = MEMORY_BU
         ms += mm(U4.view(float), pr.HT) * (s2 * s2)                    # P2^2 = Re(U4 . H): (re, im) interleaved
     else:
         Pn = pr.mu3T.shape[-1]
-        x3 = np.empty((B, F, N, Pn), dtype=complex)
-        x3.real[...] = pr.mu3T.real[:, None]
-        x3.imag[...] = pr.mu3T.imag[:, None] + wT[:, :, None, None]
-        X = (u[..., :, None] * W[:, :, None, :] * _phi_shifted(e1[..., None], pr.e3[:, None], x3)).reshape(B, -1, Pn)
-        del x3
-        DE = mm(X, pr.pairT[:, :, :R]).reshape(B, F, N, R) * (s * s2)[..., None]   # sum_P Rsym_P u_k W_P E[k, P]
-        del X
+        DE = _pair_kernel_sums(pr, W, wT, e1, ws)
+        DE *= (u * (s * s2))[..., None]                                 # sum_P Rsym_P u_k W_P E[k, P]
         ms += 4.0 * (ap * np.einsum("bfkr,bkr->bfr", DE, pr.RqpT1[..., :R])      # 2 P1 P2
                      + aq * np.einsum("bfkr,bkr->bfr", DE, pr.RqpT1[..., R:])).real
         del DE
@@ -727,14 +843,64 @@ def _evaluate(pr: _Prep, omega, Z, *, return_mean: bool, budget: int = MEMORY_BU
         for lo in range(0, R, rows):                                   # P2^2 = xi M xi^T
             r = slice(lo, lo + rows)
             xi = pr.G1[:, None, r] * w1 + pr.G2[:, None, r] * w2      # (B, F, r, P)
-            Y = mm(xi.reshape(B, -1, xi.shape[-1]), pr.M).reshape(xi.shape)
-            ms[..., r] += np.einsum("bfrp,bfrp->bfr", Y, xi) * (s2 * s2)
+            if pr.L is None:
+                Y = mm(xi.reshape(B, -1, xi.shape[-1]), pr.M).reshape(xi.shape)
+                ms[..., r] += np.einsum("bfrp,bfrp->bfr", Y, xi) * (s2 * s2)
+            else:                                                      # xi L L^T xi^T = |xi L|^2
+                Y = mm(xi.reshape(B, -1, xi.shape[-1]), pr.L).reshape(xi.shape[:-1] + (-1,))
+                ms[..., r] += np.einsum("bfrk,bfrk->bfr", Y, Y) * (s2 * s2)
             del Y, xi
     with np.errstate(invalid="ignore"):
         floor = FLOOR * ms.reshape(B, F, len(KINDS), n).max(axis=-1, keepdims=True)
         floor = np.broadcast_to(floor, (B, F, len(KINDS), n)).reshape(ms.shape)
-        redo = ~np.all(_EPS * S * S <= TOLERANCE * np.maximum(ms, floor), axis=-1) | pr.bad[:, None]
+        bound = _EPS * S * S
+        if not pr.compact and pr.L is not None:                            # the factor's truncation (_low_rank):
+            trunc = mm(np.abs(w1[:, :, 0]), pr.absGE[..., :R]) + mm(np.abs(w2[:, :, 0]), pr.absGE[..., R:])
+            bound += (trunc * s2) ** 2                                     # (sum_i |xi_i| sqrt(E_ii))^2
+        redo = ~np.all(bound <= TOLERANCE * np.maximum(ms, floor), axis=-1) | pr.bad[:, None]
     return ms, mean, redo
+
+
+def _pair_kernel_sums(pr: _Prep, W, wT, e1, ws: _Workspace) -> np.ndarray:
+    """``sum_P Rsym[r, P] W_P E[k, P]``, ``E[k, P] = phi((iw + l_k + sigma_P) T)``: (B, F, N, R) (P1 P2).
+
+    Where ``e^{(l_k + sigma_P) T}`` has decayed to 0 (nearly all pairs at T = 300 s on the
+    chains: 14 of 3240 columns live at n = 40), ``E = -1/x`` with ``x = a + ib``,
+    ``a = Re(l_k + sigma_P) T`` (the model's) and ``b = Im(l_k + sigma_P) T + wT``, is
+    ``(-a + ib) / (a^2 + b^2)`` in real arithmetic (no complex division); the live columns
+    (``pr.live3``) take :func:`_phi_shifted`. The eigenvalues k go in blocks of about
+    ``4 CHUNK_BYTES`` of kernel, each contracted with ``Rsym`` at once (one complex matrix
+    product, ``6 n^4`` per frequency in all). ``W`` (B, F, P) [per the normalised
+    amplitudes], ``wT`` (B, F), ``e1`` (B, F, 1).
+    """
+    B, F, Pn = W.shape
+    N = pr.lam.shape[1]
+    R = pr.alpha.shape[1]
+    kb = int(max(1, min(N, 4 * CHUNK_BYTES // (16 * B * F * Pn))))
+    live = pr.live3
+    Wb = W[:, :, None, :]
+    wT4 = wT[:, :, None, None]
+    out = ws.get("DE", (B, F, N, R))
+    for lo in range(0, N, kb):
+        hi = min(lo + kb, N)
+        shape = (B, F, hi - lo, Pn)
+        b = ws.get("kb", shape, float)
+        np.add(pr.b3[:, None, lo:hi], wT4, out=b)
+        d = ws.get("kd", shape, float)
+        np.multiply(b, b, out=d)
+        d += pr.a2[:, None, lo:hi]
+        np.divide(-1.0, d, out=d)                                           # -1 / |x|^2
+        X = ws.get("kX", shape)                                             # -1/x = -conj(x) / |x|^2
+        np.multiply(pr.a3[:, None, lo:hi], d, out=X.real)
+        np.multiply(b, d, out=X.imag)
+        np.negative(X.imag, out=X.imag)
+        X *= Wb
+        if live.size:
+            X[..., live] = W[:, :, None, live] * _phi_shifted(
+                e1[..., None], pr.e3[:, None, lo:hi][..., live], pr.mu3T[:, None, lo:hi][..., live] + 1j * wT4)
+        DEk = np.matmul(X.reshape(B, -1, Pn), pr.pairT[:, :, :R], out=ws.get("kDE", (B, F * (hi - lo), R)))
+        out[:, :, lo:hi] = DEk.reshape(B, F, hi - lo, R)
+    return out
 
 
 @functools.lru_cache(maxsize=16)
