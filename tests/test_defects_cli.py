@@ -33,9 +33,9 @@ def _one_line(capsys, argv, *, where=None):
 # -- non-finite results are never written or printed (21.5 "Non-finite results written or printed") ---------
 
 @pytest.mark.parametrize("argv, word", [
-    (["sweep", "--frequencies", "16", "90", "--acceleration", "1e308"], "inf"),
+    (["sweep", "--frequencies", "16", "90", "--acceleration", "1e308"], "overflows double precision"),
     (["sweep", "--frequencies", "16", "90", "--force", "1e200"], "double precision"),
-    (["responses", "--frequencies", "16", "--force", "1e200"], "inf"),
+    (["responses", "--frequencies", "16", "--force", "1e200"], "overflows double precision"),
     (["respond", "--sine", "frequency=1e300,amplitude=200"], "nan"),
     (["respond", "--pulses", "peak=1e-320,rate=30,width=4ms"], "nan"),
     (["respond", "--sine", "frequency=1e-320,amplitude=200"], "inf"),
@@ -45,6 +45,40 @@ def test_a_result_beyond_double_precision_is_one_line_and_no_file(capsys, tmp_pa
     out = tmp_path / ("x.csv" if argv[0] != "sweep" else "x.nc")
     line = _one_line(capsys, [*argv, "--out", str(out)], where=out)
     assert word in line
+
+
+# -- an amplitude too large is an overflow, named with its flag and limit, not a resonance (21.4) ----------------
+
+@pytest.mark.parametrize("argv, flag", [
+    (["sweep", "--frequencies", "16", "90", "--force", "{F}"], "--force"),
+    (["sweep", "--frequencies", "16", "90", "--window", "2", "--force", "{F}"], "--force"),
+    (["sweep", "--frequencies", "16", "90", "--acceleration", "{F}peak"], "--acceleration"),
+    (["responses", "--frequencies", "16", "90", "--force", "{F}"], "--force"),
+    (["study", "--frequencies", "16", "90", "--vary", "tool_mass=2,6", "--force", "{F}"], "--force"),
+    (["respond", "--sine", "frequency=30,amplitude={F}"], "--sine amplitude"),
+    (["respond", "--pulses", "peak={F},rate=30,width=4ms", "--window", "2"], "--pulses peak"),
+])
+def test_a_huge_amplitude_is_named_an_overflow_with_a_limit_that_holds(capsys, tmp_path, argv, flag):
+    """--force 1e200: one line naming the flag, its value, the largest double and a limit; at the limit it runs."""
+    import re
+
+    out = tmp_path / ("x.csv" if argv[0] in ("responses", "respond") else "x.nc")
+    line = _one_line(capsys, [a.format(F="1e200") for a in argv] + ["--out", str(out)], where=out)
+    assert f"{flag} 1e+200 " in line and "overflows double precision" in line and "1.8e+308" in line, line
+    assert "not a resonance" in line and "undamped" not in line, line
+    limit = float(re.search(r"finite below about (\S+) ", line).group(1))
+    assert 1e70 < limit < 1e160
+    assert main([a.format(F=repr(limit)) for a in argv] + ["--out", str(out)]) == 0      # the stated limit holds
+    assert out.exists()
+
+
+@pytest.mark.parametrize("command", ["sweep", "responses", "study"])
+def test_a_huge_force_on_a_real_undamped_resonance_is_still_the_resonance(capsys, tmp_path, command):
+    """Not finite at 1 N either: the error names the resonance, not an overflow."""
+    line = _one_line(capsys, [command, "--variants", _undamped_one_mass(tmp_path), "--tool-mass", "0",
+                              "--frequencies", "10", "--force", "1e200", "--out", str(tmp_path / "x.nc")],
+                     where=tmp_path / "x.nc")
+    assert "overflow" not in line and ("undamped" in line or "singular" in line or "not finite" in line), line
 
 
 def test_impedance_at_subnormal_frequencies_is_one_line(capsys):
@@ -254,16 +288,20 @@ def test_help_to_a_full_device_fails():
     assert proc.returncode == 2 and proc.stderr.count("\n") == 1 and "No space left" in proc.stderr
 
 
-def test_respond_to_a_full_stdout_writes_no_file(tmp_path):
+@pytest.mark.parametrize("argv", [["respond", "--variants", "iso10068-z", "--sine", "frequency=30,amplitude=1"],
+                                  ["responses", "--variants", "iso10068-z", "--frequencies", "16", "30"]])
+@pytest.mark.parametrize("suffix", [".nc", ".csv"])
+def test_a_run_to_a_full_stdout_writes_no_file(tmp_path, argv, suffix):
+    """The summary is printed (and flushed) before the file is published: a stdout that fails publishes nothing."""
     import subprocess
     import sys
 
+    out = tmp_path / f"x{suffix}"
     with open("/dev/full", "w") as full:
-        proc = subprocess.run([sys.executable, "-m", "harmonic", "respond", "--variants", "iso10068-z", "--sine",
-                               "frequency=30,amplitude=1", "--out", str(tmp_path / "x.nc")], stdout=full,
+        proc = subprocess.run([sys.executable, "-m", "harmonic", *argv, "--out", str(out)], stdout=full,
                               stderr=subprocess.PIPE, text=True, timeout=120)
-    assert proc.returncode == 2 and proc.stderr.count("\n") == 1
-    assert not (tmp_path / "x.nc").exists()
+    assert proc.returncode == 2 and proc.stderr.count("\n") == 1, proc.stderr
+    assert "No space left" in proc.stderr and not out.exists() and list(tmp_path.iterdir()) == []
 
 
 def test_a_closed_stdout_is_no_traceback(tmp_path):
@@ -372,3 +410,98 @@ def test_new_commands_never_write_over_their_input(tmp_path, command, capsys):
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "input file" in err, err
     assert data.read_bytes() == before
+
+
+# -- harmonic validate --quick is quick and crosses every path; bars on a terminal only (21.4) -----------------
+
+class _Terminal(__import__("io").StringIO):
+    """A stderr that says it is a terminal."""
+
+    def isatty(self):
+        return True
+
+
+def _assert_bar(monkeypatch, tty: bool, run, words, bar: bool) -> None:
+    """``run()`` exits 0 with stderr a terminal (or not): a bar naming ``words`` iff ``bar``, else nothing at all."""
+    stream = _Terminal() if tty else __import__("io").StringIO()
+    monkeypatch.setattr("sys.stderr", stream)
+    assert run() == 0
+    assert all(w in stream.getvalue() for w in words) is bar, stream.getvalue()
+    if not bar:
+        assert stream.getvalue() == ""
+
+
+def _stub_validate(monkeypatch):
+    """validation.cli with its two cross-checks replaced by recorders (the tests simulate nothing)."""
+    from validation import crosscheck as cc
+    from validation import forced
+
+    calls = {}
+    real = cc.crosscheck
+
+    def crosscheck(variants, frequency, duration, **kw):
+        calls["crosscheck"] = (variants, frequency, duration, kw)
+        from harmonic import Element, Model, Point
+
+        osc = Model(name="osc", id="osc", drive="z1", points=(Point("z1", "mass", 1.0),),
+                    elements=(Element(("ground", "z1"), k=4000.0, c=20.0),))
+        return real([osc], [10.0], 5.0, settings=["tight"], tool_mass=0.0, progress=kw["progress"], series=False)
+
+    def excitations(*, quick, progress):
+        calls["excitations"] = quick
+        for text in ("pulses", "random"):
+            if progress:
+                progress(text)
+        return {"rows": [], "passed": True, "seconds": 0.0}
+
+    monkeypatch.setattr(cc, "crosscheck", crosscheck)
+    monkeypatch.setattr(forced, "crosscheck_excitations", excitations)
+    return calls
+
+
+def test_validate_quick_runs_one_case_of_each_path(monkeypatch, capsys):
+    from validation import cli
+
+    calls = _stub_validate(monkeypatch)
+    assert cli.main(["--quick"]) == 0
+    variants, frequency, duration, kw = calls["crosscheck"]
+    assert (list(variants), list(frequency), duration) == (["iso10068-z"], [16.0], 20.0)
+    assert list(kw["settings"]) == ["tight", "paper"] and calls["excitations"] is True
+    assert cli.main(["--quick", "--frequencies", "30", "--duration", "5"]) == 0     # given values still win
+    assert (list(calls["crosscheck"][1]), calls["crosscheck"][2]) == ([30.0], 5.0)
+
+
+@pytest.mark.parametrize("tty, argv, bar", [(True, [], True), (True, ["--quiet"], False), (True, ["-q"], False),
+                                            (False, [], False)])
+def test_validate_shows_bars_on_a_terminal_only(monkeypatch, capsys, tty, argv, bar):
+    from validation import cli
+
+    _stub_validate(monkeypatch)
+    _assert_bar(monkeypatch, tty, lambda: cli.main(["--quick", *argv]), ("excitations", "random"), bar)
+
+
+@pytest.mark.parametrize("tty, argv, bar", [(True, [], True), (True, ["--quiet"], False), (False, [], False)])
+def test_bench_shows_a_bar_over_its_sections_on_a_terminal_only(monkeypatch, capsys, tty, argv, bar):
+    import sys
+    import types
+
+    from validation import benchmark as b
+
+    section = types.ModuleType("validation._stub_bar_section")
+    section.run = lambda *, quick: {"quick": quick}
+    section.render = lambda result: "## Stub\n"
+    monkeypatch.setitem(sys.modules, section.__name__, section)
+    monkeypatch.setattr(b, "SECTIONS", [section.__name__])
+    monkeypatch.setattr(b, "machine", lambda: {})
+    _assert_bar(monkeypatch, tty, lambda: b.main(["--quick", *argv]), ("bench", "_stub_bar_section"), bar)
+
+
+def test_the_quick_excitation_crosscheck_passes_against_the_exact_pulses():
+    """harmonic.respond solves pulse trains exactly: the time stepping steps the pulses themselves (was 3e-3 off
+    with 20 harmonics), and the quick random records still bracket the closed form."""
+    from validation.forced import TOLERANCE, crosscheck_excitations
+
+    check = crosscheck_excitations(quick=True)
+    pulses, bands = check["rows"]
+    assert "dong2007-v2" in pulses["case"] and pulses["worst"] < 1e-3 * TOLERANCE, pulses
+    assert bands["passed"] and check["passed"], check

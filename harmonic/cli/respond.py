@@ -58,7 +58,7 @@ examples:
   harmonic respond --variants all --pulses peak=500,rate=30,width=4ms
   harmonic respond --pulses peak=500,rate=20:60:9,width=4ms,shape=rectangular,harmonics=100 --out rates.nc
   harmonic respond --pulses peak=50,rate=30,width=4ms --acceleration       # 50 m/s^2 pulses at the handle
-  harmonic respond --random grinder.csv --out grinder.csv                 # f_lo,f_hi,psd or centre,rms
+  harmonic respond --random grinder.csv --out band.csv                    # f_lo,f_hi,psd or centre,rms
   harmonic respond --excitation tools.toml --static                       # mean force: static deflection
   harmonic respond --recording grinder.csv --as periodic --out grinder.nc   # x/y/z -> iso10068-x/y/z
   harmonic plot respond.nc
@@ -495,7 +495,12 @@ def _run(argv) -> int:
     else:
         exc = read_excitation(args.excitation, quantity=quantity)
     check_work(exc if isinstance(exc, list) else [exc])
-    ds = respond(args.variants, exc, tool_mass=args.tool_mass, static=args.static, window=args.window)
+    from .overflow import respond_overflow
+
+    def respond_at(e):
+        return respond(args.variants, e, tool_mass=args.tool_mass, static=args.static, window=args.window)
+
+    ds = respond_overflow(lambda: respond_at(exc), exc, respond_at)     # a huge amplitude: named an overflow
     _notice_validity(ds)
     measure = "steady state" if args.window is None else f"window {args.window:g} s from rest"
     print(f"responded {ds.sizes['variant']} variants x {ds.sizes['excitation']} excitations, {measure}, "

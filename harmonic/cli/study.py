@@ -44,7 +44,7 @@ examples:
   harmonic study --variants all --frequencies 16 30 60 90 --vary tool_mass=1:12:12 --window 300 --out tool.nc
   harmonic study --variants dong2007-v2 --fmin 5 --fmax 500 --points 200 \\
       --vary z2-z4.k=2e4:6e4:9 --vary tool_mass=2,6,10 --out grid.nc
-  harmonic study --variants all --monte-carlo 2000 --cv 0.15 --seed 2015 --window 300 --out mc.nc
+  harmonic study --variants all --monte-carlo 2000 --cv 0.15 --seed 2015 --out mc.nc   # steady state, 1 s
   harmonic study --variants dong2007-v2 --points 1000 --fmax 1000 --monte-carlo 100000 --workers 2 --out big.nc
   harmonic study --variants all --fmin 8 --fmax 1000 --points 50 --vary tool_mass=1:12:12 \
       --quantity absorbed --quantity a_hw --acceleration 10rms --out absorbed.nc
@@ -349,7 +349,7 @@ def _study(args, f, vary, points, use_dask, dask_client):
                 _check_chunks(args, f, vary, chunks, nworkers)
             with _LazyBar(total=points, desc="study", unit="pt", unit_scale=True, delay=2.0,
                           disable=True if (args.quiet or use_dask) else None) as bar:
-                ds = _run(args, f, vary, chunks, bar.update)
+                ds = _blamed(lambda: _run(args, f, vary, chunks, bar.update), args, f, use_dask)
             if use_dask:
                 ds = _compute(ds, client, args.quiet)
         except KeyboardInterrupt:
@@ -357,6 +357,16 @@ def _study(args, f, vary, points, use_dask, dask_client):
                 _mute_cluster_teardown()      # before the cluster's teardown, which the interrupt reaches
             raise
     return ds
+
+
+def _blamed(call, args, f, use_dask):
+    """``call()``, a non-finite result at a huge ``--force``/``--acceleration`` named an overflow (not a resonance)."""
+    if use_dask:
+        return call()
+    from ..sweep import resolve_variants
+    from .overflow import sweep_overflow
+
+    return sweep_overflow(call, args, resolve_variants(args.variants, tool_mass=args.tool_mass), f)
 
 
 def _check(args):
