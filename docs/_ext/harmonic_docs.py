@@ -33,7 +33,7 @@ GROUPS = {
     "Models": ["model", "modelfile", "catalog", "assemble"],
     "Excitations, weighting, recordings": ["excitation", "weighting", "recording", "digital", "spectrum", "exposure"],
     "Quantities and results": ["quantities", "sweep", "responses", "respond"],
-    "Studies and comparisons": ["study", "montecarlo", "sensitivity", "compare", "fit", "fitdata", "glove"],
+    "Studies and comparisons": ["study", "studyquantities", "montecarlo", "sensitivity", "compare", "fit", "fitdata", "glove"],
     "Files and figures": ["io", "plot"],
     "Errors": ["errors"],
     "The engine (arrays in, arrays out)": ["engine", "engine.steady", "engine.products", "engine.window",
