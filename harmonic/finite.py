@@ -25,11 +25,14 @@ Lazy (dask-backed) variables are not computed here; their builder checks each pi
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 
-import xarray as xr
-
 from .errors import HarmonicError
+
+if TYPE_CHECKING:
+    import xarray as xr
 
 __all__ = ["check_result", "NAN_ALLOWED"]
 
@@ -81,6 +84,7 @@ def check_result(ds: xr.Dataset, *, what: str = "result") -> None:
 
     Examples
     --------
+    >>> import xarray as xr
     >>> ds = xr.Dataset({"total": ("frequency", [1.0, np.inf])}, coords={"frequency": [16.0, 90.0]})
     >>> check_result(ds)
     Traceback (most recent call last):

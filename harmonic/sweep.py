@@ -19,8 +19,10 @@ import threading
 from collections import OrderedDict
 from collections.abc import Iterable, Sequence
 
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
 import numpy as np
-import xarray as xr
 
 from ._version import __version__
 from .assemble import assemble
@@ -35,7 +37,10 @@ from .engine.products import KINDS, total_and_share
 from .engine.steady import all_clean, check_finite, steady_response, steady_response_many
 from .engine.window import window_powers
 
-__all__ = ["sweep", "check_sweep", "SWEEP_VARIABLES", "resolve_variants", "check_frequency", "check_size",
+if TYPE_CHECKING:                 # xarray is imported by the functions that build or take a Dataset
+    import xarray as xr
+
+__all__ = ["sweep", "sweep_arrays", "SweepArrays", "check_sweep", "SWEEP_VARIABLES", "resolve_variants", "check_frequency", "check_size",
            "sweep_bytes", "PAPER_FREQUENCIES", "model_arrays", "dataset", "excitation", "at_acceleration",
            "DEFAULT_FORCE", "force_description", "acceleration_description"]
 
@@ -505,6 +510,8 @@ def dataset(data_vars: dict, coords: dict, attrs: dict) -> xr.Dataset:
     :func:`_pandas_index`). Falls back to the public constructor if this xarray
     lacks the internals (the test suite checks that both give identical Datasets).
     """
+    import xarray as xr
+
     try:
         variables = {k: xr.Variable(d, np.asarray(x), a, fastpath=True) for k, (d, x, a) in (data_vars | coords).items()}
         indexes = {}
@@ -567,6 +574,65 @@ def sweep(variants="all", frequency: Iterable[float] | float = PAPER_FREQUENCIES
     force, acceleration = excitation(force, acceleration)
     if acceleration is not None:          # the unit-force sweep, rescaled per frequency at the end
         return at_acceleration(sweep(variants, f, force=1.0, tool_mass=tool_mass, window=window), acceleration)
+    parts = sweep_arrays(variants, f, force=force, tool_mass=tool_mass, window=window)
+    ds = dataset(parts.data_vars, parts.coords, parts.attrs)
+    if not parts.finite:
+        check_result(ds)             # no inf, no stray NaN (an overflow or a 0/0 past double precision)
+    return ds
+
+
+@dataclass(frozen=True)
+class SweepArrays:
+    """A force-driven sweep as plain numpy arrays: what :func:`sweep` makes its Dataset of.
+
+    Attributes
+    ----------
+    data_vars, coords : dict
+        Name -> ``(dims, values, attrs)``, ``values`` a numpy array: the variables and
+        coordinates of the sweep's Dataset (see the module docstring), in its order.
+    attrs : dict
+        The Dataset's global attrs.
+    finite : bool
+        True when every number is proven finite and NaN only pads points a variant
+        lacks (see :func:`sweep_arrays`); False: :func:`harmonic.finite.check_result`
+        of the Dataset is still due.
+    """
+
+    data_vars: dict
+    coords: dict
+    attrs: dict
+    finite: bool
+
+    def variable(self, name: str) -> np.ndarray:
+        """The values of the variable or coordinate ``name``."""
+        return (self.data_vars.get(name) or self.coords[name])[1]
+
+
+def sweep_arrays(variants="all", frequency: Iterable[float] | float = PAPER_FREQUENCIES, *,
+                 force: float | None = None, tool_mass: float | None = None,
+                 window: float | None = None) -> SweepArrays:
+    """The arrays of :func:`sweep` (force-driven) without building the Dataset: no xarray or pandas imported.
+
+    Same parameters as :func:`sweep` (no ``acceleration``); ``dataset(r.data_vars,
+    r.coords, r.attrs)`` of the result ``r`` is the Dataset :func:`sweep` returns, and
+    :func:`harmonic.io.write_arrays` writes the same NetCDF file from it.
+
+    ``finite`` is True for a steady-state sweep whose totals passed
+    :func:`harmonic.engine.steady.all_clean` (every total finite and >= a tiny
+    floor): each power ``P_j = w q_j |Z_j|^2 / sqrt 8``, ``q_j = K_jj + sqrt 3 C_jj w
+    + m_j w^2 > 0``, is >= 0 and the total is their sum, so a finite total makes
+    every power, every ``|Z_j|`` and every share ``100 P_j / total`` finite, with
+    NaN only in the padding; the whole-array scan of
+    :func:`harmonic.finite.check_result` would find nothing.
+
+    Examples
+    --------
+    >>> r = sweep_arrays("iso10068-z", [16.0, 90.0])
+    >>> r.variable("total").shape, r.finite, r.data_vars["total"][2]["units"]
+    ((1, 2), True, 'W')
+    """
+    f = check_frequency(frequency)
+    force, _ = excitation(force, None)
     force = _check_scalar(force, "force", allow_zero=False)
     if window is not None:
         window = _check_scalar(window, "window", allow_zero=False)
@@ -602,7 +668,8 @@ def sweep(variants="all", frequency: Iterable[float] | float = PAPER_FREQUENCIES
     _pad(models, data, disp)
     share = data.pop("share")
     dims = ("variant", "frequency", "point")
-    ds = dataset(
+    clean = window is None and all_clean(total, f)
+    return SweepArrays(
         {k: (dims, data[k], {"long_name": _LONG[k], "units": "W"}) for k in KINDS}
         | {
             "total": (("variant", "frequency"), total,
@@ -613,7 +680,7 @@ def sweep(variants="all", frequency: Iterable[float] | float = PAPER_FREQUENCIES
                                           "units": "m"}),
         },
         {
-            "variant": ("variant", [m.id or m.name for m in models], {"long_name": "Model variant"}),
+            "variant": ("variant", np.array([m.id or m.name for m in models]), {"long_name": "Model variant"}),
             "frequency": ("frequency", f, {"long_name": "Excitation frequency", "units": "Hz"}),
             "point": ("point", np.arange(1, nmax + 1), {"long_name": "Point of reduction (1-based)"}),
             "point_name": (("variant", "point"), names.astype(str), {"long_name": "Point of reduction"}),
@@ -624,8 +691,8 @@ def sweep(variants="all", frequency: Iterable[float] | float = PAPER_FREQUENCIES
                               np.array([[*(p.segment or "" for p in m.points), *[""] * (nmax - m.n)] for m in models],
                                        dtype=str),
                               {"long_name": "Body segment of the point"}),
-            "model_name": ("variant", [m.name for m in models], {"long_name": "Model"}),
-            "drive_point": ("variant", [m.drive_index + 1 for m in models], {"long_name": "Drive point (1-based)"}),
+            "model_name": ("variant", np.array([m.name for m in models]), {"long_name": "Model"}),
+            "drive_point": ("variant", np.array([m.drive_index + 1 for m in models]), {"long_name": "Drive point (1-based)"}),
         },
         {
             "title": "harmonic: RMS power distribution in hand-arm-tool models",
@@ -641,13 +708,9 @@ def sweep(variants="all", frequency: Iterable[float] | float = PAPER_FREQUENCIES
                                     if window is None else
                                     f"window from rest: RMS over [0, {window:g}] s of the response started at rest"),
             "harmonic_version": __version__,
-        },
+        } | ({} if window is None else {"window": window, "window_units": "s"}),
+        clean,
     )
-    if window is not None:
-        ds.attrs["window"] = window
-        ds.attrs["window_units"] = "s"
-    check_result(ds)                 # no inf, no stray NaN (an overflow or a 0/0 past double precision)
-    return ds
 
 
 #: What a sweep holds: variable -> (dims, units).
@@ -680,6 +743,8 @@ def check_sweep(ds, *, name: str = "the Dataset", extra_dims: bool = False) -> N
     ...
     harmonic.errors.HarmonicError: file 'x.nc': variable 'total' has units 'kW', expected 'W'
     """
+    import xarray as xr
+
     if not isinstance(ds, xr.Dataset):
         raise HarmonicError(f"{name} is not a harmonic sweep (an xarray.Dataset), got {type(ds).__name__}")
     for var, (dims, units) in SWEEP_VARIABLES.items():

@@ -243,6 +243,7 @@ def test_unwritable_output_after_compute_leaves_nothing(cwd, monkeypatch, capsys
         raise OSError(13, "Permission denied", str(path))
 
     monkeypatch.setattr(io, "write", fail)
+    monkeypatch.setattr(io, "write_arrays", fail)       # the default sweep writes plain arrays
     assert main(["sweep", "--frequencies", "16", "--out", "s.nc"]) == 2
     err = capsys.readouterr().err
     assert err == "harmonic: error: cannot access 's.nc': Permission denied\n"

@@ -34,7 +34,8 @@ def test_import_harmonic_loads_no_heavy_modules_nor_xarray():
 def test_a_public_name_loads_its_module_on_first_access():
     assert loaded_after("import harmonic; harmonic.load('iso10068-z'); harmonic.Model", DATA) == []
     assert loaded_after("import harmonic; harmonic.sweep") == []
-    assert "xarray" in loaded_after("import harmonic; harmonic.sweep", DATA)
+    assert loaded_after("import harmonic; harmonic.sweep; harmonic.io", DATA) == []     # xarray: when a Dataset is made
+    assert "xarray" in loaded_after("import harmonic; harmonic.sweep('iso10068-z', [16.0])", DATA)
 
 
 def test_the_kernels_load_no_heavy_modules():
@@ -54,15 +55,27 @@ def test_help_loads_no_heavy_modules_nor_xarray():
     assert done.returncode == 0 and "usage" in done.stdout.lower()
 
 
-def _small_sweep(tmp_path) -> str:
+def _small_sweep(tmp_path, *extra: str) -> str:
     out = tmp_path / "sweep.nc"
-    return (f"from harmonic.cli import main\nassert main(['sweep', '--variants', 'all', '--out', {str(out)!r}]) == 0\n"
-            f"import harmonic\nassert float(harmonic.io.read({str(out)!r}).total.max()) > 0")
+    return (f"from harmonic.cli import main\n"
+            f"assert main(['sweep', '--variants', 'all', *{list(extra)!r}, '--out', {str(out)!r}]) == 0\n"
+            f"import os\nassert os.path.getsize({str(out)!r}) > 0")
 
 
-def test_a_small_sweep_written_to_netcdf_loads_no_dask_matplotlib_or_scipy_integrate(tmp_path):
-    """xarray imports dask (and distributed) to build and write a Dataset unless harmonic._xarray wraps its checks."""
-    assert loaded_after(_small_sweep(tmp_path), ("dask", "distributed", "matplotlib", "scipy.integrate", "polars")) == []
+@pytest.mark.parametrize("extra", [(), ("--acceleration", "10rms")], ids=["arrays", "dataset"])
+def test_a_small_sweep_written_to_netcdf_loads_no_dask_matplotlib_or_scipy_integrate(tmp_path, extra):
+    """xarray imports dask (and distributed) to build and write a Dataset unless harmonic._xarray wraps its checks
+    (the Dataset path: a prescribed acceleration)."""
+    assert loaded_after(_small_sweep(tmp_path, *extra),
+                        ("dask", "distributed", "matplotlib", "scipy.integrate", "polars")) == []
+
+
+def test_the_default_sweep_command_loads_neither_xarray_nor_pandas(tmp_path):
+    """``harmonic sweep`` to .nc computes and writes plain arrays (harmonic.sweep.sweep_arrays, harmonic.io.write_arrays)."""
+    out = tmp_path / "sweep.nc"
+    statement = f"from harmonic.cli import main\nassert main(['sweep', '--variants', 'all', '--out', {str(out)!r}]) == 0"
+    assert loaded_after(statement, HEAVY + DATA + ("scipy",)) == []
+    assert out.stat().st_size > 0
 
 
 def test_a_small_sweep_loads_no_numba(tmp_path):

@@ -109,8 +109,9 @@ def _exit_code(e: SystemExit) -> int:
     return 1
 
 
-#: Commands that never touch xarray: its import (about 1 s with pandas) is not paid for them.
-_NO_XARRAY = ("models",)
+#: Commands that never touch xarray, or import it themselves only when they need it (``sweep``: not for its
+#: default run, see :mod:`harmonic.cli.sweep`): its import (about 0.5-1 s with pandas) is not paid for them.
+_NO_XARRAY = ("models", "sweep")
 
 
 def _lazy_dask_checks() -> None:

@@ -4,6 +4,10 @@
 with a progress bar on a terminal when it takes more than about 2 s), prints
 the peak total power per variant and writes the Dataset through
 :func:`harmonic.io.write` (atomic: an interrupted run leaves the old file).
+A force-driven sweep to ``.nc`` in one piece (the default run) never builds the
+Dataset: :func:`harmonic.sweep.sweep_arrays` computes the arrays and
+:func:`harmonic.io.write_arrays` writes the same file from them, so neither
+xarray nor pandas is imported (about half of the command's time).
 
 Examples
 --------
@@ -63,11 +67,8 @@ def swept(args, models, f):
 
     kw = dict(force=args.force, tool_mass=args.tool_mass, window=args.window,
               acceleration=getattr(args, "acceleration", None))
-    per = _COST["steady" if args.window is None else "window"] * len(models)
-    pieces = int(min(f.size * per / 0.5, 50))          # about half a second each
-    if args.window is None:
-        pieces = min(pieces, f.size // _MIN_PIECE)         # each piece big enough for the compiled kernel
-    if not bar_wanted(args) or f.size * per < 2.0 or pieces < 2:
+    pieces = _pieces(args, len(models), f)
+    if not pieces:
         return sweep(models, f, **kw)
     import xarray as xr
     from tqdm.auto import tqdm
@@ -88,33 +89,67 @@ def resolve(args):
     return resolve_variants(args.variants, tool_mass=args.tool_mass)
 
 
-def run(args) -> int:
-    """Run a parsed ``harmonic sweep``; return 0."""
+def _fast(args, models, f, target) -> bool:
+    """Whether this sweep is computed and written as plain arrays (no xarray, no pandas: about 0.5 s less).
+
+    A force-driven sweep to ``.nc`` computed in one piece (no progress bar); the
+    others (``--acceleration``, ``.csv``, ``.zarr``, sweeps long enough for a bar)
+    go through the Dataset.
+    """
+    return (getattr(args, "acceleration", None) is None and target.suffix.lower() == ".nc"
+            and not _pieces(args, len(models), f))
+
+
+def _pieces(args, nmodels: int, f) -> int:
+    """How many pieces :func:`swept` sweeps in (0: one call, no bar)."""
+    per = _COST["steady" if args.window is None else "window"] * nmodels
+    pieces = int(min(f.size * per / 0.5, 50))          # about half a second each
+    if args.window is None:
+        pieces = min(pieces, f.size // _MIN_PIECE)         # each piece big enough for the compiled kernel
+    if not bar_wanted(args) or f.size * per < 2.0 or pieces < 2:
+        return 0
+    return pieces
+
+
+def _table(variants, frequency, total) -> None:
+    """Print the peak total power per variant: ``variants`` (V,), ``frequency`` (F,) [Hz], ``total`` (V, F) [W]."""
     import numpy as np
 
+    width = max(8, *(len(str(v)) for v in variants))
+    print(f"{'variant':<{width}}  {'peak total RMS power [W]':>24}  {'at [Hz]':>8}")
+    for v, row in zip(variants, total):
+        i = int(np.nanargmax(row))
+        print(f"{str(v):<{width}}  {row[i]:>24.4g}  {frequency[i]:>8.4g}")
+
+
+def run(args) -> int:
+    """Run a parsed ``harmonic sweep``; return 0."""
     from .. import io
 
     target = io.check_target(args.out, inputs=inputs_of(args))
     models = resolve(args)
     f, how = frequency_grid(args, models)
     warn_window(args.window, f)
-    ds = swept(args, models, f)
-    exc = excitation_text(ds)
-    print(f"swept {ds.sizes['variant']} variants x {f.size} frequencies ({how}), {measure_text(ds)}, "
-          f"{exc}, {mass_text(ds)}")
-    width = max(8, *(len(str(v)) for v in ds.variant.values))
-    freq = ds.frequency.values
-    print(f"{'variant':<{width}}  {'peak total RMS power [W]':>24}  {'at [Hz]':>8}")
-    for v in ds.variant.values:
-        total = ds.total.sel(variant=v).values
-        i = int(np.nanargmax(total))
-        print(f"{str(v):<{width}}  {total[i]:>24.4g}  {freq[i]:>8.4g}")
+    res = None
+    if _fast(args, models, f, target):
+        from ..sweep import sweep_arrays
+
+        res = sweep_arrays(models, f, force=args.force, tool_mass=args.tool_mass, window=args.window)
+        values, save = res.variable, io.write_arrays
+    if res is None or not res.finite:      # else, or at the edge of double precision: the Dataset, fully checked
+        from .. import _xarray  # noqa: F401  (xarray with its dask checks made lazy, as for the other commands)
+
+        res = swept(args, models, f)
+        values, save = (lambda name: res[name].values), io.write
+    print(f"swept {len(models)} variants x {f.size} frequencies ({how}), {measure_text(res)}, "
+          f"{excitation_text(res)}, {mass_text(res)}")
+    _table(values("variant"), values("frequency"), values("total"))
     kind = {".nc": "NetCDF; read with harmonic.io.read or xarray.open_dataset", ".csv": "CSV, tidy long form",
             ".zarr": "Zarr store; read with harmonic.io.read or xarray.open_zarr"}[target.suffix.lower()]
     sys.stdout.flush()
     before = _identity(target)
     try:
-        io.write(ds, target, progress=bar_wanted(args))
+        save(res, target, progress=bar_wanted(args))
         hold_signals()                # the file is in place: what remains is to say so, and exit 0
     except KeyboardInterrupt as e:
         if not (getattr(e, "harmonic_written", None) or _identity(target) not in (before, None)):

@@ -17,6 +17,10 @@ Formats, chosen by the suffix of the path:
   in the shortest form that reads back to the identical double), in pieces of
   about 10^6 rows.
 
+:func:`write_arrays` writes the same ``.nc`` file from a sweep's plain arrays
+(:func:`harmonic.sweep.sweep_arrays`) without importing xarray or pandas (what
+``harmonic sweep`` does by default). The package loads its modules on first use.
+
 Writes are atomic: the data go to a temporary file in the target directory,
 which replaces the target only when complete (:func:`os.replace`); on any error
 no file is left behind.
@@ -32,14 +36,39 @@ process or here), :mod:`~harmonic.io.signals` (SIGINT and SIGTERM during a write
 
 from __future__ import annotations
 
-from ..sweep import SWEEP_VARIABLES, check_sweep   # the sweep's data contract (re-exported)
-from .atomic import publish, publish_file, remove_stale, write
-from .csv import CSV_COLUMNS
-from .model import save_model
-from .netcdf import COMPLEX_DIM, declared_bytes, decode, encode
-from .reading import open_sweep, read
-from .target import NO_SPACE, SUFFIXES, TOO_LARGE, check_target, estimate_bytes
+import importlib
 
-__all__ = ["write", "read", "open_sweep", "encode", "decode", "check_target", "check_sweep", "publish",
+#: Public name -> the submodule that defines it, imported on first access (PEP 562): ``harmonic sweep`` writes
+#: its NetCDF through :mod:`~harmonic.io.atomic` without importing xarray, which the reading and CSV modules need.
+_EXPORTS = {
+    "SWEEP_VARIABLES": "..sweep", "check_sweep": "..sweep",     # the sweep's data contract (re-exported)
+    "publish": ".atomic", "publish_file": ".atomic", "remove_stale": ".atomic", "write": ".atomic",
+    "write_arrays": ".atomic",
+    "CSV_COLUMNS": ".csv", "save_model": ".model",
+    "COMPLEX_DIM": ".netcdf", "declared_bytes": ".netcdf", "decode": ".netcdf", "encode": ".netcdf",
+    "open_sweep": ".reading", "read": ".reading",
+    "NO_SPACE": ".target", "SUFFIXES": ".target", "TOO_LARGE": ".target", "check_target": ".target",
+    "estimate_bytes": ".target",
+}
+
+_SUBMODULES = ("atomic", "contents", "csv", "inputs", "model", "netcdf", "reading", "signals", "target", "writer")
+
+__all__ = ["write", "write_arrays", "read", "open_sweep", "encode", "decode", "check_target", "check_sweep", "publish",
            "remove_stale", "save_model", "publish_file", "SWEEP_VARIABLES",
            "estimate_bytes", "declared_bytes", "CSV_COLUMNS", "SUFFIXES", "COMPLEX_DIM", "NO_SPACE", "TOO_LARGE"]
+
+
+def __getattr__(name: str):
+    """Import a public name's module, or a submodule (``harmonic.io.atomic``), on first access (PEP 562)."""
+    module = _EXPORTS.get(name)
+    if module is None and name in _SUBMODULES:
+        return importlib.import_module(f".{name}", __name__)       # the import system sets the attribute
+    if module is None:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    value = getattr(importlib.import_module(module, __name__), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(__all__))

@@ -16,17 +16,22 @@ import stat
 import sys
 import tempfile
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-import xarray as xr
 from ..errors import HarmonicError
 from ..finite import check_result
-from .csv import _check_csv
 from .netcdf import _require, _require_h5py
 from .signals import _deliver_pending, _main_thread, _mask, _on_term, _Terminate
-from .target import NO_SPACE, TOO_LARGE, _cause, _check_space, _is_lazy, _suffix, estimate_bytes, largest_file_bytes
+from .target import (NO_SPACE, TOO_LARGE, _cause, _check_space, _is_lazy, _suffix, array_bytes, estimate_bytes,
+                     largest_file_bytes)
 from .writer import COMPLETE, _fsync, _in_process, _run_writer, _WriterCrashed
 
-__all__ = ['write', 'publish', 'publish_file', 'remove_stale', 'host_tag', 'STALE_AGE']
+if TYPE_CHECKING:
+    import xarray as xr
+
+    from ..sweep import SweepArrays
+
+__all__ = ['write', 'write_arrays', 'publish', 'publish_file', 'remove_stale', 'host_tag', 'STALE_AGE']
 
 def _alive(pid: int) -> bool:
     try:
@@ -248,28 +253,75 @@ def write(ds: xr.Dataset, path: str | os.PathLike, *, progress: bool = False) ->
     >>> d = tempfile.mkdtemp()
     >>> ds = harmonic.sweep("iso10068-z", [16.0, 90.0])
     >>> p = write(ds, os.path.join(d, "sweep.nc"))
+    >>> import xarray as xr
     >>> xr.testing.assert_identical(harmonic.io.read(p), ds)
     >>> print(open(write(ds, os.path.join(d, "sweep.csv"))).readline().strip())
     result,variant,tool_mass_kg,excitation,measure,frequency_Hz,quantity,point,point_name,element,element_id,segment,value,units
     """
+    import xarray as xr
+
     if not isinstance(ds, xr.Dataset):
         raise HarmonicError(f"write takes an xarray.Dataset, got {type(ds).__name__}")
     path = Path(path)
     suffix = _suffix(path)
     check_result(ds, what=f"out: {path.name}")      # no inf or stray NaN is ever written
     if suffix == ".csv":
+        from .csv import _check_csv
+
         _check_csv(ds)
     elif suffix == ".zarr":
         _require("zarr", "out: Zarr stores need the zarr package (pip install zarr), or write .nc")
     else:
         _require_h5py()
+    return _commit(ds, path, suffix, progress=progress,
+                   sizes=lambda: (estimate_bytes(ds, suffix),
+                                  largest_file_bytes(ds, suffix) if suffix == ".zarr" else None),
+                   in_process=suffix == ".csv" or _is_lazy(ds))
+
+
+def write_arrays(parts: SweepArrays, path: str | os.PathLike, *, progress: bool = False) -> Path:
+    """Write a sweep given as plain arrays (:func:`harmonic.sweep.sweep_arrays`) to a ``.nc`` file, as :func:`write`.
+
+    The same file as ``write(dataset(...), path)`` of its Dataset (the NetCDF
+    written by h5netcdf directly, :func:`harmonic.io.netcdf.arrays_to_netcdf`),
+    with the same checks, atomic rename and signal handling, but neither
+    xarray nor pandas imported. ``parts.finite`` False (a sweep at the edge of
+    double precision): the Dataset is built and checked, and :func:`write` writes it.
+
+    Examples
+    --------
+    >>> import tempfile, os, xarray as xr, harmonic
+    >>> from harmonic.sweep import sweep_arrays
+    >>> p = write_arrays(sweep_arrays("iso10068-z", [16.0, 90.0]), os.path.join(tempfile.mkdtemp(), "s.nc"))
+    >>> xr.testing.assert_identical(harmonic.io.read(p), harmonic.sweep("iso10068-z", [16.0, 90.0]))
+    """
+    path = Path(path)
+    suffix = _suffix(path)
+    if suffix != ".nc":
+        raise HarmonicError(f"out: write_arrays writes .nc files, got {str(path)!r} (use harmonic.io.write)")
+    if not parts.finite:
+        from ..sweep import dataset
+
+        return write(dataset(parts.data_vars, parts.coords, parts.attrs), path, progress=progress)
+    _require_h5py()
+    return _commit(parts, path, suffix, progress=progress, in_process=False,
+                   sizes=lambda: (array_bytes(v[1] for v in (*parts.data_vars.values(), *parts.coords.values())),
+                                  None))
+
+
+def _commit(ds, path: Path, suffix: str, *, progress: bool, sizes, in_process: bool) -> Path:
+    """The checks of the target and the space, then the serialisation into a temporary file and its rename.
+
+    ``sizes()``: (estimated bytes of the file, of its largest file (Zarr) or None); ``in_process``:
+    serialise here instead of in a forked writer.
+    """
     directory = path.parent if str(path.parent) else Path(".")
     _check_kind(path, suffix)
     if not directory.is_dir():
         raise HarmonicError(f"out: cannot write {str(path)!r}: directory {str(directory)!r} does not exist")
     remove_stale(path)
-    nbytes = estimate_bytes(ds, suffix)
-    _check_space(path, directory, nbytes, largest_file_bytes(ds, suffix) if suffix == ".zarr" else nbytes)
+    nbytes, largest = sizes()
+    _check_space(path, directory, nbytes, nbytes if largest is None else largest)
     bar = _bar(nbytes, path) if progress else None
     old_term = None
     tmp = _temp_name(path, "v" if suffix == ".zarr" else "tmp")
@@ -286,7 +338,7 @@ def write(ds: xr.Dataset, path: str | os.PathLike, *, progress: bool = False) ->
             cause = _cause(e, tmp, directory) or e.strerror or str(e)
             raise HarmonicError(f"out: cannot write {str(path)!r}: {cause}") from None
         try:
-            if suffix == ".csv" or _is_lazy(ds) or not hasattr(os, "fork"):
+            if in_process or not hasattr(os, "fork"):
                 _in_process(ds, suffix, tmp, bar)         # CSV: polars' thread pool must not cross a fork
             else:
                 _run_writer(ds, suffix, tmp, bar)

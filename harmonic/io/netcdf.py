@@ -4,19 +4,25 @@ NetCDF has no complex type: :func:`encode` stores each complex variable with an
 extra trailing dimension ``complex`` and the attribute ``complex_encoding =
 "real_imag"``, :func:`decode` turns it back (and string arrays read back as
 objects into unicode arrays); :func:`declared_bytes` sizes a NetCDF-4 file's
-arrays from its metadata alone.
+arrays from its metadata alone. :func:`arrays_to_netcdf` writes the NetCDF file of a
+Dataset given as plain arrays through h5netcdf itself, the file xarray's
+``to_netcdf(engine="h5netcdf")`` makes of :func:`encode` of that Dataset, without
+importing xarray or pandas (``harmonic sweep`` saves about half a second so).
 """
 
 from __future__ import annotations
 
 import os
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-import xarray as xr
 from ..errors import HarmonicError
 
-__all__ = ['encode', 'decode', 'declared_bytes', 'COMPLEX_DIM']
+if TYPE_CHECKING:
+    import xarray as xr
+
+__all__ = ['encode', 'decode', 'declared_bytes', 'arrays_to_netcdf', 'COMPLEX_DIM']
 
 #: Name of the extra dimension holding the real and imaginary parts in NetCDF.
 COMPLEX_DIM = "complex"
@@ -53,6 +59,8 @@ def encode(ds: xr.Dataset) -> xr.Dataset:
     >>> enc.z.dims, enc.z.values.tolist(), enc.z.attrs["complex_encoding"]
     (('f', 'complex'), [[1.0, 2.0]], 'real_imag')
     """
+    import xarray as xr
+
     out = ds.copy()
     for name, var in ds.variables.items():
         if np.iscomplexobj(var.values):
@@ -79,6 +87,8 @@ def decode(ds: xr.Dataset) -> xr.Dataset:
     >>> ds = xr.Dataset({"z": ("f", np.array([1 + 2j, -3j]), {"units": "m"})})
     >>> xr.testing.assert_identical(decode(encode(ds)), ds)
     """
+    import xarray as xr
+
     out = ds.copy()
     for name, var in ds.variables.items():
         if "complex_encoding" in var.attrs:
@@ -127,3 +137,73 @@ def declared_bytes(path: str | os.PathLike) -> int:
     with h5py.File(path, "r") as f:
         f.visititems(visit)
     return total
+
+
+#: The label values of the ``complex`` dimension and its attrs (as :func:`encode` makes them).
+_COMPLEX_COORD = (np.array(["real", "imag"]), {"long_name": "Part of a complex value"})
+
+
+def _encoded(data_vars: dict, coords: dict) -> dict:
+    """Name -> ``(dims, values, attrs, is_coord)`` as :func:`encode` stores them: complex split, ``complex`` last."""
+    out = {}
+    for group, is_coord in ((data_vars, False), (coords, True)):
+        for name, (dims, values, attrs) in group.items():
+            dims = (dims,) if isinstance(dims, str) else tuple(dims)
+            values = np.asarray(values)
+            if np.iscomplexobj(values):
+                if is_coord:
+                    raise HarmonicError(f"cannot store complex coordinate {name!r} in NetCDF")
+                values = np.stack([values.real, values.imag], axis=-1)
+                dims, attrs = (*dims, COMPLEX_DIM), {**attrs, "complex_encoding": "real_imag"}
+            out[name] = (dims, values, dict(attrs), is_coord)
+    if any(COMPLEX_DIM in v[0] for v in out.values()):
+        out[COMPLEX_DIM] = ((COMPLEX_DIM,), *_COMPLEX_COORD, True)
+    return out
+
+
+def arrays_to_netcdf(data_vars: dict, coords: dict, attrs: dict, path: str | os.PathLike) -> None:
+    """Write the NetCDF-4 file of ``xr.Dataset(data_vars, coords=coords, attrs=attrs)`` without xarray.
+
+    ``data_vars`` and ``coords``: name -> ``(dims, values, attrs)`` (numpy arrays,
+    as :class:`harmonic.sweep.SweepArrays` holds them). The file is what
+    :func:`harmonic.io.write` makes of that Dataset (``encode(ds).to_netcdf(path,
+    engine="h5netcdf")``): the same dimensions in order of first use, variables,
+    attrs, complex encoding (:func:`encode`), CF encoding as xarray does it by
+    default (``_FillValue`` NaN on floats, variable-length strings for text, the
+    non-dimension coordinates a variable spans named in its ``coordinates``
+    attribute) and contiguous storage; ``xarray.open_dataset`` reads identical
+    Datasets from both (``tests/test_start_netcdf.py``). No fsync here.
+
+    Examples
+    --------
+    >>> import tempfile, os, numpy as np, xarray as xr
+    >>> p = os.path.join(tempfile.mkdtemp(), "a.nc")
+    >>> arrays_to_netcdf({"z": ("f", np.array([1 + 2j]), {"units": "m"})},
+    ...              {"f": ("f", np.array([16.0]), {"units": "Hz"})}, {"kind": "demo"}, p)
+    >>> xr.open_dataset(p).z.dims
+    ('f', 'complex')
+    """
+    import h5netcdf
+    import h5py
+
+    variables = _encoded(data_vars, coords)
+    dims: dict = {}
+    for name, (vdims, values, _, _) in variables.items():
+        for d, n in zip(vdims, values.shape):
+            dims.setdefault(d, n)
+    extra = {name: v for name, v in variables.items() if v[3] and name not in dims}
+    with h5netcdf.File(path, "w") as f:
+        f.dimensions = dims
+        for name, (vdims, values, vattrs, is_coord) in variables.items():
+            text = values.dtype.kind in "UO"
+            var = f.create_variable(name, dimensions=vdims, dtype=h5py.string_dtype() if text else values.dtype,
+                                    fillvalue=np.nan if values.dtype.kind == "f" else None)
+            var[...] = values.astype(object) if text else values
+            for key, value in vattrs.items():
+                var.attrs[key] = value
+            if not is_coord:
+                spanned = sorted(c for c, (cdims, _, _, _) in extra.items() if set(cdims) <= set(vdims))
+                if spanned:
+                    var.attrs["coordinates"] = " ".join(spanned)
+        for key, value in attrs.items():
+            f.attrs[key] = np.asarray(value) if isinstance(value, (list, tuple)) else value

@@ -12,12 +12,15 @@ import math
 import os
 from pathlib import Path
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 
-import xarray as xr
 from ..errors import HarmonicError
 from ..limits import format_bytes
-from .csv import csv_rows_estimate
+
+if TYPE_CHECKING:
+    import xarray as xr
 
 __all__ = ['check_target', 'check_not_input', 'estimate_bytes', 'largest_file_bytes', 'SUFFIXES', 'NO_SPACE', 'TOO_LARGE']
 
@@ -102,9 +105,16 @@ def estimate_bytes(ds: xr.Dataset, suffix: str = ".nc") -> int:
     (True, 2800)
     """
     if suffix == ".csv":                          # about 100 bytes a row (the padding counted)
+        from .csv import csv_rows_estimate
+
         return 100 * csv_rows_estimate(ds) + 200
+    return array_bytes(ds.variables.values())
+
+
+def array_bytes(arrays) -> int:
+    """Bytes of ``arrays`` (anything with ``dtype`` and ``shape``) as a file stores them: text 8 bytes a value."""
     total = 0
-    for var in ds.variables.values():
+    for var in arrays:
         itemsize = 8 if var.dtype.kind in "OU" else var.dtype.itemsize
         total += int(np.prod(var.shape, dtype=float)) * itemsize
     return total

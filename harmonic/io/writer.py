@@ -11,11 +11,13 @@ from __future__ import annotations
 import os
 import signal
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-import xarray as xr
-from .csv import _write_csv
-from .netcdf import encode
+from .netcdf import encode, arrays_to_netcdf
 from .signals import _Deferred, _main_thread, _mask
+
+if TYPE_CHECKING:
+    import xarray as xr
 
 __all__ = ["COMPLETE"]
 
@@ -36,9 +38,16 @@ def _fsync(path) -> None:
 def _serialise(ds: xr.Dataset, suffix: str, tmp: Path, bar=None, checkpoint=None) -> None:
     """Write ``ds`` to the temporary ``tmp`` in the format of ``suffix``, then fsync it.
 
+    ``ds`` may also be a :class:`harmonic.sweep.SweepArrays` (``.nc`` only: :func:`arrays_to_netcdf`).
     ``bar`` (CSV progress) and ``checkpoint`` (CSV: delivers a pending signal) are called after each piece.
     """
+    if not hasattr(ds, "to_netcdf"):      # plain arrays (harmonic.sweep.SweepArrays), NetCDF: h5netcdf itself
+        arrays_to_netcdf(ds.data_vars, ds.coords, ds.attrs, tmp)
+        _fsync(tmp)
+        return
     if suffix == ".csv":
+        from .csv import _write_csv
+
         with open(tmp, "wb") as handle:
             _write_csv(ds, handle, bar, checkpoint)
             handle.flush()
