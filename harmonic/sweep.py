@@ -452,19 +452,21 @@ def _pad(models, data: dict, disp) -> None:
 _PAD_PIECE, _PAD_SPLIT = 1 << 16, 1 << 18
 
 
-def _check(models, f, force: float, data: dict, total, arrays) -> None:
+def _check(models, f, force: float, data: dict, total, arrays) -> bool:
     """A one-line error for the first model whose results are not finite, or exact shares; never a silent NaN.
 
     :func:`harmonic.engine.steady.check_finite` per model, unless all the totals
     are clean (:func:`harmonic.engine.steady.all_clean`, one pass over all of them).
+    Returns whether they were clean.
     """
     if not models or all_clean(total[:len(models)], f):
-        return
+        return True
     for i, (model, (m, C, K)) in enumerate(zip(models, arrays)):
         fvec = np.zeros((1, model.n))
         fvec[0, model.drive_index] = force
         check_finite(m[None], C[None], K[None], f, fvec,
                      {"total": total[i][None], "share": data["share"][i, :, :model.n][None]}, name=model.id or model.name)
+    return False
 
 
 #: Small coordinates (at most this many bytes) whose pandas Index :func:`dataset` keeps ...
@@ -664,11 +666,10 @@ def sweep_arrays(variants="all", frequency: Iterable[float] | float = PAPER_FREQ
         except HarmonicError:
             _check(models[:i], f, force, data, total, arrays)     # the models before it are reported first
             raise
-    _check(models, f, force, data, total, arrays)
+    clean = _check(models, f, force, data, total, arrays) and window is None
     _pad(models, data, disp)
     share = data.pop("share")
     dims = ("variant", "frequency", "point")
-    clean = window is None and all_clean(total, f)
     return SweepArrays(
         {k: (dims, data[k], {"long_name": _LONG[k], "units": "W"}) for k in KINDS}
         | {

@@ -19,7 +19,7 @@ from typing import TYPE_CHECKING
 if TYPE_CHECKING:
     import xarray as xr
 
-__all__ = ["pyplot", "axes", "write_figures", "Staged", "mark_iso_range", "is_iso", "ISO_RANGE", "DENSE"]
+__all__ = ["pyplot", "axes", "write_figures", "Staged", "mark_iso_range", "is_iso", "log_labels", "ISO_RANGE", "DENSE"]
 
 #: Frequency range [Hz] in which ISO 10068 defines the hand-arm impedance.
 ISO_RANGE = (10.0, 500.0)
@@ -37,6 +37,47 @@ def pyplot():
     import matplotlib.pyplot as plt
 
     return plt
+
+
+_SUPERSCRIPT = str.maketrans("0123456789-", "\u2070\u00b9\u00b2\u00b3\u2074\u2075\u2076\u2077\u2078\u2079\u207b")
+
+
+def _plain_power(text: str) -> str:
+    """``$\\mathdefault{2\\times10^{-3}}$`` -> ``2×10⁻³`` (plain text, unicode superscripts); other text unchanged."""
+    import re
+
+    m = re.fullmatch(r"\$\\mathdefault\{(?:(-?[0-9.]+)\\times)?(-?)(10)\^\{(-?[0-9]+)\}\}\$", text)
+    if m is None:
+        return text
+    coefficient, sign, base, exponent = m.groups()
+    times = coefficient + "\u00d7" if coefficient else ""
+    return times + ("\u2212" if sign else "") + base + exponent.translate(_SUPERSCRIPT)
+
+
+def log_labels(axis):
+    """Label a log ``axis`` (``ax.xaxis`` or ``ax.yaxis``) as matplotlib does, ``10³`` and ``2×10¹``, in plain text.
+
+    matplotlib's log tick labels are mathtext (``$10^{3}$``), whose parsing and
+    layout is about a tenth of drawing a sweep's figures; the same labels in
+    unicode superscripts are drawn as ordinary text and look the same. Returns ``axis``.
+
+    Examples
+    --------
+    >>> ax = pyplot().subplots()[1]
+    >>> _ = ax.set_yscale("log")
+    >>> _ = log_labels(ax.yaxis)
+    >>> ax.yaxis.get_major_formatter()(1e-3), ax.yaxis.get_minor_formatter()(20.0)
+    ('10\u207b\u00b3', '2\u00d710\u00b9')
+    """
+    from matplotlib.ticker import LogFormatterSciNotation
+
+    class PlainLog(LogFormatterSciNotation):
+        def __call__(self, x, pos=None):
+            return _plain_power(super().__call__(x, pos))
+
+    axis.set_major_formatter(PlainLog())
+    axis.set_minor_formatter(PlainLog(labelOnlyBase=False))
+    return axis
 
 
 def axes(ax):

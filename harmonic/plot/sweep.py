@@ -27,7 +27,7 @@ import numpy as np
 import xarray as xr
 
 from ..errors import HarmonicError
-from .common import DENSE, axes as _axes, is_iso, mark_iso_range, pyplot
+from .common import DENSE, axes as _axes, is_iso, log_labels, mark_iso_range, pyplot
 
 __all__ = ["plot_spectrum", "plot_total", "plot_total_quantiles", "plot_shares", "plot_increase", "plot_ig", "plot_segment_shares",
            "mark_frequencies", "figures_of_sweep", "check_sweep", "DECADES", "STYLES"]
@@ -65,6 +65,7 @@ def _frequency_axis(ax, ds: xr.Dataset, *, style: str = "band", iso: bool = Fals
 
         ax.set_xlim(f.min(), f.max())
         ax.xaxis.set_minor_locator(LogLocator(subs=(2.0, 5.0)))    # 2 and 5 of each decade: fewer, faster ticks
+        log_labels(ax.xaxis)                                        # 10³ as plain text, not mathtext
     else:                                   # ticks at the frequencies drawn, in plain numbers
         from matplotlib.ticker import FixedLocator, NullLocator
 
@@ -172,6 +173,7 @@ def plot_spectrum(ds: xr.Dataset, kind: str, *, variant: str | None = None, ax=N
             drawn.append(y)
         ax.set_title(f"{variant}: RMS power of {kind} per point ({_measure(ds)})")
     ax.set_yscale("log")
+    log_labels(ax.yaxis)
     _useful_range(ax, drawn)
     ax.set_ylabel(f"RMS power of {_KIND_LABEL[kind]} [W]")
     _frequency_axis(ax, ds, iso=is_iso(ds, variant))
@@ -194,6 +196,7 @@ def plot_total(ds: xr.Dataset, *, ax=None, linestyle: str = "-", label_suffix: s
         _line(ax, ds, ds.total.sel(variant=v).values, index=i, label=f"{v}{label_suffix}", linestyle=linestyle,
               color=f"C{i}")
     ax.set_yscale("log")
+    log_labels(ax.yaxis)
     _useful_range(ax, ds.total.values)
     ax.set_ylabel("Total RMS power [W]")
     ax.set_title(f"Total RMS power in the hand-arm-tool system ({_measure(ds)})")
@@ -386,6 +389,7 @@ def plot_total_quantiles(ds: xr.Dataset, *, quantiles=(0.05, 0.5, 0.95), ax=None
         ax.fill_between(f, one[0], one[2], color=f"C{i}", alpha=0.25, lw=0)
         ax.plot(f, one[1], color=f"C{i}", label=f"{v}: median, band {100 * lo:g}-{100 * hi:g} %")
     ax.set_yscale("log")
+    log_labels(ax.yaxis)
     _useful_range(ax, q.values)
     ax.set_ylabel("Total RMS power [W]")
     ax.set_title(f"Total RMS power over {ds.sizes['sample']} Monte Carlo samples ({_measure(ds)})")
@@ -487,7 +491,7 @@ def figures_of_sweep(ds: xr.Dataset, out, *, progress=None) -> list:
         fig, ax = plt.subplots(figsize=(8, 5))
         try:
             plot_total(ds, ax=ax)
-            fig.tight_layout()
+            fig.subplots_adjust(left=0.1, right=0.97, bottom=0.11, top=0.93)    # fixed: no layout pass (tight_layout)
             fig.savefig(stage("total.png"), dpi=110, format="png", pil_kwargs={"compress_level": 1})
         finally:
             plt.close(fig)
