@@ -35,6 +35,13 @@ def _fsync(path) -> None:
         os.close(fd)
 
 
+def _write_csv(ds, handle, bar=None, checkpoint=None) -> None:
+    """:func:`harmonic.io.csv._write_csv`, imported when a CSV is written (it imports xarray)."""
+    from .csv import _write_csv as write
+
+    write(ds, handle, bar, checkpoint)
+
+
 def _serialise(ds: xr.Dataset, suffix: str, tmp: Path, bar=None, checkpoint=None) -> None:
     """Write ``ds`` to the temporary ``tmp`` in the format of ``suffix``, then fsync it.
 
@@ -46,8 +53,6 @@ def _serialise(ds: xr.Dataset, suffix: str, tmp: Path, bar=None, checkpoint=None
         _fsync(tmp)
         return
     if suffix == ".csv":
-        from .csv import _write_csv
-
         with open(tmp, "wb") as handle:
             _write_csv(ds, handle, bar, checkpoint)
             handle.flush()

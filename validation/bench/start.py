@@ -3,7 +3,8 @@
 Times, each in a new interpreter, round-robin (median of the repeats): the
 bare interpreter (``python -c pass``, the baseline), ``import harmonic``,
 ``harmonic --help``, ``harmonic sweep --variants all --out FILE.nc`` (5 x 1000
-frequencies, NetCDF written) and ``harmonic.sweep`` of the five paper systems
+frequencies, NetCDF written; neither xarray nor pandas imported), ``harmonic plot
+FILE.nc`` of that sweep (its five figures) and ``harmonic.sweep`` of the five paper systems
 at the benchmark's large size (with numba's cache, and once with an empty
 cache: the compile after an install); and a fresh process's first consecutive
 large sweeps, each against the baseline (batched ``np.linalg.solve``) timed in
@@ -40,11 +41,12 @@ __all__ = ["run", "render", "SIZES", "TINY", "TITLE", "WATCHED", "TARGETS"]
 
 TITLE = "Start-up"
 
-SIZES = {"full": {"repeats": 9, "nfreq": 100_000, "compile": True, "first_calls": 6, "first_repeats": 5},
-         "quick": {"repeats": 3, "nfreq": 10_000, "compile": False, "first_calls": 4, "first_repeats": 2}}
+SIZES = {"full": {"repeats": 9, "nfreq": 100_000, "compile": True, "first_calls": 6, "first_repeats": 5, "plot": True},
+         "quick": {"repeats": 3, "nfreq": 10_000, "compile": False, "first_calls": 4, "first_repeats": 2,
+                   "plot": True}}
 
-#: For tests: one repeat, no large sweep.
-TINY = {"repeats": 1, "nfreq": 0, "compile": False, "first_calls": 0, "first_repeats": 1}
+#: For tests: one repeat, no large sweep, no plot.
+TINY = {"repeats": 1, "nfreq": 0, "compile": False, "first_calls": 0, "first_repeats": 1, "plot": False}
 
 #: A fresh process's consecutive sweeps, then the baseline (batched ``np.linalg.solve`` of the
 #: displacements, 2048 frequencies per batch) in the same process; JSON of the times [s].
@@ -71,7 +73,8 @@ print(json.dumps({{"calls": calls, "total": total, "baseline": sorted(base)[1], 
 WATCHED = ("matplotlib", "scipy.integrate", "dask", "distributed", "numba", "xarray", "pandas")
 
 #: Targets of the issue [s]: item -> bound.
-TARGETS = {"import harmonic": 0.3, "harmonic --help": 0.25, "harmonic sweep --variants all": 1.0}
+TARGETS = {"import harmonic": 0.3, "harmonic --help": 0.25, "harmonic sweep --variants all": 1.0,
+           "harmonic plot sweep.nc": 2.0}
 
 _PROBE = ("import json, sys\nprint(json.dumps(sorted(m for m in {watched!r} if m in sys.modules)))")
 
@@ -80,12 +83,17 @@ def _cli(args: list[str]) -> str:
     return f"import sys\nfrom harmonic.cli import main\nrc = main({args!r})\nassert rc == 0, rc\n"
 
 
-def _commands(out: Path) -> dict[str, str]:
-    """Name -> Python code run by ``python -c`` (the console script does the same import and call)."""
+def _commands(out: Path, *, plot: bool = True) -> dict[str, str]:
+    """Name -> Python code run by ``python -c`` (the console script does the same import and call).
+
+    In this order: the plot draws the file the sweep writes.
+    """
     return {"python -c pass": "pass",
             "import harmonic": "import harmonic",
             "harmonic --help": _cli(["--help"]),
-            "harmonic sweep --variants all": _cli(["sweep", "--variants", "all", "--out", str(out)])}
+            "harmonic sweep --variants all": _cli(["sweep", "--variants", "all", "--out", str(out)])} | (
+        {"harmonic plot sweep.nc": _cli(["plot", str(out), "--out", str(out.with_name("figures")), "--quiet"])}
+        if plot else {})
 
 
 def run(*, quick: bool, sizes: dict | None = None, log=print) -> dict:
@@ -96,7 +104,7 @@ def run(*, quick: bool, sizes: dict | None = None, log=print) -> dict:
     reps = repeats(s["repeats"], quick=quick)
     res = {"load": [load()], "repeats": reps, "modules": {}, "timings": []}
     with tempfile.TemporaryDirectory() as tmp:
-        commands = _commands(Path(tmp) / "sweep.nc")
+        commands = _commands(Path(tmp) / "sweep.nc", plot=s.get("plot", False))
         for name, code in commands.items():       # each command once, listing what it loads: the warm-up
             done = run_python(["-c", code + "\n" + _PROBE.format(watched=WATCHED)], check=True)
             if name != "python -c pass":
