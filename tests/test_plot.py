@@ -98,7 +98,8 @@ def test_total_and_shares(dense):
     ax = plot.plot_shares(dense, "dong2007-v1")
     assert ax.get_ylabel() == "Share of the total power [%]"
     assert not _iso_marked(ax)
-    assert len(ax.collections) == 4  # one stacked band per point
+    bands = [c for c in ax.collections if c.get_label() != "_minor grid"]     # the frequency axis' minor grid
+    assert len(bands) == 4  # one stacked band per point
 
 
 def test_iso_range_labelled_once():

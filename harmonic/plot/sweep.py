@@ -23,6 +23,8 @@ Power axes show :data:`DECADES` decades below the largest value drawn.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import xarray as xr
 
@@ -55,17 +57,40 @@ STYLES = (("-", "o"), ("--", "s"), ("-.", "^"), (":", "D"), ((0, (5, 1, 1, 1)), 
 DECADES = 8
 
 
+#: The label of the minor frequency grid's collection (:func:`_minor_grid`; "_": never in a legend).
+MINOR_GRID = "_minor grid"
+
+
+def _minor_grid(ax, lo: float, hi: float) -> None:
+    """Faint vertical grid lines at 2 and 5 of each decade in (lo, hi) [Hz], as one artist.
+
+    The minor grid of a log axis without minor ticks: matplotlib builds a full
+    tick (two marks, two labels and a grid line) for each, about a fifth of the
+    time of drawing a sweep's figures.
+    """
+    decades = range(math.floor(math.log10(lo)), math.ceil(math.log10(hi)) + 1)
+    at = [m * 10.0 ** k for k in decades for m in (2.0, 5.0) if lo < m * 10.0 ** k < hi]
+    if at:
+        from matplotlib.collections import LineCollection
+
+        lines = LineCollection([[(x, 0.0), (x, 1.0)] for x in at], transform=ax.get_xaxis_transform(),
+                               colors="#b0b0b0", alpha=0.1, linewidths=0.8, zorder=1.5, label=MINOR_GRID)
+        ax.add_collection(lines, autolim=False)          # the data limits stay the curves'
+
+
+
 def _frequency_axis(ax, ds: xr.Dataset, *, style: str = "band", iso: bool = False) -> None:
     """Log frequency axis (also for a handful of frequencies, drawn as markers); the ISO range only if ``iso``."""
     ax.set_xlabel("Excitation frequency f [Hz]")
     f = ds.frequency.values
     ax.set_xscale("log")
     if f.size > DENSE:
-        from matplotlib.ticker import LogLocator
+        from matplotlib.ticker import NullLocator
 
         ax.set_xlim(f.min(), f.max())
-        ax.xaxis.set_minor_locator(LogLocator(subs=(2.0, 5.0)))    # 2 and 5 of each decade: fewer, faster ticks
-        log_labels(ax.xaxis)                                        # 10³ as plain text, not mathtext
+        ax.xaxis.set_minor_locator(NullLocator())
+        _minor_grid(ax, f.min(), f.max())      # 2 and 5 of each decade
+        log_labels(ax.xaxis)                   # 10³ as plain text, not mathtext
     else:                                   # ticks at the frequencies drawn, in plain numbers
         from matplotlib.ticker import FixedLocator, NullLocator
 
