@@ -299,7 +299,7 @@ def write_arrays(parts: SweepArrays, path: str | os.PathLike, *, progress: bool 
     """Write a sweep given as plain arrays (:func:`harmonic.sweep.sweep_arrays`) to a ``.nc`` file, as :func:`write`.
 
     The same file as ``write(dataset(...), path)`` of its Dataset (the NetCDF
-    written by h5py directly, :func:`harmonic.io.netcdf.arrays_to_netcdf`),
+    written by h5netcdf directly, :func:`harmonic.io.netcdf.arrays_to_netcdf`),
     with the same checks, atomic rename and signal handling, but neither
     xarray nor pandas imported. ``parts.finite`` False (a sweep at the edge of
     double precision): the Dataset is built and checked, and :func:`write` writes it.

@@ -5,7 +5,7 @@ extra trailing dimension ``complex`` and the attribute ``complex_encoding =
 "real_imag"``, :func:`decode` turns it back (and string arrays read back as
 objects into unicode arrays); :func:`declared_bytes` sizes a NetCDF-4 file's
 arrays from its metadata alone. :func:`arrays_to_netcdf` writes the NetCDF file of a
-Dataset given as plain arrays with h5py alone, the file xarray's
+Dataset given as plain arrays through h5netcdf itself, the file xarray's
 ``to_netcdf(engine="h5netcdf")`` makes of :func:`encode` of that Dataset, without
 importing xarray or pandas (``harmonic sweep`` saves about half a second so).
 """
@@ -173,79 +173,49 @@ def _encoded(data_vars: dict, coords: dict) -> dict:
     return out
 
 
-def _attr(value):
-    """An attribute as netCDF-4 stores it (and h5netcdf writes it): text as it is, numbers as a 1-D array."""
-    if isinstance(value, (str, bytes)):
-        return value
-    return np.atleast_1d(np.asarray(value))
-
-
 def arrays_to_netcdf(data_vars: dict, coords: dict, attrs: dict, path: str | os.PathLike) -> None:
-    """Write the NetCDF-4 file of ``xr.Dataset(data_vars, coords=coords, attrs=attrs)`` with h5py alone.
+    """Write the NetCDF-4 file of ``xr.Dataset(data_vars, coords=coords, attrs=attrs)`` without xarray.
 
     ``data_vars`` and ``coords``: name -> ``(dims, values, attrs)`` (numpy arrays,
-    as :class:`harmonic.sweep.SweepArrays` holds them). The file holds what
+    as :class:`harmonic.sweep.SweepArrays` holds them). The file is what
     :func:`harmonic.io.write` makes of that Dataset (``encode(ds).to_netcdf(path,
-    engine="h5netcdf")``), in the same HDF5 objects: the variables in the same
-    order, contiguous, with the same dtypes and fill values; the complex encoding
-    of :func:`encode`; xarray's default CF encoding (``_FillValue`` NaN on floats,
-    variable-length UTF-8 strings for text, the non-dimension coordinates a
-    variable spans named in its ``coordinates`` attribute); numbers in attributes
-    as 1-D arrays; and the netCDF-4 dimension model as h5netcdf writes it (each
-    dimension coordinate an HDF5 dimension scale with ``_Netcdf4Dimid``, in order of
-    first use; every variable with its scales attached and ``_Netcdf4Coordinates``;
-    ``_NCProperties`` on the root). h5netcdf (xarray's engine) takes 5-7x as long for
-    the same file, in its per-object bookkeeping. ``xarray.open_dataset`` reads
-    identical Datasets and encodings from both (``tests/test_start_netcdf.py``).
-    Every dimension must have a coordinate (a sweep's do). No fsync here.
+    engine="h5netcdf")``): the same dimensions in order of first use, variables,
+    attrs, complex encoding (:func:`encode`), CF encoding as xarray does it by
+    default (``_FillValue`` NaN on floats, variable-length strings for text, the
+    non-dimension coordinates a variable spans named in its ``coordinates``
+    attribute) and contiguous storage; ``xarray.open_dataset`` reads identical
+    Datasets from both (``tests/test_start_netcdf.py``). No fsync here.
 
     Examples
     --------
     >>> import tempfile, os, numpy as np, xarray as xr
     >>> p = os.path.join(tempfile.mkdtemp(), "a.nc")
     >>> arrays_to_netcdf({"z": ("f", np.array([1 + 2j]), {"units": "m"})},
-    ...                  {"f": ("f", np.array([16.0]), {"units": "Hz"})}, {"kind": "demo"}, p)
+    ...              {"f": ("f", np.array([16.0]), {"units": "Hz"})}, {"kind": "demo"}, p)
     >>> xr.open_dataset(p).z.dims
     ('f', 'complex')
     """
+    import h5netcdf
     import h5py
-
-    from .._version import __version__
 
     variables = _encoded(data_vars, coords)
     dims: dict = {}
-    for vdims, values, _, _ in variables.values():
+    for name, (vdims, values, _, _) in variables.items():
         for d, n in zip(vdims, values.shape):
             dims.setdefault(d, n)
-    missing = [d for d in dims if d not in variables]
-    if missing:
-        raise HarmonicError(f"arrays_to_netcdf: dimension {missing[0]!r} has no coordinate")
-    dimid = {d: np.int32(i) for i, d in enumerate(dims)}
-    extra = {name: v[0] for name, v in variables.items() if v[3] and name not in dims}
-    with h5py.File(path, "w", track_order=True) as f:      # track_order: what netCDF-C expects
-        made = {}
-        for name, (vdims, values, _, _) in variables.items():
-            text = values.dtype.kind in "UO"
-            made[name] = f.create_dataset(name, data=values.astype(object) if text else values,
-                                          dtype=h5py.string_dtype() if text else values.dtype,
-                                          fillvalue=np.nan if values.dtype.kind == "f" else None, track_order=True)
-        for d in dims:
-            made[d].attrs["_Netcdf4Dimid"] = dimid[d]
-            made[d].make_scale(d)
+    extra = {name: v for name, v in variables.items() if v[3] and name not in dims}
+    with h5netcdf.File(path, "w") as f:
+        f.dimensions = dims
         for name, (vdims, values, vattrs, is_coord) in variables.items():
-            var = made[name]
-            if name not in dims:
-                for n, d in enumerate(vdims):
-                    var.dims[n].attach_scale(made[d])
-            var.attrs["_Netcdf4Coordinates"] = np.array([dimid[d] for d in vdims], dtype=np.int32)
-            if values.dtype.kind == "f":
-                var.attrs["_FillValue"] = np.array([np.nan])
+            text = values.dtype.kind in "UO"
+            var = f.create_variable(name, dimensions=vdims, dtype=h5py.string_dtype() if text else values.dtype,
+                                    fillvalue=np.nan if values.dtype.kind == "f" else None)
+            var[...] = values.astype(object) if text else values
             for key, value in vattrs.items():
-                var.attrs[key] = _attr(value)
-            spanned = [] if is_coord else sorted(c for c, cdims in extra.items() if set(cdims) <= set(vdims))
-            if spanned:
-                var.attrs["coordinates"] = " ".join(spanned)
+                var.attrs[key] = value
+            if not is_coord:
+                spanned = sorted(c for c, (cdims, _, _, _) in extra.items() if set(cdims) <= set(vdims))
+                if spanned:
+                    var.attrs["coordinates"] = " ".join(spanned)
         for key, value in attrs.items():
-            f.attrs[key] = _attr(value)
-        props = f"version=2,harmonic={__version__},hdf5={h5py.version.hdf5_version},h5py={h5py.__version__}"
-        f.attrs["_NCProperties"] = np.array(props, dtype=h5py.string_dtype(encoding="ascii", length=len(props)))
+            f.attrs[key] = np.asarray(value) if isinstance(value, (list, tuple)) else value

@@ -48,7 +48,7 @@ def _serialise(ds: xr.Dataset, suffix: str, tmp: Path, bar=None, checkpoint=None
     ``ds`` may also be a :class:`harmonic.sweep.SweepArrays` (``.nc`` only: :func:`arrays_to_netcdf`).
     ``bar`` (CSV progress) and ``checkpoint`` (CSV: delivers a pending signal) are called after each piece.
     """
-    if not hasattr(ds, "to_netcdf"):      # plain arrays (harmonic.sweep.SweepArrays), NetCDF: h5py alone
+    if not hasattr(ds, "to_netcdf"):      # plain arrays (harmonic.sweep.SweepArrays), NetCDF: h5netcdf itself
         arrays_to_netcdf(ds.data_vars, ds.coords, ds.attrs, tmp)
         _fsync(tmp)
         return
