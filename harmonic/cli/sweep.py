@@ -130,18 +130,19 @@ def run(args) -> int:
     models = resolve(args)
     f, how = frequency_grid(args, models)
     warn_window(args.window, f)
+    from .overflow import sweep_overflow      # --force 1e200: an overflow, named as such (not a resonance)
+
     res = None
     if _fast(args, models, f, target):
         from ..sweep import sweep_arrays
 
-        res = sweep_arrays(models, f, force=args.force, tool_mass=args.tool_mass, window=args.window)
+        res = sweep_overflow(lambda: sweep_arrays(models, f, force=args.force, tool_mass=args.tool_mass,
+                                                  window=args.window), args, models, f)
         values, save = res.variable, io.write_arrays
     if res is None or not res.finite:      # else, or at the edge of double precision: the Dataset, fully checked
         from .. import _xarray  # noqa: F401  (xarray with its dask checks made lazy, as for the other commands)
 
-        from .overflow import sweep_overflow
-
-        res = sweep_overflow(lambda: swept(args, models, f), args, models, f)   # --force 1e200: an overflow, named
+        res = sweep_overflow(lambda: swept(args, models, f), args, models, f)
         values, save = (lambda name: res[name].values), io.write
     print(f"swept {len(models)} variants x {f.size} frequencies ({how}), {measure_text(res)}, "
           f"{excitation_text(res)}, {mass_text(res)}")
