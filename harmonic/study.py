@@ -40,13 +40,13 @@ Derivation: the per-variant kernel builds the batched parameter vectors
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Iterable, Mapping, Sequence
 
 import numpy as np
 import xarray as xr
 
-from .assemble import assemble
 from .engine.products import KINDS, total_and_share
 from .engine.steady import check_finite, engine_for, steady_batch
 from .engine.window import window_powers
@@ -54,9 +54,10 @@ from .errors import HarmonicError
 from .limits import check_memory
 from .model import Model
 from .parallel import apply_kernel, is_dask
+from .studyquantities import assemble_sets as _assemble
 from .sweep import PAPER_FREQUENCIES, check_frequency, resolve_variants, sweep
 
-__all__ = ["study", "parameter_names", "order_parameters", "check_parameter_values", "check_vary", "run_study",
+__all__ = ["study", "sine_only", "run_respond", "check_respond", "parameter_names", "order_parameters", "check_parameter_values", "check_vary", "run_study",
            "RESERVED_DIMS", "study_bytes", "drop_varied_attrs"]
 
 #: Dims of the result that a parameter axis may not use.
@@ -159,6 +160,9 @@ WINDOW_BLOCK = 256
 #: displacement [m] (..., points) and the total [W] (...).
 _OUTPUTS = (*KINDS, "share", "displacement", "total")
 
+#: The complex variables of any study.
+_COMPLEX = ("displacement", "impedance", "apparent_mass", "transmissibility")
+
 
 def _kernel(*args, model: Model, names: tuple[str, ...], force: float, window: float | None, points: int,
             absent: int = 0, progress=None, out: dict | None = None, engine: str | None = None):
@@ -224,24 +228,6 @@ def _kernel(*args, model: Model, names: tuple[str, ...], force: float, window: f
     return res
 
 
-def _assemble(model: Model, names, force: float, flat):
-    """``m (G, n), C, K (G, n, n), f0 (G,)`` of G parameter sets (the given names varied, the rest the model's)."""
-    base = {**model.parameters(), "force": force}
-    given = dict(zip(names, flat))
-    G = flat[0].size if flat else 1
-
-    def column(keys):
-        return np.stack([np.broadcast_to(given.get(key, base[key]), (G,)) for key in keys], axis=-1)
-
-    masses = column([f"{p.id}.mass" for p in model.points])
-    k = column([f"{e.name}.k" for e in model.elements])
-    c = column([f"{e.name}.c" for e in model.elements])
-    tool = np.broadcast_to(given.get("tool_mass", base["tool_mass"]), (G,))
-    f0 = np.broadcast_to(given.get("force", base["force"]), (G,))
-    m, C, K = assemble(masses, k, c, model.incidence(), drive=model.drive_index, tool_mass=tool)
-    return m, C, K, np.asarray(f0, dtype=float)
-
-
 def _solve_block(m, C, K, frequency, fvec, window, out: dict, model: Model, engine: str | None = None) -> None:
     """One block of G parameter sets into ``out`` (views (g, F, n), total (g, F)); one-line errors."""
     omega = 2.0 * np.pi * frequency
@@ -263,7 +249,9 @@ def _solve_block(m, C, K, frequency, fvec, window, out: dict, model: Model, engi
 
 def run_study(models: Sequence[Model], values: Sequence[Mapping[str, xr.DataArray]], frequency: np.ndarray, *,
               force: float, tool_mass: float, window: float | None, chunks=None,
-              missing: Mapping[str, xr.DataArray] | None = None, progress=None) -> xr.Dataset:
+              missing: Mapping[str, xr.DataArray] | None = None, progress=None,
+              quantities: Sequence[str] = ("powers",), acceleration: float | None = None,
+              general: bool = False) -> xr.Dataset:
     """The study Dataset for models with per-model parameter values (the engine of :func:`study`).
 
     Parameters
@@ -285,6 +273,12 @@ def run_study(models: Sequence[Model], values: Sequence[Mapping[str, xr.DataArra
         Called as ``progress(k)`` with the number of points (parameter set x
         frequency) done, after each block of work (in memory; with dask, the
         chunks' progress is the caller's).
+    quantities : sequence of str, keyword-only
+        Names of :data:`harmonic.studyquantities.QUANTITIES`; anything but the paper's
+        ``("powers",)`` goes through :func:`harmonic.studyquantities.quantity_kernel`
+        (steady state, sine), which also takes a prescribed peak ``acceleration``
+        [m/s^2] itself (the powers-only path is rescaled by the caller; ``general=True``
+        sends the powers through that kernel too).
 
     Returns
     -------
@@ -299,6 +293,10 @@ def run_study(models: Sequence[Model], values: Sequence[Mapping[str, xr.DataArra
         frequency; the result would not fit in memory (:func:`harmonic.limits.check_memory`).
     """
     missing = dict(missing or {})
+    if tuple(quantities) != ("powers",) or general:
+        return _run_quantities(models, values, frequency, force=force, acceleration=acceleration,
+                               tool_mass=tool_mass, chunks=chunks, missing=missing, progress=progress,
+                               quantities=tuple(quantities))
     meta = _meta(models, frequency, force=force, tool_mass=tool_mass, window=window)
     nmax = meta.sizes["point"]
     freq = xr.DataArray(frequency, dims="frequency")
@@ -322,6 +320,61 @@ def run_study(models: Sequence[Model], values: Sequence[Mapping[str, xr.DataArra
     ds = ds.assign_coords(frequency=("frequency", frequency, meta.frequency.attrs))
     ds.attrs = dict(meta.attrs, kind="study")
     ds.attrs["missing_parameters"] = ", ".join(missing)
+    return ds
+
+
+def _run_quantities(models, values, frequency, *, force, acceleration, tool_mass, chunks, missing, progress,
+                    quantities) -> xr.Dataset:
+    """The study Dataset of any quantities under a sine (:mod:`harmonic.studyquantities`), in memory or on dask."""
+    from .responses import responses
+    from .studyquantities import CORE, POWERS, RESPOND_ATTRS, excitation_attrs, quantity_kernel, variables_of
+
+    variables = variables_of(quantities)
+    meta = responses(list(models), frequency[:1], force=1.0)      # the coords and attrs of the one data contract
+    if "powers" in quantities:
+        powers = _meta(models, frequency, force=1.0, tool_mass=tool_mass, window=None)
+    core_sizes = {d: meta.sizes[d] for d in ("point", "element", "segment")}
+    freq = xr.DataArray(frequency, dims="frequency")
+    pdims, sizes = _parameter_dims(values, missing), _sizes(values, missing)
+    lazy = chunks is not None or any(is_dask(v) for vals in values for v in vals.values())
+    width = sum((16 if v in _COMPLEX else 8) * (core_sizes[CORE[v]] if CORE[v] else 1) for v in variables)
+    if not lazy:
+        V, F = len(models), frequency.size
+        check_memory(2.0 * V * math.prod(sizes.values()) * F * width,
+                     what=f"the study ({_describe(V, sizes, F, core_sizes['point'])})",
+                     hint="ask for fewer values or frequencies, or run it in chunks on dask (chunks=, --workers)")
+    kwargs = {"force": force, "acceleration": acceleration, "variables": variables, "sizes": core_sizes}
+    if lazy:
+        q = _on_dask(models, values, missing, freq, pdims, sizes, core_sizes, force=force, window=None,
+                     chunks=chunks, kernel=quantity_kernel, outputs=variables, core=CORE, kwargs=kwargs)
+    else:
+        pshape = tuple(sizes[d] for d in pdims)
+        G = math.prod(pshape)
+        arrs = {v: np.empty((V, G, F, *((core_sizes[CORE[v]],) if CORE[v] else ())),
+                            dtype=complex if v in _COMPLEX else float) for v in variables}
+        template = xr.DataArray(np.empty(pshape, dtype=bool), dims=pdims) if pdims else None
+        for i, (model, vals) in enumerate(zip(models, values)):
+            names, inputs, absent = _model_inputs(model, vals, missing)
+            arrays = [(xr.broadcast(da, template)[0].transpose(*pdims).values if template is not None
+                       else da.values)[..., None] for da in inputs]
+            quantity_kernel(*arrays, frequency.reshape((1,) * len(pdims) + (F,)), model=model, names=names,
+                            absent=absent, progress=progress, out={v: a[i] for v, a in arrs.items()}, **kwargs)
+        q = {v: xr.DataArray(a.reshape((V, *pshape, *a.shape[2:])),
+                             dims=("variant", *pdims, "frequency", *((CORE[v],) if CORE[v] else ())))
+             for v, a in arrs.items()}
+    data = {}
+    for v in variables:
+        attrs = powers[v].attrs if v in POWERS else RESPOND_ATTRS[v] if v in RESPOND_ATTRS else meta[v].attrs
+        data[v] = q[v].assign_attrs(attrs)
+    ds = xr.Dataset(data)
+    dims = set(ds.dims)
+    coords = {c: meta[c] for c in meta.coords if c != "frequency" and set(meta[c].dims) <= dims}
+    ds = ds.assign_coords(coords).assign_coords(frequency=("frequency", frequency, meta.frequency.attrs))
+    attrs = {k: v for k, v in meta.attrs.items() if not k.startswith(("force_amplitude", "acceleration"))}
+    attrs.update(kind="study", title="harmonic: design study (biodynamic quantities over parameter axes)",
+                 quantities=", ".join(quantities), missing_parameters=", ".join(missing))
+    attrs.update(excitation_attrs(force if acceleration is None else None, acceleration))
+    ds.attrs = attrs
     return ds
 
 
@@ -354,28 +407,38 @@ def _in_memory(models, values, missing, freq, pdims, sizes, nmax, *, force, wind
     return q
 
 
-def _on_dask(models, values, missing, freq, pdims, sizes, nmax, *, force, window, chunks) -> dict:
-    """The study's arrays as lazy dask-backed DataArrays (the kernel per chunk, :func:`apply_kernel`)."""
+def _on_dask(models, values, missing, freq, pdims, sizes, nmax, *, force, window, chunks, kernel=None,
+             outputs=_OUTPUTS, core=None, kwargs=None) -> dict:
+    """The study's arrays as lazy dask-backed DataArrays (the kernel per chunk, :func:`apply_kernel`).
+
+    The paper's powers by default; ``kernel``, ``outputs`` (names), ``core`` (name -> trailing dim
+    or None, with ``nmax`` then a mapping of the trailing sizes) and ``kwargs`` for another kernel.
+    """
+    if kernel is None:
+        kernel, core, sizes_core = _kernel, {k: "point" for k in _OUTPUTS if k != "total"} | {"total": None}, \
+            {"point": nmax}
+        kwargs = {"force": force, "window": window, "points": nmax}
+    else:                                   # only the trailing dims the outputs have (dask wants no others)
+        sizes_core = {d: nmax[d] for d in dict.fromkeys(core[k] for k in outputs) if d}
     outs = []
     for model, vals in zip(models, values):
         names, inputs, absent = _model_inputs(model, vals, missing)
-        res = apply_kernel(_kernel, [*inputs, freq], core_sizes={"point": nmax},
-                           dtype=[complex if name == "displacement" else float for name in _OUTPUTS],
-                           kwargs={"model": model, "names": names, "force": force, "window": window,
-                                   "points": nmax, "absent": absent},
-                           chunks=chunks, core_dims=[["point"]] * 5 + [[]])
-        res = xr.Dataset(dict(zip(_OUTPUTS, res)))
+        res = apply_kernel(kernel, [*inputs, freq], core_sizes=sizes_core,
+                           dtype=[complex if name in _COMPLEX else float for name in outputs],
+                           kwargs={"model": model, "names": names, "absent": absent, **kwargs},
+                           chunks=chunks, core_dims=[[core[k]] if core[k] else [] for k in outputs])
+        res = xr.Dataset(dict(zip(outputs, res)))
         res = res.drop_vars([c for c in res.coords if c not in res.dims], errors="ignore")
         extra = {d: sizes[d] for d in pdims if d not in res.dims}
         if extra:                           # a dim this model does not depend on (its values repeat)
             res = xr.Dataset({k: v.expand_dims(extra) for k, v in res.data_vars.items()})
-        outs.append(res.transpose(*pdims, "frequency", "point"))
+        outs.append(res)
     if len(outs) == 1:
         q = outs[0].expand_dims("variant")
     else:
         q = xr.concat(outs, dim="variant", coords="minimal", compat="override", join="exact")
-    return {name: q[name].transpose("variant", *pdims, "frequency", *(("point",) if name != "total" else ()))
-            for name in _OUTPUTS}
+    return {name: q[name].transpose("variant", *pdims, "frequency", *((core[name],) if core[name] else ()))
+            for name in outputs}
 
 
 def _parameter_dims(values, missing) -> list[str]:
@@ -436,8 +499,9 @@ def _scalar(value, name: str) -> float:
 
 def study(variants="all", frequency: Iterable[float] | float = PAPER_FREQUENCIES, *,
           vary: Mapping[str, object] | None = None, window: float | None = None, force: float | None = None,
-          tool_mass: float = 6.0, chunks=None, progress=None, acceleration: float | None = None) -> xr.Dataset:
-    """RMS powers over frequency, variants and any number of parameter axes, in one call.
+          tool_mass: float = 6.0, chunks=None, progress=None, acceleration: float | None = None,
+          quantity: str | Sequence[str] = "powers", excitation=None) -> xr.Dataset:
+    """Any biodynamic quantity over frequency, variants and any number of parameter axes, in one call.
 
     Parameters
     ----------
@@ -471,11 +535,25 @@ def study(variants="all", frequency: Iterable[float] | float = PAPER_FREQUENCIES
         frequency and parameter value is ``A / |w^2 H_d|``, the variable
         ``force_amplitude`` [N]; every power scales with its square
         (:func:`harmonic.sweep.at_acceleration`).
+    quantity : str or list of str, keyword-only
+        What to compute (:data:`harmonic.studyquantities.QUANTITIES`): ``"powers"``
+        (the paper's RMS powers, the default), ``"input_power"``, ``"absorbed"``
+        (per element and per segment), ``"a_hw"``, ``"a_rms"``, ``"impedance"``,
+        ``"apparent_mass"``, ``"transmissibility"``, or a list of them; the
+        variables have the names, long names and units of :func:`harmonic.responses`
+        and :func:`harmonic.respond` (plus ``force_amplitude``).
+    excitation : Sine, Periodic, PulseTrain, RandomBands or None, keyword-only
+        The excitation of :mod:`harmonic.excitation` instead of ``force`` /
+        ``acceleration`` and ``frequency``: a :class:`~harmonic.excitation.Sine`
+        (peak or rms, force or acceleration; its frequency, one value or an array,
+        is the ``frequency`` dim) is solved batched; the other excitations go
+        through :func:`harmonic.respond` (``frequency``: the fundamental), for the
+        quantities it defines (:data:`harmonic.studyquantities.RESPOND_QUANTITIES`).
 
     Returns
     -------
     xarray.Dataset
-        Variables of :func:`harmonic.sweep` with dims
+        Variables of the quantities (by default those of :func:`harmonic.sweep`) with dims
         ``(variant, *parameter_dims, frequency, point)`` (``total``: no ``point``);
         coordinates: those of the sweep and one per varied parameter; attrs of the
         sweep plus ``varied_parameters`` and ``missing_parameters``.
@@ -503,12 +581,37 @@ def study(variants="all", frequency: Iterable[float] | float = PAPER_FREQUENCIES
     ...         "z3-z4.k": xr.DataArray([5e4, 6e4], dims="case"), "force": [100.0, 200.0]}
     >>> study("dong2007-v2", [30.0], vary=case).total.shape
     (1, 2, 2, 1)
-    """
-    from .sweep import DEFAULT_FORCE, at_acceleration, excitation
 
+    Power absorbed per body segment and the Wh-weighted acceleration under a sine of
+    10 m/s^2 rms prescribed at the handle, over the tool mass: with the handle's motion
+    prescribed the body's response does not depend on the tool mass, only the force
+    needed does:
+
+    >>> from harmonic.excitation import Sine
+    >>> ds = study("dong2007-v2", vary={"tool_mass": [2.0, 6.0]}, quantity=["absorbed", "a_hw"],
+    ...            excitation=Sine(40.0, rms=10.0, quantity="acceleration"))
+    >>> ds.absorbed_segment.dims
+    ('variant', 'tool_mass', 'frequency', 'segment')
+    >>> ds.absorbed_segment.sel(segment="hand-tool").round(4).values.ravel().tolist()
+    [0.1776, 0.1776]
+    >>> ds.a_hw.round(3).values.ravel().tolist(), ds.force_amplitude.round(0).values.ravel().tolist()
+    ([4.091, 4.091], [30.0, 85.0])
+    """
+    from .studyquantities import check_quantity
+    from .sweep import DEFAULT_FORCE, at_acceleration
+
+    quantities = check_quantity(quantity)
+    if excitation is not None:
+        got = _from_excitation(excitation, frequency, force, acceleration, vary)
+        if got is None:
+            return _respond_study(variants, excitation, vary=vary, window=window, tool_mass=tool_mass,
+                                  quantities=quantities, progress=progress, chunks=chunks)
+        frequency, force, acceleration = got
     f = check_frequency(frequency)
     if acceleration is not None:
-        acceleration = excitation(force, acceleration)[1]     # not with force; > 0 and finite
+        from .sweep import excitation as check_excitation
+
+        acceleration = check_excitation(force, acceleration)[1]     # not with force; > 0 and finite
         if "force" in (vary or {}):
             raise HarmonicError("vary: 'force' cannot be varied with a prescribed acceleration")
     force = _scalar(1.0 if acceleration is not None else DEFAULT_FORCE if force is None else force,
@@ -521,10 +624,28 @@ def study(variants="all", frequency: Iterable[float] | float = PAPER_FREQUENCIES
             raise HarmonicError(f"window must be a number of seconds, got {window!r}") from None
         if not (math.isfinite(window) and window > 0):
             raise HarmonicError(f"window must be > 0 and finite, got {window!r}")
+    if window is not None and quantities != ("powers",):
+        from .excitation import Sine
+
+        return _respond_study(variants, Sine(f, force if acceleration is None else acceleration,
+                                             "force" if acceleration is None else "acceleration"),
+                              vary=vary, window=window, tool_mass=tool_mass, quantities=quantities,
+                              progress=progress, chunks=chunks)
     models = _resolve(variants, tool_mass)
     axes, per_model, missing = check_vary(models, vary)
+    # a prescribed acceleration on a study where some variant lacks a parameter (NaN rows) or of other
+    # quantities: the force per frequency inside the kernel; otherwise unit-force powers rescaled
+    general = acceleration is not None and bool(missing) and window is None
+    rescale = acceleration is not None and quantities == ("powers",) and not general
     ds = run_study(models, per_model, f, force=force, tool_mass=tool_mass, window=window, chunks=chunks,
-                   missing=missing, progress=progress)
+                   missing=missing, progress=progress, quantities=quantities,
+                   acceleration=None if rescale else acceleration, general=general)
+    ds = _label_axes(ds, axes)
+    return at_acceleration(ds, acceleration) if rescale else ds
+
+
+def _label_axes(ds: xr.Dataset, axes: Mapping[str, xr.DataArray]) -> xr.Dataset:
+    """``ds`` with a coordinate per varied parameter (long name, units), ``varied_parameters``, scalar attrs dropped."""
     coords = {}
     for name, da in axes.items():
         if "variant" in da.dims:
@@ -535,7 +656,34 @@ def study(variants="all", frequency: Iterable[float] | float = PAPER_FREQUENCIES
     ds = ds.assign_coords(coords)
     ds.attrs["varied_parameters"] = ", ".join(axes)
     drop_varied_attrs(ds, axes)
-    return ds if acceleration is None else at_acceleration(ds, acceleration)
+    return ds
+
+
+def sine_only(excitation, frequency, force, acceleration, *, who: str):
+    """``(frequency, force, acceleration)`` of a :class:`Sine` excitation for ``who``, which takes only a sine."""
+    got = _from_excitation(excitation, frequency, force, acceleration, {})
+    if got is None:
+        raise HarmonicError(f"excitation: {who} takes a Sine only, got {type(excitation).__name__}")
+    return got
+
+
+def _from_excitation(excitation, frequency, force, acceleration, vary):
+    """``(frequency, force, acceleration)`` of a :class:`Sine` excitation; None for the other kinds (respond)."""
+    from .excitation import Sine
+
+    if force is not None or acceleration is not None:
+        raise HarmonicError("excitation: give the amplitude in the excitation, not force or acceleration too")
+    if frequency is not PAPER_FREQUENCIES:
+        raise HarmonicError("excitation: its frequency is the study's; do not give frequency too")
+    if not isinstance(excitation, Sine):
+        return None
+    if "force" in (vary or {}):
+        raise HarmonicError("vary: 'force' cannot be varied with an excitation (vary its amplitude instead)")
+    if isinstance(excitation.peak, tuple):
+        raise HarmonicError("excitation: a Sine with an array amplitude is not a study axis; vary 'force' instead")
+    f = np.atleast_1d(np.asarray(excitation.frequency, dtype=float))
+    peak = float(excitation.peak)
+    return (f, peak, None) if excitation.quantity == "force" else (f, None, peak)
 
 
 #: Global attrs of a sweep that a varied parameter makes meaningless: parameter -> attrs.
@@ -658,3 +806,126 @@ def _units(name: str) -> str:
     if name.endswith(".c"):
         return "N s/m"
     return "N"
+
+
+#: quantity -> the variables of :func:`harmonic.respond` it takes (with ``force_rms``, always).
+_RESPOND_VARIABLES = {"powers": ("inertia", "loss", "elasticity", "share", "total"), "input_power": ("input_power",),
+                      "absorbed": ("absorbed", "absorbed_segment"), "a_hw": ("a_hw",), "a_rms": ("a_rms",)}
+
+
+def _respond_study(variants, excitation, *, vary, window, tool_mass, quantities, progress, chunks) -> xr.Dataset:
+    """A study under any excitation of :func:`harmonic.respond`: every parameter set a model of one respond call.
+
+    Each variant's parameter sets become models (:meth:`Model.with_parameters`) that one
+    :func:`harmonic.respond` call computes (pulse trains of a force and windows from rest
+    batched over the models by its exact engine); the results take the parameter dims.
+    """
+    check_respond(excitation, quantities, window=window, chunks=chunks, varied=vary or {})
+    tool_mass = _scalar(tool_mass, "tool_mass")
+    models = _resolve(variants, tool_mass)
+    axes, per_model, missing = check_vary(models, vary)
+    ds = run_respond(models, per_model, excitation, window=window, quantities=quantities, missing=missing,
+                     progress=progress)
+    return _label_axes(ds, axes)
+
+
+def _respond_sets(respond, sets, excitation, window, variables) -> xr.Dataset:
+    """``respond(sets, excitation)[variables]``; model by model where the batched exact engine fails on the batch.
+
+    The exact pulse-train and window engine batches the models; a batch that mixes models
+    whose modal form is well conditioned with ones that need its dense fallback fails there
+    (a shape error in the batched integrand), so such a batch is computed one model at a time.
+    """
+    try:
+        return respond(sets, excitation, window=window)[variables]
+    except ValueError:
+        return xr.concat([respond([s], excitation, window=window)[variables] for s in sets], dim="variant")
+
+
+def check_respond(excitation, quantities: Sequence[str], *, window, chunks, varied) -> None:
+    """Refuse in one line what a study through :func:`harmonic.respond` does not offer (quantities, chunks, axes)."""
+    from .excitation import expand
+    from .studyquantities import RESPOND_QUANTITIES
+
+    bad = [q for q in quantities if q not in RESPOND_QUANTITIES]
+    if bad:
+        raise HarmonicError(f"quantity {bad[0]!r} is a function of frequency under a sine (steady state); under "
+                            f"{type(excitation).__name__}{' or a window' if window is not None else ''} give one "
+                            f"of {', '.join(RESPOND_QUANTITIES)}")
+    if chunks is not None:
+        raise HarmonicError("chunks: a study under a periodic, pulse or random excitation (or a window) runs in "
+                            "memory only")
+    from .excitation import Sine
+
+    items = expand(excitation)[0]
+    sines = isinstance(excitation, Sine)
+    if len(items) > 1 and not (sines and len({e.frequency for e in items}) == len(items)):
+        raise HarmonicError("excitation: an array parameter of the excitation is not a study axis here; give "
+                            "one excitation (vary the model parameters)")
+    if "force" in varied:
+        raise HarmonicError("vary: 'force' cannot be varied with an excitation (vary its amplitude instead)")
+
+
+def run_respond(models: Sequence[Model], values: Sequence[Mapping[str, xr.DataArray]], excitation, *,
+                window: float | None, quantities: Sequence[str], missing: Mapping[str, xr.DataArray] | None = None,
+                progress=None) -> xr.Dataset:
+    """The study Dataset under an excitation of :func:`harmonic.respond` (the engine of :func:`_respond_study`).
+
+    ``models``, ``values`` and ``missing`` as in :func:`run_study`; one respond call per
+    variant over the models of its parameter sets. Dims ``(variant, *parameter_dims,
+    frequency, ...)``; ``frequency`` the fundamental (a sine over frequencies: its frequencies).
+    """
+    from .excitation import Sine, expand
+    from .respond import respond
+
+    missing = dict(missing or {})
+    per_model = values
+    items = expand(excitation)[0]
+    sines = isinstance(excitation, Sine)             # a sine over frequencies: the excitations make the frequency dim
+    base = respond(models, excitation, window=window)          # the coords and attrs (and the unvaried results)
+    variables = (*dict.fromkeys(v for q in quantities for v in _RESPOND_VARIABLES[q]), "force_rms")
+    pdims, sizes = _parameter_dims(per_model, missing), _sizes(per_model, missing)
+    pshape = tuple(sizes[d] for d in pdims)
+    G = math.prod(pshape)
+    template = xr.DataArray(np.empty(pshape, dtype=bool), dims=pdims) if pdims else None
+    parts = []
+    for model, vals in zip(models, per_model):
+        vid = model.id or model.name
+        lacks = any(key.split(":", 1)[0] == vid for key in missing)
+        flat = {name: (xr.broadcast(da, template)[0].transpose(*pdims).values if template is not None
+                       else da.values).reshape(-1) for name, da in vals.items()}
+        if lacks:
+            one = base.sel(variant=[vid])[list(variables)]
+            parts.append(xr.full_like(one.isel(variant=[0] * G), np.nan))
+        elif flat:
+            sets = [dataclasses.replace(model.with_parameters(**{k: float(v[g]) for k, v in flat.items()}),
+                                        id=f"{vid}#{g}") for g in range(G)]
+            parts.append(_respond_sets(respond, sets, excitation, window, list(variables)))
+        else:
+            parts.append(base.sel(variant=[vid])[list(variables)].isel(variant=[0] * G))
+        if progress is not None:
+            progress(G)
+    out = {}
+    def per_frequency(da):                          # (G, frequency, *core): the excitations of a sine are frequencies
+        if not sines:
+            return da.isel(excitation=0)
+        return da.isel(frequency=0, drop=True).rename(excitation="frequency")
+
+    for v in variables:
+        stacked = np.stack([per_frequency(p[v]).values for p in parts])         # (V, G, frequency, *core)
+        core = [d for d in base[v].dims if d not in ("variant", "excitation")]
+        out[v] = xr.DataArray(stacked.reshape((len(models), *pshape, *stacked.shape[2:])),
+                              dims=("variant", *pdims, *core), attrs=base[v].attrs)
+    ds = xr.Dataset(out)
+    dims = set(ds.dims)
+    ds = ds.assign_coords({c: base[c] for c in base.coords if set(base[c].dims) <= dims - {"frequency"}
+                           and c != "excitation"})
+    if sines:
+        ds = ds.assign_coords(frequency=("frequency", [e.frequency for e in items], base.frequency.attrs))
+    else:
+        ds = ds.assign_coords(frequency=base.frequency)
+        ds = ds.assign_coords({c: base[c].isel(excitation=0, drop=True) for c in base.coords
+                               if base[c].dims == ("excitation",) and c not in ("excitation", "quantity")})
+    ds.attrs = dict(base.attrs, kind="study", quantities=", ".join(quantities), missing_parameters=", ".join(missing),
+                    excitation=str(base.quantity.values[0]))
+    return ds
