@@ -488,18 +488,21 @@ def _batch_integrand(models, static_mean):
     rows = A[:, n:2 * n]                                                    # (B, n, s)
     bv = b[:, n:2 * n]
     Fm = np.asarray(static_mean, dtype=float)[:, None]                       # (B, 1)
-    sel = np.arange(len(models))
+    every = np.arange(len(models))
 
-    def integrand(x, f):
+    def integrand(x, f, members=None):
+        # members: the batch indices of x's rows, where the engine splits the batch (modal and dense members)
+        k = every if members is None else np.asarray(members)
+        sel = np.arange(k.size)
         z, v = x[..., :n], x[..., n:2 * n]
-        acc = x @ np.swapaxes(rows, 1, 2) + f[..., None] * bv[:, None, :]
-        vd = v[sel, :, d]
-        ad = acc[sel, :, d]
-        dv = v @ np.swapaxes(inc, 1, 2)
+        acc = x @ np.swapaxes(rows[k], 1, 2) + f[..., None] * bv[k][:, None, :]
+        vd = v[sel, :, d[k]]
+        ad = acc[sel, :, d[k]]
+        dv = v @ np.swapaxes(inc[k], 1, 2)
         aw = x[..., 2 * n:] @ Cw
-        return np.concatenate([(m[:, None] * acc * v) ** 2, (Cd[:, None] * v * v) ** 2, (Kd[:, None] * z * v) ** 2,
-                               (f * vd)[..., None], c[:, None] * dv * dv, (ad * ad)[..., None],
-                               (aw * aw)[..., None], ((f - Fm) ** 2)[..., None]], axis=-1)
+        return np.concatenate([(m[k][:, None] * acc * v) ** 2, (Cd[k][:, None] * v * v) ** 2,
+                               (Kd[k][:, None] * z * v) ** 2, (f * vd)[..., None], c[k][:, None] * dv * dv,
+                               (ad * ad)[..., None], (aw * aw)[..., None], ((f - Fm[k]) ** 2)[..., None]], axis=-1)
 
     return A, b, integrand
 

@@ -830,16 +830,8 @@ def _respond_study(variants, excitation, *, vary, window, tool_mass, quantities,
 
 
 def _respond_sets(respond, sets, excitation, window, variables) -> xr.Dataset:
-    """``respond(sets, excitation)[variables]``; model by model where the batched exact engine fails on the batch.
-
-    The exact pulse-train and window engine batches the models; a batch that mixes models
-    whose modal form is well conditioned with ones that need its dense fallback fails there
-    (a shape error in the batched integrand), so such a batch is computed one model at a time.
-    """
-    try:
-        return respond(sets, excitation, window=window)[variables]
-    except ValueError:
-        return xr.concat([respond([s], excitation, window=window)[variables] for s in sets], dim="variant")
+    """``respond(sets, excitation)[variables]``: all the parameter sets of a variant in one batch."""
+    return respond(sets, excitation, window=window)[variables]
 
 
 def check_respond(excitation, quantities: Sequence[str], *, window, chunks, varied) -> None:

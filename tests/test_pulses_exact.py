@@ -164,3 +164,26 @@ def test_kept_diagonal_forms_are_bounded_in_bytes(monkeypatch):
         np.testing.assert_allclose(np.sort_complex(lam), np.sort_complex(np.linalg.eigvals(A)), rtol=1e-12)
     assert 0 < engine._MODAL_BYTES[0] <= 20000
     assert engine._MODAL_BYTES[0] == sum(v[-1] for v in engine._MODAL.values())
+
+
+def _one(c):
+    return Model(name="one", id=f"one-c{c:g}", drive="z1", tool_mass=0.0,
+                 points=(Point("z1", "hand", 1.0, "hand-tool"),),
+                 elements=(Element(("ground", "z1"), k=1e4, c=c),))
+
+
+@pytest.mark.parametrize("window", [None, 0.3])
+def test_a_batch_mixing_modal_and_dense_members_equals_each_alone(window):
+    """c = 200 on 1 kg, 1e4 N/m is critically damped (a defective state matrix: the dense fallback); c = 60 is
+    not. One batch of both gives each model's own result (it raised a shape error when the batch was split)."""
+    from harmonic.engine.periodic import _Modal
+    from harmonic.respond import _system
+
+    models = [_one(60.0), _one(200.0), two(6.0)]
+    assert [bool(_Modal(_system(m)[0][None]).well[0]) for m in models] == [True, False, True]
+    p = PulseTrain(500.0, 30.0, 4e-3)
+    both = harmonic.respond(models, p, window=window)
+    for i, model in enumerate(models):
+        alone = harmonic.respond(model, p, window=window)
+        for k in ("a_rms", "a_hw", "input_power"):
+            assert float(both[k].isel(variant=i).squeeze()) == pytest.approx(float(alone[k].squeeze()), rel=1e-12), k

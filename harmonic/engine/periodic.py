@@ -580,6 +580,25 @@ def _one_blas_thread(fn):
     return wrapper
 
 
+def _of_members(integrand, members, B: int):
+    """The integrand of the batch members ``members`` (the rows of the states it is given).
+
+    An integrand whose coefficients differ per member takes the keyword ``members`` (their batch indices)
+    and is handed them where the batch is split (the modal members, each dense one); one that takes no
+    such keyword is the same for every member and is called as it is.
+    """
+    import inspect
+
+    members = np.asarray(members)
+    if members.size == B and (members == np.arange(B)).all():
+        return integrand
+    try:
+        takes = "members" in inspect.signature(integrand).parameters
+    except (TypeError, ValueError):
+        takes = False
+    return (lambda x, f: integrand(x, f, members=members)) if takes else integrand
+
+
 def _integrate(integrand, x, f, w, B):
     """``sum_n w_n g(x_n, f_n)`` -> (B, q); x (B, N, s) real."""
     g = integrand(x, np.broadcast_to(f, x.shape[:2]))
@@ -597,7 +616,10 @@ def periodic_integrals(A, b, integrand, forcing: Forcing, *, name=None, degree=N
     b : ndarray, shape (B, s)
         Input vectors of the force.
     integrand : callable
-        ``integrand(x, f)`` with states ``x`` (B, N, s) and force ``f`` (B, N) returns (B, N, q).
+        ``integrand(x, f)`` with states ``x`` (B, N, s) and force ``f`` (B, N) returns (B, N, q). Where
+        the batch mixes members with a well-conditioned modal form and members that need the dense
+        fallback, each part is integrated on its own: an integrand whose coefficients differ per member
+        takes the keyword ``members`` (the batch indices of the rows of ``x``) and is given it there.
     forcing : Forcing
     name : callable, optional
         ``name(i)``: the model's name for the one-line error at a resonance.
@@ -639,19 +661,20 @@ def periodic_integrals(A, b, integrand, forcing: Forcing, *, name=None, degree=N
         deg = mod.degree(degree)
         nodes = _Nodes(forcing, lam, r, P, None if deg is None else deg[good])
         ustar = nodes.end / -np.expm1(lam * P)                        # (B, s)
+        modal = _of_members(integrand, good, A.shape[0])
         total = 0.0
         for lo in range(0, nodes.tau.size, _CHUNK):
             sl = slice(lo, lo + _CHUNK)
             u = nodes.E[:, sl] * ustar[:, None, :] + nodes.q[:, sl]
             x = (u @ np.swapaxes(V, 1, 2)).real
-            total = total + _integrate(integrand, x, nodes.f[sl], nodes.w[sl], good.size)
+            total = total + _integrate(modal, x, nodes.f[sl], nodes.w[sl], good.size)
         for i, g in enumerate(good):
             out[g] = total[i]
     for g in np.flatnonzero(~mod.well):
         tau, w, xq, E, f, end, Phi = _dense_nodes(A[g], b[g], forcing, P)
         xstar = np.linalg.solve(np.eye(A.shape[-1]) - Phi, end)
         x = xq + np.einsum("nij,j->ni", E, xstar)
-        out[g] = _integrate(integrand, x[None], f, w, 1)[0]
+        out[g] = _integrate(_of_members(integrand, [g], A.shape[0]), x[None], f, w, 1)[0]
     return np.stack(out)
 
 
@@ -699,11 +722,12 @@ def window_integrals(A, b, integrand, forcing: Forcing, T: float, *, name=None, 
     if good.size:
         deg = mod.degree(degree)
         res = _window_modal(mod.lam[good], mod.V[good], (mod.Vi[good] @ b[good][..., None])[..., 0],
-                            integrand, forcing, full, rest, name, good, None if deg is None else deg[good])
+                            _of_members(integrand, good, A.shape[0]), forcing, full, rest, name, good,
+                            None if deg is None else deg[good])
         for i, g in enumerate(good):
             out[g] = res[i]
     for g in np.flatnonzero(~mod.well):
-        out[g] = _window_dense(A[g], b[g], integrand, forcing, full, rest)
+        out[g] = _window_dense(A[g], b[g], _of_members(integrand, [g], A.shape[0]), forcing, full, rest)
     return np.stack(out)
 
 
