@@ -18,10 +18,12 @@ taps ``c_0 + c_1 z^-1``, chosen by least squares to cancel them relative to
 (:func:`wh_digital_error`, tests): at most about 0.004 dB from ``|Wh|`` over
 6.3-1250 Hz up to rate/8 at every rate from 2825 Hz up (plain impulse
 invariance: 0.2 dB at 3 kHz, 0.08 dB at 5 kHz; bilinear with pre-warping at each
-corner: 0.5-0.9 dB at rate/8). The factored form agrees with the sum it comes
-from to 5e-9 relative up to 10 kHz, 1e-6 at 20 kHz and 1e-3 at 96 kHz (poles
-crowd z = 1; still 0.012 dB from Wh), and its DC gain is 4e-6 at 10 kHz (1e-3 at
-96 kHz) where Wh has 0. The filter starts primed (:func:`prime`): in the state
+corner: 0.5-0.9 dB at rate/8). The zeros of the sections are found in
+``u = (z - 1) / T``, where they are as spread as the analogue ones (in ``z`` they
+crowd at 1 at high rates, and their roots lost digits: 1e-3 at 96 kHz, differing
+between CPUs); the factored form then agrees with the sum it comes from to 2e-11
+relative up to 10 kHz and 3e-9 at 96 kHz, and its DC gain is 4e-6 at 10 kHz
+(1e-9 at 96 kHz) where Wh has 0. The filter starts primed (:func:`prime`): in the state
 that the record's own last :data:`PRIME` seconds leave it in (started in the
 steady state of their first sample, :func:`scipy.signal.sosfilt_zi`), i.e. the
 record's periodic continuation. For a record of whole periods that is the steady
@@ -110,16 +112,21 @@ def _design(rate: float):
     E = (wh(f) - parallel(f)) * w
     A = np.stack([w, w * z1], axis=1)
     c = np.linalg.lstsq(np.vstack([A.real, A.imag]), np.concatenate([E.real, E.imag]), rcond=None)[0]
-    D = np.poly(a)                                           # prod (1 - a_i z^-1), coefficients of z^-k
-    N = np.zeros(8, dtype=complex)
+    # The numerator times z^7, N7(z) = sum_i r_i T z^2 prod_{j!=i} (z - a_j) + (c0 z + c1) prod_j (z - a_j),
+    # has its zeros crowded at z = 1 at high rates, where roots of its z-coefficients lose digits (and
+    # differ between CPUs: 0.012 against 0.030 dB at 96 kHz). In u = (z - 1) / T, with
+    # u_j = (a_j - 1) / T = expm1(p_j T) / T close to the analogue poles, z - a_j = T (u - u_j) and
+    #     N7 = T^6 Q(u),  Q(u) = sum_i r_i (1 + T u)^2 prod_{j!=i} (u - u_j) + (c0 + c1 + c0 T u) prod_j (u - u_j),
+    # whose zeros are as spread as the analogue ones; the zeros in z are 1 + T u_k.
+    uj = np.expm1(p * T) / T
+    sq = np.array([T * T, 2.0 * T, 1.0])                     # (1 + T u)^2, highest power first
+    Q = np.polymul([c[0] * T, c[0] + c[1]], np.poly(uj)).astype(complex)
     for i in range(a.size):
-        N[:6] += r[i] * T * np.poly(np.delete(a, i))         # z^0 .. z^-5
-    N[:7] += c[0] * D                                        # z^0 .. z^-7 with the correction taps
-    N[1:] += c[1] * D
-    N = N.real
-    zeros = np.roots(N)                                      # times z^7: zeros of N, poles e^{p_i T} and 0
+        Q = np.polyadd(Q, r[i] * np.polymul(sq, np.poly(np.delete(uj, i))))
+    zeros = 1.0 + T * np.roots(Q.real)
     poles = np.concatenate([a, [0.0]])
-    sos = zpk2sos(zeros, poles, N[0])
+    gain = float((T * r.sum() + c[0]).real)                  # the z^7 coefficient of N7: N7(z) / z^7 at z -> oo
+    sos = zpk2sos(zeros, poles, gain)
     return sos, parallel, c
 
 
