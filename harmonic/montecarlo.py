@@ -483,9 +483,11 @@ def montecarlo_stats(variants="all", frequency: Iterable[float] | float = PAPER_
     --------
     >>> s = montecarlo_stats("all", [16, 30, 60, 90], samples=1000, spread=0.15, seed=2015)
     >>> full = montecarlo_summary(montecarlo("all", [16, 30, 60, 90], samples=1000, spread=0.15, seed=2015))
-    >>> same = lambda a, b: np.array_equal(a.values, b.transpose(*a.dims).values, equal_nan=True)
+    >>> same = lambda a, b: np.allclose(a.values, b.transpose(*a.dims).values, rtol=1e-12, atol=0, equal_nan=True)
     >>> same(s.total, full.total), same(s.closest, full.closest), same(s.segment_share, full.segment_share)
     (True, True, True)
+
+    (Equal to rounding: the blocks' sums run in another order, and bit for bit only on some CPUs.)
     """
     from .studyquantities import COMPLEX, POWERS, check_quantity, variables_of
 
