@@ -60,9 +60,11 @@ def test_residual_of_the_factor_is_within_its_bound():
     diag = np.diag(M)
     assert L.shape[2] < I.size // 4 and np.all(resid[0] <= window.LOW_RANK * diag)        # the stopping rule
     # rounding: Cholesky's backward error, (r + 1) eps per entry of |L| |L|^T (whose diagonal is M's), and the
-    # kernel entries' own (two phi each, cancelling in 2 Re): measured below 20 r eps on the diagonal here
+    # kernel entries' own (two phi each, cancelling in 2 Re: relative to the larger terms, not to a small M_ii).
+    # On a small diagonal entry it is measured at 37 r eps M_ii here and 79 r eps M_ii under an emulated older
+    # CPU, but at most 13 eps max(M_ii) on either: the scale is sqrt(M_ii max M_jj) (|M_ij| <= sqrt(M_ii M_jj)).
     rounding = 64 * L.shape[2] * np.finfo(float).eps
-    assert np.all(np.abs(np.diag(E)) <= window.LOW_RANK * diag + rounding * diag)
+    assert np.all(np.abs(np.diag(E)) <= window.LOW_RANK * diag + rounding * np.sqrt(diag * diag.max()))
     xi = np.random.default_rng(1).standard_normal((50, I.size)) * np.geomspace(1e-3, 1e3, I.size)
     err = np.abs(np.einsum("ap,pq,aq->a", xi, E, xi))
     assert np.all(err <= (np.abs(xi) @ np.sqrt(resid[0])) ** 2 + rounding * (np.abs(xi) @ np.sqrt(diag)) ** 2)
