@@ -214,6 +214,9 @@ def local_cluster(workers: int, *, threads_per_worker: int = 1):
     with dask.config.set(env):
         import logging
 
-        # silence_logs: the workers' warnings (a task cancelled by Ctrl-C, ...) never add lines to a run
+        # silence_logs: the workers' logs never add lines to a run: their warnings (a task cancelled by
+        # Ctrl-C, ...) and their errors, such as "Failed to communicate with scheduler during heartbeat" with a
+        # traceback when an interrupt reaches the scheduler first; a task's own error reaches the client as an
+        # exception, reported in one line
         return LocalCluster(n_workers=workers, threads_per_worker=threads_per_worker, processes=True,
-                            dashboard_address=None, silence_logs=logging.ERROR)
+                            dashboard_address=None, silence_logs=logging.CRITICAL)

@@ -283,6 +283,33 @@ def test_an_interrupted_study_on_local_workers_prints_one_line(tmp_path):
     assert not (tmp_path / "w.nc").exists()
 
 
+@pytest.mark.parametrize("delay", [1.0, 3.0])
+def test_a_study_interrupted_while_its_workers_start_prints_one_line(tmp_path, delay):
+    """SIGINT while the local cluster is still starting (under load, the first seconds): one line, exit 130, no hang.
+
+    The workers' heartbeat errors ("Failed to communicate with scheduler", with a traceback) were logged at ERROR
+    and printed; and an interrupt during the cluster's start bypassed the muting of its teardown.
+    """
+    import signal
+    import time
+
+    pytest.importorskip("distributed")
+    proc = subprocess.Popen([sys.executable, "-m", "harmonic", "study", "--workers", "2", "--frequencies", "16", "30",
+                             "--monte-carlo", "20000", "--window", "30", "--quiet", "--out", str(tmp_path / "w.nc")],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    time.sleep(delay)
+    proc.send_signal(signal.SIGINT)
+    try:
+        _, err = proc.communicate(timeout=90)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        proc.communicate()
+        pytest.fail("the interrupted study did not exit within 90 s")
+    assert proc.returncode == 130, err
+    assert err.strip().splitlines() == ["harmonic: interrupted (SIGINT)"], err
+    assert not (tmp_path / "w.nc").exists()
+
+
 def test_the_responses_csv_writer_checks_for_signals_between_pieces(monkeypatch, tmp_path):
     """A pending SIGINT is delivered between pieces (a variant, or about 10^6 rows), not after the whole file."""
     from harmonic.io import csv as tidy

@@ -332,7 +332,37 @@ def _mute_cluster_teardown() -> None:
 
 
 def _study(args, f, vary, points, use_dask, dask_client):
-    """The computed study or Monte Carlo Dataset, on a dask client if asked."""
+    """The computed study or Monte Carlo Dataset, on a dask client if asked.
+
+    With local workers, a SIGINT or SIGTERM mutes the cluster's teardown at the moment it arrives
+    (:func:`_mute_cluster_teardown`), also while the cluster is still starting (under load that
+    takes seconds): the interrupt is then reported in one line.
+    """
+    import signal
+
+    from .signals import is_main_thread
+
+    if args.workers is None or not is_main_thread():
+        return _study_on(args, f, vary, points, use_dask, dask_client)
+    previous = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)}
+
+    def muted(signum, frame):
+        _mute_cluster_teardown()
+        handler = previous[signum]
+        if callable(handler):
+            handler(signum, frame)
+        raise KeyboardInterrupt
+
+    try:
+        for s in previous:
+            signal.signal(s, muted)
+        return _study_on(args, f, vary, points, use_dask, dask_client)
+    finally:
+        for s, handler in previous.items():
+            signal.signal(s, handler)
+
+
+def _study_on(args, f, vary, points, use_dask, dask_client):
     with dask_client(workers=args.workers, scheduler=args.scheduler) as client:
         try:
             chunks = None
