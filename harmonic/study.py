@@ -829,11 +829,6 @@ def _respond_study(variants, excitation, *, vary, window, tool_mass, quantities,
     return _label_axes(ds, axes)
 
 
-def _respond_sets(respond, sets, excitation, window, variables) -> xr.Dataset:
-    """``respond(sets, excitation)[variables]``: all the parameter sets of a variant in one batch."""
-    return respond(sets, excitation, window=window)[variables]
-
-
 def check_respond(excitation, quantities: Sequence[str], *, window, chunks, varied) -> None:
     """Refuse in one line what a study through :func:`harmonic.respond` does not offer (quantities, chunks, axes)."""
     from .excitation import expand
@@ -892,7 +887,7 @@ def run_respond(models: Sequence[Model], values: Sequence[Mapping[str, xr.DataAr
         elif flat:
             sets = [dataclasses.replace(model.with_parameters(**{k: float(v[g]) for k, v in flat.items()}),
                                         id=f"{vid}#{g}") for g in range(G)]
-            parts.append(_respond_sets(respond, sets, excitation, window, list(variables)))
+            parts.append(respond(sets, excitation, window=window)[list(variables)])   # one batch per variant
         else:
             parts.append(base.sel(variant=[vid])[list(variables)].isel(variant=[0] * G))
         if progress is not None:
